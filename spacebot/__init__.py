@@ -1,0 +1,48 @@
+"""spacebot: a free-flying space robot with a flexible appendage, modelled with the virtual joint
+model, simulated on Pinocchio, and controlled for end-point motion and vibration suppression."""
+
+from spacebot.appendage import (
+    CantileverBeam,
+    beam_from_params,
+    joint_stiffness,
+    virtual_joint_frequency_hz,
+)
+from spacebot.dynamics import CoupledDynamics, coupled_dynamics, null_space_authority, null_space_projector
+from spacebot.errors import (
+    FrameNotFound,
+    JointNotFound,
+    ParameterError,
+    SpacebotError,
+    StateError,
+    URDFError,
+)
+from spacebot.params import PAPER_ROBOT, AppendageParams, ArmParams, BaseParams, LinkParams, RobotParams
+from spacebot.robot import SpaceRobot, load_robot
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "PAPER_ROBOT",
+    "AppendageParams",
+    "ArmParams",
+    "BaseParams",
+    "CantileverBeam",
+    "CoupledDynamics",
+    "FrameNotFound",
+    "JointNotFound",
+    "LinkParams",
+    "ParameterError",
+    "RobotParams",
+    "SpaceRobot",
+    "SpacebotError",
+    "StateError",
+    "URDFError",
+    "__version__",
+    "beam_from_params",
+    "coupled_dynamics",
+    "joint_stiffness",
+    "load_robot",
+    "null_space_authority",
+    "null_space_projector",
+    "virtual_joint_frequency_hz",
+]

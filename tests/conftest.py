@@ -1,0 +1,31 @@
+"""Shared fixtures: the paper's robot on both roots, and random states stepped on the manifold."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import spacebot
+
+
+@pytest.fixture(scope="session")
+def robot() -> spacebot.SpaceRobot:
+    return spacebot.load_robot()
+
+
+@pytest.fixture(scope="session")
+def planar_robot() -> spacebot.SpaceRobot:
+    return spacebot.load_robot(root="planar")
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20260713)
+
+
+def random_state(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """A random configuration near the experiment's (joints within ±0.6 rad) and a random velocity."""
+    q = pin.integrate(robot.model, robot.initial_configuration(), rng.uniform(-0.6, 0.6, robot.model.nv))
+    v = rng.uniform(-0.5, 0.5, robot.model.nv)
+    return q, v
