@@ -80,20 +80,30 @@ class CoupledDynamics:
         return self.c_hat[self.n_arm :]
 
 
-def coupled_dynamics(robot: SpaceRobot, q: np.ndarray, v: np.ndarray) -> CoupledDynamics:
-    """H (CRBA), c (RNEA), J (frame Jacobian) and the base-eliminated Ĥ, ĉ, J_g of eq. (6)-(11)."""
+def coupled_dynamics(
+    robot: SpaceRobot, q: np.ndarray, v: np.ndarray, *, zero_momentum: bool = False
+) -> CoupledDynamics:
+    """H (CRBA), c (RNEA), J (frame Jacobian) and the base-eliminated Ĥ, ĉ, J_g of eq. (6)-(11).
+
+    With ``zero_momentum=True`` the base part of ``v`` is ignored and replaced by the base velocity
+    that makes the total momentum zero (the upper row of eq. 4 with the robot started at rest),
+    which is what a controller that measures only joint rates assumes when it evaluates ĉ.
+    """
     robot.check_state(q, v)
     model, data = robot.model, robot.data
     H = pin.crba(model, data, q)
     H = np.triu(H) + np.triu(H, 1).T
-    c = pin.rnea(model, data, q, v, np.zeros(model.nv)).copy()
-    J = pin.computeFrameJacobian(model, data, q, robot.end_point_frame_id, pin.LOCAL_WORLD_ALIGNED).copy()
     b, r = robot.base_v, robot.joint_v
     H_b = H[b, b]
     H_bc = H[b][:, r]  # eq. (9)
-    # One factorisation of H_b serves the three solves of eq. (7), (8) and (10).
+    # One factorisation of H_b serves the solves of eq. (7), (8) and (10).
     chol = np.linalg.cholesky(H_b)
     Hb_inv_Hbc = _cho_solve(chol, H_bc)
+    if zero_momentum:
+        v = np.array(v, dtype=float)
+        v[b] = -Hb_inv_Hbc @ v[r]
+    c = pin.rnea(model, data, q, v, np.zeros(model.nv)).copy()
+    J = pin.computeFrameJacobian(model, data, q, robot.end_point_frame_id, pin.LOCAL_WORLD_ALIGNED).copy()
     Hb_inv_cb = _cho_solve(chol, c[b])
     H_hat = H[np.ix_(r, r)] - H_bc.T @ Hb_inv_Hbc  # eq. (7)
     H_hat = 0.5 * (H_hat + H_hat.T)

@@ -43,8 +43,8 @@ class ArmParams:
         LinkParams(length_m=0.120, mass_kg=0.621),  # paper, l2, m2
         LinkParams(length_m=0.067, mass_kg=0.267),  # paper, l3, m3
     )
-    mount_xy_m: tuple[float, float] = (-0.17, -0.10)  # assumed: shoulder on a 2 cm standoff, -x face
-    mount_yaw_rad: float = math.pi / 2  # assumed: joint-1 zero along the base's +y (φ1 = 90° points out, -x)
+    mount_xy_m: tuple[float, float] = (0.10, -0.17)  # assumed: shoulder on a 2 cm standoff, -y face
+    mount_yaw_rad: float = math.pi  # assumed: joint-1 zero along the base's -x (φ1 = 90° points out, -y)
     initial_angles_deg: tuple[float, ...] = (90.0, -45.0, -45.0)  # paper, Sec. IV.C
     joint_limit_rad: float = math.radians(170.0)  # assumed
 

@@ -47,9 +47,71 @@ class SpaceRobot:
         stiffness, damping: K_f [N m/rad] and D_f [N m s/rad] over the appendage joints (eq. 5).
         base_v: slice of v for the base; arm_q/arm_v, app_q/app_v: integer index arrays.
         joint_v: arm then appendage indices into v (the ordering of φ = [φ_m; φ_f]).
+        appendage_tip_frames: frames at the appendage tips (for the tip deflection).
     """
 
-    def __init__(self, urdf_path: Path, root: Root = "free-flyer") -> None:
+    def __init__(
+        self,
+        model: pin.Model,
+        *,
+        root: str,
+        arm_joints: Sequence[str],
+        appendage_joints: Sequence[str],
+        end_point_frame: str,
+        stiffness: np.ndarray,
+        damping: np.ndarray,
+        initial_arm_angles_rad: np.ndarray,
+        appendage_tip_frames: Sequence[str] = (),
+        urdf_path: Path | None = None,
+        urdf_text: str = "",
+    ) -> None:
+        self.model = model
+        self.model.gravity.setZero()
+        self.data: pin.Data = self.model.createData()
+        self.root, self.urdf_path, self.urdf_text = root, urdf_path, urdf_text
+        source = urdf_path.name if urdf_path is not None else "the model"
+        self._source = source
+        arm_joints, appendage_joints = tuple(arm_joints), tuple(appendage_joints)
+        self._check_joints(arm_joints + appendage_joints)
+        stiffness, damping = np.asarray(stiffness, dtype=float), np.asarray(damping, dtype=float)
+        if stiffness.shape != (len(appendage_joints),) or damping.shape != stiffness.shape:
+            raise ParameterError(f"need one stiffness and one damping per appendage joint {appendage_joints}")
+        if np.any(stiffness <= 0.0) or not np.all(np.isfinite(stiffness)):
+            values = dict(zip(appendage_joints, stiffness.tolist(), strict=True))
+            raise ParameterError(f"passive-joint stiffness must be positive, got {values} for {source}")
+        if np.any(damping < 0.0) or not np.all(np.isfinite(damping)):
+            values = dict(zip(appendage_joints, damping.tolist(), strict=True))
+            raise ParameterError(f"passive-joint damping must be >= 0, got {values} for {source}")
+        if not self.model.existFrame(end_point_frame):
+            names = sorted({f.name for f in self.model.frames})
+            raise FrameNotFound(f"end-point frame {end_point_frame!r} not in {source}; frames: {', '.join(names)}")
+        if len(initial_arm_angles_rad) != len(arm_joints):
+            raise URDFError(f"need {len(arm_joints)} initial arm angles, got {len(initial_arm_angles_rad)}")
+        self.arm_joints, self.appendage_joints = arm_joints, appendage_joints
+        self.end_point_frame = end_point_frame
+        self.end_point_frame_id: int = self.model.getFrameId(end_point_frame)
+        for name in appendage_tip_frames:
+            if not self.model.existFrame(name):
+                raise FrameNotFound(f"appendage tip frame {name!r} not in {source}")
+        self.appendage_tip_frames = tuple(appendage_tip_frames)
+        self.appendage_tip_frame_ids = [self.model.getFrameId(name) for name in appendage_tip_frames]
+        self.stiffness, self.damping = stiffness, damping
+        self.initial_arm_angles_rad = np.asarray(initial_arm_angles_rad, dtype=float)
+        jid = {name: self.model.getJointId(name) for name in arm_joints + appendage_joints}
+        self.arm_joint_ids = [jid[j] for j in arm_joints]
+        self.appendage_joint_ids = [jid[j] for j in appendage_joints]
+        self.arm_q = np.array([self.model.joints[i].idx_q for i in self.arm_joint_ids], dtype=int)
+        self.arm_v = np.array([self.model.joints[i].idx_v for i in self.arm_joint_ids], dtype=int)
+        self.app_q = np.array([self.model.joints[i].idx_q for i in self.appendage_joint_ids], dtype=int)
+        self.app_v = np.array([self.model.joints[i].idx_v for i in self.appendage_joint_ids], dtype=int)
+        self.n_base: int = self.model.joints[1].nv
+        self.base_v = slice(0, self.n_base)
+        self.joint_v = np.concatenate([self.arm_v, self.app_v])
+        self.n_arm, self.n_app = len(arm_joints), len(appendage_joints)
+
+    @classmethod
+    def from_urdf(cls, urdf_path: str | Path, root: Root = "free-flyer") -> SpaceRobot:
+        """Parse a URDF and the companion file next to it (joint roles, K_f, D_f)."""
         urdf_path = Path(urdf_path)
         if not urdf_path.is_file():
             raise URDFError(
@@ -64,60 +126,34 @@ class SpaceRobot:
         try:
             roles = json.loads(companion.read_text())
             arm_joints = tuple(roles["arm_joints"])
-            end_point = str(roles["end_point_frame"])
             passive = roles["passive_joints"]
             app_joints = tuple(passive)
-            stiffness = np.array([float(passive[j]["stiffness_nm_per_rad"]) for j in app_joints])
-            damping = np.array([float(passive[j]["damping_nms_per_rad"]) for j in app_joints])
-            initial_deg = tuple(float(a) for a in roles.get("initial_arm_angles_deg", [0.0] * len(arm_joints)))
+            kwargs = dict(
+                arm_joints=arm_joints,
+                appendage_joints=app_joints,
+                end_point_frame=str(roles["end_point_frame"]),
+                appendage_tip_frames=tuple(roles.get("appendage_tip_frames", ())),
+                stiffness=np.array([float(passive[j]["stiffness_nm_per_rad"]) for j in app_joints]),
+                damping=np.array([float(passive[j]["damping_nms_per_rad"]) for j in app_joints]),
+                initial_arm_angles_rad=np.radians(
+                    [float(a) for a in roles.get("initial_arm_angles_deg", [0.0] * len(arm_joints))]
+                ),
+            )
         except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
             raise URDFError(f"malformed companion file {companion}: {exc!r}") from exc
-        self.urdf_path = urdf_path
-        self.urdf_text = urdf_path.read_text()
+        urdf_text = urdf_path.read_text()
         root_joint = _root_joint(root)
         try:
-            self.model: pin.Model = pin.buildModelFromXML(self.urdf_text, root_joint, "root_joint")
+            model = pin.buildModelFromXML(urdf_text, root_joint, "root_joint")
         except (RuntimeError, ValueError) as exc:
             raise URDFError(f"Pinocchio cannot parse {urdf_path}: {exc}") from exc
-        self.model.gravity.setZero()
-        self.data: pin.Data = self.model.createData()
-        self.root: str = root
-        self._check_joints(arm_joints + app_joints)
-        if np.any(stiffness <= 0.0) or not np.all(np.isfinite(stiffness)):
-            raise ParameterError(
-                f"passive-joint stiffness must be positive, got {dict(zip(app_joints, stiffness, strict=True))} in {companion.name}"
-            )
-        if np.any(damping < 0.0) or not np.all(np.isfinite(damping)):
-            raise ParameterError(
-                f"passive-joint damping must be >= 0, got {dict(zip(app_joints, damping, strict=True))} in {companion.name}"
-            )
-        if not self.model.existFrame(end_point):
-            names = sorted({f.name for f in self.model.frames})
-            raise FrameNotFound(f"end-point frame {end_point!r} not in {urdf_path.name}; frames: {', '.join(names)}")
-        if len(initial_deg) != len(arm_joints):
-            raise URDFError(f"initial_arm_angles_deg in {companion.name} must have {len(arm_joints)} entries")
-        self.arm_joints, self.appendage_joints = arm_joints, app_joints
-        self.end_point_frame = end_point
-        self.end_point_frame_id: int = self.model.getFrameId(end_point)
-        self.stiffness, self.damping = stiffness, damping
-        self.initial_arm_angles_rad = np.radians(initial_deg)
-        jid = {name: self.model.getJointId(name) for name in arm_joints + app_joints}
-        self.arm_joint_ids = [jid[j] for j in arm_joints]
-        self.appendage_joint_ids = [jid[j] for j in app_joints]
-        self.arm_q = np.array([self.model.joints[i].idx_q for i in self.arm_joint_ids])
-        self.arm_v = np.array([self.model.joints[i].idx_v for i in self.arm_joint_ids])
-        self.app_q = np.array([self.model.joints[i].idx_q for i in self.appendage_joint_ids])
-        self.app_v = np.array([self.model.joints[i].idx_v for i in self.appendage_joint_ids])
-        self.n_base: int = self.model.joints[1].nv
-        self.base_v = slice(0, self.n_base)
-        self.joint_v = np.concatenate([self.arm_v, self.app_v])
-        self.n_arm, self.n_app = len(arm_joints), len(app_joints)
+        return cls(model, root=root, urdf_path=urdf_path, urdf_text=urdf_text, **kwargs)  # type: ignore[arg-type]
 
     def _check_joints(self, names: Sequence[str]) -> None:
         have = [n for n in self.model.names[1:] if n != "root_joint"]
         for name in names:
             if not self.model.existJointName(name):
-                raise JointNotFound(f"joint {name!r} not in {self.urdf_path.name}; joints: {', '.join(have)}")
+                raise JointNotFound(f"joint {name!r} not in {self._source}; joints: {', '.join(have)}")
             joint = self.model.joints[self.model.getJointId(name)]
             if joint.nq != 1 or joint.nv != 1 or not joint.shortname().startswith("JointModelR"):
                 raise URDFError(
@@ -169,13 +205,29 @@ class SpaceRobot:
         reduced.gravity.setZero()
         return reduced
 
+    def locked(self, q_ref: np.ndarray | None = None) -> SpaceRobot:
+        """The appendage-locked robot (appendage rigid at its ``q_ref`` angle, φ_f = 0 by default)."""
+        return SpaceRobot(
+            self.locked_model(q_ref),
+            root=self.root,
+            arm_joints=self.arm_joints,
+            appendage_joints=(),
+            end_point_frame=self.end_point_frame,
+            appendage_tip_frames=self.appendage_tip_frames,
+            stiffness=np.zeros(0),
+            damping=np.zeros(0),
+            initial_arm_angles_rad=self.initial_arm_angles_rad,
+            urdf_path=self.urdf_path,
+            urdf_text=self.urdf_text,
+        )
+
     def __repr__(self) -> str:
         return (
-            f"SpaceRobot({self.urdf_path.name!r}, root={self.root!r}, arm={list(self.arm_joints)}, "
+            f"SpaceRobot({self._source!r}, root={self.root!r}, arm={list(self.arm_joints)}, "
             f"appendage={list(self.appendage_joints)}, nq={self.model.nq}, nv={self.model.nv})"
         )
 
 
 def load_robot(urdf: str | Path | None = None, root: Root = "free-flyer") -> SpaceRobot:
     """Load a :class:`SpaceRobot`; ``urdf=None`` loads the paper's robot from ``urdf/``."""
-    return SpaceRobot(DEFAULT_URDF if urdf is None else Path(urdf), root=root)
+    return SpaceRobot.from_urdf(DEFAULT_URDF if urdf is None else Path(urdf), root=root)

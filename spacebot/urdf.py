@@ -19,6 +19,7 @@ from spacebot.params import PAPER_ROBOT, LinkParams, RobotParams
 ARM_JOINT_NAMES = ("arm_joint1", "arm_joint2", "arm_joint3")
 APPENDAGE_JOINT_NAME = "appendage_joint"
 END_POINT_FRAME = "end_point"
+APPENDAGE_TIP_FRAME = "appendage_tip"
 COMPANION_SUFFIX = ".spacebot.json"
 
 _COLORS = {
@@ -102,9 +103,11 @@ def build_urdf(params: RobotParams = PAPER_ROBOT) -> yourdfpy.URDF:
             inertial=yourdfpy.Inertial(origin=_pose(com), mass=m_app, inertia=i_beam + i_tip),
             visuals=[
                 _visual("appendage_beam", _box(lf, 0.006, app.beam_width_m), _pose(lf / 2), "panel"),
-                _visual("appendage_tip", _box(tip, tip, tip), _pose(lf), "tip"),
             ],
         )
+    )
+    links.append(
+        yourdfpy.Link(name=APPENDAGE_TIP_FRAME, visuals=[_visual("tip_mass", _box(tip, tip, tip), _pose(), "tip")])
     )
     joints = [
         yourdfpy.Joint(
@@ -117,6 +120,15 @@ def build_urdf(params: RobotParams = PAPER_ROBOT) -> yourdfpy.URDF:
             limit=yourdfpy.Limit(effort=10.0, velocity=10.0, lower=-app.joint_limit_rad, upper=app.joint_limit_rad),
         )
     ]
+    joints.append(
+        yourdfpy.Joint(
+            name="appendage_tip_joint",
+            type="fixed",
+            parent="appendage_link",
+            child=APPENDAGE_TIP_FRAME,
+            origin=_pose(lf),
+        )
+    )
     parent, origin = "base", _pose(*arm.mount_xy_m, yaw=arm.mount_yaw_rad)
     for i, (jname, link) in enumerate(zip(ARM_JOINT_NAMES, arm.links, strict=True), start=1):
         lname = f"link{i}"
@@ -166,6 +178,7 @@ def companion_text(params: RobotParams = PAPER_ROBOT) -> str:
         "comment": "spacebot companion of the URDF beside it: roles of joints and passive-joint parameters",
         "arm_joints": list(ARM_JOINT_NAMES),
         "end_point_frame": END_POINT_FRAME,
+        "appendage_tip_frames": [APPENDAGE_TIP_FRAME],
         "initial_arm_angles_deg": list(params.arm.initial_angles_deg),
         "passive_joints": {
             APPENDAGE_JOINT_NAME: {

@@ -31,11 +31,13 @@
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
-    <visual name="appendage_tip">
+  </link>
+  <link name="appendage_tip">
+    <visual name="tip_mass">
       <geometry>
         <box size="0.04 0.04 0.04"/>
       </geometry>
-      <origin xyz="0.3 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="tip">
         <color rgba="0.85 0.1 0.1 1.0"/>
       </material>
@@ -134,10 +136,15 @@
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
+  <joint name="appendage_tip_joint" type="fixed">
+    <parent link="appendage_link"/>
+    <child link="appendage_tip"/>
+    <origin xyz="0.3 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+  </joint>
   <joint name="arm_joint1" type="revolute">
     <parent link="base"/>
     <child link="link1"/>
-    <origin xyz="-0.17 -0.1 0.0" rpy="0.0 -0.0 1.5707963267948966"/>
+    <origin xyz="0.1 -0.17 0.0" rpy="0.0 -0.0 3.141592653589793"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="5.0" velocity="3.0" lower="-2.9670597283903604" upper="2.9670597283903604"/>
   </joint>

@@ -1,0 +1,154 @@
+"""The control laws of Sec. III, one function per equation, and the controller that feeds them.
+
+All laws return the commanded manipulator joint rates φ̇_m^d for one control period Δt. The
+end-point task is the position rows ``task_rows`` (x_e, y_e in the paper's experiment).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from spacebot.config import ControllerConfig
+from spacebot.dynamics import POSITION_ROWS, CoupledDynamics, coupled_dynamics
+from spacebot.robot import SpaceRobot
+
+
+def damped_pinv(J: np.ndarray, threshold: float = 0.02, max_damping: float = 0.02) -> np.ndarray:
+    """J⁺ that stays bounded near singularities: damped least squares with a variable factor.
+
+    λ² = 0 while the smallest singular value σ_min ≥ ``threshold``; below it λ² grows smoothly to
+    ``max_damping²`` at σ_min = 0 (Chiaverini's scheme), so J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹ is the exact
+    pseudo-inverse away from singularities and never larger than 1/(2λ) near them.
+    """
+    m = J.shape[0]
+    if m == 0:
+        return np.zeros((J.shape[1], 0))
+    JJt = J @ J.T
+    sigma_min = float(np.sqrt(max(np.linalg.eigvalsh(JJt)[0], 0.0)))
+    lam2 = 0.0
+    if sigma_min < threshold:
+        lam2 = max_damping**2 * (1.0 - (sigma_min / threshold) ** 2)
+    return J.T @ np.linalg.solve(JJt + lam2 * np.eye(m), np.eye(m))
+
+
+def row_pinv(h: np.ndarray, eps: float = 1e-12) -> np.ndarray:
+    """Pseudo-inverse of a full-row-rank wide matrix in closed form, hᵀ(h hᵀ)⁻¹ (a row: hᵀ/|h|²)."""
+    hht = h @ h.T
+    if h.shape[0] == 1:
+        return h.T / max(float(hht[0, 0]), eps)
+    return h.T @ np.linalg.inv(hht + eps * np.eye(h.shape[0]))
+
+
+def rigid_control(dyn_rigid: CoupledDynamics, xdot_des: np.ndarray, cfg: ControllerConfig) -> np.ndarray:
+    """Eq. (25): φ̇_m^d = J_g⁺ ẋ_e^d of the appendage-locked (fully rigid) model."""
+    J = dyn_rigid.J_gm[list(POSITION_ROWS)]
+    return damped_pinv(J, cfg.singular_value_threshold, cfg.max_damping) @ xdot_des
+
+
+def suppression_acceleration(
+    dyn: CoupledDynamics, phidot_m: np.ndarray, phidot_f: np.ndarray, cfg: ControllerConfig
+) -> np.ndarray:
+    """Eq. (16): φ̈_m^d = Ĥ_fm⁺ (D_c φ̇_f − ĉ_f) − D_q φ̇_m."""
+    return row_pinv(dyn.H_hat_fm) @ (cfg.D_c * phidot_f - dyn.c_hat_f) - cfg.D_q * phidot_m
+
+
+def suppression_control(
+    dyn: CoupledDynamics, phidot_m: np.ndarray, phidot_f: np.ndarray, dt: float, cfg: ControllerConfig
+) -> np.ndarray:
+    """Eq. (17): φ̇_m^d = φ̇_m + Δt φ̈_m^d, the acceleration of eq. (16) held over one period."""
+    return phidot_m + dt * suppression_acceleration(dyn, phidot_m, phidot_f, cfg)
+
+
+def simultaneous_control(
+    dyn: CoupledDynamics,
+    phidot_m: np.ndarray,
+    phidot_f: np.ndarray,
+    xdot_des: np.ndarray,
+    dt: float,
+    cfg: ControllerConfig,
+) -> np.ndarray:
+    """Eq. (18): end-point task first, vibration suppression (eq. 17) in its null space.
+
+    φ̇_m^d = J_gm⁺ (ẋ_e^d − J_gf φ̇_f) + (I − J_gm⁺ J_gm) (φ̇_m + Δt φ̈_m^d)
+
+    With ``cfg.relaxation`` the null-space term is scaled by min(1, γ / relaxation_gamma), where
+    γ = |P Ĥ_fmᵀ|² / |Ĥ_fmᵀ|² measures how much of eq. (16) survives the projection: near an
+    algorithmic singularity (γ → 0) the lower-priority task fades out instead of pushing the arm
+    through a null space that cannot reach the appendage (Sec. III.C, lower-priority relaxation).
+    """
+    rows = list(POSITION_ROWS)
+    J_gm, J_gf = dyn.J_gm[rows], dyn.J_gf[rows]
+    J_pinv = damped_pinv(J_gm, cfg.singular_value_threshold, cfg.max_damping)
+    P = np.eye(J_gm.shape[1]) - J_pinv @ J_gm
+    primary = J_pinv @ (xdot_des - J_gf @ phidot_f)  # eq. (12) with the desired velocity
+    secondary = P @ suppression_control(dyn, phidot_m, phidot_f, dt, cfg)
+    if cfg.relaxation:
+        h = dyn.H_hat_fm
+        gamma = float(np.sum((h @ P) ** 2) / max(float(np.sum(h**2)), 1e-300))
+        secondary *= min(1.0, gamma / cfg.relaxation_gamma) if cfg.relaxation_gamma > 0 else 1.0
+    return primary + secondary
+
+
+@dataclass(frozen=True)
+class ControlInput:
+    """What the controller knows at a control instant: sensor readings and estimates.
+
+    Attributes:
+        base_attitude: roll, pitch, yaw of the base from the gyroscope [rad].
+        phi_m, phidot_m: arm joint angles [rad] and rates [rad/s] from the encoders.
+        phidot_f: virtual-joint rate used as feedback [rad/s] (estimated, eq. 19, or true).
+        xdot_des: desired end-point velocity over the controlled rows (x, y) [m/s].
+    """
+
+    base_attitude: np.ndarray
+    phi_m: np.ndarray
+    phidot_m: np.ndarray
+    phidot_f: np.ndarray
+    xdot_des: np.ndarray
+
+
+class Controller:
+    """Evaluates the model the way the on-board computer does, then applies one law.
+
+    The model state is built from the sensors alone: base at the origin with the gyroscope's
+    attitude, the encoders' φ_m, φ_f = 0 (eq. 20-21), and the base velocity from zero momentum
+    (the robot starts at rest, and nothing external acts on it).
+    """
+
+    def __init__(self, robot: SpaceRobot, cfg: ControllerConfig, control_period_s: float) -> None:
+        self.cfg, self.dt = cfg, control_period_s
+        self.model_robot = robot.locked() if cfg.kind == "rigid" else robot
+        self._q = self.model_robot.initial_configuration()
+        self._v = np.zeros(self.model_robot.model.nv)
+
+    def model_state(self, inp: ControlInput) -> tuple[np.ndarray, np.ndarray]:
+        """(q, v) of the control model: eq. (20)-(21)'s φ_f = 0, the measured attitude and rates."""
+        r, q, v = self.model_robot, self._q, self._v
+        if r.root == "planar":
+            yaw = inp.base_attitude[2]
+            q[2:4] = np.cos(yaw), np.sin(yaw)
+        else:
+            q[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(*inp.base_attitude)).coeffs()
+        q[r.arm_q] = inp.phi_m
+        v[r.arm_v] = inp.phidot_m
+        v[r.app_v] = inp.phidot_f
+        return q, v
+
+    def dynamics(self, inp: ControlInput) -> CoupledDynamics:
+        q, v = self.model_state(inp)
+        return coupled_dynamics(self.model_robot, q, v, zero_momentum=True)
+
+    def command(self, inp: ControlInput) -> np.ndarray:
+        """φ̇_m^d for the coming period, bounded by ``max_command_radps`` (NaN passes through: the loop stops)."""
+        dyn = self.dynamics(inp)
+        cfg = self.cfg
+        if cfg.kind == "rigid":
+            cmd = rigid_control(dyn, inp.xdot_des, cfg)
+        elif cfg.kind == "suppression":
+            cmd = suppression_control(dyn, inp.phidot_m, inp.phidot_f, self.dt, cfg)
+        else:
+            cmd = simultaneous_control(dyn, inp.phidot_m, inp.phidot_f, inp.xdot_des, self.dt, cfg)
+        return np.clip(cmd, -cfg.max_command_radps, cfg.max_command_radps)

@@ -1,0 +1,196 @@
+"""Sensor models sampled at the 500 Hz control instants: arm encoders, base gyroscope, F/T sensor.
+
+Every channel is the true value plus three imperfections (:class:`ChannelNoise`)::
+
+    reading = value + offset + std * N(0, 1)          then, when quantum > 0,
+    reading = quantum * round(reading / quantum)      (numpy rounding: half to even)
+
+**Random stream.** A :class:`SensorSuite` owns one ``np.random.default_rng(seed)`` (PCG64) and, on
+every :meth:`SensorSuite.read`, draws ``standard_normal(n)`` once per channel whose ``std > 0``, in
+this fixed order (channels with ``std == 0`` draw nothing):
+
+1. encoder angle (n_arm), 2. encoder rate (n_arm), 3. gyro angle (3), 4. gyro rate (3), 5. F/T (n_app).
+
+The same seed therefore gives the same readings; a compiled engine reproduces the stream by
+drawing in the same order from the same generator.
+
+**F/T sensor convention.** The sensor sits between the base and the appendage and measures the
+reaction torque the appendage exerts on the base about the virtual joint's axis::
+
+    τ_ft = K_f φ_f + D_f φ̇_f   (= −τ_f of eq. 5)
+
+so that eq. (19), φ_f = τ_ft / K_f, holds with the paper's sign. The caller passes this true
+torque; the sensor only adds its imperfections.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from spacebot.errors import ParameterError
+
+
+@dataclass(frozen=True)
+class ChannelNoise:
+    """The imperfections of one sensor channel, all in the channel's own units (rad, rad/s, N m).
+
+    Attributes:
+        std: standard deviation of the additive white Gaussian noise, >= 0.
+        offset: constant bias added to every reading.
+        quantum: quantisation step (resolution) of the reading, >= 0; 0 means no quantisation.
+    """
+
+    std: float = 0.0
+    offset: float = 0.0
+    quantum: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("std", "offset", "quantum"):
+            value = getattr(self, name)
+            if not math.isfinite(value):
+                raise ParameterError(f"ChannelNoise.{name} must be finite, got {value}")
+        if self.std < 0.0:
+            raise ParameterError(f"ChannelNoise.std must be >= 0, got {self.std}")
+        if self.quantum < 0.0:
+            raise ParameterError(f"ChannelNoise.quantum must be >= 0 (0 = no quantisation), got {self.quantum}")
+
+    @property
+    def is_ideal(self) -> bool:
+        """True when the channel returns its input unchanged."""
+        return self.std == 0.0 and self.offset == 0.0 and self.quantum == 0.0
+
+
+@dataclass(frozen=True)
+class SensorParams:
+    """The imperfections of every channel; the default is ideal (noise-free) sensors.
+
+    Attributes:
+        encoder_angle: arm joint angles φ_m [rad].
+        encoder_rate: arm joint rates φ̇_m [rad/s].
+        gyro_angle: base attitude, roll-pitch-yaw [rad].
+        gyro_rate: base angular velocity [rad/s].
+        ft_torque: F/T sensor torque about each virtual joint axis, τ_ft [N m].
+    """
+
+    encoder_angle: ChannelNoise = ChannelNoise()
+    encoder_rate: ChannelNoise = ChannelNoise()
+    gyro_angle: ChannelNoise = ChannelNoise()
+    gyro_rate: ChannelNoise = ChannelNoise()
+    ft_torque: ChannelNoise = ChannelNoise()
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not isinstance(value, ChannelNoise):
+                raise ParameterError(f"SensorParams.{f.name} must be a ChannelNoise, got {type(value).__name__}")
+
+
+_ENCODER_QUANTUM_RAD = 2.0 * math.pi / 16384.0
+"""A 4096-line encoder read in x4 quadrature: 16384 counts per revolution, 3.83e-4 rad."""
+
+SENSOR_PRESETS: dict[str, SensorParams] = {
+    "ideal": SensorParams(),
+    "lab": SensorParams(
+        encoder_angle=ChannelNoise(quantum=_ENCODER_QUANTUM_RAD),
+        encoder_rate=ChannelNoise(std=0.01),
+        gyro_angle=ChannelNoise(std=1e-4),
+        gyro_rate=ChannelNoise(std=1e-4),
+        ft_torque=ChannelNoise(std=1.5e-3, offset=0.01, quantum=1.0 / 8000.0),
+    ),
+}
+"""Named sensor sets.
+
+``"ideal"``: every channel returns the true value.
+
+``"lab"``: plausible values for the small air-bed robot of the paper (assumed, not from the paper):
+
+- encoder angle: 4096-line encoders read in x4 quadrature, quantum 2π/16384 = 3.83e-4 rad, no noise.
+- encoder rate: std 0.01 rad/s. Differencing that quantised angle at 500 Hz gives
+  √2 · (q/√12) / Δt = 0.078 rad/s; servo drives average the count over ~8 periods (16 ms), which
+  brings it to ≈ 0.01 rad/s, applied as continuous (unquantised) white noise.
+- gyro: a fibre-optic gyro; angle random walk ~3.5e-6 rad/s/√Hz over a 250 Hz band gives
+  ≈ 6e-5 rad/s, rounded up to a rate std of 1e-4 rad/s; the attitude output std is 1e-4 rad
+  (no drift modelled).
+- F/T: an ATI Mini40-class sensor: torque resolution 1/8000 N m (the quantum), raw torque noise
+  std 1.5e-3 N m and a 0.01 N m offset (the paper: the F/T sensor "often has offset error").
+  With K_f = 0.556 N m/rad that is 2.7e-3 rad of φ_f noise and an 0.018 rad offset, against
+  deflections up to ~0.1 rad of the 0.8 Hz mode: visible, not swamping. Differentiated raw at
+  500 Hz it would be √2 · 2.7e-3 / 2 ms ≈ 1.9 rad/s of φ̇_f noise, hence the low-pass in
+  :mod:`spacebot.estimator`.
+"""
+
+
+def preset(name: str) -> SensorParams:
+    """The sensor set called ``name`` in :data:`SENSOR_PRESETS`."""
+    try:
+        return SENSOR_PRESETS[name]
+    except KeyError:
+        raise ParameterError(
+            f"unknown sensor preset {name!r}; choose one of {', '.join(sorted(SENSOR_PRESETS))}"
+        ) from None
+
+
+@dataclass(frozen=True, eq=False)
+class SensorReadings:
+    """What the controller sees at one control instant (arrays, so compared by identity).
+
+    Attributes:
+        phi_m: arm joint angles from the encoders, (n_arm,) [rad].
+        phidot_m: arm joint rates from the encoders, (n_arm,) [rad/s].
+        base_attitude: base roll-pitch-yaw from the gyroscope, (3,) [rad].
+        base_rate: base angular velocity from the gyroscope, (3,) [rad/s].
+        tau_ft: F/T torque about each virtual joint axis, τ_ft = K_f φ_f + D_f φ̇_f, (n_app,) [N m].
+    """
+
+    phi_m: np.ndarray
+    phidot_m: np.ndarray
+    base_attitude: np.ndarray
+    base_rate: np.ndarray
+    tau_ft: np.ndarray
+
+
+_Channel = tuple[float, float, float]
+
+
+class SensorSuite:
+    """All the robot's sensors, with one random generator drawn in the documented fixed order."""
+
+    def __init__(self, params: SensorParams, seed: int | None = 0) -> None:
+        self.params = params
+        self._rng = np.random.default_rng(seed)
+        self._channels: tuple[_Channel, ...] = tuple(
+            (c.std, c.offset, c.quantum)
+            for c in (params.encoder_angle, params.encoder_rate, params.gyro_angle, params.gyro_rate, params.ft_torque)
+        )
+
+    def _apply(self, channel: _Channel, value: np.ndarray) -> np.ndarray:
+        std, offset, quantum = channel
+        x = np.array(value, dtype=float)  # a copy: readings never alias the caller's state
+        if offset != 0.0:
+            x += offset
+        if std > 0.0:
+            x += std * self._rng.standard_normal(x.shape)
+        if quantum > 0.0:
+            x = quantum * np.round(x / quantum)
+        return x
+
+    def read(
+        self,
+        phi_m: np.ndarray,
+        phidot_m: np.ndarray,
+        base_attitude: np.ndarray,
+        base_rate: np.ndarray,
+        tau_ft: np.ndarray,
+    ) -> SensorReadings:
+        """Sample every channel from the true values (noise drawn in the module's fixed order)."""
+        enc_angle, enc_rate, gyro_angle, gyro_rate, ft = self._channels
+        # One statement per channel, in the documented draw order.
+        phi_m_read = self._apply(enc_angle, phi_m)
+        phidot_m_read = self._apply(enc_rate, phidot_m)
+        attitude_read = self._apply(gyro_angle, base_attitude)
+        rate_read = self._apply(gyro_rate, base_rate)
+        tau_read = self._apply(ft, tau_ft)
+        return SensorReadings(phi_m_read, phidot_m_read, attitude_read, rate_read, tau_read)

@@ -1,0 +1,61 @@
+"""The desired end-point motion, eq. (22)-(24): a quintic (minimum-jerk) rest-to-rest profile."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from spacebot.errors import ParameterError
+
+
+@dataclass(frozen=True)
+class QuinticProfile:
+    """ẋ_e^d(t) = (3 a t² + 4 b t³ + 5 c t⁴) u for 0 ≤ t < t_f, zero after (eq. 22-24).
+
+    Attributes:
+        distance_m: x_f, the distance travelled in t_f [m].
+        duration_s: t_f [s].
+        direction: unit vector u of the motion in world coordinates (the paper: +x).
+    """
+
+    distance_m: float = 0.2
+    duration_s: float = 3.0
+    direction: tuple[float, float, float] = (1.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        if self.duration_s <= 0:
+            raise ParameterError(f"trajectory.duration_s must be > 0, got {self.duration_s}")
+        if not np.isclose(np.linalg.norm(self.direction), 1.0):
+            raise ParameterError(f"trajectory.direction must be a unit vector, got {self.direction}")
+
+    @property
+    def coefficients(self) -> tuple[float, float, float]:
+        """(a, b, c) of eq. (24)."""
+        xf, tf = self.distance_m, self.duration_s
+        return 10 * xf / tf**3, -15 * xf / tf**4, 6 * xf / tf**5
+
+    def _clip(self, t: np.ndarray | float) -> np.ndarray:
+        return np.clip(np.asarray(t, dtype=float), 0.0, self.duration_s)
+
+    def distance(self, t: np.ndarray | float) -> np.ndarray:
+        """Distance travelled by time t: a t³ + b t⁴ + c t⁵ (x_f from t_f on)."""
+        a, b, c = self.coefficients
+        s = self._clip(t)
+        return a * s**3 + b * s**4 + c * s**5
+
+    def speed(self, t: np.ndarray | float) -> np.ndarray:
+        """Eq. (23) on [0, t_f), zero elsewhere (eq. 22)."""
+        a, b, c = self.coefficients
+        t = np.asarray(t, dtype=float)
+        s = self._clip(t)
+        inside = (t >= 0.0) & (t < self.duration_s)
+        return np.where(inside, 3 * a * s**2 + 4 * b * s**3 + 5 * c * s**4, 0.0)
+
+    def position(self, t: np.ndarray | float, start: np.ndarray) -> np.ndarray:
+        """Desired end-point position(s), start + distance(t) u: shape (3,) or (N, 3)."""
+        return np.asarray(start) + np.multiply.outer(self.distance(t), np.asarray(self.direction))
+
+    def velocity(self, t: np.ndarray | float) -> np.ndarray:
+        """Desired end-point velocity (eq. 22): shape (3,) or (N, 3)."""
+        return np.multiply.outer(self.speed(t), np.asarray(self.direction))
