@@ -7,6 +7,7 @@ from spacebot.appendage import (
     joint_stiffness,
     virtual_joint_frequency_hz,
 )
+from spacebot.config import TrialConfig, load_config, with_overrides
 from spacebot.dynamics import CoupledDynamics, coupled_dynamics, null_space_authority, null_space_projector
 from spacebot.errors import (
     FrameNotFound,
@@ -16,8 +17,12 @@ from spacebot.errors import (
     StateError,
     URDFError,
 )
+from spacebot.loop import TrialDiverged, TrialInterrupted, run_trial
+from spacebot.metrics import TrialMetrics, paper_claims, trial_metrics
 from spacebot.params import PAPER_ROBOT, AppendageParams, ArmParams, BaseParams, LinkParams, RobotParams
 from spacebot.robot import SpaceRobot, load_robot
+from spacebot.trajectory import QuinticProfile
+from spacebot.trial import Trial, load_trial
 
 __version__ = "0.1.0"
 
@@ -32,17 +37,29 @@ __all__ = [
     "JointNotFound",
     "LinkParams",
     "ParameterError",
+    "QuinticProfile",
     "RobotParams",
     "SpaceRobot",
     "SpacebotError",
     "StateError",
+    "Trial",
+    "TrialConfig",
+    "TrialDiverged",
+    "TrialInterrupted",
+    "TrialMetrics",
     "URDFError",
     "__version__",
     "beam_from_params",
     "coupled_dynamics",
     "joint_stiffness",
+    "load_config",
     "load_robot",
+    "load_trial",
     "null_space_authority",
     "null_space_projector",
+    "paper_claims",
+    "run_trial",
+    "trial_metrics",
     "virtual_joint_frequency_hz",
+    "with_overrides",
 ]

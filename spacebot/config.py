@@ -101,6 +101,7 @@ class TrialConfig:
     duration_s: float = _num(10.0, 0.0, 3600.0, lo_open=True, doc="length of the trial [s]")
     control_period_s: float = _num(0.002, 1e-5, 0.1, doc="Δt of the control loop [s] (the paper: 2 ms)")
     substeps: int = _num(1, 1, 100, doc="RK4 steps of the plant per control period")
+    initial_appendage_rad: float = _num(0.0, -0.5, 0.5, doc="initial virtual-joint angle φ_f(0) [rad] (the paper: 0)")
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
     sensors: SensorConfig = field(default_factory=SensorConfig)

@@ -130,6 +130,7 @@ def run_trial(
         raise SpacebotError(f"the paper's loop needs exactly one appendage joint, {robot} has {robot.n_app}")
     dt = config.control_period_s
     plant = Plant(robot, config.servo, dt, config.substeps)
+    plant.q[robot.app_q] = config.initial_appendage_rad
     controller = Controller(robot, config.controller, dt)
     sensors = SensorSuite(preset(config.sensors.preset), seed=config.sensors.seed)
     estimator = AppendageEstimator(robot.stiffness, dt, config.estimator.cutoff_hz, order=config.estimator.order)

@@ -46,7 +46,7 @@ class ArmParams:
     mount_xy_m: tuple[float, float] = (0.10, -0.17)  # assumed: shoulder on a 2 cm standoff, -y face
     mount_yaw_rad: float = math.pi  # assumed: joint-1 zero along the base's -x (φ1 = 90° points out, -y)
     initial_angles_deg: tuple[float, ...] = (90.0, -45.0, -45.0)  # paper, Sec. IV.C
-    joint_limit_rad: float = math.radians(170.0)  # assumed
+    joint_limit_rad: float = math.radians(270.0)  # assumed: the null-space motion turns joint 1 past 180°
 
     @property
     def reach_m(self) -> float:

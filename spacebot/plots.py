@@ -24,7 +24,7 @@ from spacebot.trial import ARRAY_FIELDS, Trial
 if TYPE_CHECKING:
     from matplotlib.typing import LineStyleType
 
-_LegendLoc = Literal["upper right", "upper left", "lower right", "lower left"]
+_LegendLoc = Literal["best", "upper right", "upper left", "lower right", "lower left", "center right", "center left"]
 
 RIGID_STYLE: LineStyleType = ":"
 """Line style of experiment (i), end-point control on the fully-rigid model (Sec. IV.C)."""
@@ -40,6 +40,8 @@ SINGLE_COLOURS = ("0.35", "tab:blue")
 """(i) and (ii) on panels with one quantity."""
 ESTIMATE_COLOUR = "red"
 """The estimated virtual-joint rate of (ii), eq. (19)."""
+DESIRED_WIDTH = 0.6
+"""The desired paths are thin lines drawn over the actual ones."""
 DPI = 150
 
 
@@ -57,14 +59,22 @@ def save_figure(fig: Figure, path: str | Path, *, dpi: int = DPI) -> Path:
     return path
 
 
-def _style_legend(ax: Axes, extra: Sequence[Line2D] = (), *, loc: _LegendLoc = "upper right") -> None:
+def _style_legend(
+    ax: Axes,
+    extra: Sequence[Line2D] = (),
+    *,
+    loc: _LegendLoc = "best",
+    anchor: tuple[float, float] | None = None,
+    ncols: int | None = None,
+) -> None:
     """A legend that names the two experiments by their line style, plus ``extra`` entries."""
     handles = [
         Line2D([], [], color="0.2", linestyle=RIGID_STYLE, label=RIGID_LABEL),
         Line2D([], [], color="0.2", linestyle=SIMULTANEOUS_STYLE, label=SIMULTANEOUS_LABEL),
         *extra,
     ]
-    ax.legend(handles=handles, loc=loc, fontsize="x-small", ncols=2 if len(handles) > 3 else 1)
+    ncols = (2 if len(handles) > 3 else 1) if ncols is None else ncols
+    ax.legend(handles=handles, loc=loc, bbox_to_anchor=anchor, fontsize="x-small", ncols=ncols)
 
 
 def _colour_entry(colour: str, label: str, *, linewidth: float = 1.5) -> Line2D:
@@ -145,7 +155,7 @@ def fig9(
             ax_c.plot(trial.t, xdot[:, k], color=AXIS_COLOURS[k], linestyle=style)
     xdot_des = np.asarray(simultaneous.xdot_e_des, dtype=float)
     for k in range(2):
-        ax_c.plot(simultaneous.t, xdot_des[:, k], color=DESIRED_COLOURS[k], linewidth=0.8)
+        ax_c.plot(simultaneous.t, xdot_des[:, k], color=DESIRED_COLOURS[k], linewidth=DESIRED_WIDTH)
     ax_c.set(title="(c) end-point velocities", ylabel="ẋ_e [m/s]")
     _style_legend(ax_c, _axis_entries())
 
@@ -158,6 +168,7 @@ def fig9(
         color=ESTIMATE_COLOUR,
         linewidth=0.7,
         alpha=0.8,
+        zorder=1.5,  # under the true rates, which stay readable through the noise
     )
     ax_d.set(title="(d) virtual-joint rate", ylabel="φ̇_f [rad/s]")
     _style_legend(ax_d, [_colour_entry(ESTIMATE_COLOUR, "(ii) estimate, eq. (19)", linewidth=0.8)])
@@ -170,9 +181,10 @@ def fig9(
     des = np.asarray(simultaneous.x_e_des, dtype=float)
     des_rel = des - des[0]
     for k in range(2):
-        ax_e.plot(simultaneous.t, des_rel[:, k], color=DESIRED_COLOURS[k], linewidth=0.8)
+        ax_e.plot(simultaneous.t, des_rel[:, k], color=DESIRED_COLOURS[k], linewidth=DESIRED_WIDTH)
     ax_e.set(title="(e) end-point position", ylabel="x_e − x_e(0) [m]")
-    _style_legend(ax_e, _axis_entries(), loc="upper left")
+    # between the goal line and the inset ("best" does not see the inset)
+    _style_legend(ax_e, _axis_entries(), loc="upper right", anchor=(0.99, 0.87), ncols=3)
     _position_inset(ax_e, pairs, des_rel, simultaneous.t, t_f, inset_start_s)
 
     # (f) base attitude (yaw).
@@ -199,8 +211,8 @@ def _axis_entries() -> list[Line2D]:
     return [
         _colour_entry(AXIS_COLOURS[0], "x"),
         _colour_entry(AXIS_COLOURS[1], "y"),
-        _colour_entry(DESIRED_COLOURS[0], "x desired", linewidth=0.8),
-        _colour_entry(DESIRED_COLOURS[1], "y desired", linewidth=0.8),
+        _colour_entry(DESIRED_COLOURS[0], "x desired", linewidth=DESIRED_WIDTH),
+        _colour_entry(DESIRED_COLOURS[1], "y desired", linewidth=DESIRED_WIDTH),
     ]
 
 
@@ -220,20 +232,21 @@ def _position_inset(
     """The enlarged view of x near the goal in Fig. 9(e), in mm from the goal."""
     t0 = t_f - 0.5 if inset_start_s is None else float(inset_start_s)
     goal = float(des_rel[-1, 0])
-    inset = ax.inset_axes((0.42, 0.14, 0.55, 0.5))
+    inset = ax.inset_axes((0.42, 0.13, 0.55, 0.5))
     lo, hi = -1.0, 1.0  # at least ±1 mm shown
     for trial, style in pairs:
         x = 1e3 * (_relative_position(trial)[:, 0] - goal)
         inset.plot(trial.t, x, color=AXIS_COLOURS[0], linestyle=style, linewidth=1.0)
-        shown = x[np.asarray(trial.t) >= t0]
+        shown = x[np.asarray(trial.t) >= t_f]  # the hold; the approach may run off the bottom
         if shown.size:
             lo, hi = min(lo, float(shown.min())), max(hi, float(shown.max()))
-    inset.plot(t_des, 1e3 * (des_rel[:, 0] - goal), color=DESIRED_COLOURS[0], linewidth=0.8)
+    inset.plot(t_des, 1e3 * (des_rel[:, 0] - goal), color=DESIRED_COLOURS[0], linewidth=DESIRED_WIDTH, zorder=1.5)
     inset.axvline(t_f, color="0.5", linestyle="--", linewidth=0.8)
     margin = 0.15 * (hi - lo)
     inset.set_xlim(t0, float(t_des[-1]))
     inset.set_ylim(lo - margin, hi + margin)
     inset.set_ylabel("x − goal [mm]", fontsize="x-small")
+    inset.set_title("x near the goal", fontsize="x-small", pad=2)
     inset.tick_params(labelsize="x-small")
     inset.set_facecolor("white")
     inset.grid(True, linewidth=0.3, alpha=0.5)

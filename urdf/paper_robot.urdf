@@ -146,21 +146,21 @@
     <child link="link1"/>
     <origin xyz="0.1 -0.17 0.0" rpy="0.0 -0.0 3.141592653589793"/>
     <axis xyz="0.0 0.0 1.0"/>
-    <limit effort="5.0" velocity="3.0" lower="-2.9670597283903604" upper="2.9670597283903604"/>
+    <limit effort="5.0" velocity="3.0" lower="-4.71238898038469" upper="4.71238898038469"/>
   </joint>
   <joint name="arm_joint2" type="revolute">
     <parent link="link1"/>
     <child link="link2"/>
     <origin xyz="0.12 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
-    <limit effort="5.0" velocity="3.0" lower="-2.9670597283903604" upper="2.9670597283903604"/>
+    <limit effort="5.0" velocity="3.0" lower="-4.71238898038469" upper="4.71238898038469"/>
   </joint>
   <joint name="arm_joint3" type="revolute">
     <parent link="link2"/>
     <child link="link3"/>
     <origin xyz="0.12 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
-    <limit effort="5.0" velocity="3.0" lower="-2.9670597283903604" upper="2.9670597283903604"/>
+    <limit effort="5.0" velocity="3.0" lower="-4.71238898038469" upper="4.71238898038469"/>
   </joint>
   <joint name="end_point_joint" type="fixed">
     <parent link="link3"/>

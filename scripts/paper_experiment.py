@@ -1,0 +1,54 @@
+"""The paper's experiment, (i) rigid vs. (ii) simultaneous, as a script to edit and rerun.
+
+    python scripts/paper_experiment.py                  # 10 s trials, lab sensors, into runs/paper
+    python scripts/paper_experiment.py --set controller.D_c=2.0 --out runs/dc2
+
+Change the gains below (or pass --set KEY=VALUE) and rerun; the figure and table follow.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from spacebot.config import TrialConfig, parse_override, with_overrides
+from spacebot.loop import run_trial
+from spacebot.metrics import comparison_table, paper_claims, trial_metrics
+from spacebot.plots import fig9
+
+# Edit here: the experiment as the paper ran it (Sec. IV.C).
+EXPERIMENT = {
+    "duration_s": 10.0,
+    "sensors.preset": "lab",
+    "controller.D_c": 5.0,
+    "controller.D_q": 1.0,
+    "estimator.cutoff_hz": 5.0,
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", type=Path, default=Path("runs/paper"), help="output folder (default: %(default)s)")
+    parser.add_argument("--duration", type=float, default=None, help="trial length [s] (default: 10)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    args = parser.parse_args(argv)
+    settings = dict(EXPERIMENT)
+    if args.duration is not None:
+        settings["duration_s"] = args.duration
+    settings.update(parse_override(o) for o in args.overrides)
+    trials = {}
+    for kind in ("rigid", "simultaneous"):
+        config = with_overrides(TrialConfig(), {**settings, "controller.kind": kind})
+        trials[kind] = run_trial(config)
+        trials[kind].save(args.out / f"{kind}.npz")
+    rigid, simultaneous = (trial_metrics(trials[k]) for k in ("rigid", "simultaneous"))
+    fig9(trials["rigid"], trials["simultaneous"], path=args.out / "fig9.png")
+    print(comparison_table(rigid, simultaneous))
+    for claim, holds in paper_claims(rigid, simultaneous).items():
+        print(f"  [{'x' if holds else ' '}] {claim}")
+    print(f"wrote {args.out}/rigid.npz, simultaneous.npz, fig9.png")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,130 @@
+"""The control laws against their equations (eq. 12-18, 25) and the bounded pseudo-inverses."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import spacebot
+from spacebot.config import ControllerConfig
+from spacebot.control import (
+    ControlInput,
+    Controller,
+    damped_pinv,
+    rigid_control,
+    row_pinv,
+    simultaneous_control,
+    suppression_control,
+)
+from spacebot.dynamics import coupled_dynamics
+from tests.conftest import random_state
+
+DT = 0.002
+ROWS = [0, 1]
+
+
+def _case(robot: spacebot.SpaceRobot, rng: np.random.Generator):
+    q, v = random_state(robot, rng)
+    dyn = coupled_dynamics(robot, q, v, zero_momentum=True)
+    return dyn, v[robot.arm_v], v[robot.app_v]
+
+
+def test_simultaneous_tracks_end_point_velocity(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """Eq. (18): J_gm φ̇_m^d + J_gf φ̇_f = ẋ_e^d, whatever the null-space term does."""
+    cfg = ControllerConfig(singular_value_threshold=0.0)
+    for _ in range(20):
+        dyn, phidot_m, phidot_f = _case(robot, rng)
+        xdot = rng.uniform(-0.1, 0.1, 2)
+        cmd = simultaneous_control(dyn, phidot_m, phidot_f, xdot, DT, cfg)
+        np.testing.assert_allclose(dyn.J_gm[ROWS] @ cmd + dyn.J_gf[ROWS] @ phidot_f, xdot, atol=1e-12)
+
+
+def test_simultaneous_null_space_term_is_eq17_projected(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    cfg = ControllerConfig(singular_value_threshold=0.0)
+    dyn, phidot_m, phidot_f = _case(robot, rng)
+    J = dyn.J_gm[ROWS]
+    P = np.eye(3) - np.linalg.pinv(J) @ J
+    expected = np.linalg.pinv(J) @ (-dyn.J_gf[ROWS] @ phidot_f) + P @ suppression_control(
+        dyn, phidot_m, phidot_f, DT, cfg
+    )
+    np.testing.assert_allclose(
+        simultaneous_control(dyn, phidot_m, phidot_f, np.zeros(2), DT, cfg), expected, atol=1e-12
+    )
+
+
+def test_suppression_realises_eq14(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """Eq. (17) with D_q = 0: the acceleration it holds satisfies Ĥ_fm φ̈_m = D_c φ̇_f − ĉ_f (eq. 14)."""
+    cfg = ControllerConfig(D_c=0.7, D_q=0.0)
+    for _ in range(10):
+        dyn, phidot_m, phidot_f = _case(robot, rng)
+        accel = (suppression_control(dyn, phidot_m, phidot_f, DT, cfg) - phidot_m) / DT
+        np.testing.assert_allclose(dyn.H_hat_fm @ accel, cfg.D_c * phidot_f - dyn.c_hat_f, rtol=1e-10)
+        # and it is the minimum-norm such acceleration: it lies in the row space of Ĥ_fm
+        assert np.linalg.matrix_rank(np.vstack([dyn.H_hat_fm, accel])) == 1
+
+
+def test_joint_damping_slows_the_arm(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    dyn, phidot_m, _ = _case(robot, rng)
+    cfg = ControllerConfig(D_c=0.0, D_q=1.0)
+    no_damping = suppression_control(dyn, phidot_m, np.zeros(1), DT, ControllerConfig(D_c=0.0, D_q=0.0))
+    cmd = suppression_control(dyn, phidot_m, np.zeros(1), DT, cfg)
+    np.testing.assert_allclose(cmd, no_damping - DT * cfg.D_q * phidot_m, atol=1e-14)
+
+
+def test_rigid_control_eq25(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    rigid = robot.locked()
+    q = rigid.initial_configuration()
+    dyn = coupled_dynamics(rigid, q, np.zeros(rigid.model.nv))
+    xdot = np.array([0.05, -0.02])
+    cmd = rigid_control(dyn, xdot, ControllerConfig(kind="rigid"))
+    np.testing.assert_allclose(dyn.J_gm[ROWS] @ cmd, xdot, atol=1e-13)
+    np.testing.assert_allclose(cmd, np.linalg.pinv(dyn.J_gm[ROWS]) @ xdot, atol=1e-13)
+
+
+def test_damped_pinv_is_exact_away_from_singularities(rng: np.random.Generator) -> None:
+    for _ in range(10):
+        J = rng.uniform(-0.2, 0.2, (2, 3))
+        if np.linalg.svd(J, compute_uv=False)[-1] < 0.05:
+            continue
+        np.testing.assert_allclose(damped_pinv(J, 0.02, 0.02), np.linalg.pinv(J), atol=1e-12)
+    h = rng.uniform(-1, 1, (1, 3))
+    np.testing.assert_allclose(row_pinv(h), np.linalg.pinv(h), atol=1e-12)
+
+
+def test_damped_pinv_bounded_at_singularities() -> None:
+    lam = 0.02
+    for sigma in (0.0, 1e-9, 1e-4, 0.01):
+        J = np.array([[0.2, 0.1, 0.0], [0.0, sigma, 0.0]])
+        Jp = damped_pinv(J, threshold=0.02, max_damping=lam)
+        assert np.all(np.isfinite(Jp))
+        # the damped inverse of a singular value σ is σ/(σ²+λ²) ≤ 1/(2λ), with λ ≤ max_damping
+        assert np.linalg.norm(Jp, 2) <= max(1 / (2 * lam * np.sqrt(1 - (sigma / 0.02) ** 2)), 1 / 0.2) + 1e-9
+    assert np.all(np.isfinite(row_pinv(np.zeros((1, 3)))))
+
+
+def test_relaxation_fades_the_null_space_term(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    dyn, phidot_m, phidot_f = _case(robot, rng)
+    base = ControllerConfig(D_c=5.0, singular_value_threshold=0.0)
+    full = simultaneous_control(dyn, phidot_m, phidot_f, np.zeros(2), DT, base)
+    primary = simultaneous_control(dyn, phidot_m, phidot_f, np.zeros(2), DT, ControllerConfig(
+        D_c=5.0, singular_value_threshold=0.0, relaxation=True, relaxation_gamma=1.0))  # fmt: skip
+    J = dyn.J_gm[ROWS]
+    P = np.eye(3) - np.linalg.pinv(J) @ J
+    gamma = float(np.sum((dyn.H_hat_fm @ P) ** 2) / np.sum(dyn.H_hat_fm**2))
+    range_part = np.linalg.pinv(J) @ (-dyn.J_gf[ROWS] @ phidot_f)
+    np.testing.assert_allclose(primary - range_part, gamma * (full - range_part), atol=1e-12)
+    # the primary task is untouched by the relaxation
+    np.testing.assert_allclose(J @ primary, J @ full, atol=1e-12)
+
+
+def test_controller_uses_the_equilibrium_model(robot: spacebot.SpaceRobot) -> None:
+    """Eq. (20)-(21): the control model has φ_f = 0 whatever the appendage does."""
+    ctrl = Controller(robot, ControllerConfig(), DT)
+    inp = ControlInput(np.array([0, 0, 0.3]), np.array([1.0, -0.5, 0.2]), np.zeros(3), np.array([0.1]), np.zeros(2))
+    q, v = ctrl.model_state(inp)
+    assert q[robot.app_q].tolist() == [0.0]
+    assert robot.base_yaw(q) == pytest.approx(0.3)
+    np.testing.assert_array_equal(q[robot.arm_q], inp.phi_m)
+    assert v[robot.app_v].tolist() == [0.1]
+    cmd = ctrl.command(inp)
+    assert cmd.shape == (3,) and np.all(np.abs(cmd) <= ControllerConfig().max_command_radps)
