@@ -138,7 +138,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     metrics = {kind: trial_metrics(trial) for kind, trial in trials.items()}
     claims = paper_claims(metrics["rigid"], metrics["simultaneous"])
     fig9(trials["rigid"], trials["simultaneous"], path=out / "fig9.png")
-    doc = {kind: m.as_dict() for kind, m in metrics.items()}
+    doc: dict[str, Any] = {kind: m.as_dict() for kind, m in metrics.items()}
     doc["claims"] = claims
     (out / "metrics.json").write_text(json.dumps(doc, indent=2) + "\n")
     print()
