@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 import time
@@ -14,6 +15,8 @@ from typing import Any
 from spacebot.errors import SpacebotError
 
 DEFAULT_OUT = Path("runs")
+PLUGGED_COMMANDS: tuple[str, ...] = ()
+"""Modules whose ``add_commands(subparsers)`` adds more commands (one module per command group)."""
 
 
 def _add_trial_options(p: argparse.ArgumentParser, *, controller: bool) -> None:
@@ -186,6 +189,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--root", default="free-flyer", choices=["free-flyer", "planar"], help="root joint (default: %(default)s)"
     )
     p.set_defaults(func=_cmd_report)
+    for module in PLUGGED_COMMANDS:
+        importlib.import_module(module).add_commands(sub)
     return parser
 
 

@@ -92,6 +92,15 @@ class TrajectoryConfig:
 
 
 @dataclass(frozen=True)
+class ModelErrorConfig:
+    """Relative errors of the controller's and estimator's model against the plant (0: exact model)."""
+
+    stiffness: float = _num(0.0, -0.9, 10.0, doc="K_f of the estimator (eq. 19) is K_f (1 + stiffness)")
+    appendage_mass: float = _num(0.0, -0.9, 10.0, doc="appendage inertia of the control model, scaled by (1 + ·)")
+    base_inertia: float = _num(0.0, -0.9, 10.0, doc="base mass and inertia of the control model, scaled by (1 + ·)")
+
+
+@dataclass(frozen=True)
 class TrialConfig:
     """One trial of the paper's experiment (Sec. IV.C)."""
 
@@ -107,6 +116,7 @@ class TrialConfig:
     sensors: SensorConfig = field(default_factory=SensorConfig)
     servo: ServoConfig = field(default_factory=ServoConfig)
     trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)
+    model_error: ModelErrorConfig = field(default_factory=ModelErrorConfig)
 
     @property
     def n_steps(self) -> int:

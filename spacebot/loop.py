@@ -131,9 +131,15 @@ def run_trial(
     dt = config.control_period_s
     plant = Plant(robot, config.servo, dt, config.substeps)
     plant.q[robot.app_q] = config.initial_appendage_rad
-    controller = Controller(robot, config.controller, dt)
+    err = config.model_error
+    believed = robot
+    if (err.stiffness, err.appendage_mass, err.base_inertia) != (0.0, 0.0, 0.0):
+        believed = robot.perturbed(
+            stiffness=err.stiffness, appendage_mass=err.appendage_mass, base_inertia=err.base_inertia
+        )
+    controller = Controller(believed, config.controller, dt)
     sensors = SensorSuite(preset(config.sensors.preset), seed=config.sensors.seed)
-    estimator = AppendageEstimator(robot.stiffness, dt, config.estimator.cutoff_hz, order=config.estimator.order)
+    estimator = AppendageEstimator(believed.stiffness, dt, config.estimator.cutoff_hz, order=config.estimator.order)
     traj = config.trajectory
     profile = QuinticProfile(traj.distance_m, traj.duration_s, traj.direction)
     model, data = robot.model, robot.model.createData()

@@ -221,6 +221,40 @@ class SpaceRobot:
             urdf_text=self.urdf_text,
         )
 
+    def perturbed(
+        self, *, stiffness: float = 0.0, appendage_mass: float = 0.0, base_inertia: float = 0.0
+    ) -> SpaceRobot:
+        """A copy whose parameters are off by relative errors: the model a controller believes.
+
+        ``stiffness`` scales K_f (and D_f stays), ``appendage_mass`` scales the appendage links'
+        spatial inertias (mass, first and second moments), ``base_inertia`` the base body's.
+        """
+        for name, value in (
+            ("stiffness", stiffness),
+            ("appendage_mass", appendage_mass),
+            ("base_inertia", base_inertia),
+        ):
+            if not value > -1.0:
+                raise ParameterError(f"model error {name} = {value} must be > -1 (a relative error)")
+        model = pin.Model(self.model)
+        scaled = [(jid, 1.0 + appendage_mass) for jid in self.appendage_joint_ids] + [(1, 1.0 + base_inertia)]
+        for jid, factor in scaled:
+            inertia = model.inertias[jid]
+            model.inertias[jid] = pin.Inertia(factor * inertia.mass, inertia.lever, factor * inertia.inertia)
+        return SpaceRobot(
+            model,
+            root=self.root,
+            arm_joints=self.arm_joints,
+            appendage_joints=self.appendage_joints,
+            end_point_frame=self.end_point_frame,
+            appendage_tip_frames=self.appendage_tip_frames,
+            stiffness=self.stiffness * (1.0 + stiffness),
+            damping=self.damping,
+            initial_arm_angles_rad=self.initial_arm_angles_rad,
+            urdf_path=self.urdf_path,
+            urdf_text=self.urdf_text,
+        )
+
     def __repr__(self) -> str:
         return (
             f"SpaceRobot({self._source!r}, root={self.root!r}, arm={list(self.arm_joints)}, "
