@@ -49,6 +49,9 @@ class TrialMetrics:
         estimator_rms_error_radps: RMS of φ̇_f_est − φ̇_f (eq. 19) after the first 0.1 s, Fig. 9(d).
         estimator_delay_s: lag in [0, 0.2] s maximising the correlation of φ̇_f_est with φ̇_f.
         duration_s: length of the record, t[-1] − t[0].
+        momentum_drift_linear_kgmps: max over the record of |p − p(0)|, the total linear momentum
+            (zero gravity, no external force: conserved; a check of the integrator).
+        momentum_drift_angular_kgm2ps: the same for the angular momentum about the centre of mass.
     """
 
     velocity_rms_error_during_mps: float
@@ -64,6 +67,8 @@ class TrialMetrics:
     estimator_rms_error_radps: float
     estimator_delay_s: float
     duration_s: float
+    momentum_drift_linear_kgmps: float
+    momentum_drift_angular_kgm2ps: float
 
     def as_dict(self) -> dict[str, float]:
         """The metrics as a plain ``{name: value}`` dict (e.g. for JSON)."""
@@ -218,6 +223,8 @@ def trial_metrics(
 
     phidot_f = _as_2d(trial.phidot_f)
     phidot_f_est = _as_2d(trial.phidot_f_est)
+    momentum = np.asarray(trial.momentum, dtype=float)
+    drift = np.abs(momentum - momentum[0]).max(axis=0)
     return TrialMetrics(
         velocity_rms_error_during_mps=_rms_norm(v_err[during]),
         velocity_rms_error_after_mps=_rms_norm(v_err[after]),
@@ -236,6 +243,8 @@ def trial_metrics(
             t[settled], phidot_f[settled], phidot_f_est[settled], max_delay_s=ESTIMATOR_MAX_DELAY_S
         ),
         duration_s=float(t[-1] - t[0]),
+        momentum_drift_linear_kgmps=drift[:3].max(initial=0.0),
+        momentum_drift_angular_kgm2ps=drift[3:].max(initial=0.0),
     )
 
 
@@ -317,7 +326,12 @@ _DISPLAY_UNITS: tuple[tuple[str, str, float], ...] = (
     ("_rad", "deg", 180.0 / math.pi),
     ("_m", "mm", 1e3),
 )
-_DISPLAY_OVERRIDES: dict[str, tuple[str, float]] = {"estimator_delay_s": ("ms", 1e3), "duration_s": ("s", 1.0)}
+_DISPLAY_OVERRIDES: dict[str, tuple[str, float]] = {
+    "estimator_delay_s": ("ms", 1e3),
+    "duration_s": ("s", 1.0),
+    "momentum_drift_linear_kgmps": ("kg m/s", 1.0),
+    "momentum_drift_angular_kgm2ps": ("kg m²/s", 1.0),
+}
 
 
 def _display(name: str) -> tuple[str, str, float]:

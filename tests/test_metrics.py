@@ -263,3 +263,13 @@ def test_as_dict_and_table_list_every_metric_with_ratios() -> None:
     assert "[mm]" in row and f"{rigid.position_max_error_during_m * 1e3:.4g}" in row
     assert "[deg]" in next(line for line in lines if line.startswith("base_attitude_oscillation"))
     assert "[mm/s]" in next(line for line in lines if line.startswith("velocity_rms_error_during"))
+
+
+def test_momentum_drift_is_the_largest_departure() -> None:
+    base = simultaneous_trial()
+    momentum = np.zeros_like(base.momentum)
+    momentum[:, 0] = 1.0 + 1e-7 * np.sin(base.t)  # linear: drifts by at most 1e-7
+    momentum[:, 5] = -2.0 + 3e-8 * base.t / base.t[-1]  # angular: drifts by 3e-8 at the end
+    m = trial_metrics(replace(base, momentum=momentum))
+    assert m.momentum_drift_linear_kgmps == pytest.approx(1e-7, rel=1e-3)
+    assert m.momentum_drift_angular_kgm2ps == pytest.approx(3e-8, rel=1e-6)
