@@ -70,3 +70,12 @@ def test_paper_experiment_script(tmp_path: Path) -> None:
 def test_gain_study_script(tmp_path: Path) -> None:
     assert _script("gain_study").main(["--gains", "0", "5", "--duration", "3.5", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "gain_study.png").exists()
+
+
+def test_authority_script(capsys: pytest.CaptureFixture[str]) -> None:
+    assert _script("authority_along_path").main(["--duration", "3.2", "--every", "100"]) == 0
+    rows = [line.split() for line in capsys.readouterr().out.splitlines()[1:]]
+    assert [r[0] for r in rows] == ["rigid", "simultaneous"]
+    for r in rows:
+        assert 0.0 <= float(r[1]) <= float(r[2]) <= 1.0
+        assert float(r[4]) >= 20.0  # the experiment stays at least 2 cm inside the workspace
