@@ -15,7 +15,7 @@ from typing import Any
 from spacebot.errors import SpacebotError
 
 DEFAULT_OUT = Path("runs")
-PLUGGED_COMMANDS: tuple[str, ...] = ()
+PLUGGED_COMMANDS: tuple[str, ...] = ("spacebot.cli_sweep",)
 """Modules whose ``add_commands(subparsers)`` adds more commands (one module per command group)."""
 
 
