@@ -15,7 +15,7 @@ from typing import Any
 from spacebot.errors import SpacebotError
 
 DEFAULT_OUT = Path("runs")
-PLUGGED_COMMANDS: tuple[str, ...] = ("spacebot.cli_sweep",)
+PLUGGED_COMMANDS: tuple[str, ...] = ("spacebot.cli_sweep", "spacebot.cli_robots")
 """Modules whose ``add_commands(subparsers)`` adds more commands (one module per command group)."""
 
 
