@@ -425,6 +425,76 @@ def robot_from_composition(composition: OrbitComposition, urdf_path: Path | None
     )
 
 
+@dataclass(frozen=True)
+class PanelLayout:
+    """Where one panel sits in a loaded servicer (found from the names :func:`compose` gives).
+
+    Attributes:
+        name: the panel's prefix (``panel_left``, ``panel_right``).
+        joints: its passive joints, root to tip; ``first_joint_id`` the Pinocchio id of ``joints[0]``.
+        appendage_index: positions of ``joints`` in the robot's φ_f.
+        root_frame_id, tip_frame_id: the bus-fixed root frame (the F/T sensor's) and the tip frame.
+    """
+
+    name: str
+    joints: tuple[str, ...]
+    first_joint_id: int
+    appendage_index: np.ndarray
+    root_frame_id: int
+    tip_frame_id: int
+
+
+def panel_layouts(robot: SpaceRobot) -> tuple[PanelLayout, ...]:
+    """The panels of a servicer, in :data:`PANEL_PREFIXES` order (empty for a robot without them)."""
+    model, out = robot.model, []
+    for prefix in PANEL_PREFIXES:
+        joints = tuple(name for name in robot.appendage_joints if name.startswith(prefix + "_"))
+        if not joints:
+            continue
+        for frame in (f"{prefix}_root", f"{prefix}_tip"):
+            if not model.existFrame(frame):
+                raise URDFError(f"panel {prefix} has joints but no frame {frame!r}")
+        ids = [model.getJointId(name) for name in joints]
+        first = joints[int(np.argmin(ids))]  # the joint nearest the bus (parents come first in Pinocchio)
+        ordered = tuple(sorted(joints, key=model.getJointId))
+        out.append(
+            PanelLayout(
+                name=prefix,
+                joints=ordered,
+                first_joint_id=model.getJointId(first),
+                appendage_index=np.array([robot.appendage_joints.index(j) for j in ordered]),
+                root_frame_id=model.getFrameId(f"{prefix}_root"),
+                tip_frame_id=model.getFrameId(f"{prefix}_tip"),
+            )
+        )
+    return tuple(out)
+
+
+def panel_root_wrenches(robot: SpaceRobot, data: pin.Data, layouts: tuple[PanelLayout, ...]) -> np.ndarray:
+    """What a 6-axis F/T sensor at each panel root reads: the wrench the panel exerts on the bus.
+
+    Call after ``pin.rnea(model, data, q, v, a)`` with the plant's acceleration ``a``. Rows are
+    [force (3) [N]; moment (3) [N m]] in the panel's root frame (x along the panel, y its normal,
+    z across), so the moment about z of a bending-first chain is K φ_1 + D φ̇_1, the sign of
+    :mod:`spacebot.sensors` (τ_ft = −τ_f of eq. 5). Returns (n_panels, 6).
+    """
+    model = robot.model
+    out = np.empty((len(layouts), 6))
+    for i, panel in enumerate(layouts):
+        jid = panel.first_joint_id
+        joint_to_root = model.jointPlacements[jid].inverse() * data.liMi[jid]  # the joint's own motion
+        out[i] = -joint_to_root.act(data.f[jid]).vector
+    return out
+
+
+def panel_tip_deflections(robot: SpaceRobot, data: pin.Data, layouts: tuple[PanelLayout, ...]) -> np.ndarray:
+    """Each panel tip's displacement along the panel normal, in its root frame [m]; after frame kinematics."""
+    out = np.empty(len(layouts))
+    for i, panel in enumerate(layouts):
+        out[i] = (data.oMf[panel.root_frame_id].inverse() * data.oMf[panel.tip_frame_id]).translation[1]
+    return out
+
+
 def build_orbit_robot(params: OrbitParams = ORBIT_PANDA) -> SpaceRobot:
     """Compose the servicer from the installed example-robot-data and load it (free-flyer root)."""
     return robot_from_composition(compose(params))
@@ -460,6 +530,7 @@ __all__ = [
     "BusParams",
     "OrbitComposition",
     "OrbitParams",
+    "PanelLayout",
     "arm_mass_kg",
     "build_orbit_robot",
     "compose",
@@ -467,6 +538,9 @@ __all__ = [
     "export_orbit",
     "load_arm",
     "mesh_filenames",
+    "panel_layouts",
+    "panel_root_wrenches",
+    "panel_tip_deflections",
     "resolve_mesh_path",
     "robot_from_composition",
     "with_panels",

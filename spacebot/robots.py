@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from spacebot.errors import ParameterError
+from spacebot.orbit import ORBIT_PANDA, ORBIT_UR5, OrbitParams, build_orbit_robot
 from spacebot.robot import ROOTS, SpaceRobot, load_robot
 
 
@@ -45,13 +46,20 @@ def _paper(root: str) -> SpaceRobot:
     return load_robot(root=root)  # type: ignore[arg-type]
 
 
-def _orbit(name: str) -> Callable[[str], SpaceRobot]:
+def _orbit(params: OrbitParams) -> Callable[[str], SpaceRobot]:
     def load(root: str) -> SpaceRobot:
-        from spacebot.orbit import ORBIT_PANDA, ORBIT_UR5, build_orbit_robot
-
-        return build_orbit_robot({"orbit_panda": ORBIT_PANDA, "orbit_ur5": ORBIT_UR5}[name])
+        return build_orbit_robot(params)
 
     return load
+
+
+def _orbit_description(params: OrbitParams, task: str) -> str:
+    arm = {"panda": "Franka Panda (7 DoF, fingers locked)", "ur5": "UR5 (6 DoF)"}.get(params.arm.name, params.arm.name)
+    torsion = " and torsion" if params.panel_torsion else ""
+    return (
+        f"orbital servicer: {params.bus.mass_kg:g} kg bus, {arm}, two {params.panel.length_m:g} m solar panels of "
+        f"{params.panel_joints} bending{torsion} joints each; redundant for a {task} end-point task"
+    )
 
 
 _ENTRIES = (
@@ -63,20 +71,10 @@ _ENTRIES = (
         _paper,
     ),
     RobotEntry(
-        "orbit-panda",
-        "orbital servicer: 300 kg bus, Franka Panda (7 DoF, fingers locked), two 2 m solar panels "
-        "of 2 bending joints each; redundant for a 6-D end-point task",
-        ("free-flyer",),
-        (0, 1, 2, 3, 4, 5),
-        _orbit("orbit_panda"),
+        "orbit-panda", _orbit_description(ORBIT_PANDA, "6-D"), ("free-flyer",), (0, 1, 2, 3, 4, 5), _orbit(ORBIT_PANDA)
     ),
     RobotEntry(
-        "orbit-ur5",
-        "orbital servicer: 300 kg bus, UR5 (6 DoF), two 2 m solar panels of 2 bending joints each; "
-        "redundant for a 3-D end-point position task",
-        ("free-flyer",),
-        (0, 1, 2),
-        _orbit("orbit_ur5"),
+        "orbit-ur5", _orbit_description(ORBIT_UR5, "3-D position"), ("free-flyer",), (0, 1, 2), _orbit(ORBIT_UR5)
     ),
 )
 ROBOTS: dict[str, RobotEntry] = {entry.name: entry for entry in _ENTRIES}

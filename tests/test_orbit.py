@@ -28,6 +28,9 @@ from spacebot.orbit import (
     example_robot_data_share,
     export_orbit,
     mesh_filenames,
+    panel_layouts,
+    panel_root_wrenches,
+    panel_tip_deflections,
     resolve_mesh_path,
     with_panels,
 )
@@ -286,3 +289,49 @@ def test_cli_lists_and_exports(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert (tmp_path / "orbit_ur5.urdf").is_file() and (tmp_path / "orbit_ur5.spacebot.json").is_file()
     assert main(["robots", "--export", "nope"]) == 2
     assert "orbit-panda" in capsys.readouterr().err
+
+
+def test_panel_root_wrench_is_the_six_axis_ft_reading(case: tuple[OrbitParams, spacebot.SpaceRobot]) -> None:
+    """Root wrench: its moment about the first joint's axis is K φ + D φ̇ (eq. 5's reaction), its force
+    the panel's momentum rate m a_com (Pinocchio's subtree centre of mass)."""
+    params, robot = case
+    layouts = panel_layouts(robot)
+    assert [p.name for p in layouts] == ["panel_left", "panel_right"]
+    assert sum(len(p.joints) for p in layouts) == robot.n_app
+    model, data = robot.model, robot.data
+    rng = np.random.default_rng(5)
+    first_axis = 3 if params.panel_torsion else 5  # twist about x first, else bend about z
+    for _ in range(3):
+        q = pin.integrate(model, robot.initial_configuration(), rng.uniform(-0.3, 0.3, model.nv))
+        v = rng.uniform(-0.3, 0.3, model.nv)
+        tau = np.zeros(model.nv)
+        tau[robot.app_v] = -robot.stiffness * q[robot.app_q] - robot.damping * v[robot.app_v]
+        tau[robot.arm_v] = rng.uniform(-1, 1, robot.n_arm)
+        a = pin.aba(model, data, q, v, tau)
+        pin.rnea(model, data, q, v, a)
+        wrench = panel_root_wrenches(robot, data, layouts)
+        pin.forwardKinematics(model, data, q, v, a)
+        pin.updateFramePlacements(model, data)
+        pin.centerOfMass(model, data, q, v, a, True)
+        for panel, w in zip(layouts, wrench, strict=True):
+            j = panel.appendage_index[0]
+            assert w[first_axis] == pytest.approx(-tau[robot.app_v][j], rel=1e-9)
+            jid = panel.first_joint_id
+            momentum_rate = data.mass[jid] * data.oMi[jid].rotation @ data.acom[jid]
+            np.testing.assert_allclose(
+                -data.oMf[panel.root_frame_id].rotation @ w[:3], momentum_rate, rtol=1e-9, atol=1e-9
+            )
+
+
+def test_panel_tip_deflection(case: tuple[OrbitParams, spacebot.SpaceRobot]) -> None:
+    params, robot = case
+    layouts = panel_layouts(robot)
+    q = robot.initial_configuration()
+    phi = np.zeros(robot.n_app)
+    bend = [i for i, name in enumerate(robot.appendage_joints) if "_bend" in name]
+    phi[bend] = 1e-5
+    q[robot.app_q] = phi
+    pin.framesForwardKinematics(robot.model, robot.data, q)
+    h = params.panel.length_m / params.panel_joints
+    arms = params.panel.length_m - h * np.arange(params.panel_joints)  # lever of each joint on the tip
+    np.testing.assert_allclose(panel_tip_deflections(robot, robot.data, layouts), 1e-5 * arms.sum(), rtol=1e-4)
