@@ -9,8 +9,12 @@ with the arm's coupling as a known input::
     ḃ = w_b,                                                     w_b white, E = q_b I δ(t)
     τ_ft[k] = K_f φ_f + D_f φ̇_f + b + v[k],                        v ~ N(0, R)
 
-with state x = [φ_f; φ̇_f; b] (3 n for n appendage joints), b the F/T offset of every channel (a random
-walk, so a slowly drifting offset is tracked too) and τ_ft the reading of :mod:`spacebot.sensors`. The
+with state x = [φ_f; φ̇_f; b] (2 n + m for n appendage joints and m channels), b the F/T offset of every
+channel (a random walk, so a slowly drifting offset is tracked too) and τ_ft the reading of
+:mod:`spacebot.sensors`. By default every joint's torque is read (m = n, the paper's sensor for one
+joint); ``measured=`` names a subset, e.g. only the root joint of each panel, which is what a 6-axis
+F/T sensor at a panel's root reads of a chain (:func:`spacebot.orbit.panel_root_wrenches`): the
+other joints are then estimated through the coupled dynamics, whenever the pair is observable. The
 generalized torque u = −Ĥ_fm φ̈_m − ĉ_f is held over each control period (zero-order hold) and the model
 is discretised exactly: [F G] from expm([[A, B], [0, 0]] Δt), and the process noise by Van Loan's
 method, Q = F ∫₀^Δt e^{−As} L Q_c Lᵀ e^{−Aᵀs} ds Fᵀ from one matrix exponential.
@@ -120,6 +124,7 @@ class ModalObserver:
         control_period_s: Δt between readings.
         params: the noise model and prior.
         coupling: Ĥ_fm (n, n_arm), the default coupling of the arm input (see :meth:`update`).
+        measured: indices of the joints whose torque K φ + D φ̇ the F/T channels read (default: all, in order).
     """
 
     def __init__(
@@ -130,6 +135,7 @@ class ModalObserver:
         control_period_s: float,
         params: ObserverParams | None = None,
         coupling: np.ndarray | None = None,
+        measured: tuple[int, ...] | list[int] | None = None,
     ) -> None:
         k = _vector("stiffness_nm_per_rad", stiffness_nm_per_rad, positive=True)
         n = k.size
@@ -138,18 +144,27 @@ class ModalObserver:
             raise ParameterError(f"control_period_s must be finite and > 0, got {control_period_s}")
         self.params = params or ObserverParams()
         self.n = n
+        self.measured = tuple(range(n)) if measured is None else tuple(int(i) for i in measured)
+        if (
+            not self.measured
+            or len(set(self.measured)) != len(self.measured)
+            or not all(0 <= i < n for i in self.measured)
+        ):
+            raise ParameterError(f"measured must list distinct joint indices in [0, {n}), got {measured!r}")
+        m = self.m = len(self.measured)
         self.stiffness_nm_per_rad, self.damping_nms_per_rad = k, d
         self.control_period_s = float(control_period_s)
         self.coupling = None if coupling is None else self._check_coupling(coupling)
         p = self.params
-        self.H = np.hstack([np.diag(k), np.diag(d), np.eye(n)])  # τ_ft = K φ + D φ̇ + b
-        self.R = p.measurement_variance_nm2 * np.eye(n)
+        rows = list(self.measured)
+        self.H = np.hstack([np.diag(k)[rows], np.diag(d)[rows], np.eye(m)])  # τ_ft = K φ + D φ̇ + b
+        self.R = p.measurement_variance_nm2 * np.eye(m)
         self._P0 = np.diag(
             np.concatenate(
                 [
                     np.full(n, p.initial_angle_std_rad**2),
                     np.full(n, p.initial_rate_std_radps**2),
-                    np.full(n, p.initial_bias_std_nm**2),
+                    np.full(m, p.initial_bias_std_nm**2),
                 ]
             )
         )
@@ -163,13 +178,22 @@ class ModalObserver:
         control_period_s: float,
         params: ObserverParams | None = None,
         q: np.ndarray | None = None,
+        measured: tuple[int, ...] | list[int] | None = None,
     ) -> ModalObserver:
         """An observer with Ĥ_f and Ĥ_fm of ``robot`` (a :class:`spacebot.SpaceRobot`) at ``q`` (default: initial)."""
         from spacebot.dynamics import coupled_dynamics
 
         q = robot.initial_configuration() if q is None else q
         dyn = coupled_dynamics(robot, q, np.zeros(robot.model.nv))
-        return cls(robot.stiffness, robot.damping, dyn.H_hat_f, control_period_s, params, coupling=dyn.H_hat_fm)
+        return cls(
+            robot.stiffness,
+            robot.damping,
+            dyn.H_hat_f,
+            control_period_s,
+            params,
+            coupling=dyn.H_hat_fm,
+            measured=measured,
+        )
 
     def _check_coupling(self, coupling: np.ndarray) -> np.ndarray:
         c = np.atleast_2d(np.asarray(coupling, dtype=float))
@@ -179,7 +203,7 @@ class ModalObserver:
 
     def set_inertia(self, inertia_kg_m2: np.ndarray) -> None:
         """Re-discretise for a new Ĥ_f (it changes with the arm's configuration); the estimate is kept."""
-        n = self.n
+        n, m = self.n, self.m
         M = np.asarray(inertia_kg_m2, dtype=float)
         M = np.diag(_vector("inertia_kg_m2", M, n, positive=True)) if M.ndim <= 1 else M
         if M.shape != (n, n) or not np.all(np.isfinite(M)) or not np.allclose(M, M.T, rtol=1e-10, atol=0.0):
@@ -190,27 +214,27 @@ class ModalObserver:
             raise ParameterError("inertia_kg_m2 (Ĥ_f) must be positive definite") from None
         self.inertia_kg_m2 = M
         Minv = np.linalg.inv(M)
-        A = np.zeros((3 * n, 3 * n))
+        A = np.zeros((2 * n + m, 2 * n + m))
         A[:n, n : 2 * n] = np.eye(n)
         A[n : 2 * n, :n] = -Minv @ np.diag(self.stiffness_nm_per_rad)
         A[n : 2 * n, n : 2 * n] = -Minv @ np.diag(self.damping_nms_per_rad)
-        B = np.zeros((3 * n, n))
+        B = np.zeros((2 * n + m, n))
         B[n : 2 * n] = Minv  # a generalized torque on the modes
-        L = np.zeros((3 * n, 2 * n))
+        L = np.zeros((2 * n + m, n + m))
         L[n : 2 * n, :n] = Minv
-        L[2 * n :, n:] = np.eye(n)
+        L[2 * n :, n:] = np.eye(m)
         p = self.params
         Qc = np.diag(
-            np.concatenate([np.full(n, p.disturbance_nm_per_sqrt_hz**2), np.full(n, p.bias_walk_nm_per_sqrt_s**2)])
+            np.concatenate([np.full(n, p.disturbance_nm_per_sqrt_hz**2), np.full(m, p.bias_walk_nm_per_sqrt_s**2)])
         )
         self.A, self.B = A, B
         self.F, self.G, self.Q = discretise(A, B, L, Qc, self.control_period_s)
 
     def reset(self) -> None:
         """Back to the prior: the next update is the first reading (no prediction before it)."""
-        self.x = np.zeros(3 * self.n)
+        self.x = np.zeros(2 * self.n + self.m)
         self.P = self._P0.copy()
-        self.innovation = np.zeros(self.n)
+        self.innovation = np.zeros(self.m)
         self.innovation_covariance = self.R.copy()
         self.nis = math.nan
         self._started = False
@@ -246,7 +270,7 @@ class ModalObserver:
         """One control step: predict over the last period, correct with the reading; return (φ_f, φ̇_f), each (n,).
 
         Args:
-            tau_ft: the F/T reading τ_ft [N m], one per appendage joint.
+            tau_ft: the F/T reading τ_ft [N m], one per measured joint (default: every appendage joint).
             arm_accel: φ̈_m over the period that ended with this reading (held constant over it), e.g. the
                 ideal servo's (φ̇_m^d[k−1] − φ̇_m[k−1]) / Δt; ``None``: the coupling is left to the noise w.
             coupling: Ĥ_fm for this step (default: the one given at construction).
@@ -256,8 +280,8 @@ class ModalObserver:
         correction is made and the inputs are ignored.
         """
         y = np.asarray(tau_ft, dtype=float)
-        if y.shape != (self.n,):
-            raise StateError(f"tau_ft must have shape ({self.n},) (one per appendage joint), got {y.shape}")
+        if y.shape != (self.m,):
+            raise StateError(f"tau_ft must have shape ({self.m},) (one per measured joint), got {y.shape}")
         u = self._input(arm_accel, coupling, c_hat_f)
         x, P = self.x, self.P
         if self._started:
@@ -272,7 +296,7 @@ class ModalObserver:
         PHt = P @ H.T
         gain = np.linalg.solve(S, PHt.T).T
         x = x + gain @ nu
-        IKH = np.eye(3 * self.n) - gain @ H
+        IKH = np.eye(self.x.size) - gain @ H
         P = IKH @ P @ IKH.T + gain @ self.R @ gain.T  # Joseph form: stays symmetric positive definite
         self.x, self.P = x, 0.5 * (P + P.T)
         self.innovation, self.innovation_covariance = nu, S
@@ -292,7 +316,7 @@ class ModalObserver:
 
     @property
     def bias_nm(self) -> np.ndarray:
-        """Current estimate of the F/T offset of every channel [N m]."""
+        """Current estimate of the F/T offset of every channel [N m], (m,)."""
         return self.x[2 * self.n :].copy()
 
     @property

@@ -296,3 +296,34 @@ def test_bad_arguments(kwargs: dict[str, object], word: str) -> None:
         ObserverParams(torque_noise_std_nm=0.0)
     with pytest.raises(ParameterError, match="disturbance"):
         ObserverParams(disturbance_nm_per_sqrt_hz=-1.0)
+
+
+def test_chain_observed_from_its_root_joint_only() -> None:
+    """A two-joint panel read only at its root (what a root F/T sensor gives): both rates are estimated."""
+    chain = fit_chain(DEFAULT_PANEL, 2)
+    M, K, D = chain.mass_matrix, chain.bending_stiffness_nm_per_rad, chain.bending_damping_nms_per_rad
+    p = ObserverParams(torque_noise_std_nm=0.05, initial_angle_std_rad=0.05, initial_bias_std_nm=1.0)
+    obs = ModalObserver(K, D, M, DT, p, measured=[0])
+    assert obs.H.shape == (1, 5) and obs.x.size == 5
+    O = np.vstack([obs.H @ np.linalg.matrix_power(obs.F, i) for i in range(obs.x.size)])
+    assert np.linalg.matrix_rank(O) == obs.x.size  # observable: joint 2 shows in joint 1 through M
+    A = obs.A[:4, :4]
+    step = scipy.linalg.expm(A * DT)
+    x = np.array([0.01, -0.004, 0.0, 0.0])  # both modes excited
+    rng = np.random.default_rng(9)
+    offset = 0.5
+    rates, estimates = [], []
+    for _ in range(3000):
+        y = K[0] * x[0] + D[0] * x[2] + offset + p.torque_noise_std_nm * rng.standard_normal()
+        estimates.append(obs.update(np.array([y]))[1])
+        rates.append(x[2:].copy())
+        x = step @ x
+    rates_a, est = np.array(rates), np.array(estimates)
+    late = slice(1000, None)
+    err = np.sqrt(np.mean((est[late] - rates_a[late]) ** 2, axis=0))
+    assert np.all(err < 0.1 * np.sqrt(np.mean(rates_a[late] ** 2, axis=0)))  # 1 % and 4 % here
+    assert obs.bias_nm[0] == pytest.approx(offset, abs=3 * obs.std[4])
+    with pytest.raises(StateError, match="measured joint"):
+        obs.update(np.zeros(2))
+    with pytest.raises(ParameterError, match="measured"):
+        ModalObserver(K, D, M, DT, p, measured=[0, 0])
