@@ -6,6 +6,7 @@ end-point task is the position rows ``task_rows`` (x_e, y_e in the paper's exper
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,25 +22,45 @@ def damped_pinv(J: np.ndarray, threshold: float = 0.02, max_damping: float = 0.0
 
     λ² = 0 while the smallest singular value σ_min ≥ ``threshold``; below it λ² grows smoothly to
     ``max_damping²`` at σ_min = 0 (Chiaverini's scheme), so J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹ is the exact
-    pseudo-inverse away from singularities and never larger than 1/(2λ) near them.
+    pseudo-inverse away from singularities and never larger than 1/(2λ) near them. One and two
+    rows (the paper's x-y task) are done in closed form; more rows use LAPACK.
     """
     m = J.shape[0]
     if m == 0:
         return np.zeros((J.shape[1], 0))
     JJt = J @ J.T
-    sigma_min = float(np.sqrt(max(np.linalg.eigvalsh(JJt)[0], 0.0)))
-    lam2 = 0.0
+    if m > 2:
+        sigma_min = float(np.sqrt(max(np.linalg.eigvalsh(JJt)[0], 0.0)))
+        lam2 = _damping(sigma_min, threshold, max_damping)
+        return J.T @ np.linalg.solve(JJt + lam2 * np.eye(m), np.eye(m))
+    if m == 1:
+        g = float(JJt[0, 0])
+        return J.T / (g + _damping(math.sqrt(max(g, 0.0)), threshold, max_damping))
+    a, b, d = float(JJt[0, 0]), float(JJt[0, 1]), float(JJt[1, 1])
+    # the eigenvalues of the 2 × 2 Gram matrix; λ_min as det / λ_max has no cancellation near singular
+    lam_max = 0.5 * (a + d) + math.hypot(0.5 * (a - d), b)
+    lam_min = (a * d - b * b) / lam_max if lam_max > 0.0 else 0.0
+    lam2 = _damping(math.sqrt(max(lam_min, 0.0)), threshold, max_damping)
+    a, d = a + lam2, d + lam2
+    det = a * d - b * b
+    return J.T @ np.array([[d / det, -b / det], [-b / det, a / det]])
+
+
+def _damping(sigma_min: float, threshold: float, max_damping: float) -> float:
+    """λ² of :func:`damped_pinv` for the smallest singular value σ_min."""
     if sigma_min < threshold:
-        lam2 = max_damping**2 * (1.0 - (sigma_min / threshold) ** 2)
-    return J.T @ np.linalg.solve(JJt + lam2 * np.eye(m), np.eye(m))
+        return max_damping**2 * (1.0 - (sigma_min / threshold) ** 2)
+    return 0.0
 
 
 def row_pinv(h: np.ndarray, eps: float = 1e-12) -> np.ndarray:
-    """Pseudo-inverse of a full-row-rank wide matrix in closed form, hᵀ(h hᵀ)⁻¹ (a row: hᵀ/|h|²)."""
-    hht = h @ h.T
+    """Pseudo-inverse of a full-rank matrix in closed form: hᵀ(h hᵀ)⁻¹ when wide (a row: hᵀ/|h|²),
+    (hᵀh)⁻¹hᵀ when tall (more appendage joints than arm joints)."""
     if h.shape[0] == 1:
-        return h.T / max(float(hht[0, 0]), eps)
-    return h.T @ np.linalg.inv(hht + eps * np.eye(h.shape[0]))
+        return h.T / max(float((h @ h.T)[0, 0]), eps)
+    if h.shape[0] <= h.shape[1]:
+        return h.T @ np.linalg.inv(h @ h.T + eps * np.eye(h.shape[0]))
+    return np.linalg.inv(h.T @ h + eps * np.eye(h.shape[1])) @ h.T
 
 
 def rigid_control(dyn_rigid: CoupledDynamics, xdot_des: np.ndarray, cfg: ControllerConfig) -> np.ndarray:
@@ -143,7 +164,10 @@ class Controller:
 
     def command(self, inp: ControlInput) -> np.ndarray:
         """φ̇_m^d for the coming period, bounded by ``max_command_radps`` (NaN passes through: the loop stops)."""
-        dyn = self.dynamics(inp)
+        return self.law(self.dynamics(inp), inp)
+
+    def law(self, dyn: CoupledDynamics, inp: ControlInput) -> np.ndarray:
+        """The configured law (eq. 25, 17 or 18) on the model ``dyn``, clipped to ``max_command_radps``."""
         cfg = self.cfg
         if cfg.kind == "rigid":
             cmd = rigid_control(dyn, inp.xdot_des, cfg)

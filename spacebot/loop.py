@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -62,26 +63,49 @@ def mode_frequency_hz(robot: SpaceRobot, q: np.ndarray) -> float:
 
 
 class _Log:
-    """Preallocated log buffers, one row per control instant."""
+    """Preallocated log buffers, one row per control instant.
 
-    def __init__(self, n: int, robot: SpaceRobot) -> None:
+    The engines write the state-dependent arrays (``ENGINE_FIELDS``); the rest (time, the joint
+    angles and rates picked out of q and v, the tip deflection, the desired path) follow from them
+    and are filled in :meth:`trial`.
+    """
+
+    ENGINE_FIELDS = (
+        "q", "v", "x_e", "xdot_e", "phi_f_est", "phidot_f_est", "tau_ft", "base_attitude", "qdot_m_cmd", "tau_m",
+        "momentum",
+    )  # fmt: skip
+
+    def __init__(self, n: int, robot: SpaceRobot, dt: float, profile: QuinticProfile) -> None:
         nq, nv, nm, nf = robot.model.nq, robot.model.nv, robot.n_arm, robot.n_app
-        shapes = {
-            "t": (), "q": (nq,), "v": (nv,), "x_e": (3,), "x_e_des": (3,), "xdot_e": (3,), "xdot_e_des": (3,),
-            "phi_m": (nm,), "phidot_m": (nm,), "phi_f": (nf,), "phidot_f": (nf,), "phi_f_est": (nf,),
-            "phidot_f_est": (nf,), "tau_ft": (nf,), "tip_deflection": (nf,), "base_attitude": (3,),
-            "qdot_m_cmd": (nm,), "tau_m": (nm,), "momentum": (6,),
+        widths = {
+            "q": nq, "v": nv, "x_e": 3, "xdot_e": 3, "phi_f_est": nf, "phidot_f_est": nf, "tau_ft": nf,
+            "base_attitude": 3, "qdot_m_cmd": nm, "tau_m": nm, "momentum": 6,
         }  # fmt: skip
-        self.arrays = {k: np.full((n, *s), np.nan) for k, s in shapes.items()}
+        self.arrays = {k: np.full((n, w), np.nan) for k, w in widths.items()}
         self.n = 0
+        self.dt, self.profile = dt, profile
+        self.tip_lengths = _tip_lengths(robot)
 
     def trial(self, robot: SpaceRobot, meta: dict[str, Any]) -> Trial:
         arrays = {k: a[: self.n].copy() for k, a in self.arrays.items()}
+        q, v = arrays["q"], arrays["v"]
+        t = np.arange(self.n) * self.dt
+        x0 = arrays["x_e"][0] if self.n else np.zeros(3)
+        arrays.update(
+            t=t,
+            phi_m=q[:, robot.arm_q],
+            phidot_m=v[:, robot.arm_v],
+            phi_f=q[:, robot.app_q],
+            phidot_f=v[:, robot.app_v],
+            tip_deflection=self.tip_lengths * np.sin(q[:, robot.app_q]),
+            x_e_des=self.profile.position(t, x0).reshape(self.n, 3),
+            xdot_e_des=self.profile.velocity(t).reshape(self.n, 3),
+        )
         names = tuple(robot.model.names[1:])
         return Trial(**arrays, joint_names=names, meta=meta)
 
 
-def _meta(config: TrialConfig, robot: SpaceRobot, mode_hz: float) -> dict[str, Any]:
+def _meta(config: TrialConfig, robot: SpaceRobot, mode_hz: float, engine: str) -> dict[str, Any]:
     from spacebot import __version__
 
     return {
@@ -94,40 +118,60 @@ def _meta(config: TrialConfig, robot: SpaceRobot, mode_hz: float) -> dict[str, A
         "end_point_frame": robot.end_point_frame,
         "root": robot.root,
         "mode_frequency_hz": mode_hz,
-        "engine": "python",
+        "engine": engine,
         "spacebot_version": __version__,
         "complete": True,
         "error": None,
     }
 
 
-def run_trial(
-    config: TrialConfig | None = None,
-    *,
-    engine: str = "python",
-    robot: SpaceRobot | None = None,
-    progress: Progress | None = None,
-    observer: Callable[[float, np.ndarray], None] | None = None,
-) -> Trial:
-    """Run one trial and return its log.
+@dataclass
+class TrialSetup:
+    """One trial, set up in Python for either engine: the objects of the loop and its input tables.
 
-    Args:
-        config: the trial (default: the paper's simultaneous-control experiment).
-        engine: ``"python"``, the readable reference loop.
-        robot: a loaded robot to use instead of ``config.robot`` (saves re-parsing in sweeps).
-        progress: called as ``progress(done, total)`` every 250 steps.
-        observer: called as ``observer(t, q)`` after every step (e.g. a live viewer).
-
-    Raises:
-        TrialDiverged: NaN or exploding state; ``exc.trial`` holds the log up to that step.
-        TrialInterrupted: Ctrl-C; ``exc.trial`` holds the log so far (``meta["complete"] = False``).
+    Attributes:
+        config: the trial.
+        robot: the plant's robot; ``believed``: the controller's and estimator's (``config.model_error``).
+        plant, controller, estimator, sensors: the loop's parts (the Python engine steps them).
+        noise: the sensor noise of every read, drawn up front from the seed (``SensorSuite.noise_table``).
+        xdot_des_next: ẋ_e^d(t_k + Δt) over the controlled rows, one row per control instant [m/s].
+        n_rows: control instants logged, ``config.n_steps + 1``.
+        log, meta: the log buffers and the trial's metadata.
     """
-    config = config or TrialConfig()
-    if engine != "python":
-        raise SpacebotError(f"unknown engine {engine!r}; available: python")
+
+    config: TrialConfig
+    robot: SpaceRobot
+    believed: SpaceRobot
+    plant: Plant
+    controller: Controller
+    estimator: AppendageEstimator
+    sensors: SensorSuite
+    noise: np.ndarray
+    xdot_des_next: np.ndarray
+    n_rows: int
+    log: _Log
+    meta: dict[str, Any]
+
+    def trial(self) -> Trial:
+        """The log so far as a :class:`Trial`."""
+        return self.log.trial(self.robot, self.meta)
+
+    def diverged(self, k: int) -> TrialDiverged:
+        """The error for a divergence at step k (the log up to and including k)."""
+        t = k * self.config.control_period_s
+        self.meta.update(complete=False, error=f"diverged at step {k} (t = {t:.3f} s)")
+        return TrialDiverged(
+            f"the simulation diverged at step {k} (t = {t:.3f} s): non-finite or exploding state; "
+            "try a smaller gain, a longer control period's substeps, or the relaxation option",
+            self.trial(),
+        )
+
+
+def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: str = "python") -> TrialSetup:
+    """Build the loop's parts and input tables for ``config`` (``robot`` saves re-parsing the URDF)."""
     robot = robot or _robot_for(config)
-    if robot.n_app != 1:
-        raise SpacebotError(f"the paper's loop needs exactly one appendage joint, {robot} has {robot.n_app}")
+    if robot.n_app < 1:
+        raise SpacebotError(f"the loop needs at least one appendage joint, {robot} has none")
     dt = config.control_period_s
     plant = Plant(robot, config.servo, dt, config.substeps)
     plant.q[robot.app_q] = config.initial_appendage_rad
@@ -142,70 +186,110 @@ def run_trial(
     estimator = AppendageEstimator(believed.stiffness, dt, config.estimator.cutoff_hz, order=config.estimator.order)
     traj = config.trajectory
     profile = QuinticProfile(traj.distance_m, traj.duration_s, traj.direction)
+    n = config.n_steps + 1
+    t = np.arange(n) * dt
+    xdot_des_next = np.ascontiguousarray(profile.velocity(t + dt).reshape(n, 3)[:, list(POSITION_ROWS)])
+    return TrialSetup(
+        config=config,
+        robot=robot,
+        believed=believed,
+        plant=plant,
+        controller=controller,
+        estimator=estimator,
+        sensors=sensors,
+        noise=sensors.noise_table(n, robot.n_arm, robot.n_app),
+        xdot_des_next=xdot_des_next,
+        n_rows=n,
+        log=_Log(n, robot, dt, profile),
+        meta=_meta(config, robot, mode_frequency_hz(robot, plant.q), engine),
+    )
+
+
+def run_trial(
+    config: TrialConfig | None = None,
+    *,
+    engine: str | None = None,
+    robot: SpaceRobot | None = None,
+    progress: Progress | None = None,
+    observer: Callable[[float, np.ndarray], None] | None = None,
+) -> Trial:
+    """Run one trial and return its log.
+
+    Args:
+        config: the trial (default: the paper's simultaneous-control experiment).
+        engine: ``"compiled"`` (the C++ loop of :mod:`spacebot.engine`) or ``"python"`` (the
+            readable reference); default: compiled when the extension is built, else python.
+        robot: a loaded robot to use instead of ``config.robot`` (saves re-parsing in sweeps).
+        progress: called as ``progress(done, total)`` every 250 steps or so.
+        observer: called as ``observer(t, q)`` with the plant's state (e.g. a live viewer): after
+            every step with the python engine, after every chunk of
+            :data:`spacebot.engine.CHUNK_STEPS` steps with the compiled one.
+
+    Raises:
+        TrialDiverged: NaN or exploding state; ``exc.trial`` holds the log up to that step.
+        TrialInterrupted: Ctrl-C; ``exc.trial`` holds the log so far (``meta["complete"] = False``).
+        SpacebotError: an unknown engine, or ``engine="compiled"`` when the extension is not built.
+    """
+    from spacebot.engine import resolve_engine, run_compiled
+
+    config = config or TrialConfig()
+    engine = resolve_engine(engine)
+    setup = prepare_trial(config, robot, engine)
+    try:
+        if engine == "python":
+            _run_python(setup, progress, observer)
+        else:
+            run_compiled(setup, progress, observer)
+    except KeyboardInterrupt:
+        setup.meta.update(complete=False, error="interrupted")
+        raise TrialInterrupted(setup.trial()) from None
+    if progress is not None:
+        progress(setup.n_rows - 1, setup.n_rows - 1)
+    return setup.trial()
+
+
+def _run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[float, np.ndarray], None] | None) -> None:
+    """The reference loop: at each t_k log the state, read the sensors, estimate, command, step the plant."""
+    robot, plant, controller, estimator, sensors = s.robot, s.plant, s.controller, s.estimator, s.sensors
     model, data = robot.model, robot.model.createData()
     fid = robot.end_point_frame_id
-    tip_lengths = _tip_lengths(robot)
-    n = config.n_steps + 1
-    log = _Log(n, robot)
-    meta = _meta(config, robot, mode_frequency_hz(robot, plant.q))
-    A, rows = log.arrays, list(POSITION_ROWS)
-    x0: np.ndarray | None = None
-    try:
-        for k in range(n):
-            t = k * dt
-            q, v = plant.q, plant.v
-            pin.forwardKinematics(model, data, q, v)
-            pin.updateFramePlacement(model, data, fid)
-            x_e = data.oMf[fid].translation.copy()
-            xdot_e = pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED).linear
-            if x0 is None:
-                x0 = x_e
-            R_base = data.oMi[1].rotation
-            attitude = pin.rpy.matrixToRpy(R_base)
-            omega_world = R_base @ pin.getVelocity(model, data, 1, pin.LOCAL).angular
-            phi_m, phidot_m = q[robot.arm_q], v[robot.arm_v]
-            phi_f, phidot_f = q[robot.app_q], v[robot.app_v]
-            tau_true = robot.stiffness * phi_f + robot.damping * phidot_f  # reaction on the base: −τ_f
-            read = sensors.read(phi_m, phidot_m, attitude, omega_world, tau_true)
-            phi_f_est, phidot_f_est = estimator.update(read.tau_ft)
-            feedback = phidot_f if config.controller.feedback == "true" else phidot_f_est
-            xdot_des_next = profile.velocity(t + dt)
-            inp = ControlInput(read.base_attitude, read.phi_m, read.phidot_m, feedback, xdot_des_next[rows])
-            cmd = controller.command(inp)
-            A["t"][k] = t
-            A["q"][k], A["v"][k] = q, v
-            A["x_e"][k], A["xdot_e"][k] = x_e, xdot_e
-            A["x_e_des"][k], A["xdot_e_des"][k] = profile.position(t, x0), profile.velocity(t)
-            A["phi_m"][k], A["phidot_m"][k] = phi_m, phidot_m
-            A["phi_f"][k], A["phidot_f"][k] = phi_f, phidot_f
-            A["phi_f_est"][k], A["phidot_f_est"][k] = phi_f_est, phidot_f_est
-            A["tau_ft"][k] = read.tau_ft
-            A["tip_deflection"][k] = tip_lengths * np.sin(phi_f)
-            A["base_attitude"][k] = attitude
-            A["qdot_m_cmd"][k] = cmd
-            A["momentum"][k] = pin.computeCentroidalMomentum(model, data, q, v).vector
-            log.n = k + 1
-            if not (np.all(np.isfinite(cmd)) and np.all(np.isfinite(v)) and np.abs(v).max() < DIVERGENCE_RATE):
-                meta.update(complete=False, error=f"diverged at step {k} (t = {t:.3f} s)")
-                raise TrialDiverged(
-                    f"the simulation diverged at step {k} (t = {t:.3f} s): non-finite or exploding state; "
-                    "try a smaller gain, a longer control period's substeps, or the relaxation option",
-                    log.trial(robot, meta),
-                )
-            if k == n - 1:
-                A["tau_m"][k] = A["tau_m"][k - 1] if k else 0.0
-                break
-            A["tau_m"][k] = plant.step(cmd).tau_m
-            if observer is not None:
-                observer(t + dt, plant.q)
-            if progress is not None and (k % 250 == 0):
-                progress(k, n - 1)
-    except KeyboardInterrupt:
-        meta.update(complete=False, error="interrupted")
-        raise TrialInterrupted(log.trial(robot, meta)) from None
-    if progress is not None:
-        progress(n - 1, n - 1)
-    return log.trial(robot, meta)
+    arm_q, arm_v, app_q, app_v = robot.arm_q, robot.arm_v, robot.app_q, robot.app_v
+    stiffness, damping = robot.stiffness, robot.damping
+    true_feedback = s.config.controller.feedback == "true"
+    dt, n, log = s.config.control_period_s, s.n_rows, s.log
+    A = log.arrays
+    for k in range(n):
+        q, v = plant.q, plant.v
+        pin.forwardKinematics(model, data, q, v)
+        A["x_e"][k] = pin.updateFramePlacement(model, data, fid).translation
+        A["xdot_e"][k] = pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED).linear
+        R_base = data.oMi[1].rotation
+        attitude = pin.rpy.matrixToRpy(R_base)
+        omega_world = R_base @ data.v[1].angular  # the gyroscope's rate, in the world frame
+        phi_f, phidot_f = q[app_q], v[app_v]
+        tau_true = stiffness * phi_f + damping * phidot_f  # reaction on the base: −τ_f
+        read = sensors.read(q[arm_q], v[arm_v], attitude, omega_world, tau_true, noise=s.noise[k])
+        phi_f_est, phidot_f_est = estimator.update(read.tau_ft)
+        feedback = phidot_f if true_feedback else phidot_f_est
+        inp = ControlInput(read.base_attitude, read.phi_m, read.phidot_m, feedback, s.xdot_des_next[k])
+        cmd = controller.command(inp)
+        A["q"][k], A["v"][k] = q, v
+        A["phi_f_est"][k], A["phidot_f_est"][k] = phi_f_est, phidot_f_est
+        A["tau_ft"][k] = read.tau_ft
+        A["base_attitude"][k] = attitude
+        A["qdot_m_cmd"][k] = cmd
+        A["momentum"][k] = pin.computeCentroidalMomentum(model, data, q, v).vector
+        log.n = k + 1
+        if not (np.all(np.isfinite(cmd)) and np.all(np.isfinite(v)) and np.abs(v).max() < DIVERGENCE_RATE):
+            raise s.diverged(k)
+        if k == n - 1:
+            A["tau_m"][k] = A["tau_m"][k - 1] if k else 0.0
+            break
+        A["tau_m"][k] = plant.step(cmd).tau_m
+        if observer is not None:
+            observer(k * dt + dt, plant.q)
+        if progress is not None and (k % 250 == 0):
+            progress(k, n - 1)
 
 
 def _tip_lengths(robot: SpaceRobot) -> np.ndarray:

@@ -5,14 +5,18 @@ Every channel is the true value plus three imperfections (:class:`ChannelNoise`)
     reading = value + offset + std * N(0, 1)          then, when quantum > 0,
     reading = quantum * round(reading / quantum)      (numpy rounding: half to even)
 
-**Random stream.** A :class:`SensorSuite` owns one ``np.random.default_rng(seed)`` (PCG64) and, on
-every :meth:`SensorSuite.read`, draws ``standard_normal(n)`` once per channel whose ``std > 0``, in
-this fixed order (channels with ``std == 0`` draw nothing):
+**Random stream.** A :class:`SensorSuite` owns one ``np.random.default_rng(seed)`` (PCG64). Each
+read draws ``standard_normal(n)`` once per channel whose ``std > 0``, in this fixed order (channels
+with ``std == 0`` draw nothing):
 
 1. encoder angle (n_arm), 2. encoder rate (n_arm), 3. gyro angle (3), 4. gyro rate (3), 5. F/T (n_app).
 
-The same seed therefore gives the same readings; a compiled engine reproduces the stream by
-drawing in the same order from the same generator.
+A trial draws the whole table up front with :meth:`SensorSuite.noise_table`: one row per read,
+columns in the order above (:func:`noise_columns`), each draw already scaled by its channel's
+``std`` and zero for noise-free channels. The table consumes the generator read by read in that
+order, so it holds exactly the draws that successive :meth:`SensorSuite.read` calls would make;
+both loop engines (Python and compiled) take their noise from the same table, and the same seed
+gives the same readings in either. No engine reimplements the generator.
 
 **F/T sensor convention.** The sensor sits between the base and the appendage and measures the
 reaction torque the appendage exerts on the base about the virtual joint's axis::
@@ -25,8 +29,11 @@ torque; the sensor only adds its imperfections.
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, fields
+from types import MappingProxyType
 
 import numpy as np
 
@@ -155,6 +162,17 @@ class SensorReadings:
 _Channel = tuple[float, float, float]
 
 
+@functools.lru_cache(maxsize=16)
+def noise_columns(n_arm: int, n_app: int) -> Mapping[str, slice]:
+    """The columns of each channel in a noise table row (see :meth:`SensorSuite.noise_table`), in draw order."""
+    widths = {"encoder_angle": n_arm, "encoder_rate": n_arm, "gyro_angle": 3, "gyro_rate": 3, "ft_torque": n_app}
+    out, start = {}, 0
+    for name, width in widths.items():
+        out[name] = slice(start, start + width)
+        start += width
+    return MappingProxyType(out)
+
+
 class SensorSuite:
     """All the robot's sensors, with one random generator drawn in the documented fixed order."""
 
@@ -166,13 +184,33 @@ class SensorSuite:
             for c in (params.encoder_angle, params.encoder_rate, params.gyro_angle, params.gyro_rate, params.ft_torque)
         )
 
-    def _apply(self, channel: _Channel, value: np.ndarray) -> np.ndarray:
+    def noise_table(self, n_reads: int, n_arm: int, n_app: int) -> np.ndarray:
+        """The noise of the next ``n_reads`` reads, drawn now: (n_reads, 2 n_arm + 6 + n_app) [channel units].
+
+        Row k holds ``std * N(0, 1)`` for every value of read k, columns as :func:`noise_columns`
+        (zero for channels with ``std == 0``). The generator advances exactly as ``n_reads`` calls of
+        :meth:`read` would advance it.
+        """
+        columns = noise_columns(n_arm, n_app)
+        table = np.zeros((n_reads, 2 * n_arm + 6 + n_app))
+        noisy = [(cols, ch[0]) for cols, ch in zip(columns.values(), self._channels, strict=True) if ch[0] > 0.0]
+        width = sum(cols.stop - cols.start for cols, _ in noisy)
+        # one read's draws are consecutive in the stream: a row-major (n_reads, width) block is the same stream
+        draws = self._rng.standard_normal((n_reads, width))
+        start = 0
+        for cols, std in noisy:
+            n = cols.stop - cols.start
+            table[:, cols] = std * draws[:, start : start + n]
+            start += n
+        return table
+
+    def _apply(self, channel: _Channel, value: np.ndarray, noise: np.ndarray | None) -> np.ndarray:
         std, offset, quantum = channel
         x = np.array(value, dtype=float)  # a copy: readings never alias the caller's state
         if offset != 0.0:
             x += offset
         if std > 0.0:
-            x += std * self._rng.standard_normal(x.shape)
+            x += std * self._rng.standard_normal(x.shape) if noise is None else noise
         if quantum > 0.0:
             x = quantum * np.round(x / quantum)
         return x
@@ -184,13 +222,23 @@ class SensorSuite:
         base_attitude: np.ndarray,
         base_rate: np.ndarray,
         tau_ft: np.ndarray,
+        noise: np.ndarray | None = None,
     ) -> SensorReadings:
-        """Sample every channel from the true values (noise drawn in the module's fixed order)."""
+        """Sample every channel from the true values.
+
+        Args:
+            noise: one row of :meth:`noise_table` for this read; without it the noise is drawn now
+                from the generator, in the module's fixed order.
+        """
         enc_angle, enc_rate, gyro_angle, gyro_rate, ft = self._channels
+        if noise is None:
+            drawn: tuple[np.ndarray | None, ...] = (None,) * 5
+        else:
+            drawn = tuple(noise[cols] for cols in noise_columns(len(phi_m), len(tau_ft)).values())
         # One statement per channel, in the documented draw order.
-        phi_m_read = self._apply(enc_angle, phi_m)
-        phidot_m_read = self._apply(enc_rate, phidot_m)
-        attitude_read = self._apply(gyro_angle, base_attitude)
-        rate_read = self._apply(gyro_rate, base_rate)
-        tau_read = self._apply(ft, tau_ft)
+        phi_m_read = self._apply(enc_angle, phi_m, drawn[0])
+        phidot_m_read = self._apply(enc_rate, phidot_m, drawn[1])
+        attitude_read = self._apply(gyro_angle, base_attitude, drawn[2])
+        rate_read = self._apply(gyro_rate, base_rate, drawn[3])
+        tau_read = self._apply(ft, tau_ft, drawn[4])
         return SensorReadings(phi_m_read, phidot_m_read, attitude_read, rate_read, tau_read)

@@ -9,7 +9,15 @@ import pytest
 
 from spacebot.errors import ParameterError
 from spacebot.params import PAPER_ROBOT
-from spacebot.sensors import SENSOR_PRESETS, ChannelNoise, SensorParams, SensorReadings, SensorSuite, preset
+from spacebot.sensors import (
+    SENSOR_PRESETS,
+    ChannelNoise,
+    SensorParams,
+    SensorReadings,
+    SensorSuite,
+    noise_columns,
+    preset,
+)
 
 CHANNELS = ("encoder_angle", "encoder_rate", "gyro_angle", "gyro_rate", "ft_torque")
 READING_OF = {
@@ -164,3 +172,30 @@ def test_lab_preset_is_plausible() -> None:
     assert lab.encoder_angle.quantum == pytest.approx(2.0 * math.pi / 16384.0)
     assert not any(getattr(lab, c).is_ideal for c in CHANNELS)
     assert all(getattr(preset("ideal"), c).is_ideal for c in CHANNELS)
+
+
+def test_noise_table_holds_the_reads_stream(rng: np.random.Generator) -> None:
+    """The table drawn up front gives, read by read, exactly what reading without it would draw."""
+    params = SensorParams(
+        encoder_angle=ChannelNoise(std=1e-3, quantum=1e-3),
+        encoder_rate=ChannelNoise(),  # std 0: draws nothing, zero columns
+        gyro_angle=ChannelNoise(std=2e-4, offset=1e-3),
+        gyro_rate=ChannelNoise(std=3e-4),
+        ft_torque=ChannelNoise(std=1.5e-3, offset=0.01, quantum=1.0 / 8000.0),
+    )
+    n_arm, n_app, n_reads = 3, 2, 40
+    table = SensorSuite(params, seed=9).noise_table(n_reads, n_arm, n_app)
+    assert table.shape == (n_reads, 2 * n_arm + 6 + n_app)
+    columns = noise_columns(n_arm, n_app)
+    assert list(columns) == list(CHANNELS)
+    assert np.all(table[:, columns["encoder_rate"]] == 0.0)
+    ft = table[:, columns["ft_torque"]]
+    assert 0.5 * 1.5e-3 < ft.std() < 2.0 * 1.5e-3  # scaled by the channel's std
+    lazy = SensorSuite(params, seed=9)
+    tabled = SensorSuite(params, seed=123)  # its own generator is never used with a table
+    for k in range(n_reads):
+        truth = random_truth(rng, n_arm=n_arm, n_app=n_app)
+        want = readings_tuple(lazy.read(*truth))
+        got = readings_tuple(tabled.read(*truth, noise=table[k]))
+        for g, w in zip(got, want, strict=True):
+            np.testing.assert_array_equal(g, w)

@@ -1,0 +1,5 @@
+# Built by scikit-build-core during `pip install`: the compiled loop spacebot._loop._core.
+# The pure-Python package is installed as it is; see spacebot/_loop/CMakeLists.txt.
+cmake_minimum_required(VERSION 3.18)
+project(spacebot LANGUAGES CXX)
+add_subdirectory(spacebot/_loop)

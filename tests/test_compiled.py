@@ -1,0 +1,179 @@
+"""The compiled engine against the Python reference: the same trial, log array by log array, to 1e-9.
+
+Skipped (with the build command) where the extension is not built; in CI (``CI=true``) a missing
+extension is a failure, not a skip.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+import spacebot
+from spacebot import engine
+from spacebot.config import TrialConfig, with_overrides
+from spacebot.engine import BUILD_HINT, CompiledLoop, compiled_available, log_differences, run_compiled
+from spacebot.errors import SpacebotError
+from spacebot.loop import TrialInterrupted, prepare_trial, run_trial
+from spacebot.trial import ARRAY_FIELDS
+
+TOLERANCE = 1e-9
+"""Largest norm-wise relative difference allowed in any log array (see engine.log_differences)."""
+
+
+@pytest.fixture(autouse=True)
+def compiled() -> None:
+    if compiled_available():
+        return
+    message = f"the compiled engine is not built: {BUILD_HINT}"
+    if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
+        pytest.fail(message)
+    pytest.skip(message)
+
+
+def _config(**overrides: object) -> TrialConfig:
+    return with_overrides(TrialConfig(), dict(overrides))
+
+
+def _random_gains_config() -> TrialConfig:
+    """Gains, filter, model error and relaxation drawn at random (seeded), with the lab sensors."""
+    rng = np.random.default_rng(5)
+    return _config(
+        duration_s=3.0,
+        **{
+            "controller.D_c": float(rng.uniform(0.5, 8.0)),
+            "controller.D_q": float(rng.uniform(0.0, 2.0)),
+            "controller.relaxation": True,
+            "controller.relaxation_gamma": float(rng.uniform(0.01, 0.05)),
+            "controller.singular_value_threshold": float(rng.uniform(0.01, 0.05)),
+            "estimator.cutoff_hz": float(rng.uniform(3.0, 12.0)),
+            "estimator.order": 1,
+            "model_error.stiffness": float(rng.uniform(-0.2, 0.2)),
+            "model_error.appendage_mass": float(rng.uniform(-0.2, 0.2)),
+            "model_error.base_inertia": float(rng.uniform(-0.2, 0.2)),
+            "sensors.preset": "lab",
+            "sensors.seed": int(rng.integers(1000)),
+        },
+    )
+
+
+CASES: dict[str, TrialConfig] = {
+    "rigid-ideal": _config(**{"controller.kind": "rigid"}),
+    "simultaneous-ideal": _config(),
+    "rigid-lab": _config(**{"controller.kind": "rigid", "sensors.preset": "lab"}),
+    "simultaneous-lab": _config(**{"sensors.preset": "lab"}),
+    "suppression": _config(
+        duration_s=4.0, initial_appendage_rad=0.05, **{"controller.kind": "suppression", "controller.D_c": 0.05}
+    ),
+    "random-gains": _random_gains_config(),
+    "lag-servo-limits": _config(
+        duration_s=3.0,
+        **{"servo.model": "lag", "servo.rate_limit_radps": 0.4, "servo.torque_limit_nm": 0.02, "sensors.preset": "lab"},
+    ),
+    "planar-substeps-true-feedback": _config(
+        duration_s=2.0, root="planar", substeps=2, **{"controller.feedback": "true"}
+    ),
+}
+
+
+@pytest.fixture(scope="module")
+def robots() -> dict[str, spacebot.SpaceRobot]:
+    return {"free-flyer": spacebot.load_robot(), "planar": spacebot.load_robot(root="planar")}
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_compiled_equals_python(case: str, robots: dict[str, spacebot.SpaceRobot]) -> None:
+    config = CASES[case]
+    robot = robots[config.root]
+    python = run_trial(config, engine="python", robot=robot)
+    compiled = run_trial(config, engine="compiled", robot=robot)
+    assert compiled.meta["engine"] == "compiled" and python.meta["engine"] == "python"
+    assert len(compiled) == len(python) == config.n_steps + 1
+    differences = log_differences(compiled, python)
+    assert set(differences) == set(ARRAY_FIELDS)
+    worst = max(differences, key=differences.__getitem__)
+    print(f"{case}: max relative difference {differences[worst]:.2e} ({worst})")
+    assert differences[worst] <= TOLERANCE, differences
+    # the trial did something: the arm moved and the appendage vibrated
+    assert np.ptp(python.phi_m, axis=0).max() > 1e-3 and np.abs(python.phi_f).max() > 1e-4
+
+
+def test_limits_and_lag_are_active(robots: dict[str, spacebot.SpaceRobot]) -> None:
+    """The limits case exercises the saturated branches: torques at the limit, commands above the rate limit."""
+    tr = run_trial(CASES["lag-servo-limits"], engine="compiled", robot=robots["free-flyer"])
+    assert np.abs(tr.tau_m).max() == pytest.approx(0.02, rel=1e-9)  # 0.029 N m without the limit
+    assert np.abs(tr.qdot_m_cmd).max() > 0.4 and np.abs(tr.phidot_m).max() <= 0.4 * (1 + 1e-12)
+
+
+def test_chunk_size_does_not_change_the_trial(robots: dict[str, spacebot.SpaceRobot]) -> None:
+    config = _config(duration_s=1.0, **{"sensors.preset": "lab"})
+    logs = []
+    for chunk in (1, 7, 5000):
+        s = prepare_trial(config, robots["free-flyer"], "compiled")
+        run_compiled(s, None, None, chunk_steps=chunk)
+        logs.append(s.trial())
+    for other in logs[1:]:
+        for name in ARRAY_FIELDS:
+            np.testing.assert_array_equal(getattr(other, name), getattr(logs[0], name), err_msg=name)
+
+
+def test_progress_and_observer_between_chunks(robots: dict[str, spacebot.SpaceRobot]) -> None:
+    config = _config(duration_s=1.0)
+    seen: list[tuple[float, np.ndarray]] = []
+    done: list[tuple[int, int]] = []
+    tr = run_trial(
+        config,
+        engine="compiled",
+        robot=robots["free-flyer"],
+        observer=lambda t, q: seen.append((t, q.copy())),
+        progress=lambda k, n: done.append((k, n)),
+    )
+    times = [t for t, _ in seen]
+    assert len(seen) == config.n_steps // engine.CHUNK_STEPS and np.all(np.diff(times) > 0)
+    assert times[-1] == pytest.approx(config.duration_s)
+    np.testing.assert_allclose(seen[0][1], tr.q[engine.CHUNK_STEPS], rtol=0, atol=1e-15)
+    assert done[-1] == (config.n_steps, config.n_steps) and len(done) >= 2
+
+
+def test_interrupt_and_reset(robots: dict[str, spacebot.SpaceRobot]) -> None:
+    def stop(t: float, q: np.ndarray) -> None:
+        if t >= 0.3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(TrialInterrupted) as info:
+        run_trial(_config(duration_s=1.0), engine="compiled", robot=robots["free-flyer"], observer=stop)
+    assert not info.value.trial.complete and len(info.value.trial) == 150
+
+    s = prepare_trial(_config(duration_s=0.5), robots["free-flyer"], "compiled")
+    loop = CompiledLoop(s)
+    assert loop.run(s.n_rows) == s.n_rows
+    first = s.trial()
+    loop.reset()
+    loop.profile = True
+    assert loop.run(s.n_rows) == s.n_rows
+    np.testing.assert_array_equal(s.trial().q, first.q)
+    phases = loop.phase_ns
+    assert set(phases) == {"sense", "dynamics", "law", "plant"} and all(v > 0 for v in phases.values())
+
+
+def test_compiled_is_the_default(robots: dict[str, spacebot.SpaceRobot]) -> None:
+    assert engine.default_engine() == "compiled"
+    assert run_trial(_config(duration_s=0.1), robot=robots["free-flyer"]).meta["engine"] == "compiled"
+    with pytest.raises(SpacebotError, match="compiled, python"):
+        run_trial(_config(duration_s=0.1), engine="fortran")
+
+
+def test_unbuilt_extension(monkeypatch: pytest.MonkeyPatch, robots: dict[str, spacebot.SpaceRobot]) -> None:
+    """Without the extension the default falls back to python; asking for compiled says how to build it."""
+
+    def missing(name: str) -> None:
+        raise ImportError(f"No module named {name!r}")
+
+    monkeypatch.setattr(engine, "_core", None)
+    monkeypatch.setattr(engine.importlib, "import_module", missing)
+    assert not engine.compiled_available()
+    assert run_trial(_config(duration_s=0.1), robot=robots["free-flyer"]).meta["engine"] == "python"
+    with pytest.raises(SpacebotError, match=r"not built .*pip install -e \."):
+        run_trial(_config(duration_s=0.1), engine="compiled", robot=robots["free-flyer"])
