@@ -1,4 +1,4 @@
-"""The ``spacebot`` command line: ``report``, ``trial``, ``compare``."""
+"""The ``spacebot`` command line: ``report``, ``trial``, ``compare``, ``view``."""
 
 from __future__ import annotations
 
@@ -6,7 +6,9 @@ import argparse
 import importlib
 import json
 import sys
+import threading
 import time
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -41,6 +43,30 @@ def _add_trial_options(p: argparse.ArgumentParser, *, controller: bool) -> None:
     )
     p.add_argument("--out", type=Path, default=None, metavar="DIR", help="output folder (default: runs/<command>)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_view_options(p, live=True)
+
+
+def _add_view_options(p: argparse.ArgumentParser, *, live: bool) -> None:
+    g = p.add_argument_group("viewer (MeshCat, in the browser)")
+    if live:
+        g.add_argument("--view", action="store_true", help="show the robot(s) moving in a browser while the trial runs")
+    g.add_argument(
+        "--speed",
+        type=float,
+        default=1.0,
+        metavar="S",
+        help="simulated seconds per wall-clock second while viewing; 0: as fast as possible (default: %(default)s)",
+    )
+    g.add_argument(
+        "--host", default="127.0.0.1", help="address the viewer listens on (default: %(default)s; 0.0.0.0: all)"
+    )
+    g.add_argument(
+        "--port",
+        type=int,
+        default=7000,
+        help="first port tried for the viewer; busy ports are skipped (default: %(default)s)",
+    )
+    g.add_argument("--open", action="store_true", help="open the viewer in the local browser (and wait for it)")
 
 
 def _config_from(args: argparse.Namespace, **fixed: Any) -> Any:
@@ -60,7 +86,7 @@ def _config_from(args: argparse.Namespace, **fixed: Any) -> Any:
 
 
 @contextmanager
-def _progress_bar(label: str, quiet: bool) -> Iterator[Callable[[int, int], None] | None]:
+def _progress_bar(label: str, quiet: bool, position: int = 0) -> Iterator[Callable[[int, int], None] | None]:
     """A tqdm bar that appears only for runs longer than a second."""
     if quiet:
         yield None
@@ -72,7 +98,9 @@ def _progress_bar(label: str, quiet: bool) -> Iterator[Callable[[int, int], None
     def update(done: int, total: int) -> None:
         nonlocal bar
         if bar is None:
-            bar = tqdm(total=total, desc=label, unit="step", delay=1.0, leave=False, dynamic_ncols=True)
+            bar = tqdm(
+                total=total, desc=label, unit="step", delay=1.0, leave=False, dynamic_ncols=True, position=position
+            )
         bar.n = done
         bar.refresh()
 
@@ -83,14 +111,23 @@ def _progress_bar(label: str, quiet: bool) -> Iterator[Callable[[int, int], None
             bar.close()
 
 
-def _run_and_save(config: Any, path: Path, label: str, quiet: bool) -> Any:
+def _run_and_save(
+    config: Any,
+    path: Path,
+    label: str,
+    quiet: bool,
+    *,
+    robot: Any = None,
+    observer: Callable[[float, Any], None] | None = None,
+    position: int = 0,
+) -> Any:
     """Run one trial; on Ctrl-C or divergence save what was logged, then re-raise."""
     from spacebot.loop import TrialDiverged, TrialInterrupted, run_trial
 
     start = time.perf_counter()
-    with _progress_bar(label, quiet) as progress:
+    with _progress_bar(label, quiet, position) as progress:
         try:
-            trial = run_trial(config, progress=progress)
+            trial = run_trial(config, robot=robot, progress=progress, observer=observer)
         except TrialInterrupted as exc:
             exc.trial.save(path)
             print(f"interrupted: the partial log ({len(exc.trial)} samples) is in {path}", file=sys.stderr)
@@ -116,12 +153,106 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+@contextmanager
+def _viewer_warnings() -> Iterator[None]:
+    """Show each :class:`spacebot.viewer.ViewerWarning` as one ``spacebot: warning:`` line on stderr."""
+    from spacebot.viewer import ViewerWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", ViewerWarning)
+        shown = warnings.showwarning
+
+        def show(message: Any, category: Any, filename: str, lineno: int, file: Any = None, line: Any = None) -> None:
+            if issubclass(category, ViewerWarning):
+                print(f"spacebot: warning: {message}", file=sys.stderr, flush=True)
+            else:
+                shown(message, category, filename, lineno, file, line)
+
+        warnings.showwarning = show
+        yield
+
+
+@contextmanager
+def _live_viewer(args: argparse.Namespace, jobs: list[tuple[str, Any, Any]]) -> Iterator[Any]:
+    """A live viewer of the robots of ``jobs`` ((name, config, robot)), or None without --view.
+
+    A viewer that cannot start gives one warning and None: the trials run without it.
+    """
+    if not getattr(args, "view", False):
+        yield None
+        return
+    from spacebot.viewer import desired_path, open_live_viewer, view_model_of_robot
+
+    viewer = open_live_viewer(
+        [(name, view_model_of_robot(robot)) for name, _, robot in jobs],
+        paths={name: desired_path(config, robot) for name, config, robot in jobs},
+        speed=args.speed,
+        host=args.host,
+        port=args.port,
+    )
+    try:
+        if viewer is not None and args.open and not viewer.open_browser(wait_s=20.0):
+            print("no browser connected within 20 s; starting anyway", file=sys.stderr)
+        yield viewer
+    finally:
+        if viewer is not None:
+            viewer.close()
+
+
+def _run_concurrently(jobs: list[dict[str, Any]]) -> list[Any]:
+    """Run ``_run_and_save(**job)`` for every job in its own thread, in step; Ctrl-C stops them all.
+
+    Each job's observer is wrapped so that an interrupt in the main thread raises
+    KeyboardInterrupt inside every trial, which saves its partial log as usual.
+    """
+    stop = threading.Event()
+    results: list[Any] = [None] * len(jobs)
+    errors: list[BaseException | None] = [None] * len(jobs)
+
+    def stoppable(observer: Callable[[float, Any], None] | None) -> Callable[[float, Any], None]:
+        def observe(t: float, q: Any) -> None:
+            if stop.is_set():
+                raise KeyboardInterrupt
+            if observer is not None:
+                observer(t, q)
+
+        return observe
+
+    def work(i: int, job: dict[str, Any]) -> None:
+        try:
+            results[i] = _run_and_save(**{**job, "observer": stoppable(job.get("observer"))})
+        except BaseException as exc:
+            errors[i] = exc
+
+    threads = [threading.Thread(target=work, args=(i, job), daemon=True) for i, job in enumerate(jobs)]
+    for thread in threads:
+        thread.start()
+    try:
+        for thread in threads:
+            while thread.is_alive():
+                thread.join(timeout=0.1)
+    except KeyboardInterrupt:
+        stop.set()
+        for thread in threads:
+            thread.join()
+        raise
+    for exc in errors:
+        if exc is not None:
+            raise exc
+    return results
+
+
 def _cmd_trial(args: argparse.Namespace) -> int:
     from spacebot.metrics import trial_metrics
+    from spacebot.robot import load_robot
 
     config = _config_from(args)
     out = args.out or DEFAULT_OUT / "trial"
-    trial = _run_and_save(config, out / f"{config.controller.kind}.npz", config.controller.kind, args.quiet)
+    kind = config.controller.kind
+    robot = load_robot(config.robot or None, root=config.root)
+    with _viewer_warnings(), _live_viewer(args, [(kind, config, robot)]) as viewer:
+        observer = viewer.observer(kind) if viewer is not None else None
+        trial = _run_and_save(config, out / f"{kind}.npz", kind, args.quiet, robot=robot, observer=observer)
     metrics = trial_metrics(trial)
     for name, value in metrics.as_dict().items():
         print(f"  {name:34s} {value:.6g}")
@@ -134,10 +265,24 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
     out = args.out or DEFAULT_OUT / "compare"
     trials = {}
-    for kind in ("rigid", "simultaneous"):
-        config = _config_from(args, **{"controller.kind": kind})
-        label = "(i) rigid" if kind == "rigid" else "(ii) simultaneous"
-        trials[kind] = _run_and_save(config, out / f"{kind}.npz", label, args.quiet)
+    kinds = ("rigid", "simultaneous")
+    labels = {"rigid": "(i) rigid", "simultaneous": "(ii) simultaneous"}
+    configs = {kind: _config_from(args, **{"controller.kind": kind}) for kind in kinds}
+    if not args.view:
+        for kind in kinds:
+            trials[kind] = _run_and_save(configs[kind], out / f"{kind}.npz", labels[kind], args.quiet)
+    else:
+        from spacebot.robot import load_robot
+
+        # (i) and (ii) side by side in the viewer, run at the same time so that they move in step.
+        robots = {kind: load_robot(configs[kind].robot or None, root=configs[kind].root) for kind in kinds}
+        with _viewer_warnings(), _live_viewer(args, [(k, configs[k], robots[k]) for k in kinds]) as viewer:
+            jobs = [
+                dict(config=configs[k], path=out / f"{k}.npz", label=labels[k], quiet=args.quiet, robot=robots[k],
+                     observer=viewer.observer(k) if viewer is not None else None, position=i)
+                for i, k in enumerate(kinds)
+            ]  # fmt: skip
+            trials = dict(zip(kinds, _run_concurrently(jobs), strict=True))
     metrics = {kind: trial_metrics(trial) for kind, trial in trials.items()}
     claims = paper_claims(metrics["rigid"], metrics["simultaneous"])
     fig9(trials["rigid"], trials["simultaneous"], path=out / "fig9.png")
@@ -150,6 +295,37 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     for claim, holds in claims.items():
         print(f"  [{'x' if holds else ' '}] {claim}")
     print(f"\nwrote {out / 'rigid.npz'}, {out / 'simultaneous.npz'}, {out / 'fig9.png'}, {out / 'metrics.json'}")
+    return 0
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from spacebot.trial import load_trial
+    from spacebot.viewer import EXPORT_RATE_HZ, export_html, replay, replay_viewer, wait_for_browser
+
+    trials = [load_trial(path) for path in args.logs]
+    if args.html is not None:
+        path = export_html(trials, args.html, urdf=args.urdf, repetitions=1000 if args.loop else 1)
+        duration = max(float(tr.t[-1]) for tr in trials)
+        print(
+            f"wrote {path} ({duration:g} s at {EXPORT_RATE_HZ:g} frames/s, {path.stat().st_size / 1e6:.1f} MB): "
+            f"open it in a browser, offline; play/pause and the time slider are under Animations; "
+            f"{path.name}#t=2.5 opens it paused at t = 2.5 s"
+        )
+        return 0
+    with _viewer_warnings():
+        viewer = replay_viewer(trials, urdf=args.urdf, host=args.host, port=args.port)
+        try:
+            print(viewer.address.describe(), flush=True)
+            if args.open:
+                import webbrowser
+
+                webbrowser.open(viewer.url, new=2)
+            print("waiting for a browser to connect (Ctrl-C to quit) ...", flush=True)
+            wait_for_browser(viewer.address, None)
+            frames = replay(viewer, trials, speed=args.speed, loop=args.loop)
+            print(f"replayed {frames} frames")
+        finally:
+            viewer.close()
     return 0
 
 
@@ -178,6 +354,24 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_trial_options(p, controller=True)
     p.set_defaults(func=_cmd_trial)
+
+    p = sub.add_parser(
+        "view",
+        help="replay saved trials in the browser, or write them as an offline HTML animation",
+        description="Replay trial logs (.npz) in a MeshCat viewer, side by side when several are given, "
+        "or with --html write a self-contained HTML animation (play/pause, time slider) that opens offline. "
+        "The robot is drawn from the URDF the trial was simulated with (kept in the log).",
+    )
+    p.add_argument("logs", nargs="+", type=Path, metavar="LOG.npz", help="trial log(s), e.g. runs/compare/rigid.npz")
+    p.add_argument("--loop", action="store_true", help="replay until Ctrl-C (with --html: the animation repeats)")
+    p.add_argument(
+        "--html", type=Path, default=None, metavar="OUT.html", help="write an offline HTML animation instead"
+    )
+    p.add_argument(
+        "--urdf", type=Path, default=None, help="check that the log comes from this URDF's robot, and draw it with it"
+    )
+    _add_view_options(p, live=False)
+    p.set_defaults(func=_cmd_view)
 
     p = sub.add_parser(
         "report",

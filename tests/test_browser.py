@@ -1,0 +1,355 @@
+"""The viewer in a real browser: headless Chromium renders (a) the live view of a running
+``spacebot compare --view`` and (b) an exported HTML animation, offline.
+
+Chromium is driven over its remote-debugging websocket (the DevTools protocol, with tornado's
+websocket client, which MeshCat already needs). Each test takes screenshots at two instants and
+checks that the robots are drawn where the model puts them (pixels of the URDF's orange links,
+rgba 0.95 0.55 0.10, and blue appendage, 0.20 0.35 0.80, inside the projection of the links'
+positions) and that they moved between the shots.
+
+Without Chromium the tests skip, except in CI (``CI=true``), where they fail.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import base64
+import io
+import itertools
+import json
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.request
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from PIL import Image
+
+import spacebot
+from spacebot.trial import load_trial
+from spacebot.viewer import export_html
+
+VIEWPORT = (1280, 720)
+TIMEOUT_S = 90.0  # generous: a loaded 2-core machine renders WebGL in software
+ARM_FRAMES = ("arm_joint1", "arm_joint2", "arm_joint3", "end_point")
+APPENDAGE_FRAMES = ("appendage_joint", "appendage_tip")
+MARGIN_PX = 30
+
+
+def _chromium() -> str:
+    for name in (os.environ.get("SPACEBOT_CHROMIUM", ""), "chromium", "chromium-browser", "google-chrome"):
+        path = shutil.which(name) if name else None
+        if path:
+            return path
+    message = "Chromium not found (Debian: apt-get install chromium); the real-browser viewer tests need it"
+    if os.environ.get("CI", "").lower() == "true":
+        pytest.fail(message)
+    pytest.skip(message)
+
+
+class Browser:
+    """Headless Chromium with one page, driven over the DevTools protocol."""
+
+    def __init__(self, executable: str) -> None:
+        self.profile = tempfile.mkdtemp(prefix="spacebot-chromium-")
+        args = [
+            executable,
+            "--headless",
+            "--no-sandbox",
+            "--use-gl=swiftshader",
+            "--enable-unsafe-swiftshader",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--no-first-run",
+            "--disable-gpu-sandbox",
+            f"--user-data-dir={self.profile}",
+            f"--window-size={VIEWPORT[0]},{VIEWPORT[1]}",
+            "--remote-debugging-port=0",
+            "about:blank",
+        ]
+        self.process = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        port_file = Path(self.profile) / "DevToolsActivePort"
+        deadline = time.monotonic() + TIMEOUT_S
+        while not (port_file.exists() and len(port_file.read_text().split()) >= 2):
+            if self.process.poll() is not None or time.monotonic() > deadline:
+                self.close()
+                raise RuntimeError("Chromium did not open its DevTools port")
+            time.sleep(0.1)
+        port = int(port_file.read_text().split()[0])
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/json/list", timeout=30) as response:
+            pages = [t for t in json.load(response) if t["type"] == "page"]
+        self.loop = asyncio.new_event_loop()
+        self.ws = self._run(self._connect(pages[0]["webSocketDebuggerUrl"]))
+        self.next_id = 0
+        self.call("Emulation.setDeviceMetricsOverride", width=VIEWPORT[0], height=VIEWPORT[1], deviceScaleFactor=1, mobile=False)  # fmt: skip
+
+    @staticmethod
+    async def _connect(url: str) -> Any:
+        from tornado.websocket import websocket_connect
+
+        return await websocket_connect(url, max_message_size=256 << 20)
+
+    def _run(self, coroutine: Any) -> Any:
+        return self.loop.run_until_complete(asyncio.wait_for(coroutine, TIMEOUT_S))
+
+    def call(self, method: str, **params: Any) -> dict[str, Any]:
+        self.next_id += 1
+        mid = self.next_id
+
+        async def go() -> dict[str, Any]:
+            await self.ws.write_message(json.dumps({"id": mid, "method": method, "params": params}))
+            while True:
+                message = await self.ws.read_message()
+                if message is None:
+                    raise RuntimeError("Chromium closed the DevTools connection")
+                reply = json.loads(message)
+                if reply.get("id") == mid:
+                    if "error" in reply:
+                        raise RuntimeError(f"{method}: {reply['error']}")
+                    return dict(reply["result"])
+
+        return self._run(go())
+
+    def eval(self, expression: str) -> Any:
+        result = self.call("Runtime.evaluate", expression=expression, returnByValue=True)
+        if "exceptionDetails" in result:
+            raise RuntimeError(f"{expression[:60]}...: {result['exceptionDetails'].get('text')}")
+        return result["result"].get("value")
+
+    def wait_for(self, expression: str, what: str, timeout_s: float = TIMEOUT_S) -> Any:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            try:
+                value = self.eval(expression)
+            except RuntimeError:
+                value = None
+            if value:
+                return value
+            time.sleep(0.2)
+        raise AssertionError(f"the page never showed {what} within {timeout_s:g} s")
+
+    def screenshot(self) -> np.ndarray:
+        data = self.call("Page.captureScreenshot", format="png")["data"]
+        return np.asarray(Image.open(io.BytesIO(base64.b64decode(data))).convert("RGB"), dtype=int)
+
+    def projector(self, node: list[str]) -> Any:
+        """A function mapping points in the frame of scene node ``node`` to pixels (x right, y down).
+
+        It uses the page's camera and node placement as they are now, so it keeps working after
+        the page is gone.
+        """
+        js = f"""(function () {{
+            const node = viewer.scene_tree.find({json.dumps(node)}).object;
+            node.updateMatrixWorld(true); viewer.camera.updateMatrixWorld(true);
+            const el = viewer.renderer.domElement;
+            return [node.matrixWorld.elements, viewer.camera.matrixWorldInverse.elements,
+                    viewer.camera.projectionMatrix.elements, el.clientWidth, el.clientHeight];
+        }})()"""
+        node_m, view_m, proj_m, w, h = self.eval(js)
+        to_clip = np.reshape(proj_m, (4, 4)).T @ np.reshape(view_m, (4, 4)).T @ np.reshape(node_m, (4, 4)).T
+
+        def project(points: np.ndarray) -> np.ndarray:
+            p = np.asarray(points, dtype=float).reshape(-1, 3)
+            clip = np.hstack([p, np.ones((len(p), 1))]) @ to_clip.T
+            ndc = clip[:, :2] / clip[:, 3:4]
+            return np.column_stack([(ndc[:, 0] + 1) / 2 * w, (1 - ndc[:, 1]) / 2 * h])
+
+        return project
+
+    def close(self) -> None:
+        if self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+        shutil.rmtree(self.profile, ignore_errors=True)
+
+
+@pytest.fixture
+def browser() -> Iterator[Browser]:
+    b = Browser(_chromium())
+    try:
+        yield b
+    finally:
+        b.close()
+
+
+# --- what the pixels say ----------------------------------------------------------------------
+
+
+def orange(img: np.ndarray) -> np.ndarray:
+    """Pixels of the links' orange (0.95, 0.55, 0.10) under MeshCat's lights."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return (r > 120) & (g > 0.35 * r) & (g < 0.8 * r) & (b < 0.25 * r)
+
+
+def blue(img: np.ndarray) -> np.ndarray:
+    """Pixels of the appendage's blue (0.20, 0.35, 0.80)."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return (b > 110) & (b > r + 60) & (b > g + 40)
+
+
+def box_mask(points_px: np.ndarray, shape: tuple[int, ...], margin: int = MARGIN_PX) -> np.ndarray:
+    """The bounding box of projected points, grown by ``margin`` pixels, as a mask."""
+    mask = np.zeros(shape[:2], dtype=bool)
+    x0, y0 = np.floor(points_px.min(axis=0)).astype(int) - margin
+    x1, y1 = np.ceil(points_px.max(axis=0)).astype(int) + margin
+    mask[max(y0, 0) : max(y1, 0), max(x0, 0) : max(x1, 0)] = True
+    return mask
+
+
+def frame_points(robot: spacebot.SpaceRobot, q: np.ndarray, frames: tuple[str, ...], n: int = 8) -> np.ndarray:
+    """Points along the chain of frames (joints and the end point) at configuration q."""
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    corners = [data.oMf[robot.model.getFrameId(name)].translation for name in frames]
+    return np.array([a + s * (b - a) for a, b in itertools.pairwise(corners) for s in np.linspace(0, 1, n)])
+
+
+def robot_regions(project: Any, robot: spacebot.SpaceRobot, qs: np.ndarray, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Masks where the arm and the appendage of a robot are over the configurations ``qs``."""
+    arm = np.vstack([frame_points(robot, q, ARM_FRAMES) for q in qs])
+    app = np.vstack([frame_points(robot, q, APPENDAGE_FRAMES) for q in qs])
+    return box_mask(project(arm), shape), box_mask(project(app), shape)
+
+
+def shot_with_robots(browser: Browser, regions: list[np.ndarray], min_pixels: int = 150) -> np.ndarray:
+    """A screenshot once every region has the links' orange in it (retried while the canvas fills)."""
+    deadline = time.monotonic() + TIMEOUT_S
+    while True:
+        img = browser.screenshot()
+        counts = [int((orange(img) & region).sum()) for region in regions]
+        if min(counts) >= min_pixels:
+            return img
+        if time.monotonic() > deadline:
+            raise AssertionError(f"orange pixels per robot region {counts}, expected >= {min_pixels} each")
+        time.sleep(0.5)
+
+
+def assert_drawn(img: np.ndarray, arms: list[np.ndarray], appendages: list[np.ndarray]) -> None:
+    """Every robot's orange links and blue appendage are inside their regions, and nothing orange is outside."""
+    everywhere = np.logical_or.reduce(arms)
+    inside, total = int((orange(img) & everywhere).sum()), int(orange(img).sum())
+    assert inside >= 0.97 * total, f"orange pixels outside the robots' regions: {total - inside} of {total}"
+    for arm, appendage in zip(arms, appendages, strict=True):
+        assert int((orange(img) & arm).sum()) >= 150, "a robot's links are not drawn where the model puts them"
+        assert int((blue(img) & appendage).sum()) >= 40, "a robot's appendage is not drawn where the model puts it"
+
+
+def assert_moved(img1: np.ndarray, img2: np.ndarray, regions: list[np.ndarray]) -> None:
+    """Pixels changed between the shots in every robot's region."""
+    for region in regions:
+        changed = int(((np.abs(img1 - img2).max(axis=2) > 40) & region).sum())
+        assert changed >= 200, f"a robot did not move between the shots ({changed} px changed)"
+
+
+# --- (b) the exported HTML, offline -----------------------------------------------------------
+
+
+def test_exported_html_plays_offline(browser: Browser, robot: spacebot.SpaceRobot, tmp_path: Path) -> None:
+    trials = [
+        spacebot.run_trial(
+            spacebot.with_overrides(spacebot.TrialConfig(), {"duration_s": 4.0, "controller.kind": kind}), robot=robot
+        )
+        for kind in ("rigid", "simultaneous")
+    ]
+    path = export_html(trials, tmp_path / "compare.html")
+    browser.call("Network.enable")
+    browser.call("Network.emulateNetworkConditions", offline=True, latency=0, downloadThroughput=-1, uploadThroughput=-1)  # fmt: skip
+    times = (0.3, 3.5)
+    browser.call("Page.navigate", url=f"{path.as_uri()}#t={times[0]}")
+    browser.wait_for(f"window.spacebotShown === {times[0]}", f"the animation at t = {times[0]}")
+    assert browser.eval("viewer.animator.duration") == pytest.approx(4.0, abs=1 / 30)
+    controls = browser.eval("viewer.animator.folder.__folders['default'].__controllers.map(c => c.property)")
+    assert {"play", "pause", "time"} <= set(controls)
+    shots, arms, appendages = [], [], []
+    for i, t in enumerate(times):
+        if i:
+            browser.eval(f"window.location.hash = 't={t}'")
+            browser.wait_for(f"window.spacebotShown === {t}", f"the animation at t = {t}")
+        shape = (VIEWPORT[1], VIEWPORT[0])
+        regions = [robot_regions(browser.projector(["meshcat", node]), robot, tr.q[[np.searchsorted(tr.t, t)]], shape)
+                   for node, tr in zip(("rigid", "simultaneous"), trials, strict=True)]  # fmt: skip
+        arms.append([r[0] for r in regions])
+        appendages.append([r[1] for r in regions])
+        shots.append(shot_with_robots(browser, arms[-1]))
+        Image.fromarray(shots[-1].astype(np.uint8)).save(tmp_path / f"html_t{t}.png")
+    for i in (0, 1):  # each shot: the robots inside the regions of their own instant
+        assert_drawn(shots[i], arms[i], appendages[i])
+    assert_moved(shots[0], shots[1], [a | b for a, b in zip(arms[0], arms[1], strict=True)])
+    for k in (0, 1):  # and at t = 3.5 s the arms are where the model puts them then, not at t = 0.3 s
+        own = int((orange(shots[1]) & arms[1][k]).sum())
+        stale = int((orange(shots[1]) & arms[0][k] & ~arms[1][k]).sum())
+        assert own > 2 * stale, (own, stale)
+
+
+# --- (a) the live viewer of a running compare ---------------------------------------------------
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def test_live_view_of_compare_in_a_browser(browser: Browser, robot: spacebot.SpaceRobot, tmp_path: Path) -> None:
+    out = tmp_path / "compare"
+    args = [sys.executable, "-m", "spacebot.cli", "compare", "--view", "--speed", "1", "--duration", "7",
+            "--port", str(_free_port()), "--out", str(out), "--quiet"]  # fmt: skip
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        url = None
+        assert proc.stdout is not None
+        for line in proc.stdout:
+            if line.startswith("viewer: open "):
+                url = line.split()[2]
+                break
+        assert url and url.startswith("http://127.0.0.1:"), f"no viewer URL printed (got {url!r})"
+        browser.call("Page.navigate", url=url)
+        has_robots = "['rigid', 'simultaneous'].every(n => Object.keys(viewer.scene_tree.find(['meshcat', n, 'visuals']).children).length >= 10)"  # fmt: skip
+        browser.wait_for(has_robots, "both robots")
+        trail = (
+            "viewer.scene_tree.find(['meshcat', '{}', 'trail', '<object>']).object.geometry.attributes.position.count"
+        )
+        shape = (VIEWPORT[1], VIEWPORT[0])
+        projectors = [browser.projector(["meshcat", n]) for n in ("rigid", "simultaneous")]
+        halves = [np.zeros(shape, dtype=bool), np.zeros(shape, dtype=bool)]
+        halves[0][:, : shape[1] // 2] = halves[1][:, shape[1] // 2 :] = True  # (i) left, (ii) right
+        shot1 = shot_with_robots(browser, halves)
+        n1 = browser.eval(trail.format("simultaneous"))
+        time.sleep(1.5)
+        shot2 = shot_with_robots(browser, halves)
+        n2 = browser.eval(trail.format("simultaneous"))
+        for name, shot in (("live_1", shot1), ("live_2", shot2)):
+            Image.fromarray(shot.astype(np.uint8)).save(tmp_path / f"{name}.png")
+        assert n2 > n1 >= 2, "the end-point trail did not grow between the shots"
+        assert proc.poll() is None, "the trial ended before the second shot: the test saw no live view"
+        browser.close()  # the browser goes away mid-trial
+        _, stderr = proc.communicate(timeout=TIMEOUT_S)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, stderr
+    assert "warning" not in stderr, stderr  # a browser leaving is not a viewer failure
+    trials = [load_trial(out / f"{kind}.npz") for kind in ("rigid", "simultaneous")]
+    for trial in trials:
+        assert trial.complete and len(trial) == 3501
+    # Where each robot may have been on screen: its links over the whole (logged) trial.
+    regions = [robot_regions(p, robot, tr.q[::25], shape) for p, tr in zip(projectors, trials, strict=True)]
+    arms, appendages = [r[0] for r in regions], [r[1] for r in regions]
+    assert_drawn(shot1, arms, appendages)
+    assert_drawn(shot2, arms, appendages)
+    assert_moved(shot1, shot2, arms)

@@ -1,0 +1,298 @@
+"""The viewer without a browser: pacing, throttling, the scene, failure modes, replays and HTML export.
+
+A real MeshCat server process is started (once per module where possible); clocks are faked
+where the behaviour depends on time, so nothing here asserts a duration.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import socket
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import spacebot
+from spacebot.cli import main
+from spacebot.pacing import RateLimiter, RealTimePacer
+from spacebot.robot import DEFAULT_URDF
+from spacebot.trial import load_trial
+from spacebot.viewer import (
+    LiveViewer,
+    MeshcatServer,
+    RobotMismatch,
+    ViewerError,
+    ViewerWarning,
+    check_same_robot,
+    desired_path,
+    end_point_positions,
+    export_html,
+    frame_indices,
+    open_live_viewer,
+    replay,
+    replay_viewer,
+    robot_differences,
+    view_model_of_robot,
+    view_model_of_trial,
+)
+
+
+class FakeClock:
+    """A clock that advances only when told to, and a sleep that advances it."""
+
+    def __init__(self) -> None:
+        self.now = 100.0
+        self.slept: list[float] = []
+
+    def __call__(self) -> float:
+        return self.now
+
+    def sleep(self, s: float) -> None:
+        self.slept.append(s)
+        self.now += s
+
+
+def short(duration: float, **overrides: object) -> spacebot.TrialConfig:
+    return spacebot.with_overrides(spacebot.TrialConfig(), {"duration_s": duration, **overrides})
+
+
+@pytest.fixture(scope="module")
+def server() -> MeshcatServer:
+    with MeshcatServer(port=7600) as s:
+        yield s
+
+
+@pytest.fixture(scope="module")
+def two_trials(robot: spacebot.SpaceRobot) -> list[spacebot.Trial]:
+    return [spacebot.run_trial(short(1.0, **{"controller.kind": k}), robot=robot) for k in ("rigid", "simultaneous")]
+
+
+# --- pacing ---------------------------------------------------------------------------------
+
+
+def test_rate_limiter_sleeps_to_the_tick_and_never_bursts() -> None:
+    clock = FakeClock()
+    rate = RateLimiter(50.0, clock=clock, sleep=clock.sleep)
+    assert rate.dt == pytest.approx(0.02)
+    start = clock.now
+    clock.now += 0.005  # the loop body took 5 ms
+    rate.sleep()
+    assert rate.slack == pytest.approx(0.015) and clock.now == pytest.approx(start + 0.02)
+    clock.now += 0.1  # a slow iteration: five periods late
+    rate.sleep()
+    assert rate.slack < 0 and clock.slept[-1] == pytest.approx(0.015)  # no sleep when late
+    late = clock.now
+    rate.sleep()  # the next tick is one period after the late one, not a burst of catch-up ticks
+    assert clock.now == pytest.approx(late + 0.02)
+    with pytest.warns(RuntimeWarning, match="late by"):
+        warned = RateLimiter(50.0, warn=True, clock=clock, sleep=clock.sleep)
+        clock.now += 1.0
+        warned.sleep()
+    with pytest.raises(spacebot.ParameterError):
+        RateLimiter(0.0)
+
+
+def test_real_time_pacer_holds_simulated_time_to_the_wall_clock() -> None:
+    clock = FakeClock()
+    pacer = RealTimePacer(2.0, tolerance_s=0.01, clock=clock, sleep=clock.sleep)
+    start = clock.now
+    for k in range(1, 1001):  # 2 s of simulated time in 2 ms steps, computed in no time
+        pacer.wait(k * 0.002)
+    assert clock.now - start == pytest.approx((1000 - 1) * 0.002 / 2.0, abs=0.011)  # speed 2: half the time
+    assert len(clock.slept) < 1000 / 4  # sleeps about once per tolerance, not once per step
+    # A simulation slower than real time is never slowed, and does not burst to catch up later.
+    clock.now += 5.0
+    before = len(clock.slept)
+    pacer.wait(2.004)
+    assert len(clock.slept) == before
+    pacer.wait(2.2)  # paced again from where the simulation is: 0.196 s later at speed 2
+    assert clock.slept[-1] == pytest.approx(0.098)
+    unpaced = RealTimePacer(0.0, clock=clock, sleep=clock.sleep)
+    unpaced.wait(100.0)
+    assert not unpaced.paced and clock.slept[-1] == pytest.approx(0.098)
+
+
+# --- the live viewer ------------------------------------------------------------------------
+
+
+def test_viewer_throttles_to_the_display_rate_and_draws_the_last_state(
+    server: MeshcatServer, robot: spacebot.SpaceRobot
+) -> None:
+    """Fed at 2500 Hz for one (fake) second, the viewer draws 30 frames, then the final state on close."""
+    clock = FakeClock()
+    vm = view_model_of_robot(robot)
+    viewer = LiveViewer([("a", vm)], server=server, speed=0.0, display_rate_hz=30.0, clock=clock)
+    observe = viewer.observer("a")
+    q0 = robot.initial_configuration()
+    qs = [q0.copy() for _ in range(2500)]
+    for k, q in enumerate(qs):
+        q[robot.arm_q[0]] += 0.2 * k / len(qs)
+        observe(k * 4e-4, q)
+        clock.now += 4e-4
+    assert viewer.frames_drawn in (30, 31)
+    viewer.close(stop_server=False)
+    assert viewer.frames_drawn in (31, 32)  # close draws the last state fed
+    trail = np.array(viewer.view("a").trail)
+    assert np.allclose(trail[-1], end_point_positions(vm, qs[-1][None])[0])
+    assert np.linalg.norm(trail[-1] - trail[0]) > 0.01  # the trail follows the end point
+
+
+def test_live_trial_trail_ends_at_the_logged_end_point(server: MeshcatServer, robot: spacebot.SpaceRobot) -> None:
+    """The viewer's model (from the URDF text) puts the end point where the loop logged it."""
+    config = short(0.5)
+    viewer = LiveViewer([("simultaneous", view_model_of_robot(robot))], server=server, speed=0.0)
+    path = desired_path(config, robot)
+    trial = spacebot.run_trial(config, robot=robot, observer=viewer.observer("simultaneous"))
+    viewer.close(stop_server=False)
+    trail = np.array(viewer.view("simultaneous").trail)
+    assert np.allclose(trail[-1], trial.x_e[-1], atol=1e-9)
+    assert np.allclose(path[0], trial.x_e_des[0], atol=1e-9)  # the desired path starts where the loop's does
+    assert np.allclose(path[-1] - path[0], [0.2, 0.0, 0.0])  # x_f = 0.2 m along +x (Sec. IV.C)
+
+
+def test_server_binds_loopback_and_skips_a_busy_port() -> None:
+    busy = socket.socket()
+    busy.bind(("127.0.0.1", 0))
+    busy.listen()
+    port = busy.getsockname()[1]
+    try:
+        with MeshcatServer(port=port) as s:
+            assert s.address.port > port and port in s.address.busy_ports
+            assert f"port {port} busy, using {s.address.port}" in s.address.describe()
+            assert s.url == f"http://127.0.0.1:{s.address.port}/static/"
+            if sys.platform.startswith("linux"):
+                listening = _listening_addresses(s.address.port)
+                assert listening == {"127.0.0.1"}, listening
+    finally:
+        busy.close()
+
+
+def _listening_addresses(port: int) -> set[str]:
+    """IPv4 and IPv6 addresses listening on ``port``, from /proc/net/tcp*."""
+    found = set()
+    for name in ("tcp", "tcp6"):
+        path = Path("/proc/net") / name
+        if not path.exists():
+            continue
+        for line in path.read_text().splitlines()[1:]:
+            local, state = line.split()[1], line.split()[3]
+            addr, hexport = local.rsplit(":", 1)
+            if state == "0A" and int(hexport, 16) == port:  # 0A: LISTEN
+                if len(addr) == 8:
+                    found.add(socket.inet_ntoa(bytes.fromhex(addr)[::-1]))
+                else:
+                    found.add("::" if set(addr) == {"0"} else addr)
+    return found
+
+
+def test_viewer_that_cannot_start_gives_one_warning(robot: spacebot.SpaceRobot) -> None:
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        viewer = open_live_viewer([("a", view_model_of_robot(robot))], host="256.1.1.1", announce=print)
+    assert viewer is None
+    assert [w.category for w in caught] == [ViewerWarning]
+    assert "cannot listen on 256.1.1.1" in str(caught[0].message)
+
+
+def test_cli_trial_completes_when_the_viewer_cannot_start(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    args = ["trial", "--view", "--host", "256.1.1.1", "--duration", "0.3", "--out", str(tmp_path), "--quiet"]
+    assert main(args) == 0
+    err = capsys.readouterr().err
+    assert err.count("spacebot: warning:") == 1 and "no viewer" in err
+    trial = load_trial(tmp_path / "simultaneous.npz")
+    assert trial.complete and len(trial) == 151
+
+
+def test_viewer_dying_mid_trial_gives_one_warning_and_an_intact_log(robot: spacebot.SpaceRobot, tmp_path: Path) -> None:
+    own = MeshcatServer(port=7650)
+    viewer = LiveViewer([("simultaneous", view_model_of_robot(robot))], server=own, speed=0.0)
+    observe = viewer.observer("simultaneous")
+
+    def observer(t: float, q: np.ndarray) -> None:
+        if t >= 0.2 and own.alive():
+            own.process.kill()
+            own.process.wait()
+        observe(t, q)
+
+    config = short(0.6)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        trial = spacebot.run_trial(config, robot=robot, observer=observer)
+        viewer.close()
+    assert [w.category for w in caught] == [ViewerWarning]
+    assert "the viewer stopped at t = 0.2" in str(caught[0].message)
+    assert viewer.failed and not viewer.pacer.paced
+    reference = spacebot.run_trial(config, robot=robot)
+    assert trial.complete and len(trial) == config.n_steps + 1
+    assert np.array_equal(trial.q, reference.q)  # the viewer never touched the simulation
+    again = load_trial(trial.save(tmp_path / "t.npz"))
+    assert np.array_equal(again.q, trial.q)
+
+
+# --- which robot a log belongs to -----------------------------------------------------------
+
+
+def test_log_from_a_different_robot_is_a_clear_error(two_trials: list[spacebot.Trial], tmp_path: Path) -> None:
+    trial = two_trials[1]
+    text = DEFAULT_URDF.read_text()
+    check_same_robot(trial, text)  # the robot it was simulated with
+    recoloured = text.replace('rgba="0.95 0.55 0.1 1.0"', 'rgba="0.1 0.8 0.1 1.0"')
+    assert recoloured != text and robot_differences(text, recoloured) == []  # visuals do not matter
+    longer = re.sub(r'(<joint name="arm_joint2".*?<origin xyz=")0.12 ', r"\g<1>0.15 ", text, count=1, flags=re.DOTALL)
+    assert longer != text
+    other = tmp_path / "other_robot.urdf"
+    other.write_text(longer)
+    with pytest.raises(RobotMismatch, match=r"different robot than other_robot.urdf: joint 'arm_joint2' is placed"):
+        view_model_of_trial(trial, other)
+    assert main(["view", str(trial.save(tmp_path / "log.npz")), "--urdf", str(other), "--html", "x.html"]) == 2
+    heavier = text.replace('<mass value="0.555"/>', '<mass value="0.6"/>')
+    assert any("weighs 0.555 kg vs 0.6 kg" in d for d in robot_differences(text, heavier))
+    # A log without its URDF is checked against the default robot by its joints and q.
+    planar = spacebot.run_trial(short(0.1, root="planar"))
+    bare = spacebot.Trial(**{**planar.__dict__, "meta": {"root": "free-flyer"}})
+    with pytest.raises(RobotMismatch, match="does not fit"):
+        view_model_of_trial(bare)
+
+
+# --- replays and the HTML animation -----------------------------------------------------------
+
+
+def test_frame_indices_subsample_to_the_rate() -> None:
+    t = np.arange(0, 5001) * 0.002
+    idx = frame_indices(t, 30.0)
+    assert idx[0] == 0 and idx[-1] == 5000
+    assert np.allclose(np.diff(t[idx][:-1]), 1 / 30, atol=0.002)
+
+
+def test_replay_draws_every_trial_at_each_frame(server: MeshcatServer, two_trials: list[spacebot.Trial]) -> None:
+    viewer = replay_viewer(two_trials, server=server)
+    times: list[float] = []
+    frames = replay(viewer, two_trials, speed=0.0, rate_hz=30.0, on_frame=times.append)
+    viewer.close(stop_server=False)
+    assert frames == len(times) == math.ceil(1.0 * 30) + 1 and times[-1] == pytest.approx(1.0)
+    for name, trial in zip(("rigid", "simultaneous"), two_trials, strict=True):
+        trail = np.array(viewer.view(name).trail)
+        assert len(trail) == frames and np.allclose(trail[-1], trial.x_e[-1], atol=1e-9)
+
+
+def test_html_export_is_self_contained(server: MeshcatServer, two_trials: list[spacebot.Trial], tmp_path: Path) -> None:
+    path = export_html(two_trials, tmp_path / "anim.html", server=server)
+    html = path.read_text()
+    assert "var viewer = new MeshCat.Viewer" in html and "spacebotDuration" in html
+    assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", html)  # nothing fetched from a network
+    assert "<title>" in html and "(i) rigid vs. (ii) simultaneous" in html
+    with pytest.raises(ViewerError, match="at least one trial"):
+        export_html([], tmp_path / "none.html", server=server)
+
+
+def test_cli_view_writes_html(
+    two_trials: list[spacebot.Trial], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    log = two_trials[0].save(tmp_path / "rigid.npz")
+    assert main(["view", str(log), "--html", str(tmp_path / "x.html")]) == 0
+    assert "x.html#t=2.5 opens it paused" in capsys.readouterr().out
+    assert (tmp_path / "x.html").stat().st_size > 500_000  # MeshCat's viewer is inlined
