@@ -28,6 +28,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     randoms = ", ".join(f"{a.key} ({a.kind})" for a in spec.random)
     print(f"{spec.name}: {spec.n_trials} trials; grid: {axes or '-'}; random: {randoms or '-'} -> {out}")
     if args.dry_run:
+        print(f"valid: {len(spec.points())} distinct trials, nothing run")
         return 0
     table = run_sweep(
         spec,
@@ -77,7 +78,7 @@ def _cmd_sweep_plot(args: argparse.Namespace) -> int:
     metric = args.metric or defaults.get("metric")
     if not x or not metric:
         raise SpacebotError("give --x AXIS and --metric NAME (the sweep's spec names no plot)")
-    fig = sweep_plot(read_results(args.dir), x=x, y=y, metric=metric, agg=args.agg)
+    fig = sweep_plot(read_results(args.dir), x=x, y=y, metric=metric, agg=args.agg, log=args.log)
     path = save_figure(fig, args.out or plot_path(args.dir, x=x, y=y, metric=metric))
     print(f"wrote {path}")
     return 0
@@ -120,5 +121,11 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--y", default=None, metavar="AXIS", help="axis along y (heat map), e.g. estimator.cutoff_hz")
     p.add_argument("--metric", default=None, metavar="NAME", help="metric column, e.g. residual_tip_rms_m")
     p.add_argument("--agg", default="mean", choices=["mean", "median", "min", "max"], help="aggregate per cell")
+    p.add_argument(
+        "--log",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="logarithmic colour (or y) scale (default: when the values span more than a factor 20)",
+    )
     p.add_argument("--out", type=Path, default=None, metavar="PNG", help="image file (default: in DIR)")
     p.set_defaults(func=_cmd_sweep_plot)

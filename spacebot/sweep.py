@@ -92,6 +92,8 @@ RESULTS_PARTS = "results"
 RESULTS_FILE = "results.parquet"
 RESULTS_CSV = "results.csv"
 SPEC_FILE = "spec.json"
+POLL_S = 0.05
+"""How often the sweep looks for finished trials when none is ready [s]."""
 LOGS = "logs"
 META_COLUMNS: tuple[str, ...] = ("status", "error", "wall_s", "worker", "finished_at", "log")
 """Columns after the parameters and metrics of a results row."""
@@ -189,13 +191,17 @@ class SweepSpec:
 
     @property
     def n_trials(self) -> int:
-        """Number of trials: grid points × crossed seeds × samples."""
+        """Number of trials: grid points × crossed seeds × samples (before identical draws collapse)."""
         n = math.prod(len(a.values) for a in self.grid)
         n *= math.prod(int(a.args[0]) for a in self.random if not a.per_sample)
         return n * self.samples
 
     def points(self) -> list[SweepPoint]:
-        """Every trial of the sweep, each config validated, in a fixed order."""
+        """Every trial of the sweep, each config validated, in a fixed order.
+
+        A trial is a deterministic function of its config, so identical configs (choice axes may draw the
+        same values twice) are one trial.
+        """
         seeds = [a for a in self.random if not a.per_sample]
         sampled = [a for a in self.random if a.per_sample]
         seed_values = [a.draw(self.seed, self.samples) for a in seeds]
@@ -205,14 +211,19 @@ class SweepSpec:
                 _check_axis_value(self.base, f"random.{a.key}", a.key, v, hint=_draw_hint(a))
         keys = [a.key for a in self.grid] + [a.key for a in seeds]
         points: list[SweepPoint] = []
+        seen: set[str] = set()
         combos = itertools.product(*(a.values for a in self.grid), *seed_values)
         for combo in combos:
             for j in range(self.samples):
                 overrides = dict(zip(keys, combo, strict=True))
                 overrides.update({a.key: draws[a.key][j] for a in sampled})
                 config = with_overrides(self.base, overrides)
+                digest = trial_hash(config)
+                if digest in seen:
+                    continue
+                seen.add(digest)
                 params = {key: _canonical(config_value(config, key)) for key in self.axes}
-                points.append(SweepPoint(len(points), params, config, trial_hash(config)))
+                points.append(SweepPoint(len(points), params, config, digest))
         return points
 
     def to_dict(self) -> dict[str, Any]:
@@ -558,13 +569,18 @@ class _PartWriter:
         self.count = 0
 
     def add(self, row: dict[str, Any]) -> bool:
+        """Queue ``row`` unless its hash was written before; False if it was."""
         if row["hash"] in self.written:
             return False
         self.written.add(row["hash"])
         self.rows.append(row)
-        if time.monotonic() - self.last >= self.flush_s:
-            self.flush()
+        self.tick()
         return True
+
+    def tick(self) -> None:
+        """Write the queued rows if the last part is ``flush_s`` old."""
+        if self.rows and time.monotonic() - self.last >= self.flush_s:
+            self.flush()
 
     def flush(self) -> None:
         self.last = time.monotonic()
@@ -746,25 +762,33 @@ def _run(
             key=[f"spacebot-trial-{p.hash[:16]}-{run}" for p in todo],
         )
         by_key = {f.key: p for f, p in zip(futures, todo, strict=True)}
-        for future in as_completed(futures):
-            point = by_key[future.key]
-            try:
-                result = future.result()
-            except KilledWorker as exc:  # the trial took down its worker every time it ran
-                result = {"status": STATUS_FAILED, "error": f"KilledWorker: {exc}"}
-            except Exception as exc:  # the cluster lost the task: no row, a rerun finishes it
-                stats["lost"] += 1
-                print(f"sweep: trial {point.trial} lost ({type(exc).__name__}: {exc})", file=sys.stderr)
+        finished = as_completed(futures)
+        while not finished.is_empty():
+            batch = finished.next_batch(block=False)
+            if not batch:
+                writer.tick()  # rows of slow trials reach the disk within flush_s, not at the next row
+                time.sleep(POLL_S)
                 continue
-            finally:
-                future.release()
-            row = _row(point, result, spec.metrics, out)
-            if writer.add(row):
-                stats["ran"] += 1
-                stats["failed"] += row["status"] != STATUS_OK
-                bar.update(row["status"])
-                if on_result is not None:
-                    on_result(row)
+            for future in batch:
+                point = by_key[future.key]
+                try:
+                    result = future.result()
+                except KilledWorker as exc:  # the trial took down its worker every time it ran
+                    result = {"status": STATUS_FAILED, "error": f"KilledWorker: {exc}"}
+                except Exception as exc:  # the cluster lost the task: no row, a rerun finishes it
+                    stats["lost"] += 1
+                    print(f"sweep: trial {point.trial} lost ({type(exc).__name__}: {exc})", file=sys.stderr)
+                    continue
+                finally:
+                    future.release()
+                row = _row(point, result, spec.metrics, out)
+                if writer.add(row):
+                    stats["ran"] += 1
+                    stats["failed"] += row["status"] != STATUS_OK
+                    bar.update(row["status"])
+                    if on_result is not None:
+                        on_result(row)
+            writer.tick()
     except KeyboardInterrupt:
         writer.flush()
         bar.close()
@@ -796,6 +820,19 @@ def _sorted_unique(series: pd.Series) -> list[Any]:
         return values
 
 
+LOG_SPAN = 20.0
+"""A picture's colour (or y) scale is logarithmic by default when its values span more than this ratio."""
+
+
+def _use_log(log: bool | None, values: np.ndarray) -> bool:
+    values = values[np.isfinite(values)]
+    if log is not None:
+        if log and values.size and values.min() <= 0:
+            raise SpacebotError("a logarithmic scale needs positive values; leave out --log")
+        return log
+    return bool(values.size) and values.min() > 0 and values.max() / values.min() > LOG_SPAN
+
+
 def sweep_plot(
     results: pd.DataFrame | str | Path,
     *,
@@ -803,15 +840,19 @@ def sweep_plot(
     metric: str,
     y: str | None = None,
     agg: str = "mean",
+    log: bool | None = None,
 ) -> Figure:
     """A heat map of ``metric`` over axes ``x`` and ``y``, or a line plot over ``x`` alone.
 
     Each cell (or point) aggregates (``agg``: mean, median, min or max) the ``ok`` trials that share
     its axis values, i.e. over the other axes (seeds, Monte Carlo samples); cells with no ``ok``
-    trial are grey. ``results`` is a table from :func:`run_sweep` or a results folder.
+    trial are grey. ``results`` is a table from :func:`run_sweep` or a results folder. ``log``: a
+    logarithmic colour (or y) scale; default: when the values are positive and span more than
+    :data:`LOG_SPAN` (residual vibration often spans decades across a gain grid).
     """
     import pandas as pd
     from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.colors import LogNorm
     from matplotlib.figure import Figure
 
     table = results if isinstance(results, pd.DataFrame) else read_results(results)
@@ -843,6 +884,8 @@ def sweep_plot(
             where = {v: p for v, p in zip(xs, pos, strict=True)}
             ax.plot(ok[x].map(where), ok[metric], ".", color="0.5", markersize=3, label="trials")
         ax.plot(pos, stat.to_numpy(float), "o-", label=agg)
+        if _use_log(log, ok[metric].to_numpy(float)):
+            ax.set_yscale("log")
         if not numeric:
             ax.set_xticks(pos, _labels(xs))
         ax.set(
@@ -860,19 +903,21 @@ def sweep_plot(
     import matplotlib as mpl
 
     cmap = mpl.colormaps["viridis"].with_extremes(bad="0.8")
-    image = ax.imshow(np.ma.masked_array(values, missing), origin="lower", aspect="auto", cmap=cmap)
+    norm = LogNorm() if _use_log(log, values[~missing]) else None
+    image = ax.imshow(np.ma.masked_array(values, missing), origin="lower", aspect="auto", cmap=cmap, norm=norm)
     ax.set_xticks(range(len(xs)), _labels(xs))
     ax.set_yticks(range(len(ys)), _labels(ys))
     if len(xs) * len(ys) <= 144:
         finite = values[~missing]
-        threshold = (finite.max() + finite.min()) / 2 if finite.size else 0.0
+        lo, hi = (finite.min(), finite.max()) if finite.size else (0.0, 0.0)
+        threshold = math.sqrt(lo * hi) if norm is not None else (lo + hi) / 2
         for i, j in itertools.product(range(len(ys)), range(len(xs))):
             if missing[i, j]:
                 text, colour = ("failed" if (ys[i], xs[j]) in tried else ""), "black"
             else:
                 text, colour = f"{values[i, j]:.3g}", "black" if values[i, j] > threshold else "white"
             ax.text(j, i, text, ha="center", va="center", fontsize=8, color=colour)
-    fig.colorbar(image, ax=ax, label=metric)
+    fig.colorbar(image, ax=ax, label=f"{metric}{' (log scale)' if norm is not None else ''}")
     per_cell = int(counts.max()) if len(counts) else 0
     ax.set(xlabel=x, ylabel=y, title=f"{metric}: {agg} over {per_cell} trial(s) per cell{failed_note}")
     return fig

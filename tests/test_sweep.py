@@ -171,6 +171,12 @@ def test_grid_times_seeds_times_samples() -> None:
     assert p.config.sensors.preset == "lab" and p.config.duration_s == 0.3
 
 
+def test_identical_draws_are_one_trial() -> None:
+    spec = parse_spec(_spec(grid={}, random={"samples": 20, "servo": {"model": {"choice": ["ideal", "lag"]}}}))
+    assert spec.n_trials == 20
+    assert sorted(p.params["servo.model"] for p in spec.points()) == ["ideal", "lag"]
+
+
 def test_draws_depend_on_the_sampler_seed_and_their_own_axis_only() -> None:
     one = {"seed": 11, "samples": 4, "model_error": {"stiffness": {"uniform": [-0.2, 0.2]}}}
     two = {**one, "model_error": {**one["model_error"], "appendage_mass": {"normal": [0.0, 0.05]}}}  # type: ignore[dict-item]
@@ -277,7 +283,11 @@ def test_resume_after_an_interrupted_run(client: Any, tmp_path: Path) -> None:
         run_sweep(SPEC, tmp_path, client=client, progress=False, flush_s=3600.0, on_result=ctrl_c_after_three)
     on_disk = read_results(tmp_path)
     assert sorted(on_disk["hash"]) == sorted(r["hash"] for r in finished)  # every finished row, only those
-    table = sweep_module(SPEC, tmp_path, client=client, progress=False)  # the module is callable too
+
+    def appended_as_finished(row: dict[str, Any]) -> None:
+        assert row["hash"] in set(read_results(tmp_path)["hash"])  # flush_s = 0: on disk at once
+
+    table = sweep_module(SPEC, tmp_path, client=client, progress=False, flush_s=0.0, on_result=appended_as_finished)
     assert (table.attrs["skipped"], table.attrs["ran"], len(table)) == (3, 5, 8)
     assert table["hash"].is_unique and (table["status"] == "ok").all()
     before = on_disk.set_index("hash")["finished_at"]
@@ -308,6 +318,8 @@ def test_sweep_plot_heat_map_and_line(two_worker_run: tuple[pd.DataFrame, Path],
     means = table.groupby(["estimator.cutoff_hz", "controller.D_c"])[METRICS[1]].mean()
     assert cells.shape == (2, 2)
     assert np.allclose(cells, means.unstack().to_numpy())  # rows: cutoff ascending, columns: D_c ascending
+    logged = sweep_plot(table, x="controller.D_c", y="estimator.cutoff_hz", metric=METRICS[1], log=True)
+    assert type(logged.axes[0].images[0].norm).__name__ == "LogNorm"
     png = tmp_path / "heat.png"
     args = ["sweep-plot", str(out), "--x", "controller.D_c", "--y", "estimator.cutoff_hz", "--metric", METRICS[1]]
     assert main([*args, "--out", str(png)]) == 0 and png.stat().st_size > 5000
@@ -395,7 +407,7 @@ def test_shipped_study_is_a_hundred_paper_trials(capsys: pytest.CaptureFixture[s
     spec = load_spec(path)
     assert spec.n_trials == 100 and spec.base.duration_s == 10.0 and spec.plot is not None
     assert main(["sweep", str(path), "--dry-run"]) == 0
-    assert "100 trials" in capsys.readouterr().out
+    assert "valid: 100 distinct trials" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("command", ["sweep", "sweep-plot"])
