@@ -2,11 +2,17 @@
 
 from __future__ import annotations
 
-import numpy as np
-import pinocchio as pin
-import pytest
+import os
 
-import spacebot
+# The matrices here are tiny: BLAS threads only fight over the two cores (set before numpy loads).
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
+import pinocchio as pin  # noqa: E402
+import pytest  # noqa: E402
+
+import spacebot  # noqa: E402
 
 
 @pytest.fixture(scope="session")
