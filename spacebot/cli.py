@@ -17,7 +17,7 @@ from typing import Any
 from spacebot.errors import SpacebotError
 
 DEFAULT_OUT = Path("runs")
-PLUGGED_COMMANDS: tuple[str, ...] = ("spacebot.cli_sweep", "spacebot.cli_robots")
+PLUGGED_COMMANDS: tuple[str, ...] = ("spacebot.cli_sweep", "spacebot.cli_robots", "spacebot.cli_bench")
 """Modules whose ``add_commands(subparsers)`` adds more commands (one module per command group)."""
 
 
