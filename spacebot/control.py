@@ -6,6 +6,7 @@ end-point task is the position rows ``task_rows`` (x_e, y_e in the paper's exper
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -13,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 
 from spacebot.config import ControllerConfig
-from spacebot.dynamics import POSITION_ROWS, CoupledDynamics, coupled_dynamics
+from spacebot.dynamics import POSITION_ROWS, CoupledDynamics, evaluate
 from spacebot.robot import SpaceRobot
 
 
@@ -63,9 +64,24 @@ def row_pinv(h: np.ndarray, eps: float = 1e-12) -> np.ndarray:
     return np.linalg.inv(h.T @ h + eps * np.eye(h.shape[1])) @ h.T
 
 
+_ROWS: slice | list[int] = (
+    slice(POSITION_ROWS[0], POSITION_ROWS[-1] + 1)
+    if list(POSITION_ROWS) == list(range(POSITION_ROWS[0], POSITION_ROWS[-1] + 1))
+    else list(POSITION_ROWS)
+)
+"""The task rows of the 6-D end-point velocity, as a slice where they are contiguous (a view, no copy)."""
+
+
+@functools.lru_cache(maxsize=8)
+def _identity(n: int) -> np.ndarray:
+    eye = np.eye(n)
+    eye.flags.writeable = False
+    return eye
+
+
 def rigid_control(dyn_rigid: CoupledDynamics, xdot_des: np.ndarray, cfg: ControllerConfig) -> np.ndarray:
     """Eq. (25): φ̇_m^d = J_g⁺ ẋ_e^d of the appendage-locked (fully rigid) model."""
-    J = dyn_rigid.J_gm[list(POSITION_ROWS)]
+    J = dyn_rigid.J_gm[_ROWS]
     return damped_pinv(J, cfg.singular_value_threshold, cfg.max_damping) @ xdot_des
 
 
@@ -100,10 +116,9 @@ def simultaneous_control(
     algorithmic singularity (γ → 0) the lower-priority task fades out instead of pushing the arm
     through a null space that cannot reach the appendage (Sec. III.C, lower-priority relaxation).
     """
-    rows = list(POSITION_ROWS)
-    J_gm, J_gf = dyn.J_gm[rows], dyn.J_gf[rows]
+    J_gm, J_gf = dyn.J_gm[_ROWS], dyn.J_gf[_ROWS]
     J_pinv = damped_pinv(J_gm, cfg.singular_value_threshold, cfg.max_damping)
-    P = np.eye(J_gm.shape[1]) - J_pinv @ J_gm
+    P = _identity(J_gm.shape[1]) - J_pinv @ J_gm
     primary = J_pinv @ (xdot_des - J_gf @ phidot_f)  # eq. (12) with the desired velocity
     secondary = P @ suppression_control(dyn, phidot_m, phidot_f, dt, cfg)
     if cfg.relaxation:
@@ -159,8 +174,9 @@ class Controller:
         return q, v
 
     def dynamics(self, inp: ControlInput) -> CoupledDynamics:
+        """Eq. (6)-(11) on the control model at the measured state, base velocity from zero momentum."""
         q, v = self.model_state(inp)
-        return coupled_dynamics(self.model_robot, q, v, zero_momentum=True)
+        return evaluate(self.model_robot, self.model_robot.data, q, v, zero_momentum=True)
 
     def command(self, inp: ControlInput) -> np.ndarray:
         """φ̇_m^d for the coming period, bounded by ``max_command_radps`` (NaN passes through: the loop stops)."""

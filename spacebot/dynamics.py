@@ -6,10 +6,13 @@ Velocity convention is Pinocchio's: for the free-flyer root v = [v_base_local, �
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg.lapack import dpotrf as _dpotrf
+from scipy.linalg.lapack import dpotrs as _dpotrs
 
 from spacebot.robot import SpaceRobot
 
@@ -90,36 +93,74 @@ def coupled_dynamics(
     which is what a controller that measures only joint rates assumes when it evaluates ĉ.
     """
     robot.check_state(q, v)
-    model, data = robot.model, robot.data
+    return evaluate(robot, robot.data, q, v, zero_momentum=zero_momentum)
+
+
+def evaluate(
+    robot: SpaceRobot, data: pin.Data, q: np.ndarray, v: np.ndarray, *, zero_momentum: bool = False
+) -> CoupledDynamics:
+    """:func:`coupled_dynamics` on a given ``data``, without checking q and v (the loop's fast path)."""
+    model = robot.model
+    idx = _indices(robot)
     H = pin.crba(model, data, q)
-    H = np.triu(H) + np.triu(H, 1).T
+    np.copyto(H, H.T, where=idx.lower)  # CRBA fills the upper triangle
     b, r = robot.base_v, robot.joint_v
     H_b = H[b, b]
     H_bc = H[b][:, r]  # eq. (9)
     # One factorisation of H_b serves the solves of eq. (7), (8) and (10).
-    chol = np.linalg.cholesky(H_b)
-    Hb_inv_Hbc = _cho_solve(chol, H_bc)
+    chol = _Cholesky(H_b)
+    Hb_inv_Hbc = chol.solve(H_bc)
     if zero_momentum:
         v = np.array(v, dtype=float)
         v[b] = -Hb_inv_Hbc @ v[r]
-    c = pin.rnea(model, data, q, v, np.zeros(model.nv)).copy()
+    c = pin.rnea(model, data, q, v, idx.zeros).copy()
     J = pin.computeFrameJacobian(model, data, q, robot.end_point_frame_id, pin.LOCAL_WORLD_ALIGNED).copy()
-    Hb_inv_cb = _cho_solve(chol, c[b])
-    H_hat = H[np.ix_(r, r)] - H_bc.T @ Hb_inv_Hbc  # eq. (7)
+    Hb_inv_cb = chol.solve(c[b])
+    H_hat = H[idx.rr] - H_bc.T @ Hb_inv_Hbc  # eq. (7)
     H_hat = 0.5 * (H_hat + H_hat.T)
     c_hat = c[r] - H_bc.T @ Hb_inv_cb  # eq. (8)
     J_b = J[:, b]
     J_g = J[:, r] - J_b @ Hb_inv_Hbc  # eq. (10), generalized Jacobian
     momentum = H[b, :] @ v
-    drift = J_b @ _cho_solve(chol, momentum)
+    drift = J_b @ chol.solve(momentum)
     return CoupledDynamics(
         H=H, c=c, H_hat=H_hat, c_hat=c_hat, J=J, J_g=J_g, momentum=momentum, drift=drift, n_arm=robot.n_arm
     )
 
 
-def _cho_solve(L: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """Solve (L Lᵀ) X = B for a lower-triangular Cholesky factor L."""
-    return np.linalg.solve(L.T, np.linalg.solve(L, B))
+@dataclass(frozen=True)
+class _Indices:
+    lower: np.ndarray  # the strictly lower triangle of H
+    rr: tuple[np.ndarray, ...]  # np.ix_(joint_v, joint_v)
+    zeros: np.ndarray  # a zero acceleration (never written)
+
+
+_INDICES: weakref.WeakKeyDictionary[SpaceRobot, _Indices] = weakref.WeakKeyDictionary()
+
+
+def _indices(robot: SpaceRobot) -> _Indices:
+    """The robot's index sets for :func:`evaluate`, made once per robot."""
+    idx = _INDICES.get(robot)
+    if idx is None:
+        nv = robot.model.nv
+        zeros = np.zeros(nv)
+        zeros.flags.writeable = False
+        idx = _Indices(np.tri(nv, k=-1, dtype=bool), np.ix_(robot.joint_v, robot.joint_v), zeros)
+        _INDICES[robot] = idx
+    return idx
+
+
+class _Cholesky:
+    """H_b = Uᵀ U (LAPACK ``dpotrf``), and solves with it (``dpotrs``)."""
+
+    def __init__(self, A: np.ndarray) -> None:
+        self.U, info = _dpotrf(A, lower=0)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"the base inertia H_b is not positive definite (LAPACK info {info})")
+
+    def solve(self, B: np.ndarray) -> np.ndarray:
+        x, _ = _dpotrs(self.U, B, lower=0)
+        return x
 
 
 def null_space_projector(J: np.ndarray) -> np.ndarray:

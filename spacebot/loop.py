@@ -278,9 +278,10 @@ def _run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[fl
         A["tau_ft"][k] = read.tau_ft
         A["base_attitude"][k] = attitude
         A["qdot_m_cmd"][k] = cmd
-        A["momentum"][k] = pin.computeCentroidalMomentum(model, data, q, v).vector
+        A["momentum"][k] = pin.computeCentroidalMomentum(model, data).vector  # the kinematics of (q, v) above
         log.n = k + 1
-        if not (np.all(np.isfinite(cmd)) and np.all(np.isfinite(v)) and np.abs(v).max() < DIVERGENCE_RATE):
+        # NaN fails the comparison; a command is bounded by max_command_radps, so its sum cannot overflow
+        if not (float(np.abs(v).max()) < DIVERGENCE_RATE and math.isfinite(float(cmd.sum()))):
             raise s.diverged(k)
         if k == n - 1:
             A["tau_m"][k] = A["tau_m"][k - 1] if k else 0.0

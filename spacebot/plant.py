@@ -10,10 +10,12 @@ piecewise-constant servo acceleration is smooth inside every step.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg.lapack import dposv as _dposv
 
 from spacebot.config import ServoConfig
 from spacebot.robot import SpaceRobot
@@ -24,6 +26,17 @@ class StepResult:
     """What one control period did: the servo torques (RK4-weighted mean over the period) [N m]."""
 
     tau_m: np.ndarray
+
+
+def solve_spd(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x = A⁻¹ b for a symmetric positive-definite A: one LAPACK call (Cholesky, ``dposv``).
+
+    Falls back to a general solve when A is not positive definite (e.g. NaN from a diverging state).
+    """
+    _, x, info = _dposv(A, b, lower=0)
+    if info != 0:
+        return np.linalg.solve(A, b)
+    return x
 
 
 class Plant:
@@ -46,11 +59,25 @@ class Plant:
         self._m = robot.arm_v  # prescribed accelerations
         self._n_base = robot.n_base
         self._K, self._D = robot.stiffness, robot.damping
+        self._app_q, self._app_v = robot.app_q, robot.app_v
+        # index sets of the common case (no joint at its torque limit), made once
+        self._ix_uu, self._ix_um = np.ix_(self._u, self._u), np.ix_(self._u, self._m)
+        self._app_rows = slice(self._n_base, self._n_base + len(robot.app_v))  # appendage rows of _u
+        self._lower = np.tri(self.model.nv, k=-1, dtype=bool)
+        self._lag = servo.model == "lag"
+        self._limit = servo.torque_limit_nm
+        self._limited = math.isfinite(self._limit)
+        self._rate_limited = math.isfinite(servo.rate_limit_radps)
 
     def passive_torque(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Eq. (5): τ_f = −K_f φ_f − D_f φ̇_f on the appendage joints."""
-        r = self.robot
-        return -self._K * q[r.app_q] - self._D * v[r.app_v]
+        return -self._K * q[self._app_q] - self._D * v[self._app_v]
+
+    def inertia(self, q: np.ndarray) -> np.ndarray:
+        """H(q) of eq. (4): CRBA fills the upper triangle, the lower one is copied from it."""
+        H = pin.crba(self.model, self.data, q)
+        np.copyto(H, H.T, where=self._lower)
+        return H
 
     def accelerations(self, q: np.ndarray, v: np.ndarray, a_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Full acceleration and the arm torques for prescribed arm acceleration ``a_m`` (eq. 4).
@@ -58,14 +85,28 @@ class Plant:
         With the torque limit, joints whose torque would exceed it become torque-driven at the
         limit and their acceleration follows from the dynamics too.
         """
-        H = pin.crba(self.model, self.data, q)
-        H = np.triu(H) + np.triu(H, 1).T
+        H = self.inertia(q)
         c = pin.nonLinearEffects(self.model, self.data, q, v)
-        a, tau_m = self._solve(H, c, q, v, a_m, np.zeros(len(a_m), dtype=bool))
-        limit = self.servo.torque_limit_nm
-        if np.isfinite(limit) and np.any(np.abs(tau_m) > limit):
-            a, tau_m = self._solve(H, c, q, v, a_m, np.abs(tau_m) > limit, np.clip(tau_m, -limit, limit))
+        a, tau_m = self._solve_prescribed(H, c, q, v, a_m)
+        if self._limited:
+            limit = self._limit
+            saturated = np.abs(tau_m) > limit
+            if np.any(saturated):
+                a, tau_m = self._solve(H, c, q, v, a_m, saturated, np.clip(tau_m, -limit, limit))
         return a, tau_m
+
+    def _solve_prescribed(
+        self, H: np.ndarray, c: np.ndarray, q: np.ndarray, v: np.ndarray, a_m: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Eq. (4) with every arm joint at its prescribed acceleration: H_uu a_u = τ_u − c_u − H_um a_m."""
+        u, m = self._u, self._m
+        rhs = -c[u]  # τ_u − c_u with τ_u zero on the base
+        rhs[self._app_rows] += self.passive_torque(q, v)
+        rhs -= H[self._ix_um] @ a_m
+        a = np.empty(self.model.nv)
+        a[m] = a_m
+        a[u] = solve_spd(H[self._ix_uu], rhs)
+        return a, H[m] @ a + c[m]
 
     def _solve(
         self,
@@ -82,24 +123,26 @@ class Plant:
         known = m[~saturated]
         free = np.concatenate([self._u, m[saturated]])
         tau_free = np.zeros(len(free))
-        tau_free[self._n_base : self._n_base + len(self.robot.app_v)] = self.passive_torque(q, v)
+        tau_free[self._app_rows] = self.passive_torque(q, v)
         if tau_sat is not None:
             tau_free[len(self._u) :] = tau_sat[saturated]
         a = np.zeros(self.model.nv)
         a[known] = a_m[~saturated]
         rhs = tau_free - c[free] - H[np.ix_(free, known)] @ a[known]
-        a[free] = np.linalg.solve(H[np.ix_(free, free)], rhs)
+        a[free] = solve_spd(H[np.ix_(free, free)], rhs)
         tau_m = H[m] @ a + c[m]
         return a, tau_m
 
     def _arm_acceleration(self, v: np.ndarray, cmd: np.ndarray, a_hold: np.ndarray) -> np.ndarray:
-        if self.servo.model == "lag":
+        if self._lag:
             return (cmd - v[self._m]) / self.servo.time_constant_s
         return a_hold
 
     def step(self, qdot_m_cmd: np.ndarray) -> StepResult:
         """Advance one control period with the commanded arm rates held (zero-order hold)."""
-        cmd = np.clip(qdot_m_cmd, -self.servo.rate_limit_radps, self.servo.rate_limit_radps)
+        cmd = qdot_m_cmd
+        if self._rate_limited:
+            cmd = np.clip(qdot_m_cmd, -self.servo.rate_limit_radps, self.servo.rate_limit_radps)
         # ideal servo: the constant acceleration that reaches the command at the end of the period
         a_hold = (cmd - self.v[self._m]) / self.dt
         h = self.dt / self.substeps
