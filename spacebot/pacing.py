@@ -132,6 +132,13 @@ class RealTimePacer:
         t0, wall0 = self._origin
         return wall0 + (t - t0) / self.speed
 
+    def sim_time(self, wall: float) -> float | None:
+        """The simulated time due at clock time ``wall`` (None before the first ``wait``, or unpaced)."""
+        if not self.paced or self._origin is None:
+            return None
+        t0, wall0 = self._origin
+        return t0 + (wall - wall0) * self.speed
+
     def wait(self, t: float) -> None:
         """Block until simulated time ``t`` is due."""
         if not self.paced:

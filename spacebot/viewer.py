@@ -554,6 +554,7 @@ class _Slot:
     next_frame_s: float = -math.inf
     pending: tuple[float, np.ndarray] | None = None
     t_shown: float = -math.inf
+    last: tuple[float, np.ndarray] | None = None
 
 
 def _layout(n: int) -> list[np.ndarray]:
@@ -585,7 +586,9 @@ class LiveViewer:
     first paces: it sleeps until simulated time ``t`` is due at ``speed`` × wall-clock time
     (``speed = 0``: never), with one pacer shared by all robots so that they move in step; then,
     if the robot's next frame is due (``display_rate_hz``), it draws ``q`` and extends the trail;
-    otherwise it only remembers ``q``, which :meth:`flush` (and :meth:`close`) draws.
+    otherwise it only remembers ``q``, which :meth:`flush` (and :meth:`close`) draws. Fed more
+    sparsely than the display rate (the compiled engine calls once per chunk of steps), it draws
+    the frames in between, interpolated, while it waits.
 
     Any error while drawing (server gone, command timeout) disables the viewer with one
     :class:`ViewerWarning`; the observers then return at once and pacing stops.
@@ -635,7 +638,7 @@ class LiveViewer:
             raise ViewerError(f"cannot set up the MeshCat scene: {exc}") from exc
         self.pacer = RealTimePacer(speed, clock=clock, sleep=sleep)
         self.frame_period_s = 1.0 / display_rate_hz
-        self._clock = clock
+        self._clock, self._sleep = clock, sleep
         self._lock = threading.Lock()
         self.failed: str | None = None
         self.frames_drawn = 0
@@ -660,15 +663,43 @@ class LiveViewer:
         def observe(t: float, q: np.ndarray) -> None:
             if self.failed is not None:
                 return
+            q = np.array(q, dtype=float)
+            if slot.last is not None and self.pacer.paced:
+                self._fill_in(slot, t, q)
             self.pacer.wait(t)
+            slot.last = (t, q)
             now = self._clock()
             if now < slot.next_frame_s:
-                slot.pending = (t, np.array(q, dtype=float))
+                slot.pending = (t, q)
                 return
             slot.next_frame_s = max(slot.next_frame_s + self.frame_period_s, now)
             self._draw(slot, t, q)
 
         return observe
+
+    def _fill_in(self, slot: _Slot, t: float, q: np.ndarray) -> None:
+        """Fed more sparsely than the display rate (a compiled engine's chunks), draw the frames in between.
+
+        While the pacer waits for ``t`` to be due, each frame shows the configuration interpolated
+        on the manifold (``pin.interpolate``) between the previous state fed and ``q`` at the
+        simulated time of that frame, so the motion stays smooth at the display rate.
+        """
+        assert slot.last is not None
+        t_prev, q_prev = slot.last
+        if t - t_prev <= self.pacer.speed * self.frame_period_s:
+            return
+        model = slot.view.vm.model
+        while self.failed is None:
+            wall = max(slot.next_frame_s, self._clock())
+            t_frame = self.pacer.sim_time(wall)
+            if t_frame is None or t_frame >= t:
+                return
+            ahead = wall - self._clock()
+            if ahead > 0:
+                self._sleep(ahead)
+            u = min(max((t_frame - t_prev) / (t - t_prev), 0.0), 1.0)
+            self._draw(slot, t_frame, pin.interpolate(model, q_prev, q, u))
+            slot.next_frame_s = wall + self.frame_period_s
 
     def _draw(self, slot: _Slot, t: float, q: np.ndarray) -> None:
         with self._lock:
@@ -716,7 +747,7 @@ class LiveViewer:
         """Clear the trails and restart pacing (before feeding a new run)."""
         self.pacer.reset()
         for slot in self._slots.values():
-            slot.next_frame_s, slot.pending, slot.t_shown = -math.inf, None, -math.inf
+            slot.next_frame_s, slot.pending, slot.t_shown, slot.last = -math.inf, None, -math.inf, None
             if self.failed is None:
                 try:
                     with self._lock:

@@ -141,6 +141,33 @@ def test_viewer_throttles_to_the_display_rate_and_draws_the_last_state(
     assert np.linalg.norm(trail[-1] - trail[0]) > 0.01  # the trail follows the end point
 
 
+def test_viewer_fed_in_chunks_draws_interpolated_frames(server: MeshcatServer, robot: spacebot.SpaceRobot) -> None:
+    """Fed once per 0.1 s (a compiled engine's chunks) at speed 1, it still draws 30 frames a second,
+    each the configuration interpolated at its own time."""
+    clock = FakeClock()
+    vm = view_model_of_robot(robot)
+    viewer = LiveViewer([("a", vm)], server=server, speed=1.0, clock=clock, sleep=clock.sleep)
+    observe = viewer.observer("a")
+    q0 = robot.initial_configuration()
+
+    def q_at(t: float) -> np.ndarray:
+        q = q0.copy()
+        q[robot.arm_q[0]] += 0.5 * t  # joint 1 turns at 0.5 rad/s
+        return q
+
+    for k in range(11):
+        observe(0.1 * k, q_at(0.1 * k))
+    assert clock.now - 100.0 == pytest.approx(1.0, abs=0.011)  # paced to real time
+    assert 29 <= viewer.frames_drawn <= 32  # not 11
+    trail = np.array(viewer.view("a").trail)
+    expected = end_point_positions(vm, np.array([q_at(t) for t in np.linspace(0, 1, 200)]))
+    gaps = np.linalg.norm(trail[:, None, :] - expected[None], axis=2).min(axis=1)
+    assert gaps.max() < 2e-3  # every frame lies on the robot's actual motion
+    steps = np.linalg.norm(np.diff(trail, axis=0), axis=1)
+    assert steps.max() < 2.0 * np.median(steps)  # evenly spaced: no jumps from chunk to chunk
+    viewer.close(stop_server=False)
+
+
 def test_live_trial_trail_ends_at_the_logged_end_point(server: MeshcatServer, robot: spacebot.SpaceRobot) -> None:
     """The viewer's model (from the URDF text) puts the end point where the loop logged it."""
     config = short(0.5)
