@@ -158,13 +158,18 @@ class PlotSpec:
 
 @dataclass(frozen=True)
 class SweepPoint:
-    """One trial of a sweep: its position, the axis values (canonical, read back from the config),
-    the full validated config and its :func:`trial_hash`."""
+    """One trial of a sweep: its position, the axis values (canonical, as the config holds them), the
+    full config as plain data (what the task receives) and its :func:`trial_hash`."""
 
     trial: int
     params: dict[str, Any]
-    config: TrialConfig
+    config_data: dict[str, Any]
     hash: str
+
+    @property
+    def config(self) -> TrialConfig:
+        """The trial's :class:`TrialConfig`."""
+        return from_dict(TrialConfig, self.config_data)
 
 
 @dataclass(frozen=True)
@@ -197,34 +202,55 @@ class SweepSpec:
         return n * self.samples
 
     def points(self) -> list[SweepPoint]:
-        """Every trial of the sweep, each config validated, in a fixed order.
+        """Every trial of the sweep, in a fixed order; every axis value validated on the base config.
 
         A trial is a deterministic function of its config, so identical configs (choice axes may draw the
-        same values twice) are one trial.
+        same values twice) are one trial. The configs are assembled as plain data: each distinct axis
+        value went through :func:`spacebot.config.with_overrides` once (numeric draws: their extremes,
+        the range checks being monotone), so expanding 10^4 trials takes a fraction of a second.
         """
         seeds = [a for a in self.random if not a.per_sample]
         sampled = [a for a in self.random if a.per_sample]
-        seed_values = [a.draw(self.seed, self.samples) for a in seeds]
-        draws = {a.key: a.draw(self.seed, self.samples) for a in sampled}
-        for a in sampled:
-            for v in set(draws[a.key]) if a.kind == "choice" else draws[a.key]:
-                _check_axis_value(self.base, f"random.{a.key}", a.key, v, hint=_draw_hint(a))
-        keys = [a.key for a in self.grid] + [a.key for a in seeds]
+        columns: dict[str, list[tuple[Any, Any]]] = {}  # key -> [(value as the config holds it, plain)]
+        for g in self.grid:
+            columns[g.key] = [self._canonical(g.key, v, f"grid.{g.key}") for v in g.values]
+        for r in self.random:
+            values = r.draw(self.seed, self.samples)
+            where, hint = f"random.{r.key}", _draw_hint(r)
+            if r.kind == "choice":  # values may be lists (unhashable): look them up by position
+                table = [self._canonical(r.key, v, where, hint) for v in r.args]
+                columns[r.key] = [table[r.args.index(v)] for v in values]
+            else:  # numbers of the field's own type: validate the extremes
+                for v in (min(values), max(values)):
+                    self._canonical(r.key, v, where, hint)
+                columns[r.key] = [(v, v) for v in values]
+        base = to_dict(self.base)
+        crossed = [a.key for a in self.grid] + [a.key for a in seeds]
         points: list[SweepPoint] = []
         seen: set[str] = set()
-        combos = itertools.product(*(a.values for a in self.grid), *seed_values)
-        for combo in combos:
+        for combo in itertools.product(*(range(len(columns[k])) for k in crossed)):
             for j in range(self.samples):
-                overrides = dict(zip(keys, combo, strict=True))
-                overrides.update({a.key: draws[a.key][j] for a in sampled})
-                config = with_overrides(self.base, overrides)
-                digest = trial_hash(config)
+                chosen = [(k, columns[k][i]) for k, i in zip(crossed, combo, strict=True)]
+                chosen += [(a.key, columns[a.key][j]) for a in sampled]
+                data = _with_plain(base, {k: plain for k, (_, plain) in chosen})
+                digest = _data_hash(data)
                 if digest in seen:
                     continue
                 seen.add(digest)
-                params = {key: _canonical(config_value(config, key)) for key in self.axes}
-                points.append(SweepPoint(len(points), params, config, digest))
+                params = {k: _canonical(value) for k, (value, _) in chosen}
+                points.append(SweepPoint(len(points), {k: params[k] for k in self.axes}, data, digest))
         return points
+
+    def _canonical(self, key: str, value: Any, where: str, hint: str = "") -> tuple[Any, Any]:
+        """(the value as a validated config holds it, as plain data), or a ParameterError naming ``where``."""
+        try:
+            config = with_overrides(self.base, {key: value})
+        except ParameterError as exc:
+            raise ParameterError(f"sweep spec {where}: {exc}{hint}") from None
+        node: Any = to_dict(config)
+        for part in key.split("."):
+            node = node[part]
+        return config_value(config, key), node
 
     def to_dict(self) -> dict[str, Any]:
         """The spec as plain data (written to DIR/spec.json beside the results)."""
@@ -264,8 +290,25 @@ def _canonical(value: Any) -> Any:
 
 def trial_hash(config: TrialConfig) -> str:
     """sha256 (hex) of the canonical JSON of the full trial config: the key of a trial's results row."""
-    text = json.dumps(to_dict(config), sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
+    return _data_hash(to_dict(config))
+
+
+def _data_hash(data: dict[str, Any]) -> str:
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _with_plain(data: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
+    """A copy of the plain config ``data`` with dotted keys set (only the sections on the way are copied)."""
+    out = dict(data)
+    for dotted, value in values.items():
+        node = out
+        *parents, leaf = dotted.split(".")
+        for part in parents:
+            node[part] = dict(node[part])
+            node = node[part]
+        node[leaf] = value
+    return out
 
 
 def _unknown(kind: str, name: str, valid: Sequence[str]) -> str:
@@ -756,7 +799,7 @@ def _run(
     try:
         futures = client.map(
             run_trial_task,
-            [to_dict(p.config) for p in todo],
+            [p.config_data for p in todo],
             metrics=spec.metrics,
             keep_log=spec.keep_logs,
             key=[f"spacebot-trial-{p.hash[:16]}-{run}" for p in todo],

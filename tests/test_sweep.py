@@ -171,6 +171,22 @@ def test_grid_times_seeds_times_samples() -> None:
     assert p.config.sensors.preset == "lab" and p.config.duration_s == 0.3
 
 
+def test_every_point_is_its_config_and_its_hash() -> None:
+    spec = parse_spec(_spec(
+        grid={"controller": {"D_c": [1, 2.5]}, "trajectory": {"direction": [[1, 0, 0], [0, 1, 0]]}},
+        random={"seed": 5, "samples": 3, "sensors": {"seed": {"random": 2}},
+                "servo": {"model": {"choice": ["ideal", "lag"]}},
+                "model_error": {"stiffness": {"uniform": [-0.1, 0.1]}}},
+    ))  # fmt: skip
+    points = spec.points()
+    assert len(points) == 2 * 2 * 2 * 3
+    for p in points:
+        assert p.config == with_overrides(spec.base, p.params)  # the assembled data is a valid config
+        assert trial_hash(p.config) == p.hash and to_dict(p.config) == p.config_data
+    assert {type(p.params["controller.D_c"]) for p in points} == {float}  # as the config holds it
+    assert {tuple(p.params["trajectory.direction"]) for p in points} == {(1.0, 0.0, 0.0), (0.0, 1.0, 0.0)}
+
+
 def test_identical_draws_are_one_trial() -> None:
     spec = parse_spec(_spec(grid={}, random={"samples": 20, "servo": {"model": {"choice": ["ideal", "lag"]}}}))
     assert spec.n_trials == 20
@@ -336,8 +352,9 @@ def test_sweep_plot_names_the_columns_that_exist(two_worker_run: tuple[pd.DataFr
 
 
 def test_a_worker_killed_mid_sweep_costs_no_row(client: Any, tmp_path: Path) -> None:
-    spec = _spec(base={"duration_s": 0.5, "sensors": {"preset": "lab"}},
-                 random={"seed": 1, "sensors": {"seed": {"random": 3}}})  # fmt: skip
+    # 32 trials, enough that many are still queued when the first row arrives, whichever engine runs them.
+    spec = _spec(base={"duration_s": 1.0, "sensors": {"preset": "lab"}},
+                 random={"seed": 1, "sensors": {"seed": {"random": 8}}})  # fmt: skip
     pids = client.run(os.getpid)  # {worker address: its process id}
     before = set(pids)
     killed: list[str] = []
@@ -355,8 +372,8 @@ def test_a_worker_killed_mid_sweep_costs_no_row(client: Any, tmp_path: Path) -> 
 
     table = run_sweep(spec, tmp_path, client=client, progress=False, on_result=kill_a_busy_worker)
     assert killed and killed[0] in before
-    assert len(table) == 12 and table["hash"].is_unique and (table["status"] == "ok").all()
-    assert len(read_results(tmp_path)) == 12
+    assert len(table) == 32 and table["hash"].is_unique and (table["status"] == "ok").all()
+    assert len(read_results(tmp_path)) == 32
     assert killed[0] not in client.scheduler_info()["workers"]
     rerun = table[table["hash"].str[:16].isin(in_flight)]
     assert len(rerun) == len(in_flight) >= 1 and (rerun["worker"] != killed[0]).any()  # rescheduled elsewhere
