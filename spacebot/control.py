@@ -79,6 +79,25 @@ def _identity(n: int) -> np.ndarray:
     return eye
 
 
+CHAIN_DAMPING_FRACTION = 1e-2
+"""For an appendage of several virtual joints, Ĥ_fm⁺ is damped below σ_min = this × σ_max (see
+:func:`suppression_pinv`); one joint, the paper's appendage, is not affected."""
+
+
+def suppression_pinv(h: np.ndarray) -> np.ndarray:
+    """Ĥ_fm⁺ of eq. (16): hᵀ/|h|² for one appendage joint; damped least squares for a chain.
+
+    A chain's joints load the arm in nearly parallel directions, so Ĥ_fm is close to rank-deficient
+    (for 2 joints on the paper's robot σ_min/σ_max ≈ 3e-4) and the plain pseudo-inverse would
+    command unbounded rates on the weak direction; :func:`damped_pinv` with threshold and damping
+    ``CHAIN_DAMPING_FRACTION × σ_max`` bounds that gain.
+    """
+    if h.shape[0] == 1:
+        return row_pinv(h)
+    scale = CHAIN_DAMPING_FRACTION * float(np.linalg.norm(h, 2))
+    return damped_pinv(h, scale, scale)
+
+
 def rigid_control(dyn_rigid: CoupledDynamics, xdot_des: np.ndarray, cfg: ControllerConfig) -> np.ndarray:
     """Eq. (25): φ̇_m^d = J_g⁺ ẋ_e^d of the appendage-locked (fully rigid) model."""
     J = dyn_rigid.J_gm[_ROWS]
@@ -89,7 +108,7 @@ def suppression_acceleration(
     dyn: CoupledDynamics, phidot_m: np.ndarray, phidot_f: np.ndarray, cfg: ControllerConfig
 ) -> np.ndarray:
     """Eq. (16): φ̈_m^d = Ĥ_fm⁺ (D_c φ̇_f − ĉ_f) − D_q φ̇_m."""
-    return row_pinv(dyn.H_hat_fm) @ (cfg.D_c * phidot_f - dyn.c_hat_f) - cfg.D_q * phidot_m
+    return suppression_pinv(dyn.H_hat_fm) @ (cfg.D_c * phidot_f - dyn.c_hat_f) - cfg.D_q * phidot_m
 
 
 def suppression_control(

@@ -177,3 +177,19 @@ def test_unbuilt_extension(monkeypatch: pytest.MonkeyPatch, robots: dict[str, sp
     assert run_trial(_config(duration_s=0.1), robot=robots["free-flyer"]).meta["engine"] == "python"
     with pytest.raises(SpacebotError, match=r"not built .*pip install -e \."):
         run_trial(_config(duration_s=0.1), engine="compiled", robot=robots["free-flyer"])
+
+
+@pytest.mark.parametrize("n_joints", [2, 4])
+def test_compiled_equals_python_on_chains(n_joints: int, tmp_path) -> None:
+    """Appendages of several virtual joints (Ĥ_fm wide for 2, tall for 4: both pseudo-inverse branches)."""
+    from spacebot.bench import chain_robot
+
+    robot = chain_robot(n_joints, tmp_path)
+    config = _config(duration_s=1.0, initial_appendage_rad=0.02, **{"sensors.preset": "lab"})
+    python = run_trial(config, engine="python", robot=robot)
+    compiled = run_trial(config, engine="compiled", robot=robot)
+    differences = log_differences(compiled, python)
+    worst = max(differences, key=differences.__getitem__)
+    print(f"chain of {n_joints}: max relative difference {differences[worst]:.2e} ({worst})")
+    assert differences[worst] <= TOLERANCE, differences
+    assert python.phi_f.shape == (config.n_steps + 1, n_joints)

@@ -617,6 +617,11 @@ namespace spacebot
     /// control.damped_pinv: Jᵀ(JJᵀ + λ²I)⁻¹ with Chiaverini's variable damping (closed form for ≤ 2 rows).
     void damped_pinv(const Mat & A, Mat & out)
     {
+      damped_pinv(A, out, threshold, max_damping);
+    }
+
+    void damped_pinv(const Mat & A, Mat & out, const double threshold, const double max_damping)
+    {
       const Index m = A.rows();
       if (m == 0)
       {
@@ -675,11 +680,26 @@ namespace spacebot
       }
     }
 
+    /// control.suppression_pinv: Ĥ_fm⁺, exact for one joint, damped least squares for a chain.
+    void suppression_pinv(const Mat & A, Mat & out)
+    {
+      if (A.rows() == 1)
+      {
+        row_pinv(A, out);
+        return;
+      }
+      gram.noalias() = A * A.transpose();
+      const double sigma_max =
+        std::sqrt(std::max(Eigen::SelfAdjointEigenSolver<Mat>(gram, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff(), 0.0));
+      const double scale = 1e-2 * sigma_max; // control.CHAIN_DAMPING_FRACTION
+      damped_pinv(A, out, scale, scale);
+    }
+
     /// suppression_control: φ̇_m + Δt (Ĥ_fm⁺ (D_c φ̇_f − ĉ_f) − D_q φ̇_m), eq. (16)-(17).
     void suppression_control(const Vec & phidot_m, const Vec & phidot_f, Vec & out)
     {
       h = H_hat.bottomLeftCorner(n_app, n_arm);
-      row_pinv(h, h_pinv);
+      suppression_pinv(h, h_pinv);
       tmp_f = D_c * phidot_f - c_hat.tail(n_app);
       out.noalias() = h_pinv * tmp_f;
       out = phidot_m + dt * (out - D_q * phidot_m);
@@ -901,7 +921,7 @@ namespace spacebot
       feedback = feedback_true ? phidot_f : phidot_est;
       for (Index i = 0; i < n_rows_task; ++i)
         xdot_row[i] = xdot_des[k * n_rows_task + i];
-      const auto & hg = pinocchio::computeCentroidalMomentum(model, data, q, v);
+      const auto & hg = pinocchio::computeCentroidalMomentum(model, data); // the kinematics of (q, v) above
       // the log row k
       Eigen::Map<Vec>(log.q + k * nq, nq) = q;
       Eigen::Map<Vec>(log.v + k * nv, nv) = v;
