@@ -8,6 +8,7 @@ rejects unknown keys (listing the valid ones) and out-of-range values (saying th
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import sys
 from dataclasses import dataclass, field
@@ -136,15 +137,20 @@ def _plain(value: Any) -> Any:
     if isinstance(value, tuple):
         return [_plain(v) for v in value]
     if isinstance(value, float) and math.isinf(value):
-        return "inf"
+        return "inf" if value > 0 else "-inf"
     return value
+
+
+@functools.cache
+def _type_hints(cls: type) -> dict[str, Any]:
+    return get_type_hints(cls)
 
 
 def from_dict(cls: type[T], data: dict[str, Any], prefix: str = "") -> T:
     """Build (and validate) the dataclass ``cls`` from nested plain data."""
     if not isinstance(data, dict):
         raise ParameterError(f"{prefix.rstrip('.') or 'config'} must be a table, got {data!r}")
-    hints = get_type_hints(cls)
+    hints = _type_hints(cls)
     names = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
     unknown = sorted(set(data) - set(names))
     if unknown:
@@ -163,8 +169,8 @@ def from_dict(cls: type[T], data: dict[str, Any], prefix: str = "") -> T:
 
 
 def _check_value(key: str, f: dataclasses.Field[Any], hint: Any, value: Any) -> Any:
-    if value == "inf":
-        value = INF
+    if value in ("inf", "-inf"):
+        value = INF if value == "inf" else -INF
     if hint is bool:
         if not isinstance(value, bool):
             raise ParameterError(f"{key} must be true or false, got {value!r}")
