@@ -376,8 +376,18 @@ class MeshcatServer:
         self.close()
 
 
+def _import_meshcat() -> None:
+    """Import meshcat (and Pinocchio's visualizer of it) without the DeprecationWarning that
+    meshcat 0.3.2's server module gives with pyzmq >= 17."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        import meshcat.visualizer  # noqa: F401
+        import pinocchio.visualize  # noqa: F401
+
+
 def _visualizer(zmq_url: str, web_url: str, timeout_s: float = COMMAND_TIMEOUT_S) -> meshcat.Visualizer:
     """A ``meshcat.Visualizer`` on a running server, whose commands time out instead of hanging."""
+    _import_meshcat()
     import meshcat
     import zmq
     from meshcat.visualizer import ViewerWindow
@@ -936,6 +946,7 @@ def export_html(
     :data:`TRAIL_SEGMENT_S`. Needs a MeshCat server for the page (``server``, or one started on a
     free port of 127.0.0.1 and stopped afterwards).
     """
+    _import_meshcat()
     import meshcat.animation
 
     if not trials:

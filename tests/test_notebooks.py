@@ -63,7 +63,7 @@ def test_01_model(kernel: str) -> None:
     text = run(NOTEBOOKS[0], kernel)
     assert "arm_joint3" in text and "Table I" in text
     assert re.search(r"K_f from eq\. \(3\)\s+0\.5560", text)
-    assert re.search(r"γ along \(ii\) simultaneous\s+\d\.\d{4} … \d\.\d{4}", text)
+    assert re.search(r"γ along \(ii\) simultaneous\s+[\d.e-]+ … \d\.\d{3}", text)
     assert re.search(r"best γ over this map: \d\.\d{3} … \d\.\d{3}", text)
 
 

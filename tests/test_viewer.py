@@ -323,3 +323,66 @@ def test_cli_view_writes_html(
     assert main(["view", str(log), "--html", str(tmp_path / "x.html")]) == 0
     assert "x.html#t=2.5 opens it paused" in capsys.readouterr().out
     assert (tmp_path / "x.html").stat().st_size > 500_000  # MeshCat's viewer is inlined
+
+
+def test_cli_says_which_port_it_took(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    busy = socket.socket()
+    busy.bind(("127.0.0.1", 0))
+    busy.listen()
+    port = busy.getsockname()[1]
+    try:
+        args = ["trial", "--view", "--speed", "0", "--port", str(port), "--duration", "0.2", "--out", str(tmp_path)]
+        assert main([*args, "--quiet"]) == 0
+    finally:
+        busy.close()
+    out = capsys.readouterr().out
+    assert re.search(rf"viewer: open http://127\.0\.0\.1:\d+/static/ \(port {port} busy, using \d+\)", out), out
+    assert load_trial(tmp_path / "simultaneous.npz").complete
+
+
+def test_cli_replay_streams_to_a_connected_browser(two_trials: list[spacebot.Trial], tmp_path: Path) -> None:
+    """``spacebot view LOG`` waits for a browser, then streams every frame to it."""
+    import asyncio
+    import subprocess
+    import time
+
+    from tornado.websocket import websocket_connect
+
+    log = two_trials[1].save(tmp_path / "simultaneous.npz")
+    port = 7680
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "spacebot.cli", "view", str(log), "--speed", "0", "--port", str(port)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert proc.stdout is not None
+        url = next(line.split()[2] for line in proc.stdout if line.startswith("viewer: open "))
+        ws_url = url.replace("http://", "ws://").replace("/static/", "/")
+
+        async def browse() -> int:
+            ws = await websocket_connect(ws_url)
+            received = 0
+            deadline = time.monotonic() + 60
+            while proc.poll() is None and time.monotonic() < deadline:
+                try:
+                    message = await asyncio.wait_for(ws.read_message(), 0.5)
+                except asyncio.TimeoutError:
+                    continue
+                if message is None:
+                    break
+                received += 1
+            ws.close()
+            return received
+
+        received = asyncio.run(browse())
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, err
+    frames = math.ceil(1.0 * 30) + 1
+    assert f"replayed {frames} frames" in out
+    assert received > frames * 10  # every frame sends the placement of each link (and the trail)
