@@ -19,8 +19,12 @@ from spacebot.errors import (
 )
 from spacebot.loop import TrialDiverged, TrialInterrupted, run_trial
 from spacebot.metrics import TrialMetrics, paper_claims, trial_metrics
+from spacebot.multimode import PanelParams, fit_chain
+from spacebot.observer import ModalObserver, ObserverParams
 from spacebot.params import PAPER_ROBOT, AppendageParams, ArmParams, BaseParams, LinkParams, RobotParams
 from spacebot.robot import SpaceRobot, load_robot
+from spacebot.robots import get_robot, list_robots
+from spacebot.sweep import SweepSpec, load_spec, read_results, run_sweep, sweep_plot
 from spacebot.trajectory import QuinticProfile
 from spacebot.trial import Trial, load_trial
 
@@ -36,12 +40,16 @@ __all__ = [
     "FrameNotFound",
     "JointNotFound",
     "LinkParams",
+    "ModalObserver",
+    "ObserverParams",
+    "PanelParams",
     "ParameterError",
     "QuinticProfile",
     "RobotParams",
     "SpaceRobot",
     "SpacebotError",
     "StateError",
+    "SweepSpec",
     "Trial",
     "TrialConfig",
     "TrialDiverged",
@@ -51,14 +59,21 @@ __all__ = [
     "__version__",
     "beam_from_params",
     "coupled_dynamics",
+    "fit_chain",
+    "get_robot",
     "joint_stiffness",
+    "list_robots",
     "load_config",
     "load_robot",
+    "load_spec",
     "load_trial",
     "null_space_authority",
     "null_space_projector",
     "paper_claims",
+    "read_results",
+    "run_sweep",
     "run_trial",
+    "sweep_plot",
     "trial_metrics",
     "virtual_joint_frequency_hz",
     "with_overrides",
