@@ -210,4 +210,5 @@ class Controller:
             cmd = suppression_control(dyn, inp.phidot_m, inp.phidot_f, self.dt, cfg)
         else:
             cmd = simultaneous_control(dyn, inp.phidot_m, inp.phidot_f, inp.xdot_des, self.dt, cfg)
-        return np.clip(cmd, -cfg.max_command_radps, cfg.max_command_radps)
+        limit = cfg.max_command_radps
+        return np.minimum(np.maximum(cmd, -limit), limit)  # np.clip's values (NaN passes), faster

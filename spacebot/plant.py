@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -26,6 +27,13 @@ class StepResult:
     """What one control period did: the servo torques (RK4-weighted mean over the period) [N m]."""
 
     tau_m: np.ndarray
+
+
+def _index(idx: np.ndarray) -> np.ndarray | slice:
+    """``idx`` as a slice when it is a contiguous ascending run (indexing then gives views), else as is."""
+    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+        return slice(int(idx[0]), int(idx[0]) + len(idx))
+    return idx
 
 
 def solve_spd(A: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -59,9 +67,16 @@ class Plant:
         self._m = robot.arm_v  # prescribed accelerations
         self._n_base = robot.n_base
         self._K, self._D = robot.stiffness, robot.damping
-        self._app_q, self._app_v = robot.app_q, robot.app_v
-        # index sets of the common case (no joint at its torque limit), made once
-        self._ix_uu, self._ix_um = np.ix_(self._u, self._u), np.ix_(self._u, self._m)
+        self._app_q, self._app_v = _index(robot.app_q), _index(robot.app_v)
+        # index sets of the common case (no joint at its torque limit), made once: slices (views)
+        # where the joints are contiguous in v, as in the paper's robot
+        u, m = _index(self._u), _index(self._m)
+        self._u_ix, self._m_ix = u, m
+        if isinstance(u, slice) and isinstance(m, slice):
+            self._ix_uu: tuple[Any, ...] = (u, u)
+            self._ix_um: tuple[Any, ...] = (u, m)
+        else:
+            self._ix_uu, self._ix_um = np.ix_(self._u, self._u), np.ix_(self._u, self._m)
         self._app_rows = slice(self._n_base, self._n_base + len(robot.app_v))  # appendage rows of _u
         self._lower = np.tri(self.model.nv, k=-1, dtype=bool)
         self._lag = servo.model == "lag"
@@ -99,7 +114,7 @@ class Plant:
         self, H: np.ndarray, c: np.ndarray, q: np.ndarray, v: np.ndarray, a_m: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """Eq. (4) with every arm joint at its prescribed acceleration: H_uu a_u = τ_u − c_u − H_um a_m."""
-        u, m = self._u, self._m
+        u, m = self._u_ix, self._m_ix
         rhs = -c[u]  # τ_u − c_u with τ_u zero on the base
         rhs[self._app_rows] += self.passive_torque(q, v)
         rhs -= H[self._ix_um] @ a_m
@@ -135,7 +150,7 @@ class Plant:
 
     def _arm_acceleration(self, v: np.ndarray, cmd: np.ndarray, a_hold: np.ndarray) -> np.ndarray:
         if self._lag:
-            return (cmd - v[self._m]) / self.servo.time_constant_s
+            return (cmd - v[self._m_ix]) / self.servo.time_constant_s
         return a_hold
 
     def step(self, qdot_m_cmd: np.ndarray) -> StepResult:
@@ -144,7 +159,7 @@ class Plant:
         if self._rate_limited:
             cmd = np.clip(qdot_m_cmd, -self.servo.rate_limit_radps, self.servo.rate_limit_radps)
         # ideal servo: the constant acceleration that reaches the command at the end of the period
-        a_hold = (cmd - self.v[self._m]) / self.dt
+        a_hold = (cmd - self.v[self._m_ix]) / self.dt
         h = self.dt / self.substeps
         tau_sum = np.zeros(len(self._m))
         model, q, v = self.model, self.q, self.v
