@@ -61,17 +61,15 @@ BUILD_HINT = (
 )
 
 _core: ModuleType | None = None
-_import_error: str = ""
 
 
 def load_core() -> ModuleType:
     """The extension module ``spacebot._loop._core``; :class:`SpacebotError` saying how to build it if absent."""
-    global _core, _import_error
+    global _core
     if _core is None:
         try:
             _core = importlib.import_module("spacebot._loop._core")
         except ImportError as exc:
-            _import_error = str(exc)
             raise SpacebotError(f"the compiled engine is not built ({exc}); {BUILD_HINT}") from None
     return _core
 
