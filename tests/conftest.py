@@ -35,3 +35,15 @@ def random_state(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> tuple[
     q = pin.integrate(robot.model, robot.initial_configuration(), rng.uniform(-0.6, 0.6, robot.model.nv))
     v = rng.uniform(-0.5, 0.5, robot.model.nv)
     return q, v
+
+
+def require_compiled() -> None:
+    """Skip unless the compiled engine is built; in CI (``CI`` set) a missing build is a failure."""
+    from spacebot.engine import BUILD_HINT, compiled_available
+
+    if compiled_available():
+        return
+    message = f"the compiled engine is not built: {BUILD_HINT}"
+    if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
+        pytest.fail(message)
+    pytest.skip(message)

@@ -18,19 +18,10 @@ import spacebot
 from spacebot.bench import PHASES, chain_robot, chain_stiffness_factor
 from spacebot.cli import main
 from spacebot.dynamics import coupled_dynamics
-from spacebot.engine import BUILD_HINT, compiled_available
 from spacebot.params import PAPER_ROBOT
+from tests.conftest import require_compiled
 
 SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
-
-
-def _require_compiled() -> None:
-    if compiled_available():
-        return
-    message = f"the compiled engine is not built: {BUILD_HINT}"
-    if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
-        pytest.fail(message)
-    pytest.skip(message)
 
 
 def _check_document(doc: dict) -> None:
@@ -48,7 +39,7 @@ def _check_document(doc: dict) -> None:
 
 
 def test_bench_quick_writes_the_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    _require_compiled()
+    require_compiled()
     out = tmp_path / "bench.json"
     assert main(["bench", "--quick", "--no-cpp", "--json", str(out)]) == 0
     printed = capsys.readouterr().out
@@ -57,7 +48,7 @@ def test_bench_quick_writes_the_json(tmp_path: Path, capsys: pytest.CaptureFixtu
 
 
 def test_bench_script(tmp_path: Path) -> None:
-    _require_compiled()
+    require_compiled()
     spec = importlib.util.spec_from_file_location("bench_script", SCRIPTS / "bench.py")
     assert spec and spec.loader
     module = importlib.util.module_from_spec(spec)

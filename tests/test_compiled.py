@@ -6,18 +6,17 @@ extension is a failure, not a skip.
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pytest
 
 import spacebot
 from spacebot import engine
 from spacebot.config import TrialConfig, with_overrides
-from spacebot.engine import BUILD_HINT, CompiledLoop, compiled_available, log_differences, run_compiled
+from spacebot.engine import CompiledLoop, log_differences, run_compiled
 from spacebot.errors import SpacebotError
 from spacebot.loop import TrialInterrupted, prepare_trial, run_trial
 from spacebot.trial import ARRAY_FIELDS
+from tests.conftest import require_compiled
 
 TOLERANCE = 1e-9
 """Largest norm-wise relative difference allowed in any log array (see engine.log_differences)."""
@@ -25,12 +24,7 @@ TOLERANCE = 1e-9
 
 @pytest.fixture(autouse=True)
 def compiled() -> None:
-    if compiled_available():
-        return
-    message = f"the compiled engine is not built: {BUILD_HINT}"
-    if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
-        pytest.fail(message)
-    pytest.skip(message)
+    require_compiled()
 
 
 def _config(**overrides: object) -> TrialConfig:
