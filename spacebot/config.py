@@ -13,7 +13,7 @@ import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TypeVar, get_args, get_origin, get_type_hints
+from typing import Any, TypeVar, cast, get_args, get_origin, get_type_hints
 
 from spacebot.errors import ParameterError
 
@@ -57,8 +57,13 @@ class ControllerConfig:
 
 @dataclass(frozen=True)
 class EstimatorConfig:
-    """The appendage state estimator of eq. (19)."""
+    """The appendage state estimator: eq. (19) or the model-based observer (:mod:`spacebot.observer`)."""
 
+    kind: str = _choice("eq19", "eq19", "observer")
+    """``eq19``: φ_f = τ_ft / K_f and a filtered derivative, for the joints the F/T sensors read (every
+    joint of the paper's appendage; the root joint of each panel chain, the others fed back as zero);
+    ``observer``: a Kalman filter on all appendage joints from the same readings, with the F/T offset
+    as a bias state."""
     cutoff_hz: float = _num(5.0, 0.0, 250.0, lo_open=True, doc="low-pass cutoff of the φ̇_f differentiator [Hz]")
     order: int = _num(2, 1, 2, doc="order of the low-pass filter (1 or 2)")
 
@@ -106,7 +111,8 @@ class TrialConfig:
     """One trial of the paper's experiment (Sec. IV.C)."""
 
     robot: str = ""
-    """URDF file of the robot; empty: the paper's robot from ``urdf/``."""
+    """A robot name of :mod:`spacebot.robots` (``paper``, ``orbit-panda``, ``orbit-ur5``) or a ``.urdf``
+    file (with its companion file); empty: the paper's robot from ``urdf/``."""
     root: str = _choice("free-flyer", "free-flyer", "planar")
     duration_s: float = _num(10.0, 0.0, 3600.0, lo_open=True, doc="length of the trial [s]")
     control_period_s: float = _num(0.002, 1e-5, 0.1, doc="Δt of the control loop [s] (the paper: 2 ms)")
@@ -150,7 +156,7 @@ def from_dict(cls: type[T], data: dict[str, Any], prefix: str = "") -> T:
     """Build (and validate) the dataclass ``cls`` from nested plain data."""
     if not isinstance(data, dict):
         raise ParameterError(f"{prefix.rstrip('.') or 'config'} must be a table, got {data!r}")
-    hints = _type_hints(cls)
+    hints = _type_hints(cast(type, cls))
     names = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
     unknown = sorted(set(data) - set(names))
     if unknown:

@@ -1,7 +1,8 @@
 """The control laws of Sec. III, one function per equation, and the controller that feeds them.
 
 All laws return the commanded manipulator joint rates φ̇_m^d for one control period Δt. The
-end-point task is the position rows ``task_rows`` (x_e, y_e in the paper's experiment).
+end-point task is the rows ``task_rows`` of the 6-D end-point velocity (linear, then angular, world
+axes): x_e, y_e in the paper's experiment, all six for the Panda servicer, the position for the UR5.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import pinocchio as pin
 
 from spacebot.config import ControllerConfig
 from spacebot.dynamics import POSITION_ROWS, CoupledDynamics, evaluate
+from spacebot.errors import ParameterError
 from spacebot.robot import SpaceRobot
 
 
@@ -64,12 +66,19 @@ def row_pinv(h: np.ndarray, eps: float = 1e-12) -> np.ndarray:
     return np.linalg.inv(h.T @ h + eps * np.eye(h.shape[1])) @ h.T
 
 
-_ROWS: slice | list[int] = (
-    slice(POSITION_ROWS[0], POSITION_ROWS[-1] + 1)
-    if list(POSITION_ROWS) == list(range(POSITION_ROWS[0], POSITION_ROWS[-1] + 1))
-    else list(POSITION_ROWS)
-)
-"""The task rows of the 6-D end-point velocity, as a slice where they are contiguous (a view, no copy)."""
+Rows = slice | list[int]
+
+
+def task_index(task_rows: tuple[int, ...] | list[int]) -> Rows:
+    """The task rows of the 6-D end-point velocity, as a slice where they are contiguous (a view, no copy)."""
+    rows = [int(r) for r in task_rows]
+    if not rows or sorted(set(rows)) != rows or rows[0] < 0 or rows[-1] > 5:
+        raise ParameterError(f"task rows must be distinct increasing indices in 0..5, got {tuple(task_rows)}")
+    return slice(rows[0], rows[-1] + 1) if rows == list(range(rows[0], rows[-1] + 1)) else rows
+
+
+_ROWS: Rows = task_index(POSITION_ROWS)
+"""The paper's task rows (x_e, y_e), the default of every law."""
 
 
 @functools.lru_cache(maxsize=8)
@@ -98,9 +107,11 @@ def suppression_pinv(h: np.ndarray) -> np.ndarray:
     return damped_pinv(h, scale, scale)
 
 
-def rigid_control(dyn_rigid: CoupledDynamics, xdot_des: np.ndarray, cfg: ControllerConfig) -> np.ndarray:
-    """Eq. (25): φ̇_m^d = J_g⁺ ẋ_e^d of the appendage-locked (fully rigid) model."""
-    J = dyn_rigid.J_gm[_ROWS]
+def rigid_control(
+    dyn_rigid: CoupledDynamics, xdot_des: np.ndarray, cfg: ControllerConfig, rows: Rows = _ROWS
+) -> np.ndarray:
+    """Eq. (25): φ̇_m^d = J_g⁺ ẋ_e^d of the appendage-locked (fully rigid) model, over the task ``rows``."""
+    J = dyn_rigid.J_gm[rows]
     return damped_pinv(J, cfg.singular_value_threshold, cfg.max_damping) @ xdot_des
 
 
@@ -125,6 +136,7 @@ def simultaneous_control(
     xdot_des: np.ndarray,
     dt: float,
     cfg: ControllerConfig,
+    rows: Rows = _ROWS,
 ) -> np.ndarray:
     """Eq. (18): end-point task first, vibration suppression (eq. 17) in its null space.
 
@@ -135,7 +147,7 @@ def simultaneous_control(
     algorithmic singularity (γ → 0) the lower-priority task fades out instead of pushing the arm
     through a null space that cannot reach the appendage (Sec. III.C, lower-priority relaxation).
     """
-    J_gm, J_gf = dyn.J_gm[_ROWS], dyn.J_gf[_ROWS]
+    J_gm, J_gf = dyn.J_gm[rows], dyn.J_gf[rows]
     J_pinv = damped_pinv(J_gm, cfg.singular_value_threshold, cfg.max_damping)
     P = _identity(J_gm.shape[1]) - J_pinv @ J_gm
     primary = J_pinv @ (xdot_des - J_gf @ phidot_f)  # eq. (12) with the desired velocity
@@ -155,7 +167,7 @@ class ControlInput:
         base_attitude: roll, pitch, yaw of the base from the gyroscope [rad].
         phi_m, phidot_m: arm joint angles [rad] and rates [rad/s] from the encoders.
         phidot_f: virtual-joint rate used as feedback [rad/s] (estimated, eq. 19, or true).
-        xdot_des: desired end-point velocity over the controlled rows (x, y) [m/s].
+        xdot_des: desired end-point velocity over the controlled rows (the paper: x, y) [m/s, rad/s].
     """
 
     base_attitude: np.ndarray
@@ -173,8 +185,16 @@ class Controller:
     (the robot starts at rest, and nothing external acts on it).
     """
 
-    def __init__(self, robot: SpaceRobot, cfg: ControllerConfig, control_period_s: float) -> None:
+    def __init__(
+        self,
+        robot: SpaceRobot,
+        cfg: ControllerConfig,
+        control_period_s: float,
+        task_rows: tuple[int, ...] = POSITION_ROWS,
+    ) -> None:
         self.cfg, self.dt = cfg, control_period_s
+        self.task_rows = tuple(int(r) for r in task_rows)
+        self._rows = task_index(self.task_rows)
         self.model_robot = robot.locked() if cfg.kind == "rigid" else robot
         self._q = self.model_robot.initial_configuration()
         self._v = np.zeros(self.model_robot.model.nv)
@@ -189,7 +209,8 @@ class Controller:
             q[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(*inp.base_attitude)).coeffs()
         q[r.arm_q] = inp.phi_m
         v[r.arm_v] = inp.phidot_m
-        v[r.app_v] = inp.phidot_f
+        if r.n_app:  # the rigid model has no appendage joints
+            v[r.app_v] = inp.phidot_f
         return q, v
 
     def dynamics(self, inp: ControlInput) -> CoupledDynamics:
@@ -205,10 +226,10 @@ class Controller:
         """The configured law (eq. 25, 17 or 18) on the model ``dyn``, clipped to ``max_command_radps``."""
         cfg = self.cfg
         if cfg.kind == "rigid":
-            cmd = rigid_control(dyn, inp.xdot_des, cfg)
+            cmd = rigid_control(dyn, inp.xdot_des, cfg, self._rows)
         elif cfg.kind == "suppression":
             cmd = suppression_control(dyn, inp.phidot_m, inp.phidot_f, self.dt, cfg)
         else:
-            cmd = simultaneous_control(dyn, inp.phidot_m, inp.phidot_f, inp.xdot_des, self.dt, cfg)
+            cmd = simultaneous_control(dyn, inp.phidot_m, inp.phidot_f, inp.xdot_des, self.dt, cfg, self._rows)
         limit = cfg.max_command_radps
         return np.minimum(np.maximum(cmd, -limit), limit)  # np.clip's values (NaN passes), faster

@@ -99,6 +99,30 @@ def resolve_engine(engine: str | None) -> str:
     return engine
 
 
+def compiled_unsupported(s: TrialSetup) -> str | None:
+    """Why the compiled loop cannot run trial ``s`` (None when it can).
+
+    The C++ loop implements the paper's kind of trial: the x-y end-point task, an F/T reading for
+    every appendage joint, the eq. (19) estimator, joints of :data:`JOINT_KINDS`. The 3-D servicers
+    (6-D or 3-D tasks, one F/T reading per panel chain) and the observer run in the Python engine.
+    """
+    from spacebot.dynamics import POSITION_ROWS
+
+    if s.observer is not None:
+        return "the model-based observer (estimator.kind = 'observer') runs only in the Python engine"
+    if tuple(s.controller.task_rows) != tuple(POSITION_ROWS):
+        return (
+            f"its end-point task rows are {tuple(s.controller.task_rows)}, the compiled loop controls {POSITION_ROWS}"
+        )
+    if len(s.measured) != s.robot.n_app:
+        return "its F/T sensors read a subset of the appendage joints (one per panel chain)"
+    for robot in (s.robot, s.controller.model_robot):
+        for i in range(1, robot.model.njoints):
+            if robot.model.joints[i].shortname() not in JOINT_KINDS:
+                return f"joint {robot.model.names[i]!r} is a {robot.model.joints[i].shortname()}"
+    return None
+
+
 def _floats(values: Any) -> np.ndarray:
     return np.ascontiguousarray(np.asarray(values, dtype=np.float64).ravel())
 

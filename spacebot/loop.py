@@ -4,6 +4,23 @@
 At each control instant t_k = k Δt the loop samples the sensors, updates the eq. (19) estimator,
 computes φ̇_m^d with the configured law for the desired end-point velocity at t_k + Δt (the rate
 the ideal servo reaches by the end of the period), and advances the plant one period.
+
+The same loop runs the 3-D servicers of :mod:`spacebot.robots` (``config.robot = "orbit-panda"``):
+
+- the end-point task is the robot's ``task_rows`` (:func:`spacebot.robots.task_rows_for`): x, y for
+  the paper; all six rows for the Panda, whose angular rows are commanded to zero (the hand holds
+  its initial orientation); the position for the UR5;
+- each panel's F/T sensor gives one value, the moment about the panel's first joint axis,
+  K φ_1 + D φ̇_1 (the bending moment at the root; the full 6-axis wrench is
+  :func:`spacebot.orbit.panel_root_wrenches`), so ``tau_ft`` is N × n_panels;
+- ``estimator.kind = "eq19"`` estimates those root joints by eq. (19) and feeds back φ̇_f = 0 for
+  the other joints of a chain (only what is measured is used); ``"observer"`` runs
+  :class:`spacebot.observer.ModalObserver` on every joint from the same readings;
+- ``tip_deflection`` is each panel tip's displacement along the panel normal, N × n_panels
+  (:func:`spacebot.orbit.panel_tip_deflections`); the paper's stays l_f sin φ_f.
+
+The compiled engine runs the paper's kind of trial (x-y task, every appendage joint measured, eq. 19);
+``engine=None`` picks the Python engine for anything else (:func:`spacebot.engine.compiled_unsupported`).
 """
 
 from __future__ import annotations
@@ -20,11 +37,14 @@ import pinocchio as pin
 
 from spacebot.config import TrialConfig, to_dict
 from spacebot.control import ControlInput, Controller
-from spacebot.dynamics import POSITION_ROWS, coupled_dynamics
+from spacebot.dynamics import coupled_dynamics
 from spacebot.errors import SpacebotError
 from spacebot.estimator import AppendageEstimator
+from spacebot.observer import ModalObserver, ObserverParams
+from spacebot.orbit import PanelLayout, panel_layouts, panel_tip_deflections
 from spacebot.plant import Plant
-from spacebot.robot import SpaceRobot, load_robot
+from spacebot.robot import SpaceRobot
+from spacebot.robots import get_robot, task_rows_for
 from spacebot.sensors import SensorSuite, preset
 from spacebot.trajectory import QuinticProfile
 from spacebot.trial import Trial
@@ -53,13 +73,32 @@ class TrialInterrupted(KeyboardInterrupt):
 
 
 def _robot_for(config: TrialConfig) -> SpaceRobot:
-    return load_robot(config.robot or None, root=config.root)  # type: ignore[arg-type]
+    return get_robot(config.robot or "paper", root=config.root)
 
 
 def mode_frequency_hz(robot: SpaceRobot, q: np.ndarray) -> float:
-    """Frequency of the appendage mode with the arm held and the base free: sqrt(K_f / Ĥ_f) / 2π."""
+    """Lowest appendage mode with the arm held and the base free [Hz].
+
+    One joint: sqrt(K_f / Ĥ_f) / 2π (eq. 15 undamped); a chain: the lowest eigenfrequency of
+    Ĥ_f φ̈_f + diag(K_f) φ_f = 0.
+    """
+    if not robot.n_app:
+        return float("nan")
     dyn = coupled_dynamics(robot, q, np.zeros(robot.model.nv))
-    return float(np.sqrt(robot.stiffness[0] / dyn.H_hat_f[0, 0]) / (2 * np.pi)) if robot.n_app else float("nan")
+    if robot.n_app == 1:
+        return float(np.sqrt(robot.stiffness[0] / dyn.H_hat_f[0, 0]) / (2 * np.pi))
+    import scipy.linalg
+
+    lowest = scipy.linalg.eigh(np.diag(robot.stiffness), dyn.H_hat_f, eigvals_only=True)[0]
+    return float(np.sqrt(lowest) / (2 * np.pi))
+
+
+def measured_joints(robot: SpaceRobot, layouts: tuple[PanelLayout, ...] | None = None) -> np.ndarray:
+    """Indices into φ_f of the joints the F/T sensors read: each panel's first joint, else every joint."""
+    layouts = panel_layouts(robot) if layouts is None else layouts
+    if not layouts:
+        return np.arange(robot.n_app)
+    return np.array([int(panel.appendage_index[0]) for panel in layouts], dtype=int)
 
 
 class _Log:
@@ -75,16 +114,29 @@ class _Log:
         "momentum",
     )  # fmt: skip
 
-    def __init__(self, n: int, robot: SpaceRobot, dt: float, profile: QuinticProfile) -> None:
+    def __init__(self, n: int, robot: SpaceRobot, dt: float, profile: QuinticProfile, n_ft: int | None = None) -> None:
         nq, nv, nm, nf = robot.model.nq, robot.model.nv, robot.n_arm, robot.n_app
+        n_ft = nf if n_ft is None else n_ft
         widths = {
-            "q": nq, "v": nv, "x_e": 3, "xdot_e": 3, "phi_f_est": nf, "phidot_f_est": nf, "tau_ft": nf,
+            "q": nq, "v": nv, "x_e": 3, "xdot_e": 3, "phi_f_est": nf, "phidot_f_est": nf, "tau_ft": n_ft,
             "base_attitude": 3, "qdot_m_cmd": nm, "tau_m": nm, "momentum": 6,
         }  # fmt: skip
         self.arrays = {k: np.full((n, w), np.nan) for k, w in widths.items()}
         self.n = 0
         self.dt, self.profile = dt, profile
         self.tip_lengths = _tip_lengths(robot)
+        self.panels = panel_layouts(robot)
+
+    def tip_deflection(self, robot: SpaceRobot, q: np.ndarray) -> np.ndarray:
+        """l_f sin φ_f per joint (the paper); per panel, the tip's displacement along its normal (3-D)."""
+        if not self.panels:
+            return self.tip_lengths * np.sin(q[:, robot.app_q])
+        model, data = robot.model, robot.model.createData()
+        out = np.empty((len(q), len(self.panels)))
+        for k, qk in enumerate(q):
+            pin.framesForwardKinematics(model, data, qk)
+            out[k] = panel_tip_deflections(robot, data, self.panels)
+        return out
 
     def trial(self, robot: SpaceRobot, meta: dict[str, Any]) -> Trial:
         arrays = {k: a[: self.n].copy() for k, a in self.arrays.items()}
@@ -97,7 +149,7 @@ class _Log:
             phidot_m=v[:, robot.arm_v],
             phi_f=q[:, robot.app_q],
             phidot_f=v[:, robot.app_v],
-            tip_deflection=self.tip_lengths * np.sin(q[:, robot.app_q]),
+            tip_deflection=self.tip_deflection(robot, q),
             x_e_des=self.profile.position(t, x0).reshape(self.n, 3),
             xdot_e_des=self.profile.velocity(t).reshape(self.n, 3),
         )
@@ -118,6 +170,9 @@ def _meta(config: TrialConfig, robot: SpaceRobot, mode_hz: float, engine: str) -
         "end_point_frame": robot.end_point_frame,
         "root": robot.root,
         "mode_frequency_hz": mode_hz,
+        "task_rows": list(task_rows_for(config.robot)),
+        "panels": [panel.name for panel in panel_layouts(robot)],
+        "measured_appendage_joints": [robot.appendage_joints[i] for i in measured_joints(robot)],
         "engine": engine,
         "spacebot_version": __version__,
         "complete": True,
@@ -132,9 +187,13 @@ class TrialSetup:
     Attributes:
         config: the trial.
         robot: the plant's robot; ``believed``: the controller's and estimator's (``config.model_error``).
-        plant, controller, estimator, sensors: the loop's parts (the Python engine steps them).
+        plant, controller, estimator, sensors: the loop's parts (the Python engine steps them);
+            ``estimator`` is eq. (19) over the ``measured`` joints.
+        observer: the model-based observer when ``config.estimator.kind == "observer"`` (it then
+            replaces ``estimator``), else None.
+        measured: indices into φ_f of the joints the F/T sensors read (one reading each).
         noise: the sensor noise of every read, drawn up front from the seed (``SensorSuite.noise_table``).
-        xdot_des_next: ẋ_e^d(t_k + Δt) over the controlled rows, one row per control instant [m/s].
+        xdot_des_next: ẋ_e^d(t_k + Δt) over the controlled rows, one row per control instant [m/s, rad/s].
         n_rows: control instants logged, ``config.n_steps + 1``.
         log, meta: the log buffers and the trial's metadata.
     """
@@ -146,6 +205,8 @@ class TrialSetup:
     controller: Controller
     estimator: AppendageEstimator
     sensors: SensorSuite
+    observer: ModalObserver | None
+    measured: np.ndarray
     noise: np.ndarray
     xdot_des_next: np.ndarray
     n_rows: int
@@ -181,14 +242,27 @@ def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: 
         believed = robot.perturbed(
             stiffness=err.stiffness, appendage_mass=err.appendage_mass, base_inertia=err.base_inertia
         )
-    controller = Controller(believed, config.controller, dt)
-    sensors = SensorSuite(preset(config.sensors.preset), seed=config.sensors.seed)
-    estimator = AppendageEstimator(believed.stiffness, dt, config.estimator.cutoff_hz, order=config.estimator.order)
+    task_rows = task_rows_for(config.robot)
+    controller = Controller(believed, config.controller, dt, task_rows)
+    sensor_params = preset(config.sensors.preset)
+    sensors = SensorSuite(sensor_params, seed=config.sensors.seed)
+    layouts = panel_layouts(robot)
+    measured = measured_joints(robot, layouts)
+    estimator = AppendageEstimator(
+        believed.stiffness[measured], dt, config.estimator.cutoff_hz, order=config.estimator.order
+    )
+    observer = None
+    if config.estimator.kind == "observer":
+        ft = sensor_params.ft_torque
+        params = ObserverParams.for_sensor(ft) if (ft.std > 0.0 or ft.quantum > 0.0) else ObserverParams()
+        observer = ModalObserver.from_robot(believed, dt, params, measured=measured.tolist())
     traj = config.trajectory
     profile = QuinticProfile(traj.distance_m, traj.duration_s, traj.direction)
     n = config.n_steps + 1
     t = np.arange(n) * dt
-    xdot_des_next = np.ascontiguousarray(profile.velocity(t + dt).reshape(n, 3)[:, list(POSITION_ROWS)])
+    # [linear; angular]: the angular rows (6-D tasks) are zero, the hand holds its initial orientation
+    xdot_6 = np.hstack([profile.velocity(t + dt).reshape(n, 3), np.zeros((n, 3))])
+    xdot_des_next = np.ascontiguousarray(xdot_6[:, list(task_rows)])
     return TrialSetup(
         config=config,
         robot=robot,
@@ -197,10 +271,12 @@ def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: 
         controller=controller,
         estimator=estimator,
         sensors=sensors,
-        noise=sensors.noise_table(n, robot.n_arm, robot.n_app),
+        observer=observer,
+        measured=measured,
+        noise=sensors.noise_table(n, robot.n_arm, len(measured)),
         xdot_des_next=xdot_des_next,
         n_rows=n,
-        log=_Log(n, robot, dt, profile),
+        log=_Log(n, robot, dt, profile, len(measured)),
         meta=_meta(config, robot, mode_frequency_hz(robot, plant.q), engine),
     )
 
@@ -218,7 +294,8 @@ def run_trial(
     Args:
         config: the trial (default: the paper's simultaneous-control experiment).
         engine: ``"compiled"`` (the C++ loop of :mod:`spacebot.engine`) or ``"python"`` (the
-            readable reference); default: compiled when the extension is built, else python.
+            readable reference); default: compiled when the extension is built and supports the
+            trial (:func:`spacebot.engine.compiled_unsupported`), else python.
         robot: a loaded robot to use instead of ``config.robot`` (saves re-parsing in sweeps).
         progress: called as ``progress(done, total)`` every 250 steps or so.
         observer: called as ``observer(t, q)`` with the plant's state (e.g. a live viewer): after
@@ -228,13 +305,25 @@ def run_trial(
     Raises:
         TrialDiverged: NaN or exploding state; ``exc.trial`` holds the log up to that step.
         TrialInterrupted: Ctrl-C; ``exc.trial`` holds the log so far (``meta["complete"] = False``).
-        SpacebotError: an unknown engine, or ``engine="compiled"`` when the extension is not built.
+        SpacebotError: an unknown engine, ``engine="compiled"`` when the extension is not built, or
+            ``engine="compiled"`` for a trial it does not support (a 3-D servicer, the observer).
     """
-    from spacebot.engine import resolve_engine, run_compiled
+    from spacebot.engine import compiled_unsupported, default_engine, resolve_engine, run_compiled
 
     config = config or TrialConfig()
-    engine = resolve_engine(engine)
-    setup = prepare_trial(config, robot, engine)
+    requested = None if engine is None else resolve_engine(engine)
+    setup = prepare_trial(config, robot, requested or "python")
+    unsupported = compiled_unsupported(setup)
+    if requested is None:
+        engine = "python" if unsupported else default_engine()
+    elif requested == "compiled" and unsupported:
+        raise SpacebotError(
+            f"the compiled engine does not support this trial: {unsupported}; run it with engine='python' "
+            "(or leave the engine unset: the Python engine is then picked)"
+        )
+    else:
+        engine = requested
+    setup.meta["engine"] = engine
     try:
         if engine == "python":
             _run_python(setup, progress, observer)
@@ -251,6 +340,13 @@ def run_trial(
 def _run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[float, np.ndarray], None] | None) -> None:
     """The reference loop: at each t_k log the state, read the sensors, estimate, command, step the plant."""
     robot, plant, controller, estimator, sensors = s.robot, s.plant, s.controller, s.estimator, s.sensors
+    observer_kf, measured = s.observer, s.measured
+    all_measured = len(measured) == robot.n_app
+    st_m, dp_m = robot.stiffness[measured], robot.damping[measured]
+    coupling: np.ndarray | None = None  # Ĥ_fm, ĉ_f of the last step's model, for the observer's input
+    c_hat_f: np.ndarray | None = None
+    prev_cmd: np.ndarray | None = None
+    prev_rate = np.zeros(robot.n_arm)
     model, data = robot.model, robot.model.createData()
     fid = robot.end_point_frame_id
     arm_q, arm_v, app_q, app_v = robot.arm_q, robot.arm_v, robot.app_q, robot.app_v
@@ -267,12 +363,32 @@ def _run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[fl
         attitude = pin.rpy.matrixToRpy(R_base)
         omega_world = R_base @ data.v[1].angular  # the gyroscope's rate, in the world frame
         phi_f, phidot_f = q[app_q], v[app_v]
-        tau_true = stiffness * phi_f + damping * phidot_f  # reaction on the base: −τ_f
+        if all_measured:
+            tau_true = stiffness * phi_f + damping * phidot_f  # reaction on the base: −τ_f
+        else:  # each panel root's moment about its first joint axis
+            tau_true = st_m * phi_f[measured] + dp_m * phidot_f[measured]
         read = sensors.read(q[arm_q], v[arm_v], attitude, omega_world, tau_true, noise=s.noise[k])
-        phi_f_est, phidot_f_est = estimator.update(read.tau_ft)
+        if observer_kf is not None:
+            arm_accel = None if prev_cmd is None else (prev_cmd - prev_rate) / dt  # the ideal servo's φ̈_m
+            phi_f_est, phidot_f_est = observer_kf.update(
+                read.tau_ft, arm_accel=arm_accel, coupling=coupling, c_hat_f=c_hat_f
+            )
+        elif all_measured:
+            phi_f_est, phidot_f_est = estimator.update(read.tau_ft)
+        else:  # eq. (19) for the measured root joints; the others are fed back as zero
+            phi_m_est, phidot_m_est = estimator.update(read.tau_ft)
+            phi_f_est, phidot_f_est = np.zeros(robot.n_app), np.zeros(robot.n_app)
+            phi_f_est[measured], phidot_f_est[measured] = phi_m_est, phidot_m_est
         feedback = phidot_f if true_feedback else phidot_f_est
         inp = ControlInput(read.base_attitude, read.phi_m, read.phidot_m, feedback, s.xdot_des_next[k])
-        cmd = controller.command(inp)
+        if observer_kf is None:
+            cmd = controller.command(inp)
+        else:
+            dyn = controller.dynamics(inp)
+            cmd = controller.law(dyn, inp)
+            if dyn.H_hat_fm.shape[0] == robot.n_app:  # the rigid model has no Ĥ_fm: keep the initial one
+                coupling, c_hat_f = dyn.H_hat_fm, dyn.c_hat_f
+            prev_cmd, prev_rate = cmd, read.phidot_m
         A["q"][k], A["v"][k] = q, v
         A["phi_f_est"][k], A["phidot_f_est"][k] = phi_f_est, phidot_f_est
         A["tau_ft"][k] = read.tau_ft

@@ -101,8 +101,11 @@ PANDA = ArmSpec(
     root_link="panda_link0",
     arm_joints=tuple(f"panda_joint{i}" for i in range(1, 8)),
     end_point_frame="panda_hand_tcp",
-    # Franka's "ready" pose: elbow up, hand pointing along the arm base's +x
-    initial_angles_deg=(0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0),
+    # Franka's "ready" pose turned by 90 deg at joint 1, so that the arm's plane is the bus's x-y plane:
+    # the elbow's self-motion (the null space of the 6-D task) then moves along the bus's z, the
+    # direction in which the panels' first (symmetric) mode moves the bus. In the "ready" pose itself
+    # that self-motion is across it and eq. (18) cannot reach the mode (γ of that mode ≈ 0).
+    initial_angles_deg=(90.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0),
     locked_joints=(("panda_finger_joint1", 0.02), ("panda_finger_joint2", 0.02)),  # half open, 4 cm gap
 )
 UR5 = ArmSpec(
@@ -118,7 +121,9 @@ UR5 = ArmSpec(
         "wrist_3_joint",
     ),
     end_point_frame="tool0",
-    initial_angles_deg=(0.0, -60.0, 100.0, -130.0, -90.0, 0.0),
+    # wrist 1 at -40 deg: the hand 0.43 m from the shoulder (reach 0.85 m), and a null space of the
+    # position task that reaches both low panel modes
+    initial_angles_deg=(0.0, -60.0, 100.0, -40.0, -90.0, 0.0),
     dropped_links=("world",),
 )
 

@@ -1,0 +1,109 @@
+"""The 3-D servicers in the trial loop: every controller runs, momentum is conserved, (ii) damps the panels."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import spacebot
+from spacebot.config import TrialConfig, with_overrides
+from spacebot.engine import compiled_available
+from spacebot.errors import SpacebotError
+from spacebot.loop import mode_frequency_hz, prepare_trial, run_trial
+from spacebot.metrics import trial_metrics
+from spacebot.orbit import panel_layouts
+from spacebot.robots import default_config, get_robot, task_rows_for
+
+
+@pytest.fixture(scope="module")
+def panda() -> spacebot.SpaceRobot:
+    return get_robot("orbit-panda")
+
+
+def _short(name: str, **overrides: object) -> TrialConfig:
+    """A short trial of robot ``name``: a 0.1 m move in 0.5 s, 1 s in all."""
+    base = {"duration_s": 1.0, "trajectory.duration_s": 0.5, "trajectory.distance_m": 0.1}
+    return with_overrides(default_config(name), {**base, **overrides})
+
+
+@pytest.mark.parametrize("kind", ["rigid", "suppression", "simultaneous"])
+@pytest.mark.parametrize("estimator", ["eq19", "observer"])
+def test_short_trial_runs_for_each_controller(panda: spacebot.SpaceRobot, kind: str, estimator: str) -> None:
+    config = _short("orbit-panda", **{"controller.kind": kind, "estimator.kind": estimator, "sensors.preset": "lab"})
+    tr = run_trial(config, robot=panda)
+    n, panels = config.n_steps + 1, len(panel_layouts(panda))
+    assert tr.meta["complete"] and tr.meta["engine"] == "python"
+    assert tr.tip_deflection.shape == (n, panels) and tr.tau_ft.shape == (n, panels)
+    assert tr.phidot_f_est.shape == (n, panda.n_app)
+    assert np.all(np.isfinite(tr.q)) and np.abs(tr.tip_deflection).max() > 0.0
+    if kind != "suppression":  # the end point follows the 3-D path to well under a millimetre
+        assert trial_metrics(tr).position_max_error_during_m < 1e-3
+
+
+def test_momentum_conserved_in_a_3d_trial(panda: spacebot.SpaceRobot) -> None:
+    """Zero gravity, no external force: the momentum stays at its initial zero, ≤ 1e-6 of the arm's scale."""
+    tr = run_trial(_short("orbit-panda"), robot=panda)
+    arm_mass = sum(panda.model.inertias[j].mass for j in panda.arm_joint_ids)
+    scale = arm_mass * float(np.linalg.norm(tr.xdot_e, axis=1).max())
+    drift = np.abs(tr.momentum - tr.momentum[0]).max()
+    assert scale > 0.0 and drift <= 1e-6 * scale
+
+
+def test_panda_holds_its_hand_orientation(panda: spacebot.SpaceRobot) -> None:
+    """The 6-D task commands zero angular velocity: the hand moves 0.1 m and keeps its orientation."""
+    import pinocchio as pin
+
+    config = _short("orbit-panda")
+    setup = prepare_trial(config, panda)
+    assert setup.xdot_des_next.shape == (config.n_steps + 1, 6) and np.all(setup.xdot_des_next[:, 3:] == 0.0)
+    assert task_rows_for("orbit-panda") == (0, 1, 2, 3, 4, 5) and task_rows_for("") == (0, 1)
+    tr = run_trial(config, robot=panda)
+    model, data = panda.model, panda.model.createData()
+    rotations = []
+    for q in (tr.q[0], tr.q[-1]):
+        pin.framesForwardKinematics(model, data, q)
+        rotations.append(data.oMf[panda.end_point_frame_id].rotation.copy())
+    turned = float(np.linalg.norm(pin.log3(rotations[0].T @ rotations[1])))
+    assert np.linalg.norm(tr.x_e[-1] - tr.x_e[0]) > 0.09 and turned < 1e-3
+
+
+def test_eq19_feeds_back_only_the_measured_root_joints(panda: spacebot.SpaceRobot) -> None:
+    tr = run_trial(_short("orbit-panda"), robot=panda)
+    roots = [panda.appendage_joints.index(p.joints[0]) for p in panel_layouts(panda)]
+    others = [i for i in range(panda.n_app) if i not in roots]
+    assert tr.meta["measured_appendage_joints"] == [panda.appendage_joints[i] for i in roots]
+    assert np.all(tr.phidot_f_est[:, others] == 0.0)
+    k = panda.stiffness[roots]
+    np.testing.assert_allclose(tr.phi_f_est[:, roots], tr.tau_ft / k)  # eq. (19) per panel root
+    # the root moment is K φ_1 + D φ̇_1 of the plant (ideal sensors)
+    np.testing.assert_allclose(tr.tau_ft, k * tr.phi_f[:, roots] + panda.damping[roots] * tr.phidot_f[:, roots])
+
+
+def test_mode_frequency_is_the_lowest_chain_mode(panda: spacebot.SpaceRobot, robot: spacebot.SpaceRobot) -> None:
+    q = panda.initial_configuration()
+    f = mode_frequency_hz(panda, q)
+    assert 0.5 < f < 0.7  # the panels' first bending mode, 0.60 Hz cantilevered, a little higher on the bus
+    paper = mode_frequency_hz(robot, robot.initial_configuration())
+    dyn = spacebot.coupled_dynamics(robot, robot.initial_configuration(), np.zeros(robot.model.nv))
+    assert paper == float(np.sqrt(robot.stiffness[0] / dyn.H_hat_f[0, 0]) / (2 * np.pi))
+
+
+def test_engine_selection(panda: spacebot.SpaceRobot) -> None:
+    config = _short("orbit-panda", duration_s=0.02)
+    assert run_trial(config, robot=panda).meta["engine"] == "python"
+    if compiled_available():
+        with pytest.raises(SpacebotError, match="compiled engine does not support"):
+            run_trial(config, robot=panda, engine="compiled")
+        observer = with_overrides(TrialConfig(duration_s=0.02), {"estimator.kind": "observer"})
+        assert run_trial(observer).meta["engine"] == "python"
+        assert run_trial(TrialConfig(duration_s=0.02)).meta["engine"] == "compiled"
+
+
+def test_simultaneous_damps_the_panels(panda: spacebot.SpaceRobot) -> None:
+    """The 3-D (i) vs (ii) comparison of `spacebot compare --robot orbit-panda`: (ii) leaves less residual
+    panel vibration than (i), over the last 3 s of the default 12 s trial."""
+    config = default_config("orbit-panda")
+    rigid = trial_metrics(run_trial(with_overrides(config, {"controller.kind": "rigid"}), robot=panda))
+    simultaneous = trial_metrics(run_trial(config, robot=panda))
+    assert rigid.residual_tip_rms_m > 0.0
+    assert simultaneous.residual_tip_rms_m < 0.5 * rigid.residual_tip_rms_m
