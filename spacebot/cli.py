@@ -30,6 +30,13 @@ def _add_trial_options(p: argparse.ArgumentParser, *, controller: bool) -> None:
             help="control law: rigid (eq. 25), simultaneous (eq. 18), suppression alone (eq. 17) "
             "(default: the config's, simultaneous)",
         )
+    p.add_argument(
+        "--robot",
+        default=None,
+        metavar="NAME",
+        help="robot: a name from `spacebot robots` (paper, orbit-panda, orbit-ur5) or a .urdf file with its "
+        "companion; its default gains and path apply under --config and --set (default: the config's, paper)",
+    )
     p.add_argument("--config", type=Path, default=None, help="TOML file with a trial config (see scripts/*.toml)")
     p.add_argument("--duration", type=float, default=None, metavar="S", help="trial length in seconds (default: 10)")
     p.add_argument("--sensors", choices=["ideal", "lab"], default=None, help="sensor preset (default: ideal)")
@@ -70,10 +77,16 @@ def _add_view_options(p: argparse.ArgumentParser, *, live: bool) -> None:
 
 
 def _config_from(args: argparse.Namespace, **fixed: Any) -> Any:
-    from spacebot.config import TrialConfig, load_config, parse_override, with_overrides
+    from spacebot.config import flatten, parse_override, read_config_data, with_overrides
+    from spacebot.robots import default_config
 
-    config = load_config(args.config) if args.config else TrialConfig()
-    overrides: dict[str, Any] = {}
+    data = read_config_data(args.config) if args.config else {}
+    robot = getattr(args, "robot", None)
+    name = robot if robot is not None else str(data.get("robot", ""))
+    # the robot's defaults, then the file, then the command line
+    config = default_config(name)
+    overrides: dict[str, Any] = flatten(data)
+    overrides["robot"] = name
     if getattr(args, "controller", None):
         overrides["controller.kind"] = args.controller
     if args.duration is not None:
@@ -143,13 +156,34 @@ def _run_and_save(
     return trial
 
 
+def _load_robot(config: Any) -> Any:
+    from spacebot.robots import get_robot
+
+    return get_robot(config.robot or "paper", root=config.root)
+
+
 def _cmd_report(args: argparse.Namespace) -> int:
     from spacebot.report import model_report
-    from spacebot.robot import load_robot
+    from spacebot.robots import get_robot
 
-    robot = load_robot(args.urdf, root=args.root)
+    name = args.robot or args.urdf or "paper"
+    robot = get_robot(str(name), root=args.root)
     print(robot)
-    print(model_report(robot))
+    if robot.n_app == 1:
+        print(model_report(robot))
+        return 0
+    # the report's beam figures are the paper's one-joint appendage; for chains print what applies
+    from spacebot.dynamics import null_space_authority
+    from spacebot.loop import mode_frequency_hz
+    from spacebot.robots import task_rows_for
+
+    q0 = robot.initial_configuration()
+    rows = task_rows_for(str(name))
+    print(f"total mass                      {robot.total_mass_kg:.3f} kg")
+    for joint, k, d in zip(robot.appendage_joints, robot.stiffness, robot.damping, strict=True):
+        print(f"K_f, D_f {joint:22s} {k:.3f} N m/rad, {d:.3e} N m s/rad")
+    print(f"lowest free-floating mode       {mode_frequency_hz(robot, q0):.4f} Hz (base free, arm held)")
+    print(f"null-space authority γ          {null_space_authority(robot, q0, rows):.4f} for task rows {rows}")
     return 0
 
 
@@ -244,12 +278,11 @@ def _run_concurrently(jobs: list[dict[str, Any]]) -> list[Any]:
 
 def _cmd_trial(args: argparse.Namespace) -> int:
     from spacebot.metrics import trial_metrics
-    from spacebot.robot import load_robot
 
     config = _config_from(args)
     out = args.out or DEFAULT_OUT / "trial"
     kind = config.controller.kind
-    robot = load_robot(config.robot or None, root=config.root)
+    robot = _load_robot(config)
     with _viewer_warnings(), _live_viewer(args, [(kind, config, robot)]) as viewer:
         observer = viewer.observer(kind) if viewer is not None else None
         trial = _run_and_save(config, out / f"{kind}.npz", kind, args.quiet, robot=robot, observer=observer)
@@ -269,13 +302,12 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     labels = {"rigid": "(i) rigid", "simultaneous": "(ii) simultaneous"}
     configs = {kind: _config_from(args, **{"controller.kind": kind}) for kind in kinds}
     if not args.view:
+        robot = _load_robot(configs["rigid"])  # one load serves both trials, run one after the other
         for kind in kinds:
-            trials[kind] = _run_and_save(configs[kind], out / f"{kind}.npz", labels[kind], args.quiet)
+            trials[kind] = _run_and_save(configs[kind], out / f"{kind}.npz", labels[kind], args.quiet, robot=robot)
     else:
-        from spacebot.robot import load_robot
-
         # (i) and (ii) side by side in the viewer, run at the same time so that they move in step.
-        robots = {kind: load_robot(configs[kind].robot or None, root=configs[kind].root) for kind in kinds}
+        robots = {kind: _load_robot(configs[kind]) for kind in kinds}
         with _viewer_warnings(), _live_viewer(args, [(k, configs[k], robots[k]) for k in kinds]) as viewer:
             jobs = [
                 dict(config=configs[k], path=out / f"{k}.npz", label=labels[k], quiet=args.quiet, robot=robots[k],
@@ -378,6 +410,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="print a short report of the robot model",
         description="Print masses, K_f, the virtual joint's eigenfrequency and the null-space authority γ.",
     )
+    p.add_argument("--robot", default=None, metavar="NAME", help="robot name from `spacebot robots` (default: paper)")
     p.add_argument("--urdf", default=None, help="URDF file (default: the paper's robot)")
     p.add_argument(
         "--root", default="free-flyer", choices=["free-flyer", "planar"], help="root joint (default: %(default)s)"

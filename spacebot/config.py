@@ -209,16 +209,31 @@ def _check_value(key: str, f: dataclasses.Field[Any], hint: Any, value: Any) -> 
     return value
 
 
-def load_config(path: str | Path) -> TrialConfig:
-    """Read a :class:`TrialConfig` from a TOML file (missing keys keep their defaults)."""
+def read_config_data(path: str | Path) -> dict[str, Any]:
+    """The plain data of a TOML config file, not yet validated (see :func:`load_config`)."""
     path = Path(path)
     if not path.is_file():
         raise ParameterError(f"config file not found: {path}")
     try:
-        data = tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"{path} is not valid TOML: {exc}") from exc
-    return from_dict(TrialConfig, data)
+
+
+def load_config(path: str | Path) -> TrialConfig:
+    """Read a :class:`TrialConfig` from a TOML file (missing keys keep their defaults)."""
+    return from_dict(TrialConfig, read_config_data(path))
+
+
+def flatten(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested plain data as dotted keys, ``{"controller": {"D_c": 2}}`` → ``{"controller.D_c": 2}``."""
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        if isinstance(value, dict):
+            out.update(flatten(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
 
 
 def with_overrides(config: TrialConfig, overrides: dict[str, Any]) -> TrialConfig:

@@ -1,8 +1,10 @@
 """The paper's claims as numbers: the metrics of a trial and the comparison of Sec. IV.D (Fig. 9).
 
 Conventions: times are the trial's clock (the trajectory starts at t = 0 and ends at t_f, eq. 22);
-only x and y of the end point are controlled (Sec. IV.C), so end-point errors are planar norms;
-an empty selection (e.g. a trial interrupted before t_f) gives NaN rather than an error.
+end-point errors are norms over the controlled position rows (``meta["task_rows"]`` below 3): x and y
+in the paper's experiment (Sec. IV.C), x, y, z for the 3-D servicers; the base attitude is the yaw for
+a planar task, roll-pitch-yaw otherwise; the tip deflection is the norm over every appendage (or
+panel) column; an empty selection (e.g. a trial interrupted before t_f) gives NaN rather than an error.
 """
 
 from __future__ import annotations
@@ -35,17 +37,18 @@ class TrialMetrics:
     """Figures of one trial that carry the claims of Sec. IV.D (units in the names).
 
     Attributes:
-        velocity_rms_error_during_mps: RMS over t < t_f of |ẋ_e − ẋ_e^d| (x, y), Fig. 9(c).
+        velocity_rms_error_during_mps: RMS over t < t_f of |ẋ_e − ẋ_e^d| (x, y; x, y, z in 3-D), Fig. 9(c).
         velocity_rms_error_after_mps: the same over t ≥ t_f.
         position_max_error_during_m: max over t ≤ t_f of |x_e − x_e^d| (x, y), Fig. 9(e).
         position_oscillation_after_m: RMS over t ≥ t_f of x_e minus its mean there (x, y).
         goal_max_distance_after_m: max over t ≥ t_f of |x_e − goal|, goal = x_e^d at the end.
         final_goal_error_m: |x_e − goal| at the last sample.
         arm_rate_rms_after_radps: RMS over t ≥ t_f of the norm of φ̇_m, Fig. 9(a).
-        residual_tip_rms_m: RMS of the tip deflection over the last window, Fig. 9(b).
+        residual_tip_rms_m: RMS of the tip deflection (the norm over all panels) over the last window, Fig. 9(b).
         residual_tip_peak_m: max |tip deflection| over the last window.
-        base_attitude_oscillation_rad: RMS over the last window of the base yaw minus its centred
-            moving average one appendage period long (which removes the drift), Fig. 9(f).
+        base_attitude_oscillation_rad: RMS over the last window of the base yaw (roll, pitch, yaw in 3-D:
+            the norm) minus its centred moving average one appendage period long (which removes the
+            drift), Fig. 9(f).
         estimator_rms_error_radps: RMS of φ̇_f_est − φ̇_f (eq. 19) after the first 0.1 s, Fig. 9(d).
         estimator_delay_s: lag in [0, 0.2] s maximising the correlation of φ̇_f_est with φ̇_f.
         duration_s: length of the record, t[-1] − t[0].
@@ -91,6 +94,20 @@ def _meta_float(meta: dict[str, Any], keys: tuple[str, ...], default: float) -> 
 def trial_t_f(trial: Trial) -> float:
     """t_f of the trial: ``meta["config"]["trajectory"]["duration_s"]``, else 3 s (Sec. IV.C)."""
     return _meta_float(trial.meta, ("config", "trajectory", "duration_s"), DEFAULT_T_F_S)
+
+
+def trial_position_rows(trial: Trial) -> list[int]:
+    """The controlled position rows of the end point: ``meta["task_rows"]`` below 3, else x and y."""
+    rows = trial.meta.get("task_rows")
+    if not isinstance(rows, list | tuple) or not rows:
+        return [0, 1]
+    position = [int(r) for r in rows if int(r) < 3]
+    return position or [0, 1]
+
+
+def trial_attitude_axes(trial: Trial) -> list[int]:
+    """Base attitude columns measured: yaw (2) for a planar x-y task, roll, pitch, yaw otherwise."""
+    return [2] if set(trial_position_rows(trial)) <= {0, 1} else [0, 1, 2]
 
 
 def trial_mode_frequency_hz(trial: Trial) -> float:
@@ -214,9 +231,15 @@ def trial_metrics(
     last = t >= t[-1] - window_s - 1e-9
     settled = t >= t[0] + ESTIMATOR_SETTLE_S
 
-    x_e = np.asarray(trial.x_e, dtype=float)[:, :2]
-    x_des = np.asarray(trial.x_e_des, dtype=float)[:, :2]
-    v_err = np.asarray(trial.xdot_e, dtype=float)[:, :2] - np.asarray(trial.xdot_e_des, dtype=float)[:, :2]
+    rows = trial_position_rows(trial)
+    x_e = np.asarray(trial.x_e, dtype=float)[:, rows]
+    x_des = np.asarray(trial.x_e_des, dtype=float)[:, rows]
+    v_err = np.asarray(trial.xdot_e, dtype=float)[:, rows] - np.asarray(trial.xdot_e_des, dtype=float)[:, rows]
+    attitude = np.asarray(trial.base_attitude, dtype=float)
+    attitude_osc = [
+        base_attitude_oscillation(t, attitude[:, axis], mode_frequency_hz=f_mode, window_s=window_s)
+        for axis in trial_attitude_axes(trial)
+    ]
     goal = x_des[-1]
     x_after = x_e[after]
     oscillation = _rms_norm(x_after - x_after.mean(axis=0)) if len(x_after) else math.nan
@@ -235,9 +258,7 @@ def trial_metrics(
         arm_rate_rms_after_radps=_rms_norm(_as_2d(trial.phidot_m)[after]),
         residual_tip_rms_m=_rms_norm(_as_2d(trial.tip_deflection)[last]),
         residual_tip_peak_m=_max_norm(_as_2d(trial.tip_deflection)[last]),
-        base_attitude_oscillation_rad=base_attitude_oscillation(
-            t, np.asarray(trial.base_attitude, dtype=float)[:, 2], mode_frequency_hz=f_mode, window_s=window_s
-        ),
+        base_attitude_oscillation_rad=float(np.sqrt(np.sum(np.square(attitude_osc)))),
         estimator_rms_error_radps=_rms_norm((phidot_f_est - phidot_f)[settled]),
         estimator_delay_s=estimator_delay(
             t[settled], phidot_f[settled], phidot_f_est[settled], max_delay_s=ESTIMATOR_MAX_DELAY_S

@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from spacebot.errors import SpacebotError
-from spacebot.metrics import trial_t_f
+from spacebot.metrics import trial_position_rows, trial_t_f
 from spacebot.trial import ARRAY_FIELDS, Trial
 
 if TYPE_CHECKING:
@@ -123,7 +123,11 @@ def fig9(
         t_f: end of the motion [s]; default: the trials' meta, else 3 s.
         inset_start_s: first time shown in the inset of (e); default t_f − 0.5 s.
         figsize: figure size [inch].
+
+    Trials of a 3-D robot (a task with z, or several panels) get :func:`fig9_3d` instead.
     """
+    if is_3d(simultaneous) or is_3d(rigid):
+        return fig9_3d(rigid, simultaneous, path, t_f=t_f, figsize=figsize)
     t_f = _pair_t_f(rigid, simultaneous, t_f)
     fig = _new_figure(figsize)
     fig.suptitle("Fig. 9: (i) end-point control on the rigid model, (ii) simultaneous control", fontsize="medium")
@@ -193,6 +197,108 @@ def fig9(
         ax_f.plot(trial.t, yaw, color=colour, linestyle=style)
     ax_f.set(title="(f) base attitude", ylabel="base yaw [deg]")
     _style_legend(ax_f)
+
+    t_end = max(float(rigid.t[-1]), float(simultaneous.t[-1]))
+    t_start = min(float(rigid.t[0]), float(simultaneous.t[0]))
+    for ax in axes.flat:
+        ax.axvline(t_f, color="0.5", linestyle="--", linewidth=0.8)
+        ax.grid(True, linewidth=0.3, alpha=0.5)
+        ax.set_xlim(t_start, t_end)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def is_3d(trial: Trial) -> bool:
+    """True for a trial of a 3-D servicer: its task controls z, or its log has panels."""
+    return 2 in trial_position_rows(trial) or bool(trial.meta.get("panels"))
+
+
+def fig9_3d(
+    rigid: Trial,
+    simultaneous: Trial,
+    path: str | Path | None = None,
+    *,
+    t_f: float | None = None,
+    figsize: tuple[float, float] = (12.0, 10.0),
+) -> Figure:
+    """Fig. 9 for a 3-D servicer: (i) ``rigid`` dotted, (ii) ``simultaneous`` solid, one colour per panel.
+
+    Panels: (a) arm joint angles, (b) each panel's tip deflection along its normal, (c) end-point
+    speed and the desired one (eq. 22), (d) each panel's root-joint rate, true, and estimated in (ii)
+    (red), (e) end-point position error |x_e − x_e^d| over the controlled rows, (f) base attitude
+    (roll, pitch, yaw) from its initial value.
+    """
+    t_f = _pair_t_f(rigid, simultaneous, t_f)
+    fig = _new_figure(figsize)
+    fig.suptitle("3-D servicer: (i) end-point control on the rigid model, (ii) simultaneous control", fontsize="medium")
+    axes = fig.subplots(3, 2, sharex=True)
+    (ax_a, ax_b), (ax_c, ax_d), (ax_e, ax_f) = axes
+    pairs: tuple[tuple[Trial, LineStyleType], ...] = ((rigid, RIGID_STYLE), (simultaneous, SIMULTANEOUS_STYLE))
+    panels = [str(p) for p in simultaneous.meta.get("panels", [])]
+
+    joint_labels = _arm_joint_labels(simultaneous)
+    joint_colours = [f"C{j}" for j in range(len(joint_labels))]
+    for trial, style in pairs:
+        phi = np.degrees(np.asarray(trial.phi_m, dtype=float).reshape(len(trial.t), -1))
+        for j in range(phi.shape[1]):
+            ax_a.plot(trial.t, phi[:, j], color=joint_colours[j % len(joint_colours)], linestyle=style)
+    ax_a.set(title="(a) joint angles", ylabel="φ_m [deg]")
+    _style_legend(ax_a, [_colour_entry(c, n) for c, n in zip(joint_colours, joint_labels, strict=True)])
+
+    n_tip = np.asarray(simultaneous.tip_deflection).reshape(len(simultaneous.t), -1).shape[1]
+    names = panels if len(panels) == n_tip else [f"appendage {i + 1}" for i in range(n_tip)]
+    colours = [f"C{i}" for i in range(n_tip)]
+    for trial, style in pairs:
+        tip = 1e3 * np.asarray(trial.tip_deflection, dtype=float).reshape(len(trial.t), -1)
+        for i in range(tip.shape[1]):
+            ax_b.plot(trial.t, tip[:, i], color=colours[i % len(colours)], linestyle=style)
+    ax_b.set(title="(b) panel tip deflection", ylabel="along the normal [mm]")
+    _style_legend(ax_b, [_colour_entry(c, n) for c, n in zip(colours, names, strict=True)])
+
+    for (trial, style), colour in zip(pairs, SINGLE_COLOURS, strict=True):
+        rows = trial_position_rows(trial)
+        ax_c.plot(trial.t, np.linalg.norm(np.asarray(trial.xdot_e)[:, rows], axis=1), color=colour, linestyle=style)
+    rows = trial_position_rows(simultaneous)
+    speed_des = np.linalg.norm(np.asarray(simultaneous.xdot_e_des)[:, rows], axis=1)
+    ax_c.plot(simultaneous.t, speed_des, color=DESIRED_COLOURS[0], linewidth=DESIRED_WIDTH)
+    ax_c.set(title="(c) end-point speed", ylabel="|ẋ_e| [m/s]")
+    _style_legend(ax_c, [_colour_entry(DESIRED_COLOURS[0], "desired", linewidth=DESIRED_WIDTH)])
+
+    measured = [str(j) for j in simultaneous.meta.get("measured_appendage_joints", [])]
+    joints = [str(j) for j in simultaneous.meta.get("appendage_joints", [])]
+    roots = [joints.index(j) for j in measured if j in joints] or [0]
+    for trial, style in pairs:
+        rate = np.asarray(trial.phidot_f, dtype=float).reshape(len(trial.t), -1)
+        for i, col in enumerate(roots):
+            ax_d.plot(trial.t, rate[:, col], color=colours[i % len(colours)], linestyle=style)
+    estimate = np.asarray(simultaneous.phidot_f_est, dtype=float).reshape(len(simultaneous.t), -1)
+    for col in roots:
+        ax_d.plot(simultaneous.t, estimate[:, col], color=ESTIMATE_COLOUR, linewidth=0.7, alpha=0.8, zorder=1.5)
+    ax_d.set(title="(d) panel root-joint rate", ylabel="φ̇_f [rad/s]")
+    _style_legend(ax_d, [_colour_entry(ESTIMATE_COLOUR, "(ii) estimate", linewidth=0.8)])
+
+    for (trial, style), colour in zip(pairs, SINGLE_COLOURS, strict=True):
+        rows = trial_position_rows(trial)
+        err = np.asarray(trial.x_e)[:, rows] - np.asarray(trial.x_e_des)[:, rows]
+        ax_e.plot(trial.t, 1e3 * np.linalg.norm(err, axis=1), color=colour, linestyle=style)
+    ax_e.set(title="(e) end-point position error", ylabel="|x_e − x_e^d| [mm]")
+    _style_legend(ax_e)
+
+    for trial, style in pairs:
+        att = np.degrees(np.unwrap(np.asarray(trial.base_attitude, dtype=float), axis=0))
+        for k, label_colour in enumerate(("tab:red", "tab:green", "tab:blue")):
+            ax_f.plot(trial.t, att[:, k] - att[0, k], color=label_colour, linestyle=style)
+    ax_f.set(title="(f) base attitude", ylabel="from t = 0 [deg]")
+    _style_legend(
+        ax_f,
+        [
+            _colour_entry(c, n)
+            for c, n in zip(("tab:red", "tab:green", "tab:blue"), ("roll", "pitch", "yaw"), strict=True)
+        ],
+    )
 
     t_end = max(float(rigid.t[-1]), float(simultaneous.t[-1]))
     t_start = min(float(rigid.t[0]), float(simultaneous.t[0]))

@@ -107,3 +107,37 @@ def test_simultaneous_damps_the_panels(panda: spacebot.SpaceRobot) -> None:
     simultaneous = trial_metrics(run_trial(config, robot=panda))
     assert rigid.residual_tip_rms_m > 0.0
     assert simultaneous.residual_tip_rms_m < 0.5 * rigid.residual_tip_rms_m
+
+
+def test_robot_defaults_under_file_and_command_line(tmp_path) -> None:
+    """--robot applies the robot's defaults; a config file and --set override them, in that order."""
+    from spacebot.cli import _config_from, build_parser
+
+    toml = tmp_path / "c.toml"
+    toml.write_text('robot = "orbit-ur5"\n[controller]\nD_c = 60.0\n[trajectory]\nduration_s = 3.0\n')
+    parse = build_parser().parse_args
+    config = _config_from(parse(["trial", "--config", str(toml), "--set", "trajectory.duration_s=2.5"]))
+    assert config.robot == "orbit-ur5" and config.controller.D_c == 60.0 and config.trajectory.duration_s == 2.5
+    assert config.duration_s == default_config("orbit-ur5").duration_s != TrialConfig().duration_s
+    assert _config_from(parse(["trial", "--robot", "orbit-panda"])).controller.D_c == 100.0
+    assert _config_from(parse(["trial"])) == TrialConfig()  # the paper's defaults, untouched
+    with pytest.raises(SpacebotError, match="unknown robot"):
+        _config_from(parse(["trial", "--robot", "nope"]))
+
+
+def test_compare_command_on_the_servicer(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`spacebot compare --robot orbit-panda` writes both logs, the 3-D figure and the metrics."""
+    import json
+
+    from spacebot.cli import main
+    from spacebot.metrics import trial_position_rows
+    from spacebot.trial import load_trial
+
+    out = tmp_path / "cmp"
+    assert main(["compare", "--robot", "orbit-panda", "--duration", "1", "--quiet", "--out", str(out)]) == 0
+    assert (out / "fig9.png").stat().st_size > 0
+    doc = json.loads((out / "metrics.json").read_text())
+    assert set(doc) >= {"rigid", "simultaneous", "claims"}
+    trial = load_trial(out / "simultaneous.npz")
+    assert trial.meta["config"]["robot"] == "orbit-panda" and trial_position_rows(trial) == [0, 1, 2]
+    assert "residual_tip_rms [mm]" in capsys.readouterr().out
