@@ -1,0 +1,163 @@
+"""Robustness to model error: (i) vs (ii) when the controller's model is off from the plant.
+
+For each robot and each case the controllers' (and estimator's) model has one parameter off by
+±ERROR (default 20 %): the appendage stiffness K_f (``model_error.stiffness``, eq. 19 and the
+observer use it too), the appendage links' inertia (``model_error.appendage_mass``) or the base's
+(``model_error.base_inertia``); the plant keeps the true values (:meth:`spacebot.SpaceRobot.perturbed`).
+Both experiments run with the same wrong model, and the table gives the residual tip vibration (RMS
+over the last 3 s) of each and the ratio (ii)/(i): below 1, the simultaneous control still
+suppresses the vibration; the end-point error says whether the task still holds.
+
+python scripts/robustness.py                                   # paper and orbit-panda, ±20 %
+python scripts/robustness.py --robots paper --error 0.5 --sensors lab --out runs/robustness
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from spacebot.config import TrialConfig, with_overrides
+from spacebot.loop import TrialDiverged, run_trial
+from spacebot.metrics import trial_metrics
+from spacebot.plots import _new_figure, save_figure
+from spacebot.robots import default_config, get_robot
+
+PARAMETERS = ("stiffness", "appendage_mass", "base_inertia")
+"""The ``model_error`` keys varied, one at a time."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """One robot with one model error: the residual vibration of (i) and (ii) and the end-point error of (ii)."""
+
+    robot: str
+    parameter: str
+    error: float
+    rigid_tip_rms_m: float
+    simultaneous_tip_rms_m: float
+    simultaneous_goal_error_m: float
+
+    @property
+    def label(self) -> str:
+        return "nominal" if self.error == 0.0 else f"{self.parameter} {self.error:+.0%}"
+
+    @property
+    def ratio(self) -> float:
+        """Residual vibration (ii)/(i); NaN when either diverged."""
+        if not (self.rigid_tip_rms_m > 0.0) or math.isnan(self.simultaneous_tip_rms_m):
+            return math.nan
+        return self.simultaneous_tip_rms_m / self.rigid_tip_rms_m
+
+
+def cases(error: float) -> list[tuple[str, float]]:
+    """(parameter, relative error) of every case: the nominal model, then each parameter at ±error."""
+    return [("none", 0.0)] + [(p, s * error) for p in PARAMETERS for s in (-1.0, 1.0)]
+
+
+def _tip_rms(config: TrialConfig, robot: object) -> tuple[float, float]:
+    """(residual tip RMS, final goal error) of one trial; NaN for a diverged one."""
+    try:
+        m = trial_metrics(run_trial(config, robot=robot))  # type: ignore[arg-type]
+    except TrialDiverged:
+        return math.nan, math.nan
+    return m.residual_tip_rms_m, m.final_goal_error_m
+
+
+def run_case(name: str, parameter: str, error: float, base: TrialConfig, robot: object) -> Case:
+    """Both experiments of robot ``name`` with ``model_error.<parameter> = error``."""
+    config = base if parameter == "none" else with_overrides(base, {f"model_error.{parameter}": error})
+    rigid, _ = _tip_rms(with_overrides(config, {"controller.kind": "rigid"}), robot)
+    simultaneous, goal = _tip_rms(with_overrides(config, {"controller.kind": "simultaneous"}), robot)
+    return Case(name, parameter, error, rigid, simultaneous, goal)
+
+
+def table(results: Sequence[Case]) -> str:
+    """The results as an aligned text table."""
+    header = ("robot", "model error", "(i) tip RMS [mm]", "(ii) tip RMS [mm]", "(ii)/(i)", "(ii) goal err [mm]")
+    rows = [
+        (
+            c.robot,
+            c.label,
+            f"{1e3 * c.rigid_tip_rms_m:.4g}",
+            f"{1e3 * c.simultaneous_tip_rms_m:.4g}",
+            f"{c.ratio:.3g}",
+            f"{1e3 * c.simultaneous_goal_error_m:.3g}",
+        )
+        for c in results
+    ]
+    widths = [max(len(r[i]) for r in (header, *rows)) for i in range(len(header))]
+
+    def line(r: Sequence[str]) -> str:
+        return "  ".join(
+            [
+                r[0].ljust(widths[0]),
+                r[1].ljust(widths[1]),
+                *(c.rjust(w) for c, w in zip(r[2:], widths[2:], strict=True)),
+            ]
+        )
+
+    return "\n".join([line(header), "  ".join("-" * w for w in widths), *(line(r) for r in rows)])
+
+
+def plot(results: Sequence[Case], path: Path) -> Path:
+    """Bars of (ii)/(i) per case, one group per robot; the line at 1 is 'no suppression left'."""
+    robots = list(dict.fromkeys(c.robot for c in results))
+    labels = list(dict.fromkeys(c.label for c in results))
+    fig = _new_figure((max(6.0, 1.1 * len(labels)), 3.8))
+    ax = fig.subplots()
+    width = 0.8 / max(len(robots), 1)
+    x = np.arange(len(labels))
+    for i, name in enumerate(robots):
+        by_label = {c.label: c.ratio for c in results if c.robot == name}
+        ax.bar(x + (i - (len(robots) - 1) / 2) * width, [by_label.get(lb, np.nan) for lb in labels], width, label=name)
+    ax.axhline(1.0, color="0.3", linestyle="--", linewidth=0.8)
+    ax.set_xticks(x, labels, rotation=30, ha="right", fontsize="small")
+    ax.set(ylabel="residual vibration (ii)/(i)", title="Suppression under model error (controller's model vs plant)")
+    ax.set_yscale("log")
+    ax.legend(fontsize="small")
+    ax.grid(True, axis="y", linewidth=0.3, alpha=0.5)
+    return save_figure(fig, path)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument(
+        "--robots", nargs="+", default=["paper", "orbit-panda"], help="robot names (default: %(default)s)"
+    )
+    parser.add_argument("--error", type=float, default=0.2, help="relative model error, ± (default: %(default)s)")
+    parser.add_argument("--sensors", choices=["ideal", "lab"], default="ideal", help="sensor preset (default: ideal)")
+    parser.add_argument("--estimator", choices=["eq19", "observer"], default="eq19", help="estimator.kind")
+    parser.add_argument("--duration", type=float, default=None, help="trial length [s] (default: the robot's)")
+    parser.add_argument("--out", type=Path, default=Path("runs/robustness"), help="folder of the table and the plot")
+    args = parser.parse_args(argv)
+    results = []
+    for name in args.robots:
+        robot = get_robot(name)
+        overrides: dict[str, object] = {"sensors.preset": args.sensors, "estimator.kind": args.estimator}
+        if args.duration is not None:
+            overrides["duration_s"] = args.duration
+        base = with_overrides(default_config(name), overrides)
+        for parameter, error in cases(args.error):
+            results.append(run_case(name, parameter, error, base, robot))
+            print(f"  {name}: {results[-1].label}: (ii)/(i) = {results[-1].ratio:.3f}", file=sys.stderr, flush=True)
+    print(table(results))
+    args.out.mkdir(parents=True, exist_ok=True)
+    doc = [dict(robot=c.robot, case=c.label, parameter=c.parameter, error=c.error, ratio=c.ratio,
+                rigid_tip_rms_m=c.rigid_tip_rms_m, simultaneous_tip_rms_m=c.simultaneous_tip_rms_m,
+                simultaneous_goal_error_m=c.simultaneous_goal_error_m) for c in results]  # fmt: skip
+    (args.out / "robustness.json").write_text(json.dumps(doc, indent=2) + "\n")
+    path = plot(results, args.out / "robustness.png")
+    print(f"\nwrote {args.out / 'robustness.json'}, {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,44 @@
+"""scripts/robustness.py runs through: every case, both robots, its table, JSON and plot."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _script():
+    spec = importlib.util.spec_from_file_location("robustness", ROOT / "scripts" / "robustness.py")
+    assert spec and spec.loader
+    module = importlib.util.module_from_spec(spec)
+    sys.modules.setdefault("robustness", module)  # its dataclass looks its module up
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_cases_vary_one_parameter_at_a_time() -> None:
+    cases = _script().cases(0.2)
+    assert cases[0] == ("none", 0.0) and len(cases) == 7
+    assert {p for p, _ in cases[1:]} == {"stiffness", "appendage_mass", "base_inertia"}
+    assert sorted(e for _, e in cases[1:]) == pytest.approx([-0.2] * 3 + [0.2] * 3)
+
+
+def test_runs_through(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    script = _script()
+    out = tmp_path / "rob"
+    assert script.main(["--robots", "paper", "orbit-panda", "--duration", "0.6", "--out", str(out)]) == 0
+    doc = json.loads((out / "robustness.json").read_text())
+    assert len(doc) == 14 and {row["robot"] for row in doc} == {"paper", "orbit-panda"}
+    assert all(math.isfinite(row["ratio"]) and row["rigid_tip_rms_m"] > 0.0 for row in doc)
+    # the wrong model changes the controller's trial, never the plant of the rigid baseline's nominal case
+    nominal = {row["robot"]: row for row in doc if row["case"] == "nominal"}
+    wrong = [row for row in doc if row["case"] != "nominal"]
+    assert all(row["simultaneous_tip_rms_m"] != nominal[row["robot"]]["simultaneous_tip_rms_m"] for row in wrong)
+    assert (out / "robustness.png").stat().st_size > 0
+    assert "stiffness +20%" in capsys.readouterr().out
