@@ -231,6 +231,11 @@ class TrialSetup:
 def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: str = "python") -> TrialSetup:
     """Build the loop's parts and input tables for ``config`` (``robot`` saves re-parsing the URDF)."""
     robot = robot or _robot_for(config)
+    if config.robot in ("", "paper") and panel_layouts(robot):
+        raise SpacebotError(
+            f"config.robot is {config.robot or 'the paper'!r} but the robot given has solar panels: set "
+            "config.robot to its name (e.g. 'orbit-panda'), which selects its task rows and sensors"
+        )
     if robot.n_app < 1:
         raise SpacebotError(f"the loop needs at least one appendage joint, {robot} has none")
     dt = config.control_period_s
@@ -296,7 +301,8 @@ def run_trial(
         engine: ``"compiled"`` (the C++ loop of :mod:`spacebot.engine`) or ``"python"`` (the
             readable reference); default: compiled when the extension is built and supports the
             trial (:func:`spacebot.engine.compiled_unsupported`), else python.
-        robot: a loaded robot to use instead of ``config.robot`` (saves re-parsing in sweeps).
+        robot: the robot ``config.robot`` names, already loaded (saves re-parsing in sweeps);
+            ``config.robot`` still selects the task rows and the defaults.
         progress: called as ``progress(done, total)`` every 250 steps or so.
         observer: called as ``observer(t, q)`` with the plant's state (e.g. a live viewer): after
             every step with the python engine, after every chunk of

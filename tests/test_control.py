@@ -128,3 +128,21 @@ def test_controller_uses_the_equilibrium_model(robot: spacebot.SpaceRobot) -> No
     assert v[robot.app_v].tolist() == [0.1]
     cmd = ctrl.command(inp)
     assert cmd.shape == (3,) and np.all(np.abs(cmd) <= ControllerConfig().max_command_radps)
+
+
+def test_task_rows_select_the_controlled_rows(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """A contiguous task is a slice (a view), any other a list; bad rows are refused with the rule."""
+    from spacebot.control import task_index
+    from spacebot.errors import ParameterError
+
+    assert task_index((0, 1)) == slice(0, 2) and task_index((0, 1, 2, 3, 4, 5)) == slice(0, 6)
+    assert task_index((0, 2)) == [0, 2]
+    for bad in ((), (1, 0), (0, 0), (0, 6)):
+        with pytest.raises(ParameterError, match="task rows"):
+            task_index(bad)
+    # the rigid law on rows (0, 1, 5) realises ẋ and ẏ and zero yaw rate of the end point
+    rigid = robot.locked()
+    dyn = coupled_dynamics(rigid, rigid.initial_configuration(), np.zeros(rigid.model.nv))
+    xdot = rng.normal(size=2) * 0.05
+    cmd = rigid_control(dyn, np.array([*xdot, 0.0]), ControllerConfig(), task_index((0, 1, 5)))
+    np.testing.assert_allclose(dyn.J_gm[[0, 1, 5]] @ cmd, [*xdot, 0.0], atol=1e-10)

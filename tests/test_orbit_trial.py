@@ -141,3 +141,8 @@ def test_compare_command_on_the_servicer(tmp_path, capsys: pytest.CaptureFixture
     trial = load_trial(out / "simultaneous.npz")
     assert trial.meta["config"]["robot"] == "orbit-panda" and trial_position_rows(trial) == [0, 1, 2]
     assert "residual_tip_rms [mm]" in capsys.readouterr().out
+
+
+def test_a_servicer_under_the_paper_name_is_refused(panda: spacebot.SpaceRobot) -> None:
+    with pytest.raises(SpacebotError, match=r"set config\.robot"):
+        prepare_trial(TrialConfig(duration_s=0.02), panda)
