@@ -12,7 +12,8 @@ The same loop runs the 3-D servicers of :mod:`spacebot.robots` (``config.robot =
   its initial orientation); the position for the UR5;
 - each panel's F/T sensor gives one value, the moment about the panel's first joint axis,
   K φ_1 + D φ̇_1 (the bending moment at the root; the full 6-axis wrench is
-  :func:`spacebot.orbit.panel_root_wrenches`), so ``tau_ft`` is N × n_panels;
+  :func:`spacebot.orbit.panel_root_wrenches`, over a logged trial :func:`panel_root_wrench_log`),
+  so ``tau_ft`` is N × n_panels;
 - ``estimator.kind = "eq19"`` estimates those root joints by eq. (19) and feeds back φ̇_f = 0 for
   the other joints of a chain (only what is measured is used); ``"observer"`` runs
   :class:`spacebot.observer.ModalObserver` on every joint from the same readings;
@@ -41,7 +42,7 @@ from spacebot.dynamics import coupled_dynamics
 from spacebot.errors import SpacebotError
 from spacebot.estimator import AppendageEstimator
 from spacebot.observer import ModalObserver, ObserverParams
-from spacebot.orbit import PanelLayout, panel_layouts, panel_tip_deflections
+from spacebot.orbit import PanelLayout, panel_layouts, panel_root_wrenches, panel_tip_deflections
 from spacebot.plant import Plant
 from spacebot.robot import SpaceRobot
 from spacebot.robots import get_robot, task_rows_for
@@ -425,6 +426,39 @@ def _tip_lengths(robot: SpaceRobot) -> np.ndarray:
     if len(lengths) < robot.n_app:
         lengths += [math.nan] * (robot.n_app - len(lengths))
     return np.array(lengths)
+
+
+def panel_root_wrench_log(trial: Trial, robot: SpaceRobot) -> np.ndarray:
+    """The 6-axis F/T reading at every panel root over a logged trial, (N, n_panels, 6) [N; N m].
+
+    The loop's sensor reads one moment per panel (about the first joint axis); this recovers the
+    full wrench of :func:`spacebot.orbit.panel_root_wrenches` at each control instant from the log:
+    the plant's acceleration at t_k for the arm acceleration the servo applies over the period that
+    starts there ((φ̇_m^d − φ̇_m) / Δt for the ideal servo, (φ̇_m^d − φ̇_m) / T for the lag), then
+    RNEA. Rows are [force; moment] in each panel's root frame (x along the panel, y its normal). The
+    last instant, which starts no period, repeats the one before. Rate and torque limits are those of
+    the trial's config.
+    """
+    from spacebot.config import ServoConfig, from_dict
+
+    layouts = panel_layouts(robot)
+    if not layouts:
+        raise SpacebotError(f"{robot} has no solar panels (panel_root_wrench_log is for the 3-D servicers)")
+    servo = from_dict(ServoConfig, trial.meta.get("config", {}).get("servo", {}))
+    dt = trial.control_period_s
+    plant = Plant(robot, servo, dt)
+    model, data = robot.model, robot.model.createData()
+    n = len(trial.t)
+    out = np.empty((n, len(layouts), 6))
+    for k in range(n):
+        j = min(k, n - 2)
+        q, v = trial.q[k], trial.v[k]
+        cmd = np.clip(trial.qdot_m_cmd[j], -servo.rate_limit_radps, servo.rate_limit_radps)
+        scale = servo.time_constant_s if servo.model == "lag" else dt
+        a, _ = plant.accelerations(q, v, (cmd - v[robot.arm_v]) / scale)
+        pin.rnea(model, data, q, v, a)
+        out[k] = panel_root_wrenches(robot, data, layouts)
+    return out
 
 
 def save_meta(path: Path, meta: dict[str, Any]) -> None:

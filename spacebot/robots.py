@@ -83,7 +83,7 @@ _ORBIT_DEFAULTS: dict[str, Any] = {
     "controller.D_c": 100.0,
     "controller.D_q": 1.0,
     # 0.2 m out of the bus's arm face (world +x at t = 0) in 2 s: the capture approach; the hand stays
-    # 0.34-0.49 m (Panda) and 0.43-0.49 m (UR5) from the shoulder, against reaches of 0.85 m.
+    # 0.34-0.47 m (Panda) and 0.43-0.47 m (UR5) from the shoulder, against reaches of about 0.85 m.
     "trajectory.direction": (1.0, 0.0, 0.0),
     "trajectory.distance_m": 0.2,
     "trajectory.duration_s": 2.0,

@@ -146,3 +146,17 @@ def test_compare_command_on_the_servicer(tmp_path, capsys: pytest.CaptureFixture
 def test_a_servicer_under_the_paper_name_is_refused(panda: spacebot.SpaceRobot) -> None:
     with pytest.raises(SpacebotError, match=r"set config\.robot"):
         prepare_trial(TrialConfig(duration_s=0.02), panda)
+
+
+def test_panel_root_wrench_log_holds_the_sensor_moment(panda: spacebot.SpaceRobot) -> None:
+    """The 6-axis wrench at each panel root from RNEA: its moment about the first joint axis is the
+    passive joint's K φ_1 + D φ̇_1, what the loop's one-axis F/T reading is (ideal sensors)."""
+    from spacebot.loop import panel_root_wrench_log
+
+    tr = run_trial(_short("orbit-panda", duration_s=0.5), robot=panda)
+    wrench = panel_root_wrench_log(tr, panda)
+    assert wrench.shape == (len(tr.t), 2, 6)
+    np.testing.assert_allclose(wrench[:, :, 5], tr.tau_ft, rtol=1e-6, atol=1e-9 * np.abs(tr.tau_ft).max())
+    assert np.abs(wrench[:, :, :3]).max() > 0.0  # the root also carries force
+    with pytest.raises(SpacebotError, match="no solar panels"):
+        panel_root_wrench_log(tr, spacebot.load_robot())
