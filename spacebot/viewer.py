@@ -3,9 +3,12 @@
 The scene draws each robot from its URDF visuals with Pinocchio's ``MeshcatVisualizer`` (the base,
 the links, the appendage turning on its virtual joint), and beside it the desired end-point path
 (a line, eq. 22 integrated), the end-point trail (a line that grows as the robot moves) and the
-goal (a sphere). Several robots share one scene, offset in y and labelled, so that experiments
-(i) and (ii) are seen side by side. The world is viewed from above: screen up is world +x (the
-direction of the paper's motion), screen right is world −y.
+goal (a sphere). Several robots share one scene, offset and labelled, so that experiments (i)
+and (ii) are seen side by side. A robot whose joints all turn about world z (the paper's robot on
+its air bed) is viewed from above: screen up is world +x (the direction of the paper's motion),
+screen right is world −y, robots side by side in y. Any other robot (the 3-D servicers of
+:mod:`spacebot.orbit`) is viewed obliquely from −y and above, against a dark sky, with the
+robots side by side in x and the view framed to the robot's extent.
 
 - :class:`LiveViewer` is fed by ``run_trial(..., observer=viewer.observer(name))`` at any rate
   (every step, or once per chunk of steps) and pushes frames at the display rate only
@@ -15,8 +18,10 @@ direction of the paper's motion), screen right is world −y.
 - :func:`replay` plays saved trials in a live viewer; :func:`export_html` writes a self-contained
   HTML file (MeshCat's animation and static HTML) that plays offline with play/pause and a time
   slider; ``OUT.html#t=2.5`` opens it paused at t = 2.5 s.
-- The model is built from the URDF text the trial was simulated with (``meta["urdf"]``);
-  :func:`check_same_robot` refuses a log from a different robot than a given URDF.
+- The model is built from the URDF text the trial was simulated with (``meta["urdf"]``), its
+  ``package://example-robot-data/...`` meshes resolved in the installed example-robot-data
+  (:func:`spacebot.orbit.example_robot_data_share`); :func:`check_same_robot` refuses a log from a
+  different robot than a given URDF.
 
 The MeshCat server runs in its own process (:mod:`spacebot._meshcat_server`), listening on
 127.0.0.1 unless told otherwise, from port 7000 up to the first free one.
@@ -68,6 +73,13 @@ _BACKGROUND_TOP = [0.98, 0.98, 0.98]  # RGB in 0..1 (MeshCat's viewer scales by 
 _BACKGROUND_BOTTOM = [0.84, 0.855, 0.885]
 _CAMERA_FOV_DEG = 35.0  # narrower than MeshCat's 75 degrees: a near-orthographic top view
 _CAMERA_TILT = 0.15  # eye offset towards -x, per unit of height: a near top view with +x up
+_SKY_TOP = [0.04, 0.05, 0.09]  # the 3-D view's background: a dark sky, so that white arms stand out
+_SKY_BOTTOM = [0.16, 0.18, 0.24]
+_OBLIQUE_CAMERA_FOV_DEG = 40.0
+_OBLIQUE_EYE = np.array([0.45, -1.0, 0.55])
+"""Direction from the scene's centre to the eye in the 3-D view (world): from −y, above, a little from +x."""
+EXTENT_MARGIN_M = 0.3
+"""Added on every side of a 3-D robot's frames to frame it (link and panel widths, bending)."""
 
 
 class ViewerError(SpacebotError):
@@ -131,6 +143,35 @@ class ViewModel:
     def end_point_frame_id(self) -> int:
         return int(self.model.getFrameId(self.end_point_frame))
 
+    @property
+    def planar(self) -> bool:
+        """True if every joint below the root turns (or slides) only about / along world z at the
+        neutral configuration: the robot moves in the x-y plane and is viewed from above."""
+        data = self.model.createData()
+        q = pin.neutral(self.model)
+        J = pin.computeJointJacobians(self.model, data, q)
+        root_nv = self.model.joints[1].nv if self.model.njoints > 1 else 0
+        angular = J[3:, root_nv:]
+        linear_z = J[2, root_nv:]
+        return bool(np.allclose(angular[:2], 0.0, atol=1e-9) and np.allclose(linear_z, 0.0, atol=1e-9))
+
+    def extent_m(self, q: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper corners [m] of the box around every frame at ``q`` (default: neutral)."""
+        data = self.model.createData()
+        q = pin.neutral(self.model) if q is None else q
+        pin.framesForwardKinematics(self.model, data, q)
+        points = [data.oMf[i].translation for i in range(self.model.nframes)]
+        geom_data = self.visual_model.createData()
+        pin.updateGeometryPlacements(self.model, data, self.visual_model, geom_data)
+        corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
+        for k, geom in enumerate(self.visual_model.geometryObjects):
+            half = getattr(geom.geometry, "halfSide", None)  # boxes (the bus, the panels): their corners
+            if half is not None:
+                M = geom_data.oMg[k]
+                points.extend(M.translation + (corners * np.asarray(half)) @ M.rotation.T)
+        box = np.array(points)
+        return box.min(axis=0), box.max(axis=0)
+
 
 def _root_joint(root: str) -> pin.JointModel:
     if root == "free-flyer":
@@ -140,11 +181,32 @@ def _root_joint(root: str) -> pin.JointModel:
     raise ViewerError(f"unknown root {root!r}; choose free-flyer or planar")
 
 
+def mesh_package_dirs(urdf_text: str) -> list[str]:
+    """Folders that resolve the ``package://`` mesh URIs of a URDF text (for Pinocchio's ``package_dirs``).
+
+    The composed servicers (:mod:`spacebot.orbit`) name the arm's meshes
+    ``package://example-robot-data/...``: that package's share folder resolves them.
+
+    Raises:
+        ViewerError: the URDF needs example-robot-data and it is not installed.
+    """
+    from spacebot.errors import URDFError
+    from spacebot.orbit import PACKAGE_PREFIX, example_robot_data_share
+
+    if PACKAGE_PREFIX not in urdf_text:
+        return []
+    try:
+        return [str(example_robot_data_share())]
+    except URDFError as exc:
+        raise ViewerError(f"the robot's meshes cannot be found: {exc}") from exc
+
+
 def view_model(urdf_text: str, root: str = "free-flyer", end_point_frame: str = "end_point") -> ViewModel:
-    """Build a :class:`ViewModel` from URDF text (no companion file needed)."""
+    """Build a :class:`ViewModel` from URDF text (no companion file needed; meshes by :func:`mesh_package_dirs`)."""
+    package_dirs = mesh_package_dirs(urdf_text)
     try:
         model = pin.buildModelFromXML(urdf_text, _root_joint(root), "root_joint")
-        visual = pin.buildGeomFromUrdfString(model, urdf_text, pin.GeometryType.VISUAL)
+        visual = pin.buildGeomFromUrdfString(model, urdf_text, pin.GeometryType.VISUAL, package_dirs=package_dirs)
     except (RuntimeError, ValueError) as exc:
         raise ViewerError(f"Pinocchio cannot parse the URDF: {exc}") from exc
     if not model.existFrame(end_point_frame):
@@ -517,16 +579,22 @@ class RobotView:
         vis[node].set_transform(_translation(self.offset))
         self.trail: list[np.ndarray] = []
 
-    def show_label(self, position: Sequence[float]) -> None:
-        """Write the style's label flat on the floor at ``position`` (robot coordinates), reading left to right."""
+    def show_label(self, position: Sequence[float], *, upright: bool = False, size_m: float = 0.4) -> None:
+        """Write the style's label at ``position`` (robot coordinates), reading left to right.
+
+        Flat on the floor for the top view (text along world −y, its up along +x); ``upright``:
+        standing in the x-z plane and facing −y, for the oblique 3-D view (text along +x, up along +z).
+        """
         import meshcat.geometry as g
 
-        size = 0.4
         material = g.MeshBasicMaterial(map=_TextTexture(self.style.label), transparent=True, side=0)
         node = self.vis[f"{self.node}/label"]
-        node.set_object(g.Mesh(_Plane(size, size), material))
+        node.set_object(g.Mesh(_Plane(size_m, size_m), material))
         R = np.eye(4)
-        R[:2, :2] = [[0.0, 1.0], [-1.0, 0.0]]  # text along world −y (screen right), its up along +x
+        if upright:
+            R[:3, :3] = [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]
+        else:
+            R[:2, :2] = [[0.0, 1.0], [-1.0, 0.0]]
         node.set_transform(_translation(position) @ R)
 
     def show_path(self, path: np.ndarray) -> None:
@@ -567,26 +635,81 @@ class _Slot:
     last: tuple[float, np.ndarray] | None = None
 
 
-def _layout(n: int) -> list[np.ndarray]:
-    """Offsets of n robots side by side (in y), centred on the world origin the camera orbits."""
-    centre = np.array([0.16, -0.13, 0.0])  # middle of the paper robot's footprint, base at the origin
-    return [np.array([0.0, ROBOT_SPACING_M * ((n - 1) / 2 - i), 0.0]) - centre for i in range(n)]
+@dataclass(frozen=True)
+class SceneLayout:
+    """Where the robots of a scene go and where the camera looks from.
+
+    Attributes:
+        offsets: one offset [m] per robot (its root's origin in the scene).
+        label_position: where each robot's label goes (robot coordinates) [m].
+        oblique: the 3-D view (from −y and above) rather than the top view.
+        eye_m: the camera's position [m], world coordinates; it looks at the origin.
+        fov_deg: vertical field of view.
+        label_size_m: the label's edge.
+    """
+
+    offsets: tuple[np.ndarray, ...]
+    label_position: np.ndarray
+    oblique: bool
+    eye_m: np.ndarray
+    fov_deg: float
+    label_size_m: float
 
 
-def _setup_scene(vis: meshcat.Visualizer, n_robots: int) -> None:
-    """Background, camera from above (+x up on the screen), no axes."""
-    vis["/Background"].set_property("top_color", _BACKGROUND_TOP)
-    vis["/Background"].set_property("bottom_color", _BACKGROUND_BOTTOM)
-    vis["/Axes"].set_property("visible", False)
-    width = 0.75 + ROBOT_SPACING_M * (n_robots - 1)  # across the screen (world y)
-    height = 0.8  # up the screen (world x)
+def scene_layout(models: Sequence[ViewModel]) -> SceneLayout:
+    """The layout of robots side by side: the paper's top view for planar robots, an oblique view otherwise.
+
+    The 3-D view frames the box around every robot's frames (:meth:`ViewModel.extent_m`, grown by
+    :data:`EXTENT_MARGIN_M`), robots in a row along x, the row centred on the origin the camera orbits.
+    """
+    n = len(models)
     w, h = WINDOW_SIZE_PX
-    tan_v = math.tan(math.radians(_CAMERA_FOV_DEG / 2))
-    distance = max(height / 2 / tan_v, width / 2 / (tan_v * w / h)) * 1.15 + 0.1  # + the base's top
+    if all(vm.planar for vm in models):
+        centre = np.array([0.16, -0.13, 0.0])  # middle of the paper robot's footprint, base at the origin
+        offsets = tuple(np.array([0.0, ROBOT_SPACING_M * ((n - 1) / 2 - i), 0.0]) - centre for i in range(n))
+        width = 0.75 + ROBOT_SPACING_M * (n - 1)  # across the screen (world y)
+        height = 0.8  # up the screen (world x)
+        tan_v = math.tan(math.radians(_CAMERA_FOV_DEG / 2))
+        distance = max(height / 2 / tan_v, width / 2 / (tan_v * w / h)) * 1.15 + 0.1  # + the base's top
+        eye = np.array([-_CAMERA_TILT * distance, 0.0, distance])
+        return SceneLayout(offsets, np.array([0.62, 0.16, 0.0]), False, eye, _CAMERA_FOV_DEG, 0.4)
+    boxes = [vm.extent_m() for vm in models]
+    lo = np.min([b[0] for b in boxes], axis=0) - EXTENT_MARGIN_M
+    hi = np.max([b[1] for b in boxes], axis=0) + EXTENT_MARGIN_M
+    size = hi - lo
+    spacing = size[0] + 0.5
+    centre = (lo + hi) / 2
+    offsets = tuple(np.array([spacing * (i - (n - 1) / 2), 0.0, 0.0]) - centre for i in range(n))
+    eye_dir = _OBLIQUE_EYE / np.linalg.norm(_OBLIQUE_EYE)
+    forward = -eye_dir
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    tan_v = 0.95 * math.tan(math.radians(_OBLIQUE_CAMERA_FOV_DEG / 2))  # 5 % of the view as a border
+    signs = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], dtype=float)
+    corners = np.vstack([lo + signs * size + offset for offset in offsets])
+    # nearest eye along eye_dir that sees every corner: |p·up| < tan_v (d + p·forward), likewise across
+    depth = corners @ forward
+    distance = float(max(np.max(np.abs(corners @ up) / tan_v - depth), np.max(np.abs(corners @ right) / (tan_v * w / h) - depth)))  # fmt: skip
+    eye = eye_dir * distance
+    label_size = max(0.4, 0.25 * size[0])
+    label = np.array([centre[0], lo[1], hi[2] + 0.5 * label_size])
+    return SceneLayout(offsets, label, True, eye, _OBLIQUE_CAMERA_FOV_DEG, label_size)
+
+
+def _setup_scene(vis: meshcat.Visualizer, layout: SceneLayout) -> None:
+    """Background, camera (from above with +x up, or oblique for 3-D robots), no axes."""
+    top, bottom = (_SKY_TOP, _SKY_BOTTOM) if layout.oblique else (_BACKGROUND_TOP, _BACKGROUND_BOTTOM)
+    vis["/Background"].set_property("top_color", top)
+    vis["/Background"].set_property("bottom_color", bottom)
+    vis["/Axes"].set_property("visible", False)
+    if layout.oblique:
+        vis["/Grid"].set_property("visible", False)  # no floor in orbit
     camera = vis["/Cameras/default/rotated/<object>"]
-    camera.set_property("fov", _CAMERA_FOV_DEG)
-    # The camera's frame is MeshCat's "rotated" node (y up): local (a, b, c) is world (a, -c, b).
-    camera.set_property("position", [-_CAMERA_TILT * distance, distance, 0.0])
+    camera.set_property("fov", layout.fov_deg)
+    # The camera's frame is MeshCat's "rotated" node (y up): world (x, y, z) is local (x, z, -y).
+    x, y, z = (float(c) for c in layout.eye_m)
+    camera.set_property("position", [x, z, -y])
 
 
 class LiveViewer:
@@ -632,13 +755,15 @@ class LiveViewer:
         self.server = server if server is not None else MeshcatServer(host, port)
         try:
             self.vis = _visualizer(self.server.address.zmq_url, self.server.address.web_url)
-            _setup_scene(self.vis, len(robots))
+            self.layout = scene_layout([vm for _, vm in robots])
+            _setup_scene(self.vis, self.layout)
             styles = styles or {}
             self._slots: dict[str, _Slot] = {}
-            for (name, vm), offset in zip(robots, _layout(len(robots)), strict=True):
+            for (name, vm), offset in zip(robots, self.layout.offsets, strict=True):
                 view = RobotView(self.vis, vm, name, offset=offset, style=styles.get(name, style_for(name)))
                 if len(robots) > 1:
-                    view.show_label([0.62, 0.16, 0.0])
+                    view.show_label(list(self.layout.label_position), upright=self.layout.oblique,
+                                    size_m=self.layout.label_size_m)  # fmt: skip
                 if paths and name in paths:
                     view.show_path(paths[name])
                 self._slots[name] = _Slot(view)

@@ -36,7 +36,7 @@ from PIL import Image
 
 import spacebot
 from spacebot.trial import load_trial
-from spacebot.viewer import export_html
+from spacebot.viewer import ViewModel, export_html, view_model_of_trial
 
 VIEWPORT = (1280, 720)
 TIMEOUT_S = 90.0  # generous: a loaded 2-core machine renders WebGL in software
@@ -353,3 +353,63 @@ def test_live_view_of_compare_in_a_browser(browser: Browser, robot: spacebot.Spa
     assert_drawn(shot1, arms, appendages)
     assert_drawn(shot2, arms, appendages)
     assert_moved(shot1, shot2, arms)
+
+
+# --- (c) the 3-D servicer's exported HTML -------------------------------------------------------
+
+
+def gold(img: np.ndarray) -> np.ndarray:
+    """Pixels of the servicer bus's gold foil (0.85, 0.68, 0.25)."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return (r > 110) & (g > 0.6 * r) & (g < 0.92 * r) & (b < 0.55 * r)
+
+
+def box_corners(vm: ViewModel, q: np.ndarray, prefix: str) -> np.ndarray:
+    """The corners of the box visuals whose names start with ``prefix`` (the panels), world frame."""
+    data, geom_data = vm.model.createData(), vm.visual_model.createData()
+    pin.framesForwardKinematics(vm.model, data, q)
+    pin.updateGeometryPlacements(vm.model, data, vm.visual_model, geom_data)
+    signs = np.array(list(itertools.product((-1.0, 1.0), repeat=3)))
+    out = [geom_data.oMg[k].act(signs[j] * g.geometry.halfSide) for k, g in enumerate(vm.visual_model.geometryObjects)
+           if g.name.startswith(prefix) and hasattr(g.geometry, "halfSide") for j in range(8)]  # fmt: skip
+    return np.array(out)
+
+
+def test_orbit_servicer_html_shows_the_bus_panels_and_a_moving_arm(browser: Browser, tmp_path: Path) -> None:
+    """The Panda servicer in the oblique 3-D view: the bus's gold and the panels' blue where the
+    model puts them, the frame not blank, and the arm's meshes moving between two instants."""
+    config = spacebot.with_overrides(spacebot.TrialConfig(), {"robot": "orbit-panda", "duration_s": 3.0})
+    robot = spacebot.get_robot("orbit-panda")
+    trial = spacebot.run_trial(config, robot=robot)
+    path = export_html([trial], tmp_path / "orbit.html")
+    vm = view_model_of_trial(trial)
+    times = (0.3, 2.8)
+    shape = (VIEWPORT[1], VIEWPORT[0])
+    shots, arm_masks = [], []
+    for i, t in enumerate(times):
+        if i:
+            browser.eval(f"window.location.hash = 't={t}'")
+        else:
+            browser.call("Page.navigate", url=f"{path.as_uri()}#t={t}")
+        browser.wait_for(f"window.spacebotShown === {t}", f"the animation at t = {t}")
+        project = browser.projector(["meshcat", trial.controller])
+        q = trial.q[np.searchsorted(trial.t, t)]
+        panel_mask = box_mask(project(box_corners(vm, q, "panel_")), shape, margin=10)
+        arm = frame_points(robot, q, ("panda_link0", "panda_link4", robot.end_point_frame))
+        arm_masks.append(box_mask(project(arm), shape, margin=40))
+        deadline = time.monotonic() + TIMEOUT_S
+        while True:  # retried while the software renderer fills the canvas
+            img = browser.screenshot()
+            img[:300, 1030:] = img[-1, 0]  # MeshCat's controls (their slider is blue): painted as background
+            if int(blue(img).sum()) > 5000 or time.monotonic() > deadline:
+                break
+            time.sleep(0.5)
+        Image.fromarray(img.astype(np.uint8)).save(tmp_path / f"orbit_t{t}.png")
+        shots.append(img)
+        n_blue, n_gold = int(blue(img).sum()), int(gold(img).sum())
+        assert n_blue > 5000 and int((blue(img) & panel_mask).sum()) >= 0.97 * n_blue, (n_blue, "panels")
+        assert n_gold > 5000, f"the bus is not drawn ({n_gold} gold px)"
+        assert img.reshape(-1, 3).std(axis=0).max() > 20, "a blank frame"
+        white = (img.min(axis=2) > 170) & arm_masks[-1]  # the Panda's white links
+        assert int(white.sum()) >= 150, "the arm's meshes are not drawn where the model puts them"
+    assert_moved(shots[0], shots[1], [arm_masks[0] | arm_masks[1]])

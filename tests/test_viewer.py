@@ -386,3 +386,88 @@ def test_cli_replay_streams_to_a_connected_browser(two_trials: list[spacebot.Tri
     frames = math.ceil(1.0 * 30) + 1
     assert f"replayed {frames} frames" in out
     assert received > frames * 10  # every frame sends the placement of each link (and the trail)
+
+
+# --- the 3-D servicer -----------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def orbit_trial() -> spacebot.Trial:
+    return spacebot.run_trial(short(0.3, robot="orbit-panda"))
+
+
+def test_orbit_scene_loads_the_arm_meshes_and_frames_the_robot(
+    server: MeshcatServer, orbit_trial: spacebot.Trial, robot: spacebot.SpaceRobot
+) -> None:
+    """The log's URDF names its meshes package://example-robot-data/...: every one is found, the
+    robot is viewed obliquely with its whole extent inside the camera's view, and the live
+    viewer puts the end point where the loop logged it."""
+    from spacebot.orbit import mesh_filenames, resolve_mesh_path
+    from spacebot.viewer import scene_layout
+
+    vm = view_model_of_trial(orbit_trial)
+    visual_meshes = [g.meshPath for g in vm.visual_model.geometryObjects if g.meshPath.endswith(".dae")]
+    wanted = {str(resolve_mesh_path(f)) for f in mesh_filenames(vm.urdf_text) if "/visual/" in f}
+    assert len(visual_meshes) >= 10 and set(visual_meshes) == wanted  # the Panda's links, hand and fingers
+    assert all(Path(m).is_file() for m in visual_meshes)
+    assert not vm.planar and view_model_of_robot(robot).planar
+    layout = scene_layout([vm, vm])
+    assert layout.oblique and layout.eye_m[2] > 0 and layout.eye_m[1] < 0  # from -y and above
+    assert not scene_layout([view_model_of_robot(robot)]).oblique  # the paper robot keeps its top view
+    # every corner of both robots' boxes lies inside the camera's field of view (16:9 window)
+    lo, hi = vm.extent_m()
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    forward = -layout.eye_m / np.linalg.norm(layout.eye_m)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    tan_v = math.tan(math.radians(layout.fov_deg / 2))
+    for offset in layout.offsets:
+        rel = corners + offset - layout.eye_m
+        depth = rel @ forward
+        assert np.all(depth > 0)
+        assert np.all(np.abs(rel @ up) / depth < tan_v) and np.all(np.abs(rel @ right) / depth < tan_v * 16 / 9)
+    viewer = LiveViewer([("simultaneous", vm)], server=server, speed=0.0)
+    for t, q in zip(orbit_trial.t[::10], orbit_trial.q[::10], strict=True):
+        viewer.observer("simultaneous")(float(t), q)
+    viewer.observer("simultaneous")(float(orbit_trial.t[-1]), orbit_trial.q[-1])
+    viewer.close(stop_server=False)
+    assert np.allclose(viewer.view("simultaneous").trail[-1], orbit_trial.x_e[-1], atol=1e-9)
+
+
+def test_cli_view_writes_html_of_an_orbit_trial(
+    orbit_trial: spacebot.Trial, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The HTML animation of a servicer's trial inlines every mesh of the arm: it plays offline."""
+    log = orbit_trial.save(tmp_path / "orbit.npz")
+    assert main(["view", str(log), "--html", str(tmp_path / "orbit.html")]) == 0
+    assert "orbit.html" in capsys.readouterr().out
+    html = (tmp_path / "orbit.html").read_text()
+    meshes = [g.meshPath for g in view_model_of_trial(orbit_trial).visual_model.geometryObjects if g.meshPath.endswith(".dae")]  # fmt: skip
+    inlined = _inlined_meshes(html)
+    assert len(inlined) == len(meshes)
+    assert sorted(inlined) == sorted(Path(m).read_text() for m in meshes)  # each mesh file, whole
+    assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", html)
+
+
+def _inlined_meshes(html: str) -> list[str]:
+    """The mesh files (COLLADA text) among the MeshCat commands inlined in a static HTML page."""
+    import base64
+
+    import umsgpack
+
+    found: list[str] = []
+
+    def walk(x: object) -> None:
+        if isinstance(x, dict):
+            if x.get("format") == "dae" and isinstance(x.get("data"), str):
+                found.append(x["data"])
+            for v in x.values():
+                walk(v)
+        elif isinstance(x, list):
+            for v in x:
+                walk(v)
+
+    for blob in re.findall(r'fetch\("data:application/octet-binary;base64,([^"]+)"\)', html):
+        walk(umsgpack.unpackb(base64.b64decode(blob)))
+    return found
