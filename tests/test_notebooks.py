@@ -17,8 +17,8 @@ NOTEBOOKS = sorted((Path(__file__).resolve().parent.parent / "notebooks").glob("
 KERNEL = "spacebot-test"
 
 
-def test_the_three_notebooks_exist() -> None:
-    assert [p.stem for p in NOTEBOOKS] == ["01_model", "02_fig9", "03_gains"]
+def test_the_four_notebooks_exist() -> None:
+    assert [p.stem for p in NOTEBOOKS] == ["01_model", "02_fig9", "03_gains", "04_orbit"]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
@@ -77,3 +77,13 @@ def test_03_gains(kernel: str) -> None:
     text = run(NOTEBOOKS[2], kernel)
     assert "controller.D_c" in text and "servo.time_constant_s" in text
     assert re.search(r"measured ζ within \d+\.\d % of eq\. \(15\)", text)
+
+
+def test_04_orbit(kernel: str) -> None:
+    text = run(NOTEBOOKS[3], kernel)
+    assert "residual_tip_rms" in text and "(ii)/(i)" in text
+    assert re.search(r"residual vibration \(ii\)/\(i\) in 3-D: \d+\.\d{3}", text)
+    fits = re.findall(r"^\s*(\d)\s+(\d)\s+([\d.]+)\s+([\d.]+)\s+([+-][\d.e+-]+)$", text, re.MULTILINE)
+    assert len(fits) == 6 and all(abs(float(err)) < 0.01 for *_, err in fits)  # within 1 % of the beam
+    assert re.search(r"observer / eq\. \(19\): rate error [\d.]+, residual vibration [\d.]+", text)
+    assert re.search(r"orbit-panda\s+stiffness \+20%", text)
