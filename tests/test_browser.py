@@ -306,7 +306,9 @@ def _free_port() -> int:
 
 def test_live_view_of_compare_in_a_browser(browser: Browser, robot: spacebot.SpaceRobot, tmp_path: Path) -> None:
     out = tmp_path / "compare"
-    args = [sys.executable, "-m", "spacebot.cli", "compare", "--view", "--speed", "1", "--duration", "7",
+    # half speed: the 3 s motion lasts 6 s of wall time, so both shots fall inside it even when the
+    # browser is slow to connect on a loaded machine
+    args = [sys.executable, "-m", "spacebot.cli", "compare", "--view", "--speed", "0.5", "--duration", "5",
             "--port", str(_free_port()), "--out", str(out), "--quiet"]  # fmt: skip
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -346,7 +348,7 @@ def test_live_view_of_compare_in_a_browser(browser: Browser, robot: spacebot.Spa
     assert "warning" not in stderr, stderr  # a browser leaving is not a viewer failure
     trials = [load_trial(out / f"{kind}.npz") for kind in ("rigid", "simultaneous")]
     for trial in trials:
-        assert trial.complete and len(trial) == 3501
+        assert trial.complete and len(trial) == 2501
     # Where each robot may have been on screen: its links over the whole (logged) trial.
     regions = [robot_regions(p, robot, tr.q[::25], shape) for p, tr in zip(projectors, trials, strict=True)]
     arms, appendages = [r[0] for r in regions], [r[1] for r in regions]
