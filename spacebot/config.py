@@ -65,6 +65,14 @@ class EstimatorConfig:
     ``observer``: a Kalman filter on all appendage joints from the same readings, with the F/T offset
     as a bias state."""
     cutoff_hz: float = _num(5.0, 0.0, 250.0, lo_open=True, doc="low-pass cutoff of the φ̇_f differentiator [Hz]")
+    observer_disturbance_nm_per_sqrt_hz: float = _num(
+        2e-3,
+        0.0,
+        doc="the observer's √q_w, white generalized torque covering model error [N m/√Hz] "
+        "(ObserverParams.disturbance_nm_per_sqrt_hz): larger trusts the F/T more and the model less",
+    )
+    """2e-3 in the closed loop of the paper's robot: below 1e-3 a 20 % lighter appendage model makes
+    the loop oscillate, above 5e-3 the lab F/T noise passes (φ̇_f error above eq. 19's)."""
     order: int = _num(2, 1, 2, doc="order of the low-pass filter (1 or 2)")
 
 

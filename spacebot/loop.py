@@ -260,7 +260,11 @@ def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: 
     observer = None
     if config.estimator.kind == "observer":
         ft = sensor_params.ft_torque
-        params = ObserverParams.for_sensor(ft) if (ft.std > 0.0 or ft.quantum > 0.0) else ObserverParams()
+        q_w = config.estimator.observer_disturbance_nm_per_sqrt_hz
+        if ft.std > 0.0 or ft.quantum > 0.0:
+            params = ObserverParams.for_sensor(ft, disturbance_nm_per_sqrt_hz=q_w)
+        else:  # ideal sensors: the default sensor noise keeps R > 0
+            params = ObserverParams(disturbance_nm_per_sqrt_hz=q_w)
         observer = ModalObserver.from_robot(believed, dt, params, measured=measured.tolist())
     traj = config.trajectory
     profile = QuinticProfile(traj.distance_m, traj.duration_s, traj.direction)
@@ -395,7 +399,11 @@ def _run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[fl
             cmd = controller.law(dyn, inp)
             if dyn.H_hat_fm.shape[0] == robot.n_app:  # the rigid model has no Ĥ_fm: keep the initial one
                 coupling, c_hat_f = dyn.H_hat_fm, dyn.c_hat_f
-            prev_cmd, prev_rate = cmd, read.phidot_m
+                observer_kf.set_inertia(dyn.H_hat_f)  # Ĥ_f follows the arm: the modes' frequencies move
+            # φ̇_m at the start of the period: the ideal servo reached the previous command, so the
+            # command itself, not the encoders' noisy rate (whose noise / Δt would swamp φ̈_m)
+            prev_rate = read.phidot_m if prev_cmd is None else prev_cmd
+            prev_cmd = cmd
         A["q"][k], A["v"][k] = q, v
         A["phi_f_est"][k], A["phidot_f_est"][k] = phi_f_est, phidot_f_est
         A["tau_ft"][k] = read.tau_ft

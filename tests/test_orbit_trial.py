@@ -160,3 +160,15 @@ def test_panel_root_wrench_log_holds_the_sensor_moment(panda: spacebot.SpaceRobo
     assert np.abs(wrench[:, :, :3]).max() > 0.0  # the root also carries force
     with pytest.raises(SpacebotError, match="no solar panels"):
         panel_root_wrench_log(tr, spacebot.load_robot())
+
+
+def test_observer_in_the_loop_beats_eq19_under_lab_sensors(robot: spacebot.SpaceRobot) -> None:
+    """The paper's experiment with the lab sensors: the observer's φ̇_f is closer to the truth than
+    eq. (19)'s, without its delay, and (ii) with it still halves the residual vibration of (i)."""
+    lab = with_overrides(TrialConfig(), {"sensors.preset": "lab"})
+    rigid = trial_metrics(run_trial(with_overrides(lab, {"controller.kind": "rigid"}), robot=robot))
+    eq19 = trial_metrics(run_trial(lab, robot=robot))
+    observer = trial_metrics(run_trial(with_overrides(lab, {"estimator.kind": "observer"}), robot=robot))
+    assert observer.estimator_rms_error_radps < eq19.estimator_rms_error_radps
+    assert observer.estimator_delay_s < 0.5 * eq19.estimator_delay_s
+    assert observer.residual_tip_rms_m < 0.5 * rigid.residual_tip_rms_m
