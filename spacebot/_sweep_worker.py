@@ -29,12 +29,12 @@ between threads)."""
 
 
 def _worker_robot(config: TrialConfig) -> SpaceRobot:
-    from spacebot.robot import load_robot
+    from spacebot.robots import get_robot
 
     robots: dict[tuple[str, str], SpaceRobot] = _WORKER.__dict__.setdefault("robots", {})
     key = (config.robot, config.root)
     if key not in robots:
-        robots[key] = load_robot(config.robot or None, root=config.root)  # type: ignore[arg-type]
+        robots[key] = get_robot(config.robot or "paper", root=config.root)
     return robots[key]
 
 

@@ -10,6 +10,7 @@ import pinocchio as pin
 
 from spacebot.appendage import beam_from_params, virtual_joint_frequency_hz
 from spacebot.dynamics import coupled_dynamics, null_space_authority
+from spacebot.errors import SpacebotError
 from spacebot.params import PAPER_ROBOT, RobotParams
 from spacebot.robot import SpaceRobot
 
@@ -52,7 +53,16 @@ def _body_name(robot: SpaceRobot, joint_id: int) -> str:
 
 
 def model_report(robot: SpaceRobot, params: RobotParams = PAPER_ROBOT) -> ModelReport:
-    """Compute the :class:`ModelReport` of ``robot`` (whose beam data come from ``params``)."""
+    """Compute the :class:`ModelReport` of ``robot`` (whose beam data come from ``params``).
+
+    The report is the paper's: one virtual joint. Chains of virtual joints (the servicers) have
+    their own summary in ``spacebot report --robot NAME``.
+    """
+    if robot.n_app != 1:
+        raise SpacebotError(
+            f"model_report describes a one-joint appendage (eq. 1-3); {robot} has {robot.n_app} virtual joints: "
+            "use `spacebot report --robot NAME` or spacebot.multimode.fit_chain for chains"
+        )
     model = robot.model
     q0 = robot.initial_configuration()
     dyn = coupled_dynamics(robot, q0, np.zeros(model.nv))

@@ -354,24 +354,35 @@ def _positive_int(where: str, value: Any) -> int:
 
 
 def _parse_base(data: Mapping[str, Any], root: Path) -> TrialConfig:
-    base = TrialConfig()
+    """The base trial: the robot's own defaults, then ``base_config``'s keys, then ``[base]``'s."""
+    from spacebot.robots import default_config
+
+    layers: list[tuple[str, Mapping[str, Any]]] = []
     if "base_config" in data:
         path = data["base_config"]
         if not isinstance(path, str):
             raise ParameterError(f"sweep spec base_config must be a path (string), got {path!r}")
         try:
-            base = load_config(root / path)
+            load_config(root / path)  # validates the file, with messages naming its keys
+            layers.append((f"base_config = {path!r}", tomllib.loads((root / path).read_text())))
         except ParameterError as exc:
             raise ParameterError(f"sweep spec base_config = {path!r}: {exc}") from None
     table = data.get("base", {})
     if not isinstance(table, dict):
         raise ParameterError(f"sweep spec [base] must be a table of trial config keys, got {table!r}")
-    merged = to_dict(base)
-    _deep_update(merged, table)
+    layers.append(("[base]", table))
+    robot = next((str(layer["robot"]) for _, layer in reversed(layers) if "robot" in layer), "")
     try:
-        return from_dict(TrialConfig, merged)
+        merged = to_dict(default_config(robot))
     except ParameterError as exc:
-        raise ParameterError(f"sweep spec [base]: {exc}") from None
+        raise ParameterError(f"sweep spec robot = {robot!r}: {exc}") from None
+    for where, layer in layers:
+        _deep_update(merged, layer)
+        try:
+            from_dict(TrialConfig, merged)
+        except ParameterError as exc:
+            raise ParameterError(f"sweep spec {where}: {exc}") from None
+    return from_dict(TrialConfig, merged)
 
 
 def _deep_update(target: dict[str, Any], update: Mapping[str, Any]) -> None:

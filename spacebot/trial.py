@@ -52,8 +52,11 @@ class Trial:
         phi_m, phidot_m: arm joint angles [rad] and rates [rad/s], N × n_m.
         phi_f, phidot_f: true virtual-joint angle and rate, N × n_f.
         phi_f_est, phidot_f_est: the estimator's (eq. 19) values, N × n_f.
-        tau_ft: the F/T sensor's torque reading (noise, offset, quantisation included) [N m], N × n_f.
-        tip_deflection: lateral tip deflection of the appendage, l_f sin φ_f [m], N × n_f.
+        tau_ft: the F/T sensor's torque reading (noise, offset, quantisation included) [N m], one
+            column per measured joint: N × n_f for the paper's robot, N × n_panels (the moment about
+            each panel's root joint) for the servicers.
+        tip_deflection: lateral tip deflection of each appendage [m]: l_f sin φ_f (N × 1) for the
+            paper's robot, one column per panel for the servicers.
         base_attitude: roll, pitch, yaw of the base [rad], N × 3.
         qdot_m_cmd: commanded arm joint rates, the controller's output [rad/s], N × n_m.
         tau_m: arm joint torques the servo needed over the period starting at t_k [N m], N × n_m.

@@ -432,3 +432,14 @@ def test_help(command: str, capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as info:
         main([command, "--help"])
     assert info.value.code == 0 and "usage: spacebot" in capsys.readouterr().out
+
+
+def test_base_starts_from_the_robots_defaults() -> None:
+    """A sweep over a servicer starts from that robot's own gains and path, then the spec's keys."""
+    from spacebot.robots import default_config
+    from spacebot.sweep import parse_spec
+
+    spec = parse_spec({"base": {"robot": "orbit-panda", "duration_s": 2.0}, "grid": {"controller.D_q": [0.5, 1.0]}})
+    expected = with_overrides(default_config("orbit-panda"), {"duration_s": 2.0})
+    assert spec.base == expected
+    assert spec.base.controller.D_c != TrialConfig().controller.D_c  # the servicer's gain, not the paper's
