@@ -198,6 +198,13 @@ def fig9(
     ax_f.set(title="(f) base attitude", ylabel="base yaw [deg]")
     _style_legend(ax_f)
 
+    return _finish_panels(fig, axes, rigid, simultaneous, t_f, path)
+
+
+def _finish_panels(
+    fig: Figure, axes: np.ndarray, rigid: Trial, simultaneous: Trial, t_f: float, path: str | Path | None
+) -> Figure:
+    """Common to both Fig. 9 layouts: t_f marked, grids, a shared time axis; saved if ``path``."""
     t_end = max(float(rigid.t[-1]), float(simultaneous.t[-1]))
     t_start = min(float(rigid.t[0]), float(simultaneous.t[0]))
     for ax in axes.flat:
@@ -300,17 +307,7 @@ def fig9_3d(
         ],
     )
 
-    t_end = max(float(rigid.t[-1]), float(simultaneous.t[-1]))
-    t_start = min(float(rigid.t[0]), float(simultaneous.t[0]))
-    for ax in axes.flat:
-        ax.axvline(t_f, color="0.5", linestyle="--", linewidth=0.8)
-        ax.grid(True, linewidth=0.3, alpha=0.5)
-        ax.set_xlim(t_start, t_end)
-    for ax in axes[-1]:
-        ax.set_xlabel("t [s]")
-    if path is not None:
-        save_figure(fig, path)
-    return fig
+    return _finish_panels(fig, axes, rigid, simultaneous, t_f, path)
 
 
 def _axis_entries() -> list[Line2D]:
