@@ -217,11 +217,11 @@ def _check_value(key: str, f: dataclasses.Field[Any], hint: Any, value: Any) -> 
     return value
 
 
-def read_config_data(path: str | Path) -> dict[str, Any]:
-    """The plain data of a TOML config file, not yet validated (see :func:`load_config`)."""
+def read_config_data(path: str | Path, what: str = "config file") -> dict[str, Any]:
+    """The plain data of a TOML file, not yet validated (see :func:`load_config`); ``what`` names it in errors."""
     path = Path(path)
     if not path.is_file():
-        raise ParameterError(f"config file not found: {path}")
+        raise ParameterError(f"{what} not found: {path}")
     try:
         return tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:

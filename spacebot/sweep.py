@@ -61,14 +61,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from spacebot._sweep_worker import STATUS_FAILED, STATUS_OK, run_trial_task
-from spacebot.config import TrialConfig, from_dict, load_config, to_dict, with_overrides
+from spacebot.config import TrialConfig, from_dict, read_config_data, to_dict, with_overrides
 from spacebot.errors import ParameterError, SpacebotError
 from spacebot.metrics import TrialMetrics
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -363,8 +358,9 @@ def _parse_base(data: Mapping[str, Any], root: Path) -> TrialConfig:
         if not isinstance(path, str):
             raise ParameterError(f"sweep spec base_config must be a path (string), got {path!r}")
         try:
-            load_config(root / path)  # validates the file, with messages naming its keys
-            layers.append((f"base_config = {path!r}", tomllib.loads((root / path).read_text())))
+            raw = read_config_data(root / path)
+            from_dict(TrialConfig, raw)  # validates the file, with messages naming its keys
+            layers.append((f"base_config = {path!r}", raw))
         except ParameterError as exc:
             raise ParameterError(f"sweep spec base_config = {path!r}: {exc}") from None
     table = data.get("base", {})
@@ -564,12 +560,7 @@ def parse_spec(data: Mapping[str, Any], *, root: str | Path = ".") -> SweepSpec:
 def load_spec(path: str | Path) -> SweepSpec:
     """Read and validate a sweep spec from a TOML file (``base_config`` is relative to it)."""
     path = Path(path)
-    if not path.is_file():
-        raise ParameterError(f"sweep spec not found: {path}")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{path} is not valid TOML: {exc}") from None
+    data = read_config_data(path, what="sweep spec")
     data.setdefault("name", path.stem)
     return parse_spec(data, root=path.parent)
 
