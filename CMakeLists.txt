@@ -3,3 +3,7 @@
 cmake_minimum_required(VERSION 3.18)
 project(spacebot LANGUAGES CXX)
 add_subdirectory(spacebot/_loop)
+
+# The robot descriptions travel inside the package, so a non-editable install finds them too
+# (spacebot.robot looks in the source tree's urdf/ first, then in spacebot/_urdf).
+install(DIRECTORY urdf/ DESTINATION spacebot/_urdf FILES_MATCHING PATTERN "*.urdf" PATTERN "*.json")

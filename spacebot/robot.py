@@ -16,7 +16,15 @@ from spacebot.urdf import COMPANION_SUFFIX
 
 Root = Literal["free-flyer", "planar"]
 ROOTS: tuple[str, ...] = ("free-flyer", "planar")
-DEFAULT_URDF = Path(__file__).resolve().parent.parent / "urdf" / "paper_robot.urdf"
+def _default_urdf() -> Path:
+    """urdf/ of the source tree (editable installs), else the copy installed inside the package."""
+    source_tree = Path(__file__).resolve().parent.parent / "urdf" / "paper_robot.urdf"
+    if source_tree.is_file():
+        return source_tree
+    return Path(__file__).resolve().parent / "_urdf" / "paper_robot.urdf"
+
+
+DEFAULT_URDF = _default_urdf()
 
 
 def _companion_path(urdf_path: Path) -> Path:
