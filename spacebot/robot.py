@@ -16,6 +16,8 @@ from spacebot.urdf import COMPANION_SUFFIX
 
 Root = Literal["free-flyer", "planar"]
 ROOTS: tuple[str, ...] = ("free-flyer", "planar")
+
+
 def _default_urdf() -> Path:
     """urdf/ of the source tree (editable installs), else the copy installed inside the package."""
     source_tree = Path(__file__).resolve().parent.parent / "urdf" / "paper_robot.urdf"

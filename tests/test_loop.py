@@ -135,7 +135,9 @@ def test_servo_lag_degrades_damping(robot: spacebot.SpaceRobot) -> None:
 def test_model_error_changes_only_the_controller(robot: spacebot.SpaceRobot) -> None:
     """A ±20 % model error leaves the plant's physics alone (momentum, the same initial state)."""
     exact = run_trial(_config(duration_s=2.0), robot=robot)
-    off = run_trial(_config(duration_s=2.0, **{"model_error.stiffness": 0.2, "model_error.base_inertia": -0.2}), robot=robot)
+    off = run_trial(
+        _config(duration_s=2.0, **{"model_error.stiffness": 0.2, "model_error.base_inertia": -0.2}), robot=robot
+    )
     np.testing.assert_allclose(off.phi_f_est[:, 0], off.tau_ft[:, 0] / (1.2 * 0.556))  # eq. (19) with 1.2 K_f
     assert not np.allclose(off.qdot_m_cmd, exact.qdot_m_cmd)
     assert np.abs(off.momentum - off.momentum[0]).max() < 1e-9
