@@ -135,15 +135,7 @@ def fig9(
     (ax_a, ax_b), (ax_c, ax_d), (ax_e, ax_f) = axes
     pairs: tuple[tuple[Trial, LineStyleType], ...] = ((rigid, RIGID_STYLE), (simultaneous, SIMULTANEOUS_STYLE))
 
-    # (a) manipulator joint angles, one colour per joint.
-    joint_labels = _arm_joint_labels(simultaneous)
-    joint_colours = [f"C{j}" for j in range(len(joint_labels))]
-    for trial, style in pairs:
-        phi = np.degrees(np.asarray(trial.phi_m, dtype=float).reshape(len(trial.t), -1))
-        for j in range(phi.shape[1]):
-            ax_a.plot(trial.t, phi[:, j], color=joint_colours[j % len(joint_colours)], linestyle=style)
-    ax_a.set(title="(a) joint angles", ylabel="φ_m [deg]")
-    _style_legend(ax_a, [_colour_entry(c, n) for c, n in zip(joint_colours, joint_labels, strict=True)])
+    _plot_joint_angles(ax_a, pairs, simultaneous)  # (a) manipulator joint angles, one colour per joint
 
     # (b) tip deflection.
     for (trial, style), colour in zip(pairs, SINGLE_COLOURS, strict=True):
@@ -201,6 +193,18 @@ def fig9(
     return _finish_panels(fig, axes, rigid, simultaneous, t_f, path)
 
 
+def _plot_joint_angles(ax: Axes, pairs: tuple[tuple[Trial, LineStyleType], ...], simultaneous: Trial) -> None:
+    """Panel (a) of both Fig. 9 layouts: the arm's joint angles, one colour per joint, (i) dotted."""
+    joint_labels = _arm_joint_labels(simultaneous)
+    joint_colours = [f"C{j}" for j in range(len(joint_labels))]
+    for trial, style in pairs:
+        phi = np.degrees(np.asarray(trial.phi_m, dtype=float).reshape(len(trial.t), -1))
+        for j in range(phi.shape[1]):
+            ax.plot(trial.t, phi[:, j], color=joint_colours[j % len(joint_colours)], linestyle=style)
+    ax.set(title="(a) joint angles", ylabel="φ_m [deg]")
+    _style_legend(ax, [_colour_entry(c, n) for c, n in zip(joint_colours, joint_labels, strict=True)])
+
+
 def _finish_panels(
     fig: Figure, axes: np.ndarray, rigid: Trial, simultaneous: Trial, t_f: float, path: str | Path | None
 ) -> Figure:
@@ -246,14 +250,7 @@ def fig9_3d(
     pairs: tuple[tuple[Trial, LineStyleType], ...] = ((rigid, RIGID_STYLE), (simultaneous, SIMULTANEOUS_STYLE))
     panels = [str(p) for p in simultaneous.meta.get("panels", [])]
 
-    joint_labels = _arm_joint_labels(simultaneous)
-    joint_colours = [f"C{j}" for j in range(len(joint_labels))]
-    for trial, style in pairs:
-        phi = np.degrees(np.asarray(trial.phi_m, dtype=float).reshape(len(trial.t), -1))
-        for j in range(phi.shape[1]):
-            ax_a.plot(trial.t, phi[:, j], color=joint_colours[j % len(joint_colours)], linestyle=style)
-    ax_a.set(title="(a) joint angles", ylabel="φ_m [deg]")
-    _style_legend(ax_a, [_colour_entry(c, n) for c, n in zip(joint_colours, joint_labels, strict=True)])
+    _plot_joint_angles(ax_a, pairs, simultaneous)
 
     n_tip = np.asarray(simultaneous.tip_deflection).reshape(len(simultaneous.t), -1).shape[1]
     names = panels if len(panels) == n_tip else [f"appendage {i + 1}" for i in range(n_tip)]
