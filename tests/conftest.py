@@ -47,3 +47,16 @@ def require_compiled() -> None:
     if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
         pytest.fail(message)
     pytest.skip(message)
+
+
+def synthetic_trial_log(t: np.ndarray, *, meta: dict, **signals: np.ndarray) -> spacebot.Trial:
+    """A :class:`spacebot.Trial` of the paper's robot from made-up signals (metrics and plot tests).
+
+    The arrays no metric or plot reads (q, v, τ_m, momentum) default to zeros of the right shape.
+    """
+    from spacebot.trial import Trial
+
+    n = len(t)
+    defaults = {"q": np.zeros((n, 11)), "v": np.zeros((n, 10)), "tau_m": np.zeros((n, 3)), "momentum": np.zeros((n, 6))}
+    names = ("root", "arm_1", "arm_2", "arm_3", "appendage")
+    return Trial(t=t, **{**defaults, **signals}, joint_names=names, meta=meta)

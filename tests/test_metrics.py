@@ -20,6 +20,7 @@ from spacebot.metrics import (
 )
 from spacebot.trajectory import QuinticProfile
 from spacebot.trial import Trial
+from tests.conftest import synthetic_trial_log
 
 DT = 0.002
 N = 5001  # 10 s at 2 ms
@@ -73,10 +74,8 @@ def synthetic_trial(
     after = t >= T_F
     phidot_m[after, 2] = arm_rate_after_radps * math.sqrt(2) * np.sin(w * t[after])
     phi_m[:, 2] += np.cumsum(phidot_m[:, 2] * after) * DT
-    return Trial(
-        t=t,
-        q=np.zeros((n, 11)),
-        v=np.zeros((n, 10)),
+    return synthetic_trial_log(
+        t,
         x_e=x_e,
         x_e_des=x_des,
         xdot_e=xdot_e,
@@ -91,9 +90,6 @@ def synthetic_trial(
         tip_deflection=tip[:, None],
         base_attitude=base_attitude,
         qdot_m_cmd=phidot_m.copy(),
-        tau_m=np.zeros((n, 3)),
-        momentum=np.zeros((n, 6)),
-        joint_names=("root", "arm_1", "arm_2", "arm_3", "appendage"),
         meta={"config": {"trajectory": {"duration_s": T_F}}, "mode_frequency_hz": F_MODE} if meta is None else meta,
     )
 

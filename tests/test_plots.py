@@ -15,6 +15,7 @@ from spacebot.errors import SpacebotError
 from spacebot.plots import fig9, time_series
 from spacebot.trajectory import QuinticProfile
 from spacebot.trial import Trial
+from tests.conftest import synthetic_trial_log
 
 DT = 0.002
 N = 5001
@@ -46,10 +47,8 @@ def make_trial(*, error_m: float, zeta: float, arm_after_radps: float, noise: fl
     phidot_m = phidot_m * np.array([1.0, -1.5, 0.5])
     phi_m = np.radians([90.0, -45.0, -45.0]) + np.cumsum(phidot_m, axis=0) * DT
     yaw = 0.001 * t + 0.004 * decay
-    return Trial(
-        t=t,
-        q=np.zeros((N, 11)),
-        v=np.zeros((N, 10)),
+    return synthetic_trial_log(
+        t,
         x_e=x_e,
         x_e_des=x_des,
         xdot_e=xdot_e,
@@ -64,9 +63,6 @@ def make_trial(*, error_m: float, zeta: float, arm_after_radps: float, noise: fl
         tip_deflection=0.3 * np.sin(phi_f),
         base_attitude=np.column_stack([np.zeros(N), np.zeros(N), yaw]),
         qdot_m_cmd=phidot_m,
-        tau_m=np.zeros((N, 3)),
-        momentum=np.zeros((N, 6)),
-        joint_names=("root", "arm_1", "arm_2", "arm_3", "appendage"),
         meta={
             "config": {"trajectory": {"duration_s": T_F}},
             "mode_frequency_hz": F_MODE,
