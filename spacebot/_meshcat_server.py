@@ -1,4 +1,4 @@
-"""The MeshCat server process, bound to one address: ``python -m spacebot._meshcat_server --host H --port P``.
+"""The MeshCat server process, bound to one address: ``python spacebot/_meshcat_server.py --host H --port P``.
 
 meshcat 0.3.2's own server (``meshcat.servers.zmqserver``) listens for browsers on every interface
 (tornado's ``listen(port)`` without an address) and binds its ZeroMQ socket to the same host it
@@ -14,7 +14,13 @@ from __future__ import annotations
 
 import argparse
 import errno
+import os
 import sys
+
+# Run as a script (so that spacebot's own imports are not paid for): keep this folder off the path,
+# so that no spacebot module can shadow a library module of the same name.
+if sys.path and sys.path[0] and os.path.realpath(sys.path[0]) == os.path.dirname(os.path.realpath(__file__)):
+    del sys.path[0]
 from collections.abc import Sequence
 from typing import Any
 

@@ -361,6 +361,10 @@ class ServerAddress:
         return text
 
 
+class _StartTimeout(Exception):
+    """The server process did not report its address in time (retried once, then a ViewerError)."""
+
+
 class MeshcatServer:
     """A MeshCat server in its own process, bound to ``host`` from ``port`` up to the first free one.
 
@@ -375,20 +379,32 @@ class MeshcatServer:
     ) -> None:
         if not 0 < port < 65536:
             raise ViewerError(f"port must be in 1..65535, got {port}")
+        import atexit
+
+        atexit.register(self.close)
+        # Started as a script, not with -m: the server needs tornado, zmq and meshcat, not spacebot's
+        # own imports. A start that stalls is retried once in a fresh process before giving up.
+        for attempt in (1, 2):
+            self._start(host, port)
+            try:
+                fields_ = self._read_address(timeout_s)
+                break
+            except _StartTimeout as exc:
+                if attempt == 2:
+                    raise ViewerError(str(exc)) from None
+        busy = tuple(int(p) for p in fields_["busy_ports"].split(",") if p)
+        port_used = int(fields_["web_url"].rsplit(":", 1)[1].split("/", 1)[0])
+        self.address = ServerAddress(fields_["web_url"], fields_["zmq_url"], host, port_used, busy)
+
+    def _start(self, host: str, port: int) -> None:
         self._out = tempfile.TemporaryFile()
         self._err = tempfile.TemporaryFile()
-        args = [sys.executable, "-m", "spacebot._meshcat_server", "--host", host, "--port", str(port)]
+        script = str(Path(__file__).with_name("_meshcat_server.py"))
+        args = [sys.executable, script, "--host", host, "--port", str(port)]
         try:
             self.process = subprocess.Popen(args, stdout=self._out, stderr=self._err, stdin=subprocess.DEVNULL)
         except OSError as exc:
             raise ViewerError(f"cannot start the MeshCat server: {exc}") from exc
-        import atexit
-
-        atexit.register(self.close)
-        fields_ = self._read_address(timeout_s)
-        busy = tuple(int(p) for p in fields_["busy_ports"].split(",") if p)
-        port_used = int(fields_["web_url"].rsplit(":", 1)[1].split("/", 1)[0])
-        self.address = ServerAddress(fields_["web_url"], fields_["zmq_url"], host, port_used, busy)
 
     def _read_address(self, timeout_s: float) -> dict[str, str]:
         deadline = time.monotonic() + timeout_s
@@ -407,8 +423,11 @@ class MeshcatServer:
                     + (err[-1] if err else "no message")
                 )
             if time.monotonic() > deadline:
+                self._err.seek(0)
+                err = self._err.read().decode("utf-8", "replace").strip().splitlines()
                 self.close()
-                raise ViewerError(f"the MeshCat server did not start within {timeout_s:g} s")
+                said = f"; it said: {err[-1]}" if err else ""
+                raise _StartTimeout(f"the MeshCat server did not start within {timeout_s:g} s{said}")
             time.sleep(0.05)
 
     @property
