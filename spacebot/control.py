@@ -7,19 +7,20 @@ axes): x_e, y_e in the paper's experiment, all six for the Panda servicer, the p
 
 from __future__ import annotations
 
-import functools
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
+from spacebot._jit import jit
 from spacebot.config import ControllerConfig
 from spacebot.dynamics import POSITION_ROWS, CoupledDynamics, evaluate
 from spacebot.errors import ParameterError
-from spacebot.robot import SpaceRobot
+from spacebot.robot import SpaceRobot, index_slice
 
 
+@jit
 def damped_pinv(J: np.ndarray, threshold: float = 0.02, max_damping: float = 0.02) -> np.ndarray:
     """J⁺ that stays bounded near singularities: damped least squares with a variable factor.
 
@@ -28,27 +29,30 @@ def damped_pinv(J: np.ndarray, threshold: float = 0.02, max_damping: float = 0.0
     pseudo-inverse away from singularities and never larger than 1/(2λ) near them. One and two
     rows (the paper's x-y task) are done in closed form; more rows use LAPACK.
     """
+    J = np.ascontiguousarray(J)
+    Jt = np.ascontiguousarray(J.T)
     m = J.shape[0]
     if m == 0:
         return np.zeros((J.shape[1], 0))
-    JJt = J @ J.T
+    JJt = J @ Jt
     if m > 2:
-        sigma_min = float(np.sqrt(max(np.linalg.eigvalsh(JJt)[0], 0.0)))
+        sigma_min = math.sqrt(max(np.linalg.eigvalsh(JJt)[0], 0.0))
         lam2 = _damping(sigma_min, threshold, max_damping)
-        return J.T @ np.linalg.solve(JJt + lam2 * np.eye(m), np.eye(m))
+        return Jt @ np.linalg.solve(JJt + lam2 * np.eye(m), np.eye(m))
     if m == 1:
-        g = float(JJt[0, 0])
-        return J.T / (g + _damping(math.sqrt(max(g, 0.0)), threshold, max_damping))
-    a, b, d = float(JJt[0, 0]), float(JJt[0, 1]), float(JJt[1, 1])
+        g = JJt[0, 0]
+        return Jt / (g + _damping(math.sqrt(max(g, 0.0)), threshold, max_damping))
+    a, b, d = JJt[0, 0], JJt[0, 1], JJt[1, 1]
     # the eigenvalues of the 2 × 2 Gram matrix; λ_min as det / λ_max has no cancellation near singular
     lam_max = 0.5 * (a + d) + math.hypot(0.5 * (a - d), b)
     lam_min = (a * d - b * b) / lam_max if lam_max > 0.0 else 0.0
     lam2 = _damping(math.sqrt(max(lam_min, 0.0)), threshold, max_damping)
     a, d = a + lam2, d + lam2
     det = a * d - b * b
-    return J.T @ np.array([[d / det, -b / det], [-b / det, a / det]])
+    return Jt @ np.array([[d / det, -b / det], [-b / det, a / det]])
 
 
+@jit
 def _damping(sigma_min: float, threshold: float, max_damping: float) -> float:
     """λ² of :func:`damped_pinv` for the smallest singular value σ_min."""
     if sigma_min < threshold:
@@ -56,14 +60,17 @@ def _damping(sigma_min: float, threshold: float, max_damping: float) -> float:
     return 0.0
 
 
+@jit
 def row_pinv(h: np.ndarray, eps: float = 1e-12) -> np.ndarray:
     """Pseudo-inverse of a full-rank matrix in closed form: hᵀ(h hᵀ)⁻¹ when wide (a row: hᵀ/|h|²),
     (hᵀh)⁻¹hᵀ when tall (more appendage joints than arm joints)."""
+    h = np.ascontiguousarray(h)
+    ht = np.ascontiguousarray(h.T)
     if h.shape[0] == 1:
-        return h.T / max(float((h @ h.T)[0, 0]), eps)
+        return ht / max((h @ ht)[0, 0], eps)
     if h.shape[0] <= h.shape[1]:
-        return h.T @ np.linalg.inv(h @ h.T + eps * np.eye(h.shape[0]))
-    return np.linalg.inv(h.T @ h + eps * np.eye(h.shape[1])) @ h.T
+        return ht @ np.linalg.inv(h @ ht + eps * np.eye(h.shape[0]))
+    return np.linalg.inv(ht @ h + eps * np.eye(h.shape[1])) @ ht
 
 
 Rows = slice | list[int]
@@ -81,18 +88,12 @@ _ROWS: Rows = task_index(POSITION_ROWS)
 """The paper's task rows (x_e, y_e), the default of every law."""
 
 
-@functools.lru_cache(maxsize=8)
-def _identity(n: int) -> np.ndarray:
-    eye = np.eye(n)
-    eye.flags.writeable = False
-    return eye
-
-
 CHAIN_DAMPING_FRACTION = 1e-2
 """For an appendage of several virtual joints, Ĥ_fm⁺ is damped below σ_min = this × σ_max (see
 :func:`suppression_pinv`); one joint, the paper's appendage, is not affected."""
 
 
+@jit
 def suppression_pinv(h: np.ndarray) -> np.ndarray:
     """Ĥ_fm⁺ of eq. (16): hᵀ/|h|² for one appendage joint; damped least squares for a chain.
 
@@ -103,8 +104,53 @@ def suppression_pinv(h: np.ndarray) -> np.ndarray:
     """
     if h.shape[0] == 1:
         return row_pinv(h)
-    scale = CHAIN_DAMPING_FRACTION * float(np.linalg.norm(h, 2))
+    scale = CHAIN_DAMPING_FRACTION * np.linalg.norm(np.ascontiguousarray(h), 2)
     return damped_pinv(h, scale, scale)
+
+
+@jit
+def suppression_rates(
+    H_hat_fm: np.ndarray,
+    c_hat_f: np.ndarray,
+    phidot_m: np.ndarray,
+    phidot_f: np.ndarray,
+    dt: float,
+    D_c: float,
+    D_q: float,
+) -> np.ndarray:
+    """Eq. (17) with eq. (16): φ̇_m + Δt (Ĥ_fm⁺ (D_c φ̇_f − ĉ_f) − D_q φ̇_m)."""
+    phidot_m, phidot_f = np.ascontiguousarray(phidot_m), np.ascontiguousarray(phidot_f)
+    accel = suppression_pinv(H_hat_fm) @ (D_c * phidot_f - c_hat_f) - D_q * phidot_m  # eq. (16)
+    return phidot_m + dt * accel
+
+
+@jit
+def simultaneous_rates(
+    J_gm: np.ndarray,
+    J_gf: np.ndarray,
+    H_hat_fm: np.ndarray,
+    c_hat_f: np.ndarray,
+    phidot_m: np.ndarray,
+    phidot_f: np.ndarray,
+    xdot_des: np.ndarray,
+    dt: float,
+    D_c: float,
+    D_q: float,
+    threshold: float,
+    max_damping: float,
+    relaxation_gamma: float,
+) -> np.ndarray:
+    """Eq. (18) on arrays (see :func:`simultaneous_control`); ``relaxation_gamma`` ≤ 0: no relaxation."""
+    J_gm, J_gf = np.ascontiguousarray(J_gm), np.ascontiguousarray(J_gf)
+    J_pinv = damped_pinv(J_gm, threshold, max_damping)
+    P = np.eye(J_gm.shape[1]) - J_pinv @ J_gm
+    primary = J_pinv @ (xdot_des - J_gf @ np.ascontiguousarray(phidot_f))  # eq. (12) with the desired velocity
+    secondary = P @ suppression_rates(H_hat_fm, c_hat_f, phidot_m, phidot_f, dt, D_c, D_q)
+    if relaxation_gamma > 0.0:
+        h = np.ascontiguousarray(H_hat_fm)
+        gamma = np.sum((h @ P) ** 2) / max(np.sum(h**2), 1e-300)
+        secondary *= min(1.0, gamma / relaxation_gamma)
+    return primary + secondary
 
 
 def rigid_control(
@@ -126,7 +172,7 @@ def suppression_control(
     dyn: CoupledDynamics, phidot_m: np.ndarray, phidot_f: np.ndarray, dt: float, cfg: ControllerConfig
 ) -> np.ndarray:
     """Eq. (17): φ̇_m^d = φ̇_m + Δt φ̈_m^d, the acceleration of eq. (16) held over one period."""
-    return phidot_m + dt * suppression_acceleration(dyn, phidot_m, phidot_f, cfg)
+    return suppression_rates(dyn.H_hat_fm, dyn.c_hat_f, phidot_m, phidot_f, dt, cfg.D_c, cfg.D_q)
 
 
 def simultaneous_control(
@@ -147,21 +193,17 @@ def simultaneous_control(
     algorithmic singularity (γ → 0) the lower-priority task fades out instead of pushing the arm
     through a null space that cannot reach the appendage (Sec. III.C, lower-priority relaxation).
     """
-    J_gm, J_gf = dyn.J_gm[rows], dyn.J_gf[rows]
-    J_pinv = damped_pinv(J_gm, cfg.singular_value_threshold, cfg.max_damping)
-    P = _identity(J_gm.shape[1]) - J_pinv @ J_gm
-    primary = J_pinv @ (xdot_des - J_gf @ phidot_f)  # eq. (12) with the desired velocity
-    secondary = P @ suppression_control(dyn, phidot_m, phidot_f, dt, cfg)
-    if cfg.relaxation:
-        h = dyn.H_hat_fm
-        gamma = float(np.sum((h @ P) ** 2) / max(float(np.sum(h**2)), 1e-300))
-        secondary *= min(1.0, gamma / cfg.relaxation_gamma) if cfg.relaxation_gamma > 0 else 1.0
-    return primary + secondary
+    J_g = dyn.J_g[rows]
+    n = dyn.n_arm
+    gamma = cfg.relaxation_gamma if cfg.relaxation else 0.0
+    return simultaneous_rates(
+        J_g[:, :n], J_g[:, n:], dyn.H_hat[n:, :n], dyn.c_hat[n:], phidot_m, phidot_f, xdot_des, dt,
+        cfg.D_c, cfg.D_q, cfg.singular_value_threshold, cfg.max_damping, gamma,
+    )  # fmt: skip
 
 
-@dataclass(frozen=True)
-class ControlInput:
-    """What the controller knows at a control instant: sensor readings and estimates.
+class ControlInput(NamedTuple):
+    """What the controller knows at a control instant: sensor readings and estimates (an immutable record).
 
     Attributes:
         base_attitude: roll, pitch, yaw of the base from the gyroscope [rad].
@@ -198,6 +240,8 @@ class Controller:
         self.model_robot = robot.locked() if cfg.kind == "rigid" else robot
         self._q = self.model_robot.initial_configuration()
         self._v = np.zeros(self.model_robot.model.nv)
+        r = self.model_robot
+        self._arm_q, self._arm_v, self._app_v = index_slice(r.arm_q), index_slice(r.arm_v), index_slice(r.app_v)
 
     def model_state(self, inp: ControlInput) -> tuple[np.ndarray, np.ndarray]:
         """(q, v) of the control model: eq. (20)-(21)'s φ_f = 0, the measured attitude and rates."""
@@ -206,11 +250,11 @@ class Controller:
             yaw = inp.base_attitude[2]
             q[2:4] = np.cos(yaw), np.sin(yaw)
         else:
-            q[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(*inp.base_attitude)).coeffs()
-        q[r.arm_q] = inp.phi_m
-        v[r.arm_v] = inp.phidot_m
+            q[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(inp.base_attitude)).coeffs()
+        q[self._arm_q] = inp.phi_m
+        v[self._arm_v] = inp.phidot_m
         if r.n_app:  # the rigid model has no appendage joints
-            v[r.app_v] = inp.phidot_f
+            v[self._app_v] = inp.phidot_f
         return q, v
 
     def dynamics(self, inp: ControlInput) -> CoupledDynamics:
@@ -231,5 +275,13 @@ class Controller:
             cmd = suppression_control(dyn, inp.phidot_m, inp.phidot_f, self.dt, cfg)
         else:
             cmd = simultaneous_control(dyn, inp.phidot_m, inp.phidot_f, inp.xdot_des, self.dt, cfg, self._rows)
-        limit = cfg.max_command_radps
-        return np.minimum(np.maximum(cmd, -limit), limit)  # np.clip's values (NaN passes), faster
+        return bounded(cmd, cfg.max_command_radps)
+
+
+@jit
+def bounded(x: np.ndarray, limit: float) -> np.ndarray:
+    """x clipped to [−limit, limit] elementwise (a copy); NaN passes through (np.clip's values)."""
+    out = np.empty(len(x))
+    for i in range(len(x)):
+        out[i] = min(max(x[i], -limit), limit) if x[i] == x[i] else x[i]
+    return out

@@ -6,23 +6,21 @@ Velocity convention is Pinocchio's: for the free-flyer root v = [v_base_local, �
 
 from __future__ import annotations
 
-import weakref
-from dataclasses import dataclass
+import functools
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg.lapack import dpotrf as _dpotrf
-from scipy.linalg.lapack import dpotrs as _dpotrs
 
+from spacebot._jit import jit
 from spacebot.robot import SpaceRobot
 
 POSITION_ROWS = (0, 1)
 """Rows of the 6-D end-point velocity controlled in the paper's experiment: x_e and y_e."""
 
 
-@dataclass(frozen=True)
-class CoupledDynamics:
-    """The coupled model at one state (q, v).
+class CoupledDynamics(NamedTuple):
+    """The coupled model at one state (q, v) (an immutable record: a named tuple, cheap to make every step).
 
     Attributes:
         H: joint-space inertia (CRBA, symmetrized), nv × nv, eq. (4).
@@ -100,67 +98,111 @@ def evaluate(
     robot: SpaceRobot, data: pin.Data, q: np.ndarray, v: np.ndarray, *, zero_momentum: bool = False
 ) -> CoupledDynamics:
     """:func:`coupled_dynamics` on a given ``data``, without checking q and v (the loop's fast path)."""
-    model = robot.model
-    idx = _indices(robot)
-    H = pin.crba(model, data, q)
-    np.copyto(H, H.T, where=idx.lower)  # CRBA fills the upper triangle
-    b, r = robot.base_v, robot.joint_v
-    H_b = H[b, b]
-    H_bc = H[b][:, r]  # eq. (9)
-    # One factorisation of H_b serves the solves of eq. (7), (8) and (10).
-    chol = _Cholesky(H_b)
-    Hb_inv_Hbc = chol.solve(H_bc)
-    if zero_momentum:
-        v = np.array(v, dtype=float)
-        v[b] = -Hb_inv_Hbc @ v[r]
-    c = pin.rnea(model, data, q, v, idx.zeros).copy()
-    J = pin.computeFrameJacobian(model, data, q, robot.end_point_frame_id, pin.LOCAL_WORLD_ALIGNED).copy()
-    Hb_inv_cb = chol.solve(c[b])
-    H_hat = H[idx.rr] - H_bc.T @ Hb_inv_Hbc  # eq. (7)
-    H_hat = 0.5 * (H_hat + H_hat.T)
-    c_hat = c[r] - H_bc.T @ Hb_inv_cb  # eq. (8)
-    J_b = J[:, b]
-    J_g = J[:, r] - J_b @ Hb_inv_Hbc  # eq. (10), generalized Jacobian
-    momentum = H[b, :] @ v
-    drift = J_b @ chol.solve(momentum)
+    model, nb, r = robot.model, robot.n_base, robot.joint_v
+    v = np.array(v, dtype=float)
+    H, Hb_inv, Hb_inv_Hbc = eliminate_base(pin.crba(model, data, q), nb, r, v, zero_momentum)
+    c = pin.rnea(model, data, q, v, _zeros(model.nv))
+    J = pin.computeFrameJacobian(model, data, q, robot.end_point_frame_id, pin.LOCAL_WORLD_ALIGNED)
+    c, J, H_hat, c_hat, J_g, momentum, drift = generalized_model(H, c, J, v, r, nb, Hb_inv, Hb_inv_Hbc)
     return CoupledDynamics(
         H=H, c=c, H_hat=H_hat, c_hat=c_hat, J=J, J_g=J_g, momentum=momentum, drift=drift, n_arm=robot.n_arm
     )
 
 
-@dataclass(frozen=True)
-class _Indices:
-    lower: np.ndarray  # the strictly lower triangle of H
-    rr: tuple[np.ndarray, ...]  # np.ix_(joint_v, joint_v)
-    zeros: np.ndarray  # a zero acceleration (never written)
+@jit
+def symmetrize_upper(H: np.ndarray) -> np.ndarray:
+    """Copy the upper triangle of H onto its lower one, in place (CRBA fills only the upper); returns H."""
+    for i in range(H.shape[0]):
+        for j in range(i):
+            H[i, j] = H[j, i]
+    return H
 
 
-_INDICES: weakref.WeakKeyDictionary[SpaceRobot, _Indices] = weakref.WeakKeyDictionary()
+@jit
+def cholesky_solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """X = A⁻¹ B for a symmetric positive-definite A (LAPACK's Cholesky factor, then the two triangular solves)."""
+    L = np.linalg.cholesky(A)
+    n, m = B.shape
+    X = np.empty((n, m))
+    for k in range(m):
+        for i in range(n):  # L y = b
+            t = B[i, k]
+            for j in range(i):
+                t -= L[i, j] * X[j, k]
+            X[i, k] = t / L[i, i]
+        for i in range(n - 1, -1, -1):  # Lᵀ x = y
+            t = X[i, k]
+            for j in range(i + 1, n):
+                t -= L[j, i] * X[j, k]
+            X[i, k] = t / L[i, i]
+    return X
 
 
-def _indices(robot: SpaceRobot) -> _Indices:
-    """The robot's index sets for :func:`evaluate`, made once per robot."""
-    idx = _INDICES.get(robot)
-    if idx is None:
-        nv = robot.model.nv
-        zeros = np.zeros(nv)
-        zeros.flags.writeable = False
-        idx = _Indices(np.tri(nv, k=-1, dtype=bool), np.ix_(robot.joint_v, robot.joint_v), zeros)
-        _INDICES[robot] = idx
-    return idx
+@jit
+def eliminate_base(
+    H_upper: np.ndarray, n_base: int, r: np.ndarray, v: np.ndarray, zero_momentum: bool
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """H symmetrized from CRBA's upper triangle (a copy), H_b⁻¹, and H_b⁻¹ H_bc of eq. (9).
+
+    With ``zero_momentum`` also sets the base part of ``v`` to v_b = −H_b⁻¹ H_bc φ̇: the upper row
+    of eq. (4) integrated from rest, H_b v_b + H_bc φ̇ = 0.
+    """
+    H = symmetrize_upper(H_upper.copy())
+    H_b = H[:n_base, :n_base]
+    Hb_inv = cholesky_solve(H_b, np.eye(n_base))
+    H_bc = np.empty((n_base, len(r)))
+    for j in range(len(r)):
+        H_bc[:, j] = H[:n_base, r[j]]
+    Hb_inv_Hbc = Hb_inv @ H_bc
+    if zero_momentum:
+        for i in range(n_base):
+            v[i] = 0.0
+            for j in range(len(r)):
+                v[i] -= Hb_inv_Hbc[i, j] * v[r[j]]
+    return H, Hb_inv, Hb_inv_Hbc
 
 
-class _Cholesky:
-    """H_b = Uᵀ U (LAPACK ``dpotrf``), and solves with it (``dpotrs``)."""
+@jit
+def generalized_model(
+    H: np.ndarray,
+    c_out: np.ndarray,
+    J_out: np.ndarray,
+    v: np.ndarray,
+    r: np.ndarray,
+    n_base: int,
+    Hb_inv: np.ndarray,
+    Hb_inv_Hbc: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """c and J (copies of Pinocchio's outputs), Ĥ (eq. 7), ĉ (eq. 8), J_g (eq. 10), the base-coordinate
+    momentum H_b v_b + H_bc φ̇ and its end-point drift J_b H_b⁻¹ momentum."""
+    c, J = c_out.copy(), J_out.copy()
+    n = len(r)
+    H_bc = np.empty((n_base, n))
+    H_rr = np.empty((n, n))
+    J_r = np.empty((J.shape[0], n))
+    c_r = np.empty(n)
+    for j in range(n):
+        H_bc[:, j] = H[:n_base, r[j]]
+        J_r[:, j] = J[:, r[j]]
+        c_r[j] = c[r[j]]
+        for i in range(n):
+            H_rr[i, j] = H[r[i], r[j]]
+    J_b = np.ascontiguousarray(J[:, :n_base])
+    H_hat = H_rr - H_bc.T @ Hb_inv_Hbc  # eq. (7)
+    H_hat = 0.5 * (H_hat + H_hat.T)
+    c_hat = c_r - Hb_inv_Hbc.T @ c[:n_base]  # eq. (8)
+    J_g = J_r - J_b @ Hb_inv_Hbc  # eq. (10), the generalized Jacobian
+    momentum = np.ascontiguousarray(H[:n_base, :]) @ v
+    drift = J_b @ (Hb_inv @ momentum)
+    return c, J, H_hat, c_hat, J_g, momentum, drift
 
-    def __init__(self, A: np.ndarray) -> None:
-        self.U, info = _dpotrf(A, lower=0)
-        if info != 0:
-            raise np.linalg.LinAlgError(f"the base inertia H_b is not positive definite (LAPACK info {info})")
 
-    def solve(self, B: np.ndarray) -> np.ndarray:
-        x, _ = _dpotrs(self.U, B, lower=0)
-        return x
+@functools.lru_cache(maxsize=16)
+def _zeros(nv: int) -> np.ndarray:
+    """A read-only zero acceleration (RNEA with it gives the velocity terms c)."""
+    zeros = np.zeros(nv)
+    zeros.flags.writeable = False
+    return zeros
 
 
 def null_space_projector(J: np.ndarray) -> np.ndarray:

@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from spacebot._jit import jit
 from spacebot.errors import ParameterError, StateError
 
 ORDERS = (1, 2)
@@ -92,6 +93,7 @@ class AppendageEstimator:
         self._inv_dt = 1.0 / self.control_period_s
         self._b = tuple(float(x) for x in self.b)
         self._a = tuple(float(x) for x in self.a[1:])
+        self._b_arr, self._a_arr = np.array(self._b), np.array(self._a)
         self._phi_prev: np.ndarray | None = None
         self._state = np.zeros((order, k_f.size))  # transposed direct form II delay line
 
@@ -109,18 +111,9 @@ class AppendageEstimator:
         if tau.shape != self._inv_k.shape:
             raise StateError(f"tau_ft must have shape {self._inv_k.shape} (one per appendage joint), got {tau.shape}")
         phi = tau * self._inv_k  # eq. (19)
-        if self._phi_prev is None:
-            r = np.zeros_like(phi)  # the steady state for a constant input: the state stays zero
-        else:
-            r = (phi - self._phi_prev) * self._inv_dt
+        phi_prev = phi if self._phi_prev is None else self._phi_prev  # the first sample: zero rate
+        y = filtered_difference(phi, phi_prev, self._state, self._b_arr, self._a_arr, self._inv_dt)
         self._phi_prev = phi
-        s = self._state
-        y = self._b[0] * r + s[0]
-        if self.order == 1:
-            s[0] = self._b[1] * r - self._a[0] * y
-        else:
-            s[0] = self._b[1] * r - self._a[0] * y + s[1]
-            s[1] = self._b[2] * r - self._a[1] * y
         return phi.copy(), y
 
     def group_delay_s(self, frequency_hz: float) -> float:
@@ -135,3 +128,25 @@ class AppendageEstimator:
         w = 2.0 * math.pi * frequency_hz * self.control_period_s
         samples = _polynomial_delay_samples(self.b, w) - _polynomial_delay_samples(self.a, w) + 0.5
         return samples * self.control_period_s
+
+
+@jit
+def filtered_difference(
+    phi: np.ndarray, phi_prev: np.ndarray, state: np.ndarray, b: np.ndarray, a: np.ndarray, inv_dt: float
+) -> np.ndarray:
+    """One sample of the low-passed backward difference (φ − φ_prev) / Δt, elementwise.
+
+    The filter b(z⁻¹) / a(z⁻¹) of order 1 or 2 (``a`` without its leading 1) runs in transposed
+    direct form II; ``state`` (order × n) is updated in place. φ_prev = φ gives zero rate, the
+    steady state of a constant input (the first sample).
+    """
+    y = np.empty(len(phi))
+    for i in range(len(phi)):
+        r = (phi[i] - phi_prev[i]) * inv_dt
+        y[i] = b[0] * r + state[0, i]
+        if len(a) == 1:
+            state[0, i] = b[1] * r - a[0] * y[i]
+        else:
+            state[0, i] = b[1] * r - a[0] * y[i] + state[1, i]
+            state[1, i] = b[2] * r - a[1] * y[i]
+    return y

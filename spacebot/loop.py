@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from spacebot._jit import jit
 from spacebot.config import TrialConfig, to_dict
 from spacebot.control import ControlInput, Controller
 from spacebot.dynamics import coupled_dynamics
@@ -44,7 +45,7 @@ from spacebot.estimator import AppendageEstimator
 from spacebot.observer import ModalObserver, ObserverParams
 from spacebot.orbit import PanelLayout, panel_layouts, panel_root_wrenches, panel_tip_deflections
 from spacebot.plant import Plant
-from spacebot.robot import SpaceRobot
+from spacebot.robot import SpaceRobot, index_slice
 from spacebot.robots import get_robot, task_rows_for
 from spacebot.sensors import SensorSuite, preset
 from spacebot.trajectory import QuinticProfile
@@ -360,25 +361,34 @@ def _run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[fl
     prev_rate = np.zeros(robot.n_arm)
     model, data = robot.model, robot.model.createData()
     fid = robot.end_point_frame_id
-    arm_q, arm_v, app_q, app_v = robot.arm_q, robot.arm_v, robot.app_q, robot.app_v
+    arm_q, arm_v, app_q, app_v = (index_slice(ix) for ix in (robot.arm_q, robot.arm_v, robot.app_q, robot.app_v))
     stiffness, damping = robot.stiffness, robot.damping
     true_feedback = s.config.controller.feedback == "true"
-    dt, n, log = s.config.control_period_s, s.n_rows, s.log
+    dt, n, log, noise, xdot_des = s.config.control_period_s, s.n_rows, s.log, s.noise, s.xdot_des_next
     A = log.arrays
+    log_q, log_v, log_x, log_xdot, log_phi, log_phidot = (A[f] for f in ("q", "v", "x_e", "xdot_e", "phi_f_est", "phidot_f_est"))  # fmt: skip
+    log_ft, log_att, log_cmd, log_tau, log_h = (A[f] for f in ("tau_ft", "base_attitude", "qdot_m_cmd", "tau_m", "momentum"))  # fmt: skip
+    forward_kinematics, frame_placement, frame_velocity = (
+        pin.forwardKinematics,
+        pin.updateFramePlacement,
+        pin.getFrameVelocity,
+    )
+    centroidal_momentum, matrix_to_rpy, world_aligned = pin.computeCentroidalMomentum, pin.rpy.matrixToRpy, pin.LOCAL_WORLD_ALIGNED  # fmt: skip
+    read_sensors, command, step = sensors.read, controller.command, plant.step
     for k in range(n):
         q, v = plant.q, plant.v
-        pin.forwardKinematics(model, data, q, v)
-        A["x_e"][k] = pin.updateFramePlacement(model, data, fid).translation
-        A["xdot_e"][k] = pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED).linear
+        forward_kinematics(model, data, q, v)
+        log_x[k] = frame_placement(model, data, fid).translation
+        log_xdot[k] = frame_velocity(model, data, fid, world_aligned).linear
         R_base = data.oMi[1].rotation
-        attitude = pin.rpy.matrixToRpy(R_base)
+        attitude = matrix_to_rpy(R_base)
         omega_world = R_base @ data.v[1].angular  # the gyroscope's rate, in the world frame
         phi_f, phidot_f = q[app_q], v[app_v]
         if all_measured:
             tau_true = stiffness * phi_f + damping * phidot_f  # reaction on the base: −τ_f
         else:  # each panel root's moment about its first joint axis
             tau_true = st_m * phi_f[measured] + dp_m * phidot_f[measured]
-        read = sensors.read(q[arm_q], v[arm_v], attitude, omega_world, tau_true, noise=s.noise[k])
+        read = read_sensors(q[arm_q], v[arm_v], attitude, omega_world, tau_true, noise=noise[k])
         if observer_kf is not None:
             arm_accel = None if prev_cmd is None else (prev_cmd - prev_rate) / dt  # the ideal servo's φ̈_m
             phi_f_est, phidot_f_est = observer_kf.update(
@@ -391,9 +401,9 @@ def _run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[fl
             phi_f_est, phidot_f_est = np.zeros(robot.n_app), np.zeros(robot.n_app)
             phi_f_est[measured], phidot_f_est[measured] = phi_m_est, phidot_m_est
         feedback = phidot_f if true_feedback else phidot_f_est
-        inp = ControlInput(read.base_attitude, read.phi_m, read.phidot_m, feedback, s.xdot_des_next[k])
+        inp = ControlInput(read.base_attitude, read.phi_m, read.phidot_m, feedback, xdot_des[k])
         if observer_kf is None:
-            cmd = controller.command(inp)
+            cmd = command(inp)
         else:
             dyn = controller.dynamics(inp)
             cmd = controller.law(dyn, inp)
@@ -404,24 +414,38 @@ def _run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[fl
             # command itself, not the encoders' noisy rate (whose noise / Δt would swamp φ̈_m)
             prev_rate = read.phidot_m if prev_cmd is None else prev_cmd
             prev_cmd = cmd
-        A["q"][k], A["v"][k] = q, v
-        A["phi_f_est"][k], A["phidot_f_est"][k] = phi_f_est, phidot_f_est
-        A["tau_ft"][k] = read.tau_ft
-        A["base_attitude"][k] = attitude
-        A["qdot_m_cmd"][k] = cmd
-        A["momentum"][k] = pin.computeCentroidalMomentum(model, data).vector  # the kinematics of (q, v) above
+        log_q[k], log_v[k] = q, v
+        log_phi[k], log_phidot[k] = phi_f_est, phidot_f_est
+        log_ft[k] = read.tau_ft
+        log_att[k] = attitude
+        log_cmd[k] = cmd
+        log_h[k] = centroidal_momentum(model, data).vector  # the kinematics of (q, v) above
         log.n = k + 1
-        # NaN fails the comparison; a command is bounded by max_command_radps, so its sum cannot overflow
-        if not (float(np.abs(v).max()) < DIVERGENCE_RATE and math.isfinite(float(cmd.sum()))):
+        if _diverged(v, cmd, DIVERGENCE_RATE):
             raise s.diverged(k)
         if k == n - 1:
-            A["tau_m"][k] = A["tau_m"][k - 1] if k else 0.0
+            log_tau[k] = log_tau[k - 1] if k else 0.0
             break
-        A["tau_m"][k] = plant.step(cmd).tau_m
+        log_tau[k] = step(cmd).tau_m
         if observer is not None:
             observer(k * dt + dt, plant.q)
         if progress is not None and (k % 250 == 0):
             progress(k, n - 1)
+
+
+@jit
+def _diverged(v: np.ndarray, cmd: np.ndarray, rate_bound: float) -> bool:
+    """A velocity above ``rate_bound`` or a non-finite value (NaN fails every comparison).
+
+    A command is bounded by ``max_command_radps``, so only NaN can make it fail.
+    """
+    for x in v:
+        if not abs(x) < rate_bound:
+            return True
+    for x in cmd:
+        if not math.isfinite(x):
+            return True
+    return False
 
 
 def _tip_lengths(robot: SpaceRobot) -> np.ndarray:

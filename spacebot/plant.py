@@ -10,16 +10,15 @@ piecewise-constant servo acceleration is smooth inside every step.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg.lapack import dposv as _dposv
 
+from spacebot._jit import jit
 from spacebot.config import ServoConfig
-from spacebot.robot import SpaceRobot
+from spacebot.dynamics import symmetrize_upper
+from spacebot.robot import SpaceRobot, index_slice
 
 
 @dataclass(frozen=True)
@@ -29,22 +28,142 @@ class StepResult:
     tau_m: np.ndarray
 
 
-def _index(idx: np.ndarray) -> np.ndarray | slice:
-    """``idx`` as a slice when it is a contiguous ascending run (indexing then gives views), else as is."""
-    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
-        return slice(int(idx[0]), int(idx[0]) + len(idx))
-    return idx
+@jit
+def solve_free(
+    H: np.ndarray,
+    c: np.ndarray,
+    free: np.ndarray,
+    tau_free: np.ndarray,
+    known: np.ndarray,
+    a_known: np.ndarray,
+    a: np.ndarray,
+) -> None:
+    """Eq. (4) with known accelerations on the joints ``known`` and known torques on ``free``.
 
-
-def solve_spd(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """x = A⁻¹ b for a symmetric positive-definite A: one LAPACK call (Cholesky, ``dposv``).
-
-    Falls back to a general solve when A is not positive definite (e.g. NaN from a diverging state).
+    H_ff a_f = τ_f − c_f − H_fk a_k for the free accelerations; writes the full acceleration into
+    ``a``. H must be symmetric (:func:`symmetrize_upper`).
     """
-    _, x, info = _dposv(A, b, lower=0)
-    if info != 0:
-        return np.linalg.solve(A, b)
-    return x
+    nf, nk = len(free), len(known)
+    A = np.empty((nf, nf))
+    rhs = np.empty(nf)
+    for i in range(nf):
+        r = tau_free[i] - c[free[i]]
+        for j in range(nk):
+            r -= H[free[i], known[j]] * a_known[j]
+        rhs[i] = r
+        for j in range(nf):
+            A[i, j] = H[free[i], free[j]]
+    x = np.linalg.solve(A, rhs)
+    for j in range(nk):
+        a[known[j]] = a_known[j]
+    for i in range(nf):
+        a[free[i]] = x[i]
+
+
+@jit
+def prescribed_accelerations(
+    H: np.ndarray,
+    c: np.ndarray,
+    tau_passive: np.ndarray,
+    n_base: int,
+    app: np.ndarray,
+    arm: np.ndarray,
+    a_m: np.ndarray,
+    torque_limit: float,
+    a: np.ndarray,
+    tau_m: np.ndarray,
+) -> None:
+    """Eq. (4) for a prescribed arm acceleration ``a_m``: zero wrench on the base, eq. (5) on the appendage.
+
+    Writes the full acceleration ``a`` and the arm torques ``tau_m`` = H_m a + c_m. Arm joints
+    whose torque would exceed ``torque_limit`` become torque-driven at the limit, and their
+    accelerations follow from the dynamics too. H: CRBA's upper triangle (symmetrized here).
+    """
+    symmetrize_upper(H)
+    nb, nf, nm = n_base, len(app), len(arm)
+    free = np.empty(nb + nf + nm, dtype=np.int64)
+    tau_free = np.zeros(nb + nf + nm)
+    for i in range(nb):
+        free[i] = i
+    for i in range(nf):
+        free[nb + i] = app[i]
+        tau_free[nb + i] = tau_passive[i]
+    n_free = nb + nf
+    solve_free(H, c, free[:n_free], tau_free[:n_free], arm, a_m, a)
+    n_sat = 0
+    for i in range(nm):
+        tau_m[i] = c[arm[i]] + H[arm[i]] @ a
+        if abs(tau_m[i]) > torque_limit:
+            n_sat += 1
+    if n_sat == 0:
+        return
+    known = np.empty(nm - n_sat, dtype=np.int64)
+    a_known = np.empty(nm - n_sat)
+    n_known = 0
+    for i in range(nm):
+        if abs(tau_m[i]) > torque_limit:
+            free[n_free] = arm[i]
+            tau_free[n_free] = min(max(tau_m[i], -torque_limit), torque_limit)
+            n_free += 1
+        else:
+            known[n_known] = arm[i]
+            a_known[n_known] = a_m[i]
+            n_known += 1
+    solve_free(H, c, free[:n_free], tau_free[:n_free], known, a_known, a)
+    for i in range(nm):
+        tau_m[i] = c[arm[i]] + H[arm[i]] @ a
+
+
+@jit
+def rk4_stage(
+    H: np.ndarray,
+    c: np.ndarray,
+    q: np.ndarray,
+    v: np.ndarray,
+    v_start: np.ndarray,
+    cmd: np.ndarray,
+    a_hold: np.ndarray,
+    lag_time_constant_s: float,
+    K: np.ndarray,
+    D: np.ndarray,
+    app_q: np.ndarray,
+    n_base: int,
+    app: np.ndarray,
+    arm: np.ndarray,
+    torque_limit: float,
+    h: float,
+    advance: float,
+    weight: float,
+    v_next: np.ndarray,
+    dq_next: np.ndarray,
+    sum_dq: np.ndarray,
+    sum_dv: np.ndarray,
+    sum_tau: np.ndarray,
+) -> None:
+    """One stage of classical RK4 at the stage state (q, v), with H = CRBA(q) and c = NLE(q, v).
+
+    The arm acceleration is the servo's: ``a_hold`` (ideal) or (cmd − φ̇_m) / T (lag, T > 0);
+    the rest follows from eq. (4)-(5) (:func:`prescribed_accelerations`). Writes the next stage's
+    start, v_next = v_start + advance · h · a and dq_next = advance · h · v, and adds this
+    stage's ``weight`` (1/6, 2/6, 2/6, 1/6) of h v, h a and τ_m to the sums of the step.
+    """
+    nm = len(arm)
+    a_m = np.empty(nm)
+    for i in range(nm):
+        a_m[i] = (cmd[i] - v[arm[i]]) / lag_time_constant_s if lag_time_constant_s > 0.0 else a_hold[i]
+    tau_passive = np.empty(len(app))
+    for i in range(len(app)):
+        tau_passive[i] = -K[i] * q[app_q[i]] - D[i] * v[app[i]]  # eq. (5)
+    a = np.empty(len(v))
+    tau_m = np.empty(nm)
+    prescribed_accelerations(H, c, tau_passive, n_base, app, arm, a_m, torque_limit, a, tau_m)
+    for i in range(len(v)):
+        v_next[i] = v_start[i] + advance * h * a[i]
+        dq_next[i] = advance * h * v[i]
+        sum_dq[i] += weight * h * v[i]
+        sum_dv[i] += weight * h * a[i]
+    for i in range(nm):
+        sum_tau[i] += weight * tau_m[i]
 
 
 class Plant:
@@ -63,26 +182,15 @@ class Plant:
         self.dt, self.substeps = control_period_s, substeps
         self.q = robot.initial_configuration()
         self.v = np.zeros(self.model.nv)
-        self._u = np.concatenate([np.arange(robot.n_base), robot.app_v])  # accelerations that follow
-        self._m = robot.arm_v  # prescribed accelerations
         self._n_base = robot.n_base
+        self._arm = np.asarray(robot.arm_v, dtype=np.int64)  # prescribed accelerations
+        self._app = np.asarray(robot.app_v, dtype=np.int64)  # accelerations that follow, with the base's
         self._K, self._D = robot.stiffness, robot.damping
-        self._app_q, self._app_v = _index(robot.app_q), _index(robot.app_v)
-        # index sets of the common case (no joint at its torque limit), made once: slices (views)
-        # where the joints are contiguous in v, as in the paper's robot
-        u, m = _index(self._u), _index(self._m)
-        self._u_ix, self._m_ix = u, m
-        if isinstance(u, slice) and isinstance(m, slice):
-            self._ix_uu: tuple[Any, ...] = (u, u)
-            self._ix_um: tuple[Any, ...] = (u, m)
-        else:
-            self._ix_uu, self._ix_um = np.ix_(self._u, self._u), np.ix_(self._u, self._m)
-        self._app_rows = slice(self._n_base, self._n_base + len(robot.app_v))  # appendage rows of _u
-        self._lower = np.tri(self.model.nv, k=-1, dtype=bool)
+        self._app_q, self._app_v = index_slice(robot.app_q), index_slice(robot.app_v)
+        self._app_q_ix = np.asarray(robot.app_q, dtype=np.int64)
+        self._m_ix = index_slice(robot.arm_v)  # a slice (view) where the arm joints are contiguous in v
         self._lag = servo.model == "lag"
-        self._limit = servo.torque_limit_nm
-        self._limited = math.isfinite(self._limit)
-        self._rate_limited = math.isfinite(servo.rate_limit_radps)
+        self._limit = servo.torque_limit_nm  # inf: no limit
 
     def passive_torque(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Eq. (5): τ_f = −K_f φ_f − D_f φ̇_f on the appendage joints."""
@@ -90,9 +198,7 @@ class Plant:
 
     def inertia(self, q: np.ndarray) -> np.ndarray:
         """H(q) of eq. (4): CRBA fills the upper triangle, the lower one is copied from it."""
-        H = pin.crba(self.model, self.data, q)
-        np.copyto(H, H.T, where=self._lower)
-        return H
+        return symmetrize_upper(pin.crba(self.model, self.data, q))
 
     def accelerations(self, q: np.ndarray, v: np.ndarray, a_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Full acceleration and the arm torques for prescribed arm acceleration ``a_m`` (eq. 4).
@@ -100,52 +206,12 @@ class Plant:
         With the torque limit, joints whose torque would exceed it become torque-driven at the
         limit and their acceleration follows from the dynamics too.
         """
-        H = self.inertia(q)
+        a, tau_m = np.empty(self.model.nv), np.empty(len(self._arm))
+        H = pin.crba(self.model, self.data, q)
         c = pin.nonLinearEffects(self.model, self.data, q, v)
-        a, tau_m = self._solve_prescribed(H, c, q, v, a_m)
-        if self._limited:
-            limit = self._limit
-            saturated = np.abs(tau_m) > limit
-            if np.any(saturated):
-                a, tau_m = self._solve(H, c, q, v, a_m, saturated, np.clip(tau_m, -limit, limit))
-        return a, tau_m
-
-    def _solve_prescribed(
-        self, H: np.ndarray, c: np.ndarray, q: np.ndarray, v: np.ndarray, a_m: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Eq. (4) with every arm joint at its prescribed acceleration: H_uu a_u = τ_u − c_u − H_um a_m."""
-        u, m = self._u_ix, self._m_ix
-        rhs = -c[u]  # τ_u − c_u with τ_u zero on the base
-        rhs[self._app_rows] += self.passive_torque(q, v)
-        rhs -= H[self._ix_um] @ a_m
-        a = np.empty(self.model.nv)
-        a[m] = a_m
-        a[u] = solve_spd(H[self._ix_uu], rhs)
-        return a, H[m] @ a + c[m]
-
-    def _solve(
-        self,
-        H: np.ndarray,
-        c: np.ndarray,
-        q: np.ndarray,
-        v: np.ndarray,
-        a_m: np.ndarray,
-        saturated: np.ndarray,
-        tau_sat: np.ndarray | None = None,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Mixed problem: known accelerations on unsaturated arm joints, known torques elsewhere."""
-        m = self._m
-        known = m[~saturated]
-        free = np.concatenate([self._u, m[saturated]])
-        tau_free = np.zeros(len(free))
-        tau_free[self._app_rows] = self.passive_torque(q, v)
-        if tau_sat is not None:
-            tau_free[len(self._u) :] = tau_sat[saturated]
-        a = np.zeros(self.model.nv)
-        a[known] = a_m[~saturated]
-        rhs = tau_free - c[free] - H[np.ix_(free, known)] @ a[known]
-        a[free] = solve_spd(H[np.ix_(free, free)], rhs)
-        tau_m = H[m] @ a + c[m]
+        prescribed_accelerations(
+            H, c, self.passive_torque(q, v), self._n_base, self._app, self._arm, a_m, self._limit, a, tau_m
+        )
         return a, tau_m
 
     def _arm_acceleration(self, v: np.ndarray, cmd: np.ndarray, a_hold: np.ndarray) -> np.ndarray:
@@ -154,28 +220,44 @@ class Plant:
         return a_hold
 
     def step(self, qdot_m_cmd: np.ndarray) -> StepResult:
-        """Advance one control period with the commanded arm rates held (zero-order hold)."""
-        cmd = qdot_m_cmd
-        if self._rate_limited:
-            cmd = np.clip(qdot_m_cmd, -self.servo.rate_limit_radps, self.servo.rate_limit_radps)
+        """Advance one control period with the commanded arm rates held (zero-order hold).
+
+        Classical RK4 on the manifold, ``substeps`` steps of h = Δt / substeps: each of the four
+        stages evaluates H (CRBA) and c (NLE) at its state and :func:`rk4_stage` does the algebra.
+        """
+        rate_limit = self.servo.rate_limit_radps
+        cmd = np.minimum(np.maximum(qdot_m_cmd, -rate_limit), rate_limit)  # np.clip's values, faster
         # ideal servo: the constant acceleration that reaches the command at the end of the period
         a_hold = (cmd - self.v[self._m_ix]) / self.dt
+        lag = self.servo.time_constant_s if self._lag else 0.0
         h = self.dt / self.substeps
-        tau_sum = np.zeros(len(self._m))
-        model, q, v = self.model, self.q, self.v
+        model, data, q, v = self.model, self.data, self.q, self.v
+        K, D, app_q, n_base, app, arm, limit = (
+            self._K,
+            self._D,
+            self._app_q_ix,
+            self._n_base,
+            self._app,
+            self._arm,
+            self._limit,
+        )
+        crba, nle, integrate = pin.crba, pin.nonLinearEffects, pin.integrate
+        sum_tau = np.zeros(len(arm))
         for _ in range(self.substeps):
-            a1, t1 = self.accelerations(q, v, self._arm_acceleration(v, cmd, a_hold))
-            v2 = v + 0.5 * h * a1
-            q2 = pin.integrate(model, q, 0.5 * h * v)
-            a2, t2 = self.accelerations(q2, v2, self._arm_acceleration(v2, cmd, a_hold))
-            v3 = v + 0.5 * h * a2
-            q3 = pin.integrate(model, q, 0.5 * h * v2)
-            a3, t3 = self.accelerations(q3, v3, self._arm_acceleration(v3, cmd, a_hold))
-            v4 = v + h * a3
-            q4 = pin.integrate(model, q, h * v3)
-            a4, t4 = self.accelerations(q4, v4, self._arm_acceleration(v4, cmd, a_hold))
-            q = pin.integrate(model, q, h / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4))
-            v = v + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-            tau_sum += (t1 + 2.0 * t2 + 2.0 * t3 + t4) / 6.0
+            sum_dq, sum_dv = np.zeros(model.nv), np.zeros(model.nv)
+            v_stage, q_stage = v, q
+            for advance, weight in _RK4_STAGES:
+                v_next, dq_next = np.empty(model.nv), np.empty(model.nv)
+                H = crba(model, data, q_stage)
+                c = nle(model, data, q_stage, v_stage)
+                rk4_stage(H, c, q_stage, v_stage, v, cmd, a_hold, lag, K, D, app_q, n_base, app, arm, limit, h,
+                          advance, weight, v_next, dq_next, sum_dq, sum_dv, sum_tau)  # fmt: skip
+                if advance:
+                    v_stage, q_stage = v_next, integrate(model, q, dq_next)
+            q, v = integrate(model, q, sum_dq), v + sum_dv
         self.q, self.v = q, v
-        return StepResult(tau_m=tau_sum / self.substeps)
+        return StepResult(tau_m=sum_tau / self.substeps)
+
+
+_RK4_STAGES = ((0.5, 1.0 / 6.0), (0.5, 2.0 / 6.0), (1.0, 2.0 / 6.0), (0.0, 1.0 / 6.0))
+"""(advance, weight) of the four stages of classical RK4: the next stage starts at advance · h."""

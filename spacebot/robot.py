@@ -33,6 +33,13 @@ def _companion_path(urdf_path: Path) -> Path:
     return urdf_path.with_name(urdf_path.name.removesuffix(".urdf") + COMPANION_SUFFIX)
 
 
+def index_slice(idx: np.ndarray) -> np.ndarray | slice:
+    """An index array as a slice when it is a contiguous ascending run (indexing then makes a view, not a copy)."""
+    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+        return slice(int(idx[0]), int(idx[0]) + len(idx))
+    return idx
+
+
 def _root_joint(root: str) -> pin.JointModel:
     if root == "free-flyer":
         return pin.JointModelFreeFlyer()

@@ -37,6 +37,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from spacebot._jit import jit
 from spacebot.errors import ParameterError
 
 
@@ -183,6 +184,7 @@ class SensorSuite:
             (c.std, c.offset, c.quantum)
             for c in (params.encoder_angle, params.encoder_rate, params.gyro_angle, params.gyro_rate, params.ft_torque)
         )
+        self._column_cache: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
 
     def noise_table(self, n_reads: int, n_arm: int, n_app: int) -> np.ndarray:
         """The noise of the next ``n_reads`` reads, drawn now: (n_reads, 2 n_arm + 6 + n_app) [channel units].
@@ -230,15 +232,38 @@ class SensorSuite:
             noise: one row of :meth:`noise_table` for this read; without it the noise is drawn now
                 from the generator, in the module's fixed order.
         """
+        if noise is not None:
+            values = np.concatenate((phi_m, phidot_m, base_attitude, base_rate, tau_ft))
+            offset, quantum = self._columns(len(phi_m), len(tau_ft))
+            apply_imperfections(values, noise, offset, quantum)
+            n = len(phi_m)
+            return SensorReadings(values[:n], values[n : 2 * n], values[2 * n : 2 * n + 3],
+                                  values[2 * n + 3 : 2 * n + 6], values[2 * n + 6 :])  # fmt: skip
         enc_angle, enc_rate, gyro_angle, gyro_rate, ft = self._channels
-        if noise is None:
-            drawn: tuple[np.ndarray | None, ...] = (None,) * 5
-        else:
-            drawn = tuple(noise[cols] for cols in noise_columns(len(phi_m), len(tau_ft)).values())
         # One statement per channel, in the documented draw order.
-        phi_m_read = self._apply(enc_angle, phi_m, drawn[0])
-        phidot_m_read = self._apply(enc_rate, phidot_m, drawn[1])
-        attitude_read = self._apply(gyro_angle, base_attitude, drawn[2])
-        rate_read = self._apply(gyro_rate, base_rate, drawn[3])
-        tau_read = self._apply(ft, tau_ft, drawn[4])
+        phi_m_read = self._apply(enc_angle, phi_m, None)
+        phidot_m_read = self._apply(enc_rate, phidot_m, None)
+        attitude_read = self._apply(gyro_angle, base_attitude, None)
+        rate_read = self._apply(gyro_rate, base_rate, None)
+        tau_read = self._apply(ft, tau_ft, None)
         return SensorReadings(phi_m_read, phidot_m_read, attitude_read, rate_read, tau_read)
+
+    def _columns(self, n_arm: int, n_app: int) -> tuple[np.ndarray, np.ndarray]:
+        """Each value's offset and quantum in a read of all channels (columns as :func:`noise_columns`)."""
+        key = (n_arm, n_app)
+        if key not in self._column_cache:
+            widths = (n_arm, n_arm, 3, 3, n_app)
+            offset = np.concatenate([np.full(w, ch[1]) for w, ch in zip(widths, self._channels, strict=True)])
+            quantum = np.concatenate([np.full(w, ch[2]) for w, ch in zip(widths, self._channels, strict=True)])
+            self._column_cache[key] = (offset, quantum)
+        return self._column_cache[key]
+
+
+@jit
+def apply_imperfections(values: np.ndarray, noise: np.ndarray, offset: np.ndarray, quantum: np.ndarray) -> None:
+    """In place: value + offset + noise, then quantum · round(· / quantum) where quantum > 0 (half to even)."""
+    for i in range(len(values)):
+        x = values[i] + offset[i] + noise[i]
+        if quantum[i] > 0.0:
+            x = quantum[i] * np.rint(x / quantum[i])
+        values[i] = x
