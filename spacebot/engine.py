@@ -6,6 +6,16 @@ with its rate and torque limits), the sensors, the eq. (19) estimator, the three
 (eq. 17, 18, 25) on the controller's own model (model error included), and the log — in the
 extension ``spacebot._loop._core`` (sources in ``spacebot/_loop/``, built by ``pip install``).
 
+It runs the paper's robot and the 3-D servicers of :mod:`spacebot.robots` alike: the end-point task
+is the trial's ``task_rows`` (x, y for the paper; all six rows for the Panda, its angular rows
+commanded to zero; the position for the UR5), its damped pseudo-inverse in closed form for one or
+two rows and by Cholesky of J Jᵀ + λ² I for more; the F/T sensors read the ``measured`` joints (one
+per panel chain, its root), eq. (19) estimates those and the other joints are fed back as zero.
+Only the model-based observer (``estimator.kind = "observer"``) runs in Python alone
+(:func:`compiled_unsupported`). The extension lists what it runs beyond the paper's trial in
+``FEATURES`` (:data:`FEATURES`); one built from older sources lacks them, and a trial that needs
+them runs in Python until the extension is rebuilt.
+
 Python sets the trial up (:func:`spacebot.loop.prepare_trial`): the models, the gains, the filter
 coefficients, the desired end-point velocities and the sensor noise table, drawn up front from the
 seed (:meth:`spacebot.sensors.SensorSuite.noise_table`), so that both engines consume the very same
@@ -55,6 +65,13 @@ JOINT_KINDS: dict[str, int] = {
 
 CONTROLLER_KINDS: dict[str, int] = {"rigid": 0, "suppression": 1, "simultaneous": 2}
 
+FEATURES: dict[str, str] = {
+    "task-rows": "end-point task rows other than the paper's x, y",
+    "ft-subset": "F/T sensors on a subset of the appendage joints (one per panel chain)",
+}
+"""What the compiled loop runs beyond the paper's trial, by the names ``spacebot._loop._core.FEATURES``
+lists; an extension built from older sources lacks some, and trials that need them run in Python."""
+
 BUILD_HINT = (
     "build it with `pip install -e .` (or `pip install .`) from the repository root: pip compiles "
     "spacebot/_loop with CMake, about 1-2 minutes on 2 cores"
@@ -88,6 +105,13 @@ def default_engine() -> str:
     return "compiled" if compiled_available() else "python"
 
 
+def compiled_features() -> frozenset[str]:
+    """The :data:`FEATURES` the built extension has (all of them when it is not built: nothing runs there)."""
+    if not compiled_available():
+        return frozenset(FEATURES)
+    return frozenset(getattr(load_core(), "FEATURES", ()))
+
+
 def resolve_engine(engine: str | None) -> str:
     """The engine to run: ``engine`` checked, or the default for ``None``."""
     if engine is None:
@@ -102,20 +126,23 @@ def resolve_engine(engine: str | None) -> str:
 def compiled_unsupported(s: TrialSetup) -> str | None:
     """Why the compiled loop cannot run trial ``s`` (None when it can).
 
-    The C++ loop implements the paper's kind of trial: the x-y end-point task, an F/T reading for
-    every appendage joint, the eq. (19) estimator, joints of :data:`JOINT_KINDS`. The 3-D servicers
-    (6-D or 3-D tasks, one F/T reading per panel chain) and the observer run in the Python engine.
+    The C++ loop runs any task rows of the 6-D end-point velocity and F/T sensors on any subset of
+    the appendage joints (the paper's robot and the 3-D servicers alike), with the eq. (19)
+    estimator, on joints of :data:`JOINT_KINDS`. The model-based observer runs in the Python engine.
     """
     from spacebot.dynamics import POSITION_ROWS
 
     if s.observer is not None:
         return "the model-based observer (estimator.kind = 'observer') runs only in the Python engine"
+    needed = []
     if tuple(s.controller.task_rows) != tuple(POSITION_ROWS):
-        return (
-            f"its end-point task rows are {tuple(s.controller.task_rows)}, the compiled loop controls {POSITION_ROWS}"
-        )
-    if len(s.measured) != s.robot.n_app:
-        return "its F/T sensors read a subset of the appendage joints (one per panel chain)"
+        needed.append("task-rows")
+    if len(s.measured) != s.robot.n_app or np.any(s.measured != np.arange(s.robot.n_app)):
+        needed.append("ft-subset")
+    missing = [name for name in needed if name not in compiled_features()]
+    if missing:
+        what = " and ".join(FEATURES[name] for name in missing)
+        return f"the built extension predates {what}: rebuild it; {BUILD_HINT}"
     for robot in (s.robot, s.controller.model_robot):
         for i in range(1, robot.model.njoints):
             if robot.model.joints[i].shortname() not in JOINT_KINDS:
@@ -200,8 +227,9 @@ def loop_spec(s: TrialSetup) -> dict[str, np.ndarray]:
         "controller.relaxation": ctrl.relaxation,
         "controller.relaxation_gamma": ctrl.relaxation_gamma,
         "controller.max_command_radps": ctrl.max_command_radps,
-        "controller.task_rows": list(_task_rows()),
+        "controller.task_rows": list(s.controller.task_rows),
         "controller.feedback_true": ctrl.feedback == "true",
+        "estimator.measured": s.measured,
         "estimator.inv_stiffness": estimator._inv_k,
         "estimator.order": estimator.order,
         "estimator.b": estimator._b,
@@ -218,12 +246,6 @@ def loop_spec(s: TrialSetup) -> dict[str, np.ndarray]:
     out.update(model_spec(robot, "plant."))
     out.update(model_spec(model_robot, "control."))
     return out
-
-
-def _task_rows() -> tuple[int, ...]:
-    from spacebot.dynamics import POSITION_ROWS
-
-    return POSITION_ROWS
 
 
 class CompiledLoop:

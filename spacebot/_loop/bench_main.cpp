@@ -55,7 +55,7 @@ int main(int argc, char ** argv)
     const int repeats = std::atoi(argv[2]);
     const bool profile = argc > 3 && std::string(argv[3]) == "--profile";
     spacebot::Loop loop(spec);
-    const auto fields = spacebot::log_fields(loop.nq, loop.nv, loop.n_arm, loop.n_app);
+    const auto fields = spacebot::log_fields(loop.nq, loop.nv, loop.n_arm, loop.n_app, loop.n_ft);
     std::vector<std::vector<double>> buffers;
     for (const auto & field : fields)
       buffers.emplace_back(size_t(loop.n_rows * field.second), 0.0);

@@ -1,6 +1,8 @@
 // spacebot._loop._core: the compiled loop (loop.hpp) as a Python extension, bound with nanobind.
 //
 // spacebot.engine builds the spec and the log arrays, binds the arrays, and calls run() in chunks.
+#include <iterator>
+
 #include <nanobind/nanobind.h>
 #include <nanobind/eigen/dense.h>
 #include <nanobind/ndarray.h>
@@ -43,7 +45,7 @@ namespace
 
     void bind(const std::string & name, Array2 array)
     {
-      const auto fields = spacebot::log_fields(loop.nq, loop.nv, loop.n_arm, loop.n_app);
+      const auto fields = spacebot::log_fields(loop.nq, loop.nv, loop.n_arm, loop.n_app, loop.n_ft);
       for (const auto & [field, width] : fields)
         if (field == name)
         {
@@ -77,7 +79,7 @@ namespace
 
     long run(long k_stop)
     {
-      if (arrays.size() != spacebot::log_fields(0, 0, 0, 0).size())
+      if (arrays.size() != spacebot::log_fields(0, 0, 0, 0, 0).size())
         throw nb::value_error("bind every log array (spacebot._loop._core.LOG_FIELDS) before run()");
       nb::gil_scoped_release release;
       return long(loop.run(spacebot::Index(k_stop)));
@@ -89,9 +91,10 @@ NB_MODULE(_core, m)
 {
   m.doc() = "The compiled 500 Hz loop of spacebot (see spacebot.engine); Pinocchio header-only.";
   std::vector<std::string> names;
-  for (const auto & field : spacebot::log_fields(0, 0, 0, 0))
+  for (const auto & field : spacebot::log_fields(0, 0, 0, 0, 0))
     names.push_back(field.first);
   m.attr("LOG_FIELDS") = nb::cast(names);
+  m.attr("FEATURES") = nb::cast(std::vector<std::string>(spacebot::FEATURES, std::end(spacebot::FEATURES)));
   m.attr("PINOCCHIO_VERSION") = PINOCCHIO_VERSION;
   m.attr("EIGEN_VERSION") = std::to_string(EIGEN_WORLD_VERSION) + "." + std::to_string(EIGEN_MAJOR_VERSION) + "."
                             + std::to_string(EIGEN_MINOR_VERSION);

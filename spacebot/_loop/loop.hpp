@@ -91,6 +91,11 @@ namespace spacebot
   using JointModel = pinocchio::JointModel;
 #endif
 
+  /// What this build of the loop runs beyond the paper's trial, as spacebot.engine.FEATURES names it:
+  /// any end-point task rows, and F/T sensors on a subset of the appendage joints. Python checks them,
+  /// so an extension built from older sources is refused for a trial it would get wrong.
+  inline const char * const FEATURES[] = {"task-rows", "ft-subset"};
+
   using Vec = Eigen::VectorXd;
   using Mat = Eigen::MatrixXd;
   using Index = Eigen::Index;
@@ -226,11 +231,12 @@ namespace spacebot
     double * momentum = nullptr;
   };
 
-  /// The names of the logged arrays the compiled loop writes, and their widths.
-  inline std::vector<std::pair<std::string, Index>> log_fields(Index nq, Index nv, Index n_arm, Index n_app)
+  /// The names of the logged arrays the compiled loop writes, and their widths (n_ft: F/T readings).
+  inline std::vector<std::pair<std::string, Index>> log_fields(Index nq, Index nv, Index n_arm, Index n_app,
+                                                               Index n_ft)
   {
     return {{"q", nq},         {"v", nv},          {"x_e", 3},        {"xdot_e", 3},
-            {"phi_f_est", n_app}, {"phidot_f_est", n_app}, {"tau_ft", n_app}, {"base_attitude", 3},
+            {"phi_f_est", n_app}, {"phidot_f_est", n_app}, {"tau_ft", n_ft}, {"base_attitude", 3},
             {"qdot_m_cmd", n_arm}, {"tau_m", n_arm},   {"momentum", 6}};
   }
 
@@ -610,11 +616,12 @@ namespace spacebot
     int kind = 2;
     double D_c = 0, D_q = 0, threshold = 0.02, max_damping = 0.02, relaxation_gamma = 0, max_command = INFINITY,
            dt = 0.002;
-    Mat H, H_bc, X, H_hat, J_g, J_gm, J_gf, J_pinv, P, h, h_pinv, hP, gram;
+    Mat H, H_bc, X, H_hat, J_g, J_gm, J_gf, J_pinv, P, h, h_pinv, hP, gram, gram_inv;
     Data::Matrix6x J;
     Eigen::LLT<Mat> llt, llt_small;
 
-    /// control.damped_pinv: Jᵀ(JJᵀ + λ²I)⁻¹ with Chiaverini's variable damping (closed form for ≤ 2 rows).
+    /// control.damped_pinv: Jᵀ(JJᵀ + λ²I)⁻¹ with Chiaverini's variable damping (closed form for ≤ 2 rows;
+    /// more rows, e.g. the Panda's 6-D task: λ_min by the symmetric eigensolver, the inverse by Cholesky).
     void damped_pinv(const Mat & A, Mat & out)
     {
       damped_pinv(A, out, threshold, max_damping);
@@ -651,10 +658,12 @@ namespace spacebot
         inv << d / det, -b / det, -b / det, a / det;
         out.noalias() = A.transpose() * inv;
       }
-      else
+      else // Jᵀ (JJᵀ + λ²I)⁻¹: the inverse first, then the product, as control.damped_pinv does
       {
         llt_small.compute(gram);
-        out = llt_small.solve(A).transpose();
+        gram_inv.setIdentity(m, m);
+        llt_small.solveInPlace(gram_inv);
+        out.noalias() = A.transpose() * gram_inv;
       }
     }
 
@@ -723,6 +732,7 @@ namespace spacebot
     }
 
     Index n_rows = 0, nq = 0, nv = 0, n_arm = 0, n_app = 0;
+    Index n_ft = 0;              // F/T readings: one per measured appendage joint
     Index k = 0;                 // the next control instant to run
     long diverged_at = -1;       // the step whose state or command was not finite, else −1
     bool profile = false;        // accumulate phase_ns[]
@@ -768,7 +778,7 @@ namespace spacebot
     Model model; // the plant's model again, for the logged kinematics
     Data data;
     pinocchio::FrameIndex fid;
-    Indices arm_q, arm_v, app_q, app_v;
+    Indices arm_q, arm_v, app_q, app_v, measured;
     Vec K, D, tip_lengths, inv_k, b, a, offset, quantum, noise, xdot_des;
     std::vector<bool> noisy;
     Index noise_width = 0, n_rows_task = 0;
@@ -776,7 +786,7 @@ namespace spacebot
     int order = 2;
     bool feedback_true = false, first_update = true;
     Vec phi_m, phidot_m, phi_f, phidot_f, tau_true, phi_m_read, phidot_m_read, tau_read, phi_est, phidot_est,
-      phi_prev, r_diff, feedback, xdot_row;
+      phi_meas, phidot_meas, phi_prev, r_diff, feedback, xdot_row;
     Mat filter_state;
     Eigen::Vector3d attitude, attitude_read;
 
@@ -799,7 +809,12 @@ namespace spacebot
       n_app = Index(app_q.size());
       K = vec(spec, "plant.stiffness", n_app);
       D = vec(spec, "plant.damping", n_app);
-      inv_k = vec(spec, "estimator.inv_stiffness", n_app);
+      measured = indices(spec, "estimator.measured");
+      n_ft = Index(measured.size());
+      for (Index j : measured)
+        if (j < 0 || j >= n_app)
+          throw SpecError("estimator.measured: index " + std::to_string(j) + " is not an appendage joint");
+      inv_k = vec(spec, "estimator.inv_stiffness", n_ft);
       order = int(scalar(spec, "estimator.order"));
       b = vec(spec, "estimator.b", order + 1);
       a = vec(spec, "estimator.a", order);
@@ -811,7 +826,7 @@ namespace spacebot
       noisy.resize(5);
       for (int i = 0; i < 5; ++i)
         noisy[size_t(i)] = has_noise[i] != 0.0;
-      noise_width = 2 * n_arm + 6 + n_app;
+      noise_width = 2 * n_arm + 6 + n_ft;
       noise = vec(spec, "sensors.noise", n_rows * noise_width);
       n_rows_task = Index(get(spec, "controller.task_rows").size());
       xdot_des = vec(spec, "trajectory.xdot_des_next", n_rows * n_rows_task);
@@ -820,17 +835,19 @@ namespace spacebot
       phidot_m.resize(n_arm);
       phi_f.resize(n_app);
       phidot_f.resize(n_app);
-      tau_true.resize(n_app);
+      tau_true.resize(n_ft);
       phi_m_read.resize(n_arm);
       phidot_m_read.resize(n_arm);
-      tau_read.resize(n_app);
-      phi_est.resize(n_app);
-      phidot_est.resize(n_app);
-      phi_prev.resize(n_app);
-      r_diff.resize(n_app);
+      tau_read.resize(n_ft);
+      phi_est = Vec::Zero(n_app); // the joints no F/T sensor reads stay zero
+      phidot_est = Vec::Zero(n_app);
+      phi_meas.resize(n_ft);
+      phidot_meas.resize(n_ft);
+      phi_prev.resize(n_ft);
+      r_diff.resize(n_ft);
       feedback.resize(n_app);
       xdot_row.resize(n_rows_task);
-      filter_state = Mat::Zero(order, n_app);
+      filter_state = Mat::Zero(order, n_ft);
       reset();
     }
 
@@ -847,18 +864,19 @@ namespace spacebot
       return x;
     }
 
-    /// AppendageEstimator.update: eq. (19) and the low-passed backward difference.
+    /// AppendageEstimator.update: eq. (19) and the low-passed backward difference, for the measured
+    /// joints; the others are fed back as zero (run_trial's loop body).
     void estimate()
     {
-      for (Index i = 0; i < n_app; ++i)
-        phi_est[i] = tau_read[i] * inv_k[i]; // eq. (19)
+      for (Index i = 0; i < n_ft; ++i)
+        phi_meas[i] = tau_read[i] * inv_k[i]; // eq. (19)
       if (first_update)
         r_diff.setZero();
       else
-        r_diff = (phi_est - phi_prev) * inv_dt;
+        r_diff = (phi_meas - phi_prev) * inv_dt;
       first_update = false;
-      phi_prev = phi_est;
-      for (Index i = 0; i < n_app; ++i)
+      phi_prev = phi_meas;
+      for (Index i = 0; i < n_ft; ++i)
       {
         const double rr = r_diff[i];
         const double yy = b[0] * rr + filter_state(0, i);
@@ -869,7 +887,12 @@ namespace spacebot
           filter_state(0, i) = b[1] * rr - a[0] * yy + filter_state(1, i);
           filter_state(1, i) = b[2] * rr - a[1] * yy;
         }
-        phidot_est[i] = yy;
+        phidot_meas[i] = yy;
+      }
+      for (Index i = 0; i < n_ft; ++i)
+      {
+        phi_est[measured[size_t(i)]] = phi_meas[i];
+        phidot_est[measured[size_t(i)]] = phidot_meas[i];
       }
     }
 
@@ -905,7 +928,11 @@ namespace spacebot
       {
         phi_f[i] = q[app_q[size_t(i)]];
         phidot_f[i] = v[app_v[size_t(i)]];
-        tau_true[i] = K[i] * phi_f[i] + D[i] * phidot_f[i]; // the reaction on the base: −τ_f
+      }
+      for (Index i = 0; i < n_ft; ++i) // the reaction on the base, −τ_f, about each measured joint
+      {
+        const Index j = measured[size_t(i)];
+        tau_true[i] = K[j] * phi_f[j] + D[j] * phidot_f[j];
       }
       // the sensors, in the documented channel order (the gyro rate is drawn but not used here)
       const double * row = &noise[k * noise_width];
@@ -915,7 +942,7 @@ namespace spacebot
         phidot_m_read[i] = read(1, phidot_m[i], row[n_arm + i]);
       for (Index i = 0; i < 3; ++i)
         attitude_read[i] = read(2, attitude[i], row[2 * n_arm + i]);
-      for (Index i = 0; i < n_app; ++i)
+      for (Index i = 0; i < n_ft; ++i)
         tau_read[i] = read(4, tau_true[i], row[2 * n_arm + 6 + i]);
       estimate();
       feedback = feedback_true ? phidot_f : phidot_est;
@@ -929,7 +956,7 @@ namespace spacebot
       Eigen::Map<Eigen::Vector3d>(log.xdot_e + k * 3) = xdot_e;
       Eigen::Map<Vec>(log.phi_f_est + k * n_app, n_app) = phi_est;
       Eigen::Map<Vec>(log.phidot_f_est + k * n_app, n_app) = phidot_est;
-      Eigen::Map<Vec>(log.tau_ft + k * n_app, n_app) = tau_read;
+      Eigen::Map<Vec>(log.tau_ft + k * n_ft, n_ft) = tau_read;
       Eigen::Map<Eigen::Vector3d>(log.base_attitude + k * 3) = attitude;
       Eigen::Map<Eigen::Matrix<double, 6, 1>>(log.momentum + k * 6) = hg.toVector();
       lap(t0, PHASE_SENSE);

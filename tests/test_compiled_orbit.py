@@ -1,0 +1,148 @@
+"""The compiled engine on the 3-D servicers: the Panda's 6-D task, the UR5's 3-D task, one F/T reading per panel.
+
+Each trial runs in both engines and the logs agree array by array to 1e-9 (``engine.log_differences``),
+as tests/test_compiled.py holds the paper's robot. Short trials: a 0.1 m move in 0.5 s, 1 s in all.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+import spacebot
+from spacebot import engine
+from spacebot.config import TrialConfig, with_overrides
+from spacebot.engine import log_differences
+from spacebot.errors import SpacebotError
+from spacebot.loop import prepare_trial, run_trial
+from spacebot.orbit import panel_layouts
+from spacebot.robots import default_config, get_robot
+from spacebot.trial import ARRAY_FIELDS
+from tests.conftest import require_compiled
+
+TOLERANCE = 1e-9
+"""Largest norm-wise relative difference allowed in any log array (see engine.log_differences)."""
+
+ROBOTS = ("orbit-panda", "orbit-ur5")
+
+
+@pytest.fixture(autouse=True)
+def compiled() -> None:
+    """The extension built, from sources with the 3-D features (else skipped, saying to rebuild; in CI a failure)."""
+    require_compiled()
+    missing = set(engine.FEATURES) - engine.compiled_features()
+    if missing:
+        message = (
+            f"the compiled engine was built from older sources (no {', '.join(sorted(missing))}): {engine.BUILD_HINT}"
+        )
+        if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
+            pytest.fail(message)
+        pytest.skip(message)
+
+
+@pytest.fixture(scope="module")
+def robots() -> dict[str, spacebot.SpaceRobot]:
+    return {name: get_robot(name) for name in ROBOTS}
+
+
+def _short(name: str, **overrides: object) -> TrialConfig:
+    """A short trial of robot ``name``: a 0.1 m move in 0.5 s, 1 s in all (its own gains and path direction)."""
+    base = {"duration_s": 1.0, "trajectory.duration_s": 0.5, "trajectory.distance_m": 0.1}
+    return with_overrides(default_config(name), {**base, **overrides})
+
+
+CASES: dict[str, tuple[str, dict[str, object]]] = {
+    f"{name}-{kind}-{sensors}": (name, {"controller.kind": kind, "sensors.preset": sensors})
+    for name in ROBOTS
+    for kind in ("rigid", "simultaneous")
+    for sensors in ("ideal", "lab")
+}
+CASES["orbit-panda-model-error"] = (
+    "orbit-panda",
+    {
+        "sensors.preset": "lab",
+        "model_error.stiffness": -0.2,
+        "model_error.appendage_mass": 0.15,
+        "model_error.base_inertia": 0.1,
+    },
+)
+CASES["orbit-ur5-suppression"] = (
+    "orbit-ur5",
+    {"duration_s": 0.5, "initial_appendage_rad": 0.01, "controller.kind": "suppression"},
+)
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_compiled_equals_python_3d(case: str, robots: dict[str, spacebot.SpaceRobot]) -> None:
+    name, overrides = CASES[case]
+    config, robot = _short(name, **overrides), robots[name]
+    python = run_trial(config, engine="python", robot=robot)
+    compiled = run_trial(config, engine="compiled", robot=robot)
+    assert compiled.meta["engine"] == "compiled" and python.meta["engine"] == "python"
+    assert len(compiled) == len(python) == config.n_steps + 1
+    panels = len(panel_layouts(robot))
+    assert compiled.tau_ft.shape == (config.n_steps + 1, panels) and compiled.phi_f_est.shape[1] == robot.n_app
+    differences = log_differences(compiled, python)
+    assert set(differences) == set(ARRAY_FIELDS)
+    worst = max(differences, key=differences.__getitem__)
+    print(f"{case}: max relative difference {differences[worst]:.2e} ({worst})")
+    assert differences[worst] <= TOLERANCE, differences
+    # the trial did something: the arm moved and the panels bent
+    assert np.ptp(python.phi_m, axis=0).max() > 1e-2 and np.abs(python.phi_f).max() > 1e-5
+
+
+def test_compiled_feeds_back_only_the_measured_roots(robots: dict[str, spacebot.SpaceRobot]) -> None:
+    """Eq. (19) on each panel's root joint from its one F/T reading; the other joints' estimates stay zero."""
+    panda = robots["orbit-panda"]
+    tr = run_trial(_short("orbit-panda"), engine="compiled", robot=panda)
+    roots = [panda.appendage_joints.index(p.joints[0]) for p in panel_layouts(panda)]
+    others = [i for i in range(panda.n_app) if i not in roots]
+    assert others and np.all(tr.phi_f_est[:, others] == 0.0) and np.all(tr.phidot_f_est[:, others] == 0.0)
+    np.testing.assert_allclose(tr.phi_f_est[:, roots], tr.tau_ft / panda.stiffness[roots], rtol=1e-15)
+    np.testing.assert_allclose(
+        tr.tau_ft, panda.stiffness[roots] * tr.phi_f[:, roots] + panda.damping[roots] * tr.phidot_f[:, roots]
+    )
+    assert np.abs(tr.phidot_f_est[:, roots]).max() > 0.0
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_compiled_3d_trial_conserves_momentum(name: str, robots: dict[str, spacebot.SpaceRobot]) -> None:
+    """Zero gravity, no external wrench: linear and angular momentum stay at their initial zero."""
+    robot = robots[name]
+    tr = run_trial(_short(name, **{"sensors.preset": "lab"}), engine="compiled", robot=robot)
+    arm_mass = sum(robot.model.inertias[j].mass for j in robot.arm_joint_ids)
+    scale = arm_mass * float(np.linalg.norm(tr.xdot_e, axis=1).max())  # the arm's momentum scale [kg m/s]
+    drift = float(np.abs(tr.momentum - tr.momentum[0]).max())
+    print(f"{name}: momentum drift {drift:.2e} against the arm's {scale:.2f} kg m/s ({drift / scale:.1e})")
+    assert scale > 1.0 and drift <= 1e-9 * scale
+
+
+def test_compiled_is_the_default_for_3d(robots: dict[str, spacebot.SpaceRobot]) -> None:
+    panda = robots["orbit-panda"]
+    config = _short("orbit-panda", duration_s=0.05)
+    assert engine.compiled_unsupported(prepare_trial(config, panda)) is None
+    assert run_trial(config, robot=panda).meta["engine"] == "compiled"
+    assert run_trial(_short("orbit-ur5", duration_s=0.05), robot=robots["orbit-ur5"]).meta["engine"] == "compiled"
+
+
+def test_observer_stays_in_python(robots: dict[str, spacebot.SpaceRobot]) -> None:
+    panda = robots["orbit-panda"]
+    config = _short("orbit-panda", duration_s=0.02, **{"estimator.kind": "observer"})
+    assert run_trial(config, robot=panda).meta["engine"] == "python"
+    with pytest.raises(SpacebotError, match=r"observer.*runs only in the Python engine"):
+        run_trial(config, robot=panda, engine="compiled")
+
+
+def test_an_extension_built_from_older_sources_is_refused(
+    monkeypatch: pytest.MonkeyPatch, robots: dict[str, spacebot.SpaceRobot]
+) -> None:
+    """A build without the 3-D features: the servicer runs in Python, the paper's trial still compiled."""
+    monkeypatch.setattr(engine.load_core(), "FEATURES", [])
+    panda = robots["orbit-panda"]
+    config = _short("orbit-panda", duration_s=0.02)
+    assert run_trial(config, robot=panda).meta["engine"] == "python"
+    with pytest.raises(SpacebotError, match=r"predates end-point task rows .* F/T sensors on a subset.*rebuild"):
+        run_trial(config, robot=panda, engine="compiled")
+    assert run_trial(TrialConfig(duration_s=0.02)).meta["engine"] == "compiled"
