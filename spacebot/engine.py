@@ -2,19 +2,22 @@
 
 ``run_trial(config, engine="compiled")`` runs the same trial as the Python reference loop — the
 plant (RK4 on the manifold, prescribed arm acceleration, the passive joint of eq. 5, the servo
-with its rate and torque limits), the sensors, the eq. (19) estimator, the three control laws
-(eq. 17, 18, 25) on the controller's own model (model error included), and the log — in the
-extension ``spacebot._loop._core`` (sources in ``spacebot/_loop/``, built by ``pip install``).
+with its rate and torque limits), the sensors, the eq. (19) estimator or the model-based observer,
+the three control laws (eq. 17, 18, 25) on the controller's own model (model error included), and
+the log — in the extension ``spacebot._loop._core`` (sources in ``spacebot/_loop/``, built by
+``pip install``).
 
 It runs the paper's robot and the 3-D servicers of :mod:`spacebot.robots` alike: the end-point task
 is the trial's ``task_rows`` (x, y for the paper; all six rows for the Panda, its angular rows
 commanded to zero; the position for the UR5), its damped pseudo-inverse in closed form for one or
 two rows and by Cholesky of J Jᵀ + λ² I for more; the F/T sensors read the ``measured`` joints (one
 per panel chain, its root), eq. (19) estimates those and the other joints are fed back as zero.
-Only the model-based observer (``estimator.kind = "observer"``) runs in Python alone
-(:func:`compiled_unsupported`). The extension lists what it runs beyond the paper's trial in
-``FEATURES`` (:data:`FEATURES`); one built from older sources lacks them, and a trial that needs
-them runs in Python until the extension is rebuilt.
+With ``estimator.kind = "observer"`` the C++ loop runs :class:`spacebot.observer.ModalObserver`'s
+update (the Kalman filter with the F/T bias state, Ĥ_fm and ĉ_f of the last step as its input, Ĥ_f
+re-discretised every step by the matrix exponential), starting from the matrices Python built.
+The extension lists what it runs beyond the paper's eq. (19) trial in ``FEATURES``
+(:data:`FEATURES`); one built from older sources lacks them, and a trial that needs them runs in
+Python until the extension is rebuilt (:func:`compiled_unsupported`).
 
 Python sets the trial up (:func:`spacebot.loop.prepare_trial`): the models, the gains, the filter
 coefficients, the desired end-point velocities and the sensor noise table, drawn up front from the
@@ -68,6 +71,7 @@ CONTROLLER_KINDS: dict[str, int] = {"rigid": 0, "suppression": 1, "simultaneous"
 FEATURES: dict[str, str] = {
     "task-rows": "end-point task rows other than the paper's x, y",
     "ft-subset": "F/T sensors on a subset of the appendage joints (one per panel chain)",
+    "observer": "the model-based observer (estimator.kind = 'observer')",
 }
 """What the compiled loop runs beyond the paper's trial, by the names ``spacebot._loop._core.FEATURES``
 lists; an extension built from older sources lacks some, and trials that need them run in Python."""
@@ -128,13 +132,14 @@ def compiled_unsupported(s: TrialSetup) -> str | None:
 
     The C++ loop runs any task rows of the 6-D end-point velocity and F/T sensors on any subset of
     the appendage joints (the paper's robot and the 3-D servicers alike), with the eq. (19)
-    estimator, on joints of :data:`JOINT_KINDS`. The model-based observer runs in the Python engine.
+    estimator or the model-based observer, on joints of :data:`JOINT_KINDS`, when the built
+    extension has the :data:`FEATURES` the trial needs.
     """
     from spacebot.dynamics import POSITION_ROWS
 
-    if s.observer is not None:
-        return "the model-based observer (estimator.kind = 'observer') runs only in the Python engine"
     needed = []
+    if s.observer is not None:
+        needed.append("observer")
     if tuple(s.controller.task_rows) != tuple(POSITION_ROWS):
         needed.append("task-rows")
     if len(s.measured) != s.robot.n_app or np.any(s.measured != np.arange(s.robot.n_app)):
@@ -242,10 +247,35 @@ def loop_spec(s: TrialSetup) -> dict[str, np.ndarray]:
         "trajectory.xdot_des_next": s.xdot_des_next,
         "log.tip_lengths": s.log.tip_lengths,
     }
+    spec.update(_observer_spec(s))
     out = {key: _floats(value) for key, value in spec.items()}
     out.update(model_spec(robot, "plant."))
     out.update(model_spec(model_robot, "control."))
     return out
+
+
+def _observer_spec(s: TrialSetup) -> dict[str, Any]:
+    """The observer's matrices at the start of the trial (its discretisation, prior, initial Ĥ_fm), if it runs."""
+    obs = s.observer
+    if obs is None:
+        return {"observer.on": False}
+    p = obs.params
+    qc = np.concatenate([np.full(obs.n, p.disturbance_nm_per_sqrt_hz**2), np.full(obs.m, p.bias_walk_nm_per_sqrt_s**2)])
+    if obs.coupling is None or tuple(obs.measured) != tuple(int(i) for i in s.measured):
+        raise SpacebotError("the compiled loop needs the observer of prepare_trial (from the robot, on the F/T joints)")
+    return {
+        "observer.on": True,
+        "observer.F": obs.F,
+        "observer.G": obs.G,
+        "observer.Q": obs.Q,
+        "observer.H": obs.H,
+        "observer.R": obs.R,
+        "observer.P0": obs._P0,
+        "observer.coupling": obs.coupling,
+        "observer.stiffness": obs.stiffness_nm_per_rad,
+        "observer.damping": obs.damping_nms_per_rad,
+        "observer.qc": qc,  # the diagonal of Qc, as ModalObserver.set_inertia makes it
+    }
 
 
 class CompiledLoop:

@@ -1,4 +1,5 @@
-"""The compiled engine on the 3-D servicers: the Panda's 6-D task, the UR5's 3-D task, one F/T reading per panel.
+"""The compiled engine on the 3-D servicers (the Panda's 6-D task, the UR5's 3-D task, one F/T reading per
+panel) and with the model-based observer.
 
 Each trial runs in both engines and the logs agree array by array to 1e-9 (``engine.log_differences``),
 as tests/test_compiled.py holds the paper's robot. Short trials: a 0.1 m move in 0.5 s, 1 s in all.
@@ -72,6 +73,18 @@ CASES["orbit-ur5-suppression"] = (
     "orbit-ur5",
     {"duration_s": 0.5, "initial_appendage_rad": 0.01, "controller.kind": "suppression"},
 )
+CASES["orbit-panda-observer-simultaneous-lab"] = (
+    "orbit-panda",
+    {"estimator.kind": "observer", "sensors.preset": "lab"},
+)
+CASES["orbit-ur5-observer-rigid-lab"] = (
+    "orbit-ur5",
+    {"estimator.kind": "observer", "controller.kind": "rigid", "sensors.preset": "lab"},
+)
+CASES["orbit-ur5-observer-simultaneous-ideal-model-error"] = (
+    "orbit-ur5",
+    {"estimator.kind": "observer", "model_error.appendage_mass": -0.2, "model_error.stiffness": 0.1},
+)
 
 
 @pytest.mark.parametrize("case", list(CASES))
@@ -127,22 +140,50 @@ def test_compiled_is_the_default_for_3d(robots: dict[str, spacebot.SpaceRobot]) 
     assert run_trial(_short("orbit-ur5", duration_s=0.05), robot=robots["orbit-ur5"]).meta["engine"] == "compiled"
 
 
-def test_observer_stays_in_python(robots: dict[str, spacebot.SpaceRobot]) -> None:
-    panda = robots["orbit-panda"]
-    config = _short("orbit-panda", duration_s=0.02, **{"estimator.kind": "observer"})
-    assert run_trial(config, robot=panda).meta["engine"] == "python"
-    with pytest.raises(SpacebotError, match=r"observer.*runs only in the Python engine"):
-        run_trial(config, robot=panda, engine="compiled")
+def test_compiled_observer_on_the_paper_robot() -> None:
+    """Every joint measured, the lab sensors' 0.01 N m F/T offset: the logs agree, and the observer's φ_f,
+    which estimates the offset as its bias state, is closer to the true angle than eq. (19)'s."""
+    robot = spacebot.load_robot()
+    config = with_overrides(TrialConfig(duration_s=2.0), {"estimator.kind": "observer", "sensors.preset": "lab"})
+    python = run_trial(config, engine="python", robot=robot)
+    compiled = run_trial(config, robot=robot)
+    assert compiled.meta["engine"] == "compiled"
+    differences = log_differences(compiled, python)
+    worst = max(differences, key=differences.__getitem__)
+    print(f"paper observer: max relative difference {differences[worst]:.2e} ({worst})")
+    assert differences[worst] <= TOLERANCE, differences
+    eq19 = run_trial(with_overrides(config, {"estimator.kind": "eq19"}), robot=robot)
+    late = slice(len(compiled) // 2, None)
+    observer_error = np.abs(compiled.phi_f_est[late] - compiled.phi_f[late]).mean()
+    eq19_error = np.abs(eq19.phi_f_est[late] - eq19.phi_f[late]).mean()
+    assert observer_error < 0.5 * eq19_error
+
+
+def test_reset_restores_the_observer(robots: dict[str, spacebot.SpaceRobot]) -> None:
+    """CompiledLoop.reset puts the observer back to its prior and its initial discretisation."""
+    config = _short("orbit-ur5", duration_s=0.3, **{"estimator.kind": "observer", "sensors.preset": "lab"})
+    s = prepare_trial(config, robots["orbit-ur5"], "compiled")
+    loop = engine.CompiledLoop(s)
+    assert loop.run(s.n_rows) == s.n_rows
+    first = s.trial()
+    loop.reset()
+    assert loop.run(s.n_rows) == s.n_rows
+    for name in ("phi_f_est", "phidot_f_est", "q"):
+        np.testing.assert_array_equal(getattr(s.trial(), name), getattr(first, name), err_msg=name)
 
 
 def test_an_extension_built_from_older_sources_is_refused(
     monkeypatch: pytest.MonkeyPatch, robots: dict[str, spacebot.SpaceRobot]
 ) -> None:
-    """A build without the 3-D features: the servicer runs in Python, the paper's trial still compiled."""
+    """A build without the features: the servicer and the observer run in Python, the paper's trial compiled."""
     monkeypatch.setattr(engine.load_core(), "FEATURES", [])
     panda = robots["orbit-panda"]
     config = _short("orbit-panda", duration_s=0.02)
     assert run_trial(config, robot=panda).meta["engine"] == "python"
     with pytest.raises(SpacebotError, match=r"predates end-point task rows .* F/T sensors on a subset.*rebuild"):
         run_trial(config, robot=panda, engine="compiled")
+    observer = with_overrides(TrialConfig(duration_s=0.02), {"estimator.kind": "observer"})
+    assert run_trial(observer).meta["engine"] == "python"
+    with pytest.raises(SpacebotError, match=r"predates the model-based observer"):
+        run_trial(observer, engine="compiled")
     assert run_trial(TrialConfig(duration_s=0.02)).meta["engine"] == "compiled"

@@ -1,4 +1,4 @@
-// The 500 Hz loop of spacebot.loop, compiled: plant, sensors, estimator, controllers, log.
+// The 500 Hz loop of spacebot.loop, compiled: plant, sensors, estimator or observer, controllers, log.
 //
 // This header is the whole compiled engine. It is included by exactly one translation unit per
 // target (the Python extension core.cpp, the standalone benchmark bench_main.cpp), so Pinocchio's
@@ -26,6 +26,8 @@
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <unsupported/Eigen/MatrixFunctions>
 
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/algorithm/centroidal.hpp>
@@ -92,9 +94,10 @@ namespace spacebot
 #endif
 
   /// What this build of the loop runs beyond the paper's trial, as spacebot.engine.FEATURES names it:
-  /// any end-point task rows, and F/T sensors on a subset of the appendage joints. Python checks them,
-  /// so an extension built from older sources is refused for a trial it would get wrong.
-  inline const char * const FEATURES[] = {"task-rows", "ft-subset"};
+  /// any end-point task rows, F/T sensors on a subset of the appendage joints, the model-based
+  /// observer. Python checks them, so an extension built from older sources is refused for a trial
+  /// it would get wrong.
+  inline const char * const FEATURES[] = {"task-rows", "ft-subset", "observer"};
 
   using Vec = Eigen::VectorXd;
   using Mat = Eigen::MatrixXd;
@@ -140,6 +143,13 @@ namespace spacebot
   {
     const auto & v = get(spec, key, size);
     return Eigen::Map<const Vec>(v.data(), Index(v.size()));
+  }
+
+  /// A rows × cols matrix from a spec entry written row by row (numpy's ravel).
+  inline Mat mat(const Spec & spec, const std::string & key, Index rows, Index cols)
+  {
+    const auto & v = get(spec, key, long(rows * cols));
+    return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(v.data(), rows, cols);
   }
 
   inline Indices indices(const Spec & spec, const std::string & key)
@@ -564,6 +574,27 @@ namespace spacebot
       J_g.noalias() -= J.leftCols(n_base) * X; // eq. (10)
     }
 
+    /// Blocks of the last dynamics(): Ĥ_fm, Ĥ_f, ĉ_f of eq. (13) (empty for the rigid model).
+    Eigen::Block<const Mat> H_hat_fm() const
+    {
+      return H_hat.bottomLeftCorner(n_app, n_arm);
+    }
+
+    Eigen::Block<const Mat> H_hat_f() const
+    {
+      return H_hat.bottomRightCorner(n_app, n_app);
+    }
+
+    Eigen::VectorBlock<const Vec> c_hat_f() const
+    {
+      return c_hat.tail(n_app);
+    }
+
+    Index appendage_joints() const
+    {
+      return n_app;
+    }
+
     /// Controller.command after dynamics(): φ̇_m^d of the configured law, clipped.
     const Vec & law(const Vec & phidot_m, const Vec & phidot_f, const Vec & xdot_des)
     {
@@ -722,6 +753,130 @@ namespace spacebot
     }
   };
 
+  /// spacebot.observer.ModalObserver: a Kalman filter on the modes [φ_f; φ̇_f; b], b the F/T offsets.
+  class Observer
+  {
+  public:
+    Observer() = default;
+
+    Observer(const Spec & spec, Index n_app, Index n_ft, Index n_arm, double control_period_s)
+    : n(n_app)
+    , m(n_ft)
+    , dt(control_period_s)
+    {
+      const Index N = 2 * n + m;
+      F0 = mat(spec, "observer.F", N, N);
+      G0 = mat(spec, "observer.G", N, n);
+      Q0 = mat(spec, "observer.Q", N, N);
+      H = mat(spec, "observer.H", m, N);
+      R = mat(spec, "observer.R", m, m);
+      P0 = mat(spec, "observer.P0", N, N);
+      coupling0 = mat(spec, "observer.coupling", n, n_arm);
+      k = vec(spec, "observer.stiffness", n);
+      d = vec(spec, "observer.damping", n);
+      qc = vec(spec, "observer.qc", n + m);
+      A = Mat::Zero(N, N);
+      B = Mat::Zero(N, n);
+      L = Mat::Zero(N, n + m);
+      aug = Mat::Zero(N + n, N + n);
+      vl = Mat::Zero(2 * N, 2 * N);
+      eye = Mat::Identity(N, N);
+      u.resize(n);
+      reset();
+    }
+
+    Mat F, G, Q, coupling;
+    Vec x, u;
+    bool has_c_hat_f = false;
+    Vec c_hat_f;
+
+    /// ModalObserver.reset, and the loop's observer inputs back to the trial's start.
+    void reset()
+    {
+      F = F0;
+      G = G0;
+      Q = Q0;
+      coupling = coupling0;
+      has_c_hat_f = false;
+      x = Vec::Zero(2 * n + m);
+      P = P0;
+      started = false;
+    }
+
+    /// ModalObserver.set_inertia: A, B, L for Ĥ_f = M, then discretise (exact ZOH, Van Loan).
+    void set_inertia(const Mat & M)
+    {
+      const Index N = 2 * n + m;
+      const Mat Minv = M.inverse();
+      A.block(0, n, n, n).setIdentity();
+      for (Index j = 0; j < n; ++j)
+      {
+        A.block(n, j, n, 1) = -(Minv.col(j) * k[j]);
+        A.block(n, n + j, n, 1) = -(Minv.col(j) * d[j]);
+      }
+      B.middleRows(n, n) = Minv;
+      L.block(n, 0, n, n) = Minv;
+      L.block(2 * n, n, m, m).setIdentity();
+      aug.topLeftCorner(N, N) = A;
+      aug.topRightCorner(N, n) = B;
+      const Mat E = (aug * dt).exp();
+      F = E.topLeftCorner(N, N);
+      G = E.topRightCorner(N, n);
+      vl.topLeftCorner(N, N) = -A;
+      vl.topRightCorner(N, N).noalias() = L * qc.asDiagonal() * L.transpose();
+      vl.bottomRightCorner(N, N) = A.transpose();
+      const Mat V = (vl * dt).exp();
+      const Mat Qd = F * V.topRightCorner(N, N);
+      Q = 0.5 * (Qd + Qd.transpose());
+    }
+
+    /// ModalObserver.update: predict over the last period (input u = −Ĥ_fm φ̈_m − ĉ_f), correct with y.
+    void update(const Vec & y, const Vec * arm_accel)
+    {
+      bool has_u = false;
+      if (arm_accel)
+      {
+        u.noalias() = -(coupling * *arm_accel);
+        has_u = true;
+      }
+      if (has_c_hat_f)
+      {
+        if (has_u)
+          u -= c_hat_f;
+        else
+          u = -c_hat_f;
+        has_u = true;
+      }
+      if (started)
+      {
+        x = F * x;
+        if (has_u)
+          x += G * u;
+        const Mat FP = F * P;
+        P = FP * F.transpose() + Q;
+      }
+      started = true;
+      const Vec nu = y - H * x;
+      const Mat HP = H * P;
+      const Mat S = HP * H.transpose() + R;
+      const Mat PHt = P * H.transpose();
+      const Mat gain = S.partialPivLu().solve(PHt.transpose()).transpose();
+      x += gain * nu;
+      const Mat IKH = eye - gain * H;
+      const Mat IKHP = IKH * P;
+      const Mat gR = gain * R;
+      P = IKHP * IKH.transpose() + gR * gain.transpose(); // Joseph form
+      P = 0.5 * (P + P.transpose()).eval();
+    }
+
+  private:
+    Index n = 0, m = 0;
+    double dt = 0.002;
+    bool started = false;
+    Mat F0, G0, Q0, H, R, P0, P, coupling0, A, B, L, aug, vl, eye;
+    Vec k, d, qc;
+  };
+
   /// The whole loop of spacebot.loop.run_trial, stepping k = 0 … n_rows − 1.
   class Loop
   {
@@ -747,6 +902,9 @@ namespace spacebot
       diverged_at = -1;
       first_update = true;
       filter_state.setZero();
+      if (use_observer)
+        observer.reset();
+      has_prev_cmd = false;
       for (double & p : phase_ns)
         p = 0;
     }
@@ -782,9 +940,11 @@ namespace spacebot
     Vec K, D, tip_lengths, inv_k, b, a, offset, quantum, noise, xdot_des;
     std::vector<bool> noisy;
     Index noise_width = 0, n_rows_task = 0;
-    double inv_dt = 500.0;
+    double inv_dt = 500.0, dt = 0.002;
     int order = 2;
-    bool feedback_true = false, first_update = true;
+    bool feedback_true = false, first_update = true, use_observer = false, has_prev_cmd = false;
+    Observer observer;
+    Vec prev_cmd, prev_rate, arm_accel;
     Vec phi_m, phidot_m, phi_f, phidot_f, tau_true, phi_m_read, phidot_m_read, tau_read, phi_est, phidot_est,
       phi_meas, phidot_meas, phi_prev, r_diff, feedback, xdot_row;
     Mat filter_state;
@@ -819,6 +979,7 @@ namespace spacebot
       b = vec(spec, "estimator.b", order + 1);
       a = vec(spec, "estimator.a", order);
       inv_dt = scalar(spec, "estimator.inv_dt");
+      dt = scalar(spec, "dt");
       feedback_true = scalar(spec, "controller.feedback_true") != 0.0;
       offset = vec(spec, "sensors.offset", 5);
       quantum = vec(spec, "sensors.quantum", 5);
@@ -848,6 +1009,12 @@ namespace spacebot
       feedback.resize(n_app);
       xdot_row.resize(n_rows_task);
       filter_state = Mat::Zero(order, n_ft);
+      use_observer = scalar(spec, "observer.on") != 0.0;
+      if (use_observer)
+        observer = Observer(spec, n_app, n_ft, n_arm, dt);
+      prev_cmd = Vec::Zero(n_arm);
+      prev_rate = Vec::Zero(n_arm);
+      arm_accel = Vec::Zero(n_arm);
       reset();
     }
 
@@ -944,7 +1111,16 @@ namespace spacebot
         attitude_read[i] = read(2, attitude[i], row[2 * n_arm + i]);
       for (Index i = 0; i < n_ft; ++i)
         tau_read[i] = read(4, tau_true[i], row[2 * n_arm + 6 + i]);
-      estimate();
+      if (use_observer)
+      {
+        if (has_prev_cmd) // the ideal servo's φ̈_m over the period that ended now
+          arm_accel = (prev_cmd - prev_rate) / dt;
+        observer.update(tau_read, has_prev_cmd ? &arm_accel : nullptr);
+        phi_est = observer.x.head(n_app);
+        phidot_est = observer.x.segment(n_app, n_app);
+      }
+      else
+        estimate();
       feedback = feedback_true ? phidot_f : phidot_est;
       for (Index i = 0; i < n_rows_task; ++i)
         xdot_row[i] = xdot_des[k * n_rows_task + i];
@@ -964,6 +1140,20 @@ namespace spacebot
       controller.dynamics(attitude_read, phi_m_read, phidot_m_read, feedback);
       lap(t0, PHASE_DYNAMICS);
       const Vec & cmd = controller.law(phidot_m_read, feedback, xdot_row);
+      if (use_observer)
+      {
+        if (controller.appendage_joints() == n_app) // the rigid model has no Ĥ_fm: keep the initial one
+        {
+          observer.coupling = controller.H_hat_fm();
+          observer.c_hat_f = controller.c_hat_f();
+          observer.has_c_hat_f = true;
+          observer.set_inertia(controller.H_hat_f()); // Ĥ_f follows the arm
+        }
+        // φ̇_m at the start of the period: the command the ideal servo reached (the first: the encoders)
+        prev_rate = has_prev_cmd ? prev_cmd : phidot_m_read;
+        prev_cmd = cmd;
+        has_prev_cmd = true;
+      }
       lap(t0, PHASE_LAW);
 
       Eigen::Map<Vec>(log.qdot_m_cmd + k * n_arm, n_arm) = cmd;
