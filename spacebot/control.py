@@ -11,9 +11,8 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-import pinocchio as pin
 
-from spacebot._jit import jit
+from spacebot._jit import bounded, jit
 from spacebot.config import ControllerConfig
 from spacebot.dynamics import POSITION_ROWS, CoupledDynamics, evaluate
 from spacebot.errors import ParameterError
@@ -126,10 +125,10 @@ def suppression_rates(
 
 @jit
 def simultaneous_rates(
-    J_gm: np.ndarray,
-    J_gf: np.ndarray,
-    H_hat_fm: np.ndarray,
-    c_hat_f: np.ndarray,
+    J_g: np.ndarray,
+    H_hat: np.ndarray,
+    c_hat: np.ndarray,
+    n_arm: int,
     phidot_m: np.ndarray,
     phidot_f: np.ndarray,
     xdot_des: np.ndarray,
@@ -140,15 +139,16 @@ def simultaneous_rates(
     max_damping: float,
     relaxation_gamma: float,
 ) -> np.ndarray:
-    """Eq. (18) on arrays (see :func:`simultaneous_control`); ``relaxation_gamma`` ≤ 0: no relaxation."""
-    J_gm, J_gf = np.ascontiguousarray(J_gm), np.ascontiguousarray(J_gf)
+    """Eq. (18) on arrays (see :func:`simultaneous_control`): J_g's task rows, Ĥ and ĉ of eq. (7)-(8),
+    split after the ``n_arm`` arm joints; ``relaxation_gamma`` ≤ 0: no relaxation."""
+    J_gm, J_gf = np.ascontiguousarray(J_g[:, :n_arm]), np.ascontiguousarray(J_g[:, n_arm:])
+    H_hat_fm, c_hat_f = np.ascontiguousarray(H_hat[n_arm:, :n_arm]), np.ascontiguousarray(c_hat[n_arm:])
     J_pinv = damped_pinv(J_gm, threshold, max_damping)
-    P = np.eye(J_gm.shape[1]) - J_pinv @ J_gm
+    P = np.eye(n_arm) - J_pinv @ J_gm
     primary = J_pinv @ (xdot_des - J_gf @ np.ascontiguousarray(phidot_f))  # eq. (12) with the desired velocity
     secondary = P @ suppression_rates(H_hat_fm, c_hat_f, phidot_m, phidot_f, dt, D_c, D_q)
     if relaxation_gamma > 0.0:
-        h = np.ascontiguousarray(H_hat_fm)
-        gamma = np.sum((h @ P) ** 2) / max(np.sum(h**2), 1e-300)
+        gamma = np.sum((H_hat_fm @ P) ** 2) / max(np.sum(H_hat_fm**2), 1e-300)
         secondary *= min(1.0, gamma / relaxation_gamma)
     return primary + secondary
 
@@ -193,11 +193,9 @@ def simultaneous_control(
     algorithmic singularity (γ → 0) the lower-priority task fades out instead of pushing the arm
     through a null space that cannot reach the appendage (Sec. III.C, lower-priority relaxation).
     """
-    J_g = dyn.J_g[rows]
-    n = dyn.n_arm
     gamma = cfg.relaxation_gamma if cfg.relaxation else 0.0
     return simultaneous_rates(
-        J_g[:, :n], J_g[:, n:], dyn.H_hat[n:, :n], dyn.c_hat[n:], phidot_m, phidot_f, xdot_des, dt,
+        dyn.J_g[rows], dyn.H_hat, dyn.c_hat, dyn.n_arm, phidot_m, phidot_f, xdot_des, dt,
         cfg.D_c, cfg.D_q, cfg.singular_value_threshold, cfg.max_damping, gamma,
     )  # fmt: skip
 
@@ -250,7 +248,7 @@ class Controller:
             yaw = inp.base_attitude[2]
             q[2:4] = np.cos(yaw), np.sin(yaw)
         else:
-            q[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(inp.base_attitude)).coeffs()
+            quaternion_from_rpy(inp.base_attitude, q[3:7])
         q[self._arm_q] = inp.phi_m
         v[self._arm_v] = inp.phidot_m
         if r.n_app:  # the rigid model has no appendage joints
@@ -279,9 +277,15 @@ class Controller:
 
 
 @jit
-def bounded(x: np.ndarray, limit: float) -> np.ndarray:
-    """x clipped to [−limit, limit] elementwise (a copy); NaN passes through (np.clip's values)."""
-    out = np.empty(len(x))
-    for i in range(len(x)):
-        out[i] = min(max(x[i], -limit), limit) if x[i] == x[i] else x[i]
-    return out
+def quaternion_from_rpy(rpy: np.ndarray, out: np.ndarray) -> None:
+    """Writes (x, y, z, w), Pinocchio's coefficient order, of the rotation R = R_z(yaw) R_y(pitch) R_x(roll).
+
+    The convention of ``pin.rpy.rpyToMatrix``; w ≥ 0 for |roll|, |pitch|, |yaw| < π/2.
+    """
+    cr, sr = math.cos(0.5 * rpy[0]), math.sin(0.5 * rpy[0])
+    cp, sp = math.cos(0.5 * rpy[1]), math.sin(0.5 * rpy[1])
+    cy, sy = math.cos(0.5 * rpy[2]), math.sin(0.5 * rpy[2])
+    out[0] = sr * cp * cy - cr * sp * sy
+    out[1] = cr * sp * cy + sr * cp * sy
+    out[2] = cr * cp * sy - sr * sp * cy
+    out[3] = cr * cp * cy + sr * sp * sy

@@ -98,15 +98,16 @@ def evaluate(
     robot: SpaceRobot, data: pin.Data, q: np.ndarray, v: np.ndarray, *, zero_momentum: bool = False
 ) -> CoupledDynamics:
     """:func:`coupled_dynamics` on a given ``data``, without checking q and v (the loop's fast path)."""
-    model, nb, r = robot.model, robot.n_base, robot.joint_v
+    model, nb, r, nv = robot.model, robot.n_base, robot.joint_v, robot.model.nv
+    n, empty = nv - nb, np.empty
     v = np.array(v, dtype=float)
-    H, Hb_inv, Hb_inv_Hbc = eliminate_base(pin.crba(model, data, q), nb, r, v, zero_momentum)
-    c = pin.rnea(model, data, q, v, _zeros(model.nv))
-    J = pin.computeFrameJacobian(model, data, q, robot.end_point_frame_id, pin.LOCAL_WORLD_ALIGNED)
-    c, J, H_hat, c_hat, J_g, momentum, drift = generalized_model(H, c, J, v, r, nb, Hb_inv, Hb_inv_Hbc)
-    return CoupledDynamics(
-        H=H, c=c, H_hat=H_hat, c_hat=c_hat, J=J, J_g=J_g, momentum=momentum, drift=drift, n_arm=robot.n_arm
-    )
+    H, Hb_inv, Hb_inv_Hbc = empty((nv, nv)), empty((nb, nb)), empty((nb, n))
+    eliminate_base(pin.crba(model, data, q), nb, r, v, zero_momentum, H, Hb_inv, Hb_inv_Hbc)
+    c_raw = pin.rnea(model, data, q, v, _zeros(nv))
+    J_raw = pin.computeFrameJacobian(model, data, q, robot.end_point_frame_id, pin.LOCAL_WORLD_ALIGNED)
+    c, J, H_hat, c_hat, J_g, momentum, drift = empty(nv), empty((6, nv)), empty((n, n)), empty(n), empty((6, n)), empty(nb), empty(6)  # fmt: skip
+    generalized_model(H, c_raw, J_raw, v, r, nb, Hb_inv, Hb_inv_Hbc, c, J, H_hat, c_hat, J_g, momentum, drift)
+    return CoupledDynamics(H, c, H_hat, c_hat, J, J_g, momentum, drift, robot.n_arm)
 
 
 @jit
@@ -140,42 +141,56 @@ def cholesky_solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
 
 @jit
 def eliminate_base(
-    H_upper: np.ndarray, n_base: int, r: np.ndarray, v: np.ndarray, zero_momentum: bool
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """H symmetrized from CRBA's upper triangle (a copy), H_b⁻¹, and H_b⁻¹ H_bc of eq. (9).
+    H_upper: np.ndarray,
+    n_base: int,
+    r: np.ndarray,
+    v: np.ndarray,
+    zero_momentum: bool,
+    H: np.ndarray,
+    Hb_inv: np.ndarray,
+    Hb_inv_Hbc: np.ndarray,
+) -> None:
+    """Writes H (symmetric, from CRBA's upper triangle), H_b⁻¹ and H_b⁻¹ H_bc of eq. (9).
 
     With ``zero_momentum`` also sets the base part of ``v`` to v_b = −H_b⁻¹ H_bc φ̇: the upper row
     of eq. (4) integrated from rest, H_b v_b + H_bc φ̇ = 0.
     """
-    H = symmetrize_upper(H_upper.copy())
-    H_b = H[:n_base, :n_base]
-    Hb_inv = cholesky_solve(H_b, np.eye(n_base))
+    H[:] = H_upper
+    symmetrize_upper(H)
+    Hb_inv[:] = cholesky_solve(np.ascontiguousarray(H[:n_base, :n_base]), np.eye(n_base))
     H_bc = np.empty((n_base, len(r)))
     for j in range(len(r)):
         H_bc[:, j] = H[:n_base, r[j]]
-    Hb_inv_Hbc = Hb_inv @ H_bc
+    Hb_inv_Hbc[:] = Hb_inv @ H_bc
     if zero_momentum:
         for i in range(n_base):
             v[i] = 0.0
             for j in range(len(r)):
                 v[i] -= Hb_inv_Hbc[i, j] * v[r[j]]
-    return H, Hb_inv, Hb_inv_Hbc
 
 
 @jit
 def generalized_model(
     H: np.ndarray,
-    c_out: np.ndarray,
-    J_out: np.ndarray,
+    c_raw: np.ndarray,
+    J_raw: np.ndarray,
     v: np.ndarray,
     r: np.ndarray,
     n_base: int,
     Hb_inv: np.ndarray,
     Hb_inv_Hbc: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """c and J (copies of Pinocchio's outputs), Ĥ (eq. 7), ĉ (eq. 8), J_g (eq. 10), the base-coordinate
-    momentum H_b v_b + H_bc φ̇ and its end-point drift J_b H_b⁻¹ momentum."""
-    c, J = c_out.copy(), J_out.copy()
+    c: np.ndarray,
+    J: np.ndarray,
+    H_hat: np.ndarray,
+    c_hat: np.ndarray,
+    J_g: np.ndarray,
+    momentum: np.ndarray,
+    drift: np.ndarray,
+) -> None:
+    """Writes c and J (copies of Pinocchio's outputs), Ĥ (eq. 7), ĉ (eq. 8), J_g (eq. 10), the
+    base-coordinate momentum H_b v_b + H_bc φ̇ and its end-point drift J_b H_b⁻¹ momentum."""
+    c[:] = c_raw
+    J[:] = J_raw
     n = len(r)
     H_bc = np.empty((n_base, n))
     H_rr = np.empty((n, n))
@@ -188,13 +203,12 @@ def generalized_model(
         for i in range(n):
             H_rr[i, j] = H[r[i], r[j]]
     J_b = np.ascontiguousarray(J[:, :n_base])
-    H_hat = H_rr - H_bc.T @ Hb_inv_Hbc  # eq. (7)
-    H_hat = 0.5 * (H_hat + H_hat.T)
-    c_hat = c_r - Hb_inv_Hbc.T @ c[:n_base]  # eq. (8)
-    J_g = J_r - J_b @ Hb_inv_Hbc  # eq. (10), the generalized Jacobian
-    momentum = np.ascontiguousarray(H[:n_base, :]) @ v
-    drift = J_b @ (Hb_inv @ momentum)
-    return c, J, H_hat, c_hat, J_g, momentum, drift
+    H_hat[:] = H_rr - H_bc.T @ Hb_inv_Hbc  # eq. (7)
+    H_hat[:] = 0.5 * (H_hat + H_hat.T)
+    c_hat[:] = c_r - Hb_inv_Hbc.T @ c[:n_base]  # eq. (8)
+    J_g[:] = J_r - J_b @ Hb_inv_Hbc  # eq. (10), the generalized Jacobian
+    momentum[:] = np.ascontiguousarray(H[:n_base, :]) @ v
+    drift[:] = J_b @ (Hb_inv @ momentum)
 
 
 @functools.lru_cache(maxsize=16)

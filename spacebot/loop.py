@@ -368,21 +368,17 @@ def _run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[fl
     A = log.arrays
     log_q, log_v, log_x, log_xdot, log_phi, log_phidot = (A[f] for f in ("q", "v", "x_e", "xdot_e", "phi_f_est", "phidot_f_est"))  # fmt: skip
     log_ft, log_att, log_cmd, log_tau, log_h = (A[f] for f in ("tau_ft", "base_attitude", "qdot_m_cmd", "tau_m", "momentum"))  # fmt: skip
-    forward_kinematics, frame_placement, frame_velocity = (
-        pin.forwardKinematics,
-        pin.updateFramePlacement,
-        pin.getFrameVelocity,
-    )
+    # Pinocchio's functions and the parts' methods as locals: the loop body looks nothing up
+    frame_placement, frame_velocity, base_velocity = pin.updateFramePlacement, pin.getFrameVelocity, pin.getVelocity
     centroidal_momentum, matrix_to_rpy, world_aligned = pin.computeCentroidalMomentum, pin.rpy.matrixToRpy, pin.LOCAL_WORLD_ALIGNED  # fmt: skip
     read_sensors, command, step = sensors.read, controller.command, plant.step
     for k in range(n):
         q, v = plant.q, plant.v
-        forward_kinematics(model, data, q, v)
+        momentum = centroidal_momentum(model, data, q, v).vector  # with the forward kinematics of (q, v)
         log_x[k] = frame_placement(model, data, fid).translation
         log_xdot[k] = frame_velocity(model, data, fid, world_aligned).linear
-        R_base = data.oMi[1].rotation
-        attitude = matrix_to_rpy(R_base)
-        omega_world = R_base @ data.v[1].angular  # the gyroscope's rate, in the world frame
+        attitude = matrix_to_rpy(data.oMi[1].rotation)
+        omega_world = base_velocity(model, data, 1, world_aligned).angular  # the gyroscope's rate, in the world frame
         phi_f, phidot_f = q[app_q], v[app_v]
         if all_measured:
             tau_true = stiffness * phi_f + damping * phidot_f  # reaction on the base: −τ_f
@@ -419,7 +415,7 @@ def _run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[fl
         log_ft[k] = read.tau_ft
         log_att[k] = attitude
         log_cmd[k] = cmd
-        log_h[k] = centroidal_momentum(model, data).vector  # the kinematics of (q, v) above
+        log_h[k] = momentum
         log.n = k + 1
         if _diverged(v, cmd, DIVERGENCE_RATE):
             raise s.diverged(k)

@@ -10,19 +10,18 @@ piecewise-constant servo acceleration is smooth inside every step.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
-from spacebot._jit import jit
+from spacebot._jit import bounded, jit
 from spacebot.config import ServoConfig
-from spacebot.dynamics import symmetrize_upper
+from spacebot.dynamics import cholesky_solve, symmetrize_upper
 from spacebot.robot import SpaceRobot, index_slice
 
 
-@dataclass(frozen=True)
-class StepResult:
+class StepResult(NamedTuple):
     """What one control period did: the servo torques (RK4-weighted mean over the period) [N m]."""
 
     tau_m: np.ndarray
@@ -53,7 +52,7 @@ def solve_free(
         rhs[i] = r
         for j in range(nf):
             A[i, j] = H[free[i], free[j]]
-    x = np.linalg.solve(A, rhs)
+    x = cholesky_solve(A, rhs.reshape((nf, 1)))[:, 0]
     for j in range(nk):
         a[known[j]] = a_known[j]
     for i in range(nf):
@@ -121,8 +120,8 @@ def rk4_stage(
     q: np.ndarray,
     v: np.ndarray,
     v_start: np.ndarray,
+    a_m: np.ndarray,
     cmd: np.ndarray,
-    a_hold: np.ndarray,
     lag_time_constant_s: float,
     K: np.ndarray,
     D: np.ndarray,
@@ -142,15 +141,16 @@ def rk4_stage(
 ) -> None:
     """One stage of classical RK4 at the stage state (q, v), with H = CRBA(q) and c = NLE(q, v).
 
-    The arm acceleration is the servo's: ``a_hold`` (ideal) or (cmd − φ̇_m) / T (lag, T > 0);
-    the rest follows from eq. (4)-(5) (:func:`prescribed_accelerations`). Writes the next stage's
-    start, v_next = v_start + advance · h · a and dq_next = advance · h · v, and adds this
-    stage's ``weight`` (1/6, 2/6, 2/6, 1/6) of h v, h a and τ_m to the sums of the step.
+    The arm acceleration is the servo's: ``a_m`` as given (the ideal servo's constant
+    acceleration) or, for the lag servo (T > 0), (cmd − φ̇_m) / T written into ``a_m``; the rest
+    follows from eq. (4)-(5) (:func:`prescribed_accelerations`). Writes the next stage's start,
+    v_next = v_start + advance · h · a and dq_next = advance · h · v, and adds this stage's
+    ``weight`` (1/6, 2/6, 2/6, 1/6) of h v, h a and τ_m to the sums of the step.
     """
     nm = len(arm)
-    a_m = np.empty(nm)
-    for i in range(nm):
-        a_m[i] = (cmd[i] - v[arm[i]]) / lag_time_constant_s if lag_time_constant_s > 0.0 else a_hold[i]
+    if lag_time_constant_s > 0.0:
+        for i in range(nm):
+            a_m[i] = (cmd[i] - v[arm[i]]) / lag_time_constant_s
     tau_passive = np.empty(len(app))
     for i in range(len(app)):
         tau_passive[i] = -K[i] * q[app_q[i]] - D[i] * v[app[i]]  # eq. (5)
@@ -225,39 +225,29 @@ class Plant:
         Classical RK4 on the manifold, ``substeps`` steps of h = Δt / substeps: each of the four
         stages evaluates H (CRBA) and c (NLE) at its state and :func:`rk4_stage` does the algebra.
         """
-        rate_limit = self.servo.rate_limit_radps
-        cmd = np.minimum(np.maximum(qdot_m_cmd, -rate_limit), rate_limit)  # np.clip's values, faster
+        cmd = bounded(qdot_m_cmd, self.servo.rate_limit_radps)
         # ideal servo: the constant acceleration that reaches the command at the end of the period
-        a_hold = (cmd - self.v[self._m_ix]) / self.dt
+        a_m = (cmd - self.v[self._m_ix]) / self.dt
         lag = self.servo.time_constant_s if self._lag else 0.0
         h = self.dt / self.substeps
-        model, data, q, v = self.model, self.data, self.q, self.v
-        K, D, app_q, n_base, app, arm, limit = (
-            self._K,
-            self._D,
-            self._app_q_ix,
-            self._n_base,
-            self._app,
-            self._arm,
-            self._limit,
-        )
-        crba, nle, integrate = pin.crba, pin.nonLinearEffects, pin.integrate
+        model, data, q, v, nv = self.model, self.data, self.q, self.v, self.model.nv
+        K, D, app_q, n_base, app, arm, limit = self._K, self._D, self._app_q_ix, self._n_base, self._app, self._arm, self._limit  # fmt: skip
+        crba, nle, integrate, stage = pin.crba, pin.nonLinearEffects, pin.integrate, rk4_stage
+        v2, v3, v4, dq = np.empty(nv), np.empty(nv), np.empty(nv), np.empty(nv)
         sum_tau = np.zeros(len(arm))
         for _ in range(self.substeps):
-            sum_dq, sum_dv = np.zeros(model.nv), np.zeros(model.nv)
-            v_stage, q_stage = v, q
-            for advance, weight in _RK4_STAGES:
-                v_next, dq_next = np.empty(model.nv), np.empty(model.nv)
-                H = crba(model, data, q_stage)
-                c = nle(model, data, q_stage, v_stage)
-                rk4_stage(H, c, q_stage, v_stage, v, cmd, a_hold, lag, K, D, app_q, n_base, app, arm, limit, h,
-                          advance, weight, v_next, dq_next, sum_dq, sum_dv, sum_tau)  # fmt: skip
-                if advance:
-                    v_stage, q_stage = v_next, integrate(model, q, dq_next)
+            sum_dq, sum_dv = np.zeros(nv), np.zeros(nv)  # h Σ w_i v_i, h Σ w_i a_i
+            stage(crba(model, data, q), nle(model, data, q, v), q, v, v, a_m, cmd, lag, K, D, app_q, n_base,
+                  app, arm, limit, h, 0.5, 1 / 6, v2, dq, sum_dq, sum_dv, sum_tau)  # fmt: skip
+            q2 = integrate(model, q, dq)
+            stage(crba(model, data, q2), nle(model, data, q2, v2), q2, v2, v, a_m, cmd, lag, K, D, app_q, n_base,
+                  app, arm, limit, h, 0.5, 2 / 6, v3, dq, sum_dq, sum_dv, sum_tau)  # fmt: skip
+            q3 = integrate(model, q, dq)
+            stage(crba(model, data, q3), nle(model, data, q3, v3), q3, v3, v, a_m, cmd, lag, K, D, app_q, n_base,
+                  app, arm, limit, h, 1.0, 2 / 6, v4, dq, sum_dq, sum_dv, sum_tau)  # fmt: skip
+            q4 = integrate(model, q, dq)
+            stage(crba(model, data, q4), nle(model, data, q4, v4), q4, v4, v, a_m, cmd, lag, K, D, app_q, n_base,
+                  app, arm, limit, h, 0.0, 1 / 6, v2, dq, sum_dq, sum_dv, sum_tau)  # fmt: skip
             q, v = integrate(model, q, sum_dq), v + sum_dv
         self.q, self.v = q, v
-        return StepResult(tau_m=sum_tau / self.substeps)
-
-
-_RK4_STAGES = ((0.5, 1.0 / 6.0), (0.5, 2.0 / 6.0), (1.0, 2.0 / 6.0), (0.0, 1.0 / 6.0))
-"""(advance, weight) of the four stages of classical RK4: the next stage starts at advance · h."""
+        return StepResult(sum_tau / self.substeps)

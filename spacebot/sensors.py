@@ -34,6 +34,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from types import MappingProxyType
+from typing import NamedTuple
 
 import numpy as np
 
@@ -141,9 +142,8 @@ def preset(name: str) -> SensorParams:
         ) from None
 
 
-@dataclass(frozen=True, eq=False)
-class SensorReadings:
-    """What the controller sees at one control instant (arrays, so compared by identity).
+class SensorReadings(NamedTuple):
+    """What the controller sees at one control instant (an immutable record of arrays).
 
     Attributes:
         phi_m: arm joint angles from the encoders, (n_arm,) [rad].
@@ -233,9 +233,8 @@ class SensorSuite:
                 from the generator, in the module's fixed order.
         """
         if noise is not None:
-            values = np.concatenate((phi_m, phidot_m, base_attitude, base_rate, tau_ft))
             offset, quantum = self._columns(len(phi_m), len(tau_ft))
-            apply_imperfections(values, noise, offset, quantum)
+            values = imperfect_read(phi_m, phidot_m, base_attitude, base_rate, tau_ft, noise, offset, quantum)
             n = len(phi_m)
             return SensorReadings(values[:n], values[n : 2 * n], values[2 * n : 2 * n + 3],
                                   values[2 * n + 3 : 2 * n + 6], values[2 * n + 6 :])  # fmt: skip
@@ -260,10 +259,22 @@ class SensorSuite:
 
 
 @jit
-def apply_imperfections(values: np.ndarray, noise: np.ndarray, offset: np.ndarray, quantum: np.ndarray) -> None:
-    """In place: value + offset + noise, then quantum · round(· / quantum) where quantum > 0 (half to even)."""
+def imperfect_read(
+    phi_m: np.ndarray,
+    phidot_m: np.ndarray,
+    base_attitude: np.ndarray,
+    base_rate: np.ndarray,
+    tau_ft: np.ndarray,
+    noise: np.ndarray,
+    offset: np.ndarray,
+    quantum: np.ndarray,
+) -> np.ndarray:
+    """All channels' true values in one row (columns as :func:`noise_columns`), each as
+    value + offset + noise, then quantum · round(· / quantum) where quantum > 0 (half to even)."""
+    values = np.concatenate((phi_m, phidot_m, base_attitude, base_rate, tau_ft))
     for i in range(len(values)):
         x = values[i] + offset[i] + noise[i]
         if quantum[i] > 0.0:
             x = quantum[i] * np.rint(x / quantum[i])
         values[i] = x
+    return values

@@ -146,3 +146,16 @@ def test_task_rows_select_the_controlled_rows(robot: spacebot.SpaceRobot, rng: n
     xdot = rng.normal(size=2) * 0.05
     cmd = rigid_control(dyn, np.array([*xdot, 0.0]), ControllerConfig(), task_index((0, 1, 5)))
     np.testing.assert_allclose(dyn.J_gm[[0, 1, 5]] @ cmd, [*xdot, 0.0], atol=1e-10)
+
+
+def test_quaternion_from_rpy_is_pinocchios_rotation(rng: np.random.Generator) -> None:
+    """The model state's attitude: the same rotation as pin.rpy.rpyToMatrix, unit norm."""
+    import pinocchio as pin
+
+    from spacebot.control import quaternion_from_rpy
+
+    for rpy in rng.uniform(-3.1, 3.1, (50, 3)):
+        coeffs = np.empty(4)
+        quaternion_from_rpy(rpy, coeffs)
+        assert abs(np.linalg.norm(coeffs) - 1.0) < 1e-15
+        np.testing.assert_allclose(pin.Quaternion(coeffs).matrix(), pin.rpy.rpyToMatrix(rpy), atol=1e-14)

@@ -154,3 +154,13 @@ def test_null_space_authority(robot: spacebot.SpaceRobot, rng: np.random.Generat
     # for 3 joints) nothing does.
     assert null_space_authority(robot, q0, task_rows=()) == pytest.approx(1.0)
     assert null_space_authority(robot, q0, task_rows=(0, 1, 5)) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_cholesky_solve_matches_lapack(rng: np.random.Generator) -> None:
+    """The base elimination's SPD solve: A X = B to round-off, one and several right-hand sides."""
+    from spacebot.dynamics import cholesky_solve
+
+    for n, m in ((1, 1), (6, 1), (7, 4)):
+        M = rng.standard_normal((n, n))
+        A, B = M @ M.T + n * np.eye(n), rng.standard_normal((n, m))
+        np.testing.assert_allclose(A @ cholesky_solve(A, B), B, atol=1e-12)
