@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from spacebot.errors import SpacebotError
+from spacebot.sensors import SENSOR_PRESET_NAMES
 
 DEFAULT_OUT = Path("runs")
 PLUGGED_COMMANDS: tuple[str, ...] = ("spacebot.cli_sweep", "spacebot.cli_robots", "spacebot.cli_bench")
@@ -39,7 +40,7 @@ def _add_trial_options(p: argparse.ArgumentParser, *, controller: bool) -> None:
     )
     p.add_argument("--config", type=Path, default=None, help="TOML file with a trial config (see scripts/*.toml)")
     p.add_argument("--duration", type=float, default=None, metavar="S", help="trial length in seconds (default: 10)")
-    p.add_argument("--sensors", choices=["ideal", "lab"], default=None, help="sensor preset (default: ideal)")
+    p.add_argument("--sensors", choices=SENSOR_PRESET_NAMES, default=None, help="sensor preset (default: ideal)")
     p.add_argument(
         "--set",
         dest="overrides",

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any, TypeVar, cast, get_args, get_origin, get_type_hints
 
 from spacebot.errors import ParameterError
+from spacebot.sensors import SENSOR_PRESET_NAMES
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -80,7 +81,7 @@ class EstimatorConfig:
 class SensorConfig:
     """Which sensor preset (see :mod:`spacebot.sensors`) and the seed of its noise."""
 
-    preset: str = _choice("ideal", "ideal", "lab")
+    preset: str = _choice("ideal", *SENSOR_PRESET_NAMES)
     seed: int = _num(0, 0, doc="seed of the sensor noise generator")
 
 

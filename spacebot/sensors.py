@@ -109,6 +109,13 @@ SENSOR_PRESETS: dict[str, SensorParams] = {
         gyro_rate=ChannelNoise(std=1e-4),
         ft_torque=ChannelNoise(std=1.5e-3, offset=0.01, quantum=1.0 / 8000.0),
     ),
+    "servicer": SensorParams(
+        encoder_angle=ChannelNoise(quantum=2.0 * math.pi / 2**20),
+        encoder_rate=ChannelNoise(std=2e-4),
+        gyro_angle=ChannelNoise(std=2e-5),
+        gyro_rate=ChannelNoise(std=5e-6),
+        ft_torque=ChannelNoise(std=2e-5, offset=2e-4, quantum=1e-6),
+    ),
 }
 """Named sensor sets.
 
@@ -129,7 +136,27 @@ SENSOR_PRESETS: dict[str, SensorParams] = {
   deflections up to ~0.1 rad of the 0.8 Hz mode: visible, not swamping. Differentiated raw at
   500 Hz it would be √2 · 2.7e-3 / 2 ms ≈ 1.9 rad/s of φ̇_f noise, hence the low-pass in
   :mod:`spacebot.estimator`.
+
+``"servicer"``: plausible flight-grade values for the orbital servicers of :mod:`spacebot.orbit`
+(assumed). The ``lab`` F/T sensor does not suit them: the arm's motion loads a 300 kg bus's panel
+roots with moments of ~1e-3 N m, as small as that sensor's noise.
+
+- encoders: 20-bit absolute encoders on the joints' output side (space arms use them: no
+  homing after a power cycle), quantum 2π/2²⁰ = 6.0e-6 rad; the rate differenced at 500 Hz and
+  averaged over 8 periods like ``lab``'s, √2 · (q/√12) / 16 ms ≈ 1.5e-4 rad/s, rounded up to a
+  std of 2e-4 rad/s. (``lab``'s 0.01 rad/s passes straight into eq. (17)'s φ̇_m and shakes the
+  panels more than the motion does.)
+- gyro: a navigation-grade gyro (angle random walk ~1e-3 deg/√h, 2.9e-7 rad/√s, over a 250 Hz
+  band ≈ 4.6e-6 rad/s, rounded up to a rate std of 5e-6 rad/s); attitude from the star tracker
+  blended with it, std 2e-5 rad (4 arcsec).
+- panel-root moment: strain-gauge bridges on each panel's yoke read by a 24-bit ADC at 500 Hz,
+  range ±1 N m: noise std 2e-5 N m (2e-5 of the range), quantum 1e-6 N m, offset 2e-4 N m (the
+  bridge's thermal zero drift). With the root joints' K ≈ 315 N m/rad that is 6e-8 rad of noise
+  against deflections of ~4e-6 rad.
 """
+
+SENSOR_PRESET_NAMES: tuple[str, ...] = tuple(SENSOR_PRESETS)
+"""The names of :data:`SENSOR_PRESETS`, for the config's and the CLI's choices."""
 
 
 def preset(name: str) -> SensorParams:

@@ -99,10 +99,12 @@ def test_engine_selection(panda: spacebot.SpaceRobot) -> None:
         assert run_trial(TrialConfig(duration_s=0.02)).meta["engine"] == "compiled"
 
 
-def test_simultaneous_damps_the_panels(panda: spacebot.SpaceRobot) -> None:
+@pytest.mark.parametrize("sensors", ["ideal", "servicer"])
+def test_simultaneous_damps_the_panels(panda: spacebot.SpaceRobot, sensors: str) -> None:
     """The 3-D (i) vs (ii) comparison of `spacebot compare --robot orbit-panda`: (ii) leaves less residual
-    panel vibration than (i), over the last 3 s of the default 12 s trial."""
-    config = default_config("orbit-panda")
+    panel vibration than (i), over the last 3 s of the default 12 s trial, with ideal sensors and with
+    the flight-grade ``servicer`` set (whose encoder-rate noise, fed through eq. 17, is the floor)."""
+    config = with_overrides(default_config("orbit-panda"), {"sensors.preset": sensors})
     rigid = trial_metrics(run_trial(with_overrides(config, {"controller.kind": "rigid"}), robot=panda))
     simultaneous = trial_metrics(run_trial(config, robot=panda))
     assert rigid.residual_tip_rms_m > 0.0
