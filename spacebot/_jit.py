@@ -12,6 +12,7 @@ from collections.abc import Callable
 from typing import Any, TypeVar, cast
 
 import numba
+import numpy as np
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -19,3 +20,12 @@ F = TypeVar("F", bound=Callable[..., Any])
 def jit(f: F) -> F:
     """``numba.njit(cache=True)``: nopython mode, compiled code cached on disk."""
     return cast(F, numba.njit(cache=True)(f))
+
+
+@jit
+def bounded(x: np.ndarray, limit: float) -> np.ndarray:
+    """x clipped to [−limit, limit] elementwise (a copy); NaN passes through (np.clip's values)."""
+    out = np.empty(len(x))
+    for i in range(len(x)):
+        out[i] = min(max(x[i], -limit), limit) if x[i] == x[i] else x[i]
+    return out
