@@ -20,8 +20,14 @@ The same loop runs the 3-D servicers of :mod:`spacebot.robots` (``config.robot =
 - ``tip_deflection`` is each panel tip's displacement along the panel normal, N × n_panels
   (:func:`spacebot.orbit.panel_tip_deflections`); the paper's stays l_f sin φ_f.
 
-The compiled engine runs the paper's kind of trial (x-y task, every appendage joint measured, eq. 19);
-``engine=None`` picks the Python engine for anything else (:func:`spacebot.engine.compiled_unsupported`).
+The compiled engine runs all of these (any task rows, the per-panel F/T readings, eq. 19 or the
+observer: :mod:`spacebot.engine`); ``engine=None`` picks it wherever the extension is built, and the
+Python engine where it is not, or where the built extension predates a feature the trial needs
+(:func:`spacebot.engine.compiled_unsupported`).
+
+The Python engine is the readable reference; its small per-step algebra (the RK4 stages, the base
+elimination, the control laws, the sensor imperfections, the estimator's filter) is compiled by
+numba (:mod:`spacebot._jit`), the rigid-body algorithms are Pinocchio's.
 """
 
 from __future__ import annotations

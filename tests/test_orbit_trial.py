@@ -7,7 +7,7 @@ import pytest
 
 import spacebot
 from spacebot.config import TrialConfig, with_overrides
-from spacebot.engine import compiled_available
+from spacebot.engine import compiled_available, compiled_unsupported
 from spacebot.errors import SpacebotError
 from spacebot.loop import mode_frequency_hz, prepare_trial, run_trial
 from spacebot.metrics import trial_metrics
@@ -26,13 +26,20 @@ def _short(name: str, **overrides: object) -> TrialConfig:
     return with_overrides(default_config(name), {**base, **overrides})
 
 
+def _expected_engine(config: TrialConfig, robot: spacebot.SpaceRobot) -> str:
+    """The engine ``run_trial`` picks: compiled where the built extension supports the trial."""
+    if compiled_available() and compiled_unsupported(prepare_trial(config, robot)) is None:
+        return "compiled"
+    return "python"
+
+
 @pytest.mark.parametrize("kind", ["rigid", "suppression", "simultaneous"])
 @pytest.mark.parametrize("estimator", ["eq19", "observer"])
 def test_short_trial_runs_for_each_controller(panda: spacebot.SpaceRobot, kind: str, estimator: str) -> None:
     config = _short("orbit-panda", **{"controller.kind": kind, "estimator.kind": estimator, "sensors.preset": "lab"})
     tr = run_trial(config, robot=panda)
     n, panels = config.n_steps + 1, len(panel_layouts(panda))
-    assert tr.meta["complete"] and tr.meta["engine"] == "python"
+    assert tr.meta["complete"] and tr.meta["engine"] == _expected_engine(config, panda)
     assert tr.tip_deflection.shape == (n, panels) and tr.tau_ft.shape == (n, panels)
     assert tr.phidot_f_est.shape == (n, panda.n_app)
     assert np.all(np.isfinite(tr.q)) and np.abs(tr.tip_deflection).max() > 0.0
@@ -89,13 +96,13 @@ def test_mode_frequency_is_the_lowest_chain_mode(panda: spacebot.SpaceRobot, rob
 
 
 def test_engine_selection(panda: spacebot.SpaceRobot) -> None:
+    """A 3-D trial and an observer trial run compiled where the extension is built; python on request."""
     config = _short("orbit-panda", duration_s=0.02)
-    assert run_trial(config, robot=panda).meta["engine"] == "python"
+    observer = with_overrides(TrialConfig(duration_s=0.02), {"estimator.kind": "observer"})
+    assert run_trial(config, robot=panda).meta["engine"] == _expected_engine(config, panda)
+    assert run_trial(observer).meta["engine"] == _expected_engine(observer, get_robot("paper"))
+    assert run_trial(config, robot=panda, engine="python").meta["engine"] == "python"
     if compiled_available():
-        with pytest.raises(SpacebotError, match="compiled engine does not support"):
-            run_trial(config, robot=panda, engine="compiled")
-        observer = with_overrides(TrialConfig(duration_s=0.02), {"estimator.kind": "observer"})
-        assert run_trial(observer).meta["engine"] == "python"
         assert run_trial(TrialConfig(duration_s=0.02)).meta["engine"] == "compiled"
 
 
