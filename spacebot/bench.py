@@ -11,6 +11,9 @@ simultaneous-control experiment, 10 s at 500 Hz by default):
 
 Each figure is the median over repeats of a whole trial's wall time divided by its control steps
 (setup excluded: the models, the noise table and the log buffers are made before the clock starts).
+The repeats are rounds in which every engine runs once, the standalone loop just before and just
+after the others; the ratios to the C++ loop are the medians of each round's ratio, so that a
+shared machine's drifting speed (which moves all engines alike within a second or two) cancels.
 It also reports the real-time factor, the phase breakdown (sense, dynamics, control law, plant)
 of the C++ loop and of the Python loop, and the cost for robots whose appendage is a chain of
 1, 2 and 4 virtual joints (:func:`chain_robot`).
@@ -357,7 +360,7 @@ class BenchOptions:
     """
 
     duration_s: float = 10.0
-    repeats: int = 5
+    repeats: int = 7
     scaling_duration_s: float = 2.0
     chain_joints: tuple[int, ...] = (1, 2, 4)
     cpp: bool = True
@@ -399,11 +402,15 @@ def run_bench(options: BenchOptions = BenchOptions(), log: Callable[[str], None]
     with tempfile.TemporaryDirectory() as tmp:
         spec = standalone_spec(config, robot, Path(tmp)) if exe else None
         for _ in range(reps):
+            # the standalone loop is timed just before and just after the others: on a shared machine
+            # the speed drifts, and a round's ratios compare engines timed within a second or two
+            before = _median(run_standalone(exe, spec, inner)["us_per_step"]) if exe and spec else math.nan
             compiled_100.append(_median(time_compiled(config, robot, inner, 100)))
             compiled_1.append(_median(time_compiled(config, robot, inner, 1)))
-            if exe and spec:
-                cpp_runs.append(_median(run_standalone(exe, spec, inner)["us_per_step"]))
             python += time_python(config, robot, 1)
+            if exe and spec:
+                after = _median(run_standalone(exe, spec, inner)["us_per_step"])
+                cpp_runs.append(0.5 * (before + after))
         if exe and spec:
             profiled = run_standalone(exe, spec, 1, profile=True)
             cpp = {"us_per_step": cpp_runs, "phases": profiled["phase_us_per_step"], "final_q": profiled["final_q"]}
@@ -426,11 +433,11 @@ def run_bench(options: BenchOptions = BenchOptions(), log: Callable[[str], None]
         phases["cpp"] = cpp["phases"]
     log("timing the scaling with the number of virtual joints ...")
     scaling = _scaling(options, robot)
-    ratios: dict[str, float | None] = {
-        "compiled/cpp": us_compiled / us_cpp if us_cpp else None,
-        "compiled_1/cpp": us_compiled_1 / us_cpp if us_cpp else None,
-        "python/cpp": us_python / us_cpp if us_cpp else None,
-        "python/compiled": us_python / us_compiled,
+    ratios: dict[str, float | None] = {  # the median over rounds of each round's ratio (see above)
+        "compiled/cpp": _round_ratio(compiled_100, cpp_runs),
+        "compiled_1/cpp": _round_ratio(compiled_1, cpp_runs),
+        "python/cpp": _round_ratio(python, cpp_runs),
+        "python/compiled": _round_ratio(python, compiled_100),
     }
     compiled_over_cpp, python_over_cpp = ratios["compiled/cpp"], ratios["python/cpp"]
     return {
@@ -472,6 +479,13 @@ def run_bench(options: BenchOptions = BenchOptions(), log: Callable[[str], None]
             "python/cpp <= 6": python_over_cpp <= 6 if python_over_cpp else None,
         },
     }
+
+
+def _round_ratio(numerator: list[float], denominator: list[float]) -> float | None:
+    """The median over rounds of numerator[i] / denominator[i] (None without a denominator)."""
+    if not denominator:
+        return None
+    return _median([a / b for a, b in zip(numerator, denominator, strict=True)])
 
 
 def _final_q(config: TrialConfig, robot: SpaceRobot) -> np.ndarray:
@@ -520,16 +534,18 @@ def format_report(doc: dict[str, Any]) -> str:
     ]
     dt_us = trial["control_period_s"] * 1e6
     rows = [
-        ("standalone C++ executable (same loop.hpp)", cpp),
-        ("compiled engine from Python, 100 steps per call", us["compiled"]),
-        ("compiled engine from Python, 1 step per call", us["compiled_1"]),
-        ("Python engine (the reference)", us["python"]),
+        ("standalone C++ executable (same loop.hpp)", cpp, 1.0 if cpp else None),
+        ("compiled engine from Python, 100 steps per call", us["compiled"], ratio["compiled/cpp"]),
+        ("compiled engine from Python, 1 step per call", us["compiled_1"], ratio["compiled_1/cpp"]),
+        ("Python engine (the reference)", us["python"], ratio["python/cpp"]),
     ]
-    for label, value in rows:
+    for label, value, times_cpp in rows:
         if value is None:
             lines.append(f"| {label} | (not built: {doc['cpp_error'] or 'skipped'}) | - | - |")
             continue
-        lines.append(f"| {label} | {value:.1f} | {x(value / cpp if cpp else None)} | {dt_us / value:.0f} |")
+        lines.append(f"| {label} | {value:.1f} | {x(times_cpp)} | {dt_us / value:.0f} |")
+    lines += ["", "(× the C++ loop: the median over rounds of each round's ratio; a round times the standalone "
+              "loop just before and after the others)"]  # fmt: skip
     rt = doc["realtime_factor"]["compiled_run_trial"]
     lines += ["", f"run_trial(engine='compiled') end to end (setup included): {rt:.0f}x real time", ""]
     lines += ["phases, µs per control step:", "", "| engine | " + " | ".join(PHASES) + " |", "|---" * 5 + "|"]
