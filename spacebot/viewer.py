@@ -75,6 +75,7 @@ _CAMERA_FOV_DEG = 35.0  # narrower than MeshCat's 75 degrees: a near-orthographi
 _CAMERA_TILT = 0.15  # eye offset towards -x, per unit of height: a near top view with +x up
 _SKY_TOP = [0.04, 0.05, 0.09]  # the 3-D view's background: a dark sky, so that white arms stand out
 _SKY_BOTTOM = [0.16, 0.18, 0.24]
+_LABEL_PLATE = 0xA8B0C0  # behind the labels' black text on that sky
 _OBLIQUE_CAMERA_FOV_DEG = 40.0
 _OBLIQUE_EYE = np.array([0.45, -1.0, 0.55])
 """Direction from the scene's centre to the eye in the 3-D view (world): from −y, above, a little from +x."""
@@ -612,6 +613,13 @@ class RobotView:
         R = np.eye(4)
         if upright:
             R[:3, :3] = [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]
+            # MeshCat draws the text black: on the 3-D view's dark sky it sits on a light plate, a
+            # band behind the text's line (the canvas is square, the line about a fifth of its height)
+            plate = g.MeshBasicMaterial(color=_LABEL_PLATE, opacity=0.85, transparent=True, side=2)
+            plate_node = self.vis[f"{self.node}/label_plate"]
+            plate_node.set_object(g.Mesh(g.Box([1.0 * size_m, 0.24 * size_m, 1e-3]), plate))
+            behind = np.asarray(position, dtype=float) + np.array([0.0, 0.01 * size_m, 0.0])  # seen from −y
+            plate_node.set_transform(_translation(behind) @ R)
         else:
             R[:2, :2] = [[0.0, 1.0], [-1.0, 0.0]]
         node.set_transform(_translation(position) @ R)
