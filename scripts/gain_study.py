@@ -19,13 +19,14 @@ from spacebot.loop import run_trial
 from spacebot.metrics import trial_metrics
 from spacebot.plots import save_figure
 from spacebot.robot import load_robot
+from spacebot.sensors import SENSOR_PRESET_NAMES
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--gains", type=float, nargs="+", default=[0.0, 0.5, 1.0, 2.0, 5.0, 10.0], help="D_c values")
     parser.add_argument("--duration", type=float, default=10.0, help="trial length [s] (default: %(default)s)")
-    parser.add_argument("--sensors", choices=["ideal", "lab"], default="lab")
+    parser.add_argument("--sensors", choices=SENSOR_PRESET_NAMES, default="lab")
     parser.add_argument("--out", type=Path, default=Path("runs/gain_study"))
     args = parser.parse_args(argv)
     robot = load_robot()
