@@ -428,7 +428,10 @@ def _run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[fl
         if k == n - 1:
             log_tau[k] = log_tau[k - 1] if k else 0.0
             break
-        log_tau[k] = step(cmd).tau_m
+        try:
+            log_tau[k] = step(cmd).tau_m
+        except np.linalg.LinAlgError:  # H not positive definite: a state gone non-finite inside the period
+            raise s.diverged(k) from None
         if observer is not None:
             observer(k * dt + dt, plant.q)
         if progress is not None and (k % 250 == 0):

@@ -144,3 +144,24 @@ def test_model_error_changes_only_the_controller(robot: spacebot.SpaceRobot) -> 
     perturbed = robot.perturbed(appendage_mass=0.2, base_inertia=0.1)
     assert perturbed.total_mass_kg == pytest.approx(robot.total_mass_kg + 0.2 * 0.355 + 0.1 * 8.17)
     assert robot.total_mass_kg == pytest.approx(9.968)  # the original is untouched
+
+
+def test_a_failed_plant_solve_is_a_divergence(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A plant step whose inertia is not positive definite (a state gone non-finite inside the
+    period) stops the trial as TrialDiverged at that step, with the log so far."""
+    from spacebot.loop import _run_python, prepare_trial
+
+    s = prepare_trial(TrialConfig(duration_s=0.1))
+    steps = {"n": 0}
+    original = s.plant.step
+
+    def failing_step(cmd: np.ndarray):  # type: ignore[no-untyped-def]
+        steps["n"] += 1
+        if steps["n"] == 5:
+            raise np.linalg.LinAlgError("the matrix is not positive definite")
+        return original(cmd)
+
+    monkeypatch.setattr(s.plant, "step", failing_step)
+    with pytest.raises(TrialDiverged, match="step 4") as info:
+        _run_python(s, None, None)
+    assert len(info.value.trial) == 5 and not info.value.trial.meta["complete"]
