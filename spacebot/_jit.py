@@ -3,18 +3,44 @@
 The Python engine's equations stay readable Python; the functions that run every step on small
 matrices (a few µs of numpy dispatch each when interpreted) are compiled with :func:`jit`. Compiled
 code is cached next to the sources (``__pycache__``), so the compilation cost (a few seconds) is
-paid once per installation, not once per run.
+paid once per installation, not once per run; the first compilation in a process says so on stderr.
 """
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from typing import Any, TypeVar, cast
 
 import numba
 import numpy as np
+from numba.core import event
 
 F = TypeVar("F", bound=Callable[..., Any])
+
+
+class _CompileNotice(event.Listener):
+    """Says once, when numba starts compiling one of spacebot's functions (a cache miss), what the wait is."""
+
+    def __init__(self) -> None:
+        self.said = False
+
+    def on_start(self, ev: event.Event) -> None:
+        dispatcher = (ev.data or {}).get("dispatcher")
+        module = getattr(getattr(dispatcher, "py_func", None), "__module__", "") or ""
+        if not self.said and module.startswith("spacebot"):
+            self.said = True
+            print(
+                "spacebot: numba is compiling the loop's small algebra (once per installation, 10-30 s) ...",
+                file=sys.stderr,
+                flush=True,
+            )
+
+    def on_end(self, ev: event.Event) -> None:
+        pass
+
+
+event.register("numba:compile", _CompileNotice())
 
 
 def jit(f: F) -> F:
