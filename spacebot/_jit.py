@@ -55,3 +55,35 @@ def bounded(x: np.ndarray, limit: float) -> np.ndarray:
     for i in range(len(x)):
         out[i] = min(max(x[i], -limit), limit) if x[i] == x[i] else x[i]
     return out
+
+
+@jit
+def matmul(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """A B for the loop's small matrices (any memory layout): plain loops, where a BLAS call's set-up
+    costs more than the arithmetic of a 2 × 3 or 6 × 6 product."""
+    n, k = A.shape
+    m = B.shape[1]
+    if B.shape[0] != k:
+        raise ValueError("matmul: the inner dimensions differ")
+    C = np.zeros((n, m))
+    for i in range(n):
+        for j in range(k):
+            a = A[i, j]
+            for l in range(m):
+                C[i, l] += a * B[j, l]
+    return C
+
+
+@jit
+def matvec(A: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """A x for a small matrix (any memory layout), as :func:`matmul`."""
+    n, k = A.shape
+    if x.shape[0] != k:
+        raise ValueError("matvec: the matrix's columns and the vector's length differ")
+    y = np.zeros(n)
+    for i in range(n):
+        t = 0.0
+        for j in range(k):
+            t += A[i, j] * x[j]
+        y[i] = t
+    return y

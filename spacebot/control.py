@@ -12,7 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from spacebot._jit import bounded, jit
+from spacebot._jit import bounded, jit, matmul, matvec
 from spacebot.config import ControllerConfig
 from spacebot.dynamics import POSITION_ROWS, CoupledDynamics, evaluate
 from spacebot.errors import ParameterError
@@ -28,16 +28,15 @@ def damped_pinv(J: np.ndarray, threshold: float = 0.02, max_damping: float = 0.0
     pseudo-inverse away from singularities and never larger than 1/(2λ) near them. One and two
     rows (the paper's x-y task) are done in closed form; more rows use LAPACK.
     """
-    J = np.ascontiguousarray(J)
     Jt = np.ascontiguousarray(J.T)
     m = J.shape[0]
     if m == 0:
         return np.zeros((J.shape[1], 0))
-    JJt = J @ Jt
+    JJt = matmul(J, Jt)
     if m > 2:
         sigma_min = math.sqrt(max(np.linalg.eigvalsh(JJt)[0], 0.0))
         lam2 = _damping(sigma_min, threshold, max_damping)
-        return Jt @ np.linalg.solve(JJt + lam2 * np.eye(m), np.eye(m))
+        return matmul(Jt, np.linalg.solve(JJt + lam2 * np.eye(m), np.eye(m)))
     if m == 1:
         g = JJt[0, 0]
         return Jt / (g + _damping(math.sqrt(max(g, 0.0)), threshold, max_damping))
@@ -48,7 +47,7 @@ def damped_pinv(J: np.ndarray, threshold: float = 0.02, max_damping: float = 0.0
     lam2 = _damping(math.sqrt(max(lam_min, 0.0)), threshold, max_damping)
     a, d = a + lam2, d + lam2
     det = a * d - b * b
-    return Jt @ np.array([[d / det, -b / det], [-b / det, a / det]])
+    return matmul(Jt, np.array([[d / det, -b / det], [-b / det, a / det]]))
 
 
 @jit
@@ -63,13 +62,12 @@ def _damping(sigma_min: float, threshold: float, max_damping: float) -> float:
 def row_pinv(h: np.ndarray, eps: float = 1e-12) -> np.ndarray:
     """Pseudo-inverse of a full-rank matrix in closed form: hᵀ(h hᵀ)⁻¹ when wide (a row: hᵀ/|h|²),
     (hᵀh)⁻¹hᵀ when tall (more appendage joints than arm joints)."""
-    h = np.ascontiguousarray(h)
     ht = np.ascontiguousarray(h.T)
     if h.shape[0] == 1:
-        return ht / max((h @ ht)[0, 0], eps)
+        return ht / max(np.sum(ht * ht), eps)
     if h.shape[0] <= h.shape[1]:
-        return ht @ np.linalg.inv(h @ ht + eps * np.eye(h.shape[0]))
-    return np.linalg.inv(ht @ h + eps * np.eye(h.shape[1])) @ ht
+        return matmul(ht, np.linalg.inv(matmul(h, ht) + eps * np.eye(h.shape[0])))
+    return matmul(np.linalg.inv(matmul(ht, h) + eps * np.eye(h.shape[1])), ht)
 
 
 Rows = slice | list[int]
@@ -118,8 +116,7 @@ def suppression_rates(
     D_q: float,
 ) -> np.ndarray:
     """Eq. (17) with eq. (16): φ̇_m + Δt (Ĥ_fm⁺ (D_c φ̇_f − ĉ_f) − D_q φ̇_m)."""
-    phidot_m, phidot_f = np.ascontiguousarray(phidot_m), np.ascontiguousarray(phidot_f)
-    accel = suppression_pinv(H_hat_fm) @ (D_c * phidot_f - c_hat_f) - D_q * phidot_m  # eq. (16)
+    accel = matvec(suppression_pinv(H_hat_fm), D_c * phidot_f - c_hat_f) - D_q * phidot_m  # eq. (16)
     return phidot_m + dt * accel
 
 
@@ -141,14 +138,14 @@ def simultaneous_rates(
 ) -> np.ndarray:
     """Eq. (18) on arrays (see :func:`simultaneous_control`): J_g's task rows, Ĥ and ĉ of eq. (7)-(8),
     split after the ``n_arm`` arm joints; ``relaxation_gamma`` ≤ 0: no relaxation."""
-    J_gm, J_gf = np.ascontiguousarray(J_g[:, :n_arm]), np.ascontiguousarray(J_g[:, n_arm:])
-    H_hat_fm, c_hat_f = np.ascontiguousarray(H_hat[n_arm:, :n_arm]), np.ascontiguousarray(c_hat[n_arm:])
+    J_gm, J_gf = J_g[:, :n_arm], J_g[:, n_arm:]
+    H_hat_fm, c_hat_f = H_hat[n_arm:, :n_arm], c_hat[n_arm:]
     J_pinv = damped_pinv(J_gm, threshold, max_damping)
-    P = np.eye(n_arm) - J_pinv @ J_gm
-    primary = J_pinv @ (xdot_des - J_gf @ np.ascontiguousarray(phidot_f))  # eq. (12) with the desired velocity
-    secondary = P @ suppression_rates(H_hat_fm, c_hat_f, phidot_m, phidot_f, dt, D_c, D_q)
+    P = np.eye(n_arm) - matmul(J_pinv, J_gm)
+    primary = matvec(J_pinv, xdot_des - matvec(J_gf, phidot_f))  # eq. (12) with the desired velocity
+    secondary = matvec(P, suppression_rates(H_hat_fm, c_hat_f, phidot_m, phidot_f, dt, D_c, D_q))
     if relaxation_gamma > 0.0:
-        gamma = np.sum((H_hat_fm @ P) ** 2) / max(np.sum(H_hat_fm**2), 1e-300)
+        gamma = np.sum(matmul(H_hat_fm, P) ** 2) / max(np.sum(H_hat_fm**2), 1e-300)
         secondary *= min(1.0, gamma / relaxation_gamma)
     return primary + secondary
 

@@ -12,7 +12,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from spacebot._jit import jit
+from spacebot._jit import jit, matmul, matvec
 from spacebot.robot import SpaceRobot
 
 POSITION_ROWS = (0, 1)
@@ -161,7 +161,7 @@ def eliminate_base(
     H_bc = np.empty((n_base, len(r)))
     for j in range(len(r)):
         H_bc[:, j] = H[:n_base, r[j]]
-    Hb_inv_Hbc[:] = Hb_inv @ H_bc
+    Hb_inv_Hbc[:] = matmul(Hb_inv, H_bc)
     if zero_momentum:
         for i in range(n_base):
             v[i] = 0.0
@@ -202,13 +202,13 @@ def generalized_model(
         c_r[j] = c[r[j]]
         for i in range(n):
             H_rr[i, j] = H[r[i], r[j]]
-    J_b = np.ascontiguousarray(J[:, :n_base])
-    H_hat[:] = H_rr - H_bc.T @ Hb_inv_Hbc  # eq. (7)
+    J_b = J[:, :n_base]
+    H_hat[:] = H_rr - matmul(H_bc.T, Hb_inv_Hbc)  # eq. (7)
     H_hat[:] = 0.5 * (H_hat + H_hat.T)
-    c_hat[:] = c_r - Hb_inv_Hbc.T @ c[:n_base]  # eq. (8)
-    J_g[:] = J_r - J_b @ Hb_inv_Hbc  # eq. (10), the generalized Jacobian
-    momentum[:] = np.ascontiguousarray(H[:n_base, :]) @ v
-    drift[:] = J_b @ (Hb_inv @ momentum)
+    c_hat[:] = c_r - matvec(Hb_inv_Hbc.T, c[:n_base])  # eq. (8)
+    J_g[:] = J_r - matmul(J_b, Hb_inv_Hbc)  # eq. (10), the generalized Jacobian
+    momentum[:] = matvec(H[:n_base, :], v)
+    drift[:] = matvec(J_b, matvec(Hb_inv, momentum))
 
 
 @functools.lru_cache(maxsize=16)

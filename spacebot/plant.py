@@ -90,8 +90,8 @@ def prescribed_accelerations(
     n_free = nb + nf
     solve_free(H, c, free[:n_free], tau_free[:n_free], arm, a_m, a)
     n_sat = 0
+    arm_torques(H, c, arm, a, tau_m)
     for i in range(nm):
-        tau_m[i] = c[arm[i]] + H[arm[i]] @ a
         if abs(tau_m[i]) > torque_limit:
             n_sat += 1
     if n_sat == 0:
@@ -109,8 +109,17 @@ def prescribed_accelerations(
             a_known[n_known] = a_m[i]
             n_known += 1
     solve_free(H, c, free[:n_free], tau_free[:n_free], known, a_known, a)
-    for i in range(nm):
-        tau_m[i] = c[arm[i]] + H[arm[i]] @ a
+    arm_torques(H, c, arm, a, tau_m)
+
+
+@jit
+def arm_torques(H: np.ndarray, c: np.ndarray, arm: np.ndarray, a: np.ndarray, tau_m: np.ndarray) -> None:
+    """The arm rows of eq. (4): τ_m = H_m a + c_m, written into ``tau_m``."""
+    for i in range(len(arm)):
+        t = c[arm[i]]
+        for j in range(len(a)):
+            t += H[arm[i], j] * a[j]
+        tau_m[i] = t
 
 
 @jit

@@ -164,3 +164,16 @@ def test_cholesky_solve_matches_lapack(rng: np.random.Generator) -> None:
         M = rng.standard_normal((n, n))
         A, B = M @ M.T + n * np.eye(n), rng.standard_normal((n, m))
         np.testing.assert_allclose(A @ cholesky_solve(A, B), B, atol=1e-12)
+
+
+def test_small_products_match_numpy(rng: np.random.Generator) -> None:
+    """The loops that replace BLAS for the small matrices: A B and A x, on views of any layout."""
+    from spacebot._jit import matmul, matvec
+
+    A, B, x = rng.standard_normal((6, 10)), rng.standard_normal((10, 4)), rng.standard_normal(10)
+    np.testing.assert_allclose(matmul(A, B), A @ B, rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(matmul(A[:, 6:].T, A[:, :3]), A[:, 6:].T @ A[:, :3], rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(matvec(A, x), A @ x, rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(matvec(B.T, x), B.T @ x, rtol=1e-13, atol=1e-13)
+    with pytest.raises(ValueError, match="inner dimensions"):
+        matmul(A, A)
