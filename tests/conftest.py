@@ -49,6 +49,22 @@ def require_compiled() -> None:
     pytest.skip(message)
 
 
+ENGINE_TOLERANCE = 1e-9
+"""Largest norm-wise relative difference allowed between the engines' logs in any array (engine.log_differences)."""
+
+
+def assert_engines_agree(compiled: spacebot.Trial, python: spacebot.Trial, label: str) -> None:
+    """The compiled and the Python log agree in every array to :data:`ENGINE_TOLERANCE`; prints the worst."""
+    from spacebot.engine import log_differences
+    from spacebot.trial import ARRAY_FIELDS
+
+    differences = log_differences(compiled, python)
+    assert set(differences) == set(ARRAY_FIELDS)
+    worst = max(differences, key=differences.__getitem__)
+    print(f"{label}: max relative difference {differences[worst]:.2e} ({worst})")
+    assert differences[worst] <= ENGINE_TOLERANCE, differences
+
+
 def synthetic_trial_log(t: np.ndarray, *, meta: dict, **signals: np.ndarray) -> spacebot.Trial:
     """A :class:`spacebot.Trial` of the paper's robot from made-up signals (metrics and plot tests).
 

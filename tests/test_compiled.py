@@ -12,14 +12,11 @@ import pytest
 import spacebot
 from spacebot import engine
 from spacebot.config import TrialConfig, with_overrides
-from spacebot.engine import CompiledLoop, log_differences, run_compiled
+from spacebot.engine import CompiledLoop, run_compiled
 from spacebot.errors import SpacebotError
 from spacebot.loop import TrialInterrupted, prepare_trial, run_trial
 from spacebot.trial import ARRAY_FIELDS
-from tests.conftest import require_compiled
-
-TOLERANCE = 1e-9
-"""Largest norm-wise relative difference allowed in any log array (see engine.log_differences)."""
+from tests.conftest import assert_engines_agree, require_compiled
 
 
 @pytest.fixture(autouse=True)
@@ -85,11 +82,7 @@ def test_compiled_equals_python(case: str, robots: dict[str, spacebot.SpaceRobot
     compiled = run_trial(config, engine="compiled", robot=robot)
     assert compiled.meta["engine"] == "compiled" and python.meta["engine"] == "python"
     assert len(compiled) == len(python) == config.n_steps + 1
-    differences = log_differences(compiled, python)
-    assert set(differences) == set(ARRAY_FIELDS)
-    worst = max(differences, key=differences.__getitem__)
-    print(f"{case}: max relative difference {differences[worst]:.2e} ({worst})")
-    assert differences[worst] <= TOLERANCE, differences
+    assert_engines_agree(compiled, python, case)
     # the trial did something: the arm moved and the appendage vibrated
     assert np.ptp(python.phi_m, axis=0).max() > 1e-3 and np.abs(python.phi_f).max() > 1e-4
 
@@ -182,8 +175,5 @@ def test_compiled_equals_python_on_chains(n_joints: int, tmp_path) -> None:
     config = _config(duration_s=1.0, initial_appendage_rad=0.02, **{"sensors.preset": "lab"})
     python = run_trial(config, engine="python", robot=robot)
     compiled = run_trial(config, engine="compiled", robot=robot)
-    differences = log_differences(compiled, python)
-    worst = max(differences, key=differences.__getitem__)
-    print(f"chain of {n_joints}: max relative difference {differences[worst]:.2e} ({worst})")
-    assert differences[worst] <= TOLERANCE, differences
+    assert_engines_agree(compiled, python, f"chain of {n_joints}")
     assert python.phi_f.shape == (config.n_steps + 1, n_joints)

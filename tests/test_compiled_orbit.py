@@ -15,16 +15,11 @@ import pytest
 import spacebot
 from spacebot import engine
 from spacebot.config import TrialConfig, with_overrides
-from spacebot.engine import log_differences
 from spacebot.errors import SpacebotError
 from spacebot.loop import prepare_trial, run_trial
 from spacebot.orbit import panel_layouts
 from spacebot.robots import default_config, get_robot
-from spacebot.trial import ARRAY_FIELDS
-from tests.conftest import require_compiled
-
-TOLERANCE = 1e-9
-"""Largest norm-wise relative difference allowed in any log array (see engine.log_differences)."""
+from tests.conftest import assert_engines_agree, require_compiled
 
 ROBOTS = ("orbit-panda", "orbit-ur5")
 
@@ -97,11 +92,7 @@ def test_compiled_equals_python_3d(case: str, robots: dict[str, spacebot.SpaceRo
     assert len(compiled) == len(python) == config.n_steps + 1
     panels = len(panel_layouts(robot))
     assert compiled.tau_ft.shape == (config.n_steps + 1, panels) and compiled.phi_f_est.shape[1] == robot.n_app
-    differences = log_differences(compiled, python)
-    assert set(differences) == set(ARRAY_FIELDS)
-    worst = max(differences, key=differences.__getitem__)
-    print(f"{case}: max relative difference {differences[worst]:.2e} ({worst})")
-    assert differences[worst] <= TOLERANCE, differences
+    assert_engines_agree(compiled, python, case)
     # the trial did something: the arm moved and the panels bent
     assert np.ptp(python.phi_m, axis=0).max() > 1e-2 and np.abs(python.phi_f).max() > 1e-5
 
@@ -148,10 +139,7 @@ def test_compiled_observer_on_the_paper_robot() -> None:
     python = run_trial(config, engine="python", robot=robot)
     compiled = run_trial(config, robot=robot)
     assert compiled.meta["engine"] == "compiled"
-    differences = log_differences(compiled, python)
-    worst = max(differences, key=differences.__getitem__)
-    print(f"paper observer: max relative difference {differences[worst]:.2e} ({worst})")
-    assert differences[worst] <= TOLERANCE, differences
+    assert_engines_agree(compiled, python, "paper observer")
     eq19 = run_trial(with_overrides(config, {"estimator.kind": "eq19"}), robot=robot)
     late = slice(len(compiled) // 2, None)
     observer_error = np.abs(compiled.phi_f_est[late] - compiled.phi_f[late]).mean()
