@@ -1,8 +1,12 @@
-"""Shared fixtures: the paper's robot on both roots, and random states stepped on the manifold."""
+"""Shared fixtures: the paper's robot on both roots, random states stepped on the manifold, the scripts as modules."""
 
 from __future__ import annotations
 
+import importlib.util
 import os
+import sys
+from pathlib import Path
+from types import ModuleType
 
 # The matrices here are tiny: BLAS threads only fight over the two cores (set before numpy loads).
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -28,6 +32,20 @@ def planar_robot() -> spacebot.SpaceRobot:
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20260713)
+
+
+SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
+"""The repository's scripts/ folder."""
+
+
+def load_script(name: str) -> ModuleType:
+    """``scripts/<name>.py`` imported as module ``name`` (registered in ``sys.modules``: dataclasses look it up)."""
+    spec = importlib.util.spec_from_file_location(name, SCRIPTS / f"{name}.py")
+    assert spec and spec.loader
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
 
 
 def random_state(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:

@@ -5,7 +5,6 @@ No timing is asserted: the benchmark prints figures, the tests check that it pro
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 from pathlib import Path
@@ -19,9 +18,7 @@ from spacebot.bench import PHASES, chain_robot, chain_stiffness_factor
 from spacebot.cli import main
 from spacebot.dynamics import coupled_dynamics
 from spacebot.params import PAPER_ROBOT
-from tests.conftest import require_compiled
-
-SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
+from tests.conftest import load_script, require_compiled
 
 
 def _check_document(doc: dict) -> None:
@@ -49,10 +46,7 @@ def test_bench_quick_writes_the_json(tmp_path: Path, capsys: pytest.CaptureFixtu
 
 def test_bench_script(tmp_path: Path) -> None:
     require_compiled()
-    spec = importlib.util.spec_from_file_location("bench_script", SCRIPTS / "bench.py")
-    assert spec and spec.loader
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = load_script("bench")
     out = tmp_path / "b.json"
     assert module.main(["--quick", "--no-cpp", "--json", str(out)]) == 0
     _check_document(json.loads(out.read_text()))

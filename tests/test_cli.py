@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -10,8 +9,7 @@ import pytest
 
 from spacebot.cli import main
 from spacebot.trial import load_trial
-
-SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
+from tests.conftest import load_script
 
 
 @pytest.mark.parametrize("command", [[], ["compare"], ["trial"], ["report"]])
@@ -54,26 +52,18 @@ def test_bad_input_is_one_clear_line(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert "config file not found" in capsys.readouterr().err
 
 
-def _script(name: str):
-    spec = importlib.util.spec_from_file_location(name, SCRIPTS / f"{name}.py")
-    assert spec and spec.loader
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def test_paper_experiment_script(tmp_path: Path) -> None:
-    assert _script("paper_experiment").main(["--duration", "3.5", "--out", str(tmp_path)]) == 0
+def test_paper_experimentload_script(tmp_path: Path) -> None:
+    assert load_script("paper_experiment").main(["--duration", "3.5", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "fig9.png").exists()
 
 
-def test_gain_study_script(tmp_path: Path) -> None:
-    assert _script("gain_study").main(["--gains", "0", "5", "--duration", "3.5", "--out", str(tmp_path)]) == 0
+def test_gain_studyload_script(tmp_path: Path) -> None:
+    assert load_script("gain_study").main(["--gains", "0", "5", "--duration", "3.5", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "gain_study.png").exists()
 
 
-def test_authority_script(capsys: pytest.CaptureFixture[str]) -> None:
-    assert _script("authority_along_path").main(["--duration", "3.2", "--every", "100"]) == 0
+def test_authorityload_script(capsys: pytest.CaptureFixture[str]) -> None:
+    assert load_script("authority_along_path").main(["--duration", "3.2", "--every", "100"]) == 0
     rows = [line.split() for line in capsys.readouterr().out.splitlines()[1:]]
     assert [r[0] for r in rows] == ["rigid", "simultaneous"]
     for r in rows:

@@ -8,8 +8,7 @@ import pytest
 
 from spacebot.config import TrialConfig, from_dict, load_config, parse_override, to_dict, with_overrides
 from spacebot.errors import ParameterError
-
-SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
+from tests.conftest import SCRIPTS
 
 
 def test_defaults_are_the_paper() -> None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 from pathlib import Path
@@ -35,6 +34,7 @@ from spacebot.orbit import (
     with_panels,
 )
 from spacebot.robots import get_robot, list_robots
+from tests.conftest import load_script
 
 ROOT = Path(__file__).resolve().parent.parent
 N_CASES = 10
@@ -245,16 +245,8 @@ def test_absolute_export(tmp_path: Path) -> None:
         compose(ORBIT_UR5, "relative")  # type: ignore[arg-type]
 
 
-def _load_script(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
-    assert spec and spec.loader
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_committed_files_match_generator(tmp_path: Path) -> None:
-    script = _load_script("make_orbit_urdf")
+    script = load_script("make_orbit_urdf")
     for path, text in script.generated_files().items():
         assert path.exists(), f"{path.name} missing: run python scripts/make_orbit_urdf.py"
         assert script.same_text(path.read_text(), text), f"{path.name} is stale: run python scripts/make_orbit_urdf.py"

@@ -2,35 +2,24 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
-import sys
 from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
-
-
-def _script():
-    spec = importlib.util.spec_from_file_location("robustness", ROOT / "scripts" / "robustness.py")
-    assert spec and spec.loader
-    module = importlib.util.module_from_spec(spec)
-    sys.modules.setdefault("robustness", module)  # its dataclass looks its module up
-    spec.loader.exec_module(module)
-    return module
+from tests.conftest import load_script
 
 
 def test_cases_vary_one_parameter_at_a_time() -> None:
-    cases = _script().cases(0.2)
+    cases = load_script("robustness").cases(0.2)
     assert cases[0] == ("none", 0.0) and len(cases) == 7
     assert {p for p, _ in cases[1:]} == {"stiffness", "appendage_mass", "base_inertia"}
     assert sorted(e for _, e in cases[1:]) == pytest.approx([-0.2] * 3 + [0.2] * 3)
 
 
 def test_runs_through(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    script = _script()
+    script = load_script("robustness")
     out = tmp_path / "rob"
     assert script.main(["--robots", "paper", "orbit-panda", "--duration", "0.6", "--out", str(out)]) == 0
     doc = json.loads((out / "robustness.json").read_text())

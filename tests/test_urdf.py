@@ -2,27 +2,19 @@
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
 import yourdfpy
 
 from spacebot.params import PAPER_ROBOT
+from tests.conftest import load_script
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _load_script(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
-    assert spec and spec.loader
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_committed_files_match_generator() -> None:
-    make_urdf = _load_script("make_urdf")
+    make_urdf = load_script("make_urdf")
     for path, text in make_urdf.generated_files().items():
         assert path.exists(), f"{path.name} missing: run python scripts/make_urdf.py"
         assert path.read_text() == text, f"{path.name} is stale: run python scripts/make_urdf.py"
