@@ -106,6 +106,14 @@ def suppression_pinv(h: np.ndarray) -> np.ndarray:
 
 
 @jit
+def suppression_accelerations(
+    H_hat_fm: np.ndarray, c_hat_f: np.ndarray, phidot_m: np.ndarray, phidot_f: np.ndarray, D_c: float, D_q: float
+) -> np.ndarray:
+    """Eq. (16) on arrays: φ̈_m^d = Ĥ_fm⁺ (D_c φ̇_f − ĉ_f) − D_q φ̇_m."""
+    return matvec(suppression_pinv(H_hat_fm), D_c * phidot_f - c_hat_f) - D_q * phidot_m
+
+
+@jit
 def suppression_rates(
     H_hat_fm: np.ndarray,
     c_hat_f: np.ndarray,
@@ -115,9 +123,8 @@ def suppression_rates(
     D_c: float,
     D_q: float,
 ) -> np.ndarray:
-    """Eq. (17) with eq. (16): φ̇_m + Δt (Ĥ_fm⁺ (D_c φ̇_f − ĉ_f) − D_q φ̇_m)."""
-    accel = matvec(suppression_pinv(H_hat_fm), D_c * phidot_f - c_hat_f) - D_q * phidot_m  # eq. (16)
-    return phidot_m + dt * accel
+    """Eq. (17) on arrays: φ̇_m + Δt φ̈_m^d, with eq. (16)'s acceleration held over the period."""
+    return phidot_m + dt * suppression_accelerations(H_hat_fm, c_hat_f, phidot_m, phidot_f, D_c, D_q)
 
 
 @jit
@@ -162,7 +169,7 @@ def suppression_acceleration(
     dyn: CoupledDynamics, phidot_m: np.ndarray, phidot_f: np.ndarray, cfg: ControllerConfig
 ) -> np.ndarray:
     """Eq. (16): φ̈_m^d = Ĥ_fm⁺ (D_c φ̇_f − ĉ_f) − D_q φ̇_m."""
-    return suppression_pinv(dyn.H_hat_fm) @ (cfg.D_c * phidot_f - dyn.c_hat_f) - cfg.D_q * phidot_m
+    return suppression_accelerations(dyn.H_hat_fm, dyn.c_hat_f, phidot_m, phidot_f, cfg.D_c, cfg.D_q)
 
 
 def suppression_control(

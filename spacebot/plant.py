@@ -195,15 +195,14 @@ class Plant:
         self._arm = np.asarray(robot.arm_v, dtype=np.int64)  # prescribed accelerations
         self._app = np.asarray(robot.app_v, dtype=np.int64)  # accelerations that follow, with the base's
         self._K, self._D = robot.stiffness, robot.damping
-        self._app_q, self._app_v = index_slice(robot.app_q), index_slice(robot.app_v)
-        self._app_q_ix = np.asarray(robot.app_q, dtype=np.int64)
+        self._app_q = np.asarray(robot.app_q, dtype=np.int64)
         self._m_ix = index_slice(robot.arm_v)  # a slice (view) where the arm joints are contiguous in v
         self._lag = servo.model == "lag"
         self._limit = servo.torque_limit_nm  # inf: no limit
 
     def passive_torque(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Eq. (5): τ_f = −K_f φ_f − D_f φ̇_f on the appendage joints."""
-        return -self._K * q[self._app_q] - self._D * v[self._app_v]
+        return -self._K * q[self._app_q] - self._D * v[self._app]
 
     def inertia(self, q: np.ndarray) -> np.ndarray:
         """H(q) of eq. (4): CRBA fills the upper triangle, the lower one is copied from it."""
@@ -223,11 +222,6 @@ class Plant:
         )
         return a, tau_m
 
-    def _arm_acceleration(self, v: np.ndarray, cmd: np.ndarray, a_hold: np.ndarray) -> np.ndarray:
-        if self._lag:
-            return (cmd - v[self._m_ix]) / self.servo.time_constant_s
-        return a_hold
-
     def step(self, qdot_m_cmd: np.ndarray) -> StepResult:
         """Advance one control period with the commanded arm rates held (zero-order hold).
 
@@ -240,7 +234,7 @@ class Plant:
         lag = self.servo.time_constant_s if self._lag else 0.0
         h = self.dt / self.substeps
         model, data, q, v, nv = self.model, self.data, self.q, self.v, self.model.nv
-        K, D, app_q, n_base, app, arm, limit = self._K, self._D, self._app_q_ix, self._n_base, self._app, self._arm, self._limit  # fmt: skip
+        K, D, app_q, n_base, app, arm, limit = self._K, self._D, self._app_q, self._n_base, self._app, self._arm, self._limit  # fmt: skip
         crba, nle, integrate, stage = pin.crba, pin.nonLinearEffects, pin.integrate, rk4_stage
         v2, v3, v4, dq = np.empty(nv), np.empty(nv), np.empty(nv), np.empty(nv)
         sum_tau = np.zeros(len(arm))

@@ -233,13 +233,14 @@ class SensorSuite:
             start += n
         return table
 
-    def _apply(self, channel: _Channel, value: np.ndarray, noise: np.ndarray | None) -> np.ndarray:
+    def _apply(self, channel: _Channel, value: np.ndarray) -> np.ndarray:
+        """One channel's reading with its noise drawn now (reads without a noise-table row)."""
         std, offset, quantum = channel
         x = np.array(value, dtype=float)  # a copy: readings never alias the caller's state
         if offset != 0.0:
             x += offset
         if std > 0.0:
-            x += std * self._rng.standard_normal(x.shape) if noise is None else noise
+            x += std * self._rng.standard_normal(x.shape)
         if quantum > 0.0:
             x = quantum * np.round(x / quantum)
         return x
@@ -267,11 +268,11 @@ class SensorSuite:
                                   values[2 * n + 3 : 2 * n + 6], values[2 * n + 6 :])  # fmt: skip
         enc_angle, enc_rate, gyro_angle, gyro_rate, ft = self._channels
         # One statement per channel, in the documented draw order.
-        phi_m_read = self._apply(enc_angle, phi_m, None)
-        phidot_m_read = self._apply(enc_rate, phidot_m, None)
-        attitude_read = self._apply(gyro_angle, base_attitude, None)
-        rate_read = self._apply(gyro_rate, base_rate, None)
-        tau_read = self._apply(ft, tau_ft, None)
+        phi_m_read = self._apply(enc_angle, phi_m)
+        phidot_m_read = self._apply(enc_rate, phidot_m)
+        attitude_read = self._apply(gyro_angle, base_attitude)
+        rate_read = self._apply(gyro_rate, base_rate)
+        tau_read = self._apply(ft, tau_ft)
         return SensorReadings(phi_m_read, phidot_m_read, attitude_read, rate_read, tau_read)
 
     def _columns(self, n_arm: int, n_app: int) -> tuple[np.ndarray, np.ndarray]:

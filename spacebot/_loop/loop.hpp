@@ -410,7 +410,7 @@ namespace spacebot
     Vec rhs, a_known;
     Eigen::LLT<Mat> llt;
 
-    /// Plant._arm_acceleration: the lag servo's first-order response, or the ideal servo's hold.
+    /// plant.rk4_stage's arm acceleration: the lag servo's first-order response, or the ideal servo's hold.
     void arm_acceleration(const Vec & vs)
     {
       if (lag)
