@@ -144,7 +144,8 @@ def compiled_unsupported(s: TrialSetup) -> str | None:
         needed.append("task-rows")
     if len(s.measured) != s.robot.n_app or np.any(s.measured != np.arange(s.robot.n_app)):
         needed.append("ft-subset")
-    missing = [name for name in needed if name not in compiled_features()]
+    built = compiled_features()
+    missing = [name for name in needed if name not in built]
     if missing:
         what = " and ".join(FEATURES[name] for name in missing)
         return f"the built extension predates {what}: rebuild it; {BUILD_HINT}"
