@@ -129,11 +129,8 @@ def fig9(
     if is_3d(simultaneous) or is_3d(rigid):
         return fig9_3d(rigid, simultaneous, path, t_f=t_f, figsize=figsize)
     t_f = _pair_t_f(rigid, simultaneous, t_f)
-    fig = _new_figure(figsize)
-    fig.suptitle("Fig. 9: (i) end-point control on the rigid model, (ii) simultaneous control", fontsize="medium")
-    axes = fig.subplots(3, 2, sharex=True)
+    fig, axes, pairs = _six_panels(rigid, simultaneous, "Fig. 9", figsize)
     (ax_a, ax_b), (ax_c, ax_d), (ax_e, ax_f) = axes
-    pairs: tuple[tuple[Trial, LineStyleType], ...] = ((rigid, RIGID_STYLE), (simultaneous, SIMULTANEOUS_STYLE))
 
     _plot_joint_angles(ax_a, pairs, simultaneous)  # (a) manipulator joint angles, one colour per joint
 
@@ -193,6 +190,16 @@ def fig9(
     return _finish_panels(fig, axes, rigid, simultaneous, t_f, path)
 
 
+def _six_panels(
+    rigid: Trial, simultaneous: Trial, title: str, figsize: tuple[float, float]
+) -> tuple[Figure, np.ndarray, tuple[tuple[Trial, LineStyleType], ...]]:
+    """The 3 × 2 figure of Fig. 9 and its 3-D layout, titled, and the (trial, line style) pairs (i), (ii)."""
+    fig = _new_figure(figsize)
+    fig.suptitle(f"{title}: (i) end-point control on the rigid model, (ii) simultaneous control", fontsize="medium")
+    axes = fig.subplots(3, 2, sharex=True)
+    return fig, axes, ((rigid, RIGID_STYLE), (simultaneous, SIMULTANEOUS_STYLE))
+
+
 def _plot_joint_angles(ax: Axes, pairs: tuple[tuple[Trial, LineStyleType], ...], simultaneous: Trial) -> None:
     """Panel (a) of both Fig. 9 layouts: the arm's joint angles, one colour per joint, (i) dotted."""
     joint_labels = _arm_joint_labels(simultaneous)
@@ -243,11 +250,8 @@ def fig9_3d(
     (roll, pitch, yaw) from its initial value.
     """
     t_f = _pair_t_f(rigid, simultaneous, t_f)
-    fig = _new_figure(figsize)
-    fig.suptitle("3-D servicer: (i) end-point control on the rigid model, (ii) simultaneous control", fontsize="medium")
-    axes = fig.subplots(3, 2, sharex=True)
+    fig, axes, pairs = _six_panels(rigid, simultaneous, "3-D servicer", figsize)
     (ax_a, ax_b), (ax_c, ax_d), (ax_e, ax_f) = axes
-    pairs: tuple[tuple[Trial, LineStyleType], ...] = ((rigid, RIGID_STYLE), (simultaneous, SIMULTANEOUS_STYLE))
     panels = [str(p) for p in simultaneous.meta.get("panels", [])]
 
     _plot_joint_angles(ax_a, pairs, simultaneous)
