@@ -94,12 +94,13 @@ class AppendageEstimator:
         self._b = tuple(float(x) for x in self.b)
         self._a = tuple(float(x) for x in self.a[1:])
         self._b_arr, self._a_arr = np.array(self._b), np.array(self._a)
-        self._phi_prev: np.ndarray | None = None
+        self._phi_prev = np.zeros(k_f.size)  # the last sample's φ_f
+        self._started = False  # False: the next sample is the first (zero rate)
         self._state = np.zeros((order, k_f.size))  # transposed direct form II delay line
 
     def reset(self) -> None:
         """Forget the filter state: the next update starts afresh (zero rate for that sample)."""
-        self._phi_prev = None
+        self._started = False
         self._state[:] = 0.0
 
     def update(self, tau_ft: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -110,11 +111,11 @@ class AppendageEstimator:
         tau = np.asarray(tau_ft, dtype=float)
         if tau.shape != self._inv_k.shape:
             raise StateError(f"tau_ft must have shape {self._inv_k.shape} (one per appendage joint), got {tau.shape}")
-        phi = tau * self._inv_k  # eq. (19)
-        phi_prev = phi if self._phi_prev is None else self._phi_prev  # the first sample: zero rate
-        y = filtered_difference(phi, phi_prev, self._state, self._b_arr, self._a_arr, self._inv_dt)
-        self._phi_prev = phi
-        return phi.copy(), y
+        phi, phidot = strain_gauge_estimate(
+            tau, self._inv_k, self._phi_prev, self._started, self._state, self._b_arr, self._a_arr, self._inv_dt
+        )
+        self._started = True
+        return phi, phidot
 
     def group_delay_s(self, frequency_hz: float) -> float:
         """Group delay [s] of the whole φ̇_f path at ``frequency_hz``: filter plus backward difference.
@@ -150,3 +151,27 @@ def filtered_difference(
             state[0, i] = b[1] * r - a[0] * y[i] + state[1, i]
             state[1, i] = b[2] * r - a[1] * y[i]
     return y
+
+
+@jit
+def strain_gauge_estimate(
+    tau_ft: np.ndarray,
+    inv_k: np.ndarray,
+    phi_prev: np.ndarray,
+    started: bool,
+    state: np.ndarray,
+    b: np.ndarray,
+    a: np.ndarray,
+    inv_dt: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """One sample of :class:`AppendageEstimator`: φ_f = τ_ft / K_f (eq. 19) and its filtered rate.
+
+    ``phi_prev`` (the last sample's φ_f, overwritten with this one's) and the filter ``state`` are
+    updated in place; without ``started`` this is the first sample, and its rate is zero.
+    """
+    phi = tau_ft * inv_k  # eq. (19)
+    if not started:
+        phi_prev[:] = phi
+    phidot = filtered_difference(phi, phi_prev, state, b, a, inv_dt)
+    phi_prev[:] = phi
+    return phi, phidot

@@ -211,7 +211,9 @@ class SensorSuite:
             (c.std, c.offset, c.quantum)
             for c in (params.encoder_angle, params.encoder_rate, params.gyro_angle, params.gyro_rate, params.ft_torque)
         )
-        self._column_cache: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+        # each channel's offset and quantum, in draw order, for imperfect_read
+        self._offsets = np.array([ch[1] for ch in self._channels])
+        self._quanta = np.array([ch[2] for ch in self._channels])
 
     def noise_table(self, n_reads: int, n_arm: int, n_app: int) -> np.ndarray:
         """The noise of the next ``n_reads`` reads, drawn now: (n_reads, 2 n_arm + 6 + n_app) [channel units].
@@ -261,8 +263,7 @@ class SensorSuite:
                 from the generator, in the module's fixed order.
         """
         if noise is not None:
-            offset, quantum = self._columns(len(phi_m), len(tau_ft))
-            values = imperfect_read(phi_m, phidot_m, base_attitude, base_rate, tau_ft, noise, offset, quantum)
+            values = imperfect_read(phi_m, phidot_m, base_attitude, base_rate, tau_ft, noise, self._offsets, self._quanta)
             n = len(phi_m)
             return SensorReadings(values[:n], values[n : 2 * n], values[2 * n : 2 * n + 3],
                                   values[2 * n + 3 : 2 * n + 6], values[2 * n + 6 :])  # fmt: skip
@@ -275,17 +276,6 @@ class SensorSuite:
         tau_read = self._apply(ft, tau_ft)
         return SensorReadings(phi_m_read, phidot_m_read, attitude_read, rate_read, tau_read)
 
-    def _columns(self, n_arm: int, n_app: int) -> tuple[np.ndarray, np.ndarray]:
-        """Each value's offset and quantum in a read of all channels (columns as :func:`noise_columns`)."""
-        key = (n_arm, n_app)
-        if key not in self._column_cache:
-            widths = (n_arm, n_arm, 3, 3, n_app)
-            offset = np.concatenate([np.full(w, ch[1]) for w, ch in zip(widths, self._channels, strict=True)])
-            quantum = np.concatenate([np.full(w, ch[2]) for w, ch in zip(widths, self._channels, strict=True)])
-            self._column_cache[key] = (offset, quantum)
-        return self._column_cache[key]
-
-
 @jit
 def imperfect_read(
     phi_m: np.ndarray,
@@ -294,15 +284,21 @@ def imperfect_read(
     base_rate: np.ndarray,
     tau_ft: np.ndarray,
     noise: np.ndarray,
-    offset: np.ndarray,
-    quantum: np.ndarray,
+    offsets: np.ndarray,
+    quanta: np.ndarray,
 ) -> np.ndarray:
-    """All channels' true values in one row (columns as :func:`noise_columns`), each as
-    value + offset + noise, then quantum · round(· / quantum) where quantum > 0 (half to even)."""
+    """All channels' readings in one row (columns as :func:`noise_columns`), from their true values,
+    one row of noise and each channel's offset and quantum (in draw order): value + offset + noise,
+    then quantum · round(· / quantum) where quantum > 0 (half to even)."""
     values = np.concatenate((phi_m, phidot_m, base_attitude, base_rate, tau_ft))
-    for i in range(len(values)):
-        x = values[i] + offset[i] + noise[i]
-        if quantum[i] > 0.0:
-            x = quantum[i] * np.rint(x / quantum[i])
-        values[i] = x
+    widths = (len(phi_m), len(phidot_m), 3, 3, len(tau_ft))
+    col = 0
+    for ch in range(5):
+        offset, quantum = offsets[ch], quanta[ch]
+        for _ in range(widths[ch]):
+            x = values[col] + offset + noise[col]
+            if quantum > 0.0:
+                x = quantum * np.rint(x / quantum)
+            values[col] = x
+            col += 1
     return values
