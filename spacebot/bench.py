@@ -398,6 +398,8 @@ def run_bench(options: BenchOptions = BenchOptions(), log: Callable[[str], None]
     cpp_runs: list[float] = []
     cpp: dict[str, Any] | None = None
     inner = 3  # trials per round for the fast engines (their median); the Python engine runs one
+    # the first Python trial of a process loads numba's compiled kernels (or compiles them): not timed
+    time_python(_trial_config(0.1), robot, 1)
     log(f"timing the engines in {reps} interleaved rounds on a {options.duration_s:g} s trial ...")
     with tempfile.TemporaryDirectory() as tmp:
         spec = standalone_spec(config, robot, Path(tmp)) if exe else None
