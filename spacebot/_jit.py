@@ -49,12 +49,16 @@ def jit(f: F) -> F:
 
 
 @jit
-def bounded(x: np.ndarray, limit: float) -> np.ndarray:
-    """x clipped to [−limit, limit] elementwise (a copy); NaN passes through (np.clip's values)."""
-    out = np.empty(len(x))
+def clipped(x: float, limit: float) -> float:
+    """x clipped to [−limit, limit]; NaN passes through (np.clip's value)."""
+    return min(max(x, -limit), limit) if x == x else x
+
+
+@jit
+def bound(x: np.ndarray, limit: float) -> None:
+    """x clipped to [−limit, limit] elementwise, in place (:func:`clipped`)."""
     for i in range(len(x)):
-        out[i] = min(max(x[i], -limit), limit) if x[i] == x[i] else x[i]
-    return out
+        x[i] = clipped(x[i], limit)
 
 
 @jit

@@ -12,11 +12,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from spacebot._jit import bounded, jit, matmul, matvec
+from spacebot._jit import bound, jit, matmul, matvec
 from spacebot.config import ControllerConfig
-from spacebot.dynamics import POSITION_ROWS, CoupledDynamics, evaluate
+from spacebot.dynamics import POSITION_ROWS, CoupledDynamics, empty_dynamics, evaluate
 from spacebot.errors import ParameterError
-from spacebot.robot import SpaceRobot, index_slice
+from spacebot.robot import SpaceRobot
 
 
 @jit
@@ -243,26 +243,24 @@ class Controller:
         self._q = self.model_robot.initial_configuration()
         self._v = np.zeros(self.model_robot.model.nv)
         r = self.model_robot
-        self._arm_q, self._arm_v, self._app_v = index_slice(r.arm_q), index_slice(r.arm_v), index_slice(r.app_v)
+        # where measured_state writes the readings: the root's kind, then φ_m in q, φ̇_m and φ̇_f in v
+        self._state_index = (r.root == "planar", *(np.asarray(ix, dtype=np.int64) for ix in (r.arm_q, r.arm_v, r.app_v)))
+        self._dynamics = empty_dynamics(r)  # overwritten by every evaluation (see :meth:`dynamics`)
 
     def model_state(self, inp: ControlInput) -> tuple[np.ndarray, np.ndarray]:
         """(q, v) of the control model: eq. (20)-(21)'s φ_f = 0, the measured attitude and rates."""
-        r, q, v = self.model_robot, self._q, self._v
-        if r.root == "planar":
-            yaw = inp.base_attitude[2]
-            q[2:4] = np.cos(yaw), np.sin(yaw)
-        else:
-            quaternion_from_rpy(inp.base_attitude, q[3:7])
-        q[self._arm_q] = inp.phi_m
-        v[self._arm_v] = inp.phidot_m
-        if r.n_app:  # the rigid model has no appendage joints
-            v[self._app_v] = inp.phidot_f
+        q, v = self._q, self._v
+        measured_state(q, v, inp.base_attitude, inp.phi_m, inp.phidot_m, inp.phidot_f, *self._state_index)
         return q, v
 
     def dynamics(self, inp: ControlInput) -> CoupledDynamics:
-        """Eq. (6)-(11) on the control model at the measured state, base velocity from zero momentum."""
+        """Eq. (6)-(11) on the control model at the measured state, base velocity from zero momentum.
+
+        The record is the controller's own, overwritten by the next call: copy what must outlive it.
+        """
         q, v = self.model_state(inp)
-        return evaluate(self.model_robot, self.model_robot.data, q, v, zero_momentum=True)
+        r = self.model_robot
+        return evaluate(r, r.data, q, v, zero_momentum=True, out=self._dynamics)
 
     def command(self, inp: ControlInput) -> np.ndarray:
         """φ̇_m^d for the coming period, bounded by ``max_command_radps`` (NaN passes through: the loop stops)."""
@@ -277,7 +275,39 @@ class Controller:
             cmd = suppression_control(dyn, inp.phidot_m, inp.phidot_f, self.dt, cfg)
         else:
             cmd = simultaneous_control(dyn, inp.phidot_m, inp.phidot_f, inp.xdot_des, self.dt, cfg, self._rows)
-        return bounded(cmd, cfg.max_command_radps)
+        bound(cmd, cfg.max_command_radps)  # cmd is the law's own array
+        return cmd
+
+
+@jit
+def measured_state(
+    q: np.ndarray,
+    v: np.ndarray,
+    base_attitude: np.ndarray,
+    phi_m: np.ndarray,
+    phidot_m: np.ndarray,
+    phidot_f: np.ndarray,
+    planar: bool,
+    arm_q: np.ndarray,
+    arm_v: np.ndarray,
+    app_v: np.ndarray,
+) -> None:
+    """Writes the readings into the control model's (q, v), in place: the base's attitude (the yaw's
+    unit complex for a planar root, the quaternion otherwise), φ_m into q, φ̇_m and φ̇_f into v.
+
+    The rest of q, v is left as it is: the base at the origin and φ_f = 0 (eq. 20-21); the base
+    velocity is set from zero momentum when the model is evaluated.
+    """
+    if planar:
+        q[2], q[3] = math.cos(base_attitude[2]), math.sin(base_attitude[2])
+    else:
+        quaternion_from_rpy(base_attitude, q[3:7])
+    for i in range(len(arm_q)):
+        q[arm_q[i]] = phi_m[i]
+    for i in range(len(arm_v)):
+        v[arm_v[i]] = phidot_m[i]
+    for i in range(len(app_v)):
+        v[app_v[i]] = phidot_f[i]
 
 
 @jit

@@ -95,19 +95,36 @@ def coupled_dynamics(
 
 
 def evaluate(
-    robot: SpaceRobot, data: pin.Data, q: np.ndarray, v: np.ndarray, *, zero_momentum: bool = False
+    robot: SpaceRobot,
+    data: pin.Data,
+    q: np.ndarray,
+    v: np.ndarray,
+    *,
+    zero_momentum: bool = False,
+    out: CoupledDynamics | None = None,
 ) -> CoupledDynamics:
-    """:func:`coupled_dynamics` on a given ``data``, without checking q and v (the loop's fast path)."""
+    """:func:`coupled_dynamics` on a given ``data``, without checking q and v (the loop's fast path).
+
+    With ``out`` (a record of the same robot, e.g. from :func:`empty_dynamics`) its arrays are
+    overwritten and it is returned: the loop's controller evaluates the model without allocating.
+    """
     model, nb, r, nv = robot.model, robot.n_base, robot.joint_v, robot.model.nv
-    n, empty = nv - nb, np.empty
-    v = np.array(v, dtype=float)
-    H, Hb_inv, Hb_inv_Hbc = empty((nv, nv)), empty((nb, nb)), empty((nb, n))
+    out = empty_dynamics(robot) if out is None else out
+    H, c, H_hat, c_hat, J, J_g, momentum, drift, _ = out
+    v = np.array(v, dtype=float)  # its base part is replaced with zero_momentum: the caller's stays
+    Hb_inv, Hb_inv_Hbc = np.empty((nb, nb)), np.empty((nb, nv - nb))
     eliminate_base(pin.crba(model, data, q), nb, r, v, zero_momentum, H, Hb_inv, Hb_inv_Hbc)
     c_raw = pin.rnea(model, data, q, v, _zeros(nv))
     J_raw = pin.computeFrameJacobian(model, data, q, robot.end_point_frame_id, pin.LOCAL_WORLD_ALIGNED)
-    c, J, H_hat, c_hat, J_g, momentum, drift = empty(nv), empty((6, nv)), empty((n, n)), empty(n), empty((6, n)), empty(nb), empty(6)  # fmt: skip
     generalized_model(H, c_raw, J_raw, v, r, nb, Hb_inv, Hb_inv_Hbc, c, J, H_hat, c_hat, J_g, momentum, drift)
-    return CoupledDynamics(H, c, H_hat, c_hat, J, J_g, momentum, drift, robot.n_arm)
+    return out
+
+
+def empty_dynamics(robot: SpaceRobot) -> CoupledDynamics:
+    """A :class:`CoupledDynamics` of ``robot``'s shapes with uninitialized arrays, for :func:`evaluate`'s ``out``."""
+    nv, nb = robot.model.nv, robot.n_base
+    n, e = nv - nb, np.empty
+    return CoupledDynamics(e((nv, nv)), e(nv), e((n, n)), e(n), e((6, nv)), e((6, n)), e(nb), e(6), robot.n_arm)
 
 
 @jit

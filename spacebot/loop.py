@@ -410,7 +410,7 @@ def _run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[fl
             dyn = controller.dynamics(inp)
             cmd = controller.law(dyn, inp)
             if dyn.H_hat_fm.shape[0] == robot.n_app:  # the rigid model has no Ĥ_fm: keep the initial one
-                coupling, c_hat_f = dyn.H_hat_fm, dyn.c_hat_f
+                coupling, c_hat_f = dyn.H_hat_fm.copy(), dyn.c_hat_f.copy()  # dyn is overwritten next step
                 observer_kf.set_inertia(dyn.H_hat_f)  # Ĥ_f follows the arm: the modes' frequencies move
             # φ̇_m at the start of the period: the ideal servo reached the previous command, so the
             # command itself, not the encoders' noisy rate (whose noise / Δt would swamp φ̈_m)

@@ -204,7 +204,7 @@ class ModalObserver:
     def set_inertia(self, inertia_kg_m2: np.ndarray) -> None:
         """Re-discretise for a new Ĥ_f (it changes with the arm's configuration); the estimate is kept."""
         n, m = self.n, self.m
-        M = np.asarray(inertia_kg_m2, dtype=float)
+        M = np.array(inertia_kg_m2, dtype=float)  # a copy: the caller's array may be reused
         M = np.diag(_vector("inertia_kg_m2", M, n, positive=True)) if M.ndim <= 1 else M
         if M.shape != (n, n) or not np.all(np.isfinite(M)) or not np.allclose(M, M.T, rtol=1e-10, atol=0.0):
             raise ParameterError(f"inertia_kg_m2 must be a symmetric ({n}, {n}) matrix or ({n},) vector")

@@ -15,10 +15,10 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from spacebot._jit import bounded, jit
+from spacebot._jit import clipped, jit
 from spacebot.config import ServoConfig
 from spacebot.dynamics import cholesky_solve, symmetrize_upper
-from spacebot.robot import SpaceRobot, index_slice
+from spacebot.robot import SpaceRobot
 
 
 class StepResult(NamedTuple):
@@ -122,57 +122,91 @@ def arm_torques(H: np.ndarray, c: np.ndarray, arm: np.ndarray, a: np.ndarray, ta
         tau_m[i] = t
 
 
+RK4_ADVANCE = (0.5, 0.5, 1.0)
+"""Classical RK4: stages 2-4 start at (q, v) + advance · h · (v, a) of the stage before."""
+RK4_WEIGHTS = (1.0 / 6.0, 2.0 / 6.0, 2.0 / 6.0, 1.0 / 6.0)
+"""Classical RK4: each stage's share of the step."""
+
+
+@jit
+def servo_targets(
+    qdot_m_cmd: np.ndarray, rate_limit: float, v: np.ndarray, arm: np.ndarray, dt: float, servo: np.ndarray
+) -> None:
+    """Writes the period's servo targets into ``servo`` (2 × n_arm): the ideal servo's acceleration
+    a_m = (φ̇_m^d − φ̇_m) / Δt, which reaches the command at the end of the period, and the held
+    command φ̇_m^d, bounded to ``rate_limit`` (NaN passes through: the loop then stops)."""
+    for i in range(len(arm)):
+        cmd = clipped(qdot_m_cmd[i], rate_limit)
+        servo[0, i] = (cmd - v[arm[i]]) / dt
+        servo[1, i] = cmd
+
+
 @jit
 def rk4_stage(
+    stage: int,
     H: np.ndarray,
     c: np.ndarray,
     q: np.ndarray,
     v: np.ndarray,
-    v_start: np.ndarray,
-    a_m: np.ndarray,
-    cmd: np.ndarray,
+    v_next: np.ndarray,
+    dq_next: np.ndarray,
+    tau_m_mean: np.ndarray,
+    servo: np.ndarray,
+    rk4: np.ndarray,
+    h: float,
+    tau_share: float,
     lag_time_constant_s: float,
-    K: np.ndarray,
-    D: np.ndarray,
+    spring_damper: np.ndarray,
     app_q: np.ndarray,
-    n_base: int,
     app: np.ndarray,
     arm: np.ndarray,
     torque_limit: float,
-    h: float,
-    advance: float,
-    weight: float,
-    v_next: np.ndarray,
-    dq_next: np.ndarray,
-    sum_dq: np.ndarray,
-    sum_dv: np.ndarray,
-    sum_tau: np.ndarray,
 ) -> None:
-    """One stage of classical RK4 at the stage state (q, v), with H = CRBA(q) and c = NLE(q, v).
+    """Stage ``stage`` (0-3) of classical RK4 at the stage state (q, v), with H = CRBA(q) and c = NLE(q, v).
 
-    The arm acceleration is the servo's: ``a_m`` as given (the ideal servo's constant
-    acceleration) or, for the lag servo (T > 0), (cmd − φ̇_m) / T written into ``a_m``; the rest
-    follows from eq. (4)-(5) (:func:`prescribed_accelerations`). Writes the next stage's start,
-    v_next = v_start + advance · h · a and dq_next = advance · h · v, and adds this stage's
-    ``weight`` (1/6, 2/6, 2/6, 1/6) of h v, h a and τ_m to the sums of the step.
+    ``servo`` holds the period's a_m and φ̇_m^d (:func:`servo_targets`). The arm acceleration is
+    a_m as given (the ideal servo's constant acceleration) or, for the lag servo (T > 0),
+    (φ̇_m^d − φ̇_m) / T written into it; the rest follows from eq. (4)-(5)
+    (:func:`prescribed_accelerations`), with K_f and D_f the rows of ``spring_damper``.
+
+    ``rk4`` (3 × nv) holds the step's start velocity v_0 and the sums h Σ w_i v_i, h Σ w_i a_i:
+    stage 0 takes v as v_0 and starts the sums. Stages 0-2 write the next stage's start,
+    v_next = v_0 + advance · h · a and dq_next = advance · h · v (:data:`RK4_ADVANCE`); stage 3
+    writes the step's end, v_next = v_0 + h Σ w_i a_i and dq_next = h Σ w_i v_i. Each stage adds
+    ``tau_share`` · w_i · τ_m to ``tau_m_mean`` (``tau_share`` = 1 / steps per period).
     """
-    nm = len(arm)
+    nm, nv = len(arm), len(v)
+    a_m, cmd = servo[0], servo[1]
+    v_start, sum_dq, sum_dv = rk4[0], rk4[1], rk4[2]
+    w = RK4_WEIGHTS[stage]
+    if stage == 0:
+        for i in range(nv):
+            v_start[i] = v[i]
+            sum_dq[i] = 0.0
+            sum_dv[i] = 0.0
     if lag_time_constant_s > 0.0:
         for i in range(nm):
             a_m[i] = (cmd[i] - v[arm[i]]) / lag_time_constant_s
     tau_passive = np.empty(len(app))
     for i in range(len(app)):
-        tau_passive[i] = -K[i] * q[app_q[i]] - D[i] * v[app[i]]  # eq. (5)
-    a = np.empty(len(v))
+        tau_passive[i] = -spring_damper[0, i] * q[app_q[i]] - spring_damper[1, i] * v[app[i]]  # eq. (5)
+    a = np.empty(nv)
     tau_m = np.empty(nm)
-    prescribed_accelerations(H, c, tau_passive, n_base, app, arm, a_m, torque_limit, a, tau_m)
-    for i in range(len(v)):
-        v_next[i] = v_start[i] + advance * h * a[i]
-        dq_next[i] = advance * h * v[i]
-        sum_dq[i] += weight * h * v[i]
-        sum_dv[i] += weight * h * a[i]
+    prescribed_accelerations(H, c, tau_passive, nv - nm - len(app), app, arm, a_m, torque_limit, a, tau_m)
+    for i in range(nv):
+        sum_dq[i] += w * h * v[i]
+        sum_dv[i] += w * h * a[i]
     for i in range(nm):
-        sum_tau[i] += weight * tau_m[i]
+        tau_m_mean[i] += tau_share * w * tau_m[i]
+    if stage < 3:
+        advance = RK4_ADVANCE[stage]
+        for i in range(nv):
+            v_next[i] = v_start[i] + advance * h * a[i]
+            dq_next[i] = advance * h * v[i]
+    else:
+        for i in range(nv):
+            v_next[i] = v_start[i] + sum_dv[i]
+            dq_next[i] = sum_dq[i]
 
 
 class Plant:
@@ -196,9 +230,19 @@ class Plant:
         self._app = np.asarray(robot.app_v, dtype=np.int64)  # accelerations that follow, with the base's
         self._K, self._D = robot.stiffness, robot.damping
         self._app_q = np.asarray(robot.app_q, dtype=np.int64)
-        self._m_ix = index_slice(robot.arm_v)  # a slice (view) where the arm joints are contiguous in v
         self._lag = servo.model == "lag"
         self._limit = servo.torque_limit_nm  # inf: no limit
+        nv, nm = self.model.nv, len(self._arm)
+        self._v_stage = (np.empty(nv), np.empty(nv), np.empty(nv))  # v of RK4's stages 2-4
+        self._dq = np.empty(nv)  # the displacement to the next stage's q
+        self._servo = np.empty((2, nm))  # the period's a_m and φ̇_m^d (servo_targets)
+        # rk4_stage's arguments after the stage's own: the servo's targets, the step's start and sums,
+        # the step's size and share of the period, then the servo's and the robot's constants
+        self._stage_args = (
+            self._servo, np.empty((3, nv)), control_period_s / substeps, 1.0 / substeps,
+            servo.time_constant_s if self._lag else 0.0, np.vstack((self._K, self._D)), self._app_q, self._app,
+            self._arm, self._limit,
+        )  # fmt: skip
 
     def passive_torque(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Eq. (5): τ_f = −K_f φ_f − D_f φ̇_f on the appendage joints."""
@@ -228,29 +272,20 @@ class Plant:
         Classical RK4 on the manifold, ``substeps`` steps of h = Δt / substeps: each of the four
         stages evaluates H (CRBA) and c (NLE) at its state and :func:`rk4_stage` does the algebra.
         """
-        cmd = bounded(qdot_m_cmd, self.servo.rate_limit_radps)
-        # ideal servo: the constant acceleration that reaches the command at the end of the period
-        a_m = (cmd - self.v[self._m_ix]) / self.dt
-        lag = self.servo.time_constant_s if self._lag else 0.0
-        h = self.dt / self.substeps
-        model, data, q, v, nv = self.model, self.data, self.q, self.v, self.model.nv
-        K, D, app_q, n_base, app, arm, limit = self._K, self._D, self._app_q, self._n_base, self._app, self._arm, self._limit  # fmt: skip
+        model, data, q, v, dq, args = self.model, self.data, self.q, self.v, self._dq, self._stage_args
         crba, nle, integrate, stage = pin.crba, pin.nonLinearEffects, pin.integrate, rk4_stage
-        v2, v3, v4, dq = np.empty(nv), np.empty(nv), np.empty(nv), np.empty(nv)
-        sum_tau = np.zeros(len(arm))
+        v2, v3, v4 = self._v_stage
+        servo_targets(qdot_m_cmd, self.servo.rate_limit_radps, v, self._arm, self.dt, self._servo)
+        tau_m = np.zeros(len(self._arm))
         for _ in range(self.substeps):
-            sum_dq, sum_dv = np.zeros(nv), np.zeros(nv)  # h Σ w_i v_i, h Σ w_i a_i
-            stage(crba(model, data, q), nle(model, data, q, v), q, v, v, a_m, cmd, lag, K, D, app_q, n_base,
-                  app, arm, limit, h, 0.5, 1 / 6, v2, dq, sum_dq, sum_dv, sum_tau)  # fmt: skip
+            v_end = np.empty(len(v))
+            stage(0, crba(model, data, q), nle(model, data, q, v), q, v, v2, dq, tau_m, *args)
             q2 = integrate(model, q, dq)
-            stage(crba(model, data, q2), nle(model, data, q2, v2), q2, v2, v, a_m, cmd, lag, K, D, app_q, n_base,
-                  app, arm, limit, h, 0.5, 2 / 6, v3, dq, sum_dq, sum_dv, sum_tau)  # fmt: skip
+            stage(1, crba(model, data, q2), nle(model, data, q2, v2), q2, v2, v3, dq, tau_m, *args)
             q3 = integrate(model, q, dq)
-            stage(crba(model, data, q3), nle(model, data, q3, v3), q3, v3, v, a_m, cmd, lag, K, D, app_q, n_base,
-                  app, arm, limit, h, 1.0, 2 / 6, v4, dq, sum_dq, sum_dv, sum_tau)  # fmt: skip
+            stage(2, crba(model, data, q3), nle(model, data, q3, v3), q3, v3, v4, dq, tau_m, *args)
             q4 = integrate(model, q, dq)
-            stage(crba(model, data, q4), nle(model, data, q4, v4), q4, v4, v, a_m, cmd, lag, K, D, app_q, n_base,
-                  app, arm, limit, h, 0.0, 1 / 6, v2, dq, sum_dq, sum_dv, sum_tau)  # fmt: skip
-            q, v = integrate(model, q, sum_dq), v + sum_dv
+            stage(3, crba(model, data, q4), nle(model, data, q4, v4), q4, v4, v_end, dq, tau_m, *args)
+            q, v = integrate(model, q, dq), v_end
         self.q, self.v = q, v
-        return StepResult(sum_tau / self.substeps)
+        return StepResult(tau_m)
