@@ -7,6 +7,7 @@ Velocity convention is Pinocchio's: for the free-flyer root v = [v_base_local, �
 from __future__ import annotations
 
 import functools
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -138,9 +139,24 @@ def symmetrize_upper(H: np.ndarray) -> np.ndarray:
 
 @jit
 def cholesky_solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """X = A⁻¹ B for a symmetric positive-definite A (LAPACK's Cholesky factor, then the two triangular solves)."""
-    L = np.linalg.cholesky(A)
+    """X = A⁻¹ B for a symmetric positive-definite A: the Cholesky factor L Lᵀ = A, then the two
+    triangular solves. Plain loops: for the loop's 6 × 6 to 9 × 9 matrices, a LAPACK call's set-up
+    costs more than the factorization. Raises LinAlgError when A is not positive definite."""
     n, m = B.shape
+    L = np.zeros((n, n))
+    for j in range(n):
+        d = A[j, j]
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        if not d > 0.0:  # also NaN
+            raise np.linalg.LinAlgError("Matrix is not positive definite.")
+        d = math.sqrt(d)
+        L[j, j] = d
+        for i in range(j + 1, n):
+            t = A[i, j]
+            for k in range(j):
+                t -= L[i, k] * L[j, k]
+            L[i, j] = t / d
     X = np.empty((n, m))
     for k in range(m):
         for i in range(n):  # L y = b
@@ -167,17 +183,24 @@ def eliminate_base(
     Hb_inv: np.ndarray,
     Hb_inv_Hbc: np.ndarray,
 ) -> None:
-    """Writes H (symmetric, from CRBA's upper triangle), H_b⁻¹ and H_b⁻¹ H_bc of eq. (9).
+    """Writes H (symmetric, from CRBA's upper triangle), H_b⁻¹ and H_b⁻¹ H_bc of eq. (9), without
+    numba's array expressions (a temporary each, see :func:`generalized_model`).
 
     With ``zero_momentum`` also sets the base part of ``v`` to v_b = −H_b⁻¹ H_bc φ̇: the upper row
     of eq. (4) integrated from rest, H_b v_b + H_bc φ̇ = 0.
     """
-    H[:] = H_upper
-    symmetrize_upper(H)
-    Hb_inv[:] = cholesky_solve(np.ascontiguousarray(H[:n_base, :n_base]), np.eye(n_base))
-    H_bc = np.empty((n_base, len(r)))
-    for j in range(len(r)):
-        H_bc[:, j] = H[:n_base, r[j]]
+    nv, n = H.shape[0], len(r)
+    for i in range(nv):
+        for j in range(i, nv):
+            H[i, j] = H[j, i] = H_upper[i, j]
+    Hb = np.empty((n_base, n_base))
+    H_bc = np.empty((n_base, n))
+    for i in range(n_base):
+        for j in range(n_base):
+            Hb[i, j] = H[i, j]
+        for j in range(n):
+            H_bc[i, j] = H[i, r[j]]
+    Hb_inv[:] = cholesky_solve(Hb, np.eye(n_base))
     Hb_inv_Hbc[:] = matmul(Hb_inv, H_bc)
     if zero_momentum:
         for i in range(n_base):
@@ -205,27 +228,46 @@ def generalized_model(
     drift: np.ndarray,
 ) -> None:
     """Writes c and J (copies of Pinocchio's outputs), Ĥ (eq. 7), ĉ (eq. 8), J_g (eq. 10), the
-    base-coordinate momentum H_b v_b + H_bc φ̇ and its end-point drift J_b H_b⁻¹ momentum."""
-    c[:] = c_raw
-    J[:] = J_raw
-    n = len(r)
-    H_bc = np.empty((n_base, n))
-    H_rr = np.empty((n, n))
-    J_r = np.empty((J.shape[0], n))
-    c_r = np.empty(n)
-    for j in range(n):
-        H_bc[:, j] = H[:n_base, r[j]]
-        J_r[:, j] = J[:, r[j]]
-        c_r[j] = c[r[j]]
-        for i in range(n):
-            H_rr[i, j] = H[r[i], r[j]]
-    J_b = J[:, :n_base]
-    H_hat[:] = H_rr - matmul(H_bc.T, Hb_inv_Hbc)  # eq. (7)
-    H_hat[:] = 0.5 * (H_hat + H_hat.T)
-    c_hat[:] = c_r - matvec(Hb_inv_Hbc.T, c[:n_base])  # eq. (8)
-    J_g[:] = J_r - matmul(J_b, Hb_inv_Hbc)  # eq. (10), the generalized Jacobian
-    momentum[:] = matvec(H[:n_base, :], v)
-    drift[:] = matvec(J_b, matvec(Hb_inv, momentum))
+    base-coordinate momentum H_b v_b + H_bc φ̇ and its end-point drift J_b H_b⁻¹ momentum.
+
+    Written as loops over the joint indices ``r`` (the arm's, then the appendage's): numba's array
+    expressions would allocate a temporary per operation, which costs more than these products.
+    """
+    nv, n, rows = H.shape[0], len(r), J_raw.shape[0]
+    for i in range(nv):
+        c[i] = c_raw[i]
+        for k in range(rows):
+            J[k, i] = J_raw[k, i]
+    for i in range(n):  # eq. (7), symmetric: Ĥ = H_rr − H_bcᵀ H_b⁻¹ H_bc
+        for j in range(i, n):
+            t = H[r[i], r[j]]
+            for k in range(n_base):
+                t -= H[k, r[i]] * Hb_inv_Hbc[k, j]
+            H_hat[i, j] = t
+        for j in range(i):
+            H_hat[i, j] = H_hat[j, i]
+    for i in range(n):  # eq. (8): ĉ = c_r − (H_b⁻¹ H_bc)ᵀ c_b
+        t = c[r[i]]
+        for k in range(n_base):
+            t -= Hb_inv_Hbc[k, i] * c[k]
+        c_hat[i] = t
+    for i in range(rows):  # eq. (10): J_g = J_r − J_b H_b⁻¹ H_bc
+        for j in range(n):
+            t = J[i, r[j]]
+            for k in range(n_base):
+                t -= J[i, k] * Hb_inv_Hbc[k, j]
+            J_g[i, j] = t
+    for i in range(n_base):  # H_b v_b + H_bc φ̇
+        t = 0.0
+        for j in range(nv):
+            t += H[i, j] * v[j]
+        momentum[i] = t
+    Hb_inv_momentum = matvec(Hb_inv, momentum)
+    for i in range(rows):
+        t = 0.0
+        for k in range(n_base):
+            t += J[i, k] * Hb_inv_momentum[k]
+        drift[i] = t
 
 
 @functools.lru_cache(maxsize=16)

@@ -360,15 +360,16 @@ def _run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[fl
     robot, plant, controller, estimator, sensors = s.robot, s.plant, s.controller, s.estimator, s.sensors
     observer_kf, measured = s.observer, s.measured
     all_measured = len(measured) == robot.n_app
-    st_m, dp_m = robot.stiffness[measured], robot.damping[measured]
+    # each F/T sensor's joint: its index in q and v, its stiffness and damping
+    ft_q, ft_v = np.asarray(robot.app_q, dtype=np.int64)[measured], np.asarray(robot.app_v, dtype=np.int64)[measured]
+    ft_k, ft_d = robot.stiffness[measured], robot.damping[measured]
     coupling: np.ndarray | None = None  # Ĥ_fm, ĉ_f of the last step's model, for the observer's input
     c_hat_f: np.ndarray | None = None
     prev_cmd: np.ndarray | None = None
     prev_rate = np.zeros(robot.n_arm)
     model, data = robot.model, robot.model.createData()
     fid = robot.end_point_frame_id
-    arm_q, arm_v, app_q, app_v = (index_slice(ix) for ix in (robot.arm_q, robot.arm_v, robot.app_q, robot.app_v))
-    stiffness, damping = robot.stiffness, robot.damping
+    arm_q, arm_v, app_v = (index_slice(ix) for ix in (robot.arm_q, robot.arm_v, robot.app_v))
     true_feedback = s.config.controller.feedback == "true"
     dt, n, log, noise, xdot_des = s.config.control_period_s, s.n_rows, s.log, s.noise, s.xdot_des_next
     A = log.arrays
@@ -385,11 +386,7 @@ def _run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[fl
         log_xdot[k] = frame_velocity(model, data, fid, world_aligned).linear
         attitude = matrix_to_rpy(data.oMi[1].rotation)
         omega_world = base_velocity(model, data, 1, world_aligned).angular  # the gyroscope's rate, in the world frame
-        phi_f, phidot_f = q[app_q], v[app_v]
-        if all_measured:
-            tau_true = stiffness * phi_f + damping * phidot_f  # reaction on the base: −τ_f
-        else:  # each panel root's moment about its first joint axis
-            tau_true = st_m * phi_f[measured] + dp_m * phidot_f[measured]
+        tau_true = spring_damper_moment(q, v, ft_q, ft_v, ft_k, ft_d)  # each F/T joint's reaction on the base
         read = read_sensors(q[arm_q], v[arm_v], attitude, omega_world, tau_true, noise=noise[k])
         if observer_kf is not None:
             arm_accel = None if prev_cmd is None else (prev_cmd - prev_rate) / dt  # the ideal servo's φ̈_m
@@ -402,7 +399,7 @@ def _run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[fl
             phi_m_est, phidot_m_est = estimator.update(read.tau_ft)
             phi_f_est, phidot_f_est = np.zeros(robot.n_app), np.zeros(robot.n_app)
             phi_f_est[measured], phidot_f_est[measured] = phi_m_est, phidot_m_est
-        feedback = phidot_f if true_feedback else phidot_f_est
+        feedback = v[app_v] if true_feedback else phidot_f_est
         inp = ControlInput(read.base_attitude, read.phi_m, read.phidot_m, feedback, xdot_des[k])
         if observer_kf is None:
             cmd = command(inp)
@@ -436,6 +433,18 @@ def _run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[fl
             observer(k * dt + dt, plant.q)
         if progress is not None and (k % 250 == 0):
             progress(k, n - 1)
+
+
+@jit
+def spring_damper_moment(
+    q: np.ndarray, v: np.ndarray, joints_q: np.ndarray, joints_v: np.ndarray, K: np.ndarray, D: np.ndarray
+) -> np.ndarray:
+    """K φ + D φ̇ of the virtual joints at ``joints_q`` in q and ``joints_v`` in v: the moment each
+    one's spring-damper passes to the base, −τ_f of eq. (5), which an F/T sensor at its root reads."""
+    out = np.empty(len(joints_q))
+    for i in range(len(joints_q)):
+        out[i] = K[i] * q[joints_q[i]] + D[i] * v[joints_v[i]]
+    return out
 
 
 @jit

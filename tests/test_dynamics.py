@@ -156,14 +156,19 @@ def test_null_space_authority(robot: spacebot.SpaceRobot, rng: np.random.Generat
     assert null_space_authority(robot, q0, task_rows=(0, 1, 5)) == pytest.approx(0.0, abs=1e-12)
 
 
-def test_cholesky_solve_matches_lapack(rng: np.random.Generator) -> None:
-    """The base elimination's SPD solve: A X = B to round-off, one and several right-hand sides."""
+def test_cholesky_solve_solves_spd_systems_and_rejects_others(rng: np.random.Generator) -> None:
+    """The SPD solve of the base elimination and the plant: A X = B to round-off, one and several
+    right-hand sides; a matrix that is not positive definite (or not finite) raises LinAlgError."""
     from spacebot.dynamics import cholesky_solve
 
     for n, m in ((1, 1), (6, 1), (7, 4)):
         M = rng.standard_normal((n, n))
         A, B = M @ M.T + n * np.eye(n), rng.standard_normal((n, m))
         np.testing.assert_allclose(A @ cholesky_solve(A, B), B, atol=1e-12)
+        np.testing.assert_allclose(cholesky_solve(A, B), np.linalg.solve(A, B), rtol=1e-10, atol=1e-12)
+    for bad in (np.diag([1.0, -1.0, 2.0]), np.array([[1.0, 2.0], [2.0, 1.0]]), np.diag([1.0, np.nan])):
+        with pytest.raises(np.linalg.LinAlgError):
+            cholesky_solve(bad, np.ones((bad.shape[0], 1)))
 
 
 def test_small_products_match_numpy(rng: np.random.Generator) -> None:
