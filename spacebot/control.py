@@ -26,28 +26,41 @@ def damped_pinv(J: np.ndarray, threshold: float = 0.02, max_damping: float = 0.0
     λ² = 0 while the smallest singular value σ_min ≥ ``threshold``; below it λ² grows smoothly to
     ``max_damping²`` at σ_min = 0 (Chiaverini's scheme), so J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹ is the exact
     pseudo-inverse away from singularities and never larger than 1/(2λ) near them. One and two
-    rows (the paper's x-y task) are done in closed form; more rows use LAPACK.
+    rows (the paper's x-y task) are done in closed form, as loops (no temporaries); more rows use
+    LAPACK.
     """
-    Jt = np.ascontiguousarray(J.T)
-    m = J.shape[0]
+    m, n = J.shape
     if m == 0:
-        return np.zeros((J.shape[1], 0))
-    JJt = matmul(J, Jt)
+        return np.zeros((n, 0))
     if m > 2:
+        Jt = np.ascontiguousarray(J.T)
+        JJt = matmul(J, Jt)
         sigma_min = math.sqrt(max(np.linalg.eigvalsh(JJt)[0], 0.0))
         lam2 = _damping(sigma_min, threshold, max_damping)
         return matmul(Jt, np.linalg.solve(JJt + lam2 * np.eye(m), np.eye(m)))
+    out = np.empty((n, m))
+    a = 0.0
+    for k in range(n):
+        a += J[0, k] * J[0, k]
     if m == 1:
-        g = JJt[0, 0]
-        return Jt / (g + _damping(math.sqrt(max(g, 0.0)), threshold, max_damping))
-    a, b, d = JJt[0, 0], JJt[0, 1], JJt[1, 1]
+        g = a + _damping(math.sqrt(a), threshold, max_damping)
+        for k in range(n):
+            out[k, 0] = J[0, k] / g
+        return out
+    b, d = 0.0, 0.0
+    for k in range(n):
+        b += J[0, k] * J[1, k]
+        d += J[1, k] * J[1, k]
     # the eigenvalues of the 2 × 2 Gram matrix; λ_min as det / λ_max has no cancellation near singular
     lam_max = 0.5 * (a + d) + math.hypot(0.5 * (a - d), b)
     lam_min = (a * d - b * b) / lam_max if lam_max > 0.0 else 0.0
     lam2 = _damping(math.sqrt(max(lam_min, 0.0)), threshold, max_damping)
     a, d = a + lam2, d + lam2
     det = a * d - b * b
-    return matmul(Jt, np.array([[d / det, -b / det], [-b / det, a / det]]))
+    for k in range(n):  # Jᵀ (J Jᵀ + λ² I)⁻¹
+        out[k, 0] = (J[0, k] * d - J[1, k] * b) / det
+        out[k, 1] = (J[1, k] * a - J[0, k] * b) / det
+    return out
 
 
 @jit
@@ -62,9 +75,15 @@ def _damping(sigma_min: float, threshold: float, max_damping: float) -> float:
 def row_pinv(h: np.ndarray, eps: float = 1e-12) -> np.ndarray:
     """Pseudo-inverse of a full-rank matrix in closed form: hᵀ(h hᵀ)⁻¹ when wide (a row: hᵀ/|h|²),
     (hᵀh)⁻¹hᵀ when tall (more appendage joints than arm joints)."""
-    ht = np.ascontiguousarray(h.T)
     if h.shape[0] == 1:
-        return ht / max(np.sum(ht * ht), eps)
+        g = 0.0
+        for k in range(h.shape[1]):
+            g += h[0, k] * h[0, k]
+        out = np.empty((h.shape[1], 1))
+        for k in range(h.shape[1]):
+            out[k, 0] = h[0, k] / max(g, eps)
+        return out
+    ht = np.ascontiguousarray(h.T)
     if h.shape[0] <= h.shape[1]:
         return matmul(ht, np.linalg.inv(matmul(h, ht) + eps * np.eye(h.shape[0])))
     return matmul(np.linalg.inv(matmul(ht, h) + eps * np.eye(h.shape[1])), ht)

@@ -102,6 +102,21 @@ def test_damped_pinv_bounded_at_singularities() -> None:
     assert np.all(np.isfinite(row_pinv(np.zeros((1, 3)))))
 
 
+def test_damped_pinv_closed_forms_are_damped_least_squares(rng: np.random.Generator) -> None:
+    """One and two rows (closed forms) against Jᵀ(JJᵀ + λ²I)⁻¹ with λ² from the SVD, inside the
+    damped band (σ_min < threshold) and outside it."""
+    threshold, max_damping = 0.02, 0.03
+    for rows, sigma in [(1, 0.005), (1, 0.5), (2, 0.0), (2, 0.004), (2, 0.015), (2, 0.3)]:
+        U, _ = np.linalg.qr(rng.standard_normal((rows, rows)))
+        V, _ = np.linalg.qr(rng.standard_normal((4, 4)))
+        singular = np.array([0.4, sigma][:rows]) if rows == 2 else np.array([sigma])
+        J = U @ np.diag(singular) @ V[:rows]
+        s_min = np.linalg.svd(J, compute_uv=False)[-1]
+        lam2 = max_damping**2 * (1 - (s_min / threshold) ** 2) if s_min < threshold else 0.0
+        expected = J.T @ np.linalg.inv(J @ J.T + lam2 * np.eye(rows))
+        np.testing.assert_allclose(damped_pinv(J, threshold, max_damping), expected, rtol=1e-10, atol=1e-12)
+
+
 def test_relaxation_fades_the_null_space_term(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
     dyn, phidot_m, phidot_f = _case(robot, rng)
     base = ControllerConfig(D_c=5.0, singular_value_threshold=0.0)
