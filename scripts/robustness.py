@@ -134,7 +134,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--robots", nargs="+", default=["paper", "orbit-panda"], help="robot names (default: %(default)s)"
     )
     parser.add_argument("--error", type=float, default=0.2, help="relative model error, ± (default: %(default)s)")
-    parser.add_argument("--sensors", choices=SENSOR_PRESET_NAMES, default="ideal", help="sensor preset (default: ideal)")
+    parser.add_argument(
+        "--sensors", choices=SENSOR_PRESET_NAMES, default="ideal", help="sensor preset (default: ideal)"
+    )
     parser.add_argument("--estimator", choices=["eq19", "observer"], default="eq19", help="estimator.kind")
     parser.add_argument("--duration", type=float, default=None, help="trial length [s] (default: the robot's)")
     parser.add_argument("--out", type=Path, default=Path("runs/robustness"), help="folder of the table and the plot")

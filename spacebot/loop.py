@@ -379,12 +379,13 @@ def _run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[fl
     frame_placement, frame_velocity, base_velocity = pin.updateFramePlacement, pin.getFrameVelocity, pin.getVelocity
     centroidal_momentum, matrix_to_rpy, world_aligned = pin.computeCentroidalMomentum, pin.rpy.matrixToRpy, pin.LOCAL_WORLD_ALIGNED  # fmt: skip
     read_sensors, command, step = sensors.read, controller.command, plant.step
+    joint_placements = data.oMi  # Pinocchio's own vector, updated in place by the forward kinematics
     for k in range(n):
         q, v = plant.q, plant.v
         momentum = centroidal_momentum(model, data, q, v).vector  # with the forward kinematics of (q, v)
         log_x[k] = frame_placement(model, data, fid).translation
         log_xdot[k] = frame_velocity(model, data, fid, world_aligned).linear
-        attitude = matrix_to_rpy(data.oMi[1].rotation)
+        attitude = matrix_to_rpy(joint_placements[1].rotation)
         omega_world = base_velocity(model, data, 1, world_aligned).angular  # the gyroscope's rate, in the world frame
         tau_true = spring_damper_moment(q, v, ft_q, ft_v, ft_k, ft_d)  # each F/T joint's reaction on the base
         read = read_sensors(q[arm_q], v[arm_v], attitude, omega_world, tau_true, noise=noise[k])

@@ -132,13 +132,14 @@ RK4_WEIGHTS = (1.0 / 6.0, 2.0 / 6.0, 2.0 / 6.0, 1.0 / 6.0)
 def servo_targets(
     qdot_m_cmd: np.ndarray, rate_limit: float, v: np.ndarray, arm: np.ndarray, dt: float, servo: np.ndarray
 ) -> None:
-    """Writes the period's servo targets into ``servo`` (2 × n_arm): the ideal servo's acceleration
-    a_m = (φ̇_m^d − φ̇_m) / Δt, which reaches the command at the end of the period, and the held
-    command φ̇_m^d, bounded to ``rate_limit`` (NaN passes through: the loop then stops)."""
+    """Starts the period's servo record ``servo`` (3 × n_arm): the ideal servo's acceleration
+    a_m = (φ̇_m^d − φ̇_m) / Δt, which reaches the command at the end of the period, the held command
+    φ̇_m^d bounded to ``rate_limit`` (NaN passes through: the loop then stops), and a zero mean τ_m."""
     for i in range(len(arm)):
         cmd = clipped(qdot_m_cmd[i], rate_limit)
         servo[0, i] = (cmd - v[arm[i]]) / dt
         servo[1, i] = cmd
+        servo[2, i] = 0.0
 
 
 @jit
@@ -150,7 +151,6 @@ def rk4_stage(
     v: np.ndarray,
     v_next: np.ndarray,
     dq_next: np.ndarray,
-    tau_m_mean: np.ndarray,
     servo: np.ndarray,
     rk4: np.ndarray,
     h: float,
@@ -164,7 +164,7 @@ def rk4_stage(
 ) -> None:
     """Stage ``stage`` (0-3) of classical RK4 at the stage state (q, v), with H = CRBA(q) and c = NLE(q, v).
 
-    ``servo`` holds the period's a_m and φ̇_m^d (:func:`servo_targets`). The arm acceleration is
+    ``servo`` holds the period's a_m, φ̇_m^d and mean τ_m (:func:`servo_targets`). The arm acceleration is
     a_m as given (the ideal servo's constant acceleration) or, for the lag servo (T > 0),
     (φ̇_m^d − φ̇_m) / T written into it; the rest follows from eq. (4)-(5)
     (:func:`prescribed_accelerations`), with K_f and D_f the rows of ``spring_damper``.
@@ -173,10 +173,10 @@ def rk4_stage(
     stage 0 takes v as v_0 and starts the sums. Stages 0-2 write the next stage's start,
     v_next = v_0 + advance · h · a and dq_next = advance · h · v (:data:`RK4_ADVANCE`); stage 3
     writes the step's end, v_next = v_0 + h Σ w_i a_i and dq_next = h Σ w_i v_i. Each stage adds
-    ``tau_share`` · w_i · τ_m to ``tau_m_mean`` (``tau_share`` = 1 / steps per period).
+    ``tau_share`` · w_i · τ_m to the mean τ_m (``tau_share`` = 1 / steps per period).
     """
     nm, nv = len(arm), len(v)
-    a_m, cmd = servo[0], servo[1]
+    a_m, cmd, tau_m_mean = servo[0], servo[1], servo[2]
     v_start, sum_dq, sum_dv = rk4[0], rk4[1], rk4[2]
     w = RK4_WEIGHTS[stage]
     if stage == 0:
@@ -235,8 +235,8 @@ class Plant:
         nv, nm = self.model.nv, len(self._arm)
         self._v_stage = (np.empty(nv), np.empty(nv), np.empty(nv))  # v of RK4's stages 2-4
         self._dq = np.empty(nv)  # the displacement to the next stage's q
-        self._servo = np.empty((2, nm))  # the period's a_m and φ̇_m^d (servo_targets)
-        # rk4_stage's arguments after the stage's own: the servo's targets, the step's start and sums,
+        self._servo = np.empty((3, nm))  # the period's a_m, φ̇_m^d and mean τ_m (servo_targets)
+        # rk4_stage's arguments after the stage's own: the servo's record, the step's start and sums,
         # the step's size and share of the period, then the servo's and the robot's constants
         self._stage_args = (
             self._servo, np.empty((3, nv)), control_period_s / substeps, 1.0 / substeps,
@@ -276,16 +276,15 @@ class Plant:
         crba, nle, integrate, stage = pin.crba, pin.nonLinearEffects, pin.integrate, rk4_stage
         v2, v3, v4 = self._v_stage
         servo_targets(qdot_m_cmd, self.servo.rate_limit_radps, v, self._arm, self.dt, self._servo)
-        tau_m = np.zeros(len(self._arm))
         for _ in range(self.substeps):
             v_end = np.empty(len(v))
-            stage(0, crba(model, data, q), nle(model, data, q, v), q, v, v2, dq, tau_m, *args)
+            stage(0, crba(model, data, q), nle(model, data, q, v), q, v, v2, dq, *args)
             q2 = integrate(model, q, dq)
-            stage(1, crba(model, data, q2), nle(model, data, q2, v2), q2, v2, v3, dq, tau_m, *args)
+            stage(1, crba(model, data, q2), nle(model, data, q2, v2), q2, v2, v3, dq, *args)
             q3 = integrate(model, q, dq)
-            stage(2, crba(model, data, q3), nle(model, data, q3, v3), q3, v3, v4, dq, tau_m, *args)
+            stage(2, crba(model, data, q3), nle(model, data, q3, v3), q3, v3, v4, dq, *args)
             q4 = integrate(model, q, dq)
-            stage(3, crba(model, data, q4), nle(model, data, q4, v4), q4, v4, v_end, dq, tau_m, *args)
+            stage(3, crba(model, data, q4), nle(model, data, q4, v4), q4, v4, v_end, dq, *args)
             q, v = integrate(model, q, dq), v_end
         self.q, self.v = q, v
-        return StepResult(tau_m)
+        return StepResult(self._servo[2].copy())

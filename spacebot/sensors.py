@@ -263,7 +263,9 @@ class SensorSuite:
                 from the generator, in the module's fixed order.
         """
         if noise is not None:
-            values = imperfect_read(phi_m, phidot_m, base_attitude, base_rate, tau_ft, noise, self._offsets, self._quanta)
+            values = imperfect_read(
+                phi_m, phidot_m, base_attitude, base_rate, tau_ft, noise, self._offsets, self._quanta
+            )
             n = len(phi_m)
             return SensorReadings(values[:n], values[n : 2 * n], values[2 * n : 2 * n + 3],
                                   values[2 * n + 3 : 2 * n + 6], values[2 * n + 6 :])  # fmt: skip
@@ -275,6 +277,7 @@ class SensorSuite:
         rate_read = self._apply(gyro_rate, base_rate)
         tau_read = self._apply(ft, tau_ft)
         return SensorReadings(phi_m_read, phidot_m_read, attitude_read, rate_read, tau_read)
+
 
 @jit
 def imperfect_read(
