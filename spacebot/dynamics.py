@@ -139,37 +139,45 @@ def symmetrize_upper(H: np.ndarray) -> np.ndarray:
 
 @jit
 def cholesky_solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """X = A⁻¹ B for a symmetric positive-definite A: the Cholesky factor L Lᵀ = A, then the two
-    triangular solves. Plain loops: for the loop's 6 × 6 to 9 × 9 matrices, a LAPACK call's set-up
-    costs more than the factorization. Raises LinAlgError when A is not positive definite."""
+    """X = A⁻¹ B for a symmetric positive-definite A (see :func:`cholesky_solve_in_place`); A and B are kept."""
+    X = B.copy()
+    cholesky_solve_in_place(A.copy(), X)
+    return X
+
+
+@jit
+def cholesky_solve_in_place(A: np.ndarray, B: np.ndarray) -> None:
+    """B ← A⁻¹ B for a symmetric positive-definite A, whose lower triangle becomes the Cholesky factor
+    L (L Lᵀ = A); then the two triangular solves, column by column of B.
+
+    Plain loops: for the loop's 6 × 6 to 9 × 9 matrices, a LAPACK call's set-up costs more than the
+    factorization. Raises LinAlgError when A is not positive definite (or not finite).
+    """
     n, m = B.shape
-    L = np.zeros((n, n))
     for j in range(n):
         d = A[j, j]
         for k in range(j):
-            d -= L[j, k] * L[j, k]
+            d -= A[j, k] * A[j, k]
         if not d > 0.0:  # also NaN
             raise np.linalg.LinAlgError("Matrix is not positive definite.")
         d = math.sqrt(d)
-        L[j, j] = d
+        A[j, j] = d
         for i in range(j + 1, n):
             t = A[i, j]
             for k in range(j):
-                t -= L[i, k] * L[j, k]
-            L[i, j] = t / d
-    X = np.empty((n, m))
+                t -= A[i, k] * A[j, k]
+            A[i, j] = t / d
     for k in range(m):
         for i in range(n):  # L y = b
             t = B[i, k]
             for j in range(i):
-                t -= L[i, j] * X[j, k]
-            X[i, k] = t / L[i, i]
+                t -= A[i, j] * B[j, k]
+            B[i, k] = t / A[i, i]
         for i in range(n - 1, -1, -1):  # Lᵀ x = y
-            t = X[i, k]
+            t = B[i, k]
             for j in range(i + 1, n):
-                t -= L[j, i] * X[j, k]
-            X[i, k] = t / L[i, i]
-    return X
+                t -= A[j, i] * B[j, k]
+            B[i, k] = t / A[i, i]
 
 
 @jit
@@ -200,7 +208,10 @@ def eliminate_base(
             Hb[i, j] = H[i, j]
         for j in range(n):
             H_bc[i, j] = H[i, r[j]]
-    Hb_inv[:] = cholesky_solve(Hb, np.eye(n_base))
+    Hb_inv[:] = 0.0
+    for i in range(n_base):
+        Hb_inv[i, i] = 1.0
+    cholesky_solve_in_place(Hb, Hb_inv)  # Hb is a scratch copy
     Hb_inv_Hbc[:] = matmul(Hb_inv, H_bc)
     if zero_momentum:
         for i in range(n_base):

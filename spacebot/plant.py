@@ -17,7 +17,7 @@ import pinocchio as pin
 
 from spacebot._jit import clipped, jit
 from spacebot.config import ServoConfig
-from spacebot.dynamics import cholesky_solve, symmetrize_upper
+from spacebot.dynamics import cholesky_solve_in_place, symmetrize_upper
 from spacebot.robot import SpaceRobot
 
 
@@ -44,19 +44,19 @@ def solve_free(
     """
     nf, nk = len(free), len(known)
     A = np.empty((nf, nf))
-    rhs = np.empty(nf)
+    x = np.empty((nf, 1))  # the right-hand side, then the free accelerations
     for i in range(nf):
         r = tau_free[i] - c[free[i]]
         for j in range(nk):
             r -= H[free[i], known[j]] * a_known[j]
-        rhs[i] = r
+        x[i, 0] = r
         for j in range(nf):
             A[i, j] = H[free[i], free[j]]
-    x = cholesky_solve(A, rhs.reshape((nf, 1)))[:, 0]
+    cholesky_solve_in_place(A, x)
     for j in range(nk):
         a[known[j]] = a_known[j]
     for i in range(nf):
-        a[free[i]] = x[i]
+        a[free[i]] = x[i, 0]
 
 
 @jit

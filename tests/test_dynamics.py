@@ -166,6 +166,10 @@ def test_cholesky_solve_solves_spd_systems_and_rejects_others(rng: np.random.Gen
         A, B = M @ M.T + n * np.eye(n), rng.standard_normal((n, m))
         np.testing.assert_allclose(A @ cholesky_solve(A, B), B, atol=1e-12)
         np.testing.assert_allclose(cholesky_solve(A, B), np.linalg.solve(A, B), rtol=1e-10, atol=1e-12)
+        A0, B0 = A.copy(), B.copy()
+        cholesky_solve(A, B)
+        np.testing.assert_array_equal(A, A0)  # the inputs are kept
+        np.testing.assert_array_equal(B, B0)
     for bad in (np.diag([1.0, -1.0, 2.0]), np.array([[1.0, 2.0], [2.0, 1.0]]), np.diag([1.0, np.nan])):
         with pytest.raises(np.linalg.LinAlgError):
             cholesky_solve(bad, np.ones((bad.shape[0], 1)))
