@@ -360,7 +360,7 @@ class BenchOptions:
     """
 
     duration_s: float = 10.0
-    repeats: int = 7
+    repeats: int = 11
     scaling_duration_s: float = 2.0
     chain_joints: tuple[int, ...] = (1, 2, 4)
     cpp: bool = True

@@ -13,7 +13,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """The options of ``spacebot bench`` (shared with ``scripts/bench.py``)."""
     p.add_argument("--quick", action="store_true", help="a run-through in seconds (0.2 s trials, one repeat)")
     p.add_argument("--duration", type=float, default=None, metavar="S", help="timed trial length (default: 10 s)")
-    p.add_argument("--repeats", type=int, default=None, metavar="N", help="whole-trial repeats (default: 5)")
+    p.add_argument(
+        "--repeats",
+        type=int,
+        default=None,
+        metavar="N",
+        help="interleaved rounds, one trial per engine each (default: 11)",
+    )
     p.add_argument("--no-cpp", action="store_true", help="do not build and time the standalone C++ executable")
     p.add_argument(
         "--build-dir",

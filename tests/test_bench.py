@@ -14,7 +14,7 @@ import pinocchio as pin
 import pytest
 
 import spacebot
-from spacebot.bench import PHASES, chain_robot, chain_stiffness_factor
+from spacebot.bench import PHASES, BenchOptions, chain_robot, chain_stiffness_factor
 from spacebot.cli import main
 from spacebot.dynamics import coupled_dynamics
 from spacebot.params import PAPER_ROBOT
@@ -55,7 +55,10 @@ def test_bench_script(tmp_path: Path) -> None:
 def test_bench_help(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as info:
         main(["bench", "--help"])
-    assert info.value.code == 0 and "--json" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert info.value.code == 0 and "--json" in out
+    defaults = BenchOptions()  # the help states the defaults the benchmark runs with
+    assert f"(default: {defaults.repeats})" in out and f"(default: {defaults.duration_s:g} s)" in out
 
 
 @pytest.mark.parametrize("n_joints", [1, 2, 4])
