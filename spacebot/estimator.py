@@ -111,8 +111,18 @@ class AppendageEstimator:
         tau = np.asarray(tau_ft, dtype=float)
         if tau.shape != self._inv_k.shape:
             raise StateError(f"tau_ft must have shape {self._inv_k.shape} (one per appendage joint), got {tau.shape}")
-        phi, phidot = strain_gauge_estimate(
-            tau, self._inv_k, self._phi_prev, self._started, self._state, self._b_arr, self._a_arr, self._inv_dt
+        phi, phidot = np.empty(len(tau)), np.empty(len(tau))  # numpy's allocation is cheaper than numba's return
+        strain_gauge_estimate(
+            tau,
+            self._inv_k,
+            self._phi_prev,
+            self._started,
+            self._state,
+            self._b_arr,
+            self._a_arr,
+            self._inv_dt,
+            phi,
+            phidot,
         )
         self._started = True
         return phi, phidot
@@ -163,15 +173,18 @@ def strain_gauge_estimate(
     b: np.ndarray,
     a: np.ndarray,
     inv_dt: float,
-) -> tuple[np.ndarray, np.ndarray]:
-    """One sample of :class:`AppendageEstimator`: φ_f = τ_ft / K_f (eq. 19) and its filtered rate.
+    phi: np.ndarray,
+    phidot: np.ndarray,
+) -> None:
+    """One sample of :class:`AppendageEstimator`: writes φ_f = τ_ft / K_f (eq. 19) into ``phi`` and its
+    filtered rate into ``phidot``.
 
     ``phi_prev`` (the last sample's φ_f, overwritten with this one's) and the filter ``state`` are
     updated in place; without ``started`` this is the first sample, and its rate is zero.
     """
-    phi = tau_ft * inv_k  # eq. (19)
+    for i in range(len(phi)):
+        phi[i] = tau_ft[i] * inv_k[i]  # eq. (19)
     if not started:
         phi_prev[:] = phi
-    phidot = filtered_difference(phi, phi_prev, state, b, a, inv_dt)
+    phidot[:] = filtered_difference(phi, phi_prev, state, b, a, inv_dt)
     phi_prev[:] = phi
-    return phi, phidot

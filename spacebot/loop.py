@@ -363,6 +363,7 @@ def _run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[fl
     # each F/T sensor's joint: its index in q and v, its stiffness and damping
     ft_q, ft_v = np.asarray(robot.app_q, dtype=np.int64)[measured], np.asarray(robot.app_v, dtype=np.int64)[measured]
     ft_k, ft_d = robot.stiffness[measured], robot.damping[measured]
+    tau_true = np.empty(len(measured))  # their true moments at t_k, spring_damper_moment's output
     coupling: np.ndarray | None = None  # Ĥ_fm, ĉ_f of the last step's model, for the observer's input
     c_hat_f: np.ndarray | None = None
     prev_cmd: np.ndarray | None = None
@@ -387,7 +388,7 @@ def _run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[fl
         log_xdot[k] = frame_velocity(model, data, fid, world_aligned).linear
         attitude = matrix_to_rpy(joint_placements[1].rotation)
         omega_world = base_velocity(model, data, 1, world_aligned).angular  # the gyroscope's rate, in the world frame
-        tau_true = spring_damper_moment(q, v, ft_q, ft_v, ft_k, ft_d)  # each F/T joint's reaction on the base
+        spring_damper_moment(q, v, ft_q, ft_v, ft_k, ft_d, tau_true)  # each F/T joint's reaction on the base
         read = read_sensors(q[arm_q], v[arm_v], attitude, omega_world, tau_true, noise=noise[k])
         if observer_kf is not None:
             arm_accel = None if prev_cmd is None else (prev_cmd - prev_rate) / dt  # the ideal servo's φ̈_m
@@ -438,14 +439,18 @@ def _run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[fl
 
 @jit
 def spring_damper_moment(
-    q: np.ndarray, v: np.ndarray, joints_q: np.ndarray, joints_v: np.ndarray, K: np.ndarray, D: np.ndarray
-) -> np.ndarray:
-    """K φ + D φ̇ of the virtual joints at ``joints_q`` in q and ``joints_v`` in v: the moment each
-    one's spring-damper passes to the base, −τ_f of eq. (5), which an F/T sensor at its root reads."""
-    out = np.empty(len(joints_q))
+    q: np.ndarray,
+    v: np.ndarray,
+    joints_q: np.ndarray,
+    joints_v: np.ndarray,
+    K: np.ndarray,
+    D: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """Writes K φ + D φ̇ of the virtual joints at ``joints_q`` in q and ``joints_v`` in v into ``out``: the
+    moment each one's spring-damper passes to the base, −τ_f of eq. (5), which an F/T sensor at its root reads."""
     for i in range(len(joints_q)):
         out[i] = K[i] * q[joints_q[i]] + D[i] * v[joints_v[i]]
-    return out
 
 
 @jit

@@ -263,10 +263,11 @@ class SensorSuite:
                 from the generator, in the module's fixed order.
         """
         if noise is not None:
-            values = imperfect_read(
-                phi_m, phidot_m, base_attitude, base_rate, tau_ft, noise, self._offsets, self._quanta
-            )
             n = len(phi_m)
+            values = np.empty(2 * n + 6 + len(tau_ft))  # numpy's allocation is cheaper than numba's return
+            imperfect_read(
+                phi_m, phidot_m, base_attitude, base_rate, tau_ft, noise, self._offsets, self._quanta, values
+            )
             return SensorReadings(values[:n], values[n : 2 * n], values[2 * n : 2 * n + 3],
                                   values[2 * n + 3 : 2 * n + 6], values[2 * n + 6 :])  # fmt: skip
         enc_angle, enc_rate, gyro_angle, gyro_rate, ft = self._channels
@@ -289,19 +290,26 @@ def imperfect_read(
     noise: np.ndarray,
     offsets: np.ndarray,
     quanta: np.ndarray,
-) -> np.ndarray:
-    """All channels' readings in one row (columns as :func:`noise_columns`), from their true values,
-    one row of noise and each channel's offset and quantum (in draw order): value + offset + noise,
-    then quantum · round(· / quantum) where quantum > 0 (half to even)."""
-    values = np.concatenate((phi_m, phidot_m, base_attitude, base_rate, tau_ft))
-    widths = (len(phi_m), len(phidot_m), 3, 3, len(tau_ft))
-    col = 0
-    for ch in range(5):
-        offset, quantum = offsets[ch], quanta[ch]
-        for _ in range(widths[ch]):
-            x = values[col] + offset + noise[col]
-            if quantum > 0.0:
-                x = quantum * np.rint(x / quantum)
-            values[col] = x
-            col += 1
-    return values
+    values: np.ndarray,
+) -> None:
+    """Writes all channels' readings into one row ``values`` (columns as :func:`noise_columns`), from
+    their true values, one row of noise and each channel's offset and quantum (in draw order):
+    value + offset + noise, then quantum · round(· / quantum) where quantum > 0 (half to even)."""
+    col = _imperfect_channel(phi_m, offsets[0], quanta[0], noise, values, 0)
+    col = _imperfect_channel(phidot_m, offsets[1], quanta[1], noise, values, col)
+    col = _imperfect_channel(base_attitude, offsets[2], quanta[2], noise, values, col)
+    col = _imperfect_channel(base_rate, offsets[3], quanta[3], noise, values, col)
+    _imperfect_channel(tau_ft, offsets[4], quanta[4], noise, values, col)
+
+
+@jit
+def _imperfect_channel(
+    true: np.ndarray, offset: float, quantum: float, noise: np.ndarray, values: np.ndarray, col: int
+) -> int:
+    """One channel of :func:`imperfect_read`, from column ``col`` on; returns the next channel's column."""
+    for i in range(len(true)):
+        x = true[i] + offset + noise[col + i]
+        if quantum > 0.0:
+            x = quantum * np.rint(x / quantum)
+        values[col + i] = x
+    return col + len(true)
