@@ -161,9 +161,10 @@ def simultaneous_rates(
     threshold: float,
     max_damping: float,
     relaxation_gamma: float,
-) -> np.ndarray:
-    """Eq. (18) on arrays (see :func:`simultaneous_control`): J_g's task rows, Ĥ and ĉ of eq. (7)-(8),
-    split after the ``n_arm`` arm joints; ``relaxation_gamma`` ≤ 0: no relaxation."""
+    out: np.ndarray,
+) -> None:
+    """Eq. (18) on arrays (see :func:`simultaneous_control`), written into ``out``: J_g's task rows, Ĥ
+    and ĉ of eq. (7)-(8), split after the ``n_arm`` arm joints; ``relaxation_gamma`` ≤ 0: no relaxation."""
     J_gm, J_gf = J_g[:, :n_arm], J_g[:, n_arm:]
     H_hat_fm, c_hat_f = H_hat[n_arm:, :n_arm], c_hat[n_arm:]
     J_pinv = damped_pinv(J_gm, threshold, max_damping)
@@ -173,7 +174,7 @@ def simultaneous_rates(
     if relaxation_gamma > 0.0:
         gamma = np.sum(matmul(H_hat_fm, P) ** 2) / max(np.sum(H_hat_fm**2), 1e-300)
         secondary *= min(1.0, gamma / relaxation_gamma)
-    return primary + secondary
+    out[:] = primary + secondary
 
 
 def rigid_control(
@@ -217,10 +218,12 @@ def simultaneous_control(
     through a null space that cannot reach the appendage (Sec. III.C, lower-priority relaxation).
     """
     gamma = cfg.relaxation_gamma if cfg.relaxation else 0.0
-    return simultaneous_rates(
+    cmd = np.empty(dyn.n_arm)  # numpy's allocation is cheaper than numba's return
+    simultaneous_rates(
         dyn.J_g[rows], dyn.H_hat, dyn.c_hat, dyn.n_arm, phidot_m, phidot_f, xdot_des, dt,
-        cfg.D_c, cfg.D_q, cfg.singular_value_threshold, cfg.max_damping, gamma,
+        cfg.D_c, cfg.D_q, cfg.singular_value_threshold, cfg.max_damping, gamma, cmd,
     )  # fmt: skip
+    return cmd
 
 
 class ControlInput(NamedTuple):
