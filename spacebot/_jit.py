@@ -4,6 +4,10 @@ The Python engine's equations stay readable Python; the functions that run every
 matrices (a few µs of numpy dispatch each when interpreted) are compiled with :func:`jit`. Compiled
 code is cached next to the sources (``__pycache__``), so the compilation cost (a few seconds) is
 paid once per installation, not once per run; the first compilation in a process says so on stderr.
+
+Calling a kernel from Python costs about 50 ns per argument, and boxing an array the kernel
+allocated costs more than numpy's own allocation (~0.6 µs inside the loop). So the loop's kernels
+take their constants grouped where that reads well, and fill arrays their callers pass in.
 """
 
 from __future__ import annotations

@@ -10,7 +10,8 @@ piecewise-constant servo acceleration is smooth inside every step.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+import inspect
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -209,6 +210,10 @@ def rk4_stage(
             dq_next[i] = sum_dq[i]
 
 
+_STAGE_CONSTANTS = tuple(inspect.signature(rk4_stage).parameters)[7:]
+"""The names of :func:`rk4_stage`'s arguments after (stage, H, c, q, v, v_next, dq_next), in order."""
+
+
 class Plant:
     """State (q, v) of the robot and its integrator.
 
@@ -236,13 +241,19 @@ class Plant:
         self._v_stage = (np.empty(nv), np.empty(nv), np.empty(nv))  # v of RK4's stages 2-4
         self._dq = np.empty(nv)  # the displacement to the next stage's q
         self._servo = np.empty((3, nm))  # the period's a_m, φ̇_m^d and mean τ_m (servo_targets)
-        # rk4_stage's arguments after the stage's own: the servo's record, the step's start and sums,
-        # the step's size and share of the period, then the servo's and the robot's constants
-        self._stage_args = (
-            self._servo, np.empty((3, nv)), control_period_s / substeps, 1.0 / substeps,
-            servo.time_constant_s if self._lag else 0.0, np.vstack((self._K, self._D)), self._app_q, self._app,
-            self._arm, self._limit,
-        )  # fmt: skip
+        constants: dict[str, Any] = {  # rk4_stage's arguments after the stage's own, by name
+            "servo": self._servo,
+            "rk4": np.empty((3, nv)),  # the step's start velocity and its two sums
+            "h": control_period_s / substeps,
+            "tau_share": 1.0 / substeps,
+            "lag_time_constant_s": servo.time_constant_s if self._lag else 0.0,
+            "spring_damper": np.vstack((self._K, self._D)),
+            "app_q": self._app_q,
+            "app": self._app,
+            "arm": self._arm,
+            "torque_limit": self._limit,
+        }
+        self._stage_args = tuple(constants[name] for name in _STAGE_CONSTANTS)
 
     def passive_torque(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Eq. (5): τ_f = −K_f φ_f − D_f φ̇_f on the appendage joints."""
