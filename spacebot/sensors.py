@@ -265,6 +265,10 @@ class SensorSuite:
         if noise is not None:
             n = len(phi_m)
             values = np.empty(2 * n + 6 + len(tau_ft))  # numpy's allocation is cheaper than numba's return
+            if len(noise) != len(values):
+                raise ParameterError(
+                    f"the noise row has {len(noise)} values for a read of {len(values)} (noise_table's width)"
+                )
             imperfect_read(
                 phi_m, phidot_m, base_attitude, base_rate, tau_ft, noise, self._offsets, self._quanta, values
             )

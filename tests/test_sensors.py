@@ -199,3 +199,10 @@ def test_noise_table_holds_the_reads_stream(rng: np.random.Generator) -> None:
         got = readings_tuple(tabled.read(*truth, noise=table[k]))
         for g, w in zip(got, want, strict=True):
             np.testing.assert_array_equal(g, w)
+
+
+def test_a_noise_row_of_the_wrong_width_is_refused() -> None:
+    suite = SensorSuite(preset("lab"))
+    row = suite.noise_table(1, 3, 1)[0]
+    with pytest.raises(ParameterError, match="noise row has 9 values for a read of 13"):
+        suite.read(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(1), noise=row[:9])
