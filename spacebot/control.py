@@ -321,6 +321,8 @@ def measured_state(
     The rest of q, v is left as it is: the base at the origin and φ_f = 0 (eq. 20-21); the base
     velocity is set from zero momentum when the model is evaluated.
     """
+    if len(phi_m) != len(arm_q) or len(phidot_m) != len(arm_v) or len(phidot_f) < len(app_v):
+        raise ValueError("measured_state: the readings do not match the control model's joints")
     if planar:
         q[2], q[3] = math.cos(base_attitude[2]), math.sin(base_attitude[2])
     else:

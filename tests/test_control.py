@@ -143,6 +143,9 @@ def test_controller_uses_the_equilibrium_model(robot: spacebot.SpaceRobot) -> No
     assert v[robot.app_v].tolist() == [0.1]
     cmd = ctrl.command(inp)
     assert cmd.shape == (3,) and np.all(np.abs(cmd) <= ControllerConfig().max_command_radps)
+    short = inp._replace(phi_m=np.array([1.0, -0.5]))  # one arm angle missing: refused, not read past the end
+    with pytest.raises(ValueError, match="do not match the control model's joints"):
+        ctrl.model_state(short)
 
 
 def test_task_rows_select_the_controlled_rows(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
