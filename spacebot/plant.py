@@ -136,6 +136,8 @@ def servo_targets(
     """Starts the period's servo record ``servo`` (3 × n_arm): the ideal servo's acceleration
     a_m = (φ̇_m^d − φ̇_m) / Δt, which reaches the command at the end of the period, the held command
     φ̇_m^d bounded to ``rate_limit`` (NaN passes through: the loop then stops), and a zero mean τ_m."""
+    if len(qdot_m_cmd) != len(arm):
+        raise ValueError("servo_targets: the command needs one rate per arm joint")
     for i in range(len(arm)):
         cmd = clipped(qdot_m_cmd[i], rate_limit)
         servo[0, i] = (cmd - v[arm[i]]) / dt

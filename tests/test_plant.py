@@ -39,6 +39,8 @@ def test_ideal_servo_reaches_the_command(robot: spacebot.SpaceRobot) -> None:
     cmd = np.array([0.3, -0.2, 0.1])
     plant.step(cmd)
     np.testing.assert_allclose(plant.v[robot.arm_v], cmd, atol=1e-12)
+    with pytest.raises(ValueError, match="one rate per arm joint"):
+        plant.step(cmd[:2])
 
 
 def test_lag_servo_is_first_order(robot: spacebot.SpaceRobot) -> None:
