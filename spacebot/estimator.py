@@ -91,9 +91,8 @@ class AppendageEstimator:
         self.order = order
         self._inv_k = 1.0 / k_f
         self._inv_dt = 1.0 / self.control_period_s
-        self._b = tuple(float(x) for x in self.b)
-        self._a = tuple(float(x) for x in self.a[1:])
-        self._b_arr, self._a_arr = np.array(self._b), np.array(self._a)
+        # the filter's coefficients as filtered_difference takes them (a without its leading 1)
+        self._b, self._a = np.array(self.b, dtype=float), np.array(self.a[1:], dtype=float)
         self._phi_prev = np.zeros(k_f.size)  # the last sample's φ_f
         self._started = False  # False: the next sample is the first (zero rate)
         self._state = np.zeros((order, k_f.size))  # transposed direct form II delay line
@@ -118,8 +117,8 @@ class AppendageEstimator:
             self._phi_prev,
             self._started,
             self._state,
-            self._b_arr,
-            self._a_arr,
+            self._b,
+            self._a,
             self._inv_dt,
             phi,
             phidot,
