@@ -220,7 +220,7 @@ class SensorSuite:
 
         Row k holds ``std * N(0, 1)`` for every value of read k, columns as :func:`noise_columns`
         (zero for channels with ``std == 0``). The generator advances exactly as ``n_reads`` calls of
-        :meth:`read` would advance it.
+        :meth:`read` would advance it (a read without a row draws one row of this table).
         """
         columns = noise_columns(n_arm, n_app)
         table = np.zeros((n_reads, 2 * n_arm + 6 + n_app))
@@ -234,18 +234,6 @@ class SensorSuite:
             table[:, cols] = std * draws[:, start : start + n]
             start += n
         return table
-
-    def _apply(self, channel: _Channel, value: np.ndarray) -> np.ndarray:
-        """One channel's reading with its noise drawn now (reads without a noise-table row)."""
-        std, offset, quantum = channel
-        x = np.array(value, dtype=float)  # a copy: readings never alias the caller's state
-        if offset != 0.0:
-            x += offset
-        if std > 0.0:
-            x += std * self._rng.standard_normal(x.shape)
-        if quantum > 0.0:
-            x = quantum * np.round(x / quantum)
-        return x
 
     def read(
         self,
@@ -262,26 +250,19 @@ class SensorSuite:
             noise: one row of :meth:`noise_table` for this read; without it the noise is drawn now
                 from the generator, in the module's fixed order.
         """
-        if noise is not None:
-            n = len(phi_m)
-            values = np.empty(2 * n + 6 + len(tau_ft))  # numpy's allocation is cheaper than numba's return
-            if len(noise) != len(values):
-                raise ParameterError(
-                    f"the noise row has {len(noise)} values for a read of {len(values)} (noise_table's width)"
-                )
-            imperfect_read(
-                phi_m, phidot_m, base_attitude, base_rate, tau_ft, noise, self._offsets, self._quanta, values
+        if noise is None:  # one read's draws, in the module's fixed order, as noise_table makes them
+            truth = (np.asarray(x, dtype=float) for x in (phi_m, phidot_m, base_attitude, base_rate, tau_ft))
+            phi_m, phidot_m, base_attitude, base_rate, tau_ft = truth
+            noise = self.noise_table(1, len(phi_m), len(tau_ft))[0]
+        n = len(phi_m)
+        values = np.empty(2 * n + 6 + len(tau_ft))  # numpy's allocation is cheaper than numba's return
+        if len(noise) != len(values):
+            raise ParameterError(
+                f"the noise row has {len(noise)} values for a read of {len(values)} (noise_table's width)"
             )
-            return SensorReadings(values[:n], values[n : 2 * n], values[2 * n : 2 * n + 3],
-                                  values[2 * n + 3 : 2 * n + 6], values[2 * n + 6 :])  # fmt: skip
-        enc_angle, enc_rate, gyro_angle, gyro_rate, ft = self._channels
-        # One statement per channel, in the documented draw order.
-        phi_m_read = self._apply(enc_angle, phi_m)
-        phidot_m_read = self._apply(enc_rate, phidot_m)
-        attitude_read = self._apply(gyro_angle, base_attitude)
-        rate_read = self._apply(gyro_rate, base_rate)
-        tau_read = self._apply(ft, tau_ft)
-        return SensorReadings(phi_m_read, phidot_m_read, attitude_read, rate_read, tau_read)
+        imperfect_read(phi_m, phidot_m, base_attitude, base_rate, tau_ft, noise, self._offsets, self._quanta, values)
+        return SensorReadings(values[:n], values[n : 2 * n], values[2 * n : 2 * n + 3],
+                              values[2 * n + 3 : 2 * n + 6], values[2 * n + 6 :])  # fmt: skip
 
 
 @jit

@@ -1018,7 +1018,7 @@ namespace spacebot
       reset();
     }
 
-    /// SensorSuite._apply for one value of channel ch: offset, the drawn noise, quantisation.
+    /// sensors.imperfect_read for one value of channel ch: offset, the drawn noise, quantisation.
     double read(int ch, double value, double drawn) const
     {
       double x = value;
