@@ -266,8 +266,7 @@ class Controller:
         self._v = np.zeros(self.model_robot.model.nv)
         r = self.model_robot
         # where measured_state writes the readings: the root's kind, then φ_m in q, φ̇_m and φ̇_f in v
-        arm_q, arm_v, app_v = (np.asarray(ix, dtype=np.int64) for ix in (r.arm_q, r.arm_v, r.app_v))
-        self._state_index = (r.root == "planar", arm_q, arm_v, app_v)
+        self._state_index = (r.root == "planar", r.arm_q, r.arm_v, r.app_v)
         self._dynamics = empty_dynamics(r)  # overwritten by every evaluation (see :meth:`dynamics`)
 
     def model_state(self, inp: ControlInput) -> tuple[np.ndarray, np.ndarray]:

@@ -361,7 +361,7 @@ def _run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[fl
     observer_kf, measured = s.observer, s.measured
     all_measured = len(measured) == robot.n_app
     # each F/T sensor's joint: its index in q and v, its stiffness and damping
-    ft_q, ft_v = np.asarray(robot.app_q, dtype=np.int64)[measured], np.asarray(robot.app_v, dtype=np.int64)[measured]
+    ft_q, ft_v = robot.app_q[measured], robot.app_v[measured]
     ft_k, ft_d = robot.stiffness[measured], robot.damping[measured]
     tau_true = np.empty(len(measured))  # their true moments at t_k, spring_damper_moment's output
     coupling: np.ndarray | None = None  # Ĥ_fm, ĉ_f of the last step's model, for the observer's input

@@ -103,7 +103,7 @@ def prescribed_accelerations(
     for i in range(nm):
         if abs(tau_m[i]) > torque_limit:
             free[n_free] = arm[i]
-            tau_free[n_free] = min(max(tau_m[i], -torque_limit), torque_limit)
+            tau_free[n_free] = clipped(tau_m[i], torque_limit)
             n_free += 1
         else:
             known[n_known] = arm[i]
@@ -233,10 +233,10 @@ class Plant:
         self.q = robot.initial_configuration()
         self.v = np.zeros(self.model.nv)
         self._n_base = robot.n_base
-        self._arm = np.asarray(robot.arm_v, dtype=np.int64)  # prescribed accelerations
-        self._app = np.asarray(robot.app_v, dtype=np.int64)  # accelerations that follow, with the base's
+        self._arm = robot.arm_v  # prescribed accelerations
+        self._app = robot.app_v  # accelerations that follow, with the base's
         self._K, self._D = robot.stiffness, robot.damping
-        self._app_q = np.asarray(robot.app_q, dtype=np.int64)
+        self._app_q = robot.app_q
         self._lag = servo.model == "lag"
         self._limit = servo.torque_limit_nm  # inf: no limit
         nv, nm = self.model.nv, len(self._arm)

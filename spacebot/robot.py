@@ -117,10 +117,11 @@ class SpaceRobot:
         jid = {name: self.model.getJointId(name) for name in arm_joints + appendage_joints}
         self.arm_joint_ids = [jid[j] for j in arm_joints]
         self.appendage_joint_ids = [jid[j] for j in appendage_joints]
-        self.arm_q = np.array([self.model.joints[i].idx_q for i in self.arm_joint_ids], dtype=int)
-        self.arm_v = np.array([self.model.joints[i].idx_v for i in self.arm_joint_ids], dtype=int)
-        self.app_q = np.array([self.model.joints[i].idx_q for i in self.appendage_joint_ids], dtype=int)
-        self.app_v = np.array([self.model.joints[i].idx_v for i in self.appendage_joint_ids], dtype=int)
+        # int64 on every platform: the loop's numba kernels are compiled (and cached) for it
+        self.arm_q = np.array([self.model.joints[i].idx_q for i in self.arm_joint_ids], dtype=np.int64)
+        self.arm_v = np.array([self.model.joints[i].idx_v for i in self.arm_joint_ids], dtype=np.int64)
+        self.app_q = np.array([self.model.joints[i].idx_q for i in self.appendage_joint_ids], dtype=np.int64)
+        self.app_v = np.array([self.model.joints[i].idx_v for i in self.appendage_joint_ids], dtype=np.int64)
         self.n_base: int = self.model.joints[1].nv
         self.base_v = slice(0, self.n_base)
         self.joint_v = np.concatenate([self.arm_v, self.app_v])
