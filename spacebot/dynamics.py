@@ -198,7 +198,7 @@ def eliminate_base(
     of eq. (4) integrated from rest, H_b v_b + H_bc φ̇ = 0.
     """
     nv, n = H.shape[0], len(r)
-    for i in range(nv):
+    for i in range(nv):  # the copy and symmetrize_upper in one pass (H[:] = H_upper costs more here)
         for j in range(i, nv):
             H[i, j] = H[j, i] = H_upper[i, j]
     Hb = np.empty((n_base, n_base))
