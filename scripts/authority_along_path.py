@@ -14,11 +14,11 @@ import argparse
 import numpy as np
 import pinocchio as pin
 
-from spacebot.config import TrialConfig, with_overrides
 from spacebot.dynamics import null_space_authority
-from spacebot.loop import run_trial
-from spacebot.params import PAPER_ROBOT
-from spacebot.robot import load_robot
+from spacebot.model.params import PAPER_ROBOT
+from spacebot.model.robot import load_robot
+from spacebot.sim.config import TrialConfig, with_overrides
+from spacebot.sim.loop import run_trial
 
 
 def main(argv: list[str] | None = None) -> int:

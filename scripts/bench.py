@@ -1,6 +1,6 @@
 """Time the loop engines on the paper's trial: ``python scripts/bench.py [--quick] [--json FILE]``.
 
-The same as ``spacebot bench`` (see spacebot/bench.py); edit the options here for a study.
+The same as ``spacebot bench`` (see spacebot/apps/bench.py); edit the options here for a study.
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from spacebot.cli_bench import main as bench_main
+from spacebot.apps.cli_bench import main as bench_main
 
 HERE = Path(__file__).resolve().parent
 

@@ -14,12 +14,12 @@ from pathlib import Path
 from matplotlib.figure import Figure
 from tqdm import tqdm
 
-from spacebot.config import TrialConfig, with_overrides
-from spacebot.loop import run_trial
-from spacebot.metrics import trial_metrics
-from spacebot.plots import save_figure
-from spacebot.robot import load_robot
-from spacebot.sensors import SENSOR_PRESET_NAMES
+from spacebot.analysis.metrics import trial_metrics
+from spacebot.analysis.plots import save_figure
+from spacebot.model.robot import load_robot
+from spacebot.sim.config import TrialConfig, with_overrides
+from spacebot.sim.loop import run_trial
+from spacebot.sim.sensors import SENSOR_PRESET_NAMES
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,8 +1,8 @@
 """Write urdf/orbit_panda.urdf, urdf/orbit_ur5.urdf and their companions (never edit them by hand).
 
-The servicers are composed from the installed example-robot-data (spacebot.orbit); the files keep the
+The servicers are composed from the installed example-robot-data (spacebot.model.orbit); the files keep the
 arms' package://example-robot-data/... mesh URIs, so they hold no path of this machine. Resolve them
-with spacebot.orbit.example_robot_data_share() (Pinocchio: package_dirs=[that folder]), or export a
+with spacebot.model.orbit.example_robot_data_share() (Pinocchio: package_dirs=[that folder]), or export a
 copy with absolute mesh paths for tools that cannot:
 
 python scripts/make_orbit_urdf.py                                   # regenerate urdf/orbit_*.urdf
@@ -18,8 +18,8 @@ import re
 import sys
 from pathlib import Path
 
-from spacebot.orbit import ORBIT_PANDA, ORBIT_UR5, MeshPaths, compose
-from spacebot.urdf import COMPANION_SUFFIX
+from spacebot.model.orbit import ORBIT_PANDA, ORBIT_UR5, MeshPaths, compose
+from spacebot.model.urdf import COMPANION_SUFFIX
 
 URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
 

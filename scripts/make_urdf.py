@@ -1,4 +1,4 @@
-"""Write urdf/paper_robot.urdf and its companion from spacebot.params (never edit them by hand).
+"""Write urdf/paper_robot.urdf and its companion from spacebot.model.params (never edit them by hand).
 
 python scripts/make_urdf.py          # regenerate
 python scripts/make_urdf.py --check  # exit 1 if the committed files are stale
@@ -10,7 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from spacebot.urdf import COMPANION_SUFFIX, companion_text, urdf_text
+from spacebot.model.urdf import COMPANION_SUFFIX, companion_text, urdf_text
 
 URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
 

@@ -11,10 +11,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from spacebot.config import TrialConfig, parse_override, with_overrides
-from spacebot.loop import run_trial
-from spacebot.metrics import comparison_table, paper_claims, trial_metrics
-from spacebot.plots import fig9
+from spacebot.analysis.metrics import comparison_table, paper_claims, trial_metrics
+from spacebot.analysis.plots import fig9
+from spacebot.sim.config import TrialConfig, parse_override, with_overrides
+from spacebot.sim.loop import run_trial
 
 # Edit here: the experiment as the paper ran it (Sec. IV.C).
 EXPERIMENT = {

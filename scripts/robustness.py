@@ -24,12 +24,12 @@ from pathlib import Path
 
 import numpy as np
 
-from spacebot.config import TrialConfig, with_overrides
-from spacebot.loop import TrialDiverged, run_trial
-from spacebot.metrics import trial_metrics
-from spacebot.plots import _new_figure, save_figure
-from spacebot.robots import default_config, get_robot
-from spacebot.sensors import SENSOR_PRESET_NAMES
+from spacebot.analysis.metrics import trial_metrics
+from spacebot.analysis.plots import _new_figure, save_figure
+from spacebot.model.registry import default_config, get_robot
+from spacebot.sim.config import TrialConfig, with_overrides
+from spacebot.sim.loop import TrialDiverged, run_trial
+from spacebot.sim.sensors import SENSOR_PRESET_NAMES
 
 PARAMETERS = ("stiffness", "appendage_mass", "base_inertia")
 """The ``model_error`` keys varied, one at a time."""

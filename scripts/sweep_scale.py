@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-import spacebot.sweep as sweep
+import spacebot.analysis.sweep as sweep
 
 PAPER = Path(__file__).resolve().parent / "paper.toml"
 

@@ -1,13 +1,8 @@
 """spacebot: a free-flying space robot with a flexible appendage, modelled with the virtual joint
 model, simulated on Pinocchio, and controlled for end-point motion and vibration suppression."""
 
-from spacebot.appendage import (
-    CantileverBeam,
-    beam_from_params,
-    joint_stiffness,
-    virtual_joint_frequency_hz,
-)
-from spacebot.config import TrialConfig, load_config, with_overrides
+from spacebot.analysis.metrics import TrialMetrics, paper_claims, trial_metrics
+from spacebot.analysis.sweep import SweepSpec, load_spec, read_results, run_sweep, sweep_plot
 from spacebot.dynamics import CoupledDynamics, coupled_dynamics, null_space_authority, null_space_projector
 from spacebot.errors import (
     FrameNotFound,
@@ -17,16 +12,21 @@ from spacebot.errors import (
     StateError,
     URDFError,
 )
-from spacebot.loop import TrialDiverged, TrialInterrupted, run_trial
-from spacebot.metrics import TrialMetrics, paper_claims, trial_metrics
-from spacebot.multimode import PanelParams, fit_chain
+from spacebot.model.appendage import (
+    CantileverBeam,
+    beam_from_params,
+    joint_stiffness,
+    virtual_joint_frequency_hz,
+)
+from spacebot.model.multimode import PanelParams, fit_chain
+from spacebot.model.params import PAPER_ROBOT, AppendageParams, ArmParams, BaseParams, LinkParams, RobotParams
+from spacebot.model.registry import get_robot, list_robots
+from spacebot.model.robot import SpaceRobot, load_robot
 from spacebot.observer import ModalObserver, ObserverParams
-from spacebot.params import PAPER_ROBOT, AppendageParams, ArmParams, BaseParams, LinkParams, RobotParams
-from spacebot.robot import SpaceRobot, load_robot
-from spacebot.robots import get_robot, list_robots
-from spacebot.sweep import SweepSpec, load_spec, read_results, run_sweep, sweep_plot
-from spacebot.trajectory import QuinticProfile
-from spacebot.trial import Trial, load_trial
+from spacebot.sim.config import TrialConfig, load_config, with_overrides
+from spacebot.sim.loop import TrialDiverged, TrialInterrupted, run_trial
+from spacebot.sim.trajectory import QuinticProfile
+from spacebot.sim.trial import Trial, load_trial
 
 __version__ = "0.1.0"
 

@@ -13,10 +13,10 @@ from typing import NamedTuple
 import numpy as np
 
 from spacebot._jit import bound, jit, matmul, matvec
-from spacebot.config import ControllerConfig
 from spacebot.dynamics import POSITION_ROWS, CoupledDynamics, empty_dynamics, evaluate
 from spacebot.errors import ParameterError
-from spacebot.robot import SpaceRobot
+from spacebot.model.robot import SpaceRobot
+from spacebot.sim.config import ControllerConfig
 
 
 @jit

@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 
 from spacebot._jit import jit, matmul, matvec
-from spacebot.robot import SpaceRobot
+from spacebot.model.robot import SpaceRobot
 
 POSITION_ROWS = (0, 1)
 """Rows of the 6-D end-point velocity controlled in the paper's experiment: x_e and y_e."""

@@ -1,6 +1,6 @@
 """The appendage state estimator of Sec. III.D: eq. (19) and a filtered numerical derivative.
 
-φ_f = τ_ft / K_f (eq. 19, damping neglected, τ_ft the F/T reading, see :mod:`spacebot.sensors`)
+φ_f = τ_ft / K_f (eq. 19, damping neglected, τ_ft the F/T reading, see :mod:`spacebot.sim.sensors`)
 and φ̇_f is the backward difference of that angle passed through a discrete Butterworth low-pass::
 
     r[k]   = (φ_f[k] − φ_f[k−1]) / Δt

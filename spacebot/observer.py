@@ -11,9 +11,9 @@ with the arm's coupling as a known input::
 
 with state x = [φ_f; φ̇_f; b] (2 n + m for n appendage joints and m channels), b the F/T offset of every
 channel (a random walk, so a slowly drifting offset is tracked too) and τ_ft the reading of
-:mod:`spacebot.sensors`. By default every joint's torque is read (m = n, the paper's sensor for one
+:mod:`spacebot.sim.sensors`. By default every joint's torque is read (m = n, the paper's sensor for one
 joint); ``measured=`` names a subset, e.g. only the root joint of each panel, which is what a 6-axis
-F/T sensor at a panel's root reads of a chain (:func:`spacebot.orbit.panel_root_wrenches`): the
+F/T sensor at a panel's root reads of a chain (:func:`spacebot.model.orbit.panel_root_wrenches`): the
 other joints are then estimated through the coupled dynamics, whenever the pair is observable. The
 generalized torque u = −Ĥ_fm φ̈_m − ĉ_f is held over each control period (zero-order hold) and the model
 is discretised exactly: [F G] from expm([[A, B], [0, 0]] Δt), and the process noise by Van Loan's
@@ -35,7 +35,7 @@ import numpy as np
 import scipy.linalg
 
 from spacebot.errors import ParameterError, StateError
-from spacebot.sensors import ChannelNoise
+from spacebot.sim.sensors import ChannelNoise
 
 
 @dataclass(frozen=True)
@@ -73,7 +73,7 @@ class ObserverParams:
 
     @classmethod
     def for_sensor(cls, ft_torque: ChannelNoise, **overrides: Any) -> ObserverParams:
-        """Measurement noise from an F/T channel of :mod:`spacebot.sensors` (its offset stays unknown)."""
+        """Measurement noise from an F/T channel of :mod:`spacebot.sim.sensors` (its offset stays unknown)."""
         params = cls(torque_noise_std_nm=ft_torque.std, torque_quantum_nm=ft_torque.quantum)
         return replace(params, **overrides)
 

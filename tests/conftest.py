@@ -57,7 +57,7 @@ def random_state(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> tuple[
 
 def require_compiled() -> None:
     """Skip unless the compiled engine is built; in CI (``CI`` set) a missing build is a failure."""
-    from spacebot.engine import BUILD_HINT, compiled_available
+    from spacebot.sim.engine import BUILD_HINT, compiled_available
 
     if compiled_available():
         return
@@ -73,8 +73,8 @@ ENGINE_TOLERANCE = 1e-9
 
 def assert_engines_agree(compiled: spacebot.Trial, python: spacebot.Trial, label: str) -> None:
     """The compiled and the Python log agree in every array to :data:`ENGINE_TOLERANCE`; prints the worst."""
-    from spacebot.engine import log_differences
-    from spacebot.trial import ARRAY_FIELDS
+    from spacebot.sim.engine import log_differences
+    from spacebot.sim.trial import ARRAY_FIELDS
 
     differences = log_differences(compiled, python)
     assert set(differences) == set(ARRAY_FIELDS)
@@ -88,7 +88,7 @@ def synthetic_trial_log(t: np.ndarray, *, meta: dict, **signals: np.ndarray) -> 
 
     The arrays no metric or plot reads (q, v, τ_m, momentum) default to zeros of the right shape.
     """
-    from spacebot.trial import Trial
+    from spacebot.sim.trial import Trial
 
     n = len(t)
     defaults = {"q": np.zeros((n, 11)), "v": np.zeros((n, 10)), "tau_m": np.zeros((n, 3)), "momentum": np.zeros((n, 6))}

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from spacebot.appendage import CantileverBeam, beam_from_params, joint_stiffness, virtual_joint_frequency_hz
 from spacebot.errors import ParameterError
-from spacebot.params import PAPER_ROBOT
+from spacebot.model.appendage import CantileverBeam, beam_from_params, joint_stiffness, virtual_joint_frequency_hz
+from spacebot.model.params import PAPER_ROBOT
 
 
 def test_fe_matches_analytic_cantilever_modes() -> None:

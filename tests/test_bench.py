@@ -14,10 +14,10 @@ import pinocchio as pin
 import pytest
 
 import spacebot
-from spacebot.bench import PHASES, BenchOptions, chain_robot, chain_stiffness_factor
-from spacebot.cli import main
+from spacebot.apps.bench import PHASES, BenchOptions, chain_robot, chain_stiffness_factor
+from spacebot.apps.cli import main
 from spacebot.dynamics import coupled_dynamics
-from spacebot.params import PAPER_ROBOT
+from spacebot.model.params import PAPER_ROBOT
 from tests.conftest import load_script, require_compiled
 
 

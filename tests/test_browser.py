@@ -35,8 +35,8 @@ import pytest
 from PIL import Image
 
 import spacebot
-from spacebot.trial import load_trial
-from spacebot.viewer import ViewModel, export_html, view_model_of_trial
+from spacebot.sim.trial import load_trial
+from spacebot.viz.viewer import ViewModel, export_html, view_model_of_trial
 
 VIEWPORT = (1280, 720)
 TIMEOUT_S = 90.0  # generous: a loaded 2-core machine renders WebGL in software
@@ -308,7 +308,7 @@ def test_live_view_of_compare_in_a_browser(browser: Browser, robot: spacebot.Spa
     out = tmp_path / "compare"
     # half speed: the 3 s motion lasts 6 s of wall time, so both shots fall inside it even when the
     # browser is slow to connect on a loaded machine
-    args = [sys.executable, "-m", "spacebot.cli", "compare", "--view", "--speed", "0.5", "--duration", "5",
+    args = [sys.executable, "-m", "spacebot.apps.cli", "compare", "--view", "--speed", "0.5", "--duration", "5",
             "--port", str(_free_port()), "--out", str(out), "--quiet"]  # fmt: skip
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:

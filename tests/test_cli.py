@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from spacebot.cli import main
-from spacebot.trial import load_trial
+from spacebot.apps.cli import main
+from spacebot.sim.trial import load_trial
 from tests.conftest import load_script
 
 

@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 import spacebot
-from spacebot import engine
-from spacebot.config import TrialConfig, with_overrides
-from spacebot.engine import CompiledLoop, run_compiled
+from spacebot.sim import engine
 from spacebot.errors import SpacebotError
-from spacebot.loop import TrialInterrupted, prepare_trial, run_trial
-from spacebot.trial import ARRAY_FIELDS
+from spacebot.sim.config import TrialConfig, with_overrides
+from spacebot.sim.engine import CompiledLoop, run_compiled
+from spacebot.sim.loop import TrialInterrupted, prepare_trial, run_trial
+from spacebot.sim.trial import ARRAY_FIELDS
 from tests.conftest import assert_engines_agree, require_compiled
 
 
@@ -169,7 +169,7 @@ def test_unbuilt_extension(monkeypatch: pytest.MonkeyPatch, robots: dict[str, sp
 @pytest.mark.parametrize("n_joints", [2, 4])
 def test_compiled_equals_python_on_chains(n_joints: int, tmp_path) -> None:
     """Appendages of several virtual joints (Ĥ_fm wide for 2, tall for 4: both pseudo-inverse branches)."""
-    from spacebot.bench import chain_robot
+    from spacebot.apps.bench import chain_robot
 
     robot = chain_robot(n_joints, tmp_path)
     config = _config(duration_s=1.0, initial_appendage_rad=0.02, **{"sensors.preset": "lab"})

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from spacebot.config import TrialConfig, from_dict, load_config, parse_override, to_dict, with_overrides
 from spacebot.errors import ParameterError
+from spacebot.sim.config import TrialConfig, from_dict, load_config, parse_override, to_dict, with_overrides
 from tests.conftest import SCRIPTS
 
 

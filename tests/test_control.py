@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 import spacebot
-from spacebot.config import ControllerConfig
 from spacebot.control import (
     ControlInput,
     Controller,
@@ -17,6 +16,7 @@ from spacebot.control import (
     suppression_control,
 )
 from spacebot.dynamics import coupled_dynamics
+from spacebot.sim.config import ControllerConfig
 from tests.conftest import random_state
 
 DT = 0.002

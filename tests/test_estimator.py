@@ -10,8 +10,8 @@ from scipy import signal
 
 from spacebot.errors import ParameterError, StateError
 from spacebot.estimator import AppendageEstimator, low_pass_coefficients
-from spacebot.params import PAPER_ROBOT
-from spacebot.sensors import SensorSuite, preset
+from spacebot.model.params import PAPER_ROBOT
+from spacebot.sim.sensors import SensorSuite, preset
 
 DT = 0.002  # the paper's 2 ms control loop
 K_F = PAPER_ROBOT.appendage.stiffness_nm_per_rad

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 import spacebot
-from spacebot.config import TrialConfig, with_overrides
+from spacebot.analysis.metrics import damping_ratio_log_decrement, paper_claims, trial_metrics
 from spacebot.dynamics import coupled_dynamics
-from spacebot.loop import TrialDiverged, TrialInterrupted, run_trial
-from spacebot.metrics import damping_ratio_log_decrement, paper_claims, trial_metrics
-from spacebot.trial import ARRAY_FIELDS, load_trial
+from spacebot.sim.config import TrialConfig, with_overrides
+from spacebot.sim.loop import TrialDiverged, TrialInterrupted, run_trial
+from spacebot.sim.trial import ARRAY_FIELDS, load_trial
 
 
 def _config(**overrides: object) -> TrialConfig:
@@ -18,7 +18,7 @@ def _config(**overrides: object) -> TrialConfig:
 
 
 @pytest.fixture(scope="module")
-def paper_trials(robot: spacebot.SpaceRobot) -> dict[tuple[str, str], spacebot.trial.Trial]:
+def paper_trials(robot: spacebot.SpaceRobot) -> dict[tuple[str, str], spacebot.sim.trial.Trial]:
     """Experiments (i) and (ii), 10 s, with the ideal and the lab sensors."""
     return {
         (kind, sensors): run_trial(_config(**{"controller.kind": kind, "sensors.preset": sensors}), robot=robot)
@@ -149,7 +149,7 @@ def test_model_error_changes_only_the_controller(robot: spacebot.SpaceRobot) -> 
 def test_a_failed_plant_solve_is_a_divergence(monkeypatch: pytest.MonkeyPatch) -> None:
     """A plant step whose inertia is not positive definite (a state gone non-finite inside the
     period) stops the trial as TrialDiverged at that step, with the log so far."""
-    from spacebot.loop import _run_python, prepare_trial
+    from spacebot.sim.loop import _run_python, prepare_trial
 
     s = prepare_trial(TrialConfig(duration_s=0.1))
     steps = {"n": 0}

@@ -8,8 +8,7 @@ from dataclasses import fields, replace
 import numpy as np
 import pytest
 
-from spacebot.errors import SpacebotError
-from spacebot.metrics import (
+from spacebot.analysis.metrics import (
     TrialMetrics,
     base_attitude_oscillation,
     comparison_table,
@@ -18,8 +17,9 @@ from spacebot.metrics import (
     paper_claims,
     trial_metrics,
 )
-from spacebot.trajectory import QuinticProfile
-from spacebot.trial import Trial
+from spacebot.errors import SpacebotError
+from spacebot.sim.trajectory import QuinticProfile
+from spacebot.sim.trial import Trial
 from tests.conftest import synthetic_trial_log
 
 DT = 0.002

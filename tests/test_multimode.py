@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from spacebot.appendage import beam_from_params, joint_stiffness
 from spacebot.errors import ParameterError
-from spacebot.multimode import (
+from spacebot.model.appendage import beam_from_params, joint_stiffness
+from spacebot.model.multimode import (
     PanelParams,
     TorsionBar,
     chain_frequencies_hz,
@@ -17,8 +17,8 @@ from spacebot.multimode import (
     fit_chain,
     fit_diagonal_stiffness,
 )
-from spacebot.orbit import DEFAULT_PANEL
-from spacebot.params import PAPER_ROBOT
+from spacebot.model.orbit import DEFAULT_PANEL
+from spacebot.model.params import PAPER_ROBOT
 
 PAPER = PAPER_ROBOT.appendage
 PAPER_BEAM = beam_from_params(PAPER)

@@ -14,10 +14,10 @@ import spacebot
 from spacebot.dynamics import coupled_dynamics
 from spacebot.errors import ParameterError, StateError
 from spacebot.estimator import AppendageEstimator
-from spacebot.multimode import fit_chain
+from spacebot.model.multimode import fit_chain
+from spacebot.model.orbit import DEFAULT_PANEL
 from spacebot.observer import ModalObserver, ObserverParams, discretise
-from spacebot.orbit import DEFAULT_PANEL
-from spacebot.sensors import SensorSuite, preset
+from spacebot.sim.sensors import SensorSuite, preset
 
 DT = 0.002
 LAB = preset("lab")

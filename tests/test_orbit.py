@@ -14,8 +14,8 @@ import yourdfpy
 import spacebot
 from spacebot.dynamics import coupled_dynamics
 from spacebot.errors import ParameterError
-from spacebot.multimode import fit_chain
-from spacebot.orbit import (
+from spacebot.model.multimode import fit_chain
+from spacebot.model.orbit import (
     ORBIT_PANDA,
     ORBIT_UR5,
     PANDA,
@@ -33,7 +33,7 @@ from spacebot.orbit import (
     resolve_mesh_path,
     with_panels,
 )
-from spacebot.robots import get_robot, list_robots
+from spacebot.model.registry import get_robot, list_robots
 from tests.conftest import load_script
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -272,7 +272,7 @@ def test_registry() -> None:
 
 
 def test_cli_lists_and_exports(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from spacebot.cli import main
+    from spacebot.apps.cli import main
 
     assert main(["robots"]) == 0
     out = capsys.readouterr().out

@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 
 import spacebot
-from spacebot.config import TrialConfig, with_overrides
-from spacebot.engine import compiled_available, compiled_unsupported
+from spacebot.analysis.metrics import trial_metrics
 from spacebot.errors import SpacebotError
-from spacebot.loop import mode_frequency_hz, prepare_trial, run_trial
-from spacebot.metrics import trial_metrics
-from spacebot.orbit import panel_layouts
-from spacebot.robots import default_config, get_robot, task_rows_for
+from spacebot.model.orbit import panel_layouts
+from spacebot.model.registry import default_config, get_robot, task_rows_for
+from spacebot.sim.config import TrialConfig, with_overrides
+from spacebot.sim.engine import compiled_available, compiled_unsupported
+from spacebot.sim.loop import mode_frequency_hz, prepare_trial, run_trial
 
 
 @pytest.fixture(scope="module")
@@ -120,7 +120,7 @@ def test_simultaneous_damps_the_panels(panda: spacebot.SpaceRobot, sensors: str)
 
 def test_robot_defaults_under_file_and_command_line(tmp_path) -> None:
     """--robot applies the robot's defaults; a config file and --set override them, in that order."""
-    from spacebot.cli import _config_from, build_parser
+    from spacebot.apps.cli import _config_from, build_parser
 
     toml = tmp_path / "c.toml"
     toml.write_text('robot = "orbit-ur5"\n[controller]\nD_c = 60.0\n[trajectory]\nduration_s = 3.0\n')
@@ -138,9 +138,9 @@ def test_compare_command_on_the_servicer(tmp_path, capsys: pytest.CaptureFixture
     """`spacebot compare --robot orbit-panda` writes both logs, the 3-D figure and the metrics."""
     import json
 
-    from spacebot.cli import main
-    from spacebot.metrics import trial_position_rows
-    from spacebot.trial import load_trial
+    from spacebot.analysis.metrics import trial_position_rows
+    from spacebot.apps.cli import main
+    from spacebot.sim.trial import load_trial
 
     out = tmp_path / "cmp"
     assert main(["compare", "--robot", "orbit-panda", "--duration", "1", "--quiet", "--out", str(out)]) == 0
@@ -160,7 +160,7 @@ def test_a_servicer_under_the_paper_name_is_refused(panda: spacebot.SpaceRobot) 
 def test_panel_root_wrench_log_holds_the_sensor_moment(panda: spacebot.SpaceRobot) -> None:
     """The 6-axis wrench at each panel root from RNEA: its moment about the first joint axis is the
     passive joint's K φ_1 + D φ̇_1, what the loop's one-axis F/T reading is (ideal sensors)."""
-    from spacebot.loop import panel_root_wrench_log
+    from spacebot.sim.loop import panel_root_wrench_log
 
     tr = run_trial(_short("orbit-panda", duration_s=0.5), robot=panda)
     wrench = panel_root_wrench_log(tr, panda)

@@ -7,10 +7,10 @@ import pinocchio as pin
 import pytest
 
 import spacebot
-from spacebot.config import ServoConfig
+from spacebot.analysis.metrics import damping_ratio_log_decrement
 from spacebot.dynamics import coupled_dynamics
-from spacebot.metrics import damping_ratio_log_decrement
-from spacebot.plant import Plant
+from spacebot.sim.config import ServoConfig
+from spacebot.sim.plant import Plant
 
 DT = 0.002
 

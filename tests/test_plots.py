@@ -11,10 +11,10 @@ import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from spacebot.analysis.plots import fig9, time_series
 from spacebot.errors import SpacebotError
-from spacebot.plots import fig9, time_series
-from spacebot.trajectory import QuinticProfile
-from spacebot.trial import Trial
+from spacebot.sim.trajectory import QuinticProfile
+from spacebot.sim.trial import Trial
 from tests.conftest import synthetic_trial_log
 
 DT = 0.002

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import spacebot
-from spacebot.robot import DEFAULT_URDF
+from spacebot.model.robot import DEFAULT_URDF
 
 
 def test_index_sets_come_from_names(robot: spacebot.SpaceRobot) -> None:

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from spacebot.errors import ParameterError
-from spacebot.params import PAPER_ROBOT
-from spacebot.sensors import (
+from spacebot.model.params import PAPER_ROBOT
+from spacebot.sim.sensors import (
     SENSOR_PRESETS,
     ChannelNoise,
     SensorParams,

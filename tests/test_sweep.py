@@ -19,13 +19,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import spacebot.sweep as sweep_module
-from spacebot.cli import main
-from spacebot.config import TrialConfig, to_dict, with_overrides
-from spacebot.errors import ParameterError
-from spacebot.loop import run_trial
-from spacebot.metrics import trial_metrics
-from spacebot.sweep import (
+import spacebot.analysis.sweep as sweep_module
+from spacebot.analysis.metrics import trial_metrics
+from spacebot.analysis.sweep import (
     METRIC_NAMES,
     _PartWriter,
     load_spec,
@@ -36,7 +32,11 @@ from spacebot.sweep import (
     sweep_plot,
     trial_hash,
 )
-from spacebot.trial import load_trial
+from spacebot.apps.cli import main
+from spacebot.errors import ParameterError
+from spacebot.sim.config import TrialConfig, to_dict, with_overrides
+from spacebot.sim.loop import run_trial
+from spacebot.sim.trial import load_trial
 
 distributed = pytest.importorskip("distributed")
 
@@ -436,8 +436,8 @@ def test_help(command: str, capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_base_starts_from_the_robots_defaults() -> None:
     """A sweep over a servicer starts from that robot's own gains and path, then the spec's keys."""
-    from spacebot.robots import default_config
-    from spacebot.sweep import parse_spec
+    from spacebot.analysis.sweep import parse_spec
+    from spacebot.model.registry import default_config
 
     spec = parse_spec({"base": {"robot": "orbit-panda", "duration_s": 2.0}, "grid": {"controller.D_q": [0.5, 1.0]}})
     expected = with_overrides(default_config("orbit-panda"), {"duration_s": 2.0})

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from spacebot.errors import ParameterError
-from spacebot.trajectory import QuinticProfile
+from spacebot.sim.trajectory import QuinticProfile
 
 
 def test_rest_to_rest_and_distance() -> None:

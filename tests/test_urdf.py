@@ -1,4 +1,4 @@
-"""The committed URDF is exactly what the generator writes from spacebot.params, and is valid."""
+"""The committed URDF is exactly what the generator writes from spacebot.model.params, and is valid."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import yourdfpy
 
-from spacebot.params import PAPER_ROBOT
+from spacebot.model.params import PAPER_ROBOT
 from tests.conftest import load_script
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 
 import spacebot
-from spacebot.cli import main
-from spacebot.pacing import RateLimiter, RealTimePacer
-from spacebot.robot import DEFAULT_URDF
-from spacebot.trial import load_trial
-from spacebot.viewer import (
+from spacebot.apps.cli import main
+from spacebot.model.robot import DEFAULT_URDF
+from spacebot.sim.trial import load_trial
+from spacebot.viz.pacing import RateLimiter, RealTimePacer
+from spacebot.viz.viewer import (
     LiveViewer,
     MeshcatServer,
     RobotMismatch,
@@ -351,7 +351,7 @@ def test_cli_replay_streams_to_a_connected_browser(two_trials: list[spacebot.Tri
     log = two_trials[1].save(tmp_path / "simultaneous.npz")
     port = 7680
     proc = subprocess.Popen(
-        [sys.executable, "-m", "spacebot.cli", "view", str(log), "--speed", "0", "--port", str(port)],
+        [sys.executable, "-m", "spacebot.apps.cli", "view", str(log), "--speed", "0", "--port", str(port)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -402,8 +402,8 @@ def test_orbit_scene_loads_the_arm_meshes_and_frames_the_robot(
     """The log's URDF names its meshes package://example-robot-data/...: every one is found, the
     robot is viewed obliquely with its whole extent inside the camera's view, and the live
     viewer puts the end point where the loop logged it."""
-    from spacebot.orbit import mesh_filenames, resolve_mesh_path
-    from spacebot.viewer import scene_layout
+    from spacebot.model.orbit import mesh_filenames, resolve_mesh_path
+    from spacebot.viz.viewer import scene_layout
 
     vm = view_model_of_trial(orbit_trial)
     visual_meshes = [g.meshPath for g in vm.visual_model.geometryObjects if g.meshPath.endswith(".dae")]

@@ -1,0 +1,80 @@
+"""The task of a sweep, as it runs on a Dask worker: one trial in, one results row out.
+
+Kept apart from :mod:`spacebot.analysis.sweep` so that a worker process imports only what a trial needs; the
+loaded robots are cached here, once per worker thread (a sweep's workers have one thread each).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+import threading
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from spacebot.sim.config import TrialConfig, from_dict
+
+if TYPE_CHECKING:
+    from spacebot.model.robot import SpaceRobot
+    from spacebot.sim.trial import Trial
+
+STATUS_OK, STATUS_FAILED = "ok", "failed"
+
+_WORKER = threading.local()
+"""Per worker thread: the loaded robots, so each process parses a URDF once (Pinocchio data is not shared
+between threads)."""
+
+
+def _worker_robot(config: TrialConfig) -> SpaceRobot:
+    from spacebot.model.registry import get_robot
+
+    robots: dict[tuple[str, str], SpaceRobot] = _WORKER.__dict__.setdefault("robots", {})
+    key = (config.robot, config.root)
+    if key not in robots:
+        robots[key] = get_robot(config.robot or "paper", root=config.root)
+    return robots[key]
+
+
+def _worker_address() -> str:
+    try:
+        from distributed import get_worker
+
+        return str(get_worker().address)
+    except (ImportError, ValueError):
+        return f"pid {os.getpid()}"
+
+
+def run_trial_task(config_data: dict[str, Any], metrics: Sequence[str], keep_log: bool = False) -> dict[str, Any]:
+    """Run one trial and measure it: the Dask task of a sweep, a pure function of the config.
+
+    Returns ``{metric: value, ..., status, error, wall_s, worker, log_npz}``: status ``ok``, or ``failed``
+    with the error text (a trial that raises or diverges never fails the task); ``log_npz`` is the
+    trial's ``.npz`` as bytes when ``keep_log`` (the partial log of a diverged trial), else None.
+    """
+    from spacebot.analysis.metrics import trial_metrics
+    from spacebot.sim.loop import TrialDiverged, run_trial
+
+    start = time.perf_counter()
+    out: dict[str, Any] = dict.fromkeys(metrics, math.nan)
+    trial = None
+    try:
+        config = from_dict(TrialConfig, config_data)
+        trial = run_trial(config, robot=_worker_robot(config))
+        values = trial_metrics(trial).as_dict()
+        out.update({m: values[m] for m in metrics})
+        out.update(status=STATUS_OK, error=None)
+    except Exception as exc:
+        if isinstance(exc, TrialDiverged):
+            trial = exc.trial
+        out.update(status=STATUS_FAILED, error=f"{type(exc).__name__}: {exc}")
+    out["log_npz"] = _npz_bytes(trial) if keep_log and trial is not None else None
+    out.update(wall_s=time.perf_counter() - start, worker=_worker_address())
+    return out
+
+
+def _npz_bytes(trial: Trial) -> bytes:
+    with tempfile.TemporaryDirectory() as tmp:
+        return Path(trial.save(Path(tmp) / "trial.npz")).read_bytes()

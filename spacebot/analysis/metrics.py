@@ -1,0 +1,419 @@
+"""The paper's claims as numbers: the metrics of a trial and the comparison of Sec. IV.D (Fig. 9).
+
+Conventions: times are the trial's clock (the trajectory starts at t = 0 and ends at t_f, eq. 22);
+end-point errors are norms over the controlled position rows (``meta["task_rows"]`` below 3): x and y
+in the paper's experiment (Sec. IV.C), x, y, z for the 3-D servicers; the base attitude is the yaw for
+a planar task, roll-pitch-yaw otherwise; the tip deflection is the norm over every appendage (or
+panel) column; an empty selection (e.g. a trial interrupted before t_f) gives NaN rather than an error.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+import numpy as np
+
+from spacebot.errors import SpacebotError
+from spacebot.sim.trial import Trial
+
+DEFAULT_T_F_S = 3.0
+"""t_f of the paper (Sec. IV.C), used when the trial's meta does not say."""
+DEFAULT_MODE_FREQUENCY_HZ = 0.8
+"""The appendage mode of the paper's robot, used when the trial's meta does not say."""
+ESTIMATOR_SETTLE_S = 0.1
+"""The estimator's start-up transient, left out of its error metrics."""
+ESTIMATOR_MAX_DELAY_S = 0.2
+"""The largest estimator lag searched by the cross-correlation."""
+ARM_MOVING_RADPS = 1e-3
+"""RMS arm rate above which the arm 'keeps moving' after t_f (Sec. IV.D, Fig. 9a)."""
+GOAL_HELD_M = 1e-3
+"""Distance from the goal under which the end point 'maintained its position' (Sec. IV.D)."""
+
+
+@dataclass(frozen=True)
+class TrialMetrics:
+    """Figures of one trial that carry the claims of Sec. IV.D (units in the names).
+
+    Attributes:
+        velocity_rms_error_during_mps: RMS over t < t_f of |ẋ_e − ẋ_e^d| (x, y; x, y, z in 3-D), Fig. 9(c).
+        velocity_rms_error_after_mps: the same over t ≥ t_f.
+        position_max_error_during_m: max over t ≤ t_f of |x_e − x_e^d| (x, y), Fig. 9(e).
+        position_oscillation_after_m: RMS over t ≥ t_f of x_e minus its mean there (x, y).
+        goal_max_distance_after_m: max over t ≥ t_f of |x_e − goal|, goal = x_e^d at the end.
+        final_goal_error_m: |x_e − goal| at the last sample.
+        arm_rate_rms_after_radps: RMS over t ≥ t_f of the norm of φ̇_m, Fig. 9(a).
+        residual_tip_rms_m: RMS of the tip deflection (the norm over all panels) over the last window, Fig. 9(b).
+        residual_tip_peak_m: max |tip deflection| over the last window.
+        base_attitude_oscillation_rad: RMS over the last window of the base yaw (roll, pitch, yaw in 3-D:
+            the norm) minus its centred moving average one appendage period long (which removes the
+            drift), Fig. 9(f).
+        estimator_rms_error_radps: RMS of φ̇_f_est − φ̇_f (eq. 19) after the first 0.1 s, Fig. 9(d).
+        estimator_delay_s: lag in [0, 0.2] s maximising the correlation of φ̇_f_est with φ̇_f.
+        duration_s: length of the record, t[-1] − t[0].
+        momentum_drift_linear_kgmps: max over the record of |p − p(0)|, the total linear momentum
+            (zero gravity, no external force: conserved; a check of the integrator).
+        momentum_drift_angular_kgm2ps: the same for the angular momentum about the centre of mass.
+    """
+
+    velocity_rms_error_during_mps: float
+    velocity_rms_error_after_mps: float
+    position_max_error_during_m: float
+    position_oscillation_after_m: float
+    goal_max_distance_after_m: float
+    final_goal_error_m: float
+    arm_rate_rms_after_radps: float
+    residual_tip_rms_m: float
+    residual_tip_peak_m: float
+    base_attitude_oscillation_rad: float
+    estimator_rms_error_radps: float
+    estimator_delay_s: float
+    duration_s: float
+    momentum_drift_linear_kgmps: float
+    momentum_drift_angular_kgm2ps: float
+
+    def as_dict(self) -> dict[str, float]:
+        """The metrics as a plain ``{name: value}`` dict (e.g. for JSON)."""
+        return {k: float(v) for k, v in asdict(self).items()}
+
+
+def _meta_float(meta: dict[str, Any], keys: tuple[str, ...], default: float) -> float:
+    """``meta[k0][k1]...`` as a float, or ``default`` when any level is missing."""
+    value: Any = meta
+    for key in keys:
+        if not isinstance(value, dict) or key not in value:
+            return default
+        value = value[key]
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return default
+
+
+def trial_t_f(trial: Trial) -> float:
+    """t_f of the trial: ``meta["config"]["trajectory"]["duration_s"]``, else 3 s (Sec. IV.C)."""
+    return _meta_float(trial.meta, ("config", "trajectory", "duration_s"), DEFAULT_T_F_S)
+
+
+def trial_position_rows(trial: Trial) -> list[int]:
+    """The controlled position rows of the end point: ``meta["task_rows"]`` below 3, else x and y."""
+    rows = trial.meta.get("task_rows")
+    if not isinstance(rows, list | tuple) or not rows:
+        return [0, 1]
+    position = [int(r) for r in rows if int(r) < 3]
+    return position or [0, 1]
+
+
+def trial_attitude_axes(trial: Trial) -> list[int]:
+    """Base attitude columns measured: yaw (2) for a planar x-y task, roll, pitch, yaw otherwise."""
+    return [2] if set(trial_position_rows(trial)) <= {0, 1} else [0, 1, 2]
+
+
+def trial_mode_frequency_hz(trial: Trial) -> float:
+    """The appendage mode frequency: ``meta["mode_frequency_hz"]``, else 0.8 Hz."""
+    return _meta_float(trial.meta, ("mode_frequency_hz",), DEFAULT_MODE_FREQUENCY_HZ)
+
+
+def _as_2d(a: np.ndarray) -> np.ndarray:
+    a = np.asarray(a, dtype=float)
+    if a.ndim == 1:
+        return a[:, None]
+    return a if a.ndim == 2 else a.reshape(a.shape[0], int(np.prod(a.shape[1:])))
+
+
+def _rms_norm(a: np.ndarray) -> float:
+    """RMS over the rows of the row-wise Euclidean norm: sqrt(mean_k |a_k|²); NaN if empty."""
+    a = _as_2d(a)
+    if a.shape[0] == 0:
+        return math.nan
+    return float(np.sqrt(np.mean(np.sum(a**2, axis=1))))
+
+
+def _max_norm(a: np.ndarray) -> float:
+    """Max over the rows of the row-wise Euclidean norm; NaN if empty."""
+    a = _as_2d(a)
+    if a.shape[0] == 0:
+        return math.nan
+    return float(np.max(np.linalg.norm(a, axis=1)))
+
+
+def _centred_moving_average_residual(signal: np.ndarray, n: int) -> tuple[np.ndarray, int]:
+    """signal − its centred moving average over n (odd) samples, where the window fits.
+
+    Returns the residual for samples h .. N−1−h (h = n // 2) and h.
+    """
+    h = n // 2
+    if len(signal) < n:
+        return np.empty(0), h
+    c = np.concatenate(([0.0], np.cumsum(signal)))
+    ma = (c[n:] - c[:-n]) / n  # ma[j] is centred on sample j + h
+    return signal[h : len(signal) - h] - ma, h
+
+
+def base_attitude_oscillation(
+    t: np.ndarray, yaw: np.ndarray, *, mode_frequency_hz: float, window_s: float = 3.0
+) -> float:
+    """RMS of the yaw minus its centred moving average one appendage period long (Fig. 9f).
+
+    A moving average over exactly one period cancels the mode and follows a linear drift (the air
+    bearing's, Sec. IV.D), so the residual is the attitude vibration. It is evaluated over the last
+    ``window_s`` of the samples where the centred window fits (they end half a period before the
+    record). NaN if the record is shorter than one period.
+    """
+    t = np.asarray(t, dtype=float)
+    yaw = np.unwrap(np.asarray(yaw, dtype=float))
+    if len(t) < 2 or mode_frequency_hz <= 0:
+        return math.nan
+    dt = float(t[1] - t[0])
+    n = 2 * round(0.5 / (mode_frequency_hz * dt)) + 1
+    residual, h = _centred_moving_average_residual(yaw, n)
+    if residual.size == 0:
+        return math.nan
+    t_res = t[h : len(t) - h]
+    keep = t_res >= t_res[-1] - window_s - 1e-9
+    return _rms_norm(residual[keep])
+
+
+def estimator_delay(t: np.ndarray, true: np.ndarray, estimate: np.ndarray, *, max_delay_s: float = 0.2) -> float:
+    """The lag τ in [0, max_delay_s] (one-sample resolution) maximising the normalised
+    cross-correlation of estimate(t + τ) with true(t): how late the estimator (eq. 19) is.
+
+    NaN if either signal is constant.
+    """
+    t = np.asarray(t, dtype=float)
+    a = _as_2d(true)
+    b = _as_2d(estimate)
+    if len(t) < 3:
+        return math.nan
+    dt = float(t[1] - t[0])
+    a = a - a.mean(axis=0)
+    b = b - b.mean(axis=0)
+    m = len(a)
+    k_max = min(round(max_delay_s / dt), m - 2)
+    best_k, best_c = -1, -math.inf
+    for k in range(k_max + 1):
+        x, y = a[: m - k], b[k:]
+        den = math.sqrt(float(np.sum(x**2)) * float(np.sum(y**2)))
+        if den == 0.0:
+            continue
+        c = float(np.sum(x * y)) / den
+        if c > best_c:
+            best_k, best_c = k, c
+    return math.nan if best_k < 0 else best_k * dt
+
+
+def trial_metrics(
+    trial: Trial,
+    *,
+    t_f: float | None = None,
+    mode_frequency_hz: float | None = None,
+    window_s: float = 3.0,
+) -> TrialMetrics:
+    """The :class:`TrialMetrics` of a :class:`spacebot.sim.trial.Trial` (Sec. IV.D, Fig. 9).
+
+    Args:
+        trial: the trial log.
+        t_f: end of the end-point motion (eq. 22) [s]; default: the trial's meta, else 3 s.
+        mode_frequency_hz: the appendage mode, for the drift removal of the base attitude;
+            default: ``meta["mode_frequency_hz"]``, else 0.8 Hz.
+        window_s: length of the final window of the residual-vibration metrics [s].
+    """
+    t_f = trial_t_f(trial) if t_f is None else float(t_f)
+    f_mode = trial_mode_frequency_hz(trial) if mode_frequency_hz is None else float(mode_frequency_hz)
+    t = np.asarray(trial.t, dtype=float)
+    if t.ndim != 1 or len(t) < 2:
+        raise SpacebotError(f"a trial needs at least 2 samples to be measured, got t of shape {t.shape}")
+    if window_s <= 0:
+        raise SpacebotError(f"window_s must be > 0, got {window_s}")
+
+    during, during_incl, after = t < t_f, t <= t_f, t >= t_f
+    last = t >= t[-1] - window_s - 1e-9
+    settled = t >= t[0] + ESTIMATOR_SETTLE_S
+
+    rows = trial_position_rows(trial)
+    x_e = np.asarray(trial.x_e, dtype=float)[:, rows]
+    x_des = np.asarray(trial.x_e_des, dtype=float)[:, rows]
+    v_err = np.asarray(trial.xdot_e, dtype=float)[:, rows] - np.asarray(trial.xdot_e_des, dtype=float)[:, rows]
+    attitude = np.asarray(trial.base_attitude, dtype=float)
+    attitude_osc = [
+        base_attitude_oscillation(t, attitude[:, axis], mode_frequency_hz=f_mode, window_s=window_s)
+        for axis in trial_attitude_axes(trial)
+    ]
+    goal = x_des[-1]
+    x_after = x_e[after]
+    oscillation = _rms_norm(x_after - x_after.mean(axis=0)) if len(x_after) else math.nan
+
+    phidot_f = _as_2d(trial.phidot_f)
+    phidot_f_est = _as_2d(trial.phidot_f_est)
+    momentum = np.asarray(trial.momentum, dtype=float)
+    drift = np.abs(momentum - momentum[0]).max(axis=0)
+    return TrialMetrics(
+        velocity_rms_error_during_mps=_rms_norm(v_err[during]),
+        velocity_rms_error_after_mps=_rms_norm(v_err[after]),
+        position_max_error_during_m=_max_norm((x_e - x_des)[during_incl]),
+        position_oscillation_after_m=oscillation,
+        goal_max_distance_after_m=_max_norm(x_after - goal),
+        final_goal_error_m=float(np.linalg.norm(x_e[-1] - goal)),
+        arm_rate_rms_after_radps=_rms_norm(_as_2d(trial.phidot_m)[after]),
+        residual_tip_rms_m=_rms_norm(_as_2d(trial.tip_deflection)[last]),
+        residual_tip_peak_m=_max_norm(_as_2d(trial.tip_deflection)[last]),
+        base_attitude_oscillation_rad=float(np.sqrt(np.sum(np.square(attitude_osc)))),
+        estimator_rms_error_radps=_rms_norm((phidot_f_est - phidot_f)[settled]),
+        estimator_delay_s=estimator_delay(
+            t[settled], phidot_f[settled], phidot_f_est[settled], max_delay_s=ESTIMATOR_MAX_DELAY_S
+        ),
+        duration_s=float(t[-1] - t[0]),
+        momentum_drift_linear_kgmps=drift[:3].max(initial=0.0),
+        momentum_drift_angular_kgm2ps=drift[3:].max(initial=0.0),
+    )
+
+
+def _parabolic_vertex(y0: float, y1: float, y2: float) -> tuple[float, float]:
+    """Offset (in samples, from the middle one) and value of the parabola through three samples."""
+    den = y0 - 2.0 * y1 + y2
+    if den >= 0.0:  # not a strict maximum: keep the sample
+        return 0.0, y1
+    offset = 0.5 * (y0 - y2) / den
+    return offset, y1 - 0.25 * (y0 - y2) * offset
+
+
+def oscillation_peaks(
+    t: np.ndarray, signal: np.ndarray, *, rel_height: float = 1e-3
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The peaks of |signal|, one per half-cycle (between sign changes), parabolically interpolated.
+
+    Returns (half-cycle index, peak time [s], peak value |x|). Peaks at the ends of the record and
+    peaks below ``rel_height`` × the largest one (noise about zero) are left out.
+    """
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(signal, dtype=float).ravel()
+    if x.shape != t.shape:
+        raise SpacebotError(f"t and signal must have the same length, got {t.shape} and {x.shape}")
+    if len(x) < 3:
+        return np.empty(0, dtype=int), np.empty(0), np.empty(0)
+    positive = x >= 0.0
+    starts = np.concatenate(([0], np.flatnonzero(positive[1:] != positive[:-1]) + 1))
+    ends = np.concatenate((starts[1:], [len(x)]))
+    dt = float(t[1] - t[0])
+    index, times, values = [], [], []
+    for j, (s, e) in enumerate(zip(starts, ends, strict=True)):
+        sign = 1.0 if positive[s] else -1.0
+        i = s + int(np.argmax(sign * x[s:e]))
+        if i == 0 or i == len(x) - 1:
+            continue
+        offset, value = _parabolic_vertex(sign * x[i - 1], sign * x[i], sign * x[i + 1])
+        index.append(j)
+        times.append(t[i] + offset * dt)
+        values.append(value)
+    idx, tp, vp = np.array(index, dtype=int), np.array(times), np.array(values)
+    if vp.size:
+        keep = vp >= rel_height * vp.max()
+        idx, tp, vp = idx[keep], tp[keep], vp[keep]
+    return idx, tp, vp
+
+
+def damping_ratio_log_decrement(
+    t: np.ndarray, signal: np.ndarray, *, min_peaks: int = 3, rel_height: float = 1e-3
+) -> float:
+    """Damping ratio ζ of a decaying oscillation about zero from the logarithmic decrement.
+
+    The peaks of |x| (one per half-cycle, parabolically interpolated) are fitted by a weighted least
+    squares line ln|x_j| = c − (δ/2) j over the half-cycle index j, so δ = ln(x_k / x_{k+1}) between
+    peaks one period apart, and ζ = δ / sqrt(4π² + δ²). Subtract the equilibrium first if the
+    oscillation is not about zero.
+
+    Raises:
+        SpacebotError: fewer than ``min_peaks`` peaks (an overdamped or too short signal).
+    """
+    if min_peaks < 2:
+        raise SpacebotError(f"min_peaks must be >= 2 to fit a decrement, got {min_peaks}")
+    idx, _, peaks = oscillation_peaks(t, signal, rel_height=rel_height)
+    if len(peaks) < min_peaks:
+        raise SpacebotError(
+            f"found {len(peaks)} oscillation peak(s), need at least {min_peaks} for a logarithmic "
+            "decrement: the signal is overdamped, too short, or not oscillating about zero "
+            "(subtract its equilibrium first)"
+        )
+    slope, _ = np.polyfit(idx.astype(float), np.log(peaks), 1, w=peaks)
+    delta = -2.0 * float(slope)
+    return delta / math.sqrt(4.0 * math.pi**2 + delta**2)
+
+
+# (unit shown, scale from SI) by the suffix of a metric's name; the first match wins.
+_DISPLAY_UNITS: tuple[tuple[str, str, float], ...] = (
+    ("_mps", "mm/s", 1e3),
+    ("_radps", "rad/s", 1.0),
+    ("_rad", "deg", 180.0 / math.pi),
+    ("_m", "mm", 1e3),
+)
+_DISPLAY_OVERRIDES: dict[str, tuple[str, float]] = {
+    "estimator_delay_s": ("ms", 1e3),
+    "duration_s": ("s", 1.0),
+    "momentum_drift_linear_kgmps": ("kg m/s", 1.0),
+    "momentum_drift_angular_kgm2ps": ("kg m²/s", 1.0),
+}
+
+
+def _display(name: str) -> tuple[str, str, float]:
+    """(row label, unit, scale) of a metric in the comparison table."""
+    if name in _DISPLAY_OVERRIDES:
+        unit, scale = _DISPLAY_OVERRIDES[name]
+        return name.rsplit("_", 1)[0], unit, scale
+    for suffix, unit, scale in _DISPLAY_UNITS:
+        if name.endswith(suffix):
+            return name[: -len(suffix)], unit, scale
+    return name, "", 1.0
+
+
+def _fmt(value: float) -> str:
+    return f"{value:.4g}"
+
+
+def _ratio(b: float, a: float) -> float:
+    """b / a, with ±inf for a zero denominator and NaN for 0 / 0 or NaN inputs."""
+    if math.isnan(a) or math.isnan(b) or (a == 0 and b == 0):
+        return math.nan
+    if a == 0:
+        return math.copysign(math.inf, b)
+    return b / a
+
+
+def comparison_table(rigid: TrialMetrics, simultaneous: TrialMetrics) -> str:
+    """An aligned text table of every metric: (i) rigid, (ii) simultaneous, and (ii)/(i) (Sec. IV.D)."""
+    header = ("metric", "(i) rigid", "(ii) simultaneous", "(ii)/(i)")
+    rows = []
+    for f in fields(TrialMetrics):
+        label, unit, scale = _display(f.name)
+        a, b = getattr(rigid, f.name), getattr(simultaneous, f.name)
+        rows.append((f"{label} [{unit}]", _fmt(a * scale), _fmt(b * scale), _fmt(_ratio(b, a))))
+    widths = [max(len(r[i]) for r in (header, *rows)) for i in range(4)]
+
+    def line(r: tuple[str, str, str, str]) -> str:
+        return "  ".join([r[0].ljust(widths[0]), *(c.rjust(w) for c, w in zip(r[1:], widths[1:], strict=True))])
+
+    return "\n".join([line(header), "  ".join("-" * w for w in widths), *(line(r) for r in rows)])
+
+
+def paper_claims(rigid: TrialMetrics, simultaneous: TrialMetrics) -> dict[str, bool]:
+    """The claims of Sec. IV.D (Fig. 9) as booleans; NaN metrics make a claim False.
+
+    - (c) the end-point velocity error of (ii) is smaller than (i)'s, during and after t_f;
+    - (e) the position error during the motion and the oscillation after it are smaller in (ii);
+    - (a) in (ii) the arm keeps moving after t_f while the end point holds the goal (< 1 mm);
+    - (b) the residual tip vibration of (ii) is at most half of (i)'s;
+    - (f) the base attitude vibration of (ii) is at most half of (i)'s.
+    """
+    r, s = rigid, simultaneous
+    return {
+        "velocity_error_during_smaller": bool(s.velocity_rms_error_during_mps < r.velocity_rms_error_during_mps),
+        "velocity_error_after_smaller": bool(s.velocity_rms_error_after_mps < r.velocity_rms_error_after_mps),
+        "position_error_during_smaller": bool(s.position_max_error_during_m < r.position_max_error_during_m),
+        "position_oscillation_after_smaller": bool(s.position_oscillation_after_m < r.position_oscillation_after_m),
+        "arm_keeps_moving_after_t_f": bool(s.arm_rate_rms_after_radps > ARM_MOVING_RADPS),
+        "end_point_holds_goal_after_t_f": bool(s.goal_max_distance_after_m < GOAL_HELD_M),
+        "tip_vibration_halved": bool(s.residual_tip_rms_m <= 0.5 * r.residual_tip_rms_m),
+        "base_attitude_oscillation_halved": bool(
+            s.base_attitude_oscillation_rad <= 0.5 * r.base_attitude_oscillation_rad
+        ),
+    }

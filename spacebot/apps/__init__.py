@@ -1,0 +1,1 @@
+"""Applications: the command line, the benchmark, notebook helpers."""

@@ -1,0 +1,439 @@
+"""The ``spacebot`` command line: ``report``, ``trial``, ``compare``, ``view``."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+import threading
+import time
+import warnings
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+from spacebot.errors import SpacebotError
+from spacebot.sim.sensors import SENSOR_PRESET_NAMES
+
+DEFAULT_OUT = Path("runs")
+PLUGGED_COMMANDS: tuple[str, ...] = ("spacebot.apps.cli_sweep", "spacebot.apps.cli_robots", "spacebot.apps.cli_bench")
+"""Modules whose ``add_commands(subparsers)`` adds more commands (one module per command group)."""
+
+
+def _add_trial_options(p: argparse.ArgumentParser, *, controller: bool) -> None:
+    if controller:
+        p.add_argument(
+            "--controller",
+            choices=["rigid", "simultaneous", "suppression"],
+            default=None,
+            help="control law: rigid (eq. 25), simultaneous (eq. 18), suppression alone (eq. 17) "
+            "(default: the config's, simultaneous)",
+        )
+    p.add_argument(
+        "--robot",
+        default=None,
+        metavar="NAME",
+        help="robot: a name from `spacebot robots` (paper, orbit-panda, orbit-ur5) or a .urdf file with its "
+        "companion; its default gains and path apply under --config and --set (default: the config's, paper)",
+    )
+    p.add_argument("--config", type=Path, default=None, help="TOML file with a trial config (see scripts/*.toml)")
+    p.add_argument("--duration", type=float, default=None, metavar="S", help="trial length in seconds (default: 10)")
+    p.add_argument("--sensors", choices=SENSOR_PRESET_NAMES, default=None, help="sensor preset (default: ideal)")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override any config value, e.g. --set controller.D_c=2.0 --set estimator.cutoff_hz=8 (repeatable)",
+    )
+    p.add_argument("--out", type=Path, default=None, metavar="DIR", help="output folder (default: runs/<command>)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_view_options(p, live=True)
+
+
+def _add_view_options(p: argparse.ArgumentParser, *, live: bool) -> None:
+    g = p.add_argument_group("viewer (MeshCat, in the browser)")
+    if live:
+        g.add_argument("--view", action="store_true", help="show the robot(s) moving in a browser while the trial runs")
+    g.add_argument(
+        "--speed",
+        type=float,
+        default=1.0,
+        metavar="S",
+        help="simulated seconds per wall-clock second while viewing; 0: as fast as possible (default: %(default)s)",
+    )
+    g.add_argument(
+        "--host", default="127.0.0.1", help="address the viewer listens on (default: %(default)s; 0.0.0.0: all)"
+    )
+    g.add_argument(
+        "--port",
+        type=int,
+        default=7000,
+        help="first port tried for the viewer; busy ports are skipped (default: %(default)s)",
+    )
+    g.add_argument("--open", action="store_true", help="open the viewer in the local browser (and wait for it)")
+
+
+def _config_from(args: argparse.Namespace, **fixed: Any) -> Any:
+    from spacebot.model.registry import default_config
+    from spacebot.sim.config import flatten, parse_override, read_config_data, with_overrides
+
+    data = read_config_data(args.config) if args.config else {}
+    robot = getattr(args, "robot", None)
+    name = robot if robot is not None else str(data.get("robot", ""))
+    # the robot's defaults, then the file, then the command line
+    config = default_config(name)
+    overrides: dict[str, Any] = flatten(data)
+    overrides["robot"] = name
+    if getattr(args, "controller", None):
+        overrides["controller.kind"] = args.controller
+    if args.duration is not None:
+        overrides["duration_s"] = args.duration
+    if args.sensors:
+        overrides["sensors.preset"] = args.sensors
+    overrides.update(parse_override(o) for o in args.overrides)
+    overrides.update(fixed)
+    return with_overrides(config, overrides)
+
+
+@contextmanager
+def _progress_bar(label: str, quiet: bool, position: int = 0) -> Iterator[Callable[[int, int], None] | None]:
+    """A tqdm bar that appears only for runs longer than a second."""
+    if quiet:
+        yield None
+        return
+    from tqdm import tqdm
+
+    bar: Any = None
+
+    def update(done: int, total: int) -> None:
+        nonlocal bar
+        if bar is None:
+            bar = tqdm(
+                total=total, desc=label, unit="step", delay=1.0, leave=False, dynamic_ncols=True, position=position
+            )
+        bar.n = done
+        bar.refresh()
+
+    try:
+        yield update
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _run_and_save(
+    config: Any,
+    path: Path,
+    label: str,
+    quiet: bool,
+    *,
+    robot: Any = None,
+    observer: Callable[[float, Any], None] | None = None,
+    position: int = 0,
+) -> Any:
+    """Run one trial; on Ctrl-C or divergence save what was logged, then re-raise."""
+    from spacebot.sim.loop import TrialDiverged, TrialInterrupted, run_trial
+
+    start = time.perf_counter()
+    with _progress_bar(label, quiet, position) as progress:
+        try:
+            trial = run_trial(config, robot=robot, progress=progress, observer=observer)
+        except TrialInterrupted as exc:
+            exc.trial.save(path)
+            print(f"interrupted: the partial log ({len(exc.trial)} samples) is in {path}", file=sys.stderr)
+            raise
+        except TrialDiverged as exc:
+            exc.trial.save(path)
+            raise SpacebotError(f"{exc} (log up to then saved in {path})") from None
+    trial.save(path)
+    elapsed = time.perf_counter() - start
+    print(
+        f"{label}: {config.duration_s:g} s simulated in {elapsed:.1f} s ({config.duration_s / elapsed:.0f}x real time) -> {path}"
+    )
+    return trial
+
+
+def _load_robot(config: Any) -> Any:
+    from spacebot.model.registry import get_robot
+
+    return get_robot(config.robot or "paper", root=config.root)
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from spacebot.analysis.report import model_report
+    from spacebot.model.registry import get_robot
+
+    name = args.robot or args.urdf or "paper"
+    robot = get_robot(str(name), root=args.root)
+    print(robot)
+    if robot.n_app == 1:
+        print(model_report(robot))
+        return 0
+    # the report's beam figures are the paper's one-joint appendage; for chains print what applies
+    from spacebot.dynamics import null_space_authority
+    from spacebot.model.registry import task_rows_for
+    from spacebot.sim.loop import mode_frequency_hz
+
+    q0 = robot.initial_configuration()
+    rows = task_rows_for(str(name))
+    print(f"total mass                      {robot.total_mass_kg:.3f} kg")
+    for joint, k, d in zip(robot.appendage_joints, robot.stiffness, robot.damping, strict=True):
+        print(f"K_f, D_f {joint:22s} {k:.3f} N m/rad, {d:.3e} N m s/rad")
+    print(f"lowest free-floating mode       {mode_frequency_hz(robot, q0):.4f} Hz (base free, arm held)")
+    print(f"null-space authority γ          {null_space_authority(robot, q0, rows):.4f} for task rows {rows}")
+    return 0
+
+
+@contextmanager
+def _viewer_warnings() -> Iterator[None]:
+    """Show each :class:`spacebot.viz.viewer.ViewerWarning` as one ``spacebot: warning:`` line on stderr."""
+    from spacebot.viz.viewer import ViewerWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", ViewerWarning)
+        shown = warnings.showwarning
+
+        def show(message: Any, category: Any, filename: str, lineno: int, file: Any = None, line: Any = None) -> None:
+            if issubclass(category, ViewerWarning):
+                print(f"spacebot: warning: {message}", file=sys.stderr, flush=True)
+            else:
+                shown(message, category, filename, lineno, file, line)
+
+        warnings.showwarning = show
+        yield
+
+
+@contextmanager
+def _live_viewer(args: argparse.Namespace, jobs: list[tuple[str, Any, Any]]) -> Iterator[Any]:
+    """A live viewer of the robots of ``jobs`` ((name, config, robot)), or None without --view.
+
+    A viewer that cannot start gives one warning and None: the trials run without it.
+    """
+    if not getattr(args, "view", False):
+        yield None
+        return
+    from spacebot.viz.viewer import desired_path, open_live_viewer, view_model_of_robot
+
+    viewer = open_live_viewer(
+        [(name, view_model_of_robot(robot)) for name, _, robot in jobs],
+        paths={name: desired_path(config, robot) for name, config, robot in jobs},
+        speed=args.speed,
+        host=args.host,
+        port=args.port,
+    )
+    try:
+        if viewer is not None and args.open and not viewer.open_browser(wait_s=20.0):
+            print("no browser connected within 20 s; starting anyway", file=sys.stderr)
+        yield viewer
+    finally:
+        if viewer is not None:
+            viewer.close()
+
+
+def _run_concurrently(jobs: list[dict[str, Any]]) -> list[Any]:
+    """Run ``_run_and_save(**job)`` for every job in its own thread, in step; Ctrl-C stops them all.
+
+    Each job's observer is wrapped so that an interrupt in the main thread raises
+    KeyboardInterrupt inside every trial, which saves its partial log as usual.
+    """
+    stop = threading.Event()
+    results: list[Any] = [None] * len(jobs)
+    errors: list[BaseException | None] = [None] * len(jobs)
+
+    def stoppable(observer: Callable[[float, Any], None] | None) -> Callable[[float, Any], None]:
+        def observe(t: float, q: Any) -> None:
+            if stop.is_set():
+                raise KeyboardInterrupt
+            if observer is not None:
+                observer(t, q)
+
+        return observe
+
+    def work(i: int, job: dict[str, Any]) -> None:
+        try:
+            results[i] = _run_and_save(**{**job, "observer": stoppable(job.get("observer"))})
+        except BaseException as exc:
+            errors[i] = exc
+
+    threads = [threading.Thread(target=work, args=(i, job), daemon=True) for i, job in enumerate(jobs)]
+    for thread in threads:
+        thread.start()
+    try:
+        for thread in threads:
+            while thread.is_alive():
+                thread.join(timeout=0.1)
+    except KeyboardInterrupt:
+        stop.set()
+        for thread in threads:
+            thread.join()
+        raise
+    for exc in errors:
+        if exc is not None:
+            raise exc
+    return results
+
+
+def _cmd_trial(args: argparse.Namespace) -> int:
+    from spacebot.analysis.metrics import trial_metrics
+
+    config = _config_from(args)
+    out = args.out or DEFAULT_OUT / "trial"
+    kind = config.controller.kind
+    robot = _load_robot(config)
+    with _viewer_warnings(), _live_viewer(args, [(kind, config, robot)]) as viewer:
+        observer = viewer.observer(kind) if viewer is not None else None
+        trial = _run_and_save(config, out / f"{kind}.npz", kind, args.quiet, robot=robot, observer=observer)
+    metrics = trial_metrics(trial)
+    for name, value in metrics.as_dict().items():
+        print(f"  {name:34s} {value:.6g}")
+    return 0
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from spacebot.analysis.metrics import comparison_table, paper_claims, trial_metrics
+    from spacebot.analysis.plots import fig9
+
+    out = args.out or DEFAULT_OUT / "compare"
+    trials = {}
+    kinds = ("rigid", "simultaneous")
+    labels = {"rigid": "(i) rigid", "simultaneous": "(ii) simultaneous"}
+    configs = {kind: _config_from(args, **{"controller.kind": kind}) for kind in kinds}
+    if not args.view:
+        robot = _load_robot(configs["rigid"])  # one load serves both trials, run one after the other
+        for kind in kinds:
+            trials[kind] = _run_and_save(configs[kind], out / f"{kind}.npz", labels[kind], args.quiet, robot=robot)
+    else:
+        # (i) and (ii) side by side in the viewer, run at the same time so that they move in step.
+        robots = {kind: _load_robot(configs[kind]) for kind in kinds}
+        with _viewer_warnings(), _live_viewer(args, [(k, configs[k], robots[k]) for k in kinds]) as viewer:
+            jobs = [
+                dict(config=configs[k], path=out / f"{k}.npz", label=labels[k], quiet=args.quiet, robot=robots[k],
+                     observer=viewer.observer(k) if viewer is not None else None, position=i)
+                for i, k in enumerate(kinds)
+            ]  # fmt: skip
+            trials = dict(zip(kinds, _run_concurrently(jobs), strict=True))
+    metrics = {kind: trial_metrics(trial) for kind, trial in trials.items()}
+    claims = paper_claims(metrics["rigid"], metrics["simultaneous"])
+    fig9(trials["rigid"], trials["simultaneous"], path=out / "fig9.png")
+    doc: dict[str, Any] = {kind: m.as_dict() for kind, m in metrics.items()}
+    doc["claims"] = claims
+    (out / "metrics.json").write_text(json.dumps(doc, indent=2) + "\n")
+    print()
+    print(comparison_table(metrics["rigid"], metrics["simultaneous"]))
+    print()
+    for claim, holds in claims.items():
+        print(f"  [{'x' if holds else ' '}] {claim}")
+    print(f"\nwrote {out / 'rigid.npz'}, {out / 'simultaneous.npz'}, {out / 'fig9.png'}, {out / 'metrics.json'}")
+    return 0
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from spacebot.sim.trial import load_trial
+    from spacebot.viz.viewer import EXPORT_RATE_HZ, export_html, replay, replay_viewer, wait_for_browser
+
+    trials = [load_trial(path) for path in args.logs]
+    if args.html is not None:
+        path = export_html(trials, args.html, urdf=args.urdf, repetitions=1000 if args.loop else 1)
+        duration = max(float(tr.t[-1]) for tr in trials)
+        print(
+            f"wrote {path} ({duration:g} s at {EXPORT_RATE_HZ:g} frames/s, {path.stat().st_size / 1e6:.1f} MB): "
+            f"open it in a browser, offline; play/pause and the time slider are under Animations; "
+            f"{path.name}#t=2.5 opens it paused at t = 2.5 s"
+        )
+        return 0
+    with _viewer_warnings():
+        viewer = replay_viewer(trials, urdf=args.urdf, host=args.host, port=args.port)
+        try:
+            print(viewer.address.describe(), flush=True)
+            if args.open:
+                import webbrowser
+
+                webbrowser.open(viewer.url, new=2)
+            print("waiting for a browser to connect (Ctrl-C to quit) ...", flush=True)
+            wait_for_browser(viewer.address, None)
+            frames = replay(viewer, trials, speed=args.speed, loop=args.loop)
+            print(f"replayed {frames} frames")
+        finally:
+            viewer.close()
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="spacebot",
+        description="Simulate and control a free-flying space robot with a flexible appendage "
+        "(virtual joint model). Start with `spacebot compare`: the paper's experiment (i) vs. (ii).",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser(
+        "compare",
+        help="run the paper's experiment: (i) rigid-model vs. (ii) simultaneous control, Fig. 9 and metrics",
+        description="Run experiments (i) end-point control on the fully rigid model (eq. 25) and (ii) "
+        "simultaneous end-point and vibration-suppression control (eq. 18); write rigid.npz, "
+        "simultaneous.npz, fig9.png and metrics.json, and print the comparison.",
+    )
+    _add_trial_options(p, controller=False)
+    p.set_defaults(func=_cmd_compare)
+
+    p = sub.add_parser(
+        "trial",
+        help="run one trial with one controller and save its log",
+        description="Run one trial of the paper's experiment and write DIR/<controller>.npz.",
+    )
+    _add_trial_options(p, controller=True)
+    p.set_defaults(func=_cmd_trial)
+
+    p = sub.add_parser(
+        "view",
+        help="replay saved trials in the browser, or write them as an offline HTML animation",
+        description="Replay trial logs (.npz) in a MeshCat viewer, side by side when several are given, "
+        "or with --html write a self-contained HTML animation (play/pause, time slider) that opens offline. "
+        "The robot is drawn from the URDF the trial was simulated with (kept in the log).",
+    )
+    p.add_argument("logs", nargs="+", type=Path, metavar="LOG.npz", help="trial log(s), e.g. runs/compare/rigid.npz")
+    p.add_argument("--loop", action="store_true", help="replay until Ctrl-C (with --html: the animation repeats)")
+    p.add_argument(
+        "--html", type=Path, default=None, metavar="OUT.html", help="write an offline HTML animation instead"
+    )
+    p.add_argument(
+        "--urdf", type=Path, default=None, help="check that the log comes from this URDF's robot, and draw it with it"
+    )
+    _add_view_options(p, live=False)
+    p.set_defaults(func=_cmd_view)
+
+    p = sub.add_parser(
+        "report",
+        help="print a short report of the robot model",
+        description="Print masses, K_f, the virtual joint's eigenfrequency and the null-space authority γ.",
+    )
+    p.add_argument("--robot", default=None, metavar="NAME", help="robot name from `spacebot robots` (default: paper)")
+    p.add_argument("--urdf", default=None, help="URDF file (default: the paper's robot)")
+    p.add_argument(
+        "--root", default="free-flyer", choices=["free-flyer", "planar"], help="root joint (default: %(default)s)"
+    )
+    p.set_defaults(func=_cmd_report)
+    for module in PLUGGED_COMMANDS:
+        importlib.import_module(module).add_commands(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except SpacebotError as exc:
+        print(f"spacebot: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("spacebot: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

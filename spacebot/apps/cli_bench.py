@@ -1,0 +1,82 @@
+"""``spacebot bench``: the loop benchmark of :mod:`spacebot.apps.bench` on the command line."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+from collections.abc import Sequence
+from pathlib import Path
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``spacebot bench`` (shared with ``scripts/bench.py``)."""
+    p.add_argument("--quick", action="store_true", help="a run-through in seconds (0.2 s trials, one repeat)")
+    p.add_argument("--duration", type=float, default=None, metavar="S", help="timed trial length (default: 10 s)")
+    p.add_argument(
+        "--repeats",
+        type=int,
+        default=None,
+        metavar="N",
+        help="interleaved rounds, one trial per engine each (default: 11)",
+    )
+    p.add_argument("--no-cpp", action="store_true", help="do not build and time the standalone C++ executable")
+    p.add_argument(
+        "--build-dir",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="CMake build folder of the standalone executable (default: build/bench; kept, rebuilt incrementally)",
+    )
+    p.add_argument("--json", type=Path, default=None, metavar="FILE", help="write the figures to FILE as JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the benchmark the options ask for, print the tables, write the JSON."""
+    from spacebot.apps.bench import QUICK, BenchOptions, format_report, run_bench
+
+    options = QUICK if args.quick else BenchOptions()
+    changes: dict[str, object] = {"cpp": not args.no_cpp}
+    if args.duration is not None:
+        changes["duration_s"] = args.duration
+    if args.repeats is not None:
+        changes["repeats"] = max(1, args.repeats)
+    if args.build_dir is not None:
+        changes["build_dir"] = args.build_dir
+    options = dataclasses.replace(options, **changes)  # type: ignore[arg-type]
+    doc = run_bench(options)
+    print()
+    print(format_report(doc))
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(doc, indent=2) + "\n")
+        print(f"\nwrote {args.json}")
+    return 0
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    """Add ``spacebot bench`` to the CLI."""
+    p = sub.add_parser(
+        "bench",
+        help="time the loop engines (compiled, python, standalone C++) on the same trial",
+        description="Time the compiled engine (called from Python, 100 and 1 steps per call), the Python "
+        "engine and a standalone C++ executable of the same loop (built here with CMake) on the paper's "
+        "trial; print µs per control step, ratios, real-time factor, the phase breakdown and the scaling "
+        "with the number of virtual joints.",
+    )
+    add_arguments(p)
+    p.set_defaults(func=run)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``spacebot bench`` on its own (for scripts/bench.py)."""
+    from spacebot.errors import SpacebotError
+
+    parser = argparse.ArgumentParser(prog="bench", description="Time the spacebot loop engines.")
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run(args)
+    except SpacebotError as exc:
+        print(f"bench: error: {exc}")
+        return 2

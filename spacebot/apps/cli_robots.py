@@ -1,0 +1,78 @@
+"""The ``spacebot robots`` command: list the named robots, describe them, export a composed URDF."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import numpy as np
+
+
+def _details(name: str) -> list[str]:
+    from spacebot.dynamics import coupled_dynamics
+    from spacebot.model.registry import get_robot, robot_entry
+
+    robot = get_robot(name)
+    q = robot.initial_configuration()
+    dyn = coupled_dynamics(robot, q, np.zeros(robot.model.nv))
+    lam = np.sort(np.linalg.eigvals(np.linalg.solve(dyn.H_hat_f, np.diag(robot.stiffness))).real)
+    modes = ", ".join(f"{math.sqrt(x) / (2 * math.pi):.3f}" for x in lam)
+    rows = list(robot_entry(name).task_rows)
+    sigma = np.linalg.svd(dyn.J_gm[rows], compute_uv=False)
+    lines = [
+        f"    mass {robot.total_mass_kg:.2f} kg, nq {robot.model.nq}, nv {robot.model.nv}: "
+        f"{robot.n_base} base + {robot.n_arm} arm + {robot.n_app} appendage joints",
+        f"    end point {robot.end_point_frame!r}; task rows {rows}, σ_min(J_gm) {sigma.min():.3f} at the initial pose",
+        f"    appendage modes, arm held, base free [Hz]: {modes}",
+    ]
+    if name.startswith("orbit"):
+        from spacebot.model.orbit import ORBIT_PANDA, ORBIT_UR5, compose
+
+        chain = compose(ORBIT_PANDA if name == "orbit-panda" else ORBIT_UR5).chain
+        fitted = ", ".join(f"{f:.4f}" for f in chain.bending_frequencies_hz)
+        beam = ", ".join(f"{f:.4f}" for f in chain.bending_targets_hz)
+        lines.append(f"    panel bending, fixed base [Hz]: chain {fitted} / beam FE {beam}")
+    return lines
+
+
+def _cmd_robots(args: argparse.Namespace) -> int:
+    from spacebot.model.registry import list_robots, robot_entry
+
+    if args.export:
+        from spacebot.model.orbit import ORBIT_PANDA, ORBIT_UR5, export_orbit
+
+        robot_entry(args.export)  # a clear error for unknown names
+        params = {"orbit-panda": ORBIT_PANDA, "orbit-ur5": ORBIT_UR5}.get(args.export)
+        if params is None:
+            from spacebot.errors import ParameterError
+
+            raise ParameterError(f"{args.export!r} is not composed; its URDF is urdf/paper_robot.urdf")
+        paths = export_orbit(params, args.out, "absolute" if args.absolute_meshes else "package")
+        print("wrote " + ", ".join(str(p) for p in paths))
+        return 0
+    for entry in list_robots():
+        print(f"{entry.name:12s} {entry.description}")
+        if args.details:
+            for line in _details(entry.name):
+                print(line)
+    return 0
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    """Add ``spacebot robots``."""
+    p = sub.add_parser(
+        "robots",
+        help="list the robots --robot NAME can select",
+        description="List the named robots. --details loads each one and prints its mass, sizes and modes; "
+        "--export NAME writes the composed URDF and its companion file.",
+    )
+    p.add_argument("--details", action="store_true", help="load every robot and print its figures")
+    p.add_argument("--export", metavar="NAME", default=None, help="write NAME's URDF and companion into --out")
+    p.add_argument("--out", type=Path, default=Path("runs/urdf"), metavar="DIR", help="folder for --export")
+    p.add_argument(
+        "--absolute-meshes",
+        action="store_true",
+        help="write this installation's mesh paths instead of package://example-robot-data/... URIs",
+    )
+    p.set_defaults(func=_cmd_robots)

@@ -1,0 +1,552 @@
+"""The orbital servicer: a spacecraft bus, a real arm from example-robot-data, two multi-mode solar panels.
+
+The composed robot is one URDF, made with yourdfpy from three parts:
+
+- the **bus** (:class:`BusParams`), a uniform box, the free-flyer root link ``bus``;
+- the **arm**, the Franka Panda (7 DoF, fingers locked) or the UR5 (6 DoF), read from the URDF that the
+  ``example-robot-data`` package installs, fixed to the bus's +x face;
+- two **solar panels** (:class:`spacebot.model.multimode.PanelParams`) on the ±y faces, each a chain of N
+  virtual joints (:func:`spacebot.model.multimode.fit_chain`), bending out of the panel's plane (toward ±z of
+  the bus) and, optionally, twisting about the panel's long axis.
+
+Meshes keep the arm's own ``package://example-robot-data/...`` URIs, so the URDF text names no path of
+any machine; :func:`example_robot_data_share` finds the folder that resolves them (pass it to
+Pinocchio's ``package_dirs``), and :func:`orbit_urdf_text` with ``mesh_paths="absolute"`` writes a copy
+with absolute paths for tools that cannot resolve ``package://``.
+
+Bus frame: origin at the box centre; the arm on the +x face, the panels along ±y, the panels' normal
+(their out-of-plane direction) along +z.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import json
+from dataclasses import dataclass, field, replace
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import pinocchio as pin
+import yourdfpy
+from lxml import etree
+
+from spacebot.errors import ParameterError, URDFError
+from spacebot.model.multimode import FittedChain, PanelParams, chain_elements, fit_chain
+from spacebot.model.robot import SpaceRobot
+from spacebot.model.urdf import COMPANION_SUFFIX
+
+MeshPaths = Literal["package", "absolute"]
+PACKAGE_PREFIX = "package://example-robot-data/"
+BUS_LINK = "bus"
+PANEL_PREFIXES = ("panel_left", "panel_right")
+"""Prefixes of the two panels' links and joints: +y (left) and -y (right) of the bus."""
+
+
+@dataclass(frozen=True)
+class BusParams:
+    """The spacecraft bus: a uniform box (assumed values, a small servicer of a few hundred kg).
+
+    Attributes:
+        mass_kg: bus mass [kg] (structure, tanks, avionics, everything but the arm and the panels).
+        size_x_m, size_y_m, size_z_m: box edges [m]; the arm's face is +x, the panels' faces ±y.
+    """
+
+    mass_kg: float = 300.0
+    size_x_m: float = 1.2
+    size_y_m: float = 1.0
+    size_z_m: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("mass_kg", "size_x_m", "size_y_m", "size_z_m"):
+            if not getattr(self, name) > 0:
+                raise ParameterError(f"BusParams.{name} must be > 0, got {getattr(self, name)}")
+
+    @property
+    def inertia_kg_m2(self) -> np.ndarray:
+        """Principal inertia of the uniform box about its centre, diag [kg m²] (50, 61, 61 by default)."""
+        m, x, y, z = self.mass_kg, self.size_x_m, self.size_y_m, self.size_z_m
+        return np.diag([m * (y**2 + z**2) / 12, m * (x**2 + z**2) / 12, m * (x**2 + y**2) / 12])
+
+
+@dataclass(frozen=True)
+class ArmSpec:
+    """Where a manipulator lives in example-robot-data and how spacebot uses it.
+
+    Attributes:
+        name: short name (``panda``, ``ur5``).
+        urdf: path of its URDF inside the example-robot-data share folder.
+        root_link: the link fixed to the bus.
+        arm_joints: the actuated joints, base to tip (φ_m).
+        end_point_frame: the end-point frame (a tool frame of the arm).
+        initial_angles_deg: the initial arm pose [deg], away from singularities and joint limits.
+        locked_joints: joints made fixed at the given position [m or rad] (the Panda's fingers).
+        dropped_links: links removed with the joints that reach them (the UR5's ``world``).
+    """
+
+    name: str
+    urdf: str
+    root_link: str
+    arm_joints: tuple[str, ...]
+    end_point_frame: str
+    initial_angles_deg: tuple[float, ...]
+    locked_joints: tuple[tuple[str, float], ...] = ()
+    dropped_links: tuple[str, ...] = ()
+
+
+PANDA = ArmSpec(
+    name="panda",
+    urdf="robots/panda_description/urdf/panda.urdf",
+    root_link="panda_link0",
+    arm_joints=tuple(f"panda_joint{i}" for i in range(1, 8)),
+    end_point_frame="panda_hand_tcp",
+    # Franka's "ready" pose turned by 90 deg at joint 1, so that the arm's plane is the bus's x-y plane:
+    # the elbow's self-motion (the null space of the 6-D task) then moves along the bus's z, the
+    # direction in which the panels' first (symmetric) mode moves the bus. In the "ready" pose itself
+    # that self-motion is across it and eq. (18) cannot reach the mode (γ of that mode ≈ 0).
+    initial_angles_deg=(90.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0),
+    locked_joints=(("panda_finger_joint1", 0.02), ("panda_finger_joint2", 0.02)),  # half open, 4 cm gap
+)
+UR5 = ArmSpec(
+    name="ur5",
+    urdf="robots/ur_description/urdf/ur5_robot.urdf",
+    root_link="base_link",
+    arm_joints=(
+        "shoulder_pan_joint",
+        "shoulder_lift_joint",
+        "elbow_joint",
+        "wrist_1_joint",
+        "wrist_2_joint",
+        "wrist_3_joint",
+    ),
+    end_point_frame="tool0",
+    # wrist 1 at -40 deg: the hand 0.43 m from the shoulder (reach 0.85 m), and a null space of the
+    # position task that reaches both low panel modes
+    initial_angles_deg=(0.0, -60.0, 100.0, -40.0, -90.0, 0.0),
+    dropped_links=("world",),
+)
+
+DEFAULT_PANEL = PanelParams(
+    length_m=2.0,
+    width_m=0.9,
+    thickness_m=0.025,
+    beam_mass_kg=8.0,
+    tip_mass_kg=2.0,
+    bending_stiffness_nm2=150.0,
+    torsional_stiffness_nm2=60.0,
+    damping_ratio=0.005,
+)
+"""A 2 m × 0.9 m panel of 8 kg (4.4 kg/m²) with a 2 kg outer edge frame. EI and GJ are the effective
+values of the deployed wing, hinge and yoke compliance included: first bending 0.60 Hz, first torsion
+1.5 Hz (large deployed arrays sit at 0.1-1 Hz)."""
+
+
+@dataclass(frozen=True)
+class OrbitParams:
+    """Everything that defines an orbital servicer (all values assumed; see the module docstring).
+
+    Attributes:
+        name: robot (and URDF file) name.
+        bus: the bus.
+        arm: which manipulator.
+        arm_mount_m: the arm's root in the bus frame [m] (centre of the +x face).
+        panel: both panels' parameters.
+        panel_joints: N, bending joints per panel.
+        panel_torsion: whether every panel segment also twists.
+        panel_standoff_m: gap between a ±y face and its panel's root (the yoke) [m].
+    """
+
+    name: str = "orbit_panda"
+    bus: BusParams = field(default_factory=BusParams)
+    arm: ArmSpec = PANDA
+    arm_mount_m: tuple[float, float, float] = (0.6, 0.0, 0.0)
+    panel: PanelParams = DEFAULT_PANEL
+    panel_joints: int = 2
+    panel_torsion: bool = False
+    panel_standoff_m: float = 0.1
+
+    def __post_init__(self) -> None:
+        if not self.panel_standoff_m >= 0:
+            raise ParameterError(f"panel_standoff_m must be >= 0, got {self.panel_standoff_m}")
+
+
+ORBIT_PANDA = OrbitParams()
+ORBIT_UR5 = OrbitParams(name="orbit_ur5", arm=UR5)
+
+# Arm base: its z along the bus's +x (out of the face), its x along the bus's +z.
+_R_BUS_ARM = np.array([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])
+# Panel frames (x along the panel, y its normal, z across): left along +y, right along -y, normal +z.
+_R_BUS_PANEL = {
+    "panel_left": np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]),
+    "panel_right": np.array([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]),
+}
+
+
+def _transform(R: np.ndarray, p: tuple[float, float, float] | np.ndarray) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, p
+    return T
+
+
+def example_robot_data_share() -> Path:
+    """The folder that holds ``example-robot-data/robots/...`` (the ``package://`` root), from the installed package.
+
+    Raises:
+        URDFError: example-robot-data is not installed (``pip install example-robot-data``).
+    """
+    return _share_dir()
+
+
+@lru_cache(maxsize=1)
+def _share_dir() -> Path:
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError:
+        raise URDFError(
+            "example-robot-data is not installed; `pip install example-robot-data` ships the arms"
+        ) from None
+    for f in dist.files or ():
+        parts = Path(str(f)).parts
+        if len(parts) >= 3 and parts[-2:] == ("example-robot-data", "package.xml"):
+            share = Path(str(dist.locate_file(f))).resolve().parent.parent
+            if (share / "example-robot-data" / "robots").is_dir():
+                return share
+    raise URDFError(f"cannot find the robots folder in the installed example-robot-data {dist.version}")
+
+
+def resolve_mesh_path(filename: str) -> Path:
+    """The file a mesh URI of the composed URDF names (``package://example-robot-data/...`` or a path)."""
+    if filename.startswith(PACKAGE_PREFIX):
+        return example_robot_data_share() / "example-robot-data" / filename.removeprefix(PACKAGE_PREFIX)
+    if filename.startswith("package://"):
+        raise URDFError(f"mesh {filename!r} is in a package other than example-robot-data; cannot resolve it")
+    return Path(filename.removeprefix("file://"))
+
+
+@lru_cache(maxsize=4)
+def _arm_source(urdf: str) -> str:
+    path = example_robot_data_share() / "example-robot-data" / urdf
+    if not path.is_file():
+        raise URDFError(f"{urdf} is not in example-robot-data {importlib.metadata.version('example-robot-data')}")
+    return path.read_text()
+
+
+def load_arm(spec: ArmSpec) -> yourdfpy.Robot:
+    """The arm's URDF as a yourdfpy robot, locked joints made fixed and dropped links removed."""
+    import io
+
+    urdf = yourdfpy.URDF.load(
+        io.BytesIO(_arm_source(spec.urdf).encode()),
+        build_scene_graph=False,
+        load_meshes=False,
+        load_collision_meshes=False,
+        filename_handler=yourdfpy.filename_handler_null,
+    )
+    robot = urdf.robot
+    locked = dict(spec.locked_joints)
+    missing = sorted(set(locked) - {j.name for j in robot.joints})
+    if missing:
+        raise URDFError(f"{spec.urdf} has no joint {missing[0]!r} to lock")
+    joints = []
+    for j in robot.joints:
+        if j.parent in spec.dropped_links or j.child in spec.dropped_links:
+            continue
+        if j.name in locked:
+            offset = np.eye(4)
+            if j.type == "prismatic":
+                offset[:3, 3] = locked[j.name] * np.asarray(j.axis, dtype=float)
+            else:
+                offset[:3, :3] = pin.AngleAxis(locked[j.name], np.asarray(j.axis, dtype=float)).matrix()
+            j = yourdfpy.Joint(name=j.name, type="fixed", parent=j.parent, child=j.child, origin=j.origin @ offset)
+        joints.append(j)
+    links = [link for link in robot.links if link.name not in spec.dropped_links]
+    names = {j.name for j in joints}
+    for name in spec.arm_joints:
+        if name not in names:
+            raise URDFError(f"{spec.urdf} has no joint {name!r}; joints: {', '.join(sorted(names))}")
+    return yourdfpy.Robot(name=robot.name, links=links, joints=joints, materials=list(robot.materials))
+
+
+def arm_mass_kg(spec: ArmSpec) -> float:
+    """The arm's mass from its own URDF: the sum of every link's inertial mass."""
+    return float(sum(link.inertial.mass for link in load_arm(spec).links if link.inertial is not None))
+
+
+@dataclass(frozen=True, eq=False)
+class OrbitComposition:
+    """The composed servicer: its URDF text, its companion document and the fitted panel chain."""
+
+    params: OrbitParams
+    urdf_text: str
+    companion: dict[str, Any]
+    chain: FittedChain
+
+    @property
+    def companion_text(self) -> str:
+        return json.dumps(self.companion, indent=2) + "\n"
+
+
+def _absolute_mesh_path(fname: str) -> str:
+    return str(resolve_mesh_path(fname))
+
+
+def mesh_filenames(urdf_text: str) -> list[str]:
+    """Every mesh file name (visual and collision) in a URDF text."""
+    root = etree.fromstring(urdf_text.encode())
+    return [str(mesh.get("filename")) for mesh in root.iter("mesh")]
+
+
+def compose(params: OrbitParams = ORBIT_PANDA, mesh_paths: MeshPaths = "package") -> OrbitComposition:
+    """Compose bus, arm and panels into one URDF (validated by yourdfpy) and its companion document."""
+    if mesh_paths not in ("package", "absolute"):
+        raise ParameterError(f"mesh_paths must be 'package' or 'absolute', got {mesh_paths!r}")
+    bus = params.bus
+    chain = fit_chain(params.panel, params.panel_joints, torsion=params.panel_torsion)
+    arm = load_arm(params.arm)
+    bus_link = yourdfpy.Link(
+        name=BUS_LINK,
+        inertial=yourdfpy.Inertial(origin=np.eye(4), mass=bus.mass_kg, inertia=bus.inertia_kg_m2),
+        visuals=[
+            yourdfpy.Visual(
+                name="bus_body",
+                origin=np.eye(4),
+                geometry=yourdfpy.Geometry(box=yourdfpy.Box(size=np.array([bus.size_x_m, bus.size_y_m, bus.size_z_m]))),
+                material=yourdfpy.Material(
+                    name="bus_foil", color=yourdfpy.Color(rgba=np.array([0.85, 0.68, 0.25, 1.0]))
+                ),
+            )
+        ],
+    )
+    links: list[yourdfpy.Link] = [bus_link]
+    joints: list[yourdfpy.Joint] = [
+        yourdfpy.Joint(
+            name=f"{BUS_LINK}_to_{params.arm.name}",
+            type="fixed",
+            parent=BUS_LINK,
+            child=params.arm.root_link,
+            origin=_transform(_R_BUS_ARM, params.arm_mount_m),
+        )
+    ]
+    links += arm.links
+    joints += arm.joints
+    materials = [*arm.materials]
+    passive: dict[str, dict[str, float]] = {}
+    panels: dict[str, Any] = {}
+    stiffness = {n: kd[0] for prefix in PANEL_PREFIXES for n, kd in chain.passive_joints(prefix).items()}
+    damping = {n: kd[1] for prefix in PANEL_PREFIXES for n, kd in chain.passive_joints(prefix).items()}
+    for prefix, side in zip(PANEL_PREFIXES, (1.0, -1.0), strict=True):
+        root = f"{prefix}_root"
+        links.append(yourdfpy.Link(name=root))
+        joints.append(
+            yourdfpy.Joint(
+                name=f"{BUS_LINK}_to_{prefix}",
+                type="fixed",
+                parent=BUS_LINK,
+                child=root,
+                origin=_transform(
+                    _R_BUS_PANEL[prefix], (0.0, side * (bus.size_y_m / 2 + params.panel_standoff_m), 0.0)
+                ),
+            )
+        )
+        elements = chain_elements(
+            params.panel,
+            params.panel_joints,
+            torsion=params.panel_torsion,
+            prefix=prefix,
+            parent=root,
+            stiffness=stiffness,
+            damping=damping,
+        )
+        links += elements.links
+        joints += elements.joints
+        for name, (k, d) in chain.passive_joints(prefix).items():
+            passive[name] = {"stiffness_nm_per_rad": k, "damping_nms_per_rad": d}
+        panels[prefix] = {
+            "root_frame": root,
+            "tip_frame": elements.tip_link,
+            "joints": list(elements.joints_in_chain_order),
+            "bending_joints": list(elements.bending_joints),
+            "torsion_joints": list(elements.torsion_joints),
+        }
+    robot = yourdfpy.Robot(name=params.name, links=links, joints=joints, materials=materials)
+    # yourdfpy writes every mesh file name through its handler: unchanged, or resolved to this machine's path
+    handler = yourdfpy.filename_handler_null if mesh_paths == "package" else _absolute_mesh_path
+    urdf = yourdfpy.URDF(robot=robot, build_scene_graph=False, load_meshes=False, filename_handler=handler)
+    if not urdf.validate():
+        raise URDFError(f"yourdfpy rejects the composed URDF of {params.name!r}: {urdf.errors}")
+    text = etree.tostring(urdf.write_xml(), pretty_print=True, xml_declaration=True, encoding="utf-8").decode()
+    panel = params.panel
+    companion: dict[str, Any] = {
+        "comment": "spacebot companion of the URDF beside it: roles of joints and passive-joint parameters",
+        "arm_joints": list(params.arm.arm_joints),
+        "end_point_frame": params.arm.end_point_frame,
+        "appendage_tip_frames": [f"{prefix}_tip" for prefix in PANEL_PREFIXES],
+        "initial_arm_angles_deg": list(params.arm.initial_angles_deg),
+        "passive_joints": passive,
+        "panels": panels,
+        "panel_model": {
+            "n_bending_joints": params.panel_joints,
+            "torsion": params.panel_torsion,
+            "beam_bending_frequencies_hz": chain.bending_targets_hz.tolist(),
+            "chain_bending_frequencies_hz": chain.bending_frequencies_hz.tolist(),
+            "torsion_bar_frequencies_hz": chain.torsion_targets_hz.tolist(),
+            "chain_torsion_frequencies_hz": chain.torsion_frequencies_hz.tolist(),
+            "length_m": panel.length_m,
+            "width_m": panel.width_m,
+            "beam_mass_kg": panel.beam_mass_kg,
+            "tip_mass_kg": panel.tip_mass_kg,
+            "bending_stiffness_nm2": panel.bending_stiffness_nm2,
+            "torsional_stiffness_nm2": panel.torsional_stiffness_nm2,
+            "damping_ratio": panel.damping_ratio,
+        },
+        "bus": {"mass_kg": bus.mass_kg, "size_m": [bus.size_x_m, bus.size_y_m, bus.size_z_m]},
+        "mesh_package_root": "example-robot-data (the pip package's share folder)",
+    }
+    return OrbitComposition(params=params, urdf_text=text, companion=companion, chain=chain)
+
+
+def robot_from_composition(composition: OrbitComposition, urdf_path: Path | None = None) -> SpaceRobot:
+    """The :class:`SpaceRobot` (free-flyer root) of a composed servicer."""
+    doc = composition.companion
+    try:
+        model = pin.buildModelFromXML(composition.urdf_text, pin.JointModelFreeFlyer(), "root_joint")
+    except (RuntimeError, ValueError) as exc:
+        raise URDFError(f"Pinocchio cannot parse the composed {composition.params.name}: {exc}") from exc
+    passive = doc["passive_joints"]
+    names = tuple(passive)
+    return SpaceRobot(
+        model,
+        root="free-flyer",
+        arm_joints=tuple(doc["arm_joints"]),
+        appendage_joints=names,
+        end_point_frame=str(doc["end_point_frame"]),
+        appendage_tip_frames=tuple(doc["appendage_tip_frames"]),
+        stiffness=np.array([passive[n]["stiffness_nm_per_rad"] for n in names]),
+        damping=np.array([passive[n]["damping_nms_per_rad"] for n in names]),
+        initial_arm_angles_rad=np.radians(np.asarray(doc["initial_arm_angles_deg"], dtype=float)),
+        urdf_path=urdf_path,
+        urdf_text=composition.urdf_text,
+    )
+
+
+@dataclass(frozen=True)
+class PanelLayout:
+    """Where one panel sits in a loaded servicer (found from the names :func:`compose` gives).
+
+    Attributes:
+        name: the panel's prefix (``panel_left``, ``panel_right``).
+        joints: its passive joints, root to tip; ``first_joint_id`` the Pinocchio id of ``joints[0]``.
+        appendage_index: positions of ``joints`` in the robot's φ_f.
+        root_frame_id, tip_frame_id: the bus-fixed root frame (the F/T sensor's) and the tip frame.
+    """
+
+    name: str
+    joints: tuple[str, ...]
+    first_joint_id: int
+    appendage_index: np.ndarray
+    root_frame_id: int
+    tip_frame_id: int
+
+
+def panel_layouts(robot: SpaceRobot) -> tuple[PanelLayout, ...]:
+    """The panels of a servicer, in :data:`PANEL_PREFIXES` order (empty for a robot without them)."""
+    model, out = robot.model, []
+    for prefix in PANEL_PREFIXES:
+        joints = tuple(name for name in robot.appendage_joints if name.startswith(prefix + "_"))
+        if not joints:
+            continue
+        for frame in (f"{prefix}_root", f"{prefix}_tip"):
+            if not model.existFrame(frame):
+                raise URDFError(f"panel {prefix} has joints but no frame {frame!r}")
+        ids = [model.getJointId(name) for name in joints]
+        first = joints[int(np.argmin(ids))]  # the joint nearest the bus (parents come first in Pinocchio)
+        ordered = tuple(sorted(joints, key=model.getJointId))
+        out.append(
+            PanelLayout(
+                name=prefix,
+                joints=ordered,
+                first_joint_id=model.getJointId(first),
+                appendage_index=np.array([robot.appendage_joints.index(j) for j in ordered]),
+                root_frame_id=model.getFrameId(f"{prefix}_root"),
+                tip_frame_id=model.getFrameId(f"{prefix}_tip"),
+            )
+        )
+    return tuple(out)
+
+
+def panel_root_wrenches(robot: SpaceRobot, data: pin.Data, layouts: tuple[PanelLayout, ...]) -> np.ndarray:
+    """What a 6-axis F/T sensor at each panel root reads: the wrench the panel exerts on the bus.
+
+    Call after ``pin.rnea(model, data, q, v, a)`` with the plant's acceleration ``a``. Rows are
+    [force (3) [N]; moment (3) [N m]] in the panel's root frame (x along the panel, y its normal,
+    z across), so the moment about z of a bending-first chain is K φ_1 + D φ̇_1, the sign of
+    :mod:`spacebot.sim.sensors` (τ_ft = −τ_f of eq. 5). Returns (n_panels, 6).
+    """
+    model = robot.model
+    out = np.empty((len(layouts), 6))
+    for i, panel in enumerate(layouts):
+        jid = panel.first_joint_id
+        joint_to_root = model.jointPlacements[jid].inverse() * data.liMi[jid]  # the joint's own motion
+        out[i] = -joint_to_root.act(data.f[jid]).vector
+    return out
+
+
+def panel_tip_deflections(robot: SpaceRobot, data: pin.Data, layouts: tuple[PanelLayout, ...]) -> np.ndarray:
+    """Each panel tip's displacement along the panel normal, in its root frame [m]; after frame kinematics."""
+    out = np.empty(len(layouts))
+    for i, panel in enumerate(layouts):
+        out[i] = (data.oMf[panel.root_frame_id].inverse() * data.oMf[panel.tip_frame_id]).translation[1]
+    return out
+
+
+def build_orbit_robot(params: OrbitParams = ORBIT_PANDA) -> SpaceRobot:
+    """Compose the servicer from the installed example-robot-data and load it (free-flyer root)."""
+    return robot_from_composition(compose(params))
+
+
+def export_orbit(params: OrbitParams, directory: str | Path, mesh_paths: MeshPaths = "package") -> tuple[Path, Path]:
+    """Write ``<name>.urdf`` and its companion ``<name>.spacebot.json`` into ``directory``; return both paths.
+
+    ``mesh_paths="package"`` keeps ``package://example-robot-data/...`` (portable: resolve with
+    :func:`example_robot_data_share`); ``"absolute"`` writes this installation's file paths.
+    """
+    composition = compose(params, mesh_paths)
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    urdf_path = directory / f"{params.name}.urdf"
+    companion_path = directory / f"{params.name}{COMPANION_SUFFIX}"
+    urdf_path.write_text(composition.urdf_text)
+    companion_path.write_text(composition.companion_text)
+    return urdf_path, companion_path
+
+
+def with_panels(params: OrbitParams, n_joints: int, torsion: bool = False) -> OrbitParams:
+    """A copy of ``params`` with N bending joints per panel (and torsion joints)."""
+    return replace(params, panel_joints=n_joints, panel_torsion=torsion)
+
+
+__all__ = [
+    "ORBIT_PANDA",
+    "ORBIT_UR5",
+    "PANDA",
+    "UR5",
+    "ArmSpec",
+    "BusParams",
+    "OrbitComposition",
+    "OrbitParams",
+    "PanelLayout",
+    "arm_mass_kg",
+    "build_orbit_robot",
+    "compose",
+    "example_robot_data_share",
+    "export_orbit",
+    "load_arm",
+    "mesh_filenames",
+    "panel_layouts",
+    "panel_root_wrenches",
+    "panel_tip_deflections",
+    "resolve_mesh_path",
+    "robot_from_composition",
+    "with_panels",
+]

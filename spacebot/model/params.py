@@ -1,0 +1,100 @@
+"""The one source of numbers: Table I of the paper and every value we had to assume.
+
+Values marked *paper* come from Table I; everything else is an assumption documented in the
+README ("assumed vs. from the paper"). The URDF in ``urdf/`` and its passive-joint companion file
+are generated from :data:`PAPER_ROBOT` by ``scripts/make_urdf.py``.
+
+Frames: the robot moves in the world x-y plane; every joint turns about +z. The base frame is at
+the centre of the base box. Angles are in radians unless a name says ``_deg``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class BaseParams:
+    """The robot base (the air-floating body), a uniform box."""
+
+    mass_kg: float = 8.170  # paper, m0
+    size_x_m: float = 0.30  # assumed
+    size_y_m: float = 0.30  # assumed
+    size_z_m: float = 0.20  # assumed (only enters the out-of-plane inertia)
+
+
+@dataclass(frozen=True)
+class LinkParams:
+    """A rigid manipulator link: a slender box from its joint to the next joint."""
+
+    length_m: float
+    mass_kg: float
+    width_m: float = 0.04  # assumed cross-section edge, for inertia and visuals
+    com_fraction: float = 0.5  # assumed: centre of mass at mid-length
+
+
+@dataclass(frozen=True)
+class ArmParams:
+    """The 3-joint planar manipulator (joints about z), mounted on the base."""
+
+    links: tuple[LinkParams, ...] = (
+        LinkParams(length_m=0.120, mass_kg=0.555),  # paper, l1, m1
+        LinkParams(length_m=0.120, mass_kg=0.621),  # paper, l2, m2
+        LinkParams(length_m=0.067, mass_kg=0.267),  # paper, l3, m3
+    )
+    mount_xy_m: tuple[float, float] = (0.10, -0.17)  # assumed: shoulder on a 2 cm standoff, -y face
+    mount_yaw_rad: float = math.pi  # assumed: joint-1 zero along the base's -x (φ1 = 90° points out, -y)
+    initial_angles_deg: tuple[float, ...] = (90.0, -45.0, -45.0)  # paper, Sec. IV.C
+    joint_limit_rad: float = math.radians(270.0)  # assumed: the null-space motion turns joint 1 past 180°
+
+    @property
+    def reach_m(self) -> float:
+        """Sum of the link lengths: the radius of the (disk-shaped) position workspace."""
+        return sum(link.length_m for link in self.links)
+
+
+@dataclass(frozen=True)
+class AppendageParams:
+    """The flexible appendage: a cantilever with a tip mass, as one virtual joint (eq. 1-3).
+
+    The virtual link is rigid, of length ``length_m``; its mass is the beam's (uniform) plus the
+    tip mass at its end. ``stiffness_nm_per_rad`` is the paper's K_f; the beam's bending stiffness
+    EI follows from it by inverting eq. (3) (see :mod:`spacebot.model.appendage`).
+    """
+
+    length_m: float = 0.300  # paper, l_f
+    tip_mass_kg: float = 0.320  # paper, m_t
+    stiffness_nm_per_rad: float = 0.556  # paper, K_f
+    beam_mass_kg: float = 0.035  # assumed: 0.5 mm x 30 mm spring-steel strip, 0.3 m long
+    beam_width_m: float = 0.030  # assumed (visual)
+    damping_ratio: float = 0.005  # assumed structural damping ratio of the mode
+    mount_xy_m: tuple[float, float] = (0.15, 0.0)  # assumed: root on the +x face, opposite the arm
+    mount_yaw_rad: float = 0.0  # assumed: the appendage points along the base's +x
+    tip_size_m: float = 0.04  # assumed edge of the tip-mass cube (visual and inertia)
+    joint_limit_rad: float = 1.0  # assumed: far beyond any deflection the model is valid for
+
+    @property
+    def link_inertia_kg_m2(self) -> float:
+        """I_f of eq. (2): the virtual link's moment of inertia about its joint (fixed base)."""
+        lf = self.length_m
+        return self.beam_mass_kg * lf**2 / 3.0 + self.tip_mass_kg * lf**2
+
+    @property
+    def damping_nms_per_rad(self) -> float:
+        """D_f of eq. (5), from the damping ratio on the fixed-base mode: 2 ζ sqrt(K_f I_f)."""
+        return 2.0 * self.damping_ratio * math.sqrt(self.stiffness_nm_per_rad * self.link_inertia_kg_m2)
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """Everything that defines the paper's robot (Fig. 3, Table I)."""
+
+    name: str = "paper_robot"
+    base: BaseParams = field(default_factory=BaseParams)
+    arm: ArmParams = field(default_factory=ArmParams)
+    appendage: AppendageParams = field(default_factory=AppendageParams)
+
+
+PAPER_ROBOT = RobotParams()
+"""The robot of the paper's experiment, with our documented assumptions."""

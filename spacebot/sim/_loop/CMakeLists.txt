@@ -1,0 +1,109 @@
+# The compiled loop: the Python extension spacebot.sim._loop._core and the standalone benchmark
+# executable, both from loop.hpp, each one translation unit.
+#
+# Pinocchio is used header-only (its algorithms are instantiated here, with hidden visibility),
+# so nothing binds to the pin wheel's libpinocchio_default.so and no ABI has to match it. The
+# headers come from the cmeel prefix of the Python environment (the libpinocchio wheel ships
+# Pinocchio's CMake config there; the cmeel-eigen and cmeel-boost wheels ship Eigen and Boost).
+#
+# Used as a subdirectory of the repository's CMakeLists.txt (scikit-build-core, the module) or as
+# a project of its own (spacebot bench, the executable):
+#   cmake -S spacebot/sim/_loop -B build/bench -DSPACEBOT_BUILD_MODULE=OFF -DSPACEBOT_BUILD_BENCH=ON
+cmake_minimum_required(VERSION 3.18)
+if(CMAKE_CURRENT_SOURCE_DIR STREQUAL CMAKE_SOURCE_DIR)
+  project(spacebot_loop LANGUAGES CXX)
+endif()
+
+option(SPACEBOT_BUILD_MODULE "Build the Python extension spacebot.sim._loop._core" ON)
+option(SPACEBOT_BUILD_BENCH "Build the standalone benchmark executable spacebot_loop_bench" OFF)
+option(SPACEBOT_NATIVE "Compile for this machine's CPU (-march=native); the default is portable" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_VISIBILITY_PRESET hidden)
+set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
+
+if(SPACEBOT_BUILD_MODULE)
+  find_package(Python 3.10 REQUIRED COMPONENTS Interpreter Development.Module)
+else()
+  find_package(Python 3.10 REQUIRED COMPONENTS Interpreter)
+endif()
+
+# The cmeel prefix (site-packages/cmeel.prefix) of the interpreter that builds us: in pip's
+# isolated build environment that is where the build requirements were installed.
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -m cmeel cmake
+  OUTPUT_VARIABLE SPACEBOT_CMEEL_PREFIX
+  OUTPUT_STRIP_TRAILING_WHITESPACE
+  ERROR_QUIET
+  RESULT_VARIABLE _cmeel_status)
+if(NOT _cmeel_status EQUAL 0 OR SPACEBOT_CMEEL_PREFIX STREQUAL "")
+  message(FATAL_ERROR "`${Python_EXECUTABLE} -m cmeel cmake` failed: install the build requirements "
+                      "(pip install cmeel-eigen libpinocchio) or build with `pip install .`")
+endif()
+string(REPLACE ":" ";" SPACEBOT_CMEEL_PREFIX "${SPACEBOT_CMEEL_PREFIX}")
+list(PREPEND CMAKE_PREFIX_PATH ${SPACEBOT_CMEEL_PREFIX})
+message(STATUS "spacebot: cmeel prefix ${SPACEBOT_CMEEL_PREFIX}")
+
+find_package(Eigen3 3.4 CONFIG REQUIRED)
+
+# Pinocchio's config (lib/cmake/pinocchio in the libpinocchio wheel) names the headers, their
+# compile definitions and its version. Its find_package() would also look for every optional
+# dependency of the compiled libraries (urdfdom headers, coal, OpenMP), which the wheels do not all
+# ship and which the header-only algorithms do not need: read the config's files instead.
+find_file(
+  SPACEBOT_PINOCCHIO_TARGETS pinocchioTargets.cmake
+  PATHS ${SPACEBOT_CMEEL_PREFIX}
+  PATH_SUFFIXES lib/cmake/pinocchio lib64/cmake/pinocchio
+  NO_DEFAULT_PATH REQUIRED)
+get_filename_component(_pinocchio_cmake_dir "${SPACEBOT_PINOCCHIO_TARGETS}" DIRECTORY)
+get_filename_component(SPACEBOT_PINOCCHIO_PREFIX "${_pinocchio_cmake_dir}/../../.." ABSOLUTE)
+file(STRINGS "${_pinocchio_cmake_dir}/pinocchioConfigVersion.cmake" _pinocchio_version
+     REGEX "set\\(PACKAGE_VERSION \"[0-9.]+\"\\)")
+string(REGEX MATCH "[0-9]+\\.[0-9]+\\.[0-9]+" SPACEBOT_PINOCCHIO_VERSION "${_pinocchio_version}")
+if(SPACEBOT_PINOCCHIO_VERSION VERSION_LESS 4.1)
+  message(FATAL_ERROR "spacebot's compiled loop needs Pinocchio >= 4.1 headers, found "
+                      "'${SPACEBOT_PINOCCHIO_VERSION}' in ${SPACEBOT_PINOCCHIO_PREFIX}: pip install 'libpinocchio>=4.1'")
+endif()
+# the definitions of the pinocchio::pinocchio_headers target (its first INTERFACE_COMPILE_DEFINITIONS)
+file(STRINGS "${SPACEBOT_PINOCCHIO_TARGETS}" _pinocchio_definitions REGEX "INTERFACE_COMPILE_DEFINITIONS" LIMIT_COUNT 1)
+string(REGEX MATCH "\"[^\"]*\"" _pinocchio_definitions "${_pinocchio_definitions}")
+string(REPLACE "\"" "" _pinocchio_definitions "${_pinocchio_definitions}")
+string(REPLACE "\\;" ";" SPACEBOT_PINOCCHIO_DEFINITIONS "${_pinocchio_definitions}")
+find_path(
+  SPACEBOT_BOOST_INCLUDE_DIR boost/variant.hpp
+  PATHS ${SPACEBOT_CMEEL_PREFIX}
+  PATH_SUFFIXES include
+  NO_DEFAULT_PATH REQUIRED)
+message(STATUS "spacebot: Pinocchio ${SPACEBOT_PINOCCHIO_VERSION} headers in ${SPACEBOT_PINOCCHIO_PREFIX}/include "
+               "(${SPACEBOT_PINOCCHIO_DEFINITIONS}), Eigen ${Eigen3_VERSION}")
+
+# Pinocchio's headers with their definitions, and none of its libraries.
+add_library(spacebot_pinocchio_headers INTERFACE)
+target_include_directories(
+  spacebot_pinocchio_headers SYSTEM INTERFACE "${SPACEBOT_PINOCCHIO_PREFIX}/include" "${SPACEBOT_BOOST_INCLUDE_DIR}"
+                                              $<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>)
+target_compile_definitions(spacebot_pinocchio_headers INTERFACE ${SPACEBOT_PINOCCHIO_DEFINITIONS})
+if(SPACEBOT_NATIVE)
+  target_compile_options(spacebot_pinocchio_headers INTERFACE -march=native)
+endif()
+
+if(SPACEBOT_BUILD_MODULE)
+  execute_process(
+    COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
+    OUTPUT_VARIABLE nanobind_ROOT
+    OUTPUT_STRIP_TRAILING_WHITESPACE)
+  find_package(nanobind CONFIG REQUIRED)
+  # NOMINSIZE: nanobind would compile the module with -Os, which makes this loop about 4x slower
+  nanobind_add_module(_core NB_STATIC NOMINSIZE core.cpp)
+  target_link_libraries(_core PRIVATE spacebot_pinocchio_headers)
+  install(TARGETS _core LIBRARY DESTINATION spacebot/sim/_loop)
+endif()
+
+if(SPACEBOT_BUILD_BENCH)
+  add_executable(spacebot_loop_bench bench_main.cpp)
+  target_link_libraries(spacebot_loop_bench PRIVATE spacebot_pinocchio_headers)
+endif()

@@ -1,0 +1,1 @@
+"""Viewing: MeshCat model, server, scene, live view, replay and HTML export."""
