@@ -18,7 +18,7 @@ from spacebot.dynamics import null_space_authority
 from spacebot.model.params import PAPER_ROBOT
 from spacebot.model.robot import load_robot
 from spacebot.sim.config import TrialConfig, with_overrides
-from spacebot.sim.loop import run_trial
+from spacebot.sim.run import run_trial
 
 
 def main(argv: list[str] | None = None) -> int:

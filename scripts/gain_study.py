@@ -18,7 +18,7 @@ from spacebot.analysis.metrics import trial_metrics
 from spacebot.analysis.plots import save_figure
 from spacebot.model.robot import load_robot
 from spacebot.sim.config import TrialConfig, with_overrides
-from spacebot.sim.loop import run_trial
+from spacebot.sim.run import run_trial
 from spacebot.sim.sensors import SENSOR_PRESET_NAMES
 
 

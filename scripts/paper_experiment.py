@@ -14,7 +14,7 @@ from pathlib import Path
 from spacebot.analysis.metrics import comparison_table, paper_claims, trial_metrics
 from spacebot.analysis.plots import fig9
 from spacebot.sim.config import TrialConfig, parse_override, with_overrides
-from spacebot.sim.loop import run_trial
+from spacebot.sim.run import run_trial
 
 # Edit here: the experiment as the paper ran it (Sec. IV.C).
 EXPERIMENT = {

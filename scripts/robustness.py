@@ -28,8 +28,9 @@ from spacebot.analysis.metrics import trial_metrics
 from spacebot.analysis.plots import _new_figure, save_figure
 from spacebot.model.registry import default_config, get_robot
 from spacebot.sim.config import TrialConfig, with_overrides
-from spacebot.sim.loop import TrialDiverged, run_trial
+from spacebot.sim.run import run_trial
 from spacebot.sim.sensors import SENSOR_PRESET_NAMES
+from spacebot.sim.trial import TrialDiverged
 
 PARAMETERS = ("stiffness", "appendage_mass", "base_inertia")
 """The ``model_error`` keys varied, one at a time."""

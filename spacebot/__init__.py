@@ -1,6 +1,7 @@
 """spacebot: a free-flying space robot with a flexible appendage, modelled with the virtual joint
 model, simulated on Pinocchio, and controlled for end-point motion and vibration suppression."""
 
+from spacebot._version import __version__
 from spacebot.analysis.metrics import TrialMetrics, paper_claims, trial_metrics
 from spacebot.analysis.sweep import SweepSpec, load_spec, read_results, run_sweep, sweep_plot
 from spacebot.dynamics import CoupledDynamics, coupled_dynamics, null_space_authority, null_space_projector
@@ -24,11 +25,9 @@ from spacebot.model.registry import get_robot, list_robots
 from spacebot.model.robot import SpaceRobot, load_robot
 from spacebot.observer import ModalObserver, ObserverParams
 from spacebot.sim.config import TrialConfig, load_config, with_overrides
-from spacebot.sim.loop import TrialDiverged, TrialInterrupted, run_trial
+from spacebot.sim.run import run_trial
 from spacebot.sim.trajectory import QuinticProfile
-from spacebot.sim.trial import Trial, load_trial
-
-__version__ = "0.1.0"
+from spacebot.sim.trial import Trial, TrialDiverged, TrialInterrupted, load_trial
 
 __all__ = [
     "PAPER_ROBOT",

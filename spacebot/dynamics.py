@@ -12,6 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
+import scipy.linalg
 
 from spacebot._jit import jit, matmul, matvec
 from spacebot.model.robot import SpaceRobot
@@ -305,3 +306,18 @@ def null_space_authority(robot: SpaceRobot, q: np.ndarray, task_rows: tuple[int,
     P = null_space_projector(dyn.J_gm[list(task_rows)])
     h = dyn.H_hat_fm
     return float(np.trace(h @ P @ h.T) / np.trace(h @ h.T))
+
+
+def mode_frequency_hz(robot: SpaceRobot, q: np.ndarray) -> float:
+    """Lowest appendage mode with the arm held and the base free [Hz].
+
+    One joint: sqrt(K_f / Ĥ_f) / 2π (eq. 15 undamped); a chain: the lowest eigenfrequency of
+    Ĥ_f φ̈_f + diag(K_f) φ_f = 0.
+    """
+    if not robot.n_app:
+        return float("nan")
+    dyn = coupled_dynamics(robot, q, np.zeros(robot.model.nv))
+    if robot.n_app == 1:
+        return float(np.sqrt(robot.stiffness[0] / dyn.H_hat_f[0, 0]) / (2 * np.pi))
+    lowest = scipy.linalg.eigh(np.diag(robot.stiffness), dyn.H_hat_f, eigvals_only=True)[0]
+    return float(np.sqrt(lowest) / (2 * np.pi))

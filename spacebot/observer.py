@@ -159,7 +159,7 @@ class ModalObserver:
         rows = list(self.measured)
         self.H = np.hstack([np.diag(k)[rows], np.diag(d)[rows], np.eye(m)])  # τ_ft = K φ + D φ̇ + b
         self.R = p.measurement_variance_nm2 * np.eye(m)
-        self._P0 = np.diag(
+        self.P0 = np.diag(
             np.concatenate(
                 [
                     np.full(n, p.initial_angle_std_rad**2),
@@ -233,7 +233,7 @@ class ModalObserver:
     def reset(self) -> None:
         """Back to the prior: the next update is the first reading (no prediction before it)."""
         self.x = np.zeros(2 * self.n + self.m)
-        self.P = self._P0.copy()
+        self.P = self.P0.copy()
         self.innovation = np.zeros(self.m)
         self.innovation_covariance = self.R.copy()
         self.nis = math.nan

@@ -10,12 +10,13 @@ import numpy as np
 import pytest
 
 import spacebot
-from spacebot.sim import engine
 from spacebot.errors import SpacebotError
+from spacebot.sim import engine
 from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.engine import CompiledLoop, run_compiled
-from spacebot.sim.loop import TrialInterrupted, prepare_trial, run_trial
-from spacebot.sim.trial import ARRAY_FIELDS
+from spacebot.sim.run import run_trial
+from spacebot.sim.setup import prepare_trial
+from spacebot.sim.trial import ARRAY_FIELDS, TrialInterrupted
 from tests.conftest import assert_engines_agree, require_compiled
 
 

@@ -13,12 +13,13 @@ import numpy as np
 import pytest
 
 import spacebot
-from spacebot.sim import engine
 from spacebot.errors import SpacebotError
 from spacebot.model.orbit import panel_layouts
 from spacebot.model.registry import default_config, get_robot
+from spacebot.sim import engine
 from spacebot.sim.config import TrialConfig, with_overrides
-from spacebot.sim.loop import prepare_trial, run_trial
+from spacebot.sim.run import run_trial
+from spacebot.sim.setup import prepare_trial
 from tests.conftest import assert_engines_agree, require_compiled
 
 ROBOTS = ("orbit-panda", "orbit-ur5")

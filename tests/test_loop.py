@@ -9,8 +9,8 @@ import spacebot
 from spacebot.analysis.metrics import damping_ratio_log_decrement, paper_claims, trial_metrics
 from spacebot.dynamics import coupled_dynamics
 from spacebot.sim.config import TrialConfig, with_overrides
-from spacebot.sim.loop import TrialDiverged, TrialInterrupted, run_trial
-from spacebot.sim.trial import ARRAY_FIELDS, load_trial
+from spacebot.sim.run import run_trial
+from spacebot.sim.trial import ARRAY_FIELDS, TrialDiverged, TrialInterrupted, load_trial
 
 
 def _config(**overrides: object) -> TrialConfig:
@@ -149,7 +149,8 @@ def test_model_error_changes_only_the_controller(robot: spacebot.SpaceRobot) -> 
 def test_a_failed_plant_solve_is_a_divergence(monkeypatch: pytest.MonkeyPatch) -> None:
     """A plant step whose inertia is not positive definite (a state gone non-finite inside the
     period) stops the trial as TrialDiverged at that step, with the log so far."""
-    from spacebot.sim.loop import _run_python, prepare_trial
+    from spacebot.sim.loop import run_python
+    from spacebot.sim.setup import prepare_trial
 
     s = prepare_trial(TrialConfig(duration_s=0.1))
     steps = {"n": 0}
@@ -163,5 +164,5 @@ def test_a_failed_plant_solve_is_a_divergence(monkeypatch: pytest.MonkeyPatch) -
 
     monkeypatch.setattr(s.plant, "step", failing_step)
     with pytest.raises(TrialDiverged, match="step 4") as info:
-        _run_python(s, None, None)
+        run_python(s, None, None)
     assert len(info.value.trial) == 5 and not info.value.trial.meta["complete"]

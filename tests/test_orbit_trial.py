@@ -7,12 +7,14 @@ import pytest
 
 import spacebot
 from spacebot.analysis.metrics import trial_metrics
+from spacebot.dynamics import mode_frequency_hz
 from spacebot.errors import SpacebotError
 from spacebot.model.orbit import panel_layouts
 from spacebot.model.registry import default_config, get_robot, task_rows_for
 from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.engine import compiled_available, compiled_unsupported
-from spacebot.sim.loop import mode_frequency_hz, prepare_trial, run_trial
+from spacebot.sim.run import run_trial
+from spacebot.sim.setup import prepare_trial
 
 
 @pytest.fixture(scope="module")
@@ -160,7 +162,7 @@ def test_a_servicer_under_the_paper_name_is_refused(panda: spacebot.SpaceRobot) 
 def test_panel_root_wrench_log_holds_the_sensor_moment(panda: spacebot.SpaceRobot) -> None:
     """The 6-axis wrench at each panel root from RNEA: its moment about the first joint axis is the
     passive joint's K φ_1 + D φ̇_1, what the loop's one-axis F/T reading is (ideal sensors)."""
-    from spacebot.sim.loop import panel_root_wrench_log
+    from spacebot.analysis.panel_wrench import panel_root_wrench_log
 
     tr = run_trial(_short("orbit-panda", duration_s=0.5), robot=panda)
     wrench = panel_root_wrench_log(tr, panda)

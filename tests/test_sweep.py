@@ -35,7 +35,7 @@ from spacebot.analysis.sweep import (
 from spacebot.apps.cli import main
 from spacebot.errors import ParameterError
 from spacebot.sim.config import TrialConfig, to_dict, with_overrides
-from spacebot.sim.loop import run_trial
+from spacebot.sim.run import run_trial
 from spacebot.sim.trial import load_trial
 
 distributed = pytest.importorskip("distributed")

@@ -55,7 +55,8 @@ def run_trial_task(config_data: dict[str, Any], metrics: Sequence[str], keep_log
     trial's ``.npz`` as bytes when ``keep_log`` (the partial log of a diverged trial), else None.
     """
     from spacebot.analysis.metrics import trial_metrics
-    from spacebot.sim.loop import TrialDiverged, run_trial
+    from spacebot.sim.run import run_trial
+    from spacebot.sim.trial import TrialDiverged
 
     start = time.perf_counter()
     out: dict[str, Any] = dict.fromkeys(metrics, math.nan)

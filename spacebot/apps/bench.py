@@ -169,13 +169,14 @@ def _median(values: list[float]) -> float:
 
 def time_python(config: TrialConfig, robot: SpaceRobot, repeats: int) -> list[float]:
     """µs per control step of the Python engine, one value per repeat of the whole trial."""
-    from spacebot.sim.loop import _run_python, prepare_trial
+    from spacebot.sim.loop import run_python
+    from spacebot.sim.setup import prepare_trial
 
     out = []
     for _ in range(repeats):
         s = prepare_trial(config, robot, "python")
         start = time.perf_counter()
-        _run_python(s, None, None)
+        run_python(s, None, None)
         out.append((time.perf_counter() - start) * 1e6 / config.n_steps)
     return out
 
@@ -183,7 +184,7 @@ def time_python(config: TrialConfig, robot: SpaceRobot, repeats: int) -> list[fl
 def time_compiled(config: TrialConfig, robot: SpaceRobot, repeats: int, steps_per_call: int) -> list[float]:
     """µs per control step of the compiled engine called from Python, ``steps_per_call`` steps per call."""
     from spacebot.sim.engine import CompiledLoop
-    from spacebot.sim.loop import prepare_trial
+    from spacebot.sim.setup import prepare_trial
 
     s = prepare_trial(config, robot, "compiled")
     loop = CompiledLoop(s)
@@ -209,7 +210,7 @@ def time_compiled(config: TrialConfig, robot: SpaceRobot, repeats: int, steps_pe
 def compiled_phases(config: TrialConfig, robot: SpaceRobot) -> dict[str, float]:
     """µs per control step of each phase of the compiled loop (one profiled trial)."""
     from spacebot.sim.engine import CompiledLoop
-    from spacebot.sim.loop import prepare_trial
+    from spacebot.sim.setup import prepare_trial
 
     s = prepare_trial(config, robot, "compiled")
     loop = CompiledLoop(s)
@@ -247,7 +248,8 @@ def python_phases(config: TrialConfig, robot: SpaceRobot) -> dict[str, float]:
     ``sense`` is the remainder: the loop's own work (kinematics for the log, sensors, estimator,
     logging) — the trial's time minus the three timed calls.
     """
-    from spacebot.sim.loop import _run_python, prepare_trial
+    from spacebot.sim.loop import run_python
+    from spacebot.sim.setup import prepare_trial
 
     s = prepare_trial(config, robot, "python")
     totals = dict.fromkeys(PHASES, 0.0)
@@ -258,7 +260,7 @@ def python_phases(config: TrialConfig, robot: SpaceRobot) -> dict[str, float]:
     }
     with _timed_methods(targets, totals):
         start = time.perf_counter()
-        _run_python(s, None, None)
+        run_python(s, None, None)
         total = time.perf_counter() - start
     totals["sense"] = total - totals["dynamics"] - totals["law"] - totals["plant"]
     return {name: seconds * 1e6 / config.n_steps for name, seconds in totals.items()}
@@ -324,7 +326,7 @@ def write_spec(spec: dict[str, np.ndarray], path: Path) -> Path:
 def standalone_spec(config: TrialConfig, robot: SpaceRobot, folder: Path) -> Path:
     """Write the trial's spec (the same :func:`spacebot.sim.engine.loop_spec` as the compiled engine's) for the executable."""
     from spacebot.sim.engine import loop_spec
-    from spacebot.sim.loop import prepare_trial
+    from spacebot.sim.setup import prepare_trial
 
     return write_spec(loop_spec(prepare_trial(config, robot, "compiled")), folder / "spec.txt")
 
@@ -426,7 +428,7 @@ def run_bench(options: BenchOptions = BenchOptions(), log: Callable[[str], None]
     }
     dt_us = config.control_period_s * 1e6
     start = time.perf_counter()
-    from spacebot.sim.loop import run_trial
+    from spacebot.sim.run import run_trial
 
     run_trial(config, engine="compiled", robot=robot)
     end_to_end = time.perf_counter() - start
@@ -491,7 +493,7 @@ def _round_ratio(numerator: list[float], denominator: list[float]) -> float | No
 
 
 def _final_q(config: TrialConfig, robot: SpaceRobot) -> np.ndarray:
-    from spacebot.sim.loop import run_trial
+    from spacebot.sim.run import run_trial
 
     return run_trial(config, engine="compiled", robot=robot).q[-1]
 

@@ -136,7 +136,8 @@ def _run_and_save(
     position: int = 0,
 ) -> Any:
     """Run one trial; on Ctrl-C or divergence save what was logged, then re-raise."""
-    from spacebot.sim.loop import TrialDiverged, TrialInterrupted, run_trial
+    from spacebot.sim.run import run_trial
+    from spacebot.sim.trial import TrialDiverged, TrialInterrupted
 
     start = time.perf_counter()
     with _progress_bar(label, quiet, position) as progress:
@@ -174,9 +175,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
         print(model_report(robot))
         return 0
     # the report's beam figures are the paper's one-joint appendage; for chains print what applies
-    from spacebot.dynamics import null_space_authority
+    from spacebot.dynamics import mode_frequency_hz, null_space_authority
     from spacebot.model.registry import task_rows_for
-    from spacebot.sim.loop import mode_frequency_hz
 
     q0 = robot.initial_configuration()
     rows = task_rows_for(str(name))

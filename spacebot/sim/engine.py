@@ -19,7 +19,7 @@ The extension lists what it runs beyond the paper's eq. (19) trial in ``FEATURES
 (:data:`FEATURES`); one built from older sources lacks them, and a trial that needs them runs in
 Python until the extension is rebuilt (:func:`compiled_unsupported`).
 
-Python sets the trial up (:func:`spacebot.sim.loop.prepare_trial`): the models, the gains, the filter
+Python sets the trial up (:func:`spacebot.sim.setup.prepare_trial`): the models, the gains, the filter
 coefficients, the desired end-point velocities and the sensor noise table, drawn up front from the
 seed (:meth:`spacebot.sim.sensors.SensorSuite.noise_table`), so that both engines consume the very same
 noise. :func:`loop_spec` flattens all of it into named float arrays; the C++ loop rebuilds the
@@ -38,16 +38,15 @@ import math
 import re
 from collections.abc import Callable
 from types import ModuleType
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
+from spacebot.dynamics import POSITION_ROWS
 from spacebot.errors import SpacebotError
+from spacebot.model.robot import SpaceRobot
+from spacebot.sim.setup import TrialSetup
 from spacebot.sim.trial import ARRAY_FIELDS, Trial
-
-if TYPE_CHECKING:
-    from spacebot.model.robot import SpaceRobot
-    from spacebot.sim.loop import TrialSetup
 
 ENGINES: tuple[str, ...] = ("compiled", "python")
 """The loop engines: the compiled C++ loop and the readable Python reference."""
@@ -135,8 +134,6 @@ def compiled_unsupported(s: TrialSetup) -> str | None:
     estimator or the model-based observer, on joints of :data:`JOINT_KINDS`, when the built
     extension has the :data:`FEATURES` the trial needs.
     """
-    from spacebot.dynamics import POSITION_ROWS
-
     needed = []
     if s.observer is not None:
         needed.append("observer")
@@ -236,11 +233,11 @@ def loop_spec(s: TrialSetup) -> dict[str, np.ndarray]:
         "controller.task_rows": list(s.controller.task_rows),
         "controller.feedback_true": ctrl.feedback == "true",
         "estimator.measured": s.measured,
-        "estimator.inv_stiffness": estimator._inv_k,
+        "estimator.inv_stiffness": 1.0 / estimator.stiffness_nm_per_rad,
         "estimator.order": estimator.order,
-        "estimator.b": estimator._b,
-        "estimator.a": estimator._a,
-        "estimator.inv_dt": estimator._inv_dt,
+        "estimator.b": estimator.b,
+        "estimator.a": np.asarray(estimator.a)[1:],
+        "estimator.inv_dt": 1.0 / estimator.control_period_s,
         "sensors.offset": [c.offset for c in channels],
         "sensors.quantum": [c.quantum for c in channels],
         "sensors.noisy": [c.std > 0.0 for c in channels],
@@ -271,7 +268,7 @@ def _observer_spec(s: TrialSetup) -> dict[str, Any]:
         "observer.Q": obs.Q,
         "observer.H": obs.H,
         "observer.R": obs.R,
-        "observer.P0": obs._P0,
+        "observer.P0": obs.P0,
         "observer.coupling": obs.coupling,
         "observer.stiffness": obs.stiffness_nm_per_rad,
         "observer.damping": obs.damping_nms_per_rad,

@@ -134,3 +134,19 @@ def load_trial(path: str | Path) -> Trial:
 
 
 assert {f.name for f in fields(Trial)} == {*ARRAY_FIELDS, "joint_names", "meta"}
+
+
+class TrialDiverged(SpacebotError):
+    """The simulation produced NaN or exploding velocities; ``trial`` holds the log up to then."""
+
+    def __init__(self, message: str, trial: Trial) -> None:
+        super().__init__(message)
+        self.trial = trial
+
+
+class TrialInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a trial; ``trial`` holds the log up to then, marked incomplete."""
+
+    def __init__(self, trial: Trial) -> None:
+        super().__init__(f"trial interrupted at t = {trial.t[-1] if len(trial) else 0.0:.3f} s")
+        self.trial = trial

@@ -325,7 +325,7 @@ def desired_path(config: Any, robot: Any, n: int = 121) -> np.ndarray:
     """The desired end-point path of a trial (eq. 22-24 integrated from the start point), n × 3.
 
     The start point is the end point at the trial's initial configuration (the arm's initial
-    angles, φ_f = ``config.initial_appendage_rad``), as in :func:`spacebot.sim.loop.run_trial`.
+    angles, φ_f = ``config.initial_appendage_rad``), as in :func:`spacebot.sim.run.run_trial`.
     """
     from spacebot.sim.trajectory import QuinticProfile
 

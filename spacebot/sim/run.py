@@ -1,0 +1,70 @@
+"""``run_trial(config)``: set a trial up and run it on the compiled engine or the Python reference loop."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from spacebot.errors import SpacebotError
+from spacebot.model.robot import SpaceRobot
+from spacebot.sim.config import TrialConfig
+from spacebot.sim.engine import compiled_unsupported, default_engine, resolve_engine, run_compiled
+from spacebot.sim.loop import run_python
+from spacebot.sim.setup import Progress, prepare_trial
+from spacebot.sim.trial import Trial, TrialInterrupted
+
+
+def run_trial(
+    config: TrialConfig | None = None,
+    *,
+    engine: str | None = None,
+    robot: SpaceRobot | None = None,
+    progress: Progress | None = None,
+    observer: Callable[[float, np.ndarray], None] | None = None,
+) -> Trial:
+    """Run one trial and return its log.
+
+    Args:
+        config: the trial (default: the paper's simultaneous-control experiment).
+        engine: ``"compiled"`` (the C++ loop of :mod:`spacebot.sim.engine`) or ``"python"`` (the
+            readable reference); default: compiled when the extension is built and supports the
+            trial (:func:`spacebot.sim.engine.compiled_unsupported`), else python.
+        robot: the robot ``config.robot`` names, already loaded (saves re-parsing in sweeps);
+            ``config.robot`` still selects the task rows and the defaults.
+        progress: called as ``progress(done, total)`` every 250 steps or so.
+        observer: called as ``observer(t, q)`` with the plant's state (e.g. a live viewer): after
+            every step with the python engine, after every chunk of
+            :data:`spacebot.sim.engine.CHUNK_STEPS` steps with the compiled one.
+
+    Raises:
+        TrialDiverged: NaN or exploding state; ``exc.trial`` holds the log up to that step.
+        TrialInterrupted: Ctrl-C; ``exc.trial`` holds the log so far (``meta["complete"] = False``).
+        SpacebotError: an unknown engine, ``engine="compiled"`` when the extension is not built, or
+            ``engine="compiled"`` for a trial it does not support (a 3-D servicer, the observer).
+    """
+    config = config or TrialConfig()
+    requested = None if engine is None else resolve_engine(engine)
+    setup = prepare_trial(config, robot, requested or "python")
+    unsupported = compiled_unsupported(setup)
+    if requested is None:
+        engine = "python" if unsupported else default_engine()
+    elif requested == "compiled" and unsupported:
+        raise SpacebotError(
+            f"the compiled engine does not support this trial: {unsupported}; run it with engine='python' "
+            "(or leave the engine unset: the Python engine is then picked)"
+        )
+    else:
+        engine = requested
+    setup.meta["engine"] = engine
+    try:
+        if engine == "python":
+            run_python(setup, progress, observer)
+        else:
+            run_compiled(setup, progress, observer)
+    except KeyboardInterrupt:
+        setup.meta.update(complete=False, error="interrupted")
+        raise TrialInterrupted(setup.trial()) from None
+    if progress is not None:
+        progress(setup.n_rows - 1, setup.n_rows - 1)
+    return setup.trial()

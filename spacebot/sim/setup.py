@@ -1,0 +1,177 @@
+"""One trial set up for either engine: the plant, the controller on its own model, the sensors and the
+estimator, the input tables (sensor noise drawn up front, the desired end-point velocities) and the log.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from spacebot._version import __version__
+from spacebot.control import Controller
+from spacebot.dynamics import mode_frequency_hz
+from spacebot.errors import SpacebotError
+from spacebot.estimator import AppendageEstimator
+from spacebot.model.orbit import PanelLayout, panel_layouts
+from spacebot.model.registry import get_robot, task_rows_for
+from spacebot.model.robot import SpaceRobot
+from spacebot.observer import ModalObserver, ObserverParams
+from spacebot.sim.config import TrialConfig, to_dict
+from spacebot.sim.log import TrialLog
+from spacebot.sim.plant import Plant
+from spacebot.sim.sensors import SensorSuite, preset
+from spacebot.sim.trajectory import QuinticProfile
+from spacebot.sim.trial import Trial, TrialDiverged
+
+Progress = Callable[[int, int], None]
+"""Called as ``progress(steps_done, steps_total)`` every few hundred steps."""
+
+
+DIVERGENCE_RATE = 1e3
+"""A velocity component above this [m/s or rad/s] means the simulation diverged."""
+
+
+def robot_for(config: TrialConfig) -> SpaceRobot:
+    return get_robot(config.robot or "paper", root=config.root)
+
+
+def measured_joints(robot: SpaceRobot, layouts: tuple[PanelLayout, ...] | None = None) -> np.ndarray:
+    """Indices into φ_f of the joints the F/T sensors read: each panel's first joint, else every joint."""
+    layouts = panel_layouts(robot) if layouts is None else layouts
+    if not layouts:
+        return np.arange(robot.n_app)
+    return np.array([int(panel.appendage_index[0]) for panel in layouts], dtype=int)
+
+
+def _meta(config: TrialConfig, robot: SpaceRobot, mode_hz: float, engine: str) -> dict[str, Any]:
+    return {
+        "config": to_dict(config),
+        "urdf": robot.urdf_text,
+        "arm_joints": list(robot.arm_joints),
+        "appendage_joints": list(robot.appendage_joints),
+        "appendage_stiffness": robot.stiffness.tolist(),
+        "appendage_damping": robot.damping.tolist(),
+        "end_point_frame": robot.end_point_frame,
+        "root": robot.root,
+        "mode_frequency_hz": mode_hz,
+        "task_rows": list(task_rows_for(config.robot)),
+        "panels": [panel.name for panel in panel_layouts(robot)],
+        "measured_appendage_joints": [robot.appendage_joints[i] for i in measured_joints(robot)],
+        "engine": engine,
+        "spacebot_version": __version__,
+        "complete": True,
+        "error": None,
+    }
+
+
+@dataclass
+class TrialSetup:
+    """One trial, set up in Python for either engine: the objects of the loop and its input tables.
+
+    Attributes:
+        config: the trial.
+        robot: the plant's robot; ``believed``: the controller's and estimator's (``config.model_error``).
+        plant, controller, estimator, sensors: the loop's parts (the Python engine steps them);
+            ``estimator`` is eq. (19) over the ``measured`` joints.
+        observer: the model-based observer when ``config.estimator.kind == "observer"`` (it then
+            replaces ``estimator``), else None.
+        measured: indices into φ_f of the joints the F/T sensors read (one reading each).
+        noise: the sensor noise of every read, drawn up front from the seed (``SensorSuite.noise_table``).
+        xdot_des_next: ẋ_e^d(t_k + Δt) over the controlled rows, one row per control instant [m/s, rad/s].
+        n_rows: control instants logged, ``config.n_steps + 1``.
+        log, meta: the log buffers and the trial's metadata.
+    """
+
+    config: TrialConfig
+    robot: SpaceRobot
+    believed: SpaceRobot
+    plant: Plant
+    controller: Controller
+    estimator: AppendageEstimator
+    sensors: SensorSuite
+    observer: ModalObserver | None
+    measured: np.ndarray
+    noise: np.ndarray
+    xdot_des_next: np.ndarray
+    n_rows: int
+    log: TrialLog
+    meta: dict[str, Any]
+
+    def trial(self) -> Trial:
+        """The log so far as a :class:`Trial`."""
+        return self.log.trial(self.robot, self.meta)
+
+    def diverged(self, k: int) -> TrialDiverged:
+        """The error for a divergence at step k (the log up to and including k)."""
+        t = k * self.config.control_period_s
+        self.meta.update(complete=False, error=f"diverged at step {k} (t = {t:.3f} s)")
+        return TrialDiverged(
+            f"the simulation diverged at step {k} (t = {t:.3f} s): non-finite or exploding state; "
+            "try a smaller gain, a longer control period's substeps, or the relaxation option",
+            self.trial(),
+        )
+
+
+def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: str = "python") -> TrialSetup:
+    """Build the loop's parts and input tables for ``config`` (``robot`` saves re-parsing the URDF)."""
+    robot = robot or robot_for(config)
+    if config.robot in ("", "paper") and panel_layouts(robot):
+        raise SpacebotError(
+            f"config.robot is {config.robot or 'the paper'!r} but the robot given has solar panels: set "
+            "config.robot to its name (e.g. 'orbit-panda'), which selects its task rows and sensors"
+        )
+    if robot.n_app < 1:
+        raise SpacebotError(f"the loop needs at least one appendage joint, {robot} has none")
+    dt = config.control_period_s
+    plant = Plant(robot, config.servo, dt, config.substeps)
+    plant.q[robot.app_q] = config.initial_appendage_rad
+    err = config.model_error
+    believed = robot
+    if (err.stiffness, err.appendage_mass, err.base_inertia) != (0.0, 0.0, 0.0):
+        believed = robot.perturbed(
+            stiffness=err.stiffness, appendage_mass=err.appendage_mass, base_inertia=err.base_inertia
+        )
+    task_rows = task_rows_for(config.robot)
+    controller = Controller(believed, config.controller, dt, task_rows)
+    sensor_params = preset(config.sensors.preset)
+    sensors = SensorSuite(sensor_params, seed=config.sensors.seed)
+    layouts = panel_layouts(robot)
+    measured = measured_joints(robot, layouts)
+    estimator = AppendageEstimator(
+        believed.stiffness[measured], dt, config.estimator.cutoff_hz, order=config.estimator.order
+    )
+    observer = None
+    if config.estimator.kind == "observer":
+        ft = sensor_params.ft_torque
+        q_w = config.estimator.observer_disturbance_nm_per_sqrt_hz
+        if ft.std > 0.0 or ft.quantum > 0.0:
+            params = ObserverParams.for_sensor(ft, disturbance_nm_per_sqrt_hz=q_w)
+        else:  # ideal sensors: the default sensor noise keeps R > 0
+            params = ObserverParams(disturbance_nm_per_sqrt_hz=q_w)
+        observer = ModalObserver.from_robot(believed, dt, params, measured=measured.tolist())
+    traj = config.trajectory
+    profile = QuinticProfile(traj.distance_m, traj.duration_s, traj.direction)
+    n = config.n_steps + 1
+    t = np.arange(n) * dt
+    # [linear; angular]: the angular rows (6-D tasks) are zero, the hand holds its initial orientation
+    xdot_6 = np.hstack([profile.velocity(t + dt).reshape(n, 3), np.zeros((n, 3))])
+    xdot_des_next = np.ascontiguousarray(xdot_6[:, list(task_rows)])
+    return TrialSetup(
+        config=config,
+        robot=robot,
+        believed=believed,
+        plant=plant,
+        controller=controller,
+        estimator=estimator,
+        sensors=sensors,
+        observer=observer,
+        measured=measured,
+        noise=sensors.noise_table(n, robot.n_arm, len(measured)),
+        xdot_des_next=xdot_des_next,
+        n_rows=n,
+        log=TrialLog(n, robot, dt, profile, len(measured)),
+        meta=_meta(config, robot, mode_frequency_hz(robot, plant.q), engine),
+    )
