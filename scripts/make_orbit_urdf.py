@@ -2,7 +2,7 @@
 
 The servicers are composed from the installed example-robot-data (spacebot.model.orbit); the files keep the
 arms' package://example-robot-data/... mesh URIs, so they hold no path of this machine. Resolve them
-with spacebot.model.orbit.example_robot_data_share() (Pinocchio: package_dirs=[that folder]), or export a
+with spacebot.model.meshes.example_robot_data_share() (Pinocchio: package_dirs=[that folder]), or export a
 copy with absolute mesh paths for tools that cannot:
 
 python scripts/make_orbit_urdf.py                                   # regenerate urdf/orbit_*.urdf
@@ -18,8 +18,8 @@ import re
 import sys
 from pathlib import Path
 
-from spacebot.model.orbit import ORBIT_PANDA, ORBIT_UR5, MeshPaths, compose
-from spacebot.model.urdf import COMPANION_SUFFIX
+from spacebot.model.companion import COMPANION_SUFFIX
+from spacebot.model.orbit import COMPOSED, MeshPaths, compose
 
 URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
 
@@ -27,7 +27,7 @@ URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
 def generated_files(directory: Path = URDF_DIR, mesh_paths: MeshPaths = "package") -> dict[Path, str]:
     """The files the generator writes, with their text."""
     files = {}
-    for params in (ORBIT_PANDA, ORBIT_UR5):
+    for params in COMPOSED.values():
         composition = compose(params, mesh_paths)
         files[directory / f"{params.name}.urdf"] = composition.urdf_text
         files[directory / f"{params.name}{COMPANION_SUFFIX}"] = composition.companion_text

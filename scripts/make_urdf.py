@@ -10,7 +10,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from spacebot.model.urdf import COMPANION_SUFFIX, companion_text, urdf_text
+from spacebot.model.companion import COMPANION_SUFFIX
+from spacebot.model.urdf import companion_text, urdf_text
 
 URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
 

@@ -26,10 +26,11 @@ import numpy as np
 
 from spacebot.analysis.metrics import trial_metrics
 from spacebot.analysis.plots import _new_figure, save_figure
-from spacebot.model.registry import default_config, get_robot
+from spacebot.model.registry import get_robot
 from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.run import run_trial
 from spacebot.sim.sensors import SENSOR_PRESET_NAMES
+from spacebot.sim.setup import default_config
 from spacebot.sim.trial import TrialDiverged
 
 PARAMETERS = ("stiffness", "appendage_mass", "base_inertia")

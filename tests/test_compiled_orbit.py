@@ -14,12 +14,12 @@ import pytest
 
 import spacebot
 from spacebot.errors import SpacebotError
-from spacebot.model.orbit import panel_layouts
-from spacebot.model.registry import default_config, get_robot
+from spacebot.model.panels import panel_layouts
+from spacebot.model.registry import get_robot
 from spacebot.sim import engine
 from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.run import run_trial
-from spacebot.sim.setup import prepare_trial
+from spacebot.sim.setup import default_config, prepare_trial
 from tests.conftest import assert_engines_agree, require_compiled
 
 ROBOTS = ("orbit-panda", "orbit-ur5")

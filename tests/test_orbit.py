@@ -14,6 +14,7 @@ import yourdfpy
 import spacebot
 from spacebot.dynamics import coupled_dynamics
 from spacebot.errors import ParameterError
+from spacebot.model.meshes import example_robot_data_share, resolve_mesh_path
 from spacebot.model.multimode import fit_chain
 from spacebot.model.orbit import (
     ORBIT_PANDA,
@@ -24,15 +25,11 @@ from spacebot.model.orbit import (
     arm_mass_kg,
     build_orbit_robot,
     compose,
-    example_robot_data_share,
     export_orbit,
     mesh_filenames,
-    panel_layouts,
-    panel_root_wrenches,
-    panel_tip_deflections,
-    resolve_mesh_path,
     with_panels,
 )
+from spacebot.model.panels import panel_layouts, panel_root_wrenches, panel_tip_deflections
 from spacebot.model.registry import get_robot, list_robots
 from tests.conftest import load_script
 
@@ -261,14 +258,31 @@ def test_registry() -> None:
     assert names == ["paper", "orbit-panda", "orbit-ur5"]
     assert all(entry.description for entry in list_robots())
     assert get_robot("paper").n_arm == 3 and get_robot("paper", "planar").root == "planar"
-    panda = get_robot("orbit-panda")
-    assert panda.arm_joints == PANDA.arm_joints and panda.urdf_text == compose(ORBIT_PANDA).urdf_text
+    panda = get_robot("orbit-panda")  # the committed description, which the generator still writes
+    script = load_script("make_orbit_urdf")
+    assert panda.arm_joints == PANDA.arm_joints and script.same_text(panda.urdf_text, compose(ORBIT_PANDA).urdf_text)
+    composed = build_orbit_robot(ORBIT_PANDA)
+    np.testing.assert_allclose(panda.stiffness, composed.stiffness, rtol=1e-12)
+    assert panda.total_mass_kg == pytest.approx(composed.total_mass_kg, rel=1e-12)
     assert get_robot("orbit-ur5").arm_joints == UR5.arm_joints
     assert get_robot(str(ROOT / "urdf" / "orbit_ur5.urdf")).n_app == 4
     with pytest.raises(ParameterError, match="paper, orbit-panda, orbit-ur5"):
         get_robot("orbit-kuka")
     with pytest.raises(ParameterError, match="free-flyer"):
         get_robot("orbit-panda", "planar")
+
+
+def test_servicers_carry_their_panels_and_defaults() -> None:
+    """The committed companions name each panel, its F/T joint (the root joint) and the servicer's trial defaults."""
+    for name, params in (("orbit-panda", ORBIT_PANDA), ("orbit-ur5", ORBIT_UR5)):
+        robot = get_robot(name)
+        assert [p.name for p in robot.panels] == ["panel_left", "panel_right"]
+        assert robot.ft_joints == tuple(p.joints[0] for p in robot.panels) == ("panel_left_bend1", "panel_right_bend1")
+        assert robot.task_rows == params.arm.task_rows and robot.trial_defaults["controller.D_c"] == 100.0
+        layouts = panel_layouts(robot)
+        assert [robot.appendage_joints[i] for i in robot.ft_index] == [p.joints[0] for p in layouts]
+    assert get_robot("orbit-panda").task_rows == (0, 1, 2, 3, 4, 5) and get_robot("orbit-ur5").task_rows == (0, 1, 2)
+    assert get_robot("paper").panels == () and get_robot("paper").locked().ft_joints == ()
 
 
 def test_cli_lists_and_exports(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

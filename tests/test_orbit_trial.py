@@ -9,12 +9,12 @@ import spacebot
 from spacebot.analysis.metrics import trial_metrics
 from spacebot.dynamics import mode_frequency_hz
 from spacebot.errors import SpacebotError
-from spacebot.model.orbit import panel_layouts
-from spacebot.model.registry import default_config, get_robot, task_rows_for
+from spacebot.model.panels import panel_layouts
+from spacebot.model.registry import get_robot, robot_task_rows
 from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.engine import compiled_available, compiled_unsupported
 from spacebot.sim.run import run_trial
-from spacebot.sim.setup import prepare_trial
+from spacebot.sim.setup import default_config, prepare_trial
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +65,7 @@ def test_panda_holds_its_hand_orientation(panda: spacebot.SpaceRobot) -> None:
     config = _short("orbit-panda")
     setup = prepare_trial(config, panda)
     assert setup.xdot_des_next.shape == (config.n_steps + 1, 6) and np.all(setup.xdot_des_next[:, 3:] == 0.0)
-    assert task_rows_for("orbit-panda") == (0, 1, 2, 3, 4, 5) and task_rows_for("") == (0, 1)
+    assert robot_task_rows("orbit-panda") == (0, 1, 2, 3, 4, 5) and robot_task_rows("") == (0, 1)
     tr = run_trial(config, robot=panda)
     model, data = panda.model, panda.model.createData()
     rotations = []

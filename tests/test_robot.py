@@ -121,3 +121,59 @@ def test_nan_state_rejected(robot: spacebot.SpaceRobot) -> None:
 def test_unknown_root() -> None:
     with pytest.raises(spacebot.ParameterError, match="free-flyer, planar"):
         spacebot.load_robot(root="fixed")  # type: ignore[arg-type]
+
+
+def test_shared_arrays_are_read_only(robot: spacebot.SpaceRobot) -> None:
+    """Controllers, estimators and plants share the robot's arrays: none of them can change K_f for the others."""
+    for name in ("stiffness", "damping", "initial_arm_angles_rad", "arm_q", "arm_v", "app_q", "app_v", "joint_v"):
+        array = getattr(robot, name)
+        assert not array.flags.writeable, name
+        with pytest.raises(ValueError, match="read-only"):
+            array[0] = array[0]
+    perturbed = robot.perturbed(stiffness=0.1)  # a perturbed copy is a new array, read-only too
+    assert perturbed.stiffness[0] == pytest.approx(1.1 * robot.stiffness[0]) and not perturbed.stiffness.flags.writeable
+    assert robot.stiffness.tolist() == [0.556]
+
+
+def test_what_the_robot_needs_comes_from_its_companion(robot_copy: Path) -> None:
+    """Task rows, F/T joints and trial defaults are read from the companion file, not from tables in code."""
+    from spacebot.sim.setup import default_config, measured_joints
+
+    paper = spacebot.load_robot(robot_copy)
+    assert (paper.task_rows, paper.ft_joints, paper.panels, dict(paper.trial_defaults)) == (
+        (0, 1),
+        ("appendage_joint",),
+        (),
+        {},
+    )
+    _edit_companion(robot_copy, lambda d: d.update(task_rows=[0, 1, 5], trial_defaults={"controller.D_c": 3.0}))
+    edited = spacebot.load_robot(robot_copy)
+    assert edited.task_rows == (0, 1, 5) and edited.locked().task_rows == (0, 1, 5)
+    config = default_config(str(robot_copy))
+    assert config.controller.D_c == 3.0 and config.robot == str(robot_copy)
+    assert measured_joints(edited).tolist() == [0]
+    with pytest.raises(TypeError):
+        edited.trial_defaults["controller.D_c"] = 1.0  # type: ignore[index]
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        ({"task_rows": [0, 7]}, "task_rows"),
+        ({"task_rows": [1, 1]}, "task_rows"),
+        ({"ft_joints": ["arm_joint1"]}, "F/T joint 'arm_joint1' is not a passive joint"),
+        ({"roots": ["fixed"]}, "roots must be among free-flyer, planar"),
+        ({"panels": {"p": {"root_frame": "base", "tip_frame": "appendage_tip", "joints": ["x"]}}}, "not passive"),
+    ],
+)
+def test_bad_companion_entries_are_named(robot_copy: Path, edit: dict, message: str) -> None:
+    _edit_companion(robot_copy, lambda d: d.update(edit))
+    with pytest.raises(spacebot.URDFError, match=message):
+        spacebot.load_robot(robot_copy)
+
+
+def test_a_root_the_companion_does_not_allow(robot_copy: Path) -> None:
+    _edit_companion(robot_copy, lambda d: d.update(roots=["free-flyer"]))
+    assert spacebot.load_robot(robot_copy).root == "free-flyer"
+    with pytest.raises(spacebot.ParameterError, match="no 'planar' root; choose one of free-flyer"):
+        spacebot.load_robot(robot_copy, root="planar")

@@ -437,7 +437,7 @@ def test_help(command: str, capsys: pytest.CaptureFixture[str]) -> None:
 def test_base_starts_from_the_robots_defaults() -> None:
     """A sweep over a servicer starts from that robot's own gains and path, then the spec's keys."""
     from spacebot.analysis.sweep import parse_spec
-    from spacebot.model.registry import default_config
+    from spacebot.sim.setup import default_config
 
     spec = parse_spec({"base": {"robot": "orbit-panda", "duration_s": 2.0}, "grid": {"controller.D_q": [0.5, 1.0]}})
     expected = with_overrides(default_config("orbit-panda"), {"duration_s": 2.0})

@@ -402,7 +402,8 @@ def test_orbit_scene_loads_the_arm_meshes_and_frames_the_robot(
     """The log's URDF names its meshes package://example-robot-data/...: every one is found, the
     robot is viewed obliquely with its whole extent inside the camera's view, and the live
     viewer puts the end point where the loop logged it."""
-    from spacebot.model.orbit import mesh_filenames, resolve_mesh_path
+    from spacebot.model.meshes import resolve_mesh_path
+    from spacebot.model.orbit import mesh_filenames
     from spacebot.viz.viewer import scene_layout
 
     vm = view_model_of_trial(orbit_trial)

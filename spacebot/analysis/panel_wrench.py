@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 
 from spacebot.errors import SpacebotError
-from spacebot.model.orbit import panel_layouts, panel_root_wrenches
+from spacebot.model.panels import panel_layouts, panel_root_wrenches
 from spacebot.model.robot import SpaceRobot
 from spacebot.sim.config import ServoConfig, from_dict
 from spacebot.sim.plant import Plant
@@ -17,7 +17,7 @@ def panel_root_wrench_log(trial: Trial, robot: SpaceRobot) -> np.ndarray:
     """The 6-axis F/T reading at every panel root over a logged trial, (N, n_panels, 6) [N; N m].
 
     The loop's sensor reads one moment per panel (about the first joint axis); this recovers the
-    full wrench of :func:`spacebot.model.orbit.panel_root_wrenches` at each control instant from the log:
+    full wrench of :func:`spacebot.model.panels.panel_root_wrenches` at each control instant from the log:
     the plant's acceleration at t_k for the arm acceleration the servo applies over the period that
     starts there ((φ̇_m^d − φ̇_m) / Δt for the ideal servo, (φ̇_m^d − φ̇_m) / T for the lag), then
     RNEA. Rows are [force; moment] in each panel's root frame (x along the panel, y its normal). The

@@ -350,7 +350,7 @@ def _positive_int(where: str, value: Any) -> int:
 
 def _parse_base(data: Mapping[str, Any], root: Path) -> TrialConfig:
     """The base trial: the robot's own defaults, then ``base_config``'s keys, then ``[base]``'s."""
-    from spacebot.model.registry import default_config
+    from spacebot.sim.setup import default_config
 
     layers: list[tuple[str, Mapping[str, Any]]] = []
     if "base_config" in data:

@@ -16,7 +16,7 @@ after the others; the ratios to the C++ loop are the medians of each round's rat
 shared machine's drifting speed (which moves all engines alike within a second or two) cancels.
 It also reports the real-time factor, the phase breakdown (sense, dynamics, control law, plant)
 of the C++ loop and of the Python loop, and the cost for robots whose appendage is a chain of
-1, 2 and 4 virtual joints (:func:`chain_robot`).
+1, 2 and 4 virtual joints (:func:`spacebot.model.urdf.chain_robot`).
 """
 
 from __future__ import annotations
@@ -30,7 +30,6 @@ import subprocess
 import sys
 import tempfile
 import time
-import xml.etree.ElementTree as ET
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -40,9 +39,9 @@ from typing import Any
 import numpy as np
 
 from spacebot.errors import SpacebotError
-from spacebot.model.params import PAPER_ROBOT, AppendageParams
-from spacebot.model.robot import DEFAULT_URDF, SpaceRobot, load_robot
-from spacebot.model.urdf import APPENDAGE_JOINT_NAME, APPENDAGE_TIP_FRAME, COMPANION_SUFFIX
+from spacebot.model.robot import SpaceRobot, load_robot
+from spacebot.model.urdf import chain_robot
+from spacebot.model.urdf import chain_stiffness_factor as chain_stiffness_factor  # re-exported
 from spacebot.sim.config import TrialConfig, with_overrides
 
 LOOP_SOURCES = Path(__file__).resolve().parents[1] / "sim" / "_loop"
@@ -51,112 +50,6 @@ LOOP_SOURCES = Path(__file__).resolve().parents[1] / "sim" / "_loop"
 PHASES = ("sense", "dynamics", "law", "plant")
 """The phases of one control step: kinematics for the log + sensors + estimator; the controller's
 model (H, c, J, Schur complement, eq. 6-11); the control law (eq. 17, 18, 25); the plant (RK4, eq. 4-5)."""
-
-
-# --------------------------------------------------------------------------------------------------
-# Robots whose appendage is a chain of virtual joints
-
-
-def chain_stiffness_factor(n_joints: int) -> float:
-    """k / K_f for a chain of ``n_joints`` equal segments with equal joint stiffness k.
-
-    A tip force F on a chain of rigid segments of length l_f/N bends joint i (from the root,
-    i = 0 … N−1, lever arm d_i = (N − i) l_f / N) by F d_i / k; the tip moves Σ θ_i d_i = F Σ d_i² / k.
-    The single virtual joint moves F l_f² / K_f, so the same static tip stiffness needs
-    k = K_f Σ (d_i / l_f)² = K_f (N + 1)(2N + 1) / (6N).
-    """
-    if n_joints < 1:
-        raise SpacebotError(f"a chain needs at least one joint, got {n_joints}")
-    return (n_joints + 1) * (2 * n_joints + 1) / (6 * n_joints)
-
-
-def chain_urdf(n_joints: int, appendage: AppendageParams = PAPER_ROBOT.appendage, urdf: Path = DEFAULT_URDF) -> str:
-    """The paper robot's URDF with the appendage split into ``n_joints`` equal rigid segments.
-
-    The beam's mass is spread evenly over the segments, the tip mass sits at the end of the last;
-    each segment carries the same rod-plus-cube inertia model as :func:`spacebot.model.urdf.build_urdf`.
-    Joints are ``appendage_joint1`` … (``appendage_joint`` for one joint: then the file is the
-    paper robot's, with the same dynamics); frames ``appendage_seg{i}_end`` mark each segment's end
-    and ``appendage_tip`` the last.
-    """
-    root = ET.fromstring(urdf.read_text())
-    joints = {j.get("name"): j for j in root.findall("joint")}
-    links = {link.get("name"): link for link in root.findall("link")}
-    mount = joints[APPENDAGE_JOINT_NAME]
-    for name in (APPENDAGE_JOINT_NAME, "appendage_tip_joint"):
-        root.remove(joints[name])
-    root.remove(links["appendage_link"])
-    root.remove(links[APPENDAGE_TIP_FRAME])
-    n = n_joints
-    seg = appendage.length_m / n
-    ms, mt, tip = appendage.beam_mass_kg / n, appendage.tip_mass_kg, appendage.tip_size_m
-    parent = "base"
-    for i in range(1, n + 1):
-        last = i == n
-        link_name = f"appendage_link{i}" if n > 1 else "appendage_link"
-        joint_name = f"{APPENDAGE_JOINT_NAME}{i}" if n > 1 else APPENDAGE_JOINT_NAME
-        m_tip = mt if last else 0.0
-        mass = ms + m_tip
-        com = (ms * seg / 2 + m_tip * seg) / mass
-        # about the segment's centre of mass: the rod, and the tip cube by the parallel-axis rule
-        i_yy = ms * seg**2 / 12 + ms * (seg / 2 - com) ** 2
-        if last:
-            i_yy += mt * tip**2 / 6 + mt * (seg - com) ** 2
-        i_xx = mt * tip**2 / 6 if last else 0.0
-        link = ET.SubElement(root, "link", name=link_name)
-        inertial = ET.SubElement(link, "inertial")
-        ET.SubElement(inertial, "origin", xyz=f"{com!r} 0.0 0.0", rpy="0.0 -0.0 0.0")
-        ET.SubElement(inertial, "mass", value=repr(mass))
-        ET.SubElement(
-            inertial, "inertia", ixx=repr(i_xx), ixy="0.0", ixz="0.0", iyy=repr(i_yy), iyz="0.0", izz=repr(i_yy)
-        )
-        joint = ET.SubElement(root, "joint", name=joint_name, type="revolute")
-        ET.SubElement(joint, "parent", link=parent)
-        ET.SubElement(joint, "child", link=link_name)
-        origin = mount.find("origin") if i == 1 else None
-        if origin is not None:
-            joint.append(origin)
-        else:
-            ET.SubElement(joint, "origin", xyz=f"{seg!r} 0.0 0.0", rpy="0.0 -0.0 0.0")
-        ET.SubElement(joint, "axis", xyz="0.0 0.0 1.0")
-        limit = mount.find("limit")
-        if limit is not None:
-            joint.append(limit)
-        end = APPENDAGE_TIP_FRAME if last else f"appendage_seg{i}_end"
-        ET.SubElement(root, "link", name=end)
-        fixed = ET.SubElement(root, "joint", name=f"{end}_joint", type="fixed")
-        ET.SubElement(fixed, "parent", link=link_name)
-        ET.SubElement(fixed, "child", link=end)
-        ET.SubElement(fixed, "origin", xyz=f"{seg!r} 0.0 0.0", rpy="0.0 -0.0 0.0")
-        parent = link_name
-    ET.indent(root)
-    return ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n"
-
-
-def chain_robot(n_joints: int, folder: Path, root: str = "free-flyer") -> SpaceRobot:
-    """Write ``chain_urdf(n_joints)`` and its companion into ``folder`` and load it.
-
-    Every joint gets the stiffness k = K_f · :func:`chain_stiffness_factor` (the chain's static tip
-    stiffness is the single joint's) and the damping D_f scaled by the same factor.
-    """
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"paper_robot_chain{n_joints}.urdf"
-    path.write_text(chain_urdf(n_joints))
-    companion = json.loads(DEFAULT_URDF.with_name(DEFAULT_URDF.stem + COMPANION_SUFFIX).read_text())
-    (passive,) = companion["passive_joints"].values()
-    factor = chain_stiffness_factor(n_joints)
-    names = [APPENDAGE_JOINT_NAME] if n_joints == 1 else [f"{APPENDAGE_JOINT_NAME}{i}" for i in range(1, n_joints + 1)]
-    companion["passive_joints"] = {
-        name: {
-            "stiffness_nm_per_rad": passive["stiffness_nm_per_rad"] * factor,
-            "damping_nms_per_rad": passive["damping_nms_per_rad"] * factor,
-        }
-        for name in names
-    }
-    ends = [f"appendage_seg{i}_end" for i in range(1, n_joints)] + [APPENDAGE_TIP_FRAME]
-    companion["appendage_tip_frames"] = ends
-    path.with_name(path.stem + COMPANION_SUFFIX).write_text(json.dumps(companion, indent=2) + "\n")
-    return load_robot(path, root=root)  # type: ignore[arg-type]
 
 
 # --------------------------------------------------------------------------------------------------

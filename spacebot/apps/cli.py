@@ -78,8 +78,8 @@ def _add_view_options(p: argparse.ArgumentParser, *, live: bool) -> None:
 
 
 def _config_from(args: argparse.Namespace, **fixed: Any) -> Any:
-    from spacebot.model.registry import default_config
     from spacebot.sim.config import flatten, parse_override, read_config_data, with_overrides
+    from spacebot.sim.setup import default_config
 
     data = read_config_data(args.config) if args.config else {}
     robot = getattr(args, "robot", None)
@@ -176,10 +176,9 @@ def _cmd_report(args: argparse.Namespace) -> int:
         return 0
     # the report's beam figures are the paper's one-joint appendage; for chains print what applies
     from spacebot.dynamics import mode_frequency_hz, null_space_authority
-    from spacebot.model.registry import task_rows_for
 
     q0 = robot.initial_configuration()
-    rows = task_rows_for(str(name))
+    rows = robot.task_rows
     print(f"total mass                      {robot.total_mass_kg:.3f} kg")
     for joint, k, d in zip(robot.appendage_joints, robot.stiffness, robot.damping, strict=True):
         print(f"K_f, D_f {joint:22s} {k:.3f} N m/rad, {d:.3e} N m s/rad")

@@ -18,7 +18,7 @@ def _details(name: str) -> list[str]:
     dyn = coupled_dynamics(robot, q, np.zeros(robot.model.nv))
     lam = np.sort(np.linalg.eigvals(np.linalg.solve(dyn.H_hat_f, np.diag(robot.stiffness))).real)
     modes = ", ".join(f"{math.sqrt(x) / (2 * math.pi):.3f}" for x in lam)
-    rows = list(robot_entry(name).task_rows)
+    rows = list(robot.task_rows)
     sigma = np.linalg.svd(dyn.J_gm[rows], compute_uv=False)
     lines = [
         f"    mass {robot.total_mass_kg:.2f} kg, nq {robot.model.nq}, nv {robot.model.nv}: "
@@ -26,12 +26,10 @@ def _details(name: str) -> list[str]:
         f"    end point {robot.end_point_frame!r}; task rows {rows}, σ_min(J_gm) {sigma.min():.3f} at the initial pose",
         f"    appendage modes, arm held, base free [Hz]: {modes}",
     ]
-    if name.startswith("orbit"):
-        from spacebot.model.orbit import ORBIT_PANDA, ORBIT_UR5, compose
-
-        chain = compose(ORBIT_PANDA if name == "orbit-panda" else ORBIT_UR5).chain
-        fitted = ", ".join(f"{f:.4f}" for f in chain.bending_frequencies_hz)
-        beam = ", ".join(f"{f:.4f}" for f in chain.bending_targets_hz)
+    panel_model = robot_entry(name).companion.notes.get("panel_model")
+    if panel_model:  # written by the composer with the fitted chain
+        fitted = ", ".join(f"{f:.4f}" for f in panel_model["chain_bending_frequencies_hz"])
+        beam = ", ".join(f"{f:.4f}" for f in panel_model["beam_bending_frequencies_hz"])
         lines.append(f"    panel bending, fixed base [Hz]: chain {fitted} / beam FE {beam}")
     return lines
 
@@ -40,10 +38,10 @@ def _cmd_robots(args: argparse.Namespace) -> int:
     from spacebot.model.registry import list_robots, robot_entry
 
     if args.export:
-        from spacebot.model.orbit import ORBIT_PANDA, ORBIT_UR5, export_orbit
+        from spacebot.model.orbit import COMPOSED, export_orbit
 
-        robot_entry(args.export)  # a clear error for unknown names
-        params = {"orbit-panda": ORBIT_PANDA, "orbit-ur5": ORBIT_UR5}.get(args.export)
+        entry = robot_entry(args.export)  # a clear error for unknown names
+        params = COMPOSED.get(entry.urdf_path.stem)
         if params is None:
             from spacebot.errors import ParameterError
 

@@ -37,10 +37,10 @@ import pinocchio as pin
 import scipy.linalg
 import scipy.optimize
 import yourdfpy
-from lxml import etree
 
 from spacebot.errors import ParameterError
 from spacebot.model.appendage import CantileverBeam
+from spacebot.model.urdf import urdf_xml_text
 
 PANEL_COLOR = (0.15, 0.25, 0.65, 1.0)
 TIP_COLOR = (0.75, 0.75, 0.78, 1.0)
@@ -322,7 +322,7 @@ def chain_urdf_text(panel: PanelParams, n_joints: int, *, torsion: bool = False,
         materials=[_material(f"{prefix}_cells", PANEL_COLOR), _material(f"{prefix}_edge", TIP_COLOR)],
     )
     urdf = yourdfpy.URDF(robot=robot, build_scene_graph=False, load_meshes=False)
-    return etree.tostring(urdf.write_xml(), pretty_print=True, encoding="unicode")
+    return urdf_xml_text(urdf)
 
 
 def chain_model(panel: PanelParams, n_joints: int, *, torsion: bool = False) -> tuple[pin.Model, ChainElements]:

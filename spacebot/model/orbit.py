@@ -10,7 +10,7 @@ The composed robot is one URDF, made with yourdfpy from three parts:
   the bus) and, optionally, twisting about the panel's long axis.
 
 Meshes keep the arm's own ``package://example-robot-data/...`` URIs, so the URDF text names no path of
-any machine; :func:`example_robot_data_share` finds the folder that resolves them (pass it to
+any machine; :func:`spacebot.model.meshes.example_robot_data_share` finds the folder that resolves them (pass it to
 Pinocchio's ``package_dirs``), and :func:`orbit_urdf_text` with ``mesh_paths="absolute"`` writes a copy
 with absolute paths for tools that cannot resolve ``package://``.
 
@@ -21,10 +21,12 @@ Bus frame: origin at the box centre; the arm on the +x face, the panels along ±
 from __future__ import annotations
 
 import importlib.metadata
-import json
+import io
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any, Literal
 
 import numpy as np
@@ -33,12 +35,13 @@ import yourdfpy
 from lxml import etree
 
 from spacebot.errors import ParameterError, URDFError
+from spacebot.model.companion import Companion, PanelSpec, PassiveJoint
+from spacebot.model.meshes import example_robot_data_share, resolve_mesh_path
 from spacebot.model.multimode import FittedChain, PanelParams, chain_elements, fit_chain
 from spacebot.model.robot import SpaceRobot
-from spacebot.model.urdf import COMPANION_SUFFIX
+from spacebot.model.urdf import urdf_xml_text
 
 MeshPaths = Literal["package", "absolute"]
-PACKAGE_PREFIX = "package://example-robot-data/"
 BUS_LINK = "bus"
 PANEL_PREFIXES = ("panel_left", "panel_right")
 """Prefixes of the two panels' links and joints: +y (left) and -y (right) of the bus."""
@@ -81,6 +84,10 @@ class ArmSpec:
         arm_joints: the actuated joints, base to tip (φ_m).
         end_point_frame: the end-point frame (a tool frame of the arm).
         initial_angles_deg: the initial arm pose [deg], away from singularities and joint limits.
+        task_rows: the end-point rows its redundancy is meant for (0-2 position, 3-5 orientation); the
+            loop controls exactly these rows (angular rows are commanded to zero: the hand holds its
+            initial orientation).
+        description: the arm in a few words, for ``spacebot robots``.
         locked_joints: joints made fixed at the given position [m or rad] (the Panda's fingers).
         dropped_links: links removed with the joints that reach them (the UR5's ``world``).
     """
@@ -91,6 +98,8 @@ class ArmSpec:
     arm_joints: tuple[str, ...]
     end_point_frame: str
     initial_angles_deg: tuple[float, ...]
+    task_rows: tuple[int, ...] = (0, 1, 2)
+    description: str = ""
     locked_joints: tuple[tuple[str, float], ...] = ()
     dropped_links: tuple[str, ...] = ()
 
@@ -106,6 +115,8 @@ PANDA = ArmSpec(
     # direction in which the panels' first (symmetric) mode moves the bus. In the "ready" pose itself
     # that self-motion is across it and eq. (18) cannot reach the mode (γ of that mode ≈ 0).
     initial_angles_deg=(90.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0),
+    task_rows=(0, 1, 2, 3, 4, 5),  # 7 DoF: redundant for the 6-D task
+    description="Franka Panda (7 DoF, fingers locked)",
     locked_joints=(("panda_finger_joint1", 0.02), ("panda_finger_joint2", 0.02)),  # half open, 4 cm gap
 )
 UR5 = ArmSpec(
@@ -124,6 +135,8 @@ UR5 = ArmSpec(
     # wrist 1 at -40 deg: the hand 0.43 m from the shoulder (reach 0.85 m), and a null space of the
     # position task that reaches both low panel modes
     initial_angles_deg=(0.0, -60.0, 100.0, -40.0, -90.0, 0.0),
+    task_rows=(0, 1, 2),  # 6 DoF: redundant for the 3-D position task
+    description="UR5 (6 DoF)",
     dropped_links=("world",),
 )
 
@@ -142,6 +155,26 @@ values of the deployed wing, hinge and yoke compliance included: first bending 0
 1.5 Hz (large deployed arrays sit at 0.1-1 Hz)."""
 
 
+ORBIT_TRIAL_DEFAULTS: Mapping[str, Any] = MappingProxyType(
+    {
+        # D_c acts through the null space: the damping eq. (18) adds to a mode is γ_mode D_c, and at the
+        # initial poses γ_mode ≈ 1e-3 to 3e-3 per unit D_c for the two low panel modes (0.62 and 0.92 Hz),
+        # so D_c = 100 N m s/rad gives them ζ ≈ 0.1 to 0.3, against critical damping 2 √(K Ĥ_f) ≈ 127 at
+        # a root joint; the arm's rates stay under 1 rad/s.
+        "controller.D_c": 100.0,
+        "controller.D_q": 1.0,
+        # 0.2 m out of the bus's arm face (world +x at t = 0) in 2 s: the capture approach; the hand stays
+        # 0.34-0.47 m (Panda) and 0.43-0.47 m (UR5) from the shoulder, against reaches of about 0.85 m.
+        "trajectory.direction": (1.0, 0.0, 0.0),
+        "trajectory.distance_m": 0.2,
+        "trajectory.duration_s": 2.0,
+        "duration_s": 12.0,
+    }
+)
+"""Trial defaults of the orbital servicers (dotted config keys; assumed, tuned on the nominal model: see
+``scripts/robustness.py``). They go into the companion file's ``trial_defaults``."""
+
+
 @dataclass(frozen=True)
 class OrbitParams:
     """Everything that defines an orbital servicer (all values assumed; see the module docstring).
@@ -155,6 +188,7 @@ class OrbitParams:
         panel_joints: N, bending joints per panel.
         panel_torsion: whether every panel segment also twists.
         panel_standoff_m: gap between a ±y face and its panel's root (the yoke) [m].
+        trial_defaults: dotted trial-config keys whose default differs for this robot.
     """
 
     name: str = "orbit_panda"
@@ -165,14 +199,28 @@ class OrbitParams:
     panel_joints: int = 2
     panel_torsion: bool = False
     panel_standoff_m: float = 0.1
+    trial_defaults: Mapping[str, Any] = field(default_factory=lambda: ORBIT_TRIAL_DEFAULTS)
 
     def __post_init__(self) -> None:
         if not self.panel_standoff_m >= 0:
             raise ParameterError(f"panel_standoff_m must be >= 0, got {self.panel_standoff_m}")
 
+    @property
+    def description(self) -> str:
+        """One line for ``spacebot robots``."""
+        torsion = " and torsion" if self.panel_torsion else ""
+        task = "6-D" if len(self.arm.task_rows) == 6 else "3-D position"
+        return (
+            f"orbital servicer: {self.bus.mass_kg:g} kg bus, {self.arm.description or self.arm.name}, two "
+            f"{self.panel.length_m:g} m solar panels of {self.panel_joints} bending{torsion} joints each; "
+            f"redundant for a {task} end-point task"
+        )
+
 
 ORBIT_PANDA = OrbitParams()
 ORBIT_UR5 = OrbitParams(name="orbit_ur5", arm=UR5)
+COMPOSED: dict[str, OrbitParams] = {params.name: params for params in (ORBIT_PANDA, ORBIT_UR5)}
+"""The servicers composed here, by URDF file name (``urdf/<name>.urdf``)."""
 
 # Arm base: its z along the bus's +x (out of the face), its x along the bus's +z.
 _R_BUS_ARM = np.array([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])
@@ -189,41 +237,6 @@ def _transform(R: np.ndarray, p: tuple[float, float, float] | np.ndarray) -> np.
     return T
 
 
-def example_robot_data_share() -> Path:
-    """The folder that holds ``example-robot-data/robots/...`` (the ``package://`` root), from the installed package.
-
-    Raises:
-        URDFError: example-robot-data is not installed (``pip install example-robot-data``).
-    """
-    return _share_dir()
-
-
-@lru_cache(maxsize=1)
-def _share_dir() -> Path:
-    try:
-        dist = importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
-        raise URDFError(
-            "example-robot-data is not installed; `pip install example-robot-data` ships the arms"
-        ) from None
-    for f in dist.files or ():
-        parts = Path(str(f)).parts
-        if len(parts) >= 3 and parts[-2:] == ("example-robot-data", "package.xml"):
-            share = Path(str(dist.locate_file(f))).resolve().parent.parent
-            if (share / "example-robot-data" / "robots").is_dir():
-                return share
-    raise URDFError(f"cannot find the robots folder in the installed example-robot-data {dist.version}")
-
-
-def resolve_mesh_path(filename: str) -> Path:
-    """The file a mesh URI of the composed URDF names (``package://example-robot-data/...`` or a path)."""
-    if filename.startswith(PACKAGE_PREFIX):
-        return example_robot_data_share() / "example-robot-data" / filename.removeprefix(PACKAGE_PREFIX)
-    if filename.startswith("package://"):
-        raise URDFError(f"mesh {filename!r} is in a package other than example-robot-data; cannot resolve it")
-    return Path(filename.removeprefix("file://"))
-
-
 @lru_cache(maxsize=4)
 def _arm_source(urdf: str) -> str:
     path = example_robot_data_share() / "example-robot-data" / urdf
@@ -234,8 +247,6 @@ def _arm_source(urdf: str) -> str:
 
 def load_arm(spec: ArmSpec) -> yourdfpy.Robot:
     """The arm's URDF as a yourdfpy robot, locked joints made fixed and dropped links removed."""
-    import io
-
     urdf = yourdfpy.URDF.load(
         io.BytesIO(_arm_source(spec.urdf).encode()),
         build_scene_graph=False,
@@ -275,16 +286,16 @@ def arm_mass_kg(spec: ArmSpec) -> float:
 
 @dataclass(frozen=True, eq=False)
 class OrbitComposition:
-    """The composed servicer: its URDF text, its companion document and the fitted panel chain."""
+    """The composed servicer: its URDF text, its companion and the fitted panel chain."""
 
     params: OrbitParams
     urdf_text: str
-    companion: dict[str, Any]
+    companion: Companion
     chain: FittedChain
 
     @property
     def companion_text(self) -> str:
-        return json.dumps(self.companion, indent=2) + "\n"
+        return self.companion.to_json()
 
 
 def _absolute_mesh_path(fname: str) -> str:
@@ -331,8 +342,8 @@ def compose(params: OrbitParams = ORBIT_PANDA, mesh_paths: MeshPaths = "package"
     links += arm.links
     joints += arm.joints
     materials = [*arm.materials]
-    passive: dict[str, dict[str, float]] = {}
-    panels: dict[str, Any] = {}
+    passive: dict[str, PassiveJoint] = {}
+    panels: list[PanelSpec] = []
     stiffness = {n: kd[0] for prefix in PANEL_PREFIXES for n, kd in chain.passive_joints(prefix).items()}
     damping = {n: kd[1] for prefix in PANEL_PREFIXES for n, kd in chain.passive_joints(prefix).items()}
     for prefix, side in zip(PANEL_PREFIXES, (1.0, -1.0), strict=True):
@@ -361,30 +372,27 @@ def compose(params: OrbitParams = ORBIT_PANDA, mesh_paths: MeshPaths = "package"
         links += elements.links
         joints += elements.joints
         for name, (k, d) in chain.passive_joints(prefix).items():
-            passive[name] = {"stiffness_nm_per_rad": k, "damping_nms_per_rad": d}
-        panels[prefix] = {
-            "root_frame": root,
-            "tip_frame": elements.tip_link,
-            "joints": list(elements.joints_in_chain_order),
-            "bending_joints": list(elements.bending_joints),
-            "torsion_joints": list(elements.torsion_joints),
-        }
+            passive[name] = PassiveJoint(stiffness_nm_per_rad=k, damping_nms_per_rad=d)
+        panels.append(
+            PanelSpec(
+                name=prefix,
+                root_frame=root,
+                tip_frame=elements.tip_link,
+                joints=elements.joints_in_chain_order,
+                bending_joints=elements.bending_joints,
+                torsion_joints=elements.torsion_joints,
+                normal_axis="y",  # the panel frame's y (see the module docstring)
+            )
+        )
     robot = yourdfpy.Robot(name=params.name, links=links, joints=joints, materials=materials)
     # yourdfpy writes every mesh file name through its handler: unchanged, or resolved to this machine's path
     handler = yourdfpy.filename_handler_null if mesh_paths == "package" else _absolute_mesh_path
     urdf = yourdfpy.URDF(robot=robot, build_scene_graph=False, load_meshes=False, filename_handler=handler)
     if not urdf.validate():
         raise URDFError(f"yourdfpy rejects the composed URDF of {params.name!r}: {urdf.errors}")
-    text = etree.tostring(urdf.write_xml(), pretty_print=True, xml_declaration=True, encoding="utf-8").decode()
+    text = urdf_xml_text(urdf)
     panel = params.panel
-    companion: dict[str, Any] = {
-        "comment": "spacebot companion of the URDF beside it: roles of joints and passive-joint parameters",
-        "arm_joints": list(params.arm.arm_joints),
-        "end_point_frame": params.arm.end_point_frame,
-        "appendage_tip_frames": [f"{prefix}_tip" for prefix in PANEL_PREFIXES],
-        "initial_arm_angles_deg": list(params.arm.initial_angles_deg),
-        "passive_joints": passive,
-        "panels": panels,
+    notes: dict[str, Any] = {
         "panel_model": {
             "n_bending_joints": params.panel_joints,
             "torsion": params.panel_torsion,
@@ -403,122 +411,46 @@ def compose(params: OrbitParams = ORBIT_PANDA, mesh_paths: MeshPaths = "package"
         "bus": {"mass_kg": bus.mass_kg, "size_m": [bus.size_x_m, bus.size_y_m, bus.size_z_m]},
         "mesh_package_root": "example-robot-data (the pip package's share folder)",
     }
+    companion = Companion(
+        arm_joints=params.arm.arm_joints,
+        end_point_frame=params.arm.end_point_frame,
+        passive_joints=passive,
+        appendage_tip_frames=tuple(p.tip_frame for p in panels),
+        initial_arm_angles_deg=params.arm.initial_angles_deg,
+        description=params.description,
+        roots=("free-flyer",),
+        task_rows=params.arm.task_rows,
+        # the F/T sensor sits at each panel's root: it reads the first joint of the chain
+        ft_joints=tuple(p.joints[0] for p in panels),
+        panels=tuple(panels),
+        trial_defaults=params.trial_defaults,
+        notes=notes,
+    )
     return OrbitComposition(params=params, urdf_text=text, companion=companion, chain=chain)
 
 
-def robot_from_composition(composition: OrbitComposition, urdf_path: Path | None = None) -> SpaceRobot:
-    """The :class:`SpaceRobot` (free-flyer root) of a composed servicer."""
-    doc = composition.companion
-    try:
-        model = pin.buildModelFromXML(composition.urdf_text, pin.JointModelFreeFlyer(), "root_joint")
-    except (RuntimeError, ValueError) as exc:
-        raise URDFError(f"Pinocchio cannot parse the composed {composition.params.name}: {exc}") from exc
-    passive = doc["passive_joints"]
-    names = tuple(passive)
-    return SpaceRobot(
-        model,
-        root="free-flyer",
-        arm_joints=tuple(doc["arm_joints"]),
-        appendage_joints=names,
-        end_point_frame=str(doc["end_point_frame"]),
-        appendage_tip_frames=tuple(doc["appendage_tip_frames"]),
-        stiffness=np.array([passive[n]["stiffness_nm_per_rad"] for n in names]),
-        damping=np.array([passive[n]["damping_nms_per_rad"] for n in names]),
-        initial_arm_angles_rad=np.radians(np.asarray(doc["initial_arm_angles_deg"], dtype=float)),
-        urdf_path=urdf_path,
-        urdf_text=composition.urdf_text,
-    )
-
-
-@dataclass(frozen=True)
-class PanelLayout:
-    """Where one panel sits in a loaded servicer (found from the names :func:`compose` gives).
-
-    Attributes:
-        name: the panel's prefix (``panel_left``, ``panel_right``).
-        joints: its passive joints, root to tip; ``first_joint_id`` the Pinocchio id of ``joints[0]``.
-        appendage_index: positions of ``joints`` in the robot's φ_f.
-        root_frame_id, tip_frame_id: the bus-fixed root frame (the F/T sensor's) and the tip frame.
-    """
-
-    name: str
-    joints: tuple[str, ...]
-    first_joint_id: int
-    appendage_index: np.ndarray
-    root_frame_id: int
-    tip_frame_id: int
-
-
-def panel_layouts(robot: SpaceRobot) -> tuple[PanelLayout, ...]:
-    """The panels of a servicer, in :data:`PANEL_PREFIXES` order (empty for a robot without them)."""
-    model, out = robot.model, []
-    for prefix in PANEL_PREFIXES:
-        joints = tuple(name for name in robot.appendage_joints if name.startswith(prefix + "_"))
-        if not joints:
-            continue
-        for frame in (f"{prefix}_root", f"{prefix}_tip"):
-            if not model.existFrame(frame):
-                raise URDFError(f"panel {prefix} has joints but no frame {frame!r}")
-        ids = [model.getJointId(name) for name in joints]
-        first = joints[int(np.argmin(ids))]  # the joint nearest the bus (parents come first in Pinocchio)
-        ordered = tuple(sorted(joints, key=model.getJointId))
-        out.append(
-            PanelLayout(
-                name=prefix,
-                joints=ordered,
-                first_joint_id=model.getJointId(first),
-                appendage_index=np.array([robot.appendage_joints.index(j) for j in ordered]),
-                root_frame_id=model.getFrameId(f"{prefix}_root"),
-                tip_frame_id=model.getFrameId(f"{prefix}_tip"),
-            )
-        )
-    return tuple(out)
-
-
-def panel_root_wrenches(robot: SpaceRobot, data: pin.Data, layouts: tuple[PanelLayout, ...]) -> np.ndarray:
-    """What a 6-axis F/T sensor at each panel root reads: the wrench the panel exerts on the bus.
-
-    Call after ``pin.rnea(model, data, q, v, a)`` with the plant's acceleration ``a``. Rows are
-    [force (3) [N]; moment (3) [N m]] in the panel's root frame (x along the panel, y its normal,
-    z across), so the moment about z of a bending-first chain is K φ_1 + D φ̇_1, the sign of
-    :mod:`spacebot.sim.sensors` (τ_ft = −τ_f of eq. 5). Returns (n_panels, 6).
-    """
-    model = robot.model
-    out = np.empty((len(layouts), 6))
-    for i, panel in enumerate(layouts):
-        jid = panel.first_joint_id
-        joint_to_root = model.jointPlacements[jid].inverse() * data.liMi[jid]  # the joint's own motion
-        out[i] = -joint_to_root.act(data.f[jid]).vector
-    return out
-
-
-def panel_tip_deflections(robot: SpaceRobot, data: pin.Data, layouts: tuple[PanelLayout, ...]) -> np.ndarray:
-    """Each panel tip's displacement along the panel normal, in its root frame [m]; after frame kinematics."""
-    out = np.empty(len(layouts))
-    for i, panel in enumerate(layouts):
-        out[i] = (data.oMf[panel.root_frame_id].inverse() * data.oMf[panel.tip_frame_id]).translation[1]
-    return out
-
-
 def build_orbit_robot(params: OrbitParams = ORBIT_PANDA) -> SpaceRobot:
-    """Compose the servicer from the installed example-robot-data and load it (free-flyer root)."""
-    return robot_from_composition(compose(params))
+    """Compose the servicer from the installed example-robot-data and load it (free-flyer root).
+
+    ``get_robot("orbit-panda")`` loads the committed ``urdf/orbit_panda.urdf`` instead (the same robot,
+    while the committed files are not stale: ``scripts/make_orbit_urdf.py --check``).
+    """
+    composition = compose(params)
+    return SpaceRobot.from_description(composition.urdf_text, composition.companion)
 
 
 def export_orbit(params: OrbitParams, directory: str | Path, mesh_paths: MeshPaths = "package") -> tuple[Path, Path]:
     """Write ``<name>.urdf`` and its companion ``<name>.spacebot.json`` into ``directory``; return both paths.
 
     ``mesh_paths="package"`` keeps ``package://example-robot-data/...`` (portable: resolve with
-    :func:`example_robot_data_share`); ``"absolute"`` writes this installation's file paths.
+    :func:`spacebot.model.meshes.example_robot_data_share`); ``"absolute"`` writes this installation's file paths.
     """
     composition = compose(params, mesh_paths)
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     urdf_path = directory / f"{params.name}.urdf"
-    companion_path = directory / f"{params.name}{COMPANION_SUFFIX}"
     urdf_path.write_text(composition.urdf_text)
-    companion_path.write_text(composition.companion_text)
-    return urdf_path, companion_path
+    return urdf_path, composition.companion.write(urdf_path)
 
 
 def with_panels(params: OrbitParams, n_joints: int, torsion: bool = False) -> OrbitParams:
@@ -527,7 +459,9 @@ def with_panels(params: OrbitParams, n_joints: int, torsion: bool = False) -> Or
 
 
 __all__ = [
+    "COMPOSED",
     "ORBIT_PANDA",
+    "ORBIT_TRIAL_DEFAULTS",
     "ORBIT_UR5",
     "PANDA",
     "UR5",
@@ -535,18 +469,11 @@ __all__ = [
     "BusParams",
     "OrbitComposition",
     "OrbitParams",
-    "PanelLayout",
     "arm_mass_kg",
     "build_orbit_robot",
     "compose",
-    "example_robot_data_share",
     "export_orbit",
     "load_arm",
     "mesh_filenames",
-    "panel_layouts",
-    "panel_root_wrenches",
-    "panel_tip_deflections",
-    "resolve_mesh_path",
-    "robot_from_composition",
     "with_panels",
 ]

@@ -1,28 +1,26 @@
 """The robots spacebot knows by name: the paper's air-bed robot and the orbital servicers.
 
-``get_robot("orbit-panda")`` composes the servicer from the installed example-robot-data at load time
-(:mod:`spacebot.model.orbit`), so the robot always matches the installed arm; ``get_robot("paper")`` reads
-the committed ``urdf/paper_robot.urdf``. A path ending in ``.urdf`` (with its companion file beside it)
-is accepted too.
+Each name stands for a committed description in ``urdf/`` (a URDF and its companion file, written by
+``scripts/make_urdf.py`` and ``scripts/make_orbit_urdf.py``): everything a robot needs beyond its
+links — joint roles, task rows, panels, F/T joints, its default trial settings — is in that companion
+(:class:`~spacebot.model.companion.Companion`), so this module is only the table of names. A path ending
+in ``.urdf`` (with its companion file beside it) is accepted wherever a name is.
+
+The trial defaults stay plain dotted-key overrides here (:func:`robot_defaults`); the simulation turns
+them into a trial config (:func:`spacebot.sim.setup.default_config`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
-from types import MappingProxyType
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from spacebot.errors import ParameterError
-from spacebot.model.orbit import ORBIT_PANDA, ORBIT_UR5, OrbitParams, build_orbit_robot
-from spacebot.model.robot import ROOTS, SpaceRobot, load_robot
-
-if TYPE_CHECKING:
-    from spacebot.sim.config import TrialConfig
-
-PAPER_TASK_ROWS = (0, 1)
-"""The task rows of the paper's robot, and of any robot given as a URDF file: x_e, y_e."""
+from spacebot.model.companion import Companion
+from spacebot.model.robot import URDF_DIR, SpaceRobot, load_robot
 
 
 @dataclass(frozen=True)
@@ -31,90 +29,54 @@ class RobotEntry:
 
     Attributes:
         name: the name ``--robot`` takes.
-        description: one line for ``spacebot robots``.
-        roots: the root joints it can be loaded with (the first is the default).
-        task_rows: the end-point rows its redundancy is meant for (0-2 position, 3-5 orientation);
-            the loop controls exactly these rows (angular rows are commanded to zero: the hand holds
-            its initial orientation).
-        config_defaults: dotted config keys whose default differs for this robot (gains, path), applied
-            by :func:`default_config` under any file or command-line value.
+        urdf_path: its committed URDF (the companion file beside it).
     """
 
     name: str
-    description: str
-    roots: tuple[str, ...]
-    task_rows: tuple[int, ...]
-    _load: Callable[[str], SpaceRobot]
-    config_defaults: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    urdf_path: Path
+
+    @property
+    def companion(self) -> Companion:
+        """The robot's companion file, parsed (read once)."""
+        return _companion(self.urdf_path)
+
+    @property
+    def description(self) -> str:
+        """One line for ``spacebot robots``."""
+        return self.companion.description
+
+    @property
+    def roots(self) -> tuple[str, ...]:
+        """The root joints it can be loaded with (the first is the default)."""
+        return self.companion.roots
+
+    @property
+    def task_rows(self) -> tuple[int, ...]:
+        """The end-point rows the loop controls for it."""
+        return self.companion.task_rows
+
+    @property
+    def config_defaults(self) -> Mapping[str, Any]:
+        """Dotted trial-config keys whose default differs for this robot."""
+        return self.companion.trial_defaults
 
     def load(self, root: str | None = None) -> SpaceRobot:
         """A freshly loaded robot (its own Pinocchio data)."""
         root = self.roots[0] if root is None else root
         if root not in self.roots:
             raise ParameterError(f"robot {self.name!r} has no {root!r} root; choose one of {', '.join(self.roots)}")
-        return self._load(root)
+        return load_robot(self.urdf_path, root=root)  # type: ignore[arg-type]
 
 
-def _paper(root: str) -> SpaceRobot:
-    return load_robot(root=root)  # type: ignore[arg-type]
+@lru_cache(maxsize=16)
+def _companion(urdf_path: Path) -> Companion:
+    return Companion.read(urdf_path)
 
-
-def _orbit(params: OrbitParams) -> Callable[[str], SpaceRobot]:
-    def load(root: str) -> SpaceRobot:
-        return build_orbit_robot(params)
-
-    return load
-
-
-def _orbit_description(params: OrbitParams, task: str) -> str:
-    arm = {"panda": "Franka Panda (7 DoF, fingers locked)", "ur5": "UR5 (6 DoF)"}.get(params.arm.name, params.arm.name)
-    torsion = " and torsion" if params.panel_torsion else ""
-    return (
-        f"orbital servicer: {params.bus.mass_kg:g} kg bus, {arm}, two {params.panel.length_m:g} m solar panels of "
-        f"{params.panel_joints} bending{torsion} joints each; redundant for a {task} end-point task"
-    )
-
-
-_ORBIT_DEFAULTS: dict[str, Any] = {
-    # D_c acts through the null space: the damping eq. (18) adds to a mode is γ_mode D_c, and at the
-    # initial poses γ_mode ≈ 1e-3 to 3e-3 per unit D_c for the two low panel modes (0.62 and 0.92 Hz),
-    # so D_c = 100 N m s/rad gives them ζ ≈ 0.1 to 0.3, against critical damping 2 √(K Ĥ_f) ≈ 127 at
-    # a root joint; the arm's rates stay under 1 rad/s.
-    "controller.D_c": 100.0,
-    "controller.D_q": 1.0,
-    # 0.2 m out of the bus's arm face (world +x at t = 0) in 2 s: the capture approach; the hand stays
-    # 0.34-0.47 m (Panda) and 0.43-0.47 m (UR5) from the shoulder, against reaches of about 0.85 m.
-    "trajectory.direction": (1.0, 0.0, 0.0),
-    "trajectory.distance_m": 0.2,
-    "trajectory.duration_s": 2.0,
-    "duration_s": 12.0,
-}
-"""Defaults of the orbital servicers (assumed, tuned on the nominal model: see ``scripts/robustness.py``)."""
 
 _ENTRIES = (
-    RobotEntry(
-        "paper",
-        "the paper's air-bed robot: 8.2 kg base, 3-joint planar arm, one virtual-joint appendage (Fig. 3)",
-        ROOTS,
-        (0, 1),
-        _paper,
-    ),
-    RobotEntry(
-        "orbit-panda",
-        _orbit_description(ORBIT_PANDA, "6-D"),
-        ("free-flyer",),
-        (0, 1, 2, 3, 4, 5),
-        _orbit(ORBIT_PANDA),
-        MappingProxyType(_ORBIT_DEFAULTS),
-    ),
-    RobotEntry(
-        "orbit-ur5",
-        _orbit_description(ORBIT_UR5, "3-D position"),
-        ("free-flyer",),
-        (0, 1, 2),
-        _orbit(ORBIT_UR5),
-        MappingProxyType(_ORBIT_DEFAULTS),
-    ),
+    RobotEntry("paper", URDF_DIR / "paper_robot.urdf"),
+    RobotEntry("orbit-panda", URDF_DIR / "orbit_panda.urdf"),
+    RobotEntry("orbit-ur5", URDF_DIR / "orbit_ur5.urdf"),
 )
 ROBOTS: dict[str, RobotEntry] = {entry.name: entry for entry in _ENTRIES}
 """The registry, by name."""
@@ -133,6 +95,15 @@ def robot_entry(name: str) -> RobotEntry:
         raise ParameterError(f"unknown robot {name!r}; choose one of {', '.join(ROBOTS)} (or a .urdf file)") from None
 
 
+def robot_path(name: str) -> Path:
+    """The URDF of robot ``name``: a registry name, a ``.urdf`` file, or ``""`` (the paper's robot)."""
+    if not name:
+        return ROBOTS["paper"].urdf_path
+    if name.endswith(".urdf") and name not in ROBOTS:
+        return Path(name)
+    return robot_entry(name).urdf_path  # raises, listing the names
+
+
 def get_robot(name: str, root: str | None = None) -> SpaceRobot:
     """Load the robot called ``name`` (or the URDF file ``name`` ending in ``.urdf``) with ``root``.
 
@@ -140,27 +111,21 @@ def get_robot(name: str, root: str | None = None) -> SpaceRobot:
     name, listing the valid ones, or a root the robot does not have.
     """
     if name.endswith(".urdf") and name not in ROBOTS:
-        return load_robot(Path(name), root=(root or "free-flyer"))  # type: ignore[arg-type]
+        return load_robot(Path(name), root=root)  # type: ignore[arg-type]
     return robot_entry(name).load(root)
 
 
-def task_rows_for(name: str) -> tuple[int, ...]:
-    """The end-point rows the loop controls for robot ``name`` (a registry name, a .urdf file, or "")."""
-    if name in ROBOTS:
-        return ROBOTS[name].task_rows
-    if not name or name.endswith(".urdf"):
-        return PAPER_TASK_ROWS
-    return robot_entry(name).task_rows  # raises, listing the names
+def robot_companion(name: str) -> Companion:
+    """The companion of robot ``name`` (a registry name, a ``.urdf`` file, or ``""``), without loading the robot."""
+    path = robot_path(name)
+    return _companion(path) if name in ROBOTS or not name else Companion.read(path)
 
 
-def default_config(name: str = "") -> TrialConfig:
-    """The default :class:`~spacebot.sim.config.TrialConfig` for robot ``name``: its ``config_defaults`` applied.
+def robot_task_rows(name: str) -> tuple[int, ...]:
+    """The end-point rows the loop controls for robot ``name``, from its companion."""
+    return robot_companion(name).task_rows
 
-    ``""``, ``"paper"`` and ``.urdf`` files give the paper's defaults (with ``robot`` set to ``name``).
-    """
-    from spacebot.sim.config import TrialConfig, with_overrides
 
-    defaults: dict[str, Any] = dict(ROBOTS[name].config_defaults) if name in ROBOTS else {}
-    if name and name not in ROBOTS and not name.endswith(".urdf"):
-        robot_entry(name)  # raises, listing the names
-    return with_overrides(TrialConfig(), {**defaults, "robot": name})
+def robot_defaults(name: str) -> Mapping[str, Any]:
+    """The dotted trial-config overrides of robot ``name`` (``controller.D_c`` …), from its companion."""
+    return robot_companion(name).trial_defaults

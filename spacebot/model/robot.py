@@ -2,36 +2,41 @@
 
 from __future__ import annotations
 
-import json
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Literal
+from types import MappingProxyType
+from typing import Any, Literal
 
 import numpy as np
 import pinocchio as pin
 
 from spacebot.errors import FrameNotFound, JointNotFound, ParameterError, StateError, URDFError
-from spacebot.model.urdf import COMPANION_SUFFIX
+from spacebot.model.companion import PAPER_TASK_ROWS, ROOTS, Companion, PanelSpec
 
 Root = Literal["free-flyer", "planar"]
-ROOTS: tuple[str, ...] = ("free-flyer", "planar")
 
 
-def _default_urdf() -> Path:
+def _urdf_dir() -> Path:
     """urdf/ of the source tree (editable installs), else the copy installed inside the package."""
     package = Path(__file__).resolve().parents[1]
-    source_tree = package.parent / "urdf" / "paper_robot.urdf"
-    if source_tree.is_file():
+    source_tree = package.parent / "urdf"
+    if (source_tree / "paper_robot.urdf").is_file():
         return source_tree
-    return package / "_urdf" / "paper_robot.urdf"
+    return package / "_urdf"
 
 
-DEFAULT_URDF = _default_urdf()
+URDF_DIR = _urdf_dir()
+"""The folder of the committed robot descriptions (URDF + companion)."""
+
+DEFAULT_URDF = URDF_DIR / "paper_robot.urdf"
 
 
-def _companion_path(urdf_path: Path) -> Path:
-    return urdf_path.with_name(urdf_path.name.removesuffix(".urdf") + COMPANION_SUFFIX)
+def _read_only(values: Any, dtype: type) -> np.ndarray:
+    """A fresh array of ``values`` that no one can write to (the robot's arrays are shared)."""
+    out: np.ndarray = np.array(values, dtype=dtype)
+    out.setflags(write=False)
+    return out
 
 
 def index_slice(idx: np.ndarray) -> np.ndarray | slice:
@@ -53,8 +58,9 @@ class SpaceRobot:
     """A free-floating robot: base, rigid manipulator, virtual-joint appendage (Fig. 3).
 
     Owns the Pinocchio ``model`` and ``data`` (gravity zero: micro-gravity). Joint roles come from
-    the companion file next to the URDF, and every index set from joint *names*: Pinocchio orders
-    joints by tree traversal, so the appendage may come before the arm.
+    the companion file next to the URDF (:class:`~spacebot.model.companion.Companion`), and every index
+    set from joint *names*: Pinocchio orders joints by tree traversal, so the appendage may come before
+    the arm. The arrays below are read-only: controllers, estimators and plants share them.
 
     Attributes:
         model, data: Pinocchio model (root joint ``root_joint``) and its data.
@@ -66,6 +72,11 @@ class SpaceRobot:
         base_v: slice of v for the base; arm_q/arm_v, app_q/app_v: integer index arrays.
         joint_v: arm then appendage indices into v (the ordering of φ = [φ_m; φ_f]).
         appendage_tip_frames: frames at the appendage tips (for the tip deflection).
+        task_rows: the end-point rows the loop controls (0-2 position, 3-5 orientation).
+        ft_joints: the appendage joints whose torque the F/T sensors read; ``ft_index`` their
+            positions in φ_f.
+        panels: the solar panels (:class:`~spacebot.model.companion.PanelSpec`), empty for the paper's robot.
+        trial_defaults: dotted trial-config keys whose default differs for this robot (read-only mapping).
     """
 
     def __init__(
@@ -80,6 +91,10 @@ class SpaceRobot:
         damping: np.ndarray,
         initial_arm_angles_rad: np.ndarray,
         appendage_tip_frames: Sequence[str] = (),
+        task_rows: Sequence[int] = PAPER_TASK_ROWS,
+        ft_joints: Sequence[str] = (),
+        panels: Sequence[PanelSpec] = (),
+        trial_defaults: Mapping[str, Any] | None = None,
         urdf_path: Path | None = None,
         urdf_text: str = "",
     ) -> None:
@@ -91,7 +106,7 @@ class SpaceRobot:
         self._source = source
         arm_joints, appendage_joints = tuple(arm_joints), tuple(appendage_joints)
         self._check_joints(arm_joints + appendage_joints)
-        stiffness, damping = np.asarray(stiffness, dtype=float), np.asarray(damping, dtype=float)
+        stiffness, damping = _read_only(stiffness, float), _read_only(damping, float)
         if stiffness.shape != (len(appendage_joints),) or damping.shape != stiffness.shape:
             raise ParameterError(f"need one stiffness and one damping per appendage joint {appendage_joints}")
         if np.any(stiffness <= 0.0) or not np.all(np.isfinite(stiffness)):
@@ -112,61 +127,101 @@ class SpaceRobot:
             if not self.model.existFrame(name):
                 raise FrameNotFound(f"appendage tip frame {name!r} not in {source}")
         self.appendage_tip_frames = tuple(appendage_tip_frames)
-        self.appendage_tip_frame_ids = [self.model.getFrameId(name) for name in appendage_tip_frames]
+        self.appendage_tip_frame_ids = tuple(self.model.getFrameId(name) for name in appendage_tip_frames)
         self.stiffness, self.damping = stiffness, damping
-        self.initial_arm_angles_rad = np.asarray(initial_arm_angles_rad, dtype=float)
+        self.initial_arm_angles_rad = _read_only(initial_arm_angles_rad, float)
         jid = {name: self.model.getJointId(name) for name in arm_joints + appendage_joints}
-        self.arm_joint_ids = [jid[j] for j in arm_joints]
-        self.appendage_joint_ids = [jid[j] for j in appendage_joints]
-        # int64 on every platform: the loop's numba kernels are compiled (and cached) for it
-        self.arm_q = np.array([self.model.joints[i].idx_q for i in self.arm_joint_ids], dtype=np.int64)
-        self.arm_v = np.array([self.model.joints[i].idx_v for i in self.arm_joint_ids], dtype=np.int64)
-        self.app_q = np.array([self.model.joints[i].idx_q for i in self.appendage_joint_ids], dtype=np.int64)
-        self.app_v = np.array([self.model.joints[i].idx_v for i in self.appendage_joint_ids], dtype=np.int64)
+        self.arm_joint_ids = tuple(jid[j] for j in arm_joints)
+        self.appendage_joint_ids = tuple(jid[j] for j in appendage_joints)
+        self.arm_q = _read_only([self.model.joints[i].idx_q for i in self.arm_joint_ids], np.int64)
+        self.arm_v = _read_only([self.model.joints[i].idx_v for i in self.arm_joint_ids], np.int64)
+        self.app_q = _read_only([self.model.joints[i].idx_q for i in self.appendage_joint_ids], np.int64)
+        self.app_v = _read_only([self.model.joints[i].idx_v for i in self.appendage_joint_ids], np.int64)
         self.n_base: int = self.model.joints[1].nv
         self.base_v = slice(0, self.n_base)
-        self.joint_v = np.concatenate([self.arm_v, self.app_v])
+        self.joint_v = _read_only(np.concatenate([self.arm_v, self.app_v]), np.int64)
         self.n_arm, self.n_app = len(arm_joints), len(appendage_joints)
+        self.task_rows: tuple[int, ...] = tuple(int(r) for r in task_rows)
+        self.panels: tuple[PanelSpec, ...] = tuple(panels)
+        for panel in self.panels:
+            for frame in (panel.root_frame, panel.tip_frame):
+                if not self.model.existFrame(frame):
+                    raise FrameNotFound(f"panel {panel.name!r}: frame {frame!r} not in {source}")
+            stray = [j for j in panel.joints if j not in appendage_joints]
+            if stray:
+                raise JointNotFound(f"panel {panel.name!r}: joints {stray} are not appendage joints of {source}")
+        stray = [j for j in ft_joints if j not in appendage_joints]
+        if stray:
+            raise JointNotFound(f"F/T joints {stray} are not appendage joints of {source}")
+        self.ft_joints: tuple[str, ...] = tuple(ft_joints) or appendage_joints
+        self.ft_index = _read_only([appendage_joints.index(j) for j in self.ft_joints], np.int64)
+        self.trial_defaults: Mapping[str, Any] = MappingProxyType(dict(trial_defaults or {}))
 
     @classmethod
-    def from_urdf(cls, urdf_path: str | Path, root: Root = "free-flyer") -> SpaceRobot:
-        """Parse a URDF and the companion file next to it (joint roles, K_f, D_f)."""
+    def from_description(
+        cls, urdf_text: str, companion: Companion, root: str = "free-flyer", *, urdf_path: Path | None = None
+    ) -> SpaceRobot:
+        """The robot of a URDF text and its companion: the one way a :class:`SpaceRobot` is built from files."""
+        if root not in companion.roots:
+            raise ParameterError(
+                f"{urdf_path.name if urdf_path else 'this robot'} has no {root!r} root; "
+                f"choose one of {', '.join(companion.roots)}"
+            )
+        try:
+            model = pin.buildModelFromXML(urdf_text, _root_joint(root), "root_joint")
+        except (RuntimeError, ValueError) as exc:
+            raise URDFError(f"Pinocchio cannot parse {urdf_path or 'the URDF'}: {exc}") from exc
+        passive = companion.passive_joints
+        return cls(
+            model,
+            root=root,
+            arm_joints=companion.arm_joints,
+            appendage_joints=companion.appendage_joints,
+            end_point_frame=companion.end_point_frame,
+            appendage_tip_frames=companion.appendage_tip_frames,
+            stiffness=np.array([p.stiffness_nm_per_rad for p in passive.values()]),
+            damping=np.array([p.damping_nms_per_rad for p in passive.values()]),
+            initial_arm_angles_rad=np.radians(np.asarray(companion.initial_arm_angles_deg, dtype=float)),
+            task_rows=companion.task_rows,
+            ft_joints=companion.ft_joints,
+            panels=companion.panels,
+            trial_defaults=companion.trial_defaults,
+            urdf_path=urdf_path,
+            urdf_text=urdf_text,
+        )
+
+    @classmethod
+    def from_urdf(cls, urdf_path: str | Path, root: Root | None = None) -> SpaceRobot:
+        """Parse a URDF and the companion file next to it; ``root=None`` is the companion's default root."""
         urdf_path = Path(urdf_path)
         if not urdf_path.is_file():
             raise URDFError(
                 f"URDF file not found: {urdf_path}; pass an existing path, or urdf=None for the paper's robot"
             )
-        companion = _companion_path(urdf_path)
-        if not companion.is_file():
-            raise URDFError(
-                f"companion file {companion.name} not found next to {urdf_path.name}; it names the arm joints, "
-                "the end-point frame and the passive joints' stiffness/damping (see scripts/make_urdf.py)"
-            )
-        try:
-            roles = json.loads(companion.read_text())
-            arm_joints = tuple(roles["arm_joints"])
-            passive = roles["passive_joints"]
-            app_joints = tuple(passive)
-            kwargs = dict(
-                arm_joints=arm_joints,
-                appendage_joints=app_joints,
-                end_point_frame=str(roles["end_point_frame"]),
-                appendage_tip_frames=tuple(roles.get("appendage_tip_frames", ())),
-                stiffness=np.array([float(passive[j]["stiffness_nm_per_rad"]) for j in app_joints]),
-                damping=np.array([float(passive[j]["damping_nms_per_rad"]) for j in app_joints]),
-                initial_arm_angles_rad=np.radians(
-                    [float(a) for a in roles.get("initial_arm_angles_deg", [0.0] * len(arm_joints))]
-                ),
-            )
-        except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
-            raise URDFError(f"malformed companion file {companion}: {exc!r}") from exc
-        urdf_text = urdf_path.read_text()
-        root_joint = _root_joint(root)
-        try:
-            model = pin.buildModelFromXML(urdf_text, root_joint, "root_joint")
-        except (RuntimeError, ValueError) as exc:
-            raise URDFError(f"Pinocchio cannot parse {urdf_path}: {exc}") from exc
-        return cls(model, root=root, urdf_path=urdf_path, urdf_text=urdf_text, **kwargs)  # type: ignore[arg-type]
+        companion = Companion.read(urdf_path)
+        chosen = root or companion.roots[0]
+        return cls.from_description(urdf_path.read_text(), companion, chosen, urdf_path=urdf_path)
+
+    def _with(self, model: pin.Model, **changes: Any) -> SpaceRobot:
+        """A robot like this one on ``model``, with some constructor arguments changed."""
+        kwargs: dict[str, Any] = dict(
+            root=self.root,
+            arm_joints=self.arm_joints,
+            appendage_joints=self.appendage_joints,
+            end_point_frame=self.end_point_frame,
+            appendage_tip_frames=self.appendage_tip_frames,
+            stiffness=self.stiffness,
+            damping=self.damping,
+            initial_arm_angles_rad=self.initial_arm_angles_rad,
+            task_rows=self.task_rows,
+            ft_joints=self.ft_joints,
+            panels=self.panels,
+            trial_defaults=self.trial_defaults,
+            urdf_path=self.urdf_path,
+            urdf_text=self.urdf_text,
+        )
+        kwargs.update(changes)
+        return SpaceRobot(model, **kwargs)
 
     def _check_joints(self, names: Sequence[str]) -> None:
         have = [n for n in self.model.names[1:] if n != "root_joint"]
@@ -226,18 +281,13 @@ class SpaceRobot:
 
     def locked(self, q_ref: np.ndarray | None = None) -> SpaceRobot:
         """The appendage-locked robot (appendage rigid at its ``q_ref`` angle, φ_f = 0 by default)."""
-        return SpaceRobot(
+        return self._with(
             self.locked_model(q_ref),
-            root=self.root,
-            arm_joints=self.arm_joints,
             appendage_joints=(),
-            end_point_frame=self.end_point_frame,
-            appendage_tip_frames=self.appendage_tip_frames,
             stiffness=np.zeros(0),
             damping=np.zeros(0),
-            initial_arm_angles_rad=self.initial_arm_angles_rad,
-            urdf_path=self.urdf_path,
-            urdf_text=self.urdf_text,
+            ft_joints=(),
+            panels=(),
         )
 
     def perturbed(
@@ -260,19 +310,7 @@ class SpaceRobot:
         for jid, factor in scaled:
             inertia = model.inertias[jid]
             model.inertias[jid] = pin.Inertia(factor * inertia.mass, inertia.lever, factor * inertia.inertia)
-        return SpaceRobot(
-            model,
-            root=self.root,
-            arm_joints=self.arm_joints,
-            appendage_joints=self.appendage_joints,
-            end_point_frame=self.end_point_frame,
-            appendage_tip_frames=self.appendage_tip_frames,
-            stiffness=self.stiffness * (1.0 + stiffness),
-            damping=self.damping,
-            initial_arm_angles_rad=self.initial_arm_angles_rad,
-            urdf_path=self.urdf_path,
-            urdf_text=self.urdf_text,
-        )
+        return self._with(model, stiffness=self.stiffness * (1.0 + stiffness))
 
     def __repr__(self) -> str:
         return (
@@ -281,6 +319,9 @@ class SpaceRobot:
         )
 
 
-def load_robot(urdf: str | Path | None = None, root: Root = "free-flyer") -> SpaceRobot:
-    """Load a :class:`SpaceRobot`; ``urdf=None`` loads the paper's robot from ``urdf/``."""
+def load_robot(urdf: str | Path | None = None, root: Root | None = None) -> SpaceRobot:
+    """Load a :class:`SpaceRobot`; ``urdf=None`` loads the paper's robot from ``urdf/``.
+
+    ``root=None`` is the first root the companion file allows (the free flyer for every robot here).
+    """
     return SpaceRobot.from_urdf(DEFAULT_URDF if urdf is None else Path(urdf), root=root)

@@ -1,26 +1,80 @@
-"""Generate the paper robot's URDF and its passive-joint companion from :mod:`spacebot.model.params`.
+"""Generate the paper robot's URDF and its passive-joint companion from :mod:`spacebot.model.params`,
+and the same robot with its appendage cut into a chain of N virtual joints (for the benchmark).
 
 The URDF carries geometry, masses and inertias; URDF has no field for a joint's stiffness, so the
 passive (virtual) joints' K_f and D_f, and the roles of the joints, go to a companion JSON file
-next to the URDF (``<name>.spacebot.json``), which :func:`spacebot.load_robot` reads.
+next to the URDF (``<name>.spacebot.json``, :class:`~spacebot.model.companion.Companion`), which
+:func:`spacebot.load_robot` reads.
+
+Every URDF writer of spacebot (this module, :mod:`spacebot.model.multimode`, :mod:`spacebot.model.orbit`)
+builds yourdfpy objects and serialises them with :func:`urdf_xml_text` (lxml, yourdfpy's own XML library).
 """
 
 from __future__ import annotations
 
-import json
 import math
+from pathlib import Path
 
 import numpy as np
 import yourdfpy
 from lxml import etree
 
+from spacebot.errors import ParameterError, URDFError
+from spacebot.model.companion import COMPANION_SUFFIX, Companion, PassiveJoint
 from spacebot.model.params import PAPER_ROBOT, LinkParams, RobotParams
+from spacebot.model.robot import ROOTS, Root, SpaceRobot, load_robot
 
 ARM_JOINT_NAMES = ("arm_joint1", "arm_joint2", "arm_joint3")
 APPENDAGE_JOINT_NAME = "appendage_joint"
 END_POINT_FRAME = "end_point"
 APPENDAGE_TIP_FRAME = "appendage_tip"
-COMPANION_SUFFIX = ".spacebot.json"
+PAPER_DESCRIPTION = "the paper's air-bed robot: 8.2 kg base, 3-joint planar arm, one virtual-joint appendage (Fig. 3)"
+
+__all__ = [
+    "APPENDAGE_JOINT_NAME",
+    "APPENDAGE_TIP_FRAME",
+    "ARM_JOINT_NAMES",
+    "COMPANION_SUFFIX",
+    "END_POINT_FRAME",
+    "appendage_joint_names",
+    "build_urdf",
+    "chain_robot",
+    "chain_stiffness_factor",
+    "companion",
+    "companion_text",
+    "urdf_text",
+    "urdf_xml_text",
+]
+
+
+def urdf_xml_text(urdf: yourdfpy.URDF) -> str:
+    """The URDF file's text of a yourdfpy model: the one serialiser of every spacebot URDF writer."""
+    return etree.tostring(urdf.write_xml(), pretty_print=True, xml_declaration=True, encoding="utf-8").decode()
+
+
+def appendage_joint_names(n_joints: int = 1) -> tuple[str, ...]:
+    """The appendage's joints: ``appendage_joint`` alone, or ``appendage_joint1`` … for a chain."""
+    if n_joints == 1:
+        return (APPENDAGE_JOINT_NAME,)
+    return tuple(f"{APPENDAGE_JOINT_NAME}{i}" for i in range(1, n_joints + 1))
+
+
+def _segment_end_frames(n_joints: int) -> tuple[str, ...]:
+    return (*(f"appendage_seg{i}_end" for i in range(1, n_joints)), APPENDAGE_TIP_FRAME)
+
+
+def chain_stiffness_factor(n_joints: int) -> float:
+    """k / K_f for a chain of ``n_joints`` equal segments with equal joint stiffness k.
+
+    A tip force F on a chain of rigid segments of length l_f/N bends joint i (from the root,
+    i = 0 … N−1, lever arm d_i = (N − i) l_f / N) by F d_i / k; the tip moves Σ θ_i d_i = F Σ d_i² / k.
+    The single virtual joint moves F l_f² / K_f, so the same static tip stiffness needs
+    k = K_f Σ (d_i / l_f)² = K_f (N + 1)(2N + 1) / (6N).
+    """
+    if isinstance(n_joints, bool) or not isinstance(n_joints, int) or n_joints < 1:
+        raise ParameterError(f"a chain needs at least one joint, got {n_joints!r}")
+    return (n_joints + 1) * (2 * n_joints + 1) / (6 * n_joints)
+
 
 _COLORS = {
     "base": (0.55, 0.57, 0.60, 1.0),
@@ -76,9 +130,65 @@ def _arm_link(name: str, link: LinkParams) -> yourdfpy.Link:
     )
 
 
-def build_urdf(params: RobotParams = PAPER_ROBOT) -> yourdfpy.URDF:
-    """The robot of Fig. 3 as a yourdfpy model: base, 3-link arm, virtual-joint appendage."""
-    base, arm, app = params.base, params.arm, params.appendage
+def _appendage(params: RobotParams, n_joints: int) -> tuple[list[yourdfpy.Link], list[yourdfpy.Joint]]:
+    """The appendage as ``n_joints`` equal rigid segments (one: the virtual-joint link of eq. 1-3).
+
+    The beam's mass is spread evenly over the segments, the tip mass sits at the end of the last; each
+    segment is a rod (no inertia about its own axis) plus, on the last, the tip cube by the parallel-axis rule.
+    """
+    app = params.appendage
+    seg, ms, mt, tip = app.length_m / n_joints, app.beam_mass_kg / n_joints, app.tip_mass_kg, app.tip_size_m
+    links: list[yourdfpy.Link] = []
+    joints: list[yourdfpy.Joint] = []
+    names, ends = appendage_joint_names(n_joints), _segment_end_frames(n_joints)
+    parent, origin = "base", _pose(*app.mount_xy_m, yaw=app.mount_yaw_rad)
+    for i, (joint_name, end) in enumerate(zip(names, ends, strict=True), start=1):
+        last = i == n_joints
+        link_name = "appendage_link" if n_joints == 1 else f"appendage_link{i}"
+        beam = "appendage_beam" if n_joints == 1 else f"appendage_beam{i}"
+        m_tip = mt if last else 0.0
+        mass = ms + m_tip
+        com = (ms * seg / 2 + m_tip * seg) / mass
+        # rotational inertia about the segment's centre of mass: the rod, and the tip cube
+        inertia = np.diag([0.0, ms * seg**2 / 12, ms * seg**2 / 12]) + ms * np.diag([0, 1, 1]) * (seg / 2 - com) ** 2
+        if last:
+            inertia = inertia + (_box_inertia(mt, tip, tip, tip) + mt * np.diag([0, 1, 1]) * (seg - com) ** 2)
+        links.append(
+            yourdfpy.Link(
+                name=link_name,
+                inertial=yourdfpy.Inertial(origin=_pose(com), mass=mass, inertia=inertia),
+                visuals=[_visual(beam, _box(seg, 0.006, app.beam_width_m), _pose(seg / 2), "panel")],
+            )
+        )
+        end_visual = (
+            _visual("tip_mass", _box(tip, tip, tip), _pose(), "tip")
+            if last
+            else _visual(f"{end}_hinge", _cylinder(0.004, app.beam_width_m), _pose(), "joint")
+        )
+        links.append(yourdfpy.Link(name=end, visuals=[end_visual]))
+        joints.append(
+            yourdfpy.Joint(
+                name=joint_name,
+                type="revolute",
+                parent=parent,
+                child=link_name,
+                origin=origin,
+                axis=np.array([0.0, 0.0, 1.0]),
+                limit=yourdfpy.Limit(effort=10.0, velocity=10.0, lower=-app.joint_limit_rad, upper=app.joint_limit_rad),
+            )
+        )
+        joints.append(yourdfpy.Joint(name=f"{end}_joint", type="fixed", parent=link_name, child=end, origin=_pose(seg)))
+        parent, origin = link_name, _pose(seg)
+    return links, joints
+
+
+def build_urdf(params: RobotParams = PAPER_ROBOT, n_appendage_joints: int = 1) -> yourdfpy.URDF:
+    """The robot of Fig. 3 as a yourdfpy model: base, 3-link arm, virtual-joint appendage.
+
+    ``n_appendage_joints`` > 1 cuts the appendage into that many equal segments (:func:`chain_robot`).
+    """
+    chain_stiffness_factor(n_appendage_joints)  # checks the count
+    base, arm = params.base, params.arm
     links = [
         yourdfpy.Link(
             name="base",
@@ -91,44 +201,8 @@ def build_urdf(params: RobotParams = PAPER_ROBOT) -> yourdfpy.URDF:
         )
     ]
     # The appendage comes first in the file on purpose: index sets must come from joint names.
-    lf, ms, mt, tip = app.length_m, app.beam_mass_kg, app.tip_mass_kg, app.tip_size_m
-    m_app = ms + mt
-    com = (ms * lf / 2 + mt * lf) / m_app
-    # Rotational inertia about the link's centre of mass: beam rod + tip cube (parallel axis).
-    i_beam = np.diag([0.0, ms * lf**2 / 12, ms * lf**2 / 12]) + ms * np.diag([0, 1, 1]) * (lf / 2 - com) ** 2
-    i_tip = _box_inertia(mt, tip, tip, tip) + mt * np.diag([0, 1, 1]) * (lf - com) ** 2
-    links.append(
-        yourdfpy.Link(
-            name="appendage_link",
-            inertial=yourdfpy.Inertial(origin=_pose(com), mass=m_app, inertia=i_beam + i_tip),
-            visuals=[
-                _visual("appendage_beam", _box(lf, 0.006, app.beam_width_m), _pose(lf / 2), "panel"),
-            ],
-        )
-    )
-    links.append(
-        yourdfpy.Link(name=APPENDAGE_TIP_FRAME, visuals=[_visual("tip_mass", _box(tip, tip, tip), _pose(), "tip")])
-    )
-    joints = [
-        yourdfpy.Joint(
-            name=APPENDAGE_JOINT_NAME,
-            type="revolute",
-            parent="base",
-            child="appendage_link",
-            origin=_pose(*app.mount_xy_m, yaw=app.mount_yaw_rad),
-            axis=np.array([0.0, 0.0, 1.0]),
-            limit=yourdfpy.Limit(effort=10.0, velocity=10.0, lower=-app.joint_limit_rad, upper=app.joint_limit_rad),
-        )
-    ]
-    joints.append(
-        yourdfpy.Joint(
-            name="appendage_tip_joint",
-            type="fixed",
-            parent="appendage_link",
-            child=APPENDAGE_TIP_FRAME,
-            origin=_pose(lf),
-        )
-    )
+    app_links, joints = _appendage(params, n_appendage_joints)
+    links += app_links
     parent, origin = "base", _pose(*arm.mount_xy_m, yaw=arm.mount_yaw_rad)
     for i, (jname, link) in enumerate(zip(ARM_JOINT_NAMES, arm.links, strict=True), start=1):
         lname = f"link{i}"
@@ -163,28 +237,51 @@ def build_urdf(params: RobotParams = PAPER_ROBOT) -> yourdfpy.URDF:
     return yourdfpy.URDF(robot=robot, build_scene_graph=False, load_meshes=False)
 
 
-def urdf_text(params: RobotParams = PAPER_ROBOT) -> str:
+def urdf_text(params: RobotParams = PAPER_ROBOT, n_appendage_joints: int = 1) -> str:
     """The URDF file's text, validated by yourdfpy."""
-    model = build_urdf(params)
+    model = build_urdf(params, n_appendage_joints)
     if not model.validate():
-        raise ValueError(f"yourdfpy rejects the generated URDF of {params.name!r}")
-    return etree.tostring(model.write_xml(), pretty_print=True, xml_declaration=True, encoding="utf-8").decode()
+        raise URDFError(f"yourdfpy rejects the generated URDF of {params.name!r}: {model.errors}")
+    return urdf_xml_text(model)
+
+
+def companion(params: RobotParams = PAPER_ROBOT, n_appendage_joints: int = 1) -> Companion:
+    """The companion: joint roles and the passive joints' stiffness and damping (eq. 5).
+
+    A chain's joints each get k = K_f · :func:`chain_stiffness_factor` (the chain's static tip stiffness
+    is the single joint's) and the damping D_f scaled by the same factor.
+    """
+    app = params.appendage
+    factor = chain_stiffness_factor(n_appendage_joints) if n_appendage_joints > 1 else 1.0
+    passive = PassiveJoint(app.stiffness_nm_per_rad * factor, round(app.damping_nms_per_rad, 12) * factor)
+    return Companion(
+        arm_joints=ARM_JOINT_NAMES,
+        end_point_frame=END_POINT_FRAME,
+        passive_joints={name: passive for name in appendage_joint_names(n_appendage_joints)},
+        appendage_tip_frames=_segment_end_frames(n_appendage_joints),
+        initial_arm_angles_deg=params.arm.initial_angles_deg,
+        description=PAPER_DESCRIPTION
+        if n_appendage_joints == 1
+        else f"the paper's robot, its appendage a chain of {n_appendage_joints} virtual joints",
+        roots=ROOTS,
+        task_rows=(0, 1),
+    )
 
 
 def companion_text(params: RobotParams = PAPER_ROBOT) -> str:
-    """The companion JSON: joint roles and the passive joints' stiffness and damping (eq. 5)."""
-    app = params.appendage
-    doc = {
-        "comment": "spacebot companion of the URDF beside it: roles of joints and passive-joint parameters",
-        "arm_joints": list(ARM_JOINT_NAMES),
-        "end_point_frame": END_POINT_FRAME,
-        "appendage_tip_frames": [APPENDAGE_TIP_FRAME],
-        "initial_arm_angles_deg": list(params.arm.initial_angles_deg),
-        "passive_joints": {
-            APPENDAGE_JOINT_NAME: {
-                "stiffness_nm_per_rad": app.stiffness_nm_per_rad,
-                "damping_nms_per_rad": round(app.damping_nms_per_rad, 12),
-            }
-        },
-    }
-    return json.dumps(doc, indent=2) + "\n"
+    """The companion file's text of the paper's robot."""
+    return companion(params).to_json()
+
+
+def chain_robot(n_joints: int, folder: Path, root: Root = "free-flyer") -> SpaceRobot:
+    """The paper's robot with its appendage a chain of ``n_joints`` virtual joints, written into ``folder``.
+
+    Joints are ``appendage_joint1`` … (``appendage_joint`` for one joint: then the file is the paper
+    robot's, with the same dynamics); frames ``appendage_seg{i}_end`` mark each segment's end and
+    ``appendage_tip`` the last. Writes ``paper_robot_chain<N>.urdf`` and its companion, and loads them.
+    """
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"paper_robot_chain{n_joints}.urdf"
+    path.write_text(urdf_text(PAPER_ROBOT, n_joints))
+    companion(PAPER_ROBOT, n_joints).write(path)
+    return load_robot(path, root=root)

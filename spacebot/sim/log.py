@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from spacebot.model.orbit import panel_layouts, panel_tip_deflections
+from spacebot.model.panels import panel_layouts, panel_tip_deflections
 from spacebot.model.robot import SpaceRobot
 from spacebot.sim.trajectory import QuinticProfile
 from spacebot.sim.trial import Trial

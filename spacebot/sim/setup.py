@@ -15,11 +15,10 @@ from spacebot.control import Controller
 from spacebot.dynamics import mode_frequency_hz
 from spacebot.errors import SpacebotError
 from spacebot.estimator import AppendageEstimator
-from spacebot.model.orbit import PanelLayout, panel_layouts
-from spacebot.model.registry import get_robot, task_rows_for
+from spacebot.model.registry import get_robot, robot_defaults
 from spacebot.model.robot import SpaceRobot
 from spacebot.observer import ModalObserver, ObserverParams
-from spacebot.sim.config import TrialConfig, to_dict
+from spacebot.sim.config import TrialConfig, to_dict, with_overrides
 from spacebot.sim.log import TrialLog
 from spacebot.sim.plant import Plant
 from spacebot.sim.sensors import SensorSuite, preset
@@ -38,12 +37,19 @@ def robot_for(config: TrialConfig) -> SpaceRobot:
     return get_robot(config.robot or "paper", root=config.root)
 
 
-def measured_joints(robot: SpaceRobot, layouts: tuple[PanelLayout, ...] | None = None) -> np.ndarray:
-    """Indices into φ_f of the joints the F/T sensors read: each panel's first joint, else every joint."""
-    layouts = panel_layouts(robot) if layouts is None else layouts
-    if not layouts:
-        return np.arange(robot.n_app)
-    return np.array([int(panel.appendage_index[0]) for panel in layouts], dtype=int)
+def default_config(name: str = "") -> TrialConfig:
+    """The default :class:`~spacebot.sim.config.TrialConfig` for robot ``name``: its companion's trial defaults applied.
+
+    ``""``, ``"paper"`` and ``.urdf`` files without ``trial_defaults`` give the paper's defaults (with
+    ``robot`` set to ``name``); an unknown name raises, listing the valid ones.
+    """
+    return with_overrides(TrialConfig(), {**robot_defaults(name), "robot": name})
+
+
+def measured_joints(robot: SpaceRobot) -> np.ndarray:
+    """Indices into φ_f of the joints the F/T sensors read (the companion's ``ft_joints``: each panel's
+    first joint, else every joint)."""
+    return np.array(robot.ft_index, dtype=int)
 
 
 def _meta(config: TrialConfig, robot: SpaceRobot, mode_hz: float, engine: str) -> dict[str, Any]:
@@ -57,8 +63,8 @@ def _meta(config: TrialConfig, robot: SpaceRobot, mode_hz: float, engine: str) -
         "end_point_frame": robot.end_point_frame,
         "root": robot.root,
         "mode_frequency_hz": mode_hz,
-        "task_rows": list(task_rows_for(config.robot)),
-        "panels": [panel.name for panel in panel_layouts(robot)],
+        "task_rows": list(robot.task_rows),
+        "panels": [panel.name for panel in robot.panels],
         "measured_appendage_joints": [robot.appendage_joints[i] for i in measured_joints(robot)],
         "engine": engine,
         "spacebot_version": __version__,
@@ -118,7 +124,7 @@ class TrialSetup:
 def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: str = "python") -> TrialSetup:
     """Build the loop's parts and input tables for ``config`` (``robot`` saves re-parsing the URDF)."""
     robot = robot or robot_for(config)
-    if config.robot in ("", "paper") and panel_layouts(robot):
+    if config.robot in ("", "paper") and robot.panels:
         raise SpacebotError(
             f"config.robot is {config.robot or 'the paper'!r} but the robot given has solar panels: set "
             "config.robot to its name (e.g. 'orbit-panda'), which selects its task rows and sensors"
@@ -134,12 +140,11 @@ def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: 
         believed = robot.perturbed(
             stiffness=err.stiffness, appendage_mass=err.appendage_mass, base_inertia=err.base_inertia
         )
-    task_rows = task_rows_for(config.robot)
+    task_rows = robot.task_rows
     controller = Controller(believed, config.controller, dt, task_rows)
     sensor_params = preset(config.sensors.preset)
     sensors = SensorSuite(sensor_params, seed=config.sensors.seed)
-    layouts = panel_layouts(robot)
-    measured = measured_joints(robot, layouts)
+    measured = measured_joints(robot)
     estimator = AppendageEstimator(
         believed.stiffness[measured], dt, config.estimator.cutoff_hz, order=config.estimator.order
     )

@@ -20,7 +20,7 @@ robots side by side in x and the view framed to the robot's extent.
   slider; ``OUT.html#t=2.5`` opens it paused at t = 2.5 s.
 - The model is built from the URDF text the trial was simulated with (``meta["urdf"]``), its
   ``package://example-robot-data/...`` meshes resolved in the installed example-robot-data
-  (:func:`spacebot.model.orbit.example_robot_data_share`); :func:`check_same_robot` refuses a log from a
+  (:func:`spacebot.model.meshes.example_robot_data_share`); :func:`check_same_robot` refuses a log from a
   different robot than a given URDF.
 
 The MeshCat server runs in its own process (:mod:`spacebot.viz._meshcat_server`), listening on
@@ -192,7 +192,7 @@ def mesh_package_dirs(urdf_text: str) -> list[str]:
         ViewerError: the URDF needs example-robot-data and it is not installed.
     """
     from spacebot.errors import URDFError
-    from spacebot.model.orbit import PACKAGE_PREFIX, example_robot_data_share
+    from spacebot.model.meshes import PACKAGE_PREFIX, example_robot_data_share
 
     if PACKAGE_PREFIX not in urdf_text:
         return []

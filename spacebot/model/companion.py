@@ -1,0 +1,250 @@
+"""The companion file of a robot's URDF: what a robot needs beyond its links and joints.
+
+URDF has no field for a joint's stiffness, for which joints a controller drives, or for the rows of
+the end-point task, so every robot spacebot loads has ``<name>.spacebot.json`` beside ``<name>.urdf``.
+It is written by the generators (``scripts/make_urdf.py``, ``scripts/make_orbit_urdf.py``) and read
+by :meth:`spacebot.model.robot.SpaceRobot.from_urdf`; :class:`Companion` is its schema, read and
+written here only. Keys:
+
+- ``description``: one line for ``spacebot robots``; ``roots``: the root joints it may be loaded
+  with (the first is the default);
+- ``arm_joints``, ``end_point_frame``, ``initial_arm_angles_deg``: the manipulator (φ_m);
+- ``passive_joints``: K_f [N m/rad] and D_f [N m s/rad] of each appendage joint (eq. 5), in the order
+  of φ_f; ``appendage_tip_frames``: frames at the appendage tips;
+- ``task_rows``: the end-point rows the loop controls (0-2 position, 3-5 orientation);
+- ``ft_joints``: the appendage joints whose torque the F/T sensors read (absent: every one);
+- ``panels``: the solar panels (:class:`PanelSpec`), absent for a single appendage;
+- ``trial_defaults``: dotted trial-config keys whose default differs for this robot (gains, path);
+- any other key (``comment``, ``panel_model``, ``bus``, ...) is kept as documentation in ``notes``.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from spacebot.errors import URDFError
+
+COMPANION_SUFFIX = ".spacebot.json"
+"""The companion of ``<name>.urdf`` is ``<name>.spacebot.json`` in the same folder."""
+
+PAPER_TASK_ROWS = (0, 1)
+"""The task rows of the paper's robot (x_e, y_e), and of a companion that names none."""
+
+ROOTS: tuple[str, ...] = ("free-flyer", "planar")
+"""The root joints spacebot knows: the free flyer (6 base DoF) and the planar air bed (x, y, yaw)."""
+
+_AXES = "xyz"
+
+
+def companion_path(urdf_path: Path) -> Path:
+    """The companion file of the URDF ``urdf_path``."""
+    return urdf_path.with_name(urdf_path.name.removesuffix(".urdf") + COMPANION_SUFFIX)
+
+
+@dataclass(frozen=True)
+class PassiveJoint:
+    """One appendage joint's spring and damper (eq. 5).
+
+    Attributes:
+        stiffness_nm_per_rad: K_f [N m/rad].
+        damping_nms_per_rad: D_f [N m s/rad].
+    """
+
+    stiffness_nm_per_rad: float
+    damping_nms_per_rad: float
+
+
+@dataclass(frozen=True)
+class PanelSpec:
+    """One solar panel of a robot: which appendage joints form it and where it is measured.
+
+    Attributes:
+        name: the panel's name (``panel_left``).
+        root_frame: the bus-fixed frame at the panel's root (the F/T sensor's frame).
+        tip_frame: the frame at the panel's free edge.
+        joints: its passive joints, root to tip.
+        bending_joints, torsion_joints: the same joints by family (bending out of the plane, twisting).
+        normal_axis: the axis of ``root_frame`` along the panel's normal (``"y"``): the tip deflection is
+            the tip's displacement along it.
+    """
+
+    name: str
+    root_frame: str
+    tip_frame: str
+    joints: tuple[str, ...]
+    bending_joints: tuple[str, ...] = ()
+    torsion_joints: tuple[str, ...] = ()
+    normal_axis: str = "y"
+
+    def __post_init__(self) -> None:
+        if not self.joints:
+            raise URDFError(f"panel {self.name!r} has no joints")
+        if self.normal_axis not in tuple(_AXES):
+            raise URDFError(f"panel {self.name!r}: normal_axis must be one of x, y, z, got {self.normal_axis!r}")
+
+    @property
+    def normal_index(self) -> int:
+        """``normal_axis`` as an index (0, 1, 2) into a translation."""
+        return _AXES.index(self.normal_axis)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "root_frame": self.root_frame,
+            "tip_frame": self.tip_frame,
+            "joints": list(self.joints),
+            "bending_joints": list(self.bending_joints),
+            "torsion_joints": list(self.torsion_joints),
+            "normal_axis": self.normal_axis,
+        }
+
+
+def _frozen(mapping: Mapping[str, Any]) -> Mapping[str, Any]:
+    return MappingProxyType(dict(mapping))
+
+
+@dataclass(frozen=True)
+class Companion:
+    """The parsed companion file (see the module docstring for each key).
+
+    Attributes:
+        arm_joints: φ_m's joints, base to tip.
+        end_point_frame: the end-point frame.
+        passive_joints: the appendage joints (φ_f, in this order) and their spring and damper.
+        appendage_tip_frames: frames at the appendage tips.
+        initial_arm_angles_deg: the initial arm pose [deg] (zeros if absent).
+        description: one line for ``spacebot robots``.
+        roots: root joints the robot may be loaded with; the first is the default.
+        task_rows: the end-point rows the loop controls.
+        ft_joints: appendage joints the F/T sensors read; empty means every appendage joint.
+        panels: the solar panels, empty for a robot without them.
+        trial_defaults: dotted trial-config keys and values, for this robot's trials.
+        notes: every other key of the file, kept as written.
+    """
+
+    arm_joints: tuple[str, ...]
+    end_point_frame: str
+    passive_joints: Mapping[str, PassiveJoint]
+    appendage_tip_frames: tuple[str, ...] = ()
+    initial_arm_angles_deg: tuple[float, ...] = ()
+    description: str = ""
+    roots: tuple[str, ...] = ROOTS
+    task_rows: tuple[int, ...] = PAPER_TASK_ROWS
+    ft_joints: tuple[str, ...] = ()
+    panels: tuple[PanelSpec, ...] = ()
+    trial_defaults: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    notes: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "passive_joints", _frozen(self.passive_joints))
+        object.__setattr__(self, "trial_defaults", _frozen(self.trial_defaults))
+        object.__setattr__(self, "notes", _frozen(self.notes))
+        if not self.initial_arm_angles_deg:
+            object.__setattr__(self, "initial_arm_angles_deg", (0.0,) * len(self.arm_joints))
+        bad_rows = [r for r in self.task_rows if r not in range(6)]
+        if not self.task_rows or bad_rows or len(set(self.task_rows)) != len(self.task_rows):
+            raise URDFError(f"task_rows must be distinct rows among 0-5 (x y z, then rotations), got {self.task_rows}")
+        bad_roots = [r for r in self.roots if r not in ROOTS]
+        if not self.roots or bad_roots:
+            raise URDFError(f"roots must be among {', '.join(ROOTS)}, got {list(self.roots)}")
+        appendage = set(self.passive_joints)
+        for name in self.ft_joints:
+            if name not in appendage:
+                raise URDFError(f"F/T joint {name!r} is not a passive joint; passive joints: {', '.join(appendage)}")
+        for panel in self.panels:
+            stray = [j for j in panel.joints if j not in appendage]
+            if stray:
+                raise URDFError(f"panel {panel.name!r} names joints that are not passive joints: {stray}")
+
+    @property
+    def appendage_joints(self) -> tuple[str, ...]:
+        """φ_f's joints, in order."""
+        return tuple(self.passive_joints)
+
+    def to_json(self) -> str:
+        """The file's text (keys in a fixed order, so that a regenerated file diffs cleanly)."""
+        doc: dict[str, Any] = {
+            "comment": "spacebot companion of the URDF beside it: roles of joints and passive-joint parameters",
+            "description": self.description,
+            "roots": list(self.roots),
+            "arm_joints": list(self.arm_joints),
+            "end_point_frame": self.end_point_frame,
+            "appendage_tip_frames": list(self.appendage_tip_frames),
+            "initial_arm_angles_deg": list(self.initial_arm_angles_deg),
+            "passive_joints": {
+                name: {"stiffness_nm_per_rad": p.stiffness_nm_per_rad, "damping_nms_per_rad": p.damping_nms_per_rad}
+                for name, p in self.passive_joints.items()
+            },
+            "task_rows": list(self.task_rows),
+        }
+        if self.ft_joints:
+            doc["ft_joints"] = list(self.ft_joints)
+        if self.panels:
+            doc["panels"] = {panel.name: panel.to_json() for panel in self.panels}
+        if self.trial_defaults:
+            doc["trial_defaults"] = {k: list(v) if isinstance(v, tuple) else v for k, v in self.trial_defaults.items()}
+        doc.update({k: v for k, v in self.notes.items() if k not in doc})
+        return json.dumps(doc, indent=2) + "\n"
+
+    @classmethod
+    def from_json(cls, text: str, source: str = "the companion file") -> Companion:
+        """Parse a companion file's text; :class:`~spacebot.errors.URDFError` names what is wrong."""
+        try:
+            doc = json.loads(text)
+            known = {
+                "description", "roots", "arm_joints", "end_point_frame", "appendage_tip_frames",
+                "initial_arm_angles_deg", "passive_joints", "task_rows", "ft_joints", "panels", "trial_defaults",
+            }  # fmt: skip
+            passive = {
+                name: PassiveJoint(float(p["stiffness_nm_per_rad"]), float(p["damping_nms_per_rad"]))
+                for name, p in doc["passive_joints"].items()
+            }
+            panels = tuple(
+                PanelSpec(
+                    name=name,
+                    root_frame=str(p["root_frame"]),
+                    tip_frame=str(p["tip_frame"]),
+                    joints=tuple(p["joints"]),
+                    bending_joints=tuple(p.get("bending_joints", ())),
+                    torsion_joints=tuple(p.get("torsion_joints", ())),
+                    normal_axis=str(p.get("normal_axis", "y")),
+                )
+                for name, p in doc.get("panels", {}).items()
+            )
+            return cls(
+                arm_joints=tuple(str(j) for j in doc["arm_joints"]),
+                end_point_frame=str(doc["end_point_frame"]),
+                passive_joints=passive,
+                appendage_tip_frames=tuple(doc.get("appendage_tip_frames", ())),
+                initial_arm_angles_deg=tuple(float(a) for a in doc.get("initial_arm_angles_deg", ())),
+                description=str(doc.get("description", "")),
+                roots=tuple(doc.get("roots", ROOTS)),
+                task_rows=tuple(int(r) for r in doc.get("task_rows", PAPER_TASK_ROWS)),
+                ft_joints=tuple(doc.get("ft_joints", ())),
+                panels=panels,
+                trial_defaults=dict(doc.get("trial_defaults", {})),
+                notes={k: v for k, v in doc.items() if k not in known},
+            )
+        except (json.JSONDecodeError, KeyError, TypeError, ValueError, AttributeError) as exc:
+            raise URDFError(f"malformed companion file {source}: {exc!r}") from exc
+
+    @classmethod
+    def read(cls, urdf_path: Path) -> Companion:
+        """The companion of the URDF at ``urdf_path``."""
+        path = companion_path(urdf_path)
+        if not path.is_file():
+            raise URDFError(
+                f"companion file {path.name} not found next to {urdf_path.name}; it names the arm joints, "
+                "the end-point frame and the passive joints' stiffness/damping (see scripts/make_urdf.py)"
+            )
+        return cls.from_json(path.read_text(), str(path))
+
+    def write(self, urdf_path: Path) -> Path:
+        """Write the companion of ``urdf_path``; return its path."""
+        path = companion_path(urdf_path)
+        path.write_text(self.to_json())
+        return path
