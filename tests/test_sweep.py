@@ -19,11 +19,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import spacebot.analysis.sweep as sweep_module
 from spacebot.analysis.metrics import trial_metrics
 from spacebot.analysis.sweep import (
     METRIC_NAMES,
-    _PartWriter,
+    PartWriter,
     load_spec,
     parse_spec,
     read_results,
@@ -249,11 +248,11 @@ def test_rows_are_written_once_and_the_latest_row_of_a_hash_wins(tmp_path: Path)
     def row(h: str, status: str) -> dict[str, Any]:
         return {"trial": 0, "hash": h, "status": status, "error": None if status == "ok" else "boom"}
 
-    first = _PartWriter(tmp_path, set(), flush_s=3600.0)
+    first = PartWriter(tmp_path, set(), flush_s=3600.0)
     assert first.add(row("a", "failed")) and not first.add(row("a", "failed"))  # a hash once per run
     first.flush()
     assert list(read_results(tmp_path)["status"]) == ["failed"]
-    _PartWriter(tmp_path, set(), flush_s=0.0).add(row("a", "ok"))  # a retry, written at once (flush_s = 0)
+    PartWriter(tmp_path, set(), flush_s=0.0).add(row("a", "ok"))  # a retry, written at once (flush_s = 0)
     assert list(read_results(tmp_path)["status"]) == ["ok"]
 
 
@@ -303,7 +302,7 @@ def test_resume_after_an_interrupted_run(client: Any, tmp_path: Path) -> None:
     def appended_as_finished(row: dict[str, Any]) -> None:
         assert row["hash"] in set(read_results(tmp_path)["hash"])  # flush_s = 0: on disk at once
 
-    table = sweep_module(SPEC, tmp_path, client=client, progress=False, flush_s=0.0, on_result=appended_as_finished)
+    table = run_sweep(SPEC, tmp_path, client=client, progress=False, flush_s=0.0, on_result=appended_as_finished)
     assert (table.attrs["skipped"], table.attrs["ran"], len(table)) == (3, 5, 8)
     assert table["hash"].is_unique and (table["status"] == "ok").all()
     before = on_disk.set_index("hash")["finished_at"]

@@ -1,41 +1,8 @@
-"""Parameter sweeps and Monte Carlo campaigns: many trials, run as Dask tasks, into one results table.
+"""A sweep spec: a base trial config, grid axes and random axes over any config field, the metrics to keep.
 
-A sweep spec (TOML) names a base trial config, grid axes and random axes over any config field, and
-the metrics of :class:`spacebot.analysis.metrics.TrialMetrics` to keep::
-
-    name = "gains"
-    base_config = "paper.toml"             # optional, relative to the spec file
-    metrics = ["residual_tip_rms_m", "goal_max_distance_after_m"]
-    keep_logs = false                      # true: one .npz per trial under DIR/logs/
-
-    [base]                                 # optional: config keys set on top of base_config
-    sensors.preset = "lab"
-
-    [grid]                                 # the Cartesian product of these lists
-    controller.D_c = [0.5, 1, 2, 5]
-    estimator.cutoff_hz = [2, 5, 10]
-
-    [random]                               # Monte Carlo axes, drawn once from `seed`
-    seed = 1
-    samples = 20                           # joint draws of the uniform / normal / choice axes
-    sensors.seed = {random = 4}            # 4 distinct random seeds, crossed with everything
-    model_error.stiffness = {uniform = [-0.2, 0.2]}
-    model_error.base_inertia = {normal = [0.0, 0.05], clip = [-0.2, 0.2]}
-    servo.model = {choice = ["ideal", "lag"]}
-
-    [plot]                                 # optional: the picture `spacebot sweep` draws
-    x = "controller.D_c"
-    y = "estimator.cutoff_hz"
-    metric = "residual_tip_rms_m"
-
-The trials are grid × seeds × samples: every grid point sees the same random draws (common random
-numbers), so differences across the grid are not sampling noise. Each random axis draws from its own
-stream (the sampler ``seed`` and the axis name), so adding an axis leaves the others' draws unchanged.
-Everything is validated before anything runs; errors name the spec entry and the config field.
-
-Each trial is a Dask task, a pure function of its config (so Dask may rerun it on another worker);
-results land in ``DIR/results/part-*.parquet`` as they finish, keyed by :func:`trial_hash`, and are
-consolidated into ``DIR/results.parquet`` at the end. A rerun into the same DIR skips finished trials.
+See :mod:`spacebot.analysis.sweep` for the file format. Everything is validated here, before anything runs;
+errors name the spec entry and the config field. Each trial is a :class:`SweepPoint`, keyed by
+:func:`trial_hash` of its config.
 """
 
 from __future__ import annotations
@@ -46,30 +13,18 @@ import hashlib
 import itertools
 import json
 import math
-import os
-import sys
-import time
-import types
-import uuid
 import zlib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-from spacebot.analysis._sweep_worker import STATUS_FAILED, STATUS_OK, run_trial_task
 from spacebot.analysis.metrics import TrialMetrics
-from spacebot.errors import ParameterError, SpacebotError
+from spacebot.errors import ParameterError
 from spacebot.sim.config import TrialConfig, from_dict, read_config_data, to_dict, with_overrides
-
-if TYPE_CHECKING:
-    import pandas as pd
-    from distributed import Client
-    from matplotlib.figure import Figure
-
+from spacebot.sim.setup import default_config
 
 METRIC_NAMES: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(TrialMetrics))
 """The metrics a spec may keep (the fields of :class:`spacebot.analysis.metrics.TrialMetrics`)."""
@@ -82,20 +37,6 @@ SEED_LIMIT = 2**31
 """``{random = N}`` draws N distinct integers in [0, SEED_LIMIT)."""
 MAX_TRIALS = 1_000_000
 """A spec expanding to more trials than this is refused (split the campaign)."""
-RESULTS_PARTS = "results"
-"""Sub-folder of DIR with one small Parquet file per batch of finished trials."""
-RESULTS_FILE = "results.parquet"
-RESULTS_CSV = "results.csv"
-SPEC_FILE = "spec.json"
-POLL_S = 0.05
-"""How often the sweep looks for finished trials when none is ready [s]."""
-LOGS = "logs"
-META_COLUMNS: tuple[str, ...] = ("status", "error", "wall_s", "worker", "finished_at", "log")
-"""Columns after the parameters and metrics of a results row."""
-
-
-# ----------------------------------------------------------------------------------------------------
-# The spec
 
 
 @dataclass(frozen=True)
@@ -306,7 +247,7 @@ def _with_plain(data: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _unknown(kind: str, name: str, valid: Sequence[str]) -> str:
+def unknown_name(kind: str, name: str, valid: Sequence[str]) -> str:
     close = difflib.get_close_matches(name, valid, n=1)
     hint = f" (did you mean {close[0]}?)" if close else ""
     return f"unknown {kind} {name!r}{hint}; valid: {', '.join(valid)}"
@@ -350,8 +291,6 @@ def _positive_int(where: str, value: Any) -> int:
 
 def _parse_base(data: Mapping[str, Any], root: Path) -> TrialConfig:
     """The base trial: the robot's own defaults, then ``base_config``'s keys, then ``[base]``'s."""
-    from spacebot.sim.setup import default_config
-
     layers: list[tuple[str, Mapping[str, Any]]] = []
     if "base_config" in data:
         path = data["base_config"]
@@ -497,7 +436,7 @@ def _parse_metrics(value: Any) -> tuple[str, ...]:
         raise ParameterError(f"sweep spec metrics must be a non-empty list of metric names, got {value!r}")
     for m in value:
         if m not in METRIC_NAMES:
-            raise ParameterError(f"sweep spec metrics: {_unknown('metric', m, METRIC_NAMES)}")
+            raise ParameterError(f"sweep spec metrics: {unknown_name('metric', m, METRIC_NAMES)}")
     if len(set(value)) != len(value):
         raise ParameterError("sweep spec metrics lists a metric twice")
     return tuple(value)
@@ -512,15 +451,15 @@ def _parse_plot(value: Any, axes: Sequence[str], grid: Sequence[GridAxis], metri
         raise ParameterError(f"sweep spec [plot] must be a table with x, y (optional) and metric, got {value!r}")
     unknown = sorted(set(value) - set(PLOT_KEYS))
     if unknown:
-        raise ParameterError(f"sweep spec plot: {_unknown('key', unknown[0], PLOT_KEYS)}")
+        raise ParameterError(f"sweep spec plot: {unknown_name('key', unknown[0], PLOT_KEYS)}")
     for k in ("x", "y"):
         if k in value and value[k] not in axes:
-            raise ParameterError(f"sweep spec plot.{k}: {_unknown('axis', str(value[k]), axes)}")
+            raise ParameterError(f"sweep spec plot.{k}: {unknown_name('axis', str(value[k]), axes)}")
     if "x" not in value:
         raise ParameterError("sweep spec plot needs x = one of the axes: " + ", ".join(axes))
     metric = value.get("metric", metrics[0])
     if metric not in metrics:
-        raise ParameterError(f"sweep spec plot.metric: {_unknown('metric', str(metric), metrics)}")
+        raise ParameterError(f"sweep spec plot.metric: {unknown_name('metric', str(metric), metrics)}")
     return PlotSpec(x=value["x"], y=value.get("y"), metric=metric)
 
 
@@ -535,7 +474,7 @@ def parse_spec(data: Mapping[str, Any], *, root: str | Path = ".") -> SweepSpec:
         raise ParameterError(f"a sweep spec must be a table, got {data!r}")
     unknown = sorted(set(data) - set(SPEC_KEYS))
     if unknown:
-        raise ParameterError(f"sweep spec: {_unknown('entry', unknown[0], SPEC_KEYS)}")
+        raise ParameterError(f"sweep spec: {unknown_name('entry', unknown[0], SPEC_KEYS)}")
     base = _parse_base(data, Path(root))
     grid = _parse_grid(data.get("grid", {}), base)
     random, samples, seed = _parse_random(data.get("random", {}), base)
@@ -572,414 +511,3 @@ def as_spec(spec: SweepSpec | str | Path | Mapping[str, Any]) -> SweepSpec:
     if isinstance(spec, str | Path):
         return load_spec(spec)
     return parse_spec(spec)
-
-
-# ----------------------------------------------------------------------------------------------------
-# The results table
-
-
-def _part_files(out: Path) -> list[Path]:
-    return sorted((out / RESULTS_PARTS).glob("part-*.parquet"))
-
-
-def read_results(out: str | Path) -> pd.DataFrame:
-    """The results table in DIR: ``results.parquet`` and every part written since, one row per trial hash
-    (the latest row of a hash wins, so a retried trial replaces its failed row)."""
-    import pandas as pd
-
-    out = Path(out)
-    files = ([out / RESULTS_FILE] if (out / RESULTS_FILE).is_file() else []) + _part_files(out)
-    frames = [f for f in (pd.read_parquet(p) for p in files) if len(f)]
-    if not frames:
-        return pd.DataFrame()
-    table = frames[0] if len(frames) == 1 else pd.concat(frames, ignore_index=True)
-    table = table.drop_duplicates("hash", keep="last")
-    return table.sort_values("trial", kind="stable").reset_index(drop=True)
-
-
-def _write_atomic(path: Path, write: Callable[[Path], Any]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    write(tmp)
-    tmp.replace(path)
-
-
-class _PartWriter:
-    """Appends finished rows as small Parquet parts, at most one per ``flush_s``; never a row twice."""
-
-    def __init__(self, out: Path, written: set[str], flush_s: float) -> None:
-        self.out, self.written, self.flush_s = out, written, flush_s
-        self.rows: list[dict[str, Any]] = []
-        self.last = time.monotonic()
-        self.count = 0
-
-    def add(self, row: dict[str, Any]) -> bool:
-        """Queue ``row`` unless its hash was written before; False if it was."""
-        if row["hash"] in self.written:
-            return False
-        self.written.add(row["hash"])
-        self.rows.append(row)
-        self.tick()
-        return True
-
-    def tick(self) -> None:
-        """Write the queued rows if the last part is ``flush_s`` old."""
-        if self.rows and time.monotonic() - self.last >= self.flush_s:
-            self.flush()
-
-    def flush(self) -> None:
-        self.last = time.monotonic()
-        if not self.rows:
-            return
-        import pandas as pd
-
-        frame = pd.DataFrame(self.rows)
-        name = f"part-{time.time_ns():020d}-{os.getpid()}-{self.count:05d}.parquet"
-        _write_atomic(self.out / RESULTS_PARTS / name, lambda p: frame.to_parquet(p, index=False))
-        self.rows, self.count = [], self.count + 1
-
-
-def _consolidate(out: Path, csv: bool) -> pd.DataFrame:
-    """Merge the parts into DIR/results.parquet (and results.csv), then remove the merged parts."""
-    parts = _part_files(out)
-    table = read_results(out)
-    if len(table):
-        _write_atomic(out / RESULTS_FILE, lambda p: table.to_parquet(p, index=False))
-        if csv:
-            _write_atomic(out / RESULTS_CSV, lambda p: table.to_csv(p, index=False))
-    for p in parts:
-        p.unlink(missing_ok=True)
-    return table
-
-
-# ----------------------------------------------------------------------------------------------------
-# Running
-
-
-class _Progress:
-    """A tqdm bar over the trials to run, with ok / failed / remaining and tqdm's ETA."""
-
-    def __init__(self, total: int, skipped: int, enabled: bool) -> None:
-        self.ok = self.failed = 0
-        self.total = total
-        self.bar: Any = None
-        if enabled and total:
-            from tqdm import tqdm
-
-            desc = f"sweep ({skipped} done before)" if skipped else "sweep"
-            self.bar = tqdm(total=total, desc=desc, unit="trial", dynamic_ncols=True, smoothing=0.1)
-            self._postfix()
-
-    def _postfix(self) -> None:
-        remaining = self.total - self.ok - self.failed
-        self.bar.set_postfix_str(f"ok={self.ok} failed={self.failed} remaining={remaining}", refresh=False)
-
-    def update(self, status: str) -> None:
-        if status == STATUS_OK:
-            self.ok += 1
-        else:
-            self.failed += 1
-        if self.bar is not None:
-            self._postfix()
-            self.bar.update(1)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-
-
-def _row(point: SweepPoint, result: dict[str, Any], metrics: Sequence[str], out: Path) -> dict[str, Any]:
-    log = None
-    if result.get("log_npz") is not None:
-        log = f"{LOGS}/{point.hash}.npz"
-        _write_atomic(out / log, lambda p: p.write_bytes(result["log_npz"]))
-    return {
-        "trial": point.trial,
-        "hash": point.hash,
-        **point.params,
-        **{m: float(result.get(m, math.nan)) for m in metrics},
-        "status": result["status"],
-        "error": result.get("error"),
-        "wall_s": float(result.get("wall_s", math.nan)),
-        "worker": result.get("worker"),
-        "finished_at": datetime.now(timezone.utc),
-        "log": log,
-    }
-
-
-def default_out(spec: SweepSpec) -> Path:
-    """Where a sweep writes when no DIR is given: ``runs/sweep/<spec name>``."""
-    return Path("runs") / "sweep" / spec.name
-
-
-def run_sweep(
-    spec: SweepSpec | str | Path | Mapping[str, Any],
-    out: str | Path | None = None,
-    *,
-    client: Client | None = None,
-    scheduler: str | None = None,
-    workers: int | None = None,
-    csv: bool = False,
-    retry_failed: bool = False,
-    progress: bool = True,
-    flush_s: float = 1.0,
-    on_result: Callable[[dict[str, Any]], None] | None = None,
-) -> pd.DataFrame:
-    """Run a sweep on Dask and return its results table, one row per trial of the spec.
-
-    Args:
-        spec: a :class:`SweepSpec`, a TOML spec file, or the spec as plain data.
-        out: the results folder DIR (default :func:`default_out`). Trials whose hash already has a row
-            in DIR are skipped, so rerunning an interrupted sweep finishes it.
-        client: an existing ``distributed.Client`` to use (left open).
-        scheduler: address of an existing Dask scheduler (``tcp://host:8786``), used unchanged.
-        workers: worker processes of the local cluster made when neither ``client`` nor ``scheduler``
-            is given (default: one per core; one thread each).
-        csv: also write DIR/results.csv.
-        retry_failed: run again the trials whose row says ``failed``.
-        progress: a tqdm bar with ok / failed / remaining and the ETA.
-        flush_s: finished rows are written to DIR at least this often [s].
-        on_result: called with each finished row (e.g. a live plot in a notebook).
-
-    Columns: ``trial`` (position in the spec), ``hash`` (:func:`trial_hash`), the axes (dotted names),
-    the metrics, ``status`` (ok / failed), ``error``, ``wall_s`` (the task's time), ``worker``,
-    ``finished_at``, ``log`` (path in DIR of the trial's .npz, with ``keep_logs``). ``attrs`` holds
-    ``ran``, ``skipped``, ``failed``, ``lost`` (tasks the cluster lost: rerun to finish) and ``out``.
-
-    Raises:
-        ParameterError: the spec is invalid (before anything runs).
-        KeyboardInterrupt: Ctrl-C; every row finished until then is on disk.
-    """
-    spec = as_spec(spec)
-    if scheduler and workers:
-        raise ParameterError("--workers sizes the local cluster; an existing cluster (--scheduler) is used as it is")
-    if workers is not None and workers < 1:
-        raise ParameterError(f"workers must be >= 1, got {workers}")
-    points = spec.points()
-    out = Path(out) if out is not None else default_out(spec)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / SPEC_FILE).write_text(json.dumps(spec.to_dict(), indent=2, default=str) + "\n")
-    existing = read_results(out)
-    done: set[str] = set()
-    if len(existing):
-        keep = existing if not retry_failed else existing[existing["status"] == STATUS_OK]
-        done = set(keep["hash"])
-    todo = [p for p in points if p.hash not in done]
-    stats = {"ran": 0, "skipped": len(points) - len(todo), "failed": 0, "lost": 0}
-    if todo:
-        from spacebot.analysis._sweep_cluster import dask_client as connect
-
-        with connect(client, scheduler, workers) as dask_client:
-            _run(dask_client, spec, todo, out, stats, progress, flush_s, on_result)
-    table = _consolidate(out, csv)
-    index = {p.hash: p.trial for p in points}
-    if len(table):
-        table = table[table["hash"].isin(index)].copy()
-        table["trial"] = table["hash"].map(index)
-        table = table.sort_values("trial").reset_index(drop=True)
-    table.attrs.update(stats, out=str(out))
-    return table
-
-
-def _run(
-    client: Client,
-    spec: SweepSpec,
-    todo: list[SweepPoint],
-    out: Path,
-    stats: dict[str, int],
-    progress: bool,
-    flush_s: float,
-    on_result: Callable[[dict[str, Any]], None] | None,
-) -> None:
-    from distributed import as_completed
-    from distributed.scheduler import KilledWorker
-
-    run = uuid.uuid4().hex[:8]  # a fresh key per run: never a cancelled task of an earlier run
-    writer = _PartWriter(out, set(), flush_s)
-    bar = _Progress(len(todo), stats["skipped"], progress)
-    futures: list[Any] = []
-    try:
-        futures = client.map(
-            run_trial_task,
-            [p.config_data for p in todo],
-            metrics=spec.metrics,
-            keep_log=spec.keep_logs,
-            key=[f"spacebot-trial-{p.hash[:16]}-{run}" for p in todo],
-        )
-        by_key = {f.key: p for f, p in zip(futures, todo, strict=True)}
-        finished = as_completed(futures)
-        while not finished.is_empty():
-            batch = finished.next_batch(block=False)
-            if not batch:
-                writer.tick()  # rows of slow trials reach the disk within flush_s, not at the next row
-                time.sleep(POLL_S)
-                continue
-            for future in batch:
-                point = by_key[future.key]
-                try:
-                    result = future.result()
-                except KilledWorker as exc:  # the trial took down its worker every time it ran
-                    result = {"status": STATUS_FAILED, "error": f"KilledWorker: {exc}"}
-                except Exception as exc:  # the cluster lost the task: no row, a rerun finishes it
-                    stats["lost"] += 1
-                    print(f"sweep: trial {point.trial} lost ({type(exc).__name__}: {exc})", file=sys.stderr)
-                    continue
-                finally:
-                    future.release()
-                row = _row(point, result, spec.metrics, out)
-                if writer.add(row):
-                    stats["ran"] += 1
-                    stats["failed"] += row["status"] != STATUS_OK
-                    bar.update(row["status"])
-                    if on_result is not None:
-                        on_result(row)
-            writer.tick()
-    except KeyboardInterrupt:
-        writer.flush()
-        bar.close()
-        client.cancel(futures)
-        print(
-            f"sweep interrupted: {stats['ran']} trial(s) of this run and {stats['skipped']} from before are in "
-            f"{out}; rerun the same command to finish the rest",
-            file=sys.stderr,
-        )
-        raise
-    finally:
-        writer.flush()
-        bar.close()
-
-
-# ----------------------------------------------------------------------------------------------------
-# Pictures
-
-
-def _labels(values: Sequence[Any]) -> list[str]:
-    return [f"{v:g}" if isinstance(v, int | float) and not isinstance(v, bool) else str(v) for v in values]
-
-
-def _sorted_unique(series: pd.Series) -> list[Any]:
-    values = list(dict.fromkeys(series.tolist()))
-    try:
-        return sorted(values)
-    except TypeError:
-        return values
-
-
-LOG_SPAN = 20.0
-"""A picture's colour (or y) scale is logarithmic by default when its values span more than this ratio."""
-
-
-def _use_log(log: bool | None, values: np.ndarray) -> bool:
-    values = values[np.isfinite(values)]
-    if log is not None:
-        if log and values.size and values.min() <= 0:
-            raise SpacebotError("a logarithmic scale needs positive values; leave out --log")
-        return log
-    return bool(values.size) and values.min() > 0 and values.max() / values.min() > LOG_SPAN
-
-
-def sweep_plot(
-    results: pd.DataFrame | str | Path,
-    *,
-    x: str,
-    metric: str,
-    y: str | None = None,
-    agg: str = "mean",
-    log: bool | None = None,
-) -> Figure:
-    """A heat map of ``metric`` over axes ``x`` and ``y``, or a line plot over ``x`` alone.
-
-    Each cell (or point) aggregates (``agg``: mean, median, min or max) the ``ok`` trials that share
-    its axis values, i.e. over the other axes (seeds, Monte Carlo samples); cells with no ``ok``
-    trial are grey. ``results`` is a table from :func:`run_sweep` or a results folder. ``log``: a
-    logarithmic colour (or y) scale; default: when the values are positive and span more than
-    :data:`LOG_SPAN` (residual vibration often spans decades across a gain grid).
-    """
-    import pandas as pd
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.colors import LogNorm
-    from matplotlib.figure import Figure
-
-    table = results if isinstance(results, pd.DataFrame) else read_results(results)
-    if not len(table):
-        raise SpacebotError("the results table is empty: run the sweep first")
-    if agg not in ("mean", "median", "min", "max"):
-        raise SpacebotError(f"unknown aggregate {agg!r}; choose one of mean, median, min, max")
-    skip = {"trial", "hash", *META_COLUMNS}
-    columns = [c for c in table.columns if c not in skip]
-    for name, what in ((x, "axis"), (y, "axis"), (metric, "metric")):
-        if name is not None and name not in table.columns:
-            raise SpacebotError(_unknown(f"{what} column", name, columns))
-    ok = table[table["status"] == STATUS_OK]
-    n_failed = len(table) - len(ok)
-    fig = Figure(figsize=(7.0, 5.0) if y else (7.0, 4.0), layout="constrained")
-    FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
-    xs = _sorted_unique(table[x])
-    failed_note = f", {n_failed} failed" if n_failed else ""
-    if y is None:
-        grouped = ok.groupby(x)[metric]
-        stat = grouped.agg(agg).reindex(xs)
-        numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in xs)
-        pos = np.asarray(xs, dtype=float) if numeric else np.arange(len(xs), dtype=float)
-        counts = grouped.size().reindex(xs).fillna(0).astype(int)
-        if counts.max() > 1:
-            lo, hi = grouped.min().reindex(xs), grouped.max().reindex(xs)
-            ax.fill_between(pos, lo.to_numpy(float), hi.to_numpy(float), alpha=0.2, label="min-max")
-            where = {v: p for v, p in zip(xs, pos, strict=True)}
-            ax.plot(ok[x].map(where), ok[metric], ".", color="0.5", markersize=3, label="trials")
-        ax.plot(pos, stat.to_numpy(float), "o-", label=agg)
-        if _use_log(log, ok[metric].to_numpy(float)):
-            ax.set_yscale("log")
-        if not numeric:
-            ax.set_xticks(pos, _labels(xs))
-        ax.set(
-            xlabel=x, ylabel=metric, title=f"{metric}: {agg} over {int(counts.max())} trial(s) per point{failed_note}"
-        )
-        ax.grid(True, alpha=0.3)
-        ax.legend()
-        return fig
-    ys = _sorted_unique(table[y])
-    pivot = ok.pivot_table(index=y, columns=x, values=metric, aggfunc=agg).reindex(index=ys, columns=xs)
-    counts = ok.groupby([y, x]).size()
-    tried = set(table.groupby([y, x]).size().index)
-    values = pivot.to_numpy(dtype=float)
-    missing = ~np.isfinite(values)
-    import matplotlib as mpl
-
-    cmap = mpl.colormaps["viridis"].with_extremes(bad="0.8")
-    norm = LogNorm() if _use_log(log, values[~missing]) else None
-    image = ax.imshow(np.ma.masked_array(values, missing), origin="lower", aspect="auto", cmap=cmap, norm=norm)
-    ax.set_xticks(range(len(xs)), _labels(xs))
-    ax.set_yticks(range(len(ys)), _labels(ys))
-    if len(xs) * len(ys) <= 144:
-        finite = values[~missing]
-        lo, hi = (finite.min(), finite.max()) if finite.size else (0.0, 0.0)
-        threshold = math.sqrt(lo * hi) if norm is not None else (lo + hi) / 2
-        for i, j in itertools.product(range(len(ys)), range(len(xs))):
-            if missing[i, j]:
-                text, colour = ("failed" if (ys[i], xs[j]) in tried else ""), "black"
-            else:
-                text, colour = f"{values[i, j]:.3g}", "black" if values[i, j] > threshold else "white"
-            ax.text(j, i, text, ha="center", va="center", fontsize=8, color=colour)
-    fig.colorbar(image, ax=ax, label=f"{metric}{' (log scale)' if norm is not None else ''}")
-    per_cell = int(counts.max()) if len(counts) else 0
-    ax.set(xlabel=x, ylabel=y, title=f"{metric}: {agg} over {per_cell} trial(s) per cell{failed_note}")
-    return fig
-
-
-def plot_path(out: str | Path, *, x: str, metric: str, y: str | None = None) -> Path:
-    """The default file of a sweep picture in DIR: ``<metric>_vs_<x>[_<y>].png``."""
-    return Path(out) / f"{metric}_vs_{x}{'_' + y if y else ''}.png"
-
-
-class _SweepModule(types.ModuleType):
-    """Makes ``spacebot.analysis.sweep(spec, out)`` the same as :func:`run_sweep` (the module stays a module)."""
-
-    def __call__(
-        self, spec: SweepSpec | str | Path | Mapping[str, Any], out: str | Path | None = None, **kw: Any
-    ) -> Any:
-        return run_sweep(spec, out, **kw)
-
-
-sys.modules[__name__].__class__ = _SweepModule

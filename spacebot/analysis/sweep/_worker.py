@@ -1,6 +1,6 @@
 """The task of a sweep, as it runs on a Dask worker: one trial in, one results row out.
 
-Kept apart from :mod:`spacebot.analysis.sweep` so that a worker process imports only what a trial needs; the
+Kept apart from the rest of :mod:`spacebot.analysis.sweep` so that what a task needs is in one place; the
 loaded robots are cached here, once per worker thread (a sweep's workers have one thread each).
 """
 
@@ -13,13 +13,16 @@ import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+from distributed import get_worker
+
+from spacebot.analysis.metrics import trial_metrics
+from spacebot.model.registry import get_robot
+from spacebot.model.robot import SpaceRobot
 from spacebot.sim.config import TrialConfig, from_dict
-
-if TYPE_CHECKING:
-    from spacebot.model.robot import SpaceRobot
-    from spacebot.sim.trial import Trial
+from spacebot.sim.run import run_trial
+from spacebot.sim.trial import Trial, TrialDiverged
 
 STATUS_OK, STATUS_FAILED = "ok", "failed"
 
@@ -29,8 +32,6 @@ between threads)."""
 
 
 def _worker_robot(config: TrialConfig) -> SpaceRobot:
-    from spacebot.model.registry import get_robot
-
     robots: dict[tuple[str, str], SpaceRobot] = _WORKER.__dict__.setdefault("robots", {})
     key = (config.robot, config.root)
     if key not in robots:
@@ -40,10 +41,8 @@ def _worker_robot(config: TrialConfig) -> SpaceRobot:
 
 def _worker_address() -> str:
     try:
-        from distributed import get_worker
-
         return str(get_worker().address)
-    except (ImportError, ValueError):
+    except ValueError:  # not on a Dask worker
         return f"pid {os.getpid()}"
 
 
@@ -54,10 +53,6 @@ def run_trial_task(config_data: dict[str, Any], metrics: Sequence[str], keep_log
     with the error text (a trial that raises or diverges never fails the task); ``log_npz`` is the
     trial's ``.npz`` as bytes when ``keep_log`` (the partial log of a diverged trial), else None.
     """
-    from spacebot.analysis.metrics import trial_metrics
-    from spacebot.sim.run import run_trial
-    from spacebot.sim.trial import TrialDiverged
-
     start = time.perf_counter()
     out: dict[str, Any] = dict.fromkeys(metrics, math.nan)
     trial = None
