@@ -36,7 +36,8 @@ from PIL import Image
 
 import spacebot
 from spacebot.sim.trial import load_trial
-from spacebot.viz.viewer import ViewModel, export_html, view_model_of_trial
+from spacebot.viz.html import export_html
+from spacebot.viz.model import ViewModel, view_model_of_trial
 
 VIEWPORT = (1280, 720)
 TIMEOUT_S = 90.0  # generous: a loaded 2-core machine renders WebGL in software

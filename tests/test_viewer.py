@@ -20,25 +20,20 @@ import spacebot
 from spacebot.apps.cli import main
 from spacebot.model.robot import DEFAULT_URDF
 from spacebot.sim.trial import load_trial
-from spacebot.viz.pacing import RateLimiter, RealTimePacer
-from spacebot.viz.viewer import (
-    LiveViewer,
-    MeshcatServer,
-    RobotMismatch,
-    ViewerError,
-    ViewerWarning,
+from spacebot.viz.errors import RobotMismatch, ViewerError, ViewerWarning
+from spacebot.viz.html import export_html
+from spacebot.viz.live import LiveViewer, open_live_viewer
+from spacebot.viz.model import (
     check_same_robot,
     desired_path,
     end_point_positions,
-    export_html,
-    frame_indices,
-    open_live_viewer,
-    replay,
-    replay_viewer,
     robot_differences,
     view_model_of_robot,
     view_model_of_trial,
 )
+from spacebot.viz.pacing import RateLimiter, RealTimePacer
+from spacebot.viz.replay import frame_indices, replay, replay_viewer
+from spacebot.viz.server import MeshcatServer
 
 
 class FakeClock:
@@ -404,7 +399,7 @@ def test_orbit_scene_loads_the_arm_meshes_and_frames_the_robot(
     viewer puts the end point where the loop logged it."""
     from spacebot.model.meshes import resolve_mesh_path
     from spacebot.model.orbit import mesh_filenames
-    from spacebot.viz.viewer import scene_layout
+    from spacebot.viz.scene import scene_layout
 
     vm = view_model_of_trial(orbit_trial)
     visual_meshes = [g.meshPath for g in vm.visual_model.geometryObjects if g.meshPath.endswith(".dae")]

@@ -189,8 +189,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 @contextmanager
 def _viewer_warnings() -> Iterator[None]:
-    """Show each :class:`spacebot.viz.viewer.ViewerWarning` as one ``spacebot: warning:`` line on stderr."""
-    from spacebot.viz.viewer import ViewerWarning
+    """Show each :class:`spacebot.viz.errors.ViewerWarning` as one ``spacebot: warning:`` line on stderr."""
+    from spacebot.viz.errors import ViewerWarning
 
     with warnings.catch_warnings():
         warnings.simplefilter("always", ViewerWarning)
@@ -215,7 +215,8 @@ def _live_viewer(args: argparse.Namespace, jobs: list[tuple[str, Any, Any]]) -> 
     if not getattr(args, "view", False):
         yield None
         return
-    from spacebot.viz.viewer import desired_path, open_live_viewer, view_model_of_robot
+    from spacebot.viz.live import open_live_viewer
+    from spacebot.viz.model import desired_path, view_model_of_robot
 
     viewer = open_live_viewer(
         [(name, view_model_of_robot(robot)) for name, _, robot in jobs],
@@ -332,7 +333,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 def _cmd_view(args: argparse.Namespace) -> int:
     from spacebot.sim.trial import load_trial
-    from spacebot.viz.viewer import EXPORT_RATE_HZ, export_html, replay, replay_viewer, wait_for_browser
+    from spacebot.viz.html import EXPORT_RATE_HZ, export_html
+    from spacebot.viz.replay import replay, replay_viewer
+    from spacebot.viz.server import wait_for_browser
 
     trials = [load_trial(path) for path in args.logs]
     if args.html is not None:

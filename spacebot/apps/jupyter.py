@@ -54,14 +54,14 @@ def speed(normal: float = 1.0) -> float:
 
 
 def live_viewer(robots: Sequence[tuple[str, Any]], *, height_px: int = 420, **kwargs: Any) -> Any:
-    """A :class:`spacebot.viz.viewer.LiveViewer` shown in the notebook, or None when not live.
+    """A :class:`spacebot.viz.live.LiveViewer` shown in the notebook, or None when not live.
 
     Not live (under test, or outside a kernel), or when the viewer cannot start (one warning),
     this returns None; pass ``viewer.observer(name) if viewer else None`` to ``run_trial``.
     """
     if not running_as_notebook():
         return None
-    from spacebot.viz.viewer import open_live_viewer
+    from spacebot.viz.live import open_live_viewer
 
     kwargs.setdefault("speed", speed())
     viewer = open_live_viewer(robots, **kwargs)
