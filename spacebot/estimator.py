@@ -16,8 +16,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy import signal
 
-from spacebot._jit import jit
 from spacebot.errors import ParameterError, StateError
 
 ORDERS = (1, 2)
@@ -35,9 +35,10 @@ def _check_cutoff(cutoff_hz: float, control_period_s: float, order: int) -> None
 
 
 def low_pass_coefficients(cutoff_hz: float, control_period_s: float, order: int) -> tuple[np.ndarray, np.ndarray]:
-    """Discrete Butterworth low-pass (b, a), a[0] = 1, by the bilinear transform with pre-warping.
+    """Discrete Butterworth low-pass (b, a), a[0] = 1: ``scipy.signal.butter`` at the sampling rate 1/Δt,
+    i.e. the bilinear transform with the cutoff pre-warped.
 
-    With K = tan(π f_c Δt) (the pre-warped analog cutoff times Δt/2):
+    With K = tan(π f_c Δt) (the pre-warped analog cutoff times Δt/2) the coefficients are
 
     - order 1: H(s) = ω_c / (s + ω_c)  →  b = [K, K] / (1 + K), a = [1, (K − 1) / (1 + K)]
     - order 2: H(s) = ω_c² / (s² + √2 ω_c s + ω_c²)
@@ -46,15 +47,8 @@ def low_pass_coefficients(cutoff_hz: float, control_period_s: float, order: int)
     The gain is exactly 1 at DC, 1/√2 at f_c and 0 at the Nyquist frequency.
     """
     _check_cutoff(cutoff_hz, control_period_s, order)
-    k = math.tan(math.pi * cutoff_hz * control_period_s)
-    if order == 1:
-        n = 1.0 + k
-        return np.array([k / n, k / n]), np.array([1.0, (k - 1.0) / n])
-    k2 = k * k
-    n = 1.0 + math.sqrt(2.0) * k + k2
-    b = np.array([k2, 2.0 * k2, k2]) / n
-    a = np.array([1.0, 2.0 * (k2 - 1.0) / n, (1.0 - math.sqrt(2.0) * k + k2) / n])
-    return b, a
+    b, a = signal.butter(order, cutoff_hz, btype="low", fs=1.0 / control_period_s)
+    return np.asarray(b, dtype=float), np.asarray(a, dtype=float)
 
 
 def _polynomial_delay_samples(c: np.ndarray, w: float) -> float:
@@ -89,42 +83,32 @@ class AppendageEstimator:
         self.control_period_s = float(control_period_s)
         self.cutoff_hz = float(cutoff_hz)
         self.order = order
-        self._inv_k = 1.0 / k_f
-        self._inv_dt = 1.0 / self.control_period_s
-        # the filter's coefficients as filtered_difference takes them (a without its leading 1)
-        self._b, self._a = np.array(self.b, dtype=float), np.array(self.a[1:], dtype=float)
         self._phi_prev = np.zeros(k_f.size)  # the last sample's φ_f
         self._started = False  # False: the next sample is the first (zero rate)
-        self._state = np.zeros((order, k_f.size))  # transposed direct form II delay line
+        # the filter's delay line (transposed direct form II), one row per order and a last row of zeros
+        self._z = np.zeros((order + 1, k_f.size))
 
     def reset(self) -> None:
         """Forget the filter state: the next update starts afresh (zero rate for that sample)."""
         self._started = False
-        self._state[:] = 0.0
+        self._z[:] = 0.0
 
     def update(self, tau_ft: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """One control step: (φ_f, φ̇_f) estimates from the F/T torque τ_ft [N m], each (n_app,).
 
-        φ_f = τ_ft / K_f is eq. (19); φ̇_f is the low-passed backward difference of φ_f.
+        φ_f = τ_ft / K_f is eq. (19); φ̇_f is the low-passed backward difference of φ_f
+        (:func:`low_pass_step`). The first sample's difference is zero, the steady state of a
+        constant input.
         """
         tau = np.asarray(tau_ft, dtype=float)
-        if tau.shape != self._inv_k.shape:
-            raise StateError(f"tau_ft must have shape {self._inv_k.shape} (one per appendage joint), got {tau.shape}")
-        phi, phidot = np.empty(len(tau)), np.empty(len(tau))  # numpy's allocation is cheaper than numba's return
-        strain_gauge_estimate(
-            tau,
-            self._inv_k,
-            self._phi_prev,
-            self._started,
-            self._state,
-            self._b,
-            self._a,
-            self._inv_dt,
-            phi,
-            phidot,
-        )
-        self._started = True
-        return phi, phidot
+        if tau.shape != self.stiffness_nm_per_rad.shape:
+            raise StateError(
+                f"tau_ft must have shape {self.stiffness_nm_per_rad.shape} (one per appendage joint), got {tau.shape}"
+            )
+        phi = tau / self.stiffness_nm_per_rad  # eq. (19)
+        rate = (phi - self._phi_prev) / self.control_period_s if self._started else np.zeros_like(phi)
+        self._phi_prev, self._started = phi, True
+        return phi.copy(), low_pass_step(self.b, self.a, self._z, rate)
 
     def group_delay_s(self, frequency_hz: float) -> float:
         """Group delay [s] of the whole φ̇_f path at ``frequency_hz``: filter plus backward difference.
@@ -140,50 +124,14 @@ class AppendageEstimator:
         return samples * self.control_period_s
 
 
-@jit
-def filtered_difference(
-    phi: np.ndarray, phi_prev: np.ndarray, state: np.ndarray, b: np.ndarray, a: np.ndarray, inv_dt: float
-) -> np.ndarray:
-    """One sample of the low-passed backward difference (φ − φ_prev) / Δt, elementwise.
+def low_pass_step(b: np.ndarray, a: np.ndarray, z: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """One sample y of the filter b(z⁻¹) / a(z⁻¹) (a[0] = 1) for the input x, elementwise, in transposed
+    direct form II (the form of ``scipy.signal.lfilter``)::
 
-    The filter b(z⁻¹) / a(z⁻¹) of order 1 or 2 (``a`` without its leading 1) runs in transposed
-    direct form II; ``state`` (order × n) is updated in place. φ_prev = φ gives zero rate, the
-    steady state of a constant input (the first sample).
+        y = b_0 x + z_0,    z_i ← b_(i+1) x − a_(i+1) y + z_(i+1)
+
+    ``z`` is the delay line, (order + 1) × n with a last row of zeros, updated in place.
     """
-    y = np.empty(len(phi))
-    for i in range(len(phi)):
-        r = (phi[i] - phi_prev[i]) * inv_dt
-        y[i] = b[0] * r + state[0, i]
-        if len(a) == 1:
-            state[0, i] = b[1] * r - a[0] * y[i]
-        else:
-            state[0, i] = b[1] * r - a[0] * y[i] + state[1, i]
-            state[1, i] = b[2] * r - a[1] * y[i]
+    y = b[0] * x + z[0]
+    z[:-1] = b[1:, np.newaxis] * x - a[1:, np.newaxis] * y + z[1:]
     return y
-
-
-@jit
-def strain_gauge_estimate(
-    tau_ft: np.ndarray,
-    inv_k: np.ndarray,
-    phi_prev: np.ndarray,
-    started: bool,
-    state: np.ndarray,
-    b: np.ndarray,
-    a: np.ndarray,
-    inv_dt: float,
-    phi: np.ndarray,
-    phidot: np.ndarray,
-) -> None:
-    """One sample of :class:`AppendageEstimator`: writes φ_f = τ_ft / K_f (eq. 19) into ``phi`` and its
-    filtered rate into ``phidot``.
-
-    ``phi_prev`` (the last sample's φ_f, overwritten with this one's) and the filter ``state`` are
-    updated in place; without ``started`` this is the first sample, and its rate is zero.
-    """
-    for i in range(len(phi)):
-        phi[i] = tau_ft[i] * inv_k[i]  # eq. (19)
-    if not started:
-        phi_prev[:] = phi
-    phidot[:] = filtered_difference(phi, phi_prev, state, b, a, inv_dt)
-    phi_prev[:] = phi

@@ -34,7 +34,9 @@ from typing import Any
 import numpy as np
 import scipy.linalg
 
+from spacebot.dynamics import coupled_dynamics
 from spacebot.errors import ParameterError, StateError
+from spacebot.model.robot import SpaceRobot
 from spacebot.sim.sensors import ChannelNoise
 
 
@@ -174,15 +176,13 @@ class ModalObserver:
     @classmethod
     def from_robot(
         cls,
-        robot: Any,
+        robot: SpaceRobot,
         control_period_s: float,
         params: ObserverParams | None = None,
         q: np.ndarray | None = None,
         measured: tuple[int, ...] | list[int] | None = None,
     ) -> ModalObserver:
         """An observer with Ĥ_f and Ĥ_fm of ``robot`` (a :class:`spacebot.SpaceRobot`) at ``q`` (default: initial)."""
-        from spacebot.dynamics import coupled_dynamics
-
         q = robot.initial_configuration() if q is None else q
         dyn = coupled_dynamics(robot, q, np.zeros(robot.model.nv))
         return cls(

@@ -1,8 +1,9 @@
-"""The control laws against their equations (eq. 12-18, 25) and the bounded pseudo-inverses."""
+"""The control laws against their equations' defining properties (eq. 12-18, 25), and the bounded pseudo-inverses."""
 
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import spacebot
@@ -15,7 +16,7 @@ from spacebot.control import (
     simultaneous_control,
     suppression_control,
 )
-from spacebot.dynamics import coupled_dynamics
+from spacebot.dynamics import coupled_dynamics, null_space_authority, null_space_gamma, null_space_projector
 from spacebot.sim.config import ControllerConfig
 from tests.conftest import random_state
 
@@ -39,17 +40,46 @@ def test_simultaneous_tracks_end_point_velocity(robot: spacebot.SpaceRobot, rng:
         np.testing.assert_allclose(dyn.J_gm[ROWS] @ cmd + dyn.J_gf[ROWS] @ phidot_f, xdot, atol=1e-12)
 
 
+def _null_space_basis(J: np.ndarray) -> np.ndarray:
+    """An orthonormal basis of the null space of J, from its SVD (columns)."""
+    _, sigma, Vt = np.linalg.svd(J)
+    rank = int(np.sum(sigma > 1e-12 * sigma.max()))
+    return Vt[rank:].T
+
+
+def _eq17_one_joint(dyn, phidot_m: np.ndarray, phidot_f: np.ndarray, cfg: ControllerConfig) -> np.ndarray:
+    """Eq. (16)-(17) written out for one appendage joint: Ĥ_fm⁺ = Ĥ_fmᵀ / |Ĥ_fm|²."""
+    h = dyn.H_hat_fm[0]
+    accel = h / (h @ h) * (cfg.D_c * phidot_f[0] - dyn.c_hat_f[0]) - cfg.D_q * phidot_m
+    return phidot_m + DT * accel
+
+
 def test_simultaneous_null_space_term_is_eq17_projected(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """Eq. (18)'s second term: the command's null-space component of J_gm is that of eq. (17)'s rates,
+    with the null space from the SVD of J_gm (no pseudo-inverse of the law's)."""
     cfg = ControllerConfig(singular_value_threshold=0.0)
-    dyn, phidot_m, phidot_f = _case(robot, rng)
-    J = dyn.J_gm[ROWS]
-    P = np.eye(3) - np.linalg.pinv(J) @ J
-    expected = np.linalg.pinv(J) @ (-dyn.J_gf[ROWS] @ phidot_f) + P @ suppression_control(
-        dyn, phidot_m, phidot_f, DT, cfg
-    )
-    np.testing.assert_allclose(
-        simultaneous_control(dyn, phidot_m, phidot_f, np.zeros(2), DT, cfg), expected, atol=1e-12
-    )
+    for _ in range(10):
+        dyn, phidot_m, phidot_f = _case(robot, rng)
+        cmd = simultaneous_control(dyn, phidot_m, phidot_f, rng.uniform(-0.1, 0.1, 2), DT, cfg)
+        N = _null_space_basis(dyn.J_gm[ROWS])
+        assert N.shape == (3, 1)  # 3 joints, 2 task rows: one redundant direction
+        zeta = _eq17_one_joint(dyn, phidot_m, phidot_f, cfg)
+        np.testing.assert_allclose(N.T @ cmd, N.T @ zeta, rtol=1e-10, atol=1e-13)
+
+
+def test_null_space_projector_is_an_orthogonal_projector(rng: np.random.Generator) -> None:
+    """I − J⁺J is symmetric and idempotent, annihilated by J, and the identity on J's null space;
+    so is the law's projector with the damped J⁺ away from singularities."""
+    for rows in (1, 2, 3):
+        J = rng.uniform(-1, 1, (rows, 4))
+        for J_pinv in (None, damped_pinv(J, 0.0, 0.0)):
+            P = null_space_projector(J, J_pinv)
+            np.testing.assert_allclose(P, P.T, atol=1e-14)
+            np.testing.assert_allclose(P @ P, P, atol=1e-14)
+            np.testing.assert_allclose(J @ P, 0.0, atol=1e-14)
+            N = _null_space_basis(J)
+            np.testing.assert_allclose(P @ N, N, atol=1e-14)
+            assert np.trace(P) == pytest.approx(4 - rows)
 
 
 def test_suppression_realises_eq14(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
@@ -102,34 +132,51 @@ def test_damped_pinv_bounded_at_singularities() -> None:
     assert np.all(np.isfinite(row_pinv(np.zeros((1, 3)))))
 
 
-def test_damped_pinv_closed_forms_are_damped_least_squares(rng: np.random.Generator) -> None:
-    """One and two rows (closed forms) against Jᵀ(JJᵀ + λ²I)⁻¹ with λ² from the SVD, inside the
+def test_damped_pinv_is_damped_least_squares(rng: np.random.Generator) -> None:
+    """One, two and three rows against Jᵀ(JJᵀ + λ²I)⁻¹ with λ² from the SVD's σ_min, inside the
     damped band (σ_min < threshold) and outside it."""
     threshold, max_damping = 0.02, 0.03
-    for rows, sigma in [(1, 0.005), (1, 0.5), (2, 0.0), (2, 0.004), (2, 0.015), (2, 0.3)]:
+    cases = [(1, 0.005), (1, 0.5), (2, 0.0), (2, 0.004), (2, 0.015), (2, 0.3), (3, 0.0), (3, 0.01), (3, 0.2)]
+    for rows, sigma in cases:
         U, _ = np.linalg.qr(rng.standard_normal((rows, rows)))
         V, _ = np.linalg.qr(rng.standard_normal((4, 4)))
-        singular = np.array([0.4, sigma][:rows]) if rows == 2 else np.array([sigma])
-        J = U @ np.diag(singular) @ V[:rows]
+        J = U @ np.diag([*[0.4, 0.3][: rows - 1], sigma]) @ V[:rows]
         s_min = np.linalg.svd(J, compute_uv=False)[-1]
         lam2 = max_damping**2 * (1 - (s_min / threshold) ** 2) if s_min < threshold else 0.0
         expected = J.T @ np.linalg.inv(J @ J.T + lam2 * np.eye(rows))
         np.testing.assert_allclose(damped_pinv(J, threshold, max_damping), expected, rtol=1e-10, atol=1e-12)
+    assert damped_pinv(np.zeros((0, 3))).shape == (3, 0)
 
 
 def test_relaxation_fades_the_null_space_term(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """Lower-priority relaxation: with relaxation_gamma = 1 the null-space term is scaled by γ, the
+    trace form tr(Ĥ_fm N Nᵀ Ĥ_fmᵀ) / tr(Ĥ_fm Ĥ_fmᵀ) with N the SVD's null-space basis; the task is kept."""
     dyn, phidot_m, phidot_f = _case(robot, rng)
     base = ControllerConfig(D_c=5.0, singular_value_threshold=0.0)
     full = simultaneous_control(dyn, phidot_m, phidot_f, np.zeros(2), DT, base)
-    primary = simultaneous_control(dyn, phidot_m, phidot_f, np.zeros(2), DT, ControllerConfig(
+    relaxed = simultaneous_control(dyn, phidot_m, phidot_f, np.zeros(2), DT, ControllerConfig(
         D_c=5.0, singular_value_threshold=0.0, relaxation=True, relaxation_gamma=1.0))  # fmt: skip
     J = dyn.J_gm[ROWS]
-    P = np.eye(3) - np.linalg.pinv(J) @ J
-    gamma = float(np.sum((dyn.H_hat_fm @ P) ** 2) / np.sum(dyn.H_hat_fm**2))
-    range_part = np.linalg.pinv(J) @ (-dyn.J_gf[ROWS] @ phidot_f)
-    np.testing.assert_allclose(primary - range_part, gamma * (full - range_part), atol=1e-12)
-    # the primary task is untouched by the relaxation
-    np.testing.assert_allclose(J @ primary, J @ full, atol=1e-12)
+    N = _null_space_basis(J)
+    h = dyn.H_hat_fm
+    gamma = np.trace(h @ N @ N.T @ h.T) / np.trace(h @ h.T)
+    assert 0.0 < gamma < 1.0
+    np.testing.assert_allclose(N.T @ relaxed, gamma * (N.T @ full), rtol=1e-10, atol=1e-14)
+    np.testing.assert_allclose(J @ relaxed, J @ full, atol=1e-12)  # the primary task is untouched
+
+
+def test_null_space_gamma_is_the_trace_form(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """γ of the exact projector: |Ĥ_fm P|² / |Ĥ_fm|² = tr(Ĥ_fm P Ĥ_fmᵀ) / tr(Ĥ_fm Ĥ_fmᵀ), and
+    null_space_authority is that γ at rest, with P from an independent null-space basis."""
+    for _ in range(10):
+        q, _ = random_state(robot, rng)
+        dyn = coupled_dynamics(robot, q, np.zeros(robot.model.nv))
+        N = _null_space_basis(dyn.J_gm[ROWS])
+        h = dyn.H_hat_fm
+        trace_form = np.trace(h @ N @ N.T @ h.T) / np.trace(h @ h.T)
+        assert null_space_gamma(h, N @ N.T) == pytest.approx(trace_form, rel=1e-12)
+        assert null_space_authority(robot, q) == pytest.approx(trace_form, rel=1e-9)
+    assert null_space_gamma(np.zeros((1, 3)), np.eye(3)) == 0.0
 
 
 def test_controller_uses_the_equilibrium_model(robot: spacebot.SpaceRobot) -> None:
@@ -166,14 +213,24 @@ def test_task_rows_select_the_controlled_rows(robot: spacebot.SpaceRobot, rng: n
     np.testing.assert_allclose(dyn.J_gm[[0, 1, 5]] @ cmd, [*xdot, 0.0], atol=1e-10)
 
 
-def test_quaternion_from_rpy_is_pinocchios_rotation(rng: np.random.Generator) -> None:
-    """The model state's attitude: the same rotation as pin.rpy.rpyToMatrix, unit norm."""
-    import pinocchio as pin
-
-    from spacebot.control import quaternion_from_rpy
-
+def test_model_state_attitude_is_the_gyroscopes_rotation(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """The control model's base orientation, through Pinocchio's kinematics, is R = R_z R_y R_x of the
+    measured roll-pitch-yaw (pin.rpy.rpyToMatrix's convention), for any attitude."""
+    ctrl = Controller(robot, ControllerConfig(), DT)
+    data = robot.model.createData()
     for rpy in rng.uniform(-3.1, 3.1, (50, 3)):
-        coeffs = np.empty(4)
-        quaternion_from_rpy(rpy, coeffs)
-        assert abs(np.linalg.norm(coeffs) - 1.0) < 1e-15
-        np.testing.assert_allclose(pin.Quaternion(coeffs).matrix(), pin.rpy.rpyToMatrix(rpy), atol=1e-14)
+        inp = ControlInput(rpy, robot.initial_arm_angles_rad, np.zeros(3), np.zeros(1), np.zeros(2))
+        q, _ = ctrl.model_state(inp)
+        assert abs(np.linalg.norm(q[3:7]) - 1.0) < 1e-15
+        pin.forwardKinematics(robot.model, data, q)
+        np.testing.assert_allclose(data.oMi[1].rotation, pin.rpy.rpyToMatrix(rpy), atol=1e-14)
+
+
+def test_controller_evaluates_into_its_own_data(robot: spacebot.SpaceRobot) -> None:
+    """The controller's model evaluation leaves the robot's Pinocchio data alone."""
+    ctrl = Controller(robot, ControllerConfig(), DT)
+    pin.forwardKinematics(robot.model, robot.data, robot.initial_configuration())
+    before = robot.data.oMi[1].copy()
+    inp = ControlInput(np.array([0.1, -0.2, 0.3]), np.array([1.0, -0.5, 0.2]), np.ones(3), np.ones(1), np.zeros(2))
+    ctrl.command(inp)
+    assert robot.data.oMi[1].isApprox(before, 0.0)

@@ -156,33 +156,31 @@ def test_null_space_authority(robot: spacebot.SpaceRobot, rng: np.random.Generat
     assert null_space_authority(robot, q0, task_rows=(0, 1, 5)) == pytest.approx(0.0, abs=1e-12)
 
 
-def test_cholesky_solve_solves_spd_systems_and_rejects_others(rng: np.random.Generator) -> None:
-    """The SPD solve of the base elimination and the plant: A X = B to round-off, one and several
-    right-hand sides; a matrix that is not positive definite (or not finite) raises LinAlgError."""
-    from spacebot.dynamics import cholesky_solve
-
-    for n, m in ((1, 1), (6, 1), (7, 4)):
-        M = rng.standard_normal((n, n))
-        A, B = M @ M.T + n * np.eye(n), rng.standard_normal((n, m))
-        np.testing.assert_allclose(A @ cholesky_solve(A, B), B, atol=1e-12)
-        np.testing.assert_allclose(cholesky_solve(A, B), np.linalg.solve(A, B), rtol=1e-10, atol=1e-12)
-        A0, B0 = A.copy(), B.copy()
-        cholesky_solve(A, B)
-        np.testing.assert_array_equal(A, A0)  # the inputs are kept
-        np.testing.assert_array_equal(B, B0)
-    for bad in (np.diag([1.0, -1.0, 2.0]), np.array([[1.0, 2.0], [2.0, 1.0]]), np.diag([1.0, np.nan])):
-        with pytest.raises(np.linalg.LinAlgError):
-            cholesky_solve(bad, np.ones((bad.shape[0], 1)))
+def test_schur_complement_is_the_inverse_of_the_joint_block_of_H_inverse(
+    robot: spacebot.SpaceRobot, rng: np.random.Generator
+) -> None:
+    """Eq. (7) against an independent algorithm: Ĥ⁻¹ is the joints' block of H⁻¹ (block inversion),
+    with H⁻¹ from Pinocchio's ABA-based computeMinverse."""
+    joints = robot.joint_v
+    for _ in range(N_CASES):
+        q, v = random_state(robot, rng)
+        dyn = coupled_dynamics(robot, q, v)
+        M_inv = pin.computeMinverse(robot.model, robot.data, q)
+        M_inv = np.triu(M_inv) + np.triu(M_inv, 1).T  # the upper triangle is what the algorithm fills
+        np.testing.assert_allclose(np.linalg.inv(dyn.H_hat), M_inv[np.ix_(joints, joints)], rtol=1e-9, atol=1e-9)
 
 
-def test_small_products_match_numpy(rng: np.random.Generator) -> None:
-    """The loops that replace BLAS for the small matrices: A B and A x, on views of any layout."""
-    from spacebot._jit import matmul, matvec
-
-    A, B, x = rng.standard_normal((6, 10)), rng.standard_normal((10, 4)), rng.standard_normal(10)
-    np.testing.assert_allclose(matmul(A, B), A @ B, rtol=1e-13, atol=1e-13)
-    np.testing.assert_allclose(matmul(A[:, 6:].T, A[:, :3]), A[:, 6:].T @ A[:, :3], rtol=1e-13, atol=1e-13)
-    np.testing.assert_allclose(matvec(A, x), A @ x, rtol=1e-13, atol=1e-13)
-    np.testing.assert_allclose(matvec(B.T, x), B.T @ x, rtol=1e-13, atol=1e-13)
-    with pytest.raises(ValueError, match="inner dimensions"):
-        matmul(A, A)
+def test_zero_momentum_evaluation_replaces_the_base_velocity(
+    robot: spacebot.SpaceRobot, rng: np.random.Generator
+) -> None:
+    """zero_momentum=True: the base velocity given is ignored, the momentum is zero, the joints' rates
+    are kept, the caller's v is untouched, and ĉ is that of the zero-momentum state."""
+    q, v = random_state(robot, rng)
+    v_given = v.copy()
+    dyn = coupled_dynamics(robot, q, v, zero_momentum=True)
+    np.testing.assert_array_equal(v, v_given)
+    np.testing.assert_array_equal(dyn.v[robot.joint_v], v[robot.joint_v])
+    assert np.abs(dyn.momentum).max() < 1e-12
+    np.testing.assert_allclose(dyn.v, _zero_momentum_velocity(robot, q, v[robot.joint_v]), atol=1e-12)
+    again = coupled_dynamics(robot, q, dyn.v)
+    np.testing.assert_allclose(dyn.c_hat, again.c_hat, atol=1e-14)

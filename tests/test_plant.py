@@ -10,13 +10,28 @@ import spacebot
 from spacebot.analysis.metrics import damping_ratio_log_decrement
 from spacebot.dynamics import coupled_dynamics
 from spacebot.sim.config import ServoConfig
-from spacebot.sim.plant import Plant
+from spacebot.sim.plant import Plant, solve_spd
 
 DT = 0.002
 
 
 def _plant(robot: spacebot.SpaceRobot, **servo: float | str) -> Plant:
     return Plant(robot, ServoConfig(**servo), DT)  # type: ignore[arg-type]
+
+
+def test_solve_spd_solves_and_refuses_indefinite_matrices(rng: np.random.Generator) -> None:
+    """The plant's SPD solve: A x = b to round-off, the caller's arrays kept; a matrix that is not
+    positive definite raises LinAlgError (the loop reports it as a divergence)."""
+    for n in (1, 6, 7):
+        M = rng.standard_normal((n, n))
+        A, b = M @ M.T + n * np.eye(n), rng.standard_normal(n)
+        A0, b0 = A.copy(), b.copy()
+        np.testing.assert_allclose(A @ solve_spd(A, b), b, atol=1e-12)
+        np.testing.assert_array_equal(A, A0)
+        np.testing.assert_array_equal(b, b0)
+    for bad in (np.diag([1.0, -1.0, 2.0]), np.array([[1.0, 2.0], [2.0, 1.0]])):
+        with pytest.raises(np.linalg.LinAlgError, match="not positive definite"):
+            solve_spd(bad, np.ones(bad.shape[0]))
 
 
 def test_accelerations_satisfy_eq4(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:

@@ -25,133 +25,91 @@ observer: :mod:`spacebot.sim.engine`); ``engine=None`` picks it wherever the ext
 Python engine where it is not, or where the built extension predates a feature the trial needs
 (:func:`spacebot.sim.engine.compiled_unsupported`).
 
-The Python engine is the readable reference; its small per-step algebra (the RK4 stages, the base
-elimination, the control laws, the sensor imperfections, the estimator's filter) is compiled by
-numba (:mod:`spacebot._jit`), the rigid-body algorithms are Pinocchio's.
+The Python engine is the readable reference: plain numpy, scipy and Pinocchio, one function per
+equation (:mod:`spacebot.dynamics`, :mod:`spacebot.control`, :mod:`spacebot.estimator`,
+:mod:`spacebot.sim.plant`); the loop body reads as Sec. IV: sense, estimate, dynamics, law, plant.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
 
-from spacebot._jit import jit
 from spacebot.control import ControlInput
-from spacebot.model.robot import index_slice
 from spacebot.sim.setup import DIVERGENCE_RATE, Progress, TrialSetup
 
 
 def run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[float, np.ndarray], None] | None) -> None:
-    """The reference loop: at each t_k log the state, read the sensors, estimate, command, step the plant."""
+    """The reference loop: at each t_k sense, estimate, evaluate the model, apply the law, step the plant; log."""
     robot, plant, controller, estimator, sensors = s.robot, s.plant, s.controller, s.estimator, s.sensors
-    observer_kf, measured = s.observer, s.measured
-    all_measured = len(measured) == robot.n_app
-    # each F/T sensor's joint: its index in q and v, its stiffness and damping
-    ft_q, ft_v = robot.app_q[measured], robot.app_v[measured]
-    ft_k, ft_d = robot.stiffness[measured], robot.damping[measured]
-    tau_true = np.empty(len(measured))  # their true moments at t_k, spring_damper_moment's output
-    coupling: np.ndarray | None = None  # Ĥ_fm, ĉ_f of the last step's model, for the observer's input
+    kalman, measured = s.observer, s.measured
+    model, data, fid = robot.model, robot.model.createData(), robot.end_point_frame_id
+    dt, log, true_feedback = s.config.control_period_s, s.log.arrays, s.config.controller.feedback == "true"
+    # the observer's inputs over the last period: the ideal servo's φ̈_m, and Ĥ_fm, ĉ_f of the last model
+    arm_accel: np.ndarray | None = None
+    coupling: np.ndarray | None = None
     c_hat_f: np.ndarray | None = None
-    prev_cmd: np.ndarray | None = None
-    prev_rate = np.zeros(robot.n_arm)
-    model, data = robot.model, robot.model.createData()
-    fid = robot.end_point_frame_id
-    arm_q, arm_v, app_v = (index_slice(ix) for ix in (robot.arm_q, robot.arm_v, robot.app_v))
-    true_feedback = s.config.controller.feedback == "true"
-    dt, n, log, noise, xdot_des = s.config.control_period_s, s.n_rows, s.log, s.noise, s.xdot_des_next
-    A = log.arrays
-    log_q, log_v, log_x, log_xdot, log_phi, log_phidot = (A[f] for f in ("q", "v", "x_e", "xdot_e", "phi_f_est", "phidot_f_est"))  # fmt: skip
-    log_ft, log_att, log_cmd, log_tau, log_h = (A[f] for f in ("tau_ft", "base_attitude", "qdot_m_cmd", "tau_m", "momentum"))  # fmt: skip
-    # Pinocchio's functions and the parts' methods as locals: the loop body looks nothing up
-    frame_placement, frame_velocity, base_velocity = pin.updateFramePlacement, pin.getFrameVelocity, pin.getVelocity
-    centroidal_momentum, matrix_to_rpy, world_aligned = pin.computeCentroidalMomentum, pin.rpy.matrixToRpy, pin.LOCAL_WORLD_ALIGNED  # fmt: skip
-    read_sensors, command, step = sensors.read, controller.command, plant.step
-    joint_placements = data.oMi  # Pinocchio's own vector, updated in place by the forward kinematics
-    for k in range(n):
+    last_cmd: np.ndarray | None = None
+    for k in range(s.n_rows):
         q, v = plant.q, plant.v
-        momentum = centroidal_momentum(model, data, q, v).vector  # with the forward kinematics of (q, v)
-        log_x[k] = frame_placement(model, data, fid).translation
-        log_xdot[k] = frame_velocity(model, data, fid, world_aligned).linear
-        attitude = matrix_to_rpy(joint_placements[1].rotation)
-        omega_world = base_velocity(model, data, 1, world_aligned).angular  # the gyroscope's rate, in the world frame
-        spring_damper_moment(q, v, ft_q, ft_v, ft_k, ft_d, tau_true)  # each F/T joint's reaction on the base
-        read = read_sensors(q[arm_q], v[arm_v], attitude, omega_world, tau_true, noise=noise[k])
-        if observer_kf is not None:
-            arm_accel = None if prev_cmd is None else (prev_cmd - prev_rate) / dt  # the ideal servo's φ̈_m
-            phi_f_est, phidot_f_est = observer_kf.update(
+        # the truth at t_k: the end point, the base's attitude and rate, the moment on each F/T sensor
+        momentum = pin.computeCentroidalMomentum(model, data, q, v).vector  # with the kinematics of (q, v)
+        x_e = pin.updateFramePlacement(model, data, fid).translation
+        xdot_e = pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED).linear
+        attitude = pin.rpy.matrixToRpy(data.oMi[1].rotation)
+        omega_world = pin.getVelocity(model, data, 1, pin.LOCAL_WORLD_ALIGNED).angular  # the gyroscope's rate
+        tau_ft = -plant.passive_torque(q, v)[measured]  # the reaction on the base, −τ_f of eq. (5)
+
+        # sense (the encoders, the gyroscope, the F/T sensors)
+        read = sensors.read(q[robot.arm_q], v[robot.arm_v], attitude, omega_world, tau_ft, noise=s.noise[k])
+
+        # estimate φ_f, φ̇_f: eq. (19) for the measured joints (the others fed back as zero), or the observer
+        if kalman is not None:
+            phi_f_est, phidot_f_est = kalman.update(
                 read.tau_ft, arm_accel=arm_accel, coupling=coupling, c_hat_f=c_hat_f
             )
-        elif all_measured:
-            phi_f_est, phidot_f_est = estimator.update(read.tau_ft)
-        else:  # eq. (19) for the measured root joints; the others are fed back as zero
-            phi_m_est, phidot_m_est = estimator.update(read.tau_ft)
-            phi_f_est, phidot_f_est = np.zeros(robot.n_app), np.zeros(robot.n_app)
-            phi_f_est[measured], phidot_f_est[measured] = phi_m_est, phidot_m_est
-        feedback = v[app_v] if true_feedback else phidot_f_est
-        inp = ControlInput(read.base_attitude, read.phi_m, read.phidot_m, feedback, xdot_des[k])
-        if observer_kf is None:
-            cmd = command(inp)
         else:
-            dyn = controller.dynamics(inp)
-            cmd = controller.law(dyn, inp)
+            phi_f_est, phidot_f_est = np.zeros(robot.n_app), np.zeros(robot.n_app)
+            phi_f_est[measured], phidot_f_est[measured] = estimator.update(read.tau_ft)
+        feedback = v[robot.app_v] if true_feedback else phidot_f_est
+        inp = ControlInput(read.base_attitude, read.phi_m, read.phidot_m, feedback, s.xdot_des_next[k])
+
+        # the model (eq. 6-11) and the law (eq. 17, 18 or 25)
+        dyn = controller.dynamics(inp)
+        cmd = controller.law(dyn, inp)
+        if kalman is not None:
             if dyn.H_hat_fm.shape[0] == robot.n_app:  # the rigid model has no Ĥ_fm: keep the initial one
-                coupling, c_hat_f = dyn.H_hat_fm.copy(), dyn.c_hat_f.copy()  # dyn is overwritten next step
-                observer_kf.set_inertia(dyn.H_hat_f)  # Ĥ_f follows the arm: the modes' frequencies move
+                coupling, c_hat_f = dyn.H_hat_fm, dyn.c_hat_f
+                kalman.set_inertia(dyn.H_hat_f)  # Ĥ_f follows the arm: the modes' frequencies move
             # φ̇_m at the start of the period: the ideal servo reached the previous command, so the
             # command itself, not the encoders' noisy rate (whose noise / Δt would swamp φ̈_m)
-            prev_rate = read.phidot_m if prev_cmd is None else prev_cmd
-            prev_cmd = cmd
-        log_q[k], log_v[k] = q, v
-        log_phi[k], log_phidot[k] = phi_f_est, phidot_f_est
-        log_ft[k] = read.tau_ft
-        log_att[k] = attitude
-        log_cmd[k] = cmd
-        log_h[k] = momentum
-        log.n = k + 1
-        if _diverged(v, cmd, DIVERGENCE_RATE):
+            arm_accel = (cmd - (read.phidot_m if last_cmd is None else last_cmd)) / dt
+            last_cmd = cmd
+
+        log["q"][k], log["v"][k], log["x_e"][k], log["xdot_e"][k] = q, v, x_e, xdot_e
+        log["phi_f_est"][k], log["phidot_f_est"][k], log["tau_ft"][k] = phi_f_est, phidot_f_est, read.tau_ft
+        log["base_attitude"][k], log["qdot_m_cmd"][k], log["momentum"][k] = attitude, cmd, momentum
+        s.log.n = k + 1
+        if diverged(v, cmd):
             raise s.diverged(k)
-        if k == n - 1:
-            log_tau[k] = log_tau[k - 1] if k else 0.0
+        if k == s.n_rows - 1:  # the last instant is logged, not stepped
+            log["tau_m"][k] = log["tau_m"][k - 1] if k else 0.0
             break
+
+        # the plant over the period, the command held
         try:
-            log_tau[k] = step(cmd).tau_m
+            log["tau_m"][k] = plant.step(cmd).tau_m
         except np.linalg.LinAlgError:  # H not positive definite: a state gone non-finite inside the period
             raise s.diverged(k) from None
         if observer is not None:
             observer(k * dt + dt, plant.q)
         if progress is not None and (k % 250 == 0):
-            progress(k, n - 1)
+            progress(k, s.n_rows - 1)
 
 
-@jit
-def spring_damper_moment(
-    q: np.ndarray,
-    v: np.ndarray,
-    joints_q: np.ndarray,
-    joints_v: np.ndarray,
-    K: np.ndarray,
-    D: np.ndarray,
-    out: np.ndarray,
-) -> None:
-    """Writes K φ + D φ̇ of the virtual joints at ``joints_q`` in q and ``joints_v`` in v into ``out``: the
-    moment each one's spring-damper passes to the base, −τ_f of eq. (5), which an F/T sensor at its root reads."""
-    for i in range(len(joints_q)):
-        out[i] = K[i] * q[joints_q[i]] + D[i] * v[joints_v[i]]
-
-
-@jit
-def _diverged(v: np.ndarray, cmd: np.ndarray, rate_bound: float) -> bool:
-    """A velocity above ``rate_bound`` or a non-finite value (NaN fails every comparison).
-
-    A command is bounded by ``max_command_radps``, so only NaN can make it fail.
-    """
-    for x in v:
-        if not abs(x) < rate_bound:
-            return True
-    for x in cmd:
-        if not math.isfinite(x):
-            return True
-    return False
+def diverged(v: np.ndarray, cmd: np.ndarray) -> bool:
+    """A velocity component at or above :data:`~spacebot.sim.setup.DIVERGENCE_RATE` or a non-finite
+    value (NaN fails every comparison). A command is bounded by ``max_command_radps``: only NaN fails it."""
+    return not (np.all(np.abs(v) < DIVERGENCE_RATE) and np.all(np.isfinite(cmd)))

@@ -38,7 +38,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from spacebot._jit import jit
 from spacebot.errors import ParameterError
 
 
@@ -211,9 +210,7 @@ class SensorSuite:
             (c.std, c.offset, c.quantum)
             for c in (params.encoder_angle, params.encoder_rate, params.gyro_angle, params.gyro_rate, params.ft_torque)
         )
-        # each channel's offset and quantum, in draw order, for imperfect_read
-        self._offsets = np.array([ch[1] for ch in self._channels])
-        self._quanta = np.array([ch[2] for ch in self._channels])
+        self._imperfections: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
 
     def noise_table(self, n_reads: int, n_arm: int, n_app: int) -> np.ndarray:
         """The noise of the next ``n_reads`` reads, drawn now: (n_reads, 2 n_arm + 6 + n_app) [channel units].
@@ -250,51 +247,36 @@ class SensorSuite:
             noise: one row of :meth:`noise_table` for this read; without it the noise is drawn now
                 from the generator, in the module's fixed order.
         """
-        if noise is None:  # one read's draws, in the module's fixed order, as noise_table makes them
-            truth = (np.asarray(x, dtype=float) for x in (phi_m, phidot_m, base_attitude, base_rate, tau_ft))
-            phi_m, phidot_m, base_attitude, base_rate, tau_ft = truth
-            noise = self.noise_table(1, len(phi_m), len(tau_ft))[0]
         n = len(phi_m)
-        values = np.empty(2 * n + 6 + len(tau_ft))  # numpy's allocation is cheaper than numba's return
-        if len(noise) != len(values):
+        true = np.concatenate([np.asarray(x, dtype=float) for x in (phi_m, phidot_m, base_attitude, base_rate, tau_ft)])
+        if noise is None:  # one read's draws, in the module's fixed order, as noise_table makes them
+            noise = self.noise_table(1, n, len(tau_ft))[0]
+        if len(noise) != len(true):
             raise ParameterError(
-                f"the noise row has {len(noise)} values for a read of {len(values)} (noise_table's width)"
+                f"the noise row has {len(noise)} values for a read of {len(true)} (noise_table's width)"
             )
-        imperfect_read(phi_m, phidot_m, base_attitude, base_rate, tau_ft, noise, self._offsets, self._quanta, values)
+        offset, quantum = self._column_imperfections(n, len(tau_ft))
+        values = imperfect(true, offset, quantum, noise)
         return SensorReadings(values[:n], values[n : 2 * n], values[2 * n : 2 * n + 3],
                               values[2 * n + 3 : 2 * n + 6], values[2 * n + 6 :])  # fmt: skip
 
-
-@jit
-def imperfect_read(
-    phi_m: np.ndarray,
-    phidot_m: np.ndarray,
-    base_attitude: np.ndarray,
-    base_rate: np.ndarray,
-    tau_ft: np.ndarray,
-    noise: np.ndarray,
-    offsets: np.ndarray,
-    quanta: np.ndarray,
-    values: np.ndarray,
-) -> None:
-    """Writes all channels' readings into one row ``values`` (columns as :func:`noise_columns`), from
-    their true values, one row of noise and each channel's offset and quantum (in draw order):
-    value + offset + noise, then quantum · round(· / quantum) where quantum > 0 (half to even)."""
-    col = _imperfect_channel(phi_m, offsets[0], quanta[0], noise, values, 0)
-    col = _imperfect_channel(phidot_m, offsets[1], quanta[1], noise, values, col)
-    col = _imperfect_channel(base_attitude, offsets[2], quanta[2], noise, values, col)
-    col = _imperfect_channel(base_rate, offsets[3], quanta[3], noise, values, col)
-    _imperfect_channel(tau_ft, offsets[4], quanta[4], noise, values, col)
+    def _column_imperfections(self, n_arm: int, n_app: int) -> tuple[np.ndarray, np.ndarray]:
+        """Each column's offset and quantum in a read of ``n_arm`` arm joints and ``n_app`` F/T values
+        (columns as :func:`noise_columns`), made once per shape."""
+        if (n_arm, n_app) not in self._imperfections:
+            width = 2 * n_arm + 6 + n_app
+            offset, quantum = np.zeros(width), np.zeros(width)
+            for cols, (_, off, quant) in zip(noise_columns(n_arm, n_app).values(), self._channels, strict=True):
+                offset[cols], quantum[cols] = off, quant
+            self._imperfections[n_arm, n_app] = (offset, quantum)
+        return self._imperfections[n_arm, n_app]
 
 
-@jit
-def _imperfect_channel(
-    true: np.ndarray, offset: float, quantum: float, noise: np.ndarray, values: np.ndarray, col: int
-) -> int:
-    """One channel of :func:`imperfect_read`, from column ``col`` on; returns the next channel's column."""
-    for i in range(len(true)):
-        x = true[i] + offset + noise[col + i]
-        if quantum > 0.0:
-            x = quantum * np.rint(x / quantum)
-        values[col + i] = x
-    return col + len(true)
+def imperfect(true: np.ndarray, offset: np.ndarray, quantum: np.ndarray, noise: np.ndarray) -> np.ndarray:
+    """The readings of true values: value + offset + noise, then quantum · round(· / quantum) where
+    quantum > 0 (numpy's rounding, half to even); all arguments columnwise (:func:`noise_columns`)."""
+    reading = true + offset + noise
+    grid = np.flatnonzero(quantum)
+    if grid.size:
+        reading[grid] = quantum[grid] * np.rint(reading[grid] / quantum[grid])
+    return reading
