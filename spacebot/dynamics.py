@@ -188,7 +188,7 @@ def evaluate(
     return CoupledDynamics(
         H=H,
         c=c,
-        H_hat=generalized_inertia(H[np.ix_(joints, joints)], factor),
+        H_hat=generalized_inertia(H[joints][:, joints], factor),
         c_hat=generalized_velocity_terms(c[joints], c[base], factor),
         J=J,
         J_g=generalized_jacobian(J[:, joints], J[:, base], factor),

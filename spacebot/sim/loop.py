@@ -112,4 +112,4 @@ def run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[flo
 def diverged(v: np.ndarray, cmd: np.ndarray) -> bool:
     """A velocity component at or above :data:`~spacebot.sim.setup.DIVERGENCE_RATE` or a non-finite
     value (NaN fails every comparison). A command is bounded by ``max_command_radps``: only NaN fails it."""
-    return not (np.all(np.abs(v) < DIVERGENCE_RATE) and np.all(np.isfinite(cmd)))
+    return not ((np.abs(v) < DIVERGENCE_RATE).all() and np.isfinite(cmd).all())

@@ -17,7 +17,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg import lapack
 
-from spacebot.model.robot import SpaceRobot
+from spacebot.model.robot import SpaceRobot, index_slice
 from spacebot.sim.config import ServoConfig
 
 
@@ -43,7 +43,7 @@ def free_accelerations(
     data: pin.Data,
     q: np.ndarray,
     v: np.ndarray,
-    H: np.ndarray,
+    H_ff: np.ndarray,
     free: np.ndarray,
     tau_free: np.ndarray,
     known: np.ndarray,
@@ -54,11 +54,12 @@ def free_accelerations(
 
         H_ff a_f = τ_f − (c_f + H_fk a_k),
 
-    the bracket being the free joints' torques of RNEA(q, v, a) with a_f = 0. ``H`` = CRBA(q).
+    the bracket being the free joints' torques of RNEA(q, v, a) with a_f = 0. ``H_ff``: the free
+    joints' block of H = CRBA(q).
     """
     a = np.zeros(model.nv)
     a[known] = a_known
-    a[free] = solve_spd(H[free][:, free], tau_free - pin.rnea(model, data, q, v, a)[free])
+    a[free] = solve_spd(H_ff, tau_free - pin.rnea(model, data, q, v, a)[free])
     return a
 
 
@@ -81,9 +82,10 @@ class Plant:
         self._arm = robot.arm_v  # prescribed accelerations
         # the base's and the appendage's accelerations follow from eq. (4): zero wrench on the base, eq. (5)
         self._free = np.concatenate([np.arange(robot.n_base), robot.app_v])
+        self._free_block = np.ix_(self._free, self._free)  # H_ff of eq. (4) in H
         self._tau_free = np.zeros(len(self._free))  # the base's zero wrench, then eq. (5) (set per stage)
         self._K, self._D = robot.stiffness, robot.damping
-        self._app_q, self._app_v = robot.app_q, robot.app_v
+        self._app_q, self._app_v = index_slice(robot.app_q), index_slice(robot.app_v)  # views where contiguous
 
     def passive_torque(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Eq. (5): τ_f = −K_f φ_f − D_f φ̇_f on the appendage joints."""
@@ -99,15 +101,16 @@ class Plant:
         """
         model, data, arm, free, tau_free = self.model, self.data, self._arm, self._free, self._tau_free
         H = pin.crba(model, data, q)  # whole (both triangles), a new array
-        tau_free[self.robot.n_base :] = self.passive_torque(q, v)
-        a = free_accelerations(model, data, q, v, H, free, tau_free, arm, a_m)
+        tau_free[self.robot.n_base :] = self.passive_torque(q, v)  # after the base's zero wrench
+        a = free_accelerations(model, data, q, v, H[self._free_block], free, tau_free, arm, a_m)
         tau_m = pin.rnea(model, data, q, v, a)[arm]
         limit = self.servo.torque_limit_nm
         if math.isfinite(limit) and np.any(np.abs(tau_m) > limit):
             saturated = np.abs(tau_m) > limit
             driven = np.concatenate([free, arm[saturated]])
             tau_driven = np.concatenate([tau_free, np.clip(tau_m[saturated], -limit, limit)])
-            a = free_accelerations(model, data, q, v, H, driven, tau_driven, arm[~saturated], a_m[~saturated])
+            H_dd = H[np.ix_(driven, driven)]
+            a = free_accelerations(model, data, q, v, H_dd, driven, tau_driven, arm[~saturated], a_m[~saturated])
             tau_m = pin.rnea(model, data, q, v, a)[arm]
         return a, tau_m
 
