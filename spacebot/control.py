@@ -71,8 +71,12 @@ def _damping(sigma_min: float, threshold: float, max_damping: float) -> float:
     return 0.0
 
 
+ROW_PINV_EPS = 1e-12
+"""The regulariser of :func:`row_pinv`: |h|² and the diagonal of h hᵀ (or hᵀh) never fall below it."""
+
+
 @jit
-def row_pinv(h: np.ndarray, eps: float = 1e-12) -> np.ndarray:
+def row_pinv(h: np.ndarray, eps: float = ROW_PINV_EPS) -> np.ndarray:
     """Pseudo-inverse of a full-rank matrix in closed form: hᵀ(h hᵀ)⁻¹ when wide (a row: hᵀ/|h|²),
     (hᵀh)⁻¹hᵀ when tall (more appendage joints than arm joints)."""
     if h.shape[0] == 1:

@@ -7,13 +7,10 @@ as tests/test_compiled.py holds the paper's robot. Short trials: a 0.1 m move in
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pytest
 
 import spacebot
-from spacebot.errors import SpacebotError
 from spacebot.model.orbit import panel_layouts
 from spacebot.model.registry import default_config, get_robot
 from spacebot.sim import engine
@@ -27,16 +24,8 @@ ROBOTS = ("orbit-panda", "orbit-ur5")
 
 @pytest.fixture(autouse=True)
 def compiled() -> None:
-    """The extension built, from sources with the 3-D features (else skipped, saying to rebuild; in CI a failure)."""
+    """The extension built (else skipped, saying how to build it; in CI a failure)."""
     require_compiled()
-    missing = set(engine.FEATURES) - engine.compiled_features()
-    if missing:
-        message = (
-            f"the compiled engine was built from older sources (no {', '.join(sorted(missing))}): {engine.BUILD_HINT}"
-        )
-        if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
-            pytest.fail(message)
-        pytest.skip(message)
 
 
 @pytest.fixture(scope="module")
@@ -159,20 +148,3 @@ def test_reset_restores_the_observer(robots: dict[str, spacebot.SpaceRobot]) -> 
     assert loop.run(s.n_rows) == s.n_rows
     for name in ("phi_f_est", "phidot_f_est", "q"):
         np.testing.assert_array_equal(getattr(s.trial(), name), getattr(first, name), err_msg=name)
-
-
-def test_an_extension_built_from_older_sources_is_refused(
-    monkeypatch: pytest.MonkeyPatch, robots: dict[str, spacebot.SpaceRobot]
-) -> None:
-    """A build without the features: the servicer and the observer run in Python, the paper's trial compiled."""
-    monkeypatch.setattr(engine.load_core(), "FEATURES", [])
-    panda = robots["orbit-panda"]
-    config = _short("orbit-panda", duration_s=0.02)
-    assert run_trial(config, robot=panda).meta["engine"] == "python"
-    with pytest.raises(SpacebotError, match=r"predates end-point task rows .* F/T sensors on a subset.*rebuild"):
-        run_trial(config, robot=panda, engine="compiled")
-    observer = with_overrides(TrialConfig(duration_s=0.02), {"estimator.kind": "observer"})
-    assert run_trial(observer).meta["engine"] == "python"
-    with pytest.raises(SpacebotError, match=r"predates the model-based observer"):
-        run_trial(observer, engine="compiled")
-    assert run_trial(TrialConfig(duration_s=0.02)).meta["engine"] == "compiled"

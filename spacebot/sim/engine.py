@@ -7,24 +7,26 @@ the three control laws (eq. 17, 18, 25) on the controller's own model (model err
 the log — in the extension ``spacebot.sim._loop._core`` (sources in ``spacebot/sim/_loop/``, built by
 ``pip install``).
 
-It runs the paper's robot and the 3-D servicers of :mod:`spacebot.model.registry` alike: the end-point task
-is the trial's ``task_rows`` (x, y for the paper; all six rows for the Panda, its angular rows
-commanded to zero; the position for the UR5), its damped pseudo-inverse in closed form for one or
-two rows and by Cholesky of J Jᵀ + λ² I for more; the F/T sensors read the ``measured`` joints (one
-per panel chain, its root), eq. (19) estimates those and the other joints are fed back as zero.
-With ``estimator.kind = "observer"`` the C++ loop runs :class:`spacebot.observer.ModalObserver`'s
-update (the Kalman filter with the F/T bias state, Ĥ_fm and ĉ_f of the last step as its input, Ĥ_f
-re-discretised every step by the matrix exponential), starting from the matrices Python built.
-The extension lists what it runs beyond the paper's eq. (19) trial in ``FEATURES``
-(:data:`FEATURES`); one built from older sources lacks them, and a trial that needs them runs in
-Python until the extension is rebuilt (:func:`compiled_unsupported`).
+It runs the paper's robot and the 3-D servicers of :mod:`spacebot.model.registry` alike: any task
+rows of the 6-D end-point velocity, F/T sensors on any subset of the appendage joints (eq. 19 on
+those, the others fed back as zero), and :class:`spacebot.observer.ModalObserver` (started from the
+matrices Python built, Ĥ_f re-discretised every step).
 
-Python sets the trial up (:func:`spacebot.sim.setup.prepare_trial`): the models, the gains, the filter
-coefficients, the desired end-point velocities and the sensor noise table, drawn up front from the
-seed (:meth:`spacebot.sim.sensors.SensorSuite.noise_table`), so that both engines consume the very same
-noise. :func:`loop_spec` flattens all of it into named float arrays; the C++ loop rebuilds the
-Pinocchio models joint by joint from them (same joint order, placements and inertias) and writes
-the log rows straight into the log's numpy arrays.
+**The boundary.** Python sets the trial up (:func:`spacebot.sim.setup.prepare_trial`): the models, the
+gains, the filter coefficients, the desired end-point velocities and the sensor noise table, drawn
+up front from the seed (:meth:`spacebot.sim.sensors.SensorSuite.noise_table`), so that both engines
+consume the very same noise. :func:`loop_spec` copies all of it into the typed structs of
+``spacebot/sim/_loop/spec.hpp`` (``TrialSpec`` and its parts, bound with nanobind: a missing, unknown
+or mistyped field is a ``TypeError`` naming it), from public attributes only; the constants the two
+engines share (:data:`spacebot.sim.setup.DIVERGENCE_RATE`, :data:`spacebot.control.ROW_PINV_EPS`,
+:data:`spacebot.control.CHAIN_DAMPING_FRACTION`) travel in it. The C++ loop rebuilds the Pinocchio
+models joint by joint (same joint order, placements and inertias) and writes the log rows straight
+into the arrays of :class:`spacebot.sim.log.TrialLog`, one keyword per logged array
+(:data:`spacebot.sim.log.ENGINE_FIELDS`).
+
+**The build stamp.** The extension carries the hash of the C++ sources it was built from
+(``SOURCE_HASH``, computed by CMake); :func:`load_core` compares it with :func:`source_hash` of the
+sources in the package and refuses a stale build, saying how to rebuild it.
 
 The C++ loop runs :data:`CHUNK_STEPS` steps per call; between calls Python checks for divergence
 and Ctrl-C and calls ``progress`` and ``observer`` — the observer once per chunk, with the latest
@@ -33,18 +35,24 @@ state (a live viewer only needs its display rate).
 
 from __future__ import annotations
 
+import hashlib
 import importlib
 import math
 import re
 from collections.abc import Callable
+from pathlib import Path
 from types import ModuleType
 from typing import Any
 
 import numpy as np
 
-from spacebot.dynamics import POSITION_ROWS
+from spacebot import control
 from spacebot.errors import SpacebotError
+from spacebot.estimator import AppendageEstimator
 from spacebot.model.robot import SpaceRobot
+from spacebot.sim import setup
+from spacebot.sim.log import ENGINE_FIELDS
+from spacebot.sim.sensors import ChannelNoise, noise_columns
 from spacebot.sim.setup import TrialSetup
 from spacebot.sim.trial import ARRAY_FIELDS, Trial
 
@@ -55,49 +63,86 @@ CHUNK_STEPS = 50
 """Control steps per call into the compiled loop (0.1 s of a 500 Hz trial): progress, observer,
 divergence and Ctrl-C are handled between chunks."""
 
-JOINT_KINDS: dict[str, int] = {
-    "JointModelFreeFlyer": 0,
-    "JointModelPlanar": 1,
-    "JointModelRX": 2,
-    "JointModelRY": 3,
-    "JointModelRZ": 4,
-    "JointModelRevoluteUnaligned": 5,
-}
-"""Pinocchio joint types the compiled loop knows, numbered as in ``spacebot/sim/_loop/loop.hpp``."""
+COMPILED_JOINTS: frozenset[str] = frozenset(
+    {
+        "JointModelFreeFlyer",
+        "JointModelPlanar",
+        "JointModelRX",
+        "JointModelRY",
+        "JointModelRZ",
+        "JointModelRevoluteUnaligned",
+    }
+)
+"""The Pinocchio joint types the compiled loop builds (``build_model`` in ``spacebot/sim/_loop/loop.hpp``)."""
 
-CONTROLLER_KINDS: dict[str, int] = {"rigid": 0, "suppression": 1, "simultaneous": 2}
+LOOP_SOURCES = Path(__file__).resolve().parent / "_loop"
+"""The C++ sources of the compiled loop and its CMake project."""
 
-FEATURES: dict[str, str] = {
-    "task-rows": "end-point task rows other than the paper's x, y",
-    "ft-subset": "F/T sensors on a subset of the appendage joints (one per panel chain)",
-    "observer": "the model-based observer (estimator.kind = 'observer')",
-}
-"""What the compiled loop runs beyond the paper's trial, by the names ``spacebot.sim._loop._core.FEATURES``
-lists; an extension built from older sources lacks some, and trials that need them run in Python."""
+BUILD_COMMAND = "pip install -e ."
+"""What builds (or rebuilds) the extension, run from the repository root."""
 
 BUILD_HINT = (
-    "build it with `pip install -e .` (or `pip install .`) from the repository root: pip compiles "
+    f"build it with `{BUILD_COMMAND}` (or `pip install .`) from the repository root: pip compiles "
     "spacebot/sim/_loop with CMake, about 1-2 minutes on 2 cores"
 )
+
+
+class StaleBuildError(SpacebotError):
+    """The extension was built from other C++ sources than the package holds now."""
+
 
 _core: ModuleType | None = None
 
 
+def source_files(folder: Path = LOOP_SOURCES) -> list[Path]:
+    """The files the build's stamp covers: every ``.hpp`` and ``.cpp`` of the folder and its ``CMakeLists.txt``."""
+    files = [
+        p for p in folder.iterdir() if p.is_file() and (p.suffix in (".hpp", ".cpp") or p.name == "CMakeLists.txt")
+    ]
+    return sorted(files, key=lambda p: p.name)
+
+
+def source_hash(folder: Path = LOOP_SOURCES) -> str | None:
+    """The hash CMake compiles into the extension, of the sources in ``folder`` now (None without sources).
+
+    SHA-256 of the lines ``<file name> <SHA-256 of the file>\\n``, files sorted by name (the same
+    recipe as ``spacebot/sim/_loop/CMakeLists.txt``).
+    """
+    files = source_files(folder) if folder.is_dir() else []
+    if not files:
+        return None
+    stamp = "".join(f"{p.name} {hashlib.sha256(p.read_bytes()).hexdigest()}\n" for p in files)
+    return hashlib.sha256(stamp.encode()).hexdigest()
+
+
 def load_core() -> ModuleType:
-    """The extension module ``spacebot.sim._loop._core``; :class:`SpacebotError` saying how to build it if absent."""
+    """The extension module ``spacebot.sim._loop._core``.
+
+    Raises :class:`SpacebotError` saying how to build it when it is absent, and :class:`StaleBuildError`
+    saying how to rebuild it when its sources changed since it was built.
+    """
     global _core
     if _core is None:
         try:
-            _core = importlib.import_module("spacebot.sim._loop._core")
+            core = importlib.import_module("spacebot.sim._loop._core")
         except ImportError as exc:
             raise SpacebotError(f"the compiled engine is not built ({exc}); {BUILD_HINT}") from None
+        built, now = getattr(core, "SOURCE_HASH", "(none)"), source_hash()
+        if now is not None and built != now:
+            raise StaleBuildError(
+                f"the compiled engine was built from other sources than {LOOP_SOURCES.name}/ holds now "
+                f"(build {built[:12]}, sources {now[:12]}): rebuild it with `{BUILD_COMMAND}` from the repository root"
+            )
+        _core = core
     return _core
 
 
 def compiled_available() -> bool:
-    """True when the compiled loop can be imported."""
+    """True when the compiled loop is built; a stale build raises :class:`StaleBuildError` (rebuild it)."""
     try:
         load_core()
+    except StaleBuildError:
+        raise
     except SpacebotError:
         return False
     return True
@@ -106,13 +151,6 @@ def compiled_available() -> bool:
 def default_engine() -> str:
     """``"compiled"`` where the extension is built, else ``"python"``."""
     return "compiled" if compiled_available() else "python"
-
-
-def compiled_features() -> frozenset[str]:
-    """The :data:`FEATURES` the built extension has (all of them when it is not built: nothing runs there)."""
-    if not compiled_available():
-        return frozenset(FEATURES)
-    return frozenset(getattr(load_core(), "FEATURES", ()))
 
 
 def resolve_engine(engine: str | None) -> str:
@@ -127,153 +165,189 @@ def resolve_engine(engine: str | None) -> str:
 
 
 def compiled_unsupported(s: TrialSetup) -> str | None:
-    """Why the compiled loop cannot run trial ``s`` (None when it can).
-
-    The C++ loop runs any task rows of the 6-D end-point velocity and F/T sensors on any subset of
-    the appendage joints (the paper's robot and the 3-D servicers alike), with the eq. (19)
-    estimator or the model-based observer, on joints of :data:`JOINT_KINDS`, when the built
-    extension has the :data:`FEATURES` the trial needs.
-    """
-    needed = []
-    if s.observer is not None:
-        needed.append("observer")
-    if tuple(s.controller.task_rows) != tuple(POSITION_ROWS):
-        needed.append("task-rows")
-    if len(s.measured) != s.robot.n_app or np.any(s.measured != np.arange(s.robot.n_app)):
-        needed.append("ft-subset")
-    built = compiled_features()
-    missing = [name for name in needed if name not in built]
-    if missing:
-        what = " and ".join(FEATURES[name] for name in missing)
-        return f"the built extension predates {what}: rebuild it; {BUILD_HINT}"
+    """Why the compiled loop cannot run trial ``s`` (None when it can): a joint outside :data:`COMPILED_JOINTS`."""
     for robot in (s.robot, s.controller.model_robot):
         for i in range(1, robot.model.njoints):
-            if robot.model.joints[i].shortname() not in JOINT_KINDS:
-                return f"joint {robot.model.names[i]!r} is a {robot.model.joints[i].shortname()}"
+            kind = robot.model.joints[i].shortname()
+            if kind not in COMPILED_JOINTS:
+                return f"joint {robot.model.names[i]!r} is a {kind}, which the compiled loop does not build"
     return None
 
 
 def _floats(values: Any) -> np.ndarray:
-    return np.ascontiguousarray(np.asarray(values, dtype=np.float64).ravel())
+    return np.ascontiguousarray(np.asarray(values, dtype=np.float64))
 
 
-def model_spec(robot: SpaceRobot, prefix: str) -> dict[str, np.ndarray]:
-    """The robot's Pinocchio model as arrays: joint kinds, parents, placements, axes, inertias, end-point frame.
+def _ints(values: Any) -> list[int]:
+    return [int(i) for i in np.asarray(values).ravel()]
+
+
+def model_spec(robot: SpaceRobot) -> Any:
+    """The robot's Pinocchio model as a ``ModelSpec``: joint types, parents, placements, axes, inertias, end-point frame.
 
     Placements are 12 numbers (rotation row by row, translation); inertias 13 (mass, lever,
     rotational inertia at the centre of mass row by row).
     """
+    core = load_core()
     model = robot.model
-    kinds, parents, placements, axes, inertias = [], [], [], [], []
+    types, parents, placements, axes, inertias = [], [], [], [], []
     for i in range(1, model.njoints):
         joint = model.joints[i]
         name = joint.shortname()
-        if name not in JOINT_KINDS:
+        if name not in COMPILED_JOINTS:
             raise SpacebotError(
-                f"the compiled engine cannot model joint {model.names[i]!r} of type {name}; it supports "
-                f"{', '.join(JOINT_KINDS)} (use engine='python')"
+                f"the compiled engine cannot model joint {model.names[i]!r} of type {name}; it builds "
+                f"{', '.join(sorted(COMPILED_JOINTS))} (use engine='python')"
             )
-        kinds.append(JOINT_KINDS[name])
-        parents.append(model.parents[i])
+        types.append(name)
+        parents.append(int(model.parents[i]))
         M = model.jointPlacements[i]
-        placements += [*M.rotation.ravel(), *M.translation]
-        axes += list(joint.extract().axis) if name == "JointModelRevoluteUnaligned" else [0.0, 0.0, 0.0]
+        placements.append([*M.rotation.ravel(), *M.translation])
+        axes.append(list(joint.extract().axis) if name == "JointModelRevoluteUnaligned" else [0.0, 0.0, 0.0])
         Y = model.inertias[i]
-        inertias += [Y.mass, *Y.lever, *Y.inertia.ravel()]
+        inertias.append([Y.mass, *Y.lever, *Y.inertia.ravel()])
     frame = model.frames[robot.end_point_frame_id]
-    return {
-        prefix + "joint_kind": _floats(kinds),
-        prefix + "joint_parent": _floats(parents),
-        prefix + "joint_placement": _floats(placements),
-        prefix + "joint_axis": _floats(axes),
-        prefix + "inertia": _floats(inertias),
-        prefix + "armature": _floats(model.armature),
-        prefix + "frame": _floats([frame.parentJoint, *frame.placement.rotation.ravel(), *frame.placement.translation]),
-    }
+    nj = model.njoints - 1
+    return core.ModelSpec(
+        joint_type=types,
+        joint_parent=parents,
+        joint_placement=_floats(placements).reshape(nj, 12),
+        joint_axis=_floats(axes).reshape(nj, 3),
+        inertia=_floats(inertias).reshape(nj, 13),
+        armature=_floats(model.armature),
+        frame_parent=int(frame.parentJoint),
+        frame_placement=_floats([*frame.placement.rotation.ravel(), *frame.placement.translation]),
+    )
 
 
-def loop_spec(s: TrialSetup) -> dict[str, np.ndarray]:
-    """Everything the compiled loop needs for trial ``s``, as named flat float64 arrays."""
-    config, robot, plant, estimator = s.config, s.robot, s.plant, s.estimator
-    ctrl, servo = config.controller, config.servo
-    model_robot = s.controller.model_robot
+def _channel(core: ModuleType, noise: ChannelNoise, drawn: np.ndarray) -> Any:
+    return core.ChannelSpec(
+        offset=float(noise.offset), quantum=float(noise.quantum), noisy=bool(noise.std > 0.0), noise=_floats(drawn)
+    )
+
+
+def loop_spec(s: TrialSetup) -> Any:
+    """Everything the compiled loop needs for trial ``s``, as a ``TrialSpec`` (see the module docstring)."""
+    return load_core().TrialSpec(
+        n_rows=int(s.n_rows),
+        control_period_s=float(s.config.control_period_s),
+        divergence_rate=float(setup.DIVERGENCE_RATE),
+        plant=plant_spec(s),
+        control=control_spec(s),
+        estimator=estimator_spec(s.estimator, s.measured),
+        observer=observer_spec(s),
+        sensors=sensor_spec(s),
+        xdot_des_next=_floats(s.xdot_des_next).reshape(s.n_rows, len(s.controller.task_rows)),
+    )
+
+
+def plant_spec(s: TrialSetup) -> Any:
+    """The plant of trial ``s`` (its robot, initial state and servo) as a ``PlantSpec``."""
+    core = load_core()
+    robot, plant, servo = s.robot, s.plant, s.config.servo
+    return core.PlantSpec(
+        model=model_spec(robot),
+        q0=_floats(plant.q),
+        v0=_floats(plant.v),
+        arm_q=_ints(robot.arm_q),
+        arm_v=_ints(robot.arm_v),
+        app_q=_ints(robot.app_q),
+        app_v=_ints(robot.app_v),
+        stiffness=_floats(robot.stiffness),
+        damping=_floats(robot.damping),
+        n_base=int(robot.n_base),
+        substeps=int(s.config.substeps),
+        servo=core.ServoSpec(
+            lag=servo.model == "lag",
+            time_constant_s=float(servo.time_constant_s),
+            rate_limit_radps=float(servo.rate_limit_radps),
+            torque_limit_nm=float(servo.torque_limit_nm),
+        ),
+    )
+
+
+def control_spec(s: TrialSetup) -> Any:
+    """The controller of trial ``s`` (its own model, task rows and law) as a ``ControlSpec``."""
+    model_robot, cfg = s.controller.model_robot, s.config.controller
+    return load_core().ControlSpec(
+        model=model_spec(model_robot),
+        q0=_floats(model_robot.initial_configuration()),
+        arm_q=_ints(model_robot.arm_q),
+        arm_v=_ints(model_robot.arm_v),
+        app_v=_ints(model_robot.app_v),
+        planar=model_robot.root == "planar",
+        n_base=int(model_robot.n_base),
+        task_rows=_ints(s.controller.task_rows),
+        feedback_true=cfg.feedback == "true",
+        law=law_spec(cfg),
+    )
+
+
+def estimator_spec(estimator: AppendageEstimator, measured: Any) -> Any:
+    """An :class:`~spacebot.estimator.AppendageEstimator` over the F/T-read joints ``measured`` as an ``EstimatorSpec``."""
+    return load_core().EstimatorSpec(
+        measured=_ints(measured),
+        stiffness_nm_per_rad=_floats(estimator.stiffness_nm_per_rad),
+        control_period_s=float(estimator.control_period_s),
+        order=int(estimator.order),
+        b=_floats(estimator.b),
+        a=_floats(estimator.a),
+    )
+
+
+def sensor_spec(s: TrialSetup) -> Any:
+    """The sensors of trial ``s``, each channel with its columns of the noise table, as a ``SensorSpec``."""
+    core = load_core()
+    columns = noise_columns(s.robot.n_arm, len(s.measured))
     params = s.sensors.params
-    channels = (params.encoder_angle, params.encoder_rate, params.gyro_angle, params.gyro_rate, params.ft_torque)
-    spec: dict[str, Any] = {
-        "n_rows": s.n_rows,
-        "dt": config.control_period_s,
-        "substeps": config.substeps,
-        "servo.lag": servo.model == "lag",
-        "servo.time_constant_s": servo.time_constant_s,
-        "servo.rate_limit_radps": servo.rate_limit_radps,
-        "servo.torque_limit_nm": servo.torque_limit_nm,
-        "plant.q0": plant.q,
-        "plant.v0": plant.v,
-        "plant.arm_q": robot.arm_q,
-        "plant.arm_v": robot.arm_v,
-        "plant.app_q": robot.app_q,
-        "plant.app_v": robot.app_v,
-        "plant.stiffness": robot.stiffness,
-        "plant.damping": robot.damping,
-        "plant.n_base": robot.n_base,
-        "control.q0": model_robot.initial_configuration(),
-        "control.arm_q": model_robot.arm_q,
-        "control.arm_v": model_robot.arm_v,
-        "control.app_v": model_robot.app_v,
-        "control.planar": model_robot.root == "planar",
-        "control.n_base": model_robot.n_base,
-        "controller.kind": CONTROLLER_KINDS[ctrl.kind],
-        "controller.D_c": ctrl.D_c,
-        "controller.D_q": ctrl.D_q,
-        "controller.singular_value_threshold": ctrl.singular_value_threshold,
-        "controller.max_damping": ctrl.max_damping,
-        "controller.relaxation": ctrl.relaxation,
-        "controller.relaxation_gamma": ctrl.relaxation_gamma,
-        "controller.max_command_radps": ctrl.max_command_radps,
-        "controller.task_rows": list(s.controller.task_rows),
-        "controller.feedback_true": ctrl.feedback == "true",
-        "estimator.measured": s.measured,
-        "estimator.inv_stiffness": 1.0 / estimator.stiffness_nm_per_rad,
-        "estimator.order": estimator.order,
-        "estimator.b": estimator.b,
-        "estimator.a": np.asarray(estimator.a)[1:],
-        "estimator.inv_dt": 1.0 / estimator.control_period_s,
-        "sensors.offset": [c.offset for c in channels],
-        "sensors.quantum": [c.quantum for c in channels],
-        "sensors.noisy": [c.std > 0.0 for c in channels],
-        "sensors.noise": s.noise,
-        "trajectory.xdot_des_next": s.xdot_des_next,
-        "log.tip_lengths": s.log.tip_lengths,
-    }
-    spec.update(_observer_spec(s))
-    out = {key: _floats(value) for key, value in spec.items()}
-    out.update(model_spec(robot, "plant."))
-    out.update(model_spec(model_robot, "control."))
-    return out
+    return core.SensorSpec(
+        **{name: _channel(core, getattr(params, name), s.noise[:, columns[name]]) for name in columns}
+    )
 
 
-def _observer_spec(s: TrialSetup) -> dict[str, Any]:
+def law_spec(cfg: Any) -> Any:
+    """The law of a :class:`spacebot.sim.config.ControllerConfig`, with the constants of :mod:`spacebot.control`."""
+    return load_core().LawSpec(
+        kind=str(cfg.kind),
+        D_c=float(cfg.D_c),
+        D_q=float(cfg.D_q),
+        singular_value_threshold=float(cfg.singular_value_threshold),
+        max_damping=float(cfg.max_damping),
+        relaxation=bool(cfg.relaxation),
+        relaxation_gamma=float(cfg.relaxation_gamma),
+        max_command_radps=float(cfg.max_command_radps),
+        row_pinv_eps=float(control.ROW_PINV_EPS),
+        chain_damping_fraction=float(control.CHAIN_DAMPING_FRACTION),
+    )
+
+
+def observer_spec(s: TrialSetup) -> Any:
     """The observer's matrices at the start of the trial (its discretisation, prior, initial Ĥ_fm), if it runs."""
+    core = load_core()
     obs = s.observer
     if obs is None:
-        return {"observer.on": False}
+        empty = np.zeros((0, 0))
+        return core.ObserverSpec(
+            on=False, F=empty, G=empty, Q=empty, H=empty, R=empty, P0=empty, coupling=empty,
+            stiffness_nm_per_rad=np.zeros(0), damping_nms_per_rad=np.zeros(0), qc=np.zeros(0),
+        )  # fmt: skip
     p = obs.params
     qc = np.concatenate([np.full(obs.n, p.disturbance_nm_per_sqrt_hz**2), np.full(obs.m, p.bias_walk_nm_per_sqrt_s**2)])
     if obs.coupling is None or tuple(obs.measured) != tuple(int(i) for i in s.measured):
         raise SpacebotError("the compiled loop needs the observer of prepare_trial (from the robot, on the F/T joints)")
-    return {
-        "observer.on": True,
-        "observer.F": obs.F,
-        "observer.G": obs.G,
-        "observer.Q": obs.Q,
-        "observer.H": obs.H,
-        "observer.R": obs.R,
-        "observer.P0": obs.P0,
-        "observer.coupling": obs.coupling,
-        "observer.stiffness": obs.stiffness_nm_per_rad,
-        "observer.damping": obs.damping_nms_per_rad,
-        "observer.qc": qc,  # the diagonal of Qc, as ModalObserver.set_inertia makes it
-    }
+    return core.ObserverSpec(
+        on=True,
+        F=_floats(obs.F),
+        G=_floats(obs.G),
+        Q=_floats(obs.Q),
+        H=_floats(obs.H),
+        R=_floats(obs.R),
+        P0=_floats(obs.P0),
+        coupling=_floats(obs.coupling),
+        stiffness_nm_per_rad=_floats(obs.stiffness_nm_per_rad),
+        damping_nms_per_rad=_floats(obs.damping_nms_per_rad),
+        qc=_floats(qc),  # the diagonal of Qc, as ModalObserver.set_inertia makes it
+    )
 
 
 class CompiledLoop:
@@ -284,10 +358,8 @@ class CompiledLoop:
     """
 
     def __init__(self, s: TrialSetup) -> None:
-        core = load_core()
-        self._loop = core.Loop(loop_spec(s))
-        for name in core.LOG_FIELDS:
-            self._loop.bind(name, s.log.arrays[name])
+        self._loop = load_core().Loop(loop_spec(s))
+        self._loop.bind(**{name: s.log.arrays[name] for name in ENGINE_FIELDS})
 
     def run(self, k_stop: int) -> int:
         return int(self._loop.run(k_stop))
@@ -315,7 +387,7 @@ class CompiledLoop:
     @property
     def phase_ns(self) -> dict[str, float]:
         """Time spent per phase since the last reset [ns]: sense, dynamics, law, plant."""
-        return dict(zip(("sense", "dynamics", "law", "plant"), self._loop.phase_ns, strict=True))
+        return dict(zip(load_core().PHASES, self._loop.phase_ns, strict=True))
 
 
 def run_compiled(

@@ -1,6 +1,7 @@
 """The trial's log buffers: preallocated arrays, one row per control instant, that both engines fill.
 
-The engines write the state-dependent arrays (:data:`ENGINE_FIELDS`); the rest of a
+The engines write the state-dependent arrays (:data:`ENGINE_FIELDS`, the one list of them: the compiled
+loop takes them by these names, ``Loop.bind(**arrays)``, and refuses a missing or extra one); the rest of a
 :class:`~spacebot.sim.trial.Trial` (time, the joint angles and rates picked out of q and v, the tip
 deflection, the desired path) follows from them in :meth:`TrialLog.trial`.
 """
@@ -8,6 +9,8 @@ deflection, the desired path) follows from them in :meth:`TrialLog.trial`.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -18,27 +21,43 @@ from spacebot.model.robot import SpaceRobot
 from spacebot.sim.trajectory import QuinticProfile
 from spacebot.sim.trial import Trial
 
+ENGINE_FIELDS: Mapping[str, str | int] = MappingProxyType(
+    {
+        "q": "nq",
+        "v": "nv",
+        "x_e": 3,
+        "xdot_e": 3,
+        "phi_f_est": "n_app",
+        "phidot_f_est": "n_app",
+        "tau_ft": "n_ft",
+        "base_attitude": 3,
+        "qdot_m_cmd": "n_arm",
+        "tau_m": "n_arm",
+        "momentum": 6,
+    }
+)
+"""The arrays both engines write, one row per control instant, and each one's width: a number, or the
+dimension it equals (nq, nv of the plant; n_arm, n_app joints; n_ft F/T readings). The compiled loop's
+twin is ``SPACEBOT_LOG_FIELDS`` in ``spacebot/sim/_loop/spec.hpp``; tests/test_compiled_components.py
+holds the two equal."""
+
+
+def engine_widths(robot: SpaceRobot, n_ft: int) -> dict[str, int]:
+    """The width of each of :data:`ENGINE_FIELDS` for ``robot`` with ``n_ft`` F/T readings."""
+    dims = {"nq": robot.model.nq, "nv": robot.model.nv, "n_arm": robot.n_arm, "n_app": robot.n_app, "n_ft": n_ft}
+    return {name: dims[w] if isinstance(w, str) else w for name, w in ENGINE_FIELDS.items()}
+
 
 class TrialLog:
     """Preallocated log buffers, one row per control instant.
 
-    The engines write the state-dependent arrays (``ENGINE_FIELDS``); the rest (time, the joint
+    The engines write the state-dependent arrays (:data:`ENGINE_FIELDS`); the rest (time, the joint
     angles and rates picked out of q and v, the tip deflection, the desired path) follow from them
     and are filled in :meth:`trial`.
     """
 
-    ENGINE_FIELDS = (
-        "q", "v", "x_e", "xdot_e", "phi_f_est", "phidot_f_est", "tau_ft", "base_attitude", "qdot_m_cmd", "tau_m",
-        "momentum",
-    )  # fmt: skip
-
     def __init__(self, n: int, robot: SpaceRobot, dt: float, profile: QuinticProfile, n_ft: int | None = None) -> None:
-        nq, nv, nm, nf = robot.model.nq, robot.model.nv, robot.n_arm, robot.n_app
-        n_ft = nf if n_ft is None else n_ft
-        widths = {
-            "q": nq, "v": nv, "x_e": 3, "xdot_e": 3, "phi_f_est": nf, "phidot_f_est": nf, "tau_ft": n_ft,
-            "base_attitude": 3, "qdot_m_cmd": nm, "tau_m": nm, "momentum": 6,
-        }  # fmt: skip
+        widths = engine_widths(robot, robot.n_app if n_ft is None else n_ft)
         self.arrays = {k: np.full((n, w), np.nan) for k, w in widths.items()}
         self.n = 0
         self.dt, self.profile = dt, profile

@@ -17,28 +17,6 @@ import numpy as np
 
 from spacebot.errors import SpacebotError
 
-ARRAY_FIELDS: tuple[str, ...] = (
-    "t",
-    "q",
-    "v",
-    "x_e",
-    "x_e_des",
-    "xdot_e",
-    "xdot_e_des",
-    "phi_m",
-    "phidot_m",
-    "phi_f",
-    "phidot_f",
-    "phi_f_est",
-    "phidot_f_est",
-    "tau_ft",
-    "tip_deflection",
-    "base_attitude",
-    "qdot_m_cmd",
-    "tau_m",
-    "momentum",
-)
-
 
 @dataclass(frozen=True)
 class Trial:
@@ -115,6 +93,10 @@ class Trial:
         return len(self.t)
 
 
+ARRAY_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(Trial) if f.name not in ("joint_names", "meta"))
+"""The arrays of a :class:`Trial`, in its field order: the fields themselves are the one list of them."""
+
+
 def load_trial(path: str | Path) -> Trial:
     """Read a trial written by :meth:`Trial.save`."""
     path = Path(path)
@@ -131,9 +113,6 @@ def load_trial(path: str | Path) -> Trial:
     except (OSError, ValueError) as exc:
         raise SpacebotError(f"cannot read trial log {path}: {exc}") from exc
     return Trial(**kwargs)
-
-
-assert {f.name for f in fields(Trial)} == {*ARRAY_FIELDS, "joint_names", "meta"}
 
 
 class TrialDiverged(SpacebotError):

@@ -1,5 +1,5 @@
 # The compiled loop: the Python extension spacebot.sim._loop._core and the standalone benchmark
-# executable, both from loop.hpp, each one translation unit.
+# executable, both from loop.hpp (and spec.hpp, the typed boundary), each one translation unit.
 #
 # Pinocchio is used header-only (its algorithms are instantiated here, with hidden visibility),
 # so nothing binds to the pin wheel's libpinocchio_default.so and no ABI has to match it. The
@@ -17,6 +17,22 @@ endif()
 option(SPACEBOT_BUILD_MODULE "Build the Python extension spacebot.sim._loop._core" ON)
 option(SPACEBOT_BUILD_BENCH "Build the standalone benchmark executable spacebot_loop_bench" OFF)
 option(SPACEBOT_NATIVE "Compile for this machine's CPU (-march=native); the default is portable" OFF)
+
+# The build stamp: a hash of the sources this build uses (every .hpp and .cpp here and this file),
+# compiled into both targets. spacebot.sim.engine.source_hash computes the same from the package's
+# files and refuses an extension built from other sources (a stale build) with the command that fixes it.
+file(GLOB SPACEBOT_LOOP_SOURCES LIST_DIRECTORIES false CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.hpp"
+     "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt")
+list(SORT SPACEBOT_LOOP_SOURCES)
+set(_stamp "")
+foreach(_file IN LISTS SPACEBOT_LOOP_SOURCES)
+  get_filename_component(_name "${_file}" NAME)
+  file(SHA256 "${_file}" _file_hash)
+  string(APPEND _stamp "${_name} ${_file_hash}\n")
+endforeach()
+string(SHA256 SPACEBOT_SOURCE_HASH "${_stamp}")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${SPACEBOT_LOOP_SOURCES})
+message(STATUS "spacebot: source hash ${SPACEBOT_SOURCE_HASH}")
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -86,7 +102,8 @@ add_library(spacebot_pinocchio_headers INTERFACE)
 target_include_directories(
   spacebot_pinocchio_headers SYSTEM INTERFACE "${SPACEBOT_PINOCCHIO_PREFIX}/include" "${SPACEBOT_BOOST_INCLUDE_DIR}"
                                               $<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>)
-target_compile_definitions(spacebot_pinocchio_headers INTERFACE ${SPACEBOT_PINOCCHIO_DEFINITIONS})
+target_compile_definitions(spacebot_pinocchio_headers INTERFACE ${SPACEBOT_PINOCCHIO_DEFINITIONS}
+                                                             SPACEBOT_SOURCE_HASH="${SPACEBOT_SOURCE_HASH}")
 if(SPACEBOT_NATIVE)
   target_compile_options(spacebot_pinocchio_headers INTERFACE -march=native)
 endif()

@@ -2,45 +2,21 @@
 //
 //   spacebot_loop_bench SPEC_FILE REPEATS [--profile]
 //
-// SPEC_FILE has one entry per line, `name count v1 ... vcount` (written by spacebot.apps.bench). The
-// whole trial is run REPEATS times; printed as one JSON object: the wall time of each run per
-// control step, the phase breakdown of the last run (with --profile) and the final state.
+// SPEC_FILE is a TrialSpec in its text form (spec.hpp's write_text, written by spacebot.apps.bench
+// through the extension's TrialSpec.to_text): the very spec the compiled engine runs. The whole trial
+// is run REPEATS times; printed as one JSON object: the wall time of each run per control step, the
+// phase breakdown of the last run (with --profile), the final state and the hash of the sources.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
-#include <iostream>
 #include <string>
 #include <vector>
 
 #include "loop.hpp"
 
-namespace
-{
-  spacebot::Spec read_spec(const char * path)
-  {
-    std::ifstream in(path);
-    if (!in)
-      throw std::runtime_error(std::string("cannot read ") + path);
-    spacebot::Spec spec;
-    std::string key, token;
-    while (in >> key)
-    {
-      long n = 0;
-      if (!(in >> n) || n < 0)
-        throw std::runtime_error("bad count for " + key);
-      auto & values = spec[key];
-      values.resize(size_t(n));
-      for (long i = 0; i < n; ++i)
-      {
-        if (!(in >> token))
-          throw std::runtime_error("truncated entry " + key);
-        values[size_t(i)] = std::strtod(token.c_str(), nullptr); // also reads inf and nan
-      }
-    }
-    return spec;
-  }
-} // namespace
+#ifndef SPACEBOT_SOURCE_HASH
+  #error "SPACEBOT_SOURCE_HASH (the hash of the sources) is set by CMakeLists.txt"
+#endif
 
 int main(int argc, char ** argv)
 {
@@ -51,20 +27,18 @@ int main(int argc, char ** argv)
   }
   try
   {
-    const spacebot::Spec spec = read_spec(argv[1]);
+    const auto spec = spacebot::read_text_file<spacebot::TrialSpec>(argv[1]);
     const int repeats = std::atoi(argv[2]);
     const bool profile = argc > 3 && std::string(argv[3]) == "--profile";
     spacebot::Loop loop(spec);
-    const auto fields = spacebot::log_fields(loop.nq, loop.nv, loop.n_arm, loop.n_app, loop.n_ft);
     std::vector<std::vector<double>> buffers;
-    for (const auto & field : fields)
-      buffers.emplace_back(size_t(loop.n_rows * field.second), 0.0);
-    auto & log = loop.log;
-    double ** slots[] = {&log.q,      &log.v,             &log.x_e,        &log.xdot_e,
-                         &log.phi_f_est, &log.phidot_f_est, &log.tau_ft,     &log.base_attitude,
-                         &log.qdot_m_cmd, &log.tau_m,        &log.momentum};
-    for (size_t i = 0; i < buffers.size(); ++i)
-      *slots[i] = buffers[i].data();
+    loop.log.visit(
+      loop.dims(),
+      [&](const char *, double *& slot, spacebot::Index width)
+      {
+        buffers.emplace_back(size_t(loop.n_rows * width), 0.0);
+        slot = buffers.back().data();
+      });
     const double n_steps = double(loop.n_rows - 1);
     std::vector<double> us_per_step;
     for (int r = 0; r < repeats; ++r)
@@ -79,13 +53,13 @@ int main(int argc, char ** argv)
     std::printf("{\"us_per_step\": [");
     for (size_t i = 0; i < us_per_step.size(); ++i)
       std::printf("%s%.6g", i ? ", " : "", us_per_step[i]);
-    std::printf("], \"phase_us_per_step\": {\"sense\": %.6g, \"dynamics\": %.6g, \"law\": %.6g, \"plant\": %.6g}",
-                loop.phase_ns[0] / 1e3 / n_steps, loop.phase_ns[1] / 1e3 / n_steps, loop.phase_ns[2] / 1e3 / n_steps,
-                loop.phase_ns[3] / 1e3 / n_steps);
-    std::printf(", \"diverged_at\": %ld, \"final_q\": [", loop.diverged_at);
+    std::printf("], \"phase_us_per_step\": {");
+    for (int p = 0; p < spacebot::N_PHASES; ++p)
+      std::printf("%s\"%s\": %.6g", p ? ", " : "", spacebot::PHASE_NAMES[p], loop.phase_ns[p] / 1e3 / n_steps);
+    std::printf("}, \"diverged_at\": %ld, \"final_q\": [", loop.diverged_at);
     for (spacebot::Index i = 0; i < loop.nq; ++i)
       std::printf("%s%.17g", i ? ", " : "", loop.q()[i]);
-    std::printf("]}\n");
+    std::printf("], \"source_hash\": \"%s\"}\n", SPACEBOT_SOURCE_HASH);
   }
   catch (const std::exception & e)
   {

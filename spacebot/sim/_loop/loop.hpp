@@ -4,19 +4,18 @@
 // target (the Python extension core.cpp, the standalone benchmark bench_main.cpp), so Pinocchio's
 // header-only algorithms are instantiated once per target, with hidden visibility.
 //
-// Every function mirrors a Python function of the reference engine, named in its comment; the
-// Python code is the readable reference and tests/test_compiled.py holds the two to 1e-9.
+// Every class and function mirrors a Python function of the reference engine, named in its comment;
+// the Python code is the readable reference. tests/test_compiled*.py hold whole trials of the two
+// to 1e-9 and tests/test_compiled_components.py each function with its twin.
 //
-// Inputs come as a Spec: a map from names to flat vectors of doubles, built by
-// spacebot.sim.engine.loop_spec() (the model's joints, inertias and frames, the gains, the filter
-// coefficients, the sensor noise table drawn up front from the seed, the trajectory table).
+// Inputs come as a TrialSpec (spec.hpp): typed structs built by spacebot.sim.engine.loop_spec() (the
+// models' joints, inertias and frames, the gains and the constants of spacebot.control, the filter
+// coefficients, the sensor noise drawn up front from the seed, the trajectory table).
 #pragma once
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdint>
-#include <limits>
-#include <map>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -36,6 +35,8 @@
 #include <pinocchio/algorithm/joint-configuration.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
+
+#include "spec.hpp"
 
 namespace spacebot
 {
@@ -93,73 +94,9 @@ namespace spacebot
   using JointModel = pinocchio::JointModel;
 #endif
 
-  /// What this build of the loop runs beyond the paper's trial, as spacebot.sim.engine.FEATURES names it:
-  /// any end-point task rows, F/T sensors on a subset of the appendage joints, the model-based
-  /// observer. Python checks them, so an extension built from older sources is refused for a trial
-  /// it would get wrong.
-  inline const char * const FEATURES[] = {"task-rows", "ft-subset", "observer"};
-
-  using Vec = Eigen::VectorXd;
-  using Mat = Eigen::MatrixXd;
-  using Index = Eigen::Index;
   using Indices = std::vector<Index>;
-  using Spec = std::map<std::string, std::vector<double>>;
-
-  /// A malformed Spec: the message names the key.
-  struct SpecError : std::runtime_error
-  {
-    using std::runtime_error::runtime_error;
-  };
-
-  /// Joint kinds, as spacebot.sim.engine.JOINT_KINDS numbers them.
-  enum JointKind : int
-  {
-    FREE_FLYER = 0,
-    PLANAR = 1,
-    REVOLUTE_X = 2,
-    REVOLUTE_Y = 3,
-    REVOLUTE_Z = 4,
-    REVOLUTE_UNALIGNED = 5
-  };
-
-  inline const std::vector<double> & get(const Spec & spec, const std::string & key, long size = -1)
-  {
-    auto it = spec.find(key);
-    if (it == spec.end())
-      throw SpecError("loop spec has no entry '" + key + "'");
-    if (size >= 0 && long(it->second.size()) != size)
-      throw SpecError(
-        "loop spec entry '" + key + "' has " + std::to_string(it->second.size()) + " values, expected "
-        + std::to_string(size));
-    return it->second;
-  }
-
-  inline double scalar(const Spec & spec, const std::string & key)
-  {
-    return get(spec, key, 1)[0];
-  }
-
-  inline Vec vec(const Spec & spec, const std::string & key, long size = -1)
-  {
-    const auto & v = get(spec, key, size);
-    return Eigen::Map<const Vec>(v.data(), Index(v.size()));
-  }
-
-  /// A rows × cols matrix from a spec entry written row by row (numpy's ravel).
-  inline Mat mat(const Spec & spec, const std::string & key, Index rows, Index cols)
-  {
-    const auto & v = get(spec, key, long(rows * cols));
-    return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(v.data(), rows, cols);
-  }
-
-  inline Indices indices(const Spec & spec, const std::string & key)
-  {
-    const auto & v = get(spec, key);
-    Indices out(v.size());
-    for (size_t i = 0; i < v.size(); ++i)
-      out[i] = Index(v[i]);
-    return out;
-  }
+  using ConstMatRef = Eigen::Ref<const Mat>;
+  using ConstVecRef = Eigen::Ref<const Vec>;
 
   inline pinocchio::SE3 placement(const double * p)
   {
@@ -169,85 +106,62 @@ namespace spacebot
     return pinocchio::SE3(R, Eigen::Vector3d(p[9], p[10], p[11]));
   }
 
-  /// A Pinocchio model rebuilt joint by joint from the Python model (spacebot.sim.engine._model_spec):
-  /// same joint order, placements and inertias, so q, v and every algorithm's output match.
-  /// Returns the model and the id of its end-point frame.
-  inline std::pair<Model, pinocchio::FrameIndex> build_model(const Spec & spec, const std::string & prefix)
+  inline pinocchio::SE3 placement_row(const Mat & rows, Index i)
   {
-    const auto & kinds = get(spec, prefix + "joint_kind");
-    const long nj = long(kinds.size());
-    const auto & parents = get(spec, prefix + "joint_parent", nj);
-    const auto & placements = get(spec, prefix + "joint_placement", 12 * nj);
-    const auto & axes = get(spec, prefix + "joint_axis", 3 * nj);
-    const auto & inertias = get(spec, prefix + "inertia", 13 * nj);
+    double p[12];
+    for (int j = 0; j < 12; ++j)
+      p[j] = rows(i, j);
+    return placement(p);
+  }
+
+  /// The Pinocchio model of a ModelSpec (spacebot.sim.engine.model_spec), with its end-point frame.
+  inline std::pair<Model, pinocchio::FrameIndex> build_model(const ModelSpec & spec, const std::string & field)
+  {
+    const Index nj = Index(spec.joint_type.size());
+    expect_size(field + ".joint_parent", Index(spec.joint_parent.size()), nj);
+    expect_shape(field + ".joint_placement", spec.joint_placement, nj, 12);
+    expect_shape(field + ".joint_axis", spec.joint_axis, nj, 3);
+    expect_shape(field + ".inertia", spec.inertia, nj, 13);
+    expect_size(field + ".frame_placement", spec.frame_placement.size(), 12);
     Model model;
-    for (long i = 0; i < nj; ++i)
+    for (Index i = 0; i < nj; ++i)
     {
+      const std::string & type = spec.joint_type[size_t(i)];
       JointModel joint;
-      switch (int(kinds[size_t(i)]))
-      {
-      case FREE_FLYER:
+      if (type == "JointModelFreeFlyer")
         joint = pinocchio::JointModelFreeFlyer();
-        break;
-      case PLANAR:
+      else if (type == "JointModelPlanar")
         joint = pinocchio::JointModelPlanar();
-        break;
-      case REVOLUTE_X:
+      else if (type == "JointModelRX")
         joint = pinocchio::JointModelRX();
-        break;
-      case REVOLUTE_Y:
+      else if (type == "JointModelRY")
         joint = pinocchio::JointModelRY();
-        break;
-      case REVOLUTE_Z:
+      else if (type == "JointModelRZ")
         joint = pinocchio::JointModelRZ();
-        break;
-      case REVOLUTE_UNALIGNED:
-        joint = pinocchio::JointModelRevoluteUnaligned(
-          Eigen::Vector3d(axes[size_t(3 * i)], axes[size_t(3 * i + 1)], axes[size_t(3 * i + 2)]));
-        break;
-      default:
-        throw SpecError(prefix + "joint_kind: unknown joint kind " + std::to_string(kinds[size_t(i)]));
-      }
+      else if (type == "JointModelRevoluteUnaligned")
+        joint = pinocchio::JointModelRevoluteUnaligned(Eigen::Vector3d(spec.joint_axis.row(i).transpose()));
+      else
+        throw SpecError(field + ".joint_type: the compiled loop has no joint " + type);
+      const long parent = spec.joint_parent[size_t(i)];
+      if (parent < 0 || parent > i)
+        throw SpecError(field + ".joint_parent: joint " + std::to_string(i + 1) + " has parent " + std::to_string(parent));
       const auto jid = model.addJoint(
-        pinocchio::JointIndex(parents[size_t(i)]), joint, placement(&placements[size_t(12 * i)]),
-        "joint" + std::to_string(i + 1));
-      const double * in = &inertias[size_t(13 * i)];
+        pinocchio::JointIndex(parent), joint, placement_row(spec.joint_placement, i), "joint" + std::to_string(i + 1));
+      const auto in = spec.inertia.row(i);
       Eigen::Matrix3d I;
       I << in[4], in[5], in[6], in[7], in[8], in[9], in[10], in[11], in[12];
       // set, not appendBodyToJoint: adding to a zero inertia would round the lever
       model.inertias[jid] = pinocchio::Inertia(in[0], Eigen::Vector3d(in[1], in[2], in[3]), I);
     }
-    model.armature = vec(spec, prefix + "armature", model.nv);
+    expect_size(field + ".armature", spec.armature.size(), model.nv);
+    model.armature = spec.armature;
     model.gravity.setZero();
-    const auto & frame = get(spec, prefix + "frame", 13);
-    const auto fid = model.addFrame(
-      Model::Frame("end_point", pinocchio::JointIndex(frame[0]), 0, placement(&frame[1]), pinocchio::OP_FRAME));
+    if (spec.frame_parent < 0 || spec.frame_parent > nj)
+      throw SpecError(field + ".frame_parent: no joint " + std::to_string(spec.frame_parent));
+    const auto fid = model.addFrame(Model::Frame(
+      "end_point", pinocchio::JointIndex(spec.frame_parent), 0, placement(spec.frame_placement.data()),
+      pinocchio::OP_FRAME));
     return {model, fid};
-  }
-
-  /// Row-major views of the log arrays (one row per control instant), owned by the caller.
-  struct LogBuffers
-  {
-    double * q = nullptr;
-    double * v = nullptr;
-    double * x_e = nullptr;
-    double * xdot_e = nullptr;
-    double * phi_f_est = nullptr;
-    double * phidot_f_est = nullptr;
-    double * tau_ft = nullptr;
-    double * base_attitude = nullptr;
-    double * qdot_m_cmd = nullptr;
-    double * tau_m = nullptr;
-    double * momentum = nullptr;
-  };
-
-  /// The names of the logged arrays the compiled loop writes, and their widths (n_ft: F/T readings).
-  inline std::vector<std::pair<std::string, Index>> log_fields(Index nq, Index nv, Index n_arm, Index n_app,
-                                                               Index n_ft)
-  {
-    return {{"q", nq},         {"v", nv},          {"x_e", 3},        {"xdot_e", 3},
-            {"phi_f_est", n_app}, {"phidot_f_est", n_app}, {"tau_ft", n_ft}, {"base_attitude", 3},
-            {"qdot_m_cmd", n_arm}, {"tau_m", n_arm},   {"momentum", 6}};
   }
 
   inline double clip(double x, double lo, double hi)
@@ -265,6 +179,7 @@ namespace spacebot
     PHASE_PLANT = 3,    // RK4 of the plant with the servo (eq. 4, 5)
     N_PHASES = 4
   };
+  inline const char * const PHASE_NAMES[N_PHASES] = {"sense", "dynamics", "law", "plant"};
 
   /// spacebot.sim.plant.Plant: prescribed arm acceleration, passive joint, servo, RK4 on the manifold.
   class Plant
@@ -274,30 +189,43 @@ namespace spacebot
     Data data;
     Vec q, v;
 
-    Plant(const Spec & spec, const Model & m)
+    Plant(const PlantSpec & spec, double control_period_s)
+    : Plant(spec, build_model(spec.model, "plant.model").first, control_period_s)
+    {
+    }
+
+    Plant(const PlantSpec & spec, const Model & m, double control_period_s)
     : model(m)
     , data(m)
+    , dt(control_period_s)
     {
-      q0 = vec(spec, "plant.q0", model.nq);
-      v0 = vec(spec, "plant.v0", model.nv);
-      arm_v = indices(spec, "plant.arm_v");
-      app_q = indices(spec, "plant.app_q");
-      app_v = indices(spec, "plant.app_v");
-      K = vec(spec, "plant.stiffness", Index(app_v.size()));
-      D = vec(spec, "plant.damping", Index(app_v.size()));
-      n_base = Index(scalar(spec, "plant.n_base"));
-      dt = scalar(spec, "dt");
-      substeps = int(scalar(spec, "substeps"));
-      lag = scalar(spec, "servo.lag") != 0.0;
-      time_constant = scalar(spec, "servo.time_constant_s");
-      rate_limit = scalar(spec, "servo.rate_limit_radps");
-      torque_limit = scalar(spec, "servo.torque_limit_nm");
-      const Index nv = model.nv, nm = Index(arm_v.size());
+      const Index nv = model.nv;
+      expect_size("plant.q0", spec.q0.size(), model.nq);
+      expect_size("plant.v0", spec.v0.size(), nv);
+      q0 = spec.q0;
+      v0 = spec.v0;
+      arm_v = indices("plant.arm_v", spec.arm_v, nv);
+      app_q = indices("plant.app_q", spec.app_q, model.nq);
+      app_v = indices("plant.app_v", spec.app_v, nv);
+      expect_size("plant.app_q", Index(app_q.size()), Index(app_v.size()));
+      expect_size("plant.stiffness", spec.stiffness.size(), Index(app_v.size()));
+      expect_size("plant.damping", spec.damping.size(), Index(app_v.size()));
+      K = spec.stiffness;
+      D = spec.damping;
+      n_base = Index(spec.n_base);
+      if (n_base < 0 || n_base + Index(arm_v.size() + app_v.size()) != nv)
+        throw SpecError("plant.n_base: the base, arm and appendage do not make up nv = " + std::to_string(nv));
+      if (spec.substeps < 1)
+        throw SpecError("plant.substeps must be >= 1");
+      substeps = int(spec.substeps);
+      lag = spec.servo.lag;
+      time_constant = spec.servo.time_constant_s;
+      rate_limit = spec.servo.rate_limit_radps;
+      torque_limit = spec.servo.torque_limit_nm;
+      const Index nm = Index(arm_v.size());
       H.resize(nv, nv);
       c.resize(nv);
-      a.resize(nv);
       tau_m.resize(nm);
-      tau_m2.resize(nm);
       tau_sat.resize(nm);
       saturated.assign(size_t(nm), false);
       none_saturated.assign(size_t(nm), false);
@@ -392,15 +320,20 @@ namespace spacebot
       return tau_m;
     }
 
+    Index n_arm() const
+    {
+      return Index(arm_v.size());
+    }
+
   private:
     Vec q0, v0, K, D;
     Indices arm_v, app_q, app_v;
-    Index n_base = 6;
-    double dt = 0.002, time_constant = 0.01, rate_limit = INFINITY, torque_limit = INFINITY;
+    Index n_base = 0;
+    double dt = 0, time_constant = 0, rate_limit = 0, torque_limit = 0;
     int substeps = 1;
     bool lag = false;
     Mat H;
-    Vec c, a, tau_m, tau_m2, tau_sat;
+    Vec c, tau_m, tau_sat;
     std::vector<bool> saturated, none_saturated;
     Vec ak[4], tk[4];
     Vec v2, v3, v4, q2, q3, q4, dq, a_m, a_hold, cmd, tau_sum;
@@ -468,202 +401,43 @@ namespace spacebot
     }
   };
 
-  /// spacebot.control: the controller's model evaluation and the three laws.
-  class Controller
+  /// The laws of spacebot.control (eq. 17, 18, 25) and their pseudo-inverses, on the model's blocks.
+  class Laws
   {
   public:
-    Controller(const Spec & spec, const Model & m, pinocchio::FrameIndex frame)
-    : model(m)
-    , data(m)
-    , fid(frame)
+    enum Kind : int
     {
-      q0 = vec(spec, "control.q0", model.nq);
-      arm_q = indices(spec, "control.arm_q");
-      arm_v = indices(spec, "control.arm_v");
-      app_v = indices(spec, "control.app_v");
-      planar = scalar(spec, "control.planar") != 0.0;
-      n_base = Index(scalar(spec, "control.n_base"));
-      kind = int(scalar(spec, "controller.kind"));
-      D_c = scalar(spec, "controller.D_c");
-      D_q = scalar(spec, "controller.D_q");
-      threshold = scalar(spec, "controller.singular_value_threshold");
-      max_damping = scalar(spec, "controller.max_damping");
-      relaxation = scalar(spec, "controller.relaxation") != 0.0;
-      relaxation_gamma = scalar(spec, "controller.relaxation_gamma");
-      max_command = scalar(spec, "controller.max_command_radps");
-      rows = indices(spec, "controller.task_rows");
-      dt = scalar(spec, "dt");
-      r = arm_v;
-      r.insert(r.end(), app_v.begin(), app_v.end());
-      n_arm = Index(arm_v.size());
-      n_app = Index(app_v.size());
-      const Index nr = Index(r.size()), nv = model.nv, nt = Index(rows.size());
-      q.resize(model.nq);
-      v = Vec::Zero(nv);
-      zero = Vec::Zero(nv);
-      H.resize(nv, nv);
-      H_bc.resize(n_base, nr);
-      X.resize(n_base, nr);
-      y.resize(n_base);
-      c.resize(nv);
-      J = Data::Matrix6x::Zero(6, nv);
-      H_hat.resize(nr, nr);
-      c_hat.resize(nr);
-      J_g.resize(6, nr);
-      J_gm.resize(nt, n_arm);
-      J_gf.resize(nt, n_app);
-      J_pinv.resize(n_arm, nt);
-      P.resize(n_arm, n_arm);
-      h.resize(n_app, n_arm);
-      h_pinv.resize(n_arm, n_app);
-      cmd.resize(n_arm);
-      secondary.resize(n_arm);
-      tmp_t.resize(nt);
-      tmp_f.resize(n_app);
-      tmp_m.resize(n_arm);
-      hP.resize(n_app, n_arm);
-    }
+      RIGID,
+      SUPPRESSION,
+      SIMULTANEOUS
+    };
 
-    /// Controller.model_state then coupled_dynamics(zero_momentum=True): eq. (6)-(11), (20)-(21).
-    void dynamics(const Eigen::Vector3d & attitude, const Vec & phi_m, const Vec & phidot_m, const Vec & phidot_f)
+    Kind kind = SIMULTANEOUS;
+
+    Laws() = default;
+
+    Laws(const LawSpec & spec, double control_period_s)
+    : gains(spec)
+    , dt(control_period_s)
     {
-      q = q0;
-      if (planar)
-      {
-        q[2] = std::cos(attitude[2]);
-        q[3] = std::sin(attitude[2]);
-      }
+      if (spec.kind == "rigid")
+        kind = RIGID;
+      else if (spec.kind == "suppression")
+        kind = SUPPRESSION;
+      else if (spec.kind == "simultaneous")
+        kind = SIMULTANEOUS;
       else
-      {
-        const Eigen::Matrix3d R = pinocchio::rpy::rpyToMatrix(attitude[0], attitude[1], attitude[2]);
-        q.segment<4>(3) = Eigen::Quaterniond(R).coeffs();
-      }
-      for (Index i = 0; i < n_arm; ++i)
-      {
-        q[arm_q[size_t(i)]] = phi_m[i];
-        v[arm_v[size_t(i)]] = phidot_m[i];
-      }
-      for (Index i = 0; i < n_app; ++i)
-        v[app_v[size_t(i)]] = phidot_f[i];
-      pinocchio::crba(model, data, q);
-      H = data.M;
-      H.triangularView<Eigen::StrictlyLower>() = H.transpose();
-      const Index nr = Index(r.size());
-      for (Index j = 0; j < nr; ++j)
-        H_bc.col(j) = H.col(r[size_t(j)]).head(n_base); // eq. (9)
-      llt.compute(H.topLeftCorner(n_base, n_base));
-      X = llt.solve(H_bc);
-      v_r.resize(nr);
-      for (Index j = 0; j < nr; ++j)
-        v_r[j] = v[r[size_t(j)]];
-      v.head(n_base).noalias() = -X * v_r; // zero momentum: the upper row of eq. (4)
-      pinocchio::rnea(model, data, q, v, zero);
-      c = data.tau;
-      pinocchio::computeFrameJacobian(model, data, q, fid, pinocchio::LOCAL_WORLD_ALIGNED, J);
-      y = llt.solve(c.head(n_base));
-      for (Index i = 0; i < nr; ++i)
-        for (Index j = 0; j < nr; ++j)
-          H_hat(i, j) = H(r[size_t(i)], r[size_t(j)]);
-      H_hat.noalias() -= H_bc.transpose() * X; // eq. (7)
-      H_hat = 0.5 * (H_hat + H_hat.transpose()).eval();
-      for (Index i = 0; i < nr; ++i)
-        c_hat[i] = c[r[size_t(i)]];
-      c_hat.noalias() -= H_bc.transpose() * y; // eq. (8)
-      for (Index j = 0; j < nr; ++j)
-        J_g.col(j) = J.col(r[size_t(j)]);
-      J_g.noalias() -= J.leftCols(n_base) * X; // eq. (10)
+        throw SpecError("control.law.kind: '" + spec.kind + "' is none of rigid, suppression, simultaneous");
     }
-
-    /// Blocks of the last dynamics(): Ĥ_fm, Ĥ_f, ĉ_f of eq. (13) (empty for the rigid model).
-    Eigen::Block<const Mat> H_hat_fm() const
-    {
-      return H_hat.bottomLeftCorner(n_app, n_arm);
-    }
-
-    Eigen::Block<const Mat> H_hat_f() const
-    {
-      return H_hat.bottomRightCorner(n_app, n_app);
-    }
-
-    Eigen::VectorBlock<const Vec> c_hat_f() const
-    {
-      return c_hat.tail(n_app);
-    }
-
-    Index appendage_joints() const
-    {
-      return n_app;
-    }
-
-    /// Controller.command after dynamics(): φ̇_m^d of the configured law, clipped.
-    const Vec & law(const Vec & phidot_m, const Vec & phidot_f, const Vec & xdot_des)
-    {
-      const Index nt = Index(rows.size());
-      for (Index i = 0; i < nt; ++i)
-      {
-        J_gm.row(i) = J_g.row(rows[size_t(i)]).head(n_arm);
-        J_gf.row(i) = J_g.row(rows[size_t(i)]).tail(n_app);
-      }
-      if (kind == 0) // rigid_control, eq. (25)
-      {
-        damped_pinv(J_gm, J_pinv);
-        cmd.noalias() = J_pinv * xdot_des;
-      }
-      else if (kind == 1) // suppression_control, eq. (17)
-      {
-        suppression_control(phidot_m, phidot_f, cmd);
-      }
-      else // simultaneous_control, eq. (18)
-      {
-        damped_pinv(J_gm, J_pinv);
-        P.setIdentity();
-        P.noalias() -= J_pinv * J_gm;
-        tmp_t = xdot_des;
-        tmp_t.noalias() -= J_gf * phidot_f;
-        cmd.noalias() = J_pinv * tmp_t; // eq. (12) with the desired velocity
-        suppression_control(phidot_m, phidot_f, tmp_m);
-        secondary.noalias() = P * tmp_m;
-        if (relaxation)
-        {
-          hP.noalias() = h * P;
-          const double gamma = hP.squaredNorm() / std::max(h.squaredNorm(), 1e-300);
-          secondary *= relaxation_gamma > 0 ? std::min(1.0, gamma / relaxation_gamma) : 1.0;
-        }
-        cmd += secondary;
-      }
-      for (Index i = 0; i < n_arm; ++i)
-        cmd[i] = clip(cmd[i], -max_command, max_command);
-      return cmd;
-    }
-
-  private:
-    Model model;
-    Data data;
-    pinocchio::FrameIndex fid;
-    Vec q0, q, v, zero, c, c_hat, y, v_r, cmd, secondary, tmp_t, tmp_f, tmp_m;
-    Indices arm_q, arm_v, app_v, r, rows;
-    Index n_base = 6, n_arm = 0, n_app = 0;
-    bool planar = false, relaxation = false;
-    int kind = 2;
-    double D_c = 0, D_q = 0, threshold = 0.02, max_damping = 0.02, relaxation_gamma = 0, max_command = INFINITY,
-           dt = 0.002;
-    Mat H, H_bc, X, H_hat, J_g, J_gm, J_gf, J_pinv, P, h, h_pinv, hP, gram, gram_inv;
-    Data::Matrix6x J;
-    Eigen::LLT<Mat> llt, llt_small;
 
     /// control.damped_pinv: Jᵀ(JJᵀ + λ²I)⁻¹ with Chiaverini's variable damping (closed form for ≤ 2 rows;
     /// more rows, e.g. the Panda's 6-D task: λ_min by the symmetric eigensolver, the inverse by Cholesky).
-    void damped_pinv(const Mat & A, Mat & out)
-    {
-      damped_pinv(A, out, threshold, max_damping);
-    }
-
-    void damped_pinv(const Mat & A, Mat & out, const double threshold, const double max_damping)
+    void damped_pinv(const ConstMatRef & A, double threshold, double max_damping, Mat & out)
     {
       const Index m = A.rows();
       if (m == 0)
       {
-        out.resize(A.cols(), 0);
+        out.setZero(A.cols(), 0);
         return;
       }
       gram.noalias() = A * A.transpose();
@@ -698,10 +472,11 @@ namespace spacebot
       }
     }
 
-    /// control.row_pinv: Ĥ_fm⁺ in closed form, hᵀ(h hᵀ)⁻¹ (a row: hᵀ/|h|²); (hᵀh)⁻¹hᵀ when tall.
-    void row_pinv(const Mat & A, Mat & out)
+    /// control.row_pinv: a full-rank matrix's pseudo-inverse in closed form, hᵀ(h hᵀ)⁻¹ (a row: hᵀ/|h|²);
+    /// (hᵀh)⁻¹hᵀ when tall; regularised by row_pinv_eps.
+    void row_pinv(const ConstMatRef & A, Mat & out)
     {
-      const double eps = 1e-12;
+      const double eps = gains.row_pinv_eps;
       if (A.rows() == 1)
         out = A.transpose() / std::max(A.squaredNorm(), eps);
       else if (A.rows() <= A.cols())
@@ -709,19 +484,19 @@ namespace spacebot
         gram.noalias() = A * A.transpose();
         gram.diagonal().array() += eps;
         llt_small.compute(gram);
-        out = llt_small.solve(A).transpose();
+        out = llt_small.solve(Mat(A)).transpose();
       }
       else
       {
         gram.noalias() = A.transpose() * A;
         gram.diagonal().array() += eps;
         llt_small.compute(gram);
-        out = llt_small.solve(A.transpose());
+        out = llt_small.solve(Mat(A.transpose()));
       }
     }
 
     /// control.suppression_pinv: Ĥ_fm⁺, exact for one joint, damped least squares for a chain.
-    void suppression_pinv(const Mat & A, Mat & out)
+    void suppression_pinv(const ConstMatRef & A, Mat & out)
     {
       if (A.rows() == 1)
       {
@@ -729,20 +504,86 @@ namespace spacebot
         return;
       }
       gram.noalias() = A * A.transpose();
-      const double sigma_max =
-        std::sqrt(std::max(Eigen::SelfAdjointEigenSolver<Mat>(gram, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff(), 0.0));
-      const double scale = 1e-2 * sigma_max; // control.CHAIN_DAMPING_FRACTION
-      damped_pinv(A, out, scale, scale);
+      const double sigma_max = std::sqrt(
+        std::max(Eigen::SelfAdjointEigenSolver<Mat>(gram, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff(), 0.0));
+      const double scale = gains.chain_damping_fraction * sigma_max;
+      damped_pinv(A, scale, scale, out);
     }
 
-    /// suppression_control: φ̇_m + Δt (Ĥ_fm⁺ (D_c φ̇_f − ĉ_f) − D_q φ̇_m), eq. (16)-(17).
-    void suppression_control(const Vec & phidot_m, const Vec & phidot_f, Vec & out)
+    /// control.rigid_control, eq. (25): φ̇_m^d = J_gm⁺ ẋ_e^d.
+    const Vec & rigid(const ConstMatRef & J_gm, const ConstVecRef & xdot_des)
     {
-      h = H_hat.bottomLeftCorner(n_app, n_arm);
-      suppression_pinv(h, h_pinv);
-      tmp_f = D_c * phidot_f - c_hat.tail(n_app);
+      damped_pinv(J_gm, gains.singular_value_threshold, gains.max_damping, J_pinv);
+      cmd.noalias() = J_pinv * xdot_des;
+      return cmd;
+    }
+
+    /// control.suppression_control, eq. (16)-(17): φ̇_m + Δt (Ĥ_fm⁺ (D_c φ̇_f − ĉ_f) − D_q φ̇_m).
+    const Vec & suppression(
+      const ConstMatRef & H_hat_fm, const ConstVecRef & c_hat_f, const ConstVecRef & phidot_m,
+      const ConstVecRef & phidot_f)
+    {
+      suppression_rates(H_hat_fm, c_hat_f, phidot_m, phidot_f, cmd);
+      return cmd;
+    }
+
+    /// control.simultaneous_control, eq. (18): the task first, eq. (17) in its null space
+    /// (scaled by min(1, γ / relaxation_gamma) with the relaxation, γ = |Ĥ_fm P|² / |Ĥ_fm|²).
+    const Vec & simultaneous(
+      const ConstMatRef & J_gm, const ConstMatRef & J_gf, const ConstMatRef & H_hat_fm, const ConstVecRef & c_hat_f,
+      const ConstVecRef & phidot_m, const ConstVecRef & phidot_f, const ConstVecRef & xdot_des)
+    {
+      const Index n_arm = J_gm.cols();
+      damped_pinv(J_gm, gains.singular_value_threshold, gains.max_damping, J_pinv);
+      P.setIdentity(n_arm, n_arm);
+      P.noalias() -= J_pinv * J_gm;
+      tmp_t = xdot_des;
+      tmp_t.noalias() -= J_gf * phidot_f;
+      cmd.noalias() = J_pinv * tmp_t; // eq. (12) with the desired velocity
+      suppression_rates(H_hat_fm, c_hat_f, phidot_m, phidot_f, tmp_m);
+      secondary.noalias() = P * tmp_m;
+      if (gains.relaxation && gains.relaxation_gamma > 0.0)
+      {
+        hP.noalias() = H_hat_fm * P;
+        const double h2 = H_hat_fm.squaredNorm();
+        const double gamma = h2 > 0.0 ? hP.squaredNorm() / h2 : 0.0;
+        secondary *= std::min(1.0, gamma / gains.relaxation_gamma);
+      }
+      cmd += secondary;
+      return cmd;
+    }
+
+    /// Controller.law: the configured law, each rate clipped to ±max_command_radps.
+    const Vec & command(
+      const ConstMatRef & J_gm, const ConstMatRef & J_gf, const ConstMatRef & H_hat_fm, const ConstVecRef & c_hat_f,
+      const ConstVecRef & phidot_m, const ConstVecRef & phidot_f, const ConstVecRef & xdot_des)
+    {
+      if (kind == RIGID)
+        rigid(J_gm, xdot_des);
+      else if (kind == SUPPRESSION)
+        suppression(H_hat_fm, c_hat_f, phidot_m, phidot_f);
+      else
+        simultaneous(J_gm, J_gf, H_hat_fm, c_hat_f, phidot_m, phidot_f, xdot_des);
+      for (Index i = 0; i < cmd.size(); ++i)
+        cmd[i] = clip(cmd[i], -gains.max_command_radps, gains.max_command_radps);
+      return cmd;
+    }
+
+  private:
+    LawSpec gains;
+    double dt = 0;
+    Vec cmd, secondary, tmp_t, tmp_f, tmp_m;
+    Mat J_pinv, P, h_pinv, hP, gram, gram_inv;
+    Eigen::LLT<Mat> llt_small;
+
+    void suppression_rates(
+      const ConstMatRef & H_hat_fm, const ConstVecRef & c_hat_f, const ConstVecRef & phidot_m,
+      const ConstVecRef & phidot_f, Vec & out)
+    {
+      suppression_pinv(H_hat_fm, h_pinv);
+      tmp_f = gains.D_c * phidot_f - c_hat_f; // eq. (16)
       out.noalias() = h_pinv * tmp_f;
-      out = phidot_m + dt * (out - D_q * phidot_m);
+      out = phidot_m + dt * (out - gains.D_q * phidot_m); // eq. (17)
     }
 
     /// The smallest eigenvalue of [[a, b], [b, d]], as det / λ_max (no cancellation near singular).
@@ -753,28 +594,305 @@ namespace spacebot
     }
   };
 
+  /// spacebot.control.Controller: the controller's own model evaluated at the measured state, and the law.
+  class Controller
+  {
+  public:
+    Laws laws;
+
+    Controller(const ControlSpec & spec, double control_period_s)
+    : Controller(spec, build_model(spec.model, "control.model"), control_period_s)
+    {
+    }
+
+    /// The model state (q, v) of the last model_state() or set_state(); v's base part after coupled_dynamics().
+    const Vec & q() const
+    {
+      return q_;
+    }
+    const Vec & v() const
+    {
+      return v_;
+    }
+
+    /// Controller.model_state: the readings written into the model's (q, v), φ_f = 0 (eq. 20-21).
+    void model_state(const Eigen::Vector3d & attitude, const Vec & phi_m, const Vec & phidot_m, const Vec & phidot_f)
+    {
+      q_ = q0;
+      if (planar)
+      {
+        q_[2] = std::cos(attitude[2]);
+        q_[3] = std::sin(attitude[2]);
+      }
+      else
+      {
+        const Eigen::Matrix3d R = pinocchio::rpy::rpyToMatrix(attitude[0], attitude[1], attitude[2]);
+        q_.segment<4>(3) = Eigen::Quaterniond(R).coeffs();
+      }
+      for (Index i = 0; i < n_arm; ++i)
+      {
+        q_[arm_q[size_t(i)]] = phi_m[i];
+        v_[arm_v[size_t(i)]] = phidot_m[i];
+      }
+      for (Index i = 0; i < n_app; ++i)
+        v_[app_v[size_t(i)]] = phidot_f[i];
+    }
+
+    /// The model state set directly (for the component tests).
+    void set_state(const Vec & q, const Vec & v)
+    {
+      expect_size("q", q.size(), model.nq);
+      expect_size("v", v.size(), model.nv);
+      q_ = q;
+      v_ = v;
+    }
+
+    /// dynamics.coupled_dynamics at the model state: eq. (6)-(11). With zero_momentum, v's base part is
+    /// first set from the upper row of eq. (4), v_b = −H_b⁻¹ H_bc φ̇.
+    void coupled_dynamics(bool zero_momentum)
+    {
+      pinocchio::crba(model, data, q_);
+      H = data.M;
+      H.triangularView<Eigen::StrictlyLower>() = H.transpose();
+      const Index nr = Index(r.size());
+      for (Index j = 0; j < nr; ++j)
+        H_bc.col(j) = H.col(r[size_t(j)]).head(n_base); // eq. (9)
+      llt.compute(H.topLeftCorner(n_base, n_base));
+      X = llt.solve(H_bc);
+      if (zero_momentum)
+      {
+        for (Index j = 0; j < nr; ++j)
+          v_r[j] = v_[r[size_t(j)]];
+        v_.head(n_base).noalias() = -X * v_r;
+      }
+      pinocchio::rnea(model, data, q_, v_, zero);
+      c = data.tau;
+      pinocchio::computeFrameJacobian(model, data, q_, fid, pinocchio::LOCAL_WORLD_ALIGNED, J);
+      y = llt.solve(c.head(n_base));
+      for (Index i = 0; i < nr; ++i)
+        for (Index j = 0; j < nr; ++j)
+          H_hat(i, j) = H(r[size_t(i)], r[size_t(j)]);
+      H_hat.noalias() -= H_bc.transpose() * X; // eq. (7)
+      H_hat = 0.5 * (H_hat + H_hat.transpose()).eval();
+      for (Index i = 0; i < nr; ++i)
+        c_hat[i] = c[r[size_t(i)]];
+      c_hat.noalias() -= H_bc.transpose() * y; // eq. (8)
+      for (Index j = 0; j < nr; ++j)
+        J_g.col(j) = J.col(r[size_t(j)]);
+      J_g.noalias() -= J.leftCols(n_base) * X; // eq. (10)
+    }
+
+    /// Controller.dynamics: the model state of the readings, then eq. (6)-(11) with zero momentum.
+    void dynamics(const Eigen::Vector3d & attitude, const Vec & phi_m, const Vec & phidot_m, const Vec & phidot_f)
+    {
+      model_state(attitude, phi_m, phidot_m, phidot_f);
+      coupled_dynamics(true);
+    }
+
+    /// Controller.law after dynamics(): φ̇_m^d of the configured law over the task rows, clipped.
+    const Vec & law(const Vec & phidot_m, const Vec & phidot_f, const Vec & xdot_des)
+    {
+      const Index nt = Index(rows.size());
+      for (Index i = 0; i < nt; ++i)
+      {
+        J_gm.row(i) = J_g.row(rows[size_t(i)]).head(n_arm);
+        J_gf.row(i) = J_g.row(rows[size_t(i)]).tail(n_app);
+      }
+      return laws.command(J_gm, J_gf, H_hat_fm(), c_hat_f(), phidot_m, phidot_f, xdot_des);
+    }
+
+    /// Blocks of the last coupled_dynamics() (CoupledDynamics): Ĥ, ĉ, J_g and Ĥ_fm, Ĥ_f, ĉ_f of eq. (13).
+    const Mat & H_hat_() const
+    {
+      return H_hat;
+    }
+    const Vec & c_hat_() const
+    {
+      return c_hat;
+    }
+    const Mat & J_g_() const
+    {
+      return J_g;
+    }
+    Eigen::Block<const Mat> H_hat_fm() const
+    {
+      return H_hat.bottomLeftCorner(n_app, n_arm);
+    }
+    Eigen::Block<const Mat> H_hat_f() const
+    {
+      return H_hat.bottomRightCorner(n_app, n_app);
+    }
+    Eigen::VectorBlock<const Vec> c_hat_f() const
+    {
+      return c_hat.tail(n_app);
+    }
+    Index appendage_joints() const
+    {
+      return n_app;
+    }
+    Index arm_joints() const
+    {
+      return n_arm;
+    }
+
+  private:
+    Model model;
+    Data data;
+    pinocchio::FrameIndex fid;
+    Vec q0, q_, v_, zero, c, c_hat, y, v_r;
+    Indices arm_q, arm_v, app_v, r, rows;
+    Index n_base = 0, n_arm = 0, n_app = 0;
+    bool planar = false;
+    Mat H, H_bc, X, H_hat, J_g, J_gm, J_gf;
+    Data::Matrix6x J;
+    Eigen::LLT<Mat> llt;
+
+    Controller(const ControlSpec & spec, std::pair<Model, pinocchio::FrameIndex> m, double control_period_s)
+    : laws(spec.law, control_period_s)
+    , model(m.first)
+    , data(m.first)
+    , fid(m.second)
+    {
+      const Index nv = model.nv;
+      expect_size("control.q0", spec.q0.size(), model.nq);
+      q0 = spec.q0;
+      arm_q = indices("control.arm_q", spec.arm_q, model.nq);
+      arm_v = indices("control.arm_v", spec.arm_v, nv);
+      app_v = indices("control.app_v", spec.app_v, nv);
+      expect_size("control.arm_q", Index(arm_q.size()), Index(arm_v.size()));
+      planar = spec.planar;
+      if (planar ? model.nq < 4 : model.nq < 7)
+        throw SpecError("control.planar: the model's root does not match");
+      n_base = Index(spec.n_base);
+      rows = indices("control.task_rows", spec.task_rows, 6);
+      r = arm_v;
+      r.insert(r.end(), app_v.begin(), app_v.end());
+      n_arm = Index(arm_v.size());
+      n_app = Index(app_v.size());
+      const Index nr = Index(r.size()), nt = Index(rows.size());
+      if (n_base < 1 || n_base + nr != nv)
+        throw SpecError("control.n_base: the base, arm and appendage do not make up nv = " + std::to_string(nv));
+      if (n_app == 0 && laws.kind != Laws::RIGID)
+        throw SpecError("control.law.kind: " + spec.law.kind + " needs a model with appendage joints");
+      q_ = q0;
+      v_ = Vec::Zero(nv);
+      zero = Vec::Zero(nv);
+      H.resize(nv, nv);
+      H_bc.resize(n_base, nr);
+      X.resize(n_base, nr);
+      y.resize(n_base);
+      c.resize(nv);
+      v_r.resize(nr);
+      J = Data::Matrix6x::Zero(6, nv);
+      H_hat.resize(nr, nr);
+      c_hat.resize(nr);
+      J_g.resize(6, nr);
+      J_gm.resize(nt, n_arm);
+      J_gf.resize(nt, n_app);
+    }
+  };
+
+  /// spacebot.estimator.AppendageEstimator: eq. (19) and the low-passed backward difference, per F/T reading.
+  class Estimator
+  {
+  public:
+    Vec phi, phidot; // of the last update(), one per reading
+
+    Estimator() = default;
+
+    explicit Estimator(const EstimatorSpec & spec)
+    : K(spec.stiffness_nm_per_rad)
+    , dt(spec.control_period_s)
+    {
+      const Index n = K.size();
+      if (spec.order != 1 && spec.order != 2)
+        throw SpecError("estimator.order must be 1 or 2, got " + std::to_string(spec.order));
+      order = int(spec.order);
+      expect_size("estimator.b", spec.b.size(), order + 1);
+      expect_size("estimator.a", spec.a.size(), order + 1);
+      if (spec.a[0] != 1.0)
+        throw SpecError("estimator.a must start with 1");
+      b = spec.b;
+      a = spec.a;
+      if (!(dt > 0.0))
+        throw SpecError("estimator.control_period_s must be > 0");
+      phi.resize(n);
+      phidot.resize(n);
+      phi_prev.resize(n);
+      state = Mat::Zero(order, n);
+      reset();
+    }
+
+    /// AppendageEstimator.reset: the next update is a first sample (zero rate).
+    void reset()
+    {
+      started = false;
+      state.setZero();
+    }
+
+    /// AppendageEstimator.update: φ_f = τ_ft / K_f (eq. 19), φ̇_f the low-passed (φ_f − φ_f,prev) / Δt.
+    void update(const Vec & tau_ft)
+    {
+      phi = tau_ft.cwiseQuotient(K); // eq. (19)
+      if (!started)
+        phi_prev = phi; // the first sample: the filter's steady state, zero rate
+      started = true;
+      for (Index i = 0; i < phi.size(); ++i) // transposed direct form II
+      {
+        const double rr = (phi[i] - phi_prev[i]) / dt;
+        const double yy = b[0] * rr + state(0, i);
+        if (order == 1)
+          state(0, i) = b[1] * rr - a[1] * yy;
+        else
+        {
+          state(0, i) = b[1] * rr - a[1] * yy + state(1, i);
+          state(1, i) = b[2] * rr - a[2] * yy;
+        }
+        phidot[i] = yy;
+      }
+      phi_prev = phi;
+    }
+
+  private:
+    Vec K, b, a, phi_prev;
+    Mat state;
+    double dt = 0;
+    int order = 2;
+    bool started = false;
+  };
+
   /// spacebot.observer.ModalObserver: a Kalman filter on the modes [φ_f; φ̇_f; b], b the F/T offsets.
   class Observer
   {
   public:
     Observer() = default;
 
-    Observer(const Spec & spec, Index n_app, Index n_ft, Index n_arm, double control_period_s)
+    Observer(const ObserverSpec & spec, Index n_app, Index n_ft, Index n_arm, double control_period_s)
     : n(n_app)
     , m(n_ft)
     , dt(control_period_s)
     {
       const Index N = 2 * n + m;
-      F0 = mat(spec, "observer.F", N, N);
-      G0 = mat(spec, "observer.G", N, n);
-      Q0 = mat(spec, "observer.Q", N, N);
-      H = mat(spec, "observer.H", m, N);
-      R = mat(spec, "observer.R", m, m);
-      P0 = mat(spec, "observer.P0", N, N);
-      coupling0 = mat(spec, "observer.coupling", n, n_arm);
-      k = vec(spec, "observer.stiffness", n);
-      d = vec(spec, "observer.damping", n);
-      qc = vec(spec, "observer.qc", n + m);
+      expect_shape("observer.F", spec.F, N, N);
+      expect_shape("observer.G", spec.G, N, n);
+      expect_shape("observer.Q", spec.Q, N, N);
+      expect_shape("observer.H", spec.H, m, N);
+      expect_shape("observer.R", spec.R, m, m);
+      expect_shape("observer.P0", spec.P0, N, N);
+      expect_shape("observer.coupling", spec.coupling, n, n_arm);
+      expect_size("observer.stiffness_nm_per_rad", spec.stiffness_nm_per_rad.size(), n);
+      expect_size("observer.damping_nms_per_rad", spec.damping_nms_per_rad.size(), n);
+      expect_size("observer.qc", spec.qc.size(), n + m);
+      F0 = spec.F;
+      G0 = spec.G;
+      Q0 = spec.Q;
+      H = spec.H;
+      R = spec.R;
+      P0 = spec.P0;
+      coupling0 = spec.coupling;
+      k = spec.stiffness_nm_per_rad;
+      d = spec.damping_nms_per_rad;
+      qc = spec.qc;
       A = Mat::Zero(N, N);
       B = Mat::Zero(N, n);
       L = Mat::Zero(N, n + m);
@@ -785,7 +903,7 @@ namespace spacebot
       reset();
     }
 
-    Mat F, G, Q, coupling;
+    Mat F, G, Q, P, coupling;
     Vec x, u;
     bool has_c_hat_f = false;
     Vec c_hat_f;
@@ -804,9 +922,10 @@ namespace spacebot
     }
 
     /// ModalObserver.set_inertia: A, B, L for Ĥ_f = M, then discretise (exact ZOH, Van Loan).
-    void set_inertia(const Mat & M)
+    void set_inertia(const ConstMatRef & M)
     {
       const Index N = 2 * n + m;
+      expect_shape("inertia", M, n, n);
       const Mat Minv = M.inverse();
       A.block(0, n, n, n).setIdentity();
       for (Index j = 0; j < n; ++j)
@@ -869,11 +988,16 @@ namespace spacebot
       P = 0.5 * (P + P.transpose()).eval();
     }
 
+    Index appendage_joints() const
+    {
+      return n;
+    }
+
   private:
     Index n = 0, m = 0;
-    double dt = 0.002;
+    double dt = 0;
     bool started = false;
-    Mat F0, G0, Q0, H, R, P0, P, coupling0, A, B, L, aug, vl, eye;
+    Mat F0, G0, Q0, H, R, P0, coupling0, A, B, L, aug, vl, eye;
     Vec k, d, qc;
   };
 
@@ -881,18 +1005,23 @@ namespace spacebot
   class Loop
   {
   public:
-    explicit Loop(const Spec & spec)
-    : Loop(spec, build_model(spec, "plant."), build_model(spec, "control."))
+    explicit Loop(const TrialSpec & spec)
+    : Loop(spec, build_model(spec.plant.model, "plant.model"))
     {
     }
 
     Index n_rows = 0, nq = 0, nv = 0, n_arm = 0, n_app = 0;
-    Index n_ft = 0;              // F/T readings: one per measured appendage joint
-    Index k = 0;                 // the next control instant to run
-    long diverged_at = -1;       // the step whose state or command was not finite, else −1
-    bool profile = false;        // accumulate phase_ns[]
+    Index n_ft = 0;        // F/T readings: one per measured appendage joint
+    Index k = 0;           // the next control instant to run
+    long diverged_at = -1; // the step whose state or command was not finite, else −1
+    bool profile = false;  // accumulate phase_ns[]
     double phase_ns[N_PHASES] = {0, 0, 0, 0};
     LogBuffers log;
+
+    LogDims dims() const
+    {
+      return {nq, nv, n_arm, n_app, n_ft};
+    }
 
     /// Back to the initial state (plant, estimator, step counter); the log is overwritten on the next run.
     void reset()
@@ -900,8 +1029,7 @@ namespace spacebot
       plant.reset();
       k = 0;
       diverged_at = -1;
-      first_update = true;
-      filter_state.setZero();
+      estimator.reset();
       if (use_observer)
         observer.reset();
       has_prev_cmd = false;
@@ -922,7 +1050,9 @@ namespace spacebot
     /// Run control instants k … k_stop − 1 (or to the end, or to a divergence); returns the new k.
     Index run(Index k_stop)
     {
-      if (!log.q)
+      bool bound = true;
+      log.visit(dims(), [&](const char *, double * slot, Index) { bound = bound && slot; });
+      if (!bound)
         throw std::runtime_error("the log buffers are not bound");
       k_stop = std::min(k_stop, n_rows);
       while (k < k_stop && diverged_at < 0)
@@ -933,65 +1063,62 @@ namespace spacebot
   private:
     Plant plant;
     Controller controller;
+    Estimator estimator;
+    Observer observer;
+    SensorSpec sensors;
     Model model; // the plant's model again, for the logged kinematics
     Data data;
     pinocchio::FrameIndex fid;
     Indices arm_q, arm_v, app_q, app_v, measured;
-    Vec K, D, tip_lengths, inv_k, b, a, offset, quantum, noise, xdot_des;
-    std::vector<bool> noisy;
-    Index noise_width = 0, n_rows_task = 0;
-    double inv_dt = 500.0, dt = 0.002;
-    int order = 2;
-    bool feedback_true = false, first_update = true, use_observer = false, has_prev_cmd = false;
-    Observer observer;
+    Vec K, D;
+    Mat xdot_des;
+    double dt = 0, divergence_rate = 0;
+    bool feedback_true = false, use_observer = false, has_prev_cmd = false;
     Vec prev_cmd, prev_rate, arm_accel;
     Vec phi_m, phidot_m, phi_f, phidot_f, tau_true, phi_m_read, phidot_m_read, tau_read, phi_est, phidot_est,
-      phi_meas, phidot_meas, phi_prev, r_diff, feedback, xdot_row;
-    Mat filter_state;
+      feedback, xdot_row;
     Eigen::Vector3d attitude, attitude_read;
 
-    Loop(const Spec & spec, std::pair<Model, pinocchio::FrameIndex> plant_model,
-         std::pair<Model, pinocchio::FrameIndex> control_model)
-    : plant(spec, plant_model.first)
-    , controller(spec, control_model.first, control_model.second)
+    Loop(const TrialSpec & spec, std::pair<Model, pinocchio::FrameIndex> plant_model)
+    : plant(spec.plant, plant_model.first, spec.control_period_s)
+    , controller(spec.control, spec.control_period_s)
+    , estimator(spec.estimator)
+    , sensors(spec.sensors)
     , model(plant_model.first)
     , data(plant_model.first)
     , fid(plant_model.second)
     {
       nq = model.nq;
       nv = model.nv;
-      n_rows = Index(scalar(spec, "n_rows"));
-      arm_q = indices(spec, "plant.arm_q");
-      arm_v = indices(spec, "plant.arm_v");
-      app_q = indices(spec, "plant.app_q");
-      app_v = indices(spec, "plant.app_v");
+      if (spec.n_rows < 1)
+        throw SpecError("n_rows must be >= 1");
+      n_rows = Index(spec.n_rows);
+      dt = spec.control_period_s;
+      divergence_rate = spec.divergence_rate;
+      arm_q = indices("plant.arm_q", spec.plant.arm_q, nq);
+      arm_v = indices("plant.arm_v", spec.plant.arm_v, nv);
+      app_q = indices("plant.app_q", spec.plant.app_q, nq);
+      app_v = indices("plant.app_v", spec.plant.app_v, nv);
       n_arm = Index(arm_q.size());
       n_app = Index(app_q.size());
-      K = vec(spec, "plant.stiffness", n_app);
-      D = vec(spec, "plant.damping", n_app);
-      measured = indices(spec, "estimator.measured");
+      K = spec.plant.stiffness;
+      D = spec.plant.damping;
+      measured = indices("estimator.measured", spec.estimator.measured, n_app);
       n_ft = Index(measured.size());
-      for (Index j : measured)
-        if (j < 0 || j >= n_app)
-          throw SpecError("estimator.measured: index " + std::to_string(j) + " is not an appendage joint");
-      inv_k = vec(spec, "estimator.inv_stiffness", n_ft);
-      order = int(scalar(spec, "estimator.order"));
-      b = vec(spec, "estimator.b", order + 1);
-      a = vec(spec, "estimator.a", order);
-      inv_dt = scalar(spec, "estimator.inv_dt");
-      dt = scalar(spec, "dt");
-      feedback_true = scalar(spec, "controller.feedback_true") != 0.0;
-      offset = vec(spec, "sensors.offset", 5);
-      quantum = vec(spec, "sensors.quantum", 5);
-      const Vec has_noise = vec(spec, "sensors.noisy", 5);
-      noisy.resize(5);
+      expect_size("estimator.stiffness_nm_per_rad", spec.estimator.stiffness_nm_per_rad.size(), n_ft);
+      if (controller.arm_joints() != n_arm)
+        throw SpecError("control.arm_v: the controller's model has another number of arm joints than the plant");
+      feedback_true = spec.control.feedback_true;
+      const std::pair<const char *, const ChannelSpec *> channels[] = {
+        {"sensors.encoder_angle.noise", &sensors.encoder_angle}, {"sensors.encoder_rate.noise", &sensors.encoder_rate},
+        {"sensors.gyro_angle.noise", &sensors.gyro_angle},       {"sensors.gyro_rate.noise", &sensors.gyro_rate},
+        {"sensors.ft_torque.noise", &sensors.ft_torque}};
+      const Index widths[] = {n_arm, n_arm, 3, 3, n_ft};
       for (int i = 0; i < 5; ++i)
-        noisy[size_t(i)] = has_noise[i] != 0.0;
-      noise_width = 2 * n_arm + 6 + n_ft;
-      noise = vec(spec, "sensors.noise", n_rows * noise_width);
-      n_rows_task = Index(get(spec, "controller.task_rows").size());
-      xdot_des = vec(spec, "trajectory.xdot_des_next", n_rows * n_rows_task);
-      tip_lengths = vec(spec, "log.tip_lengths", n_app);
+        expect_shape(channels[i].first, channels[i].second->noise, n_rows, widths[i]);
+      expect_shape(
+        "xdot_des_next", spec.xdot_des_next, n_rows, Index(spec.control.task_rows.size()));
+      xdot_des = spec.xdot_des_next;
       phi_m.resize(n_arm);
       phidot_m.resize(n_arm);
       phi_f.resize(n_app);
@@ -1002,65 +1129,28 @@ namespace spacebot
       tau_read.resize(n_ft);
       phi_est = Vec::Zero(n_app); // the joints no F/T sensor reads stay zero
       phidot_est = Vec::Zero(n_app);
-      phi_meas.resize(n_ft);
-      phidot_meas.resize(n_ft);
-      phi_prev.resize(n_ft);
-      r_diff.resize(n_ft);
       feedback.resize(n_app);
-      xdot_row.resize(n_rows_task);
-      filter_state = Mat::Zero(order, n_ft);
-      use_observer = scalar(spec, "observer.on") != 0.0;
+      xdot_row.resize(xdot_des.cols());
+      use_observer = spec.observer.on;
       if (use_observer)
-        observer = Observer(spec, n_app, n_ft, n_arm, dt);
+        observer = Observer(spec.observer, n_app, n_ft, n_arm, dt);
       prev_cmd = Vec::Zero(n_arm);
       prev_rate = Vec::Zero(n_arm);
       arm_accel = Vec::Zero(n_arm);
       reset();
     }
 
-    /// sensors.imperfect_read for one value of channel ch: offset, the drawn noise, quantisation.
-    double read(int ch, double value, double drawn) const
+    /// sensors.imperfect_read for one value of a channel: offset, the drawn noise, quantisation.
+    static double read(const ChannelSpec & ch, double value, double drawn)
     {
       double x = value;
-      if (offset[ch] != 0.0)
-        x += offset[ch];
-      if (noisy[size_t(ch)])
+      if (ch.offset != 0.0)
+        x += ch.offset;
+      if (ch.noisy)
         x += drawn;
-      if (quantum[ch] > 0.0)
-        x = quantum[ch] * std::nearbyint(x / quantum[ch]); // np.round: half to even
+      if (ch.quantum > 0.0)
+        x = ch.quantum * std::nearbyint(x / ch.quantum); // np.round: half to even
       return x;
-    }
-
-    /// AppendageEstimator.update: eq. (19) and the low-passed backward difference, for the measured
-    /// joints; the others are fed back as zero (run_trial's loop body).
-    void estimate()
-    {
-      for (Index i = 0; i < n_ft; ++i)
-        phi_meas[i] = tau_read[i] * inv_k[i]; // eq. (19)
-      if (first_update)
-        r_diff.setZero();
-      else
-        r_diff = (phi_meas - phi_prev) * inv_dt;
-      first_update = false;
-      phi_prev = phi_meas;
-      for (Index i = 0; i < n_ft; ++i)
-      {
-        const double rr = r_diff[i];
-        const double yy = b[0] * rr + filter_state(0, i);
-        if (order == 1)
-          filter_state(0, i) = b[1] * rr - a[0] * yy;
-        else
-        {
-          filter_state(0, i) = b[1] * rr - a[0] * yy + filter_state(1, i);
-          filter_state(1, i) = b[2] * rr - a[1] * yy;
-        }
-        phidot_meas[i] = yy;
-      }
-      for (Index i = 0; i < n_ft; ++i)
-      {
-        phi_est[measured[size_t(i)]] = phi_meas[i];
-        phidot_est[measured[size_t(i)]] = phidot_meas[i];
-      }
     }
 
     using Clock = std::chrono::steady_clock;
@@ -1101,16 +1191,15 @@ namespace spacebot
         const Index j = measured[size_t(i)];
         tau_true[i] = K[j] * phi_f[j] + D[j] * phidot_f[j];
       }
-      // the sensors, in the documented channel order (the gyro rate is drawn but not used here)
-      const double * row = &noise[k * noise_width];
+      // the sensors, with the noise drawn for this row (the gyro rate is drawn but not used here)
       for (Index i = 0; i < n_arm; ++i)
-        phi_m_read[i] = read(0, phi_m[i], row[i]);
+        phi_m_read[i] = read(sensors.encoder_angle, phi_m[i], sensors.encoder_angle.noise(k, i));
       for (Index i = 0; i < n_arm; ++i)
-        phidot_m_read[i] = read(1, phidot_m[i], row[n_arm + i]);
+        phidot_m_read[i] = read(sensors.encoder_rate, phidot_m[i], sensors.encoder_rate.noise(k, i));
       for (Index i = 0; i < 3; ++i)
-        attitude_read[i] = read(2, attitude[i], row[2 * n_arm + i]);
+        attitude_read[i] = read(sensors.gyro_angle, attitude[i], sensors.gyro_angle.noise(k, i));
       for (Index i = 0; i < n_ft; ++i)
-        tau_read[i] = read(4, tau_true[i], row[2 * n_arm + 6 + i]);
+        tau_read[i] = read(sensors.ft_torque, tau_true[i], sensors.ft_torque.noise(k, i));
       if (use_observer)
       {
         if (has_prev_cmd) // the ideal servo's φ̈_m over the period that ended now
@@ -1120,10 +1209,16 @@ namespace spacebot
         phidot_est = observer.x.segment(n_app, n_app);
       }
       else
-        estimate();
+      {
+        estimator.update(tau_read); // the measured joints; the others are fed back as zero
+        for (Index i = 0; i < n_ft; ++i)
+        {
+          phi_est[measured[size_t(i)]] = estimator.phi[i];
+          phidot_est[measured[size_t(i)]] = estimator.phidot[i];
+        }
+      }
       feedback = feedback_true ? phidot_f : phidot_est;
-      for (Index i = 0; i < n_rows_task; ++i)
-        xdot_row[i] = xdot_des[k * n_rows_task + i];
+      xdot_row = xdot_des.row(k).transpose();
       const auto & hg = pinocchio::computeCentroidalMomentum(model, data); // the kinematics of (q, v) above
       // the log row k
       Eigen::Map<Vec>(log.q + k * nq, nq) = q;
@@ -1160,7 +1255,7 @@ namespace spacebot
       double * tau_row = log.tau_m + k * n_arm;
       bool finite = cmd.allFinite() && v.allFinite();
       for (Index i = 0; finite && i < nv; ++i)
-        finite = std::abs(v[i]) < 1e3; // spacebot.sim.loop.DIVERGENCE_RATE
+        finite = std::abs(v[i]) < divergence_rate;
       if (!finite)
       {
         diverged_at = long(k);

@@ -1,0 +1,492 @@
+// What crosses the Python/C++ boundary, declared once: the typed spec of a trial and the logged arrays.
+//
+// Each struct is generated from one field list (an X-macro: type, name, doc). The same list gives
+//   - the C++ struct the loop reads (spacebot::PlantSpec, ...),
+//   - its Python class (core.cpp binds every field with nb::class_::def_rw, and a keyword constructor
+//     that refuses a missing, unknown or mistyped field by name),
+//   - the text form the standalone benchmark reads (write_text / read_text below), one leaf field a line.
+// spacebot.sim.engine.loop_spec fills them from the trial's Python objects; nothing is looked up by a
+// string key inside the loop.
+#pragma once
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace spacebot
+{
+  using Vec = Eigen::VectorXd;
+  using Mat = Eigen::MatrixXd;
+  using Index = Eigen::Index;
+  using Ints = std::vector<long>;
+  using Names = std::vector<std::string>;
+
+  /// A malformed spec: the message names the field.
+  struct SpecError : std::runtime_error
+  {
+    using std::runtime_error::runtime_error;
+  };
+
+#define SPACEBOT_FIELD_DECLARE(type, name, doc) type name{};
+#define SPACEBOT_FIELD_VISIT(type, name, doc) f(#name, s.name);
+  /// A struct of the fields FIELDS(X), with visit(s, f) calling f(name, field) for each in order.
+#define SPACEBOT_SPEC_STRUCT(Name, FIELDS)                                                                           \
+  struct Name                                                                                                        \
+  {                                                                                                                  \
+    static constexpr bool is_spec = true;                                                                            \
+    FIELDS(SPACEBOT_FIELD_DECLARE)                                                                                   \
+    template<class S, class F>                                                                                       \
+    static void visit(S & s, F && f)                                                                                 \
+    {                                                                                                                \
+      FIELDS(SPACEBOT_FIELD_VISIT)                                                                                   \
+    }                                                                                                                \
+  };
+
+  // ---------------------------------------------------------------------------------------------
+  // The spec of one trial (spacebot.sim.engine.loop_spec fills it)
+
+  /// A robot's Pinocchio model, joint by joint (spacebot.sim.engine.model_spec): the C++ loop rebuilds
+  /// it with the same joint order, placements and inertias, so q, v and every algorithm's output match.
+#define SPACEBOT_MODEL_SPEC(X)                                                                                       \
+  X(Names, joint_type, "Pinocchio's shortname of each joint after the universe (JointModelRX, ...)")                 \
+  X(Ints, joint_parent, "the parent joint of each joint")                                                            \
+  X(Mat, joint_placement, "njoints x 12: the placement in the parent, rotation row by row then translation")         \
+  X(Mat, joint_axis, "njoints x 3: the axis of a JointModelRevoluteUnaligned (else zero)")                           \
+  X(Mat, inertia, "njoints x 13: mass [kg], lever [m], rotational inertia at the centre of mass row by row")         \
+  X(Vec, armature, "the model's armature, nv")                                                                       \
+  X(long, frame_parent, "the joint of the end-point frame")                                                          \
+  X(Vec, frame_placement, "12: the end-point frame in its joint, rotation row by row then translation")
+  SPACEBOT_SPEC_STRUCT(ModelSpec, SPACEBOT_MODEL_SPEC)
+
+  /// spacebot.sim.config.ServoConfig.
+#define SPACEBOT_SERVO_SPEC(X)                                                                                       \
+  X(bool, lag, "the first-order lag servo (else the ideal one)")                                                     \
+  X(double, time_constant_s, "the lag servo's time constant [s]")                                                    \
+  X(double, rate_limit_radps, "bound on the commanded joint rates [rad/s] (inf: none)")                              \
+  X(double, torque_limit_nm, "bound on the arm joint torques [N m] (inf: none)")
+  SPACEBOT_SPEC_STRUCT(ServoSpec, SPACEBOT_SERVO_SPEC)
+
+  /// spacebot.sim.plant.Plant: the simulated robot and its servo.
+#define SPACEBOT_PLANT_SPEC(X)                                                                                       \
+  X(ModelSpec, model, "the plant's model")                                                                           \
+  X(Vec, q0, "the initial configuration, nq")                                                                        \
+  X(Vec, v0, "the initial velocity, nv")                                                                             \
+  X(Ints, arm_q, "the arm joints' indices in q")                                                                     \
+  X(Ints, arm_v, "the arm joints' indices in v")                                                                     \
+  X(Ints, app_q, "the appendage joints' indices in q")                                                               \
+  X(Ints, app_v, "the appendage joints' indices in v")                                                               \
+  X(Vec, stiffness, "K_f of each appendage joint, eq. (5) [N m/rad]")                                                \
+  X(Vec, damping, "D_f of each appendage joint, eq. (5) [N m s/rad]")                                                \
+  X(long, n_base, "the base's velocity dimension (6 free-flyer, 3 planar)")                                          \
+  X(long, substeps, "RK4 steps per control period")                                                                  \
+  X(ServoSpec, servo, "the servo")
+  SPACEBOT_SPEC_STRUCT(PlantSpec, SPACEBOT_PLANT_SPEC)
+
+  /// spacebot.sim.config.ControllerConfig's law and gains, and the constants of spacebot.control.
+#define SPACEBOT_LAW_SPEC(X)                                                                                         \
+  X(std::string, kind, "rigid (eq. 25), suppression (eq. 17) or simultaneous (eq. 18)")                              \
+  X(double, D_c, "vibration-suppression gain D_c of eq. (14) [N m s/rad]")                                           \
+  X(double, D_q, "manipulator joint damping D_q of eq. (16) [1/s]")                                                  \
+  X(double, singular_value_threshold, "sigma_min below which the damped pseudo-inverse damps [m/rad]")               \
+  X(double, max_damping, "the largest damping factor lambda, at sigma_min = 0 [m/rad]")                              \
+  X(bool, relaxation, "lower-priority relaxation of eq. (18)'s null-space term")                                     \
+  X(double, relaxation_gamma, "the null-space authority gamma below which relaxation scales the term")               \
+  X(double, max_command_radps, "bound on every commanded joint rate [rad/s]")                                        \
+  X(double, row_pinv_eps, "spacebot.control.ROW_PINV_EPS: the regulariser of row_pinv")                              \
+  X(double, chain_damping_fraction, "spacebot.control.CHAIN_DAMPING_FRACTION: suppression_pinv's damping")
+  SPACEBOT_SPEC_STRUCT(LawSpec, SPACEBOT_LAW_SPEC)
+
+  /// spacebot.control.Controller: its own model of the robot (the believed one), and the law.
+#define SPACEBOT_CONTROL_SPEC(X)                                                                                     \
+  X(ModelSpec, model, "the controller's model (locked appendage for the rigid law)")                                 \
+  X(Vec, q0, "the model's configuration before the readings are written in (eq. 20-21), nq")                        \
+  X(Ints, arm_q, "the arm joints' indices in the model's q")                                                         \
+  X(Ints, arm_v, "the arm joints' indices in the model's v")                                                         \
+  X(Ints, app_v, "the appendage joints' indices in the model's v (none for the rigid model)")                        \
+  X(bool, planar, "the model's root is planar (else a free-flyer)")                                                  \
+  X(long, n_base, "the base's velocity dimension")                                                                   \
+  X(Ints, task_rows, "the rows of the 6-D end-point velocity the task controls")                                     \
+  X(bool, feedback_true, "feed back the plant's true phidot_f (else the estimate)")                                  \
+  X(LawSpec, law, "the law and its gains")
+  SPACEBOT_SPEC_STRUCT(ControlSpec, SPACEBOT_CONTROL_SPEC)
+
+  /// spacebot.estimator.AppendageEstimator on the F/T-measured joints: eq. (19) and the low-passed difference.
+#define SPACEBOT_ESTIMATOR_SPEC(X)                                                                                   \
+  X(Ints, measured, "indices into phi_f of the joints the F/T sensors read")                                         \
+  X(Vec, stiffness_nm_per_rad, "K_f of each measured joint, the believed one [N m/rad]")                             \
+  X(double, control_period_s, "the sample period of the difference [s]")                                             \
+  X(long, order, "the low-pass order (1 or 2)")                                                                      \
+  X(Vec, b, "the low-pass numerator, order + 1")                                                                     \
+  X(Vec, a, "the low-pass denominator with its leading 1, order + 1")
+  SPACEBOT_SPEC_STRUCT(EstimatorSpec, SPACEBOT_ESTIMATOR_SPEC)
+
+  /// spacebot.sim.sensors.ChannelNoise of one channel, with its noise drawn up front (SensorSuite.noise_table).
+#define SPACEBOT_CHANNEL_SPEC(X)                                                                                     \
+  X(double, offset, "the constant offset added to each read")                                                        \
+  X(double, quantum, "the quantisation step (0: none)")                                                              \
+  X(bool, noisy, "std > 0: the drawn noise is added")                                                                \
+  X(Mat, noise, "n_rows x width: the drawn noise of each read, already scaled by std")
+  SPACEBOT_SPEC_STRUCT(ChannelSpec, SPACEBOT_CHANNEL_SPEC)
+
+  /// spacebot.sim.sensors.SensorSuite: its channels in draw order.
+#define SPACEBOT_SENSOR_SPEC(X)                                                                                      \
+  X(ChannelSpec, encoder_angle, "phi_m [rad]")                                                                       \
+  X(ChannelSpec, encoder_rate, "phidot_m [rad/s]")                                                                   \
+  X(ChannelSpec, gyro_angle, "the base's roll, pitch, yaw [rad]")                                                    \
+  X(ChannelSpec, gyro_rate, "the base's angular rate [rad/s] (drawn, not used by the loop)")                         \
+  X(ChannelSpec, ft_torque, "tau_ft of each measured joint [N m]")
+  SPACEBOT_SPEC_STRUCT(SensorSpec, SPACEBOT_SENSOR_SPEC)
+
+  /// spacebot.observer.ModalObserver at the start of the trial: state [phi_f; phidot_f; b], b the F/T offsets.
+#define SPACEBOT_OBSERVER_SPEC(X)                                                                                    \
+  X(bool, on, "the observer replaces the eq. (19) estimator")                                                        \
+  X(Mat, F, "the discrete state transition, N x N (N = 2 n_app + n_ft)")                                             \
+  X(Mat, G, "the discrete input matrix, N x n_app")                                                                  \
+  X(Mat, Q, "the discrete process noise, N x N")                                                                     \
+  X(Mat, H, "the measurement matrix, n_ft x N")                                                                      \
+  X(Mat, R, "the measurement noise, n_ft x n_ft")                                                                    \
+  X(Mat, P0, "the prior covariance, N x N")                                                                          \
+  X(Mat, coupling, "H_hat_fm at the start, n_app x n_arm")                                                           \
+  X(Vec, stiffness_nm_per_rad, "K of each appendage joint")                                                          \
+  X(Vec, damping_nms_per_rad, "D of each appendage joint")                                                           \
+  X(Vec, qc, "the diagonal of the continuous noise intensity Qc, n_app + n_ft")
+  SPACEBOT_SPEC_STRUCT(ObserverSpec, SPACEBOT_OBSERVER_SPEC)
+
+  /// The whole trial: what spacebot.sim.engine.loop_spec builds and the Loop runs.
+#define SPACEBOT_TRIAL_SPEC(X)                                                                                       \
+  X(long, n_rows, "control instants logged, n_steps + 1")                                                            \
+  X(double, control_period_s, "the control period dt [s]")                                                           \
+  X(double, divergence_rate, "spacebot.sim.setup.DIVERGENCE_RATE: a velocity component above it diverged")           \
+  X(PlantSpec, plant, "the simulated robot")                                                                         \
+  X(ControlSpec, control, "the controller")                                                                          \
+  X(EstimatorSpec, estimator, "the eq. (19) estimator")                                                              \
+  X(ObserverSpec, observer, "the model-based observer")                                                              \
+  X(SensorSpec, sensors, "the sensors and their noise")                                                              \
+  X(Mat, xdot_des_next, "n_rows x task rows: the desired end-point velocity at t_k + dt [m/s, rad/s]")
+  SPACEBOT_SPEC_STRUCT(TrialSpec, SPACEBOT_TRIAL_SPEC)
+
+  // ---------------------------------------------------------------------------------------------
+  // The logged arrays (spacebot.sim.log.ENGINE_FIELDS): name and width, in n_q, n_v, n_arm, n_app, n_ft
+
+  /// Log dimensions of a trial.
+  struct LogDims
+  {
+    Index nq = 0, nv = 0, n_arm = 0, n_app = 0, n_ft = 0;
+  };
+
+#define SPACEBOT_LOG_FIELDS(X)                                                                                       \
+  X(q, d.nq)                                                                                                         \
+  X(v, d.nv)                                                                                                         \
+  X(x_e, 3)                                                                                                          \
+  X(xdot_e, 3)                                                                                                       \
+  X(phi_f_est, d.n_app)                                                                                              \
+  X(phidot_f_est, d.n_app)                                                                                           \
+  X(tau_ft, d.n_ft)                                                                                                  \
+  X(base_attitude, 3)                                                                                                \
+  X(qdot_m_cmd, d.n_arm)                                                                                             \
+  X(tau_m, d.n_arm)                                                                                                  \
+  X(momentum, 6)
+
+  /// Row-major views of the log arrays (one row per control instant), owned by the caller.
+  struct LogBuffers
+  {
+#define SPACEBOT_LOG_DECLARE(name, width) double * name = nullptr;
+    SPACEBOT_LOG_FIELDS(SPACEBOT_LOG_DECLARE)
+#undef SPACEBOT_LOG_DECLARE
+
+    /// f(name, slot, width) for each logged array, in order.
+    template<class F>
+    void visit(const LogDims & d, F && f)
+    {
+#define SPACEBOT_LOG_VISIT(name, width) f(#name, name, Index(width));
+      SPACEBOT_LOG_FIELDS(SPACEBOT_LOG_VISIT)
+#undef SPACEBOT_LOG_VISIT
+    }
+  };
+
+  /// The names and widths of the logged arrays.
+  inline std::vector<std::pair<std::string, Index>> log_fields(const LogDims & dims)
+  {
+    std::vector<std::pair<std::string, Index>> out;
+    LogBuffers().visit(dims, [&](const char * name, double *, Index width) { out.emplace_back(name, width); });
+    return out;
+  }
+
+  // ---------------------------------------------------------------------------------------------
+  // The text form: one leaf field a line, `dotted.name values...` (vectors: count first; matrices:
+  // rows and columns first; numbers with 17 significant digits, so that the round trip is exact)
+
+  template<class T, class = void>
+  struct is_spec : std::false_type
+  {
+  };
+  template<class T>
+  struct is_spec<T, std::void_t<decltype(T::is_spec)>> : std::true_type
+  {
+  };
+
+  /// f(dotted name, leaf field) for every leaf of spec s, depth first.
+  template<class S, class F>
+  void visit_leaves(S & s, F && f, const std::string & prefix = "")
+  {
+    std::remove_const_t<S>::visit(
+      s,
+      [&](const char * name, auto & value)
+      {
+        using V = std::remove_const_t<std::remove_reference_t<decltype(value)>>;
+        if constexpr (is_spec<V>::value)
+          visit_leaves(value, f, prefix + name + ".");
+        else
+          f(prefix + name, value);
+      });
+  }
+
+  namespace text
+  {
+    inline void put(std::ostream & out, double x)
+    {
+      char buffer[32];
+      std::snprintf(buffer, sizeof buffer, "%.17g", x);
+      out << ' ' << buffer;
+    }
+
+    inline void write(std::ostream & out, double x)
+    {
+      put(out, x);
+    }
+    inline void write(std::ostream & out, long x)
+    {
+      out << ' ' << x;
+    }
+    inline void write(std::ostream & out, bool x)
+    {
+      out << ' ' << int(x);
+    }
+    inline void write(std::ostream & out, const std::string & x)
+    {
+      if (x.empty() || x.find_first_of(" \t\n") != std::string::npos)
+        throw SpecError("the text form cannot hold the string '" + x + "'");
+      out << ' ' << x;
+    }
+    inline void write(std::ostream & out, const Vec & x)
+    {
+      out << ' ' << x.size();
+      for (Index i = 0; i < x.size(); ++i)
+        put(out, x[i]);
+    }
+    inline void write(std::ostream & out, const Ints & x)
+    {
+      out << ' ' << x.size();
+      for (long i : x)
+        out << ' ' << i;
+    }
+    inline void write(std::ostream & out, const Names & x)
+    {
+      out << ' ' << x.size();
+      for (const auto & name : x)
+        write(out, name);
+    }
+    inline void write(std::ostream & out, const Mat & x)
+    {
+      out << ' ' << x.rows() << ' ' << x.cols();
+      for (Index r = 0; r < x.rows(); ++r)
+        for (Index c = 0; c < x.cols(); ++c)
+          put(out, x(r, c));
+    }
+
+    /// The tokens of one line after its name.
+    struct Tokens
+    {
+      std::string field;
+      std::istringstream in;
+
+      std::string next()
+      {
+        std::string token;
+        if (!(in >> token))
+          throw SpecError("spec field " + field + ": the line ends early");
+        return token;
+      }
+      double number()
+      {
+        const std::string token = next();
+        char * end = nullptr;
+        const double x = std::strtod(token.c_str(), &end); // also reads inf and nan
+        if (end == token.c_str() || *end != '\0')
+          throw SpecError("spec field " + field + ": '" + token + "' is not a number");
+        return x;
+      }
+      long integer()
+      {
+        const std::string token = next();
+        char * end = nullptr;
+        const long x = std::strtol(token.c_str(), &end, 10);
+        if (end == token.c_str() || *end != '\0')
+          throw SpecError("spec field " + field + ": '" + token + "' is not an integer");
+        return x;
+      }
+      long count()
+      {
+        const long n = integer();
+        if (n < 0)
+          throw SpecError("spec field " + field + ": negative count");
+        return n;
+      }
+    };
+
+    inline void read(Tokens & t, double & x)
+    {
+      x = t.number();
+    }
+    inline void read(Tokens & t, long & x)
+    {
+      x = t.integer();
+    }
+    inline void read(Tokens & t, bool & x)
+    {
+      x = t.integer() != 0;
+    }
+    inline void read(Tokens & t, std::string & x)
+    {
+      x = t.next();
+    }
+    inline void read(Tokens & t, Vec & x)
+    {
+      x.resize(t.count());
+      for (Index i = 0; i < x.size(); ++i)
+        x[i] = t.number();
+    }
+    inline void read(Tokens & t, Ints & x)
+    {
+      x.resize(size_t(t.count()));
+      for (long & i : x)
+        i = t.integer();
+    }
+    inline void read(Tokens & t, Names & x)
+    {
+      x.resize(size_t(t.count()));
+      for (auto & name : x)
+        name = t.next();
+    }
+    inline void read(Tokens & t, Mat & x)
+    {
+      const long rows = t.count(), cols = t.count();
+      x.resize(rows, cols);
+      for (Index r = 0; r < rows; ++r)
+        for (Index c = 0; c < cols; ++c)
+          x(r, c) = t.number();
+    }
+  } // namespace text
+
+  /// Spec s as text, one leaf field a line.
+  template<class S>
+  std::string write_text(const S & s)
+  {
+    std::ostringstream out;
+    visit_leaves(
+      s,
+      [&](const std::string & name, const auto & value)
+      {
+        out << name;
+        text::write(out, value);
+        out << '\n';
+      });
+    return out.str();
+  }
+
+  /// The spec of write_text's text; every field must be there, once, and no other.
+  template<class S>
+  S read_text(const std::string & content)
+  {
+    std::map<std::string, std::string> lines;
+    std::istringstream in(content);
+    std::string line;
+    while (std::getline(in, line))
+    {
+      const auto space = line.find(' ');
+      const std::string name = line.substr(0, space);
+      if (name.empty())
+        continue;
+      if (!lines.emplace(name, space == std::string::npos ? "" : line.substr(space + 1)).second)
+        throw SpecError("spec field " + name + " is given twice");
+    }
+    S s;
+    size_t used = 0;
+    visit_leaves(
+      s,
+      [&](const std::string & name, auto & value)
+      {
+        auto it = lines.find(name);
+        if (it == lines.end())
+          throw SpecError("spec field " + name + " is missing");
+        text::Tokens tokens{name, std::istringstream(it->second)};
+        text::read(tokens, value);
+        std::string extra;
+        if (tokens.in >> extra)
+          throw SpecError("spec field " + name + ": more values than it holds ('" + extra + "')");
+        ++used;
+      });
+    if (used != lines.size())
+    {
+      std::map<std::string, bool> known;
+      visit_leaves(s, [&](const std::string & name, const auto &) { known[name] = true; });
+      for (const auto & entry : lines)
+        if (!known.count(entry.first))
+          throw SpecError("unknown spec field " + entry.first);
+    }
+    return s;
+  }
+
+  template<class S>
+  S read_text_file(const std::string & path)
+  {
+    std::ifstream in(path);
+    if (!in)
+      throw SpecError("cannot read " + path);
+    std::stringstream content;
+    content << in.rdbuf();
+    return read_text<S>(content.str());
+  }
+
+  // ---------------------------------------------------------------------------------------------
+  // Checks of a spec's sizes, naming the field
+
+  inline void expect_size(const std::string & field, Index got, Index want)
+  {
+    if (got != want)
+      throw SpecError(
+        "spec field " + field + " has " + std::to_string(got) + " values, expected " + std::to_string(want));
+  }
+
+  inline void expect_shape(const std::string & field, const Mat & m, Index rows, Index cols)
+  {
+    if (m.rows() != rows || m.cols() != cols)
+      throw SpecError(
+        "spec field " + field + " is " + std::to_string(m.rows()) + " x " + std::to_string(m.cols()) + ", expected "
+        + std::to_string(rows) + " x " + std::to_string(cols));
+  }
+
+  /// Indices checked to lie in [0, bound).
+  inline std::vector<Index> indices(const std::string & field, const Ints & values, Index bound)
+  {
+    std::vector<Index> out;
+    for (long i : values)
+    {
+      if (i < 0 || i >= bound)
+        throw SpecError(
+          "spec field " + field + ": index " + std::to_string(i) + " is outside 0.." + std::to_string(bound - 1));
+      out.push_back(Index(i));
+    }
+    return out;
+  }
+} // namespace spacebot
