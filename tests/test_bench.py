@@ -6,7 +6,9 @@ No timing is asserted: the benchmark prints figures, the tests check that it pro
 from __future__ import annotations
 
 import json
+import math
 import os
+import statistics
 from pathlib import Path
 
 import numpy as np
@@ -16,23 +18,49 @@ import pytest
 import spacebot
 from spacebot.apps.bench import PHASES, BenchOptions, chain_robot, chain_stiffness_factor
 from spacebot.apps.cli import main
+from spacebot.apps.cli_bench import format_targets, judge
 from spacebot.dynamics import coupled_dynamics
 from spacebot.model.params import PAPER_ROBOT
 from tests.conftest import load_script, require_compiled
 
 
-def _check_document(doc: dict) -> None:
-    assert set(doc["us_per_step"]) == {"compiled", "compiled_1", "python", "cpp"}
-    assert doc["us_per_step"]["cpp"] is None and doc["cpp_error"] is None  # --no-cpp
+def _check_document(doc: dict, printed: str | None = None) -> None:
+    """The figures are there, finite and positive, and consistent with each other and with the printed table."""
+    us, runs = doc["us_per_step"], doc["us_per_step_all"]
+    assert us["cpp"] is None and doc["cpp_error"] is None and "cpp" not in runs  # --no-cpp
+    assert doc["repeats"] == 1 and doc["cores"] == os.cpu_count()
     for engine in ("compiled", "compiled_1", "python"):
-        assert doc["us_per_step"][engine] > 0
-    assert {"compiled", "python"} <= set(doc["realtime_factor"])
-    assert doc["cores"] == os.cpu_count()
+        assert math.isfinite(us[engine]) and us[engine] > 0, engine
+        assert len(runs[engine]) == doc["repeats"] and us[engine] == pytest.approx(statistics.median(runs[engine]))
+    dt_us = doc["trial"]["control_period_s"] * 1e6
+    assert doc["trial"]["n_steps"] == round(doc["trial"]["duration_s"] / doc["trial"]["control_period_s"])
+    for engine in ("compiled", "python"):  # real time × = the control period over the µs per step
+        assert doc["realtime_factor"][engine] == pytest.approx(dt_us / us[engine])
+    assert doc["realtime_factor"]["cpp"] is None and doc["realtime_factor"]["compiled_run_trial"] > 0
+    ratios = doc["ratios"]
+    assert ratios["compiled/cpp"] is None and ratios["python/cpp"] is None
+    per_round = [p / c for p, c in zip(runs["python"], runs["compiled"], strict=True)]
+    assert ratios["python/compiled"] == pytest.approx(statistics.median(per_round))
     assert set(doc["phases_us_per_step"]) == {"compiled", "python"}
-    for phases in doc["phases_us_per_step"].values():
-        assert set(phases) == set(PHASES)
+    for engine, phases in doc["phases_us_per_step"].items():
+        assert list(phases) == list(PHASES), engine
+        assert all(math.isfinite(v) and v > 0 for v in phases.values()), (engine, phases)
     assert [(row["n_app"], row["nv"]) for row in doc["scaling"]] == [(1, 10), (1, 10), (2, 11), (4, 13)]
-    assert {"compiled/cpp", "python/cpp", "python/compiled"} <= set(doc["ratios"])
+    for row in doc["scaling"]:
+        assert row["compiled"] > 0 and row["python"] > 0, row
+    assert doc["machine"]["pinocchio_headers"].count(".") == 2
+    judged = {row["target"].split(": ")[1]: row for row in doc["targets"]}
+    assert judged["realtime >= 150"]["value"] == pytest.approx(doc["realtime_factor"]["compiled"])
+    assert judged["realtime >= 150"]["met"] == (doc["realtime_factor"]["compiled"] >= 150)
+    assert judged["python/cpp <= 15"]["met"] is None and judged["compiled/cpp <= 1.2"]["met"] is None
+    if printed is not None:  # the table prints these very figures
+        rows = {line.split(" | ")[0].strip("| "): line for line in printed.splitlines() if line.startswith("| ")}
+        assert f"| {us['compiled']:.1f} |" in rows["compiled engine from Python, 100 steps per call"]
+        assert f"| {us['python']:.1f} |" in rows["Python engine (the reference)"]
+        assert f"| {dt_us / us['python']:.0f} |" in rows["Python engine (the reference)"]
+        assert "[?] Python reference vs the standalone C++ loop: python/cpp <= 15" in printed
+        for row in doc["scaling"]:
+            assert f"| {row['python'] / row['compiled']:.1f} |" in rows[row["robot"]]
 
 
 def test_bench_quick_writes_the_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -41,7 +69,7 @@ def test_bench_quick_writes_the_json(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert main(["bench", "--quick", "--no-cpp", "--json", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "µs per control step" in printed and "virtual joints" in printed
-    _check_document(json.loads(out.read_text()))
+    _check_document(json.loads(out.read_text()), printed)
 
 
 def test_bench_script(tmp_path: Path) -> None:
@@ -50,6 +78,16 @@ def test_bench_script(tmp_path: Path) -> None:
     out = tmp_path / "b.json"
     assert module.main(["--quick", "--no-cpp", "--json", str(out)]) == 0
     _check_document(json.loads(out.read_text()))
+
+
+def test_targets_are_judged_at_their_bounds() -> None:
+    """cli_bench.judge: a ratio at its bound meets it, just above does not; a figure not measured is None."""
+    doc = {"ratios": {"compiled/cpp": 1.2, "python/cpp": 15.01}, "realtime_factor": {"compiled": 149.9}}
+    met = {row["target"].split(": ")[1]: row["met"] for row in judge(doc)}
+    assert met == {"compiled/cpp <= 1.2": True, "realtime >= 150": False, "python/cpp <= 15": False}
+    doc["ratios"] = {"compiled/cpp": None, "python/cpp": None}
+    assert [row["met"] for row in judge(doc)] == [None, False, None]
+    assert "[?]" in format_targets(judge(doc)) and "[ ]" in format_targets(judge(doc))
 
 
 def test_bench_help(capsys: pytest.CaptureFixture[str]) -> None:

@@ -315,11 +315,9 @@ def build_standalone(build_dir: Path, log: Callable[[str], None] = print) -> Pat
     return exe
 
 
-def write_spec(spec: dict[str, np.ndarray], path: Path) -> Path:
-    """The spec as the executable reads it: one line per entry, ``name count values…`` (round-trip exact)."""
-    with path.open("w") as f:
-        for key, values in spec.items():
-            f.write(f"{key} {values.size} {' '.join(repr(float(x)) for x in values)}\n")
+def write_spec(spec: Any, path: Path) -> Path:
+    """A ``TrialSpec`` in the text form the executable reads (``spec.hpp``: one field a line, round-trip exact)."""
+    path.write_text(spec.to_text())
     return path
 
 
@@ -400,7 +398,7 @@ def run_bench(options: BenchOptions = BenchOptions(), log: Callable[[str], None]
     cpp_runs: list[float] = []
     cpp: dict[str, Any] | None = None
     inner = 3  # trials per round for the fast engines (their median); the Python engine runs one
-    # the first Python trial of a process loads numba's compiled kernels (or compiles them): not timed
+    # the first trial of a process warms the imports and caches: not timed
     time_python(_trial_config(0.1), robot, 1)
     log(f"timing the engines in {reps} interleaved rounds on a {options.duration_s:g} s trial ...")
     with tempfile.TemporaryDirectory() as tmp:
@@ -417,7 +415,12 @@ def run_bench(options: BenchOptions = BenchOptions(), log: Callable[[str], None]
                 cpp_runs.append(0.5 * (before + after))
         if exe and spec:
             profiled = run_standalone(exe, spec, 1, profile=True)
-            cpp = {"us_per_step": cpp_runs, "phases": profiled["phase_us_per_step"], "final_q": profiled["final_q"]}
+            cpp = {
+                "us_per_step": cpp_runs,
+                "phases": profiled["phase_us_per_step"],
+                "final_q": profiled["final_q"],
+                "source_hash": profiled["source_hash"],
+            }
     us_compiled, us_compiled_1, us_python = _median(compiled_100), _median(compiled_1), _median(python)
     us_cpp = _median(cpp["us_per_step"]) if cpp else None
     us: dict[str, float | None] = {
@@ -443,7 +446,6 @@ def run_bench(options: BenchOptions = BenchOptions(), log: Callable[[str], None]
         "python/cpp": _round_ratio(python, cpp_runs),
         "python/compiled": _round_ratio(python, compiled_100),
     }
-    compiled_over_cpp, python_over_cpp = ratios["compiled/cpp"], ratios["python/cpp"]
     return {
         "trial": {
             "controller": config.controller.kind,
@@ -470,17 +472,13 @@ def run_bench(options: BenchOptions = BenchOptions(), log: Callable[[str], None]
         "cpp_final_state_matches": (
             bool(np.allclose(cpp["final_q"], _final_q(config, robot), rtol=0, atol=1e-9)) if cpp else None
         ),
+        "cpp_built_from_the_extension_sources": cpp["source_hash"] == core.SOURCE_HASH if cpp else None,
         "cores": os.cpu_count(),
         "machine": {
             "python": sys.version.split()[0],
             "pinocchio_headers": core.PINOCCHIO_VERSION,
             "eigen": core.EIGEN_VERSION,
             "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
-        },
-        "targets": {
-            "compiled/cpp <= 1.2": compiled_over_cpp <= 1.2 if compiled_over_cpp else None,
-            "realtime >= 150": dt_us / us_compiled >= 150,
-            "python/cpp <= 6": python_over_cpp <= 6 if python_over_cpp else None,
         },
     }
 
@@ -561,14 +559,5 @@ def format_report(doc: dict[str, Any]) -> str:
         lines.append(
             f"| {row['robot']} | {row['nv']} | {row['compiled']:.1f} | {row['python']:.1f} | "
             f"{row['python'] / row['compiled']:.1f} |"
-        )
-    lines += ["", "targets:"]
-    for name, met in doc["targets"].items():
-        lines.append(f"  [{'x' if met else ' ' if met is not None else '?'}] {name}")
-    if ratio["compiled/cpp"] is not None:
-        lines.append(
-            f"  (compiled/cpp {ratio['compiled/cpp']:.2f}, python/cpp {ratio['python/cpp']:.2f}, "
-            f"real time {doc['realtime_factor']['compiled']:.0f}x; load average "
-            f"{', '.join(f'{v:.1f}' for v in doc['machine']['load_average'] or [])})"
         )
     return "\n".join(lines)

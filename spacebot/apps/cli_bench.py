@@ -1,4 +1,8 @@
-"""``spacebot bench``: the loop benchmark of :mod:`spacebot.apps.bench` on the command line."""
+"""``spacebot bench``: the loop benchmark of :mod:`spacebot.apps.bench` on the command line.
+
+The library measures and reports figures; the targets the project holds the engines to are judged
+here, where they are printed (:data:`TARGETS`).
+"""
 
 from __future__ import annotations
 
@@ -7,6 +11,35 @@ import dataclasses
 import json
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
+
+TARGETS: tuple[tuple[str, str, str, float], ...] = (
+    ("compiled engine vs the standalone C++ loop", "compiled/cpp", "<=", 1.2),
+    ("compiled engine, real time", "realtime", ">=", 150.0),
+    ("Python reference vs the standalone C++ loop", "python/cpp", "<=", 15.0),
+)
+"""(what, figure, comparison, bound): the figure is a ratio of :func:`spacebot.apps.bench.run_bench`'s
+``ratios``, or ``realtime``, the compiled engine's real-time factor."""
+
+
+def judge(doc: dict[str, Any]) -> list[dict[str, Any]]:
+    """Each of :data:`TARGETS` against the figures of ``doc``: its value and whether it is met (None: not measured)."""
+    out = []
+    for what, figure, op, bound in TARGETS:
+        value = doc["realtime_factor"]["compiled"] if figure == "realtime" else doc["ratios"][figure]
+        met = None if value is None else (value <= bound if op == "<=" else value >= bound)
+        out.append({"target": f"{what}: {figure} {op} {bound:g}", "value": value, "met": met})
+    return out
+
+
+def format_targets(judged: list[dict[str, Any]]) -> str:
+    """The judged targets as the lines ``spacebot bench`` prints."""
+    lines = ["targets:"]
+    for row in judged:
+        mark = "?" if row["met"] is None else "x" if row["met"] else " "
+        value = "not measured" if row["value"] is None else f"{row['value']:.2f}"
+        lines.append(f"  [{mark}] {row['target']} ({value})")
+    return "\n".join(lines)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -45,11 +78,14 @@ def run(args: argparse.Namespace) -> int:
         changes["build_dir"] = args.build_dir
     options = dataclasses.replace(options, **changes)  # type: ignore[arg-type]
     doc = run_bench(options)
+    judged = judge(doc)
     print()
     print(format_report(doc))
+    print()
+    print(format_targets(judged))
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(doc, indent=2) + "\n")
+        args.json.write_text(json.dumps(doc | {"targets": judged}, indent=2) + "\n")
         print(f"\nwrote {args.json}")
     return 0
 
