@@ -1,22 +1,37 @@
-"""Trial configuration: frozen dataclasses, loadable from TOML, validated with messages that name the key.
+"""Trial configuration: frozen dataclasses that are valid by construction, loadable from TOML.
 
-Every numeric field carries its allowed range in the dataclass field's metadata; :func:`from_dict`
-rejects unknown keys (listing the valid ones) and out-of-range values (saying the range), and
-:func:`with_overrides` sets dotted keys such as ``controller.D_c`` (used by the CLI's ``--set``).
+Every config validates itself when it is built (``__post_init__``), however it is built: directly
+(``ControllerConfig(D_c=-5)``), from a TOML file (:func:`load_config`), from plain data
+(:func:`from_dict`) or with dotted overrides (:func:`with_overrides`, the CLI's ``--set``). A bad value
+raises :class:`~spacebot.errors.ParameterError` naming the dotted key (``controller.D_c``), the value
+and what is accepted. The rules:
+
+- kinds are ``Literal`` types; a near miss is answered with "did you mean ...?";
+- numbers carry their interval in the field's metadata, written as in mathematics: ``[0, inf)`` is a
+  finite number ≥ 0, ``(0, inf]`` also accepts inf (used where inf means "no limit", the servo's limits);
+  NaN is never accepted;
+- booleans are not numbers, ints are ints (``substeps = 2.0`` is refused), a vector is a sequence of the
+  right length; ints are accepted where floats are meant and stored as floats.
+
+:func:`from_dict` also rejects unknown keys (listing the valid ones) and reads the strings ``"inf"``
+and ``"-inf"`` that :func:`to_dict` writes for infinite floats (JSON has no inf).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import functools
 import math
+import numbers
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TypeVar, cast, get_args, get_origin, get_type_hints
+from typing import Any, ClassVar, Literal, TypeVar, cast, get_args, get_origin, get_type_hints
+
+import numpy as np
 
 from spacebot.errors import ParameterError
-from spacebot.sim.sensors import SENSOR_PRESET_NAMES
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -26,23 +41,162 @@ else:  # pragma: no cover
 INF = math.inf
 T = TypeVar("T")
 
+ControllerKind = Literal["rigid", "simultaneous", "suppression"]
+"""``rigid``: eq. (25), the appendage-locked model; ``suppression``: eq. (17), the appendage damped with no
+end-point task; ``simultaneous``: eq. (18), the end-point task with the suppression in its null space."""
+Feedback = Literal["estimated", "true"]
+EstimatorKind = Literal["eq19", "observer"]
+SensorPreset = Literal["ideal", "lab", "servicer"]
+"""The names of :data:`spacebot.sim.sensors.SENSOR_PRESETS` (a test holds the two equal)."""
+ServoModel = Literal["ideal", "lag"]
+RootJoint = Literal["free-flyer", "planar"]
 
-def _num(default: float, lo: float, hi: float = INF, *, lo_open: bool = False, doc: str = "") -> Any:
-    return field(default=default, metadata={"range": (lo, hi), "lo_open": lo_open, "doc": doc})
+SEED_MAX = 2**63 - 1
+"""The largest sensor seed: a 64-bit signed integer, what TOML and the sweep store hold."""
 
 
-def _choice(default: str, *choices: str) -> Any:
-    return field(default=default, metadata={"choices": choices})
+def _num(
+    default: float,
+    lo: float,
+    hi: float = INF,
+    *,
+    lo_open: bool = False,
+    hi_open: bool | None = None,
+    doc: str = "",
+) -> Any:
+    """A numeric field in [lo, hi] (``lo_open``/``hi_open``: the bound excluded); hi = inf is open unless
+    ``hi_open=False`` says that inf itself is accepted ("no limit")."""
+    if hi_open is None:
+        hi_open = math.isinf(hi)
+    return field(default=default, metadata={"range": (lo, hi, lo_open, hi_open), "doc": doc})
+
+
+def _interval(f: dataclasses.Field[Any]) -> str:
+    lo, hi, lo_open, hi_open = f.metadata["range"]
+    text = [str(x) if isinstance(x, int) else f"{x:g}" for x in (lo, hi)]
+    return f"{'(' if lo_open else '['}{text[0]}, {text[1]}{')' if hi_open else ']'}"
+
+
+def _check_range(key: str, f: dataclasses.Field[Any], value: float) -> None:
+    lo, hi, lo_open, hi_open = f.metadata["range"]
+    below = value < lo or (lo_open and value == lo)
+    above = value > hi or (hi_open and value == hi)
+    if math.isnan(value) or below or above:
+        finite = " (a finite number)" if math.isinf(hi) and hi_open else ""
+        raise ParameterError(f"{key} = {value!r} is out of range; allowed: {_interval(f)}{finite}")
+
+
+def _did_you_mean(name: str, valid: list[str] | tuple[str, ...], spell: str = "{}") -> str:
+    """`` (did you mean X?)`` for the valid name closest to ``name`` (a case-only difference first), or ""."""
+    same = [v for v in valid if v.lower() == name.lower()]
+    close = same or difflib.get_close_matches(name, valid, n=1)
+    return f" (did you mean {spell.format(close[0])}?)" if close else ""
+
+
+def _choice_error(key: str, value: str, choices: tuple[str, ...]) -> ParameterError:
+    hint = _did_you_mean(value, choices, "{!r}")
+    return ParameterError(f"{key} = {value!r} is not allowed{hint}; choose one of {', '.join(choices)}")
+
+
+def _is_bool(value: Any) -> bool:
+    return isinstance(value, bool | np.bool_)
+
+
+def _as_float(key: str, value: Any, what: str = "a number") -> float:
+    """``value`` as a float if it is a real number (not a boolean), else a ParameterError naming ``key``."""
+    if not isinstance(value, numbers.Real) or _is_bool(value):
+        raise ParameterError(f"{key} must be {what}, got {value!r}")
+    try:
+        return float(value)
+    except (OverflowError, ValueError, TypeError):
+        raise ParameterError(f"{key} must be {what} that fits a float, got {value!r}") from None
+
+
+def _validated(key: str, f: dataclasses.Field[Any], hint: Any, value: Any) -> Any:
+    """``value`` checked against the field's type and metadata and normalised (int → float, list → tuple)."""
+    if get_origin(hint) is Literal:
+        choices = cast(tuple[str, ...], get_args(hint))
+        if not isinstance(value, str):
+            raise ParameterError(f"{key} must be a string, one of {', '.join(choices)}; got {value!r}")
+        if value not in choices:
+            raise _choice_error(key, value, choices)
+        return value
+    if hint is str:
+        if not isinstance(value, str):
+            raise ParameterError(f"{key} must be a string, got {value!r}")
+        return value
+    if hint is bool:
+        if not _is_bool(value):
+            raise ParameterError(f"{key} must be true or false, got {value!r}")
+        return bool(value)
+    if hint is int:
+        if not isinstance(value, numbers.Integral) or _is_bool(value):
+            raise ParameterError(f"{key} must be an integer, got {value!r}")
+        value = int(value)
+        _check_range(key, f, value)
+        return value
+    if hint is float:
+        number = _as_float(key, value)
+        _check_range(key, f, number)
+        return number
+    if get_origin(hint) is tuple:
+        n = len(get_args(hint))
+        if not isinstance(value, list | tuple | np.ndarray) or np.ndim(value) != 1 or len(value) != n:
+            raise ParameterError(f"{key} must be a list of {n} numbers, got {value!r}")
+        try:
+            items = [_as_float(key, v) for v in value]
+        except ParameterError:
+            items = []
+        if len(items) != n or not all(math.isfinite(v) for v in items):
+            raise ParameterError(f"{key} must be a list of {n} finite numbers, got {value!r}")
+        return tuple(items)
+    raise TypeError(f"no validation rule for {key}: {hint!r}")  # pragma: no cover (a new field's type)
+
+
+@functools.cache
+def _type_hints(cls: type) -> dict[str, Any]:
+    return get_type_hints(cls)
+
+
+class _Validated:
+    """Validate and normalise every field of a frozen config dataclass when it is built.
+
+    ``SECTION`` is the config's key in :class:`TrialConfig` (``controller``…): errors name
+    ``controller.D_c`` whether the config was built alone or from a file.
+    """
+
+    SECTION: ClassVar[str] = ""
+
+    def __post_init__(self) -> None:
+        hints = _type_hints(cast(type, type(self)))
+        prefix = f"{self.SECTION}." if self.SECTION else ""
+        for f in dataclasses.fields(cast(Any, self)):
+            hint, value = hints[f.name], getattr(self, f.name)
+            if dataclasses.is_dataclass(hint):
+                if type(value) is not hint:
+                    raise ParameterError(
+                        f"{prefix}{f.name} must be a {cast(type, hint).__name__}, got {type(value).__name__}: {value!r}"
+                    )
+                continue
+            normalised = _validated(prefix + f.name, f, hint, value)
+            if normalised is not value:
+                object.__setattr__(self, f.name, normalised)
+        self._check()
+
+    def _check(self) -> None:
+        """Rules between fields (after each field is valid on its own)."""
 
 
 @dataclass(frozen=True)
-class ControllerConfig:
+class ControllerConfig(_Validated):
     """The control law and its gains (Sec. III, IV.C)."""
 
-    kind: str = _choice("simultaneous", "rigid", "simultaneous", "suppression")
+    SECTION: ClassVar[str] = "controller"
+
+    kind: ControllerKind = "simultaneous"
     D_c: float = _num(5.0, 0.0, doc="vibration-suppression gain D_c of eq. (14) [N m s/rad]")
     D_q: float = _num(1.0, 0.0, doc="manipulator joint damping D_q of eq. (16) [1/s]")
-    feedback: str = _choice("estimated", "estimated", "true")
+    feedback: Feedback = "estimated"
     """Source of φ̇_f in eq. (18): the F/T estimator of eq. (19), or the plant's true value."""
     singular_value_threshold: float = _num(
         0.02, 0.0, doc="σ_min of the task Jacobian below which DLS damping starts [m/rad]"
@@ -51,21 +205,34 @@ class ControllerConfig:
     relaxation: bool = False
     """Lower-priority relaxation (Sec. III.C): shrink the null-space term near algorithmic singularities."""
     relaxation_gamma: float = _num(
-        0.01, 0.0, 1.0, doc="null-space authority γ below which relaxation scales the term by γ / relaxation_gamma"
+        0.01,
+        0.0,
+        1.0,
+        lo_open=True,
+        doc="null-space authority γ below which relaxation scales the term by γ / relaxation_gamma",
     )
-    max_command_radps: float = _num(10.0, 0.0, lo_open=True, doc="bound on every commanded joint rate [rad/s]")
+    max_command_radps: float = _num(
+        10.0, 0.0, lo_open=True, hi_open=False, doc="bound on every commanded joint rate [rad/s] (inf: none)"
+    )
 
 
 @dataclass(frozen=True)
-class EstimatorConfig:
+class EstimatorConfig(_Validated):
     """The appendage state estimator: eq. (19) or the model-based observer (:mod:`spacebot.observer`)."""
 
-    kind: str = _choice("eq19", "eq19", "observer")
+    SECTION: ClassVar[str] = "estimator"
+
+    kind: EstimatorKind = "eq19"
     """``eq19``: φ_f = τ_ft / K_f and a filtered derivative, for the joints the F/T sensors read (every
     joint of the paper's appendage; the root joint of each panel chain, the others fed back as zero);
     ``observer``: a Kalman filter on all appendage joints from the same readings, with the F/T offset
     as a bias state."""
-    cutoff_hz: float = _num(5.0, 0.0, 250.0, lo_open=True, doc="low-pass cutoff of the φ̇_f differentiator [Hz]")
+    cutoff_hz: float = _num(
+        5.0,
+        0.0,
+        lo_open=True,
+        doc="low-pass cutoff of the φ̇_f differentiator [Hz], below the Nyquist frequency 1 / (2 control_period_s)",
+    )
     observer_disturbance_nm_per_sqrt_hz: float = _num(
         2e-3,
         0.0,
@@ -78,37 +245,62 @@ class EstimatorConfig:
 
 
 @dataclass(frozen=True)
-class SensorConfig:
+class SensorConfig(_Validated):
     """Which sensor preset (see :mod:`spacebot.sim.sensors`) and the seed of its noise."""
 
-    preset: str = _choice("ideal", *SENSOR_PRESET_NAMES)
-    seed: int = _num(0, 0, doc="seed of the sensor noise generator")
+    SECTION: ClassVar[str] = "sensors"
+
+    preset: SensorPreset = "ideal"
+    seed: int = _num(0, 0, SEED_MAX, doc="seed of the sensor noise generator (a 64-bit signed integer ≥ 0)")
 
 
 @dataclass(frozen=True)
-class ServoConfig:
+class ServoConfig(_Validated):
     """How the joint servos realise the commanded rates (the plant side)."""
 
-    model: str = _choice("ideal", "ideal", "lag")
+    SECTION: ClassVar[str] = "servo"
+
+    model: ServoModel = "ideal"
     """``ideal``: the commanded rate is reached at the end of each period (constant acceleration);
     ``lag``: a first-order velocity loop, φ̈_m = (φ̇_m^d − φ̇_m) / time_constant_s."""
     time_constant_s: float = _num(0.01, 0.0, lo_open=True, doc="time constant of the lag servo [s]")
-    rate_limit_radps: float = _num(INF, 0.0, lo_open=True, doc="joint-rate limit applied to commands [rad/s]")
-    torque_limit_nm: float = _num(INF, 0.0, lo_open=True, doc="joint-torque limit of the servos [N m]")
+    rate_limit_radps: float = _num(
+        INF, 0.0, lo_open=True, hi_open=False, doc="joint-rate limit applied to commands [rad/s] (inf: none)"
+    )
+    torque_limit_nm: float = _num(
+        INF, 0.0, lo_open=True, hi_open=False, doc="joint-torque limit of the servos [N m] (inf: none)"
+    )
 
 
 @dataclass(frozen=True)
-class TrajectoryConfig:
+class TrajectoryConfig(_Validated):
     """The desired end-point motion of eq. (22)-(24)."""
+
+    SECTION: ClassVar[str] = "trajectory"
 
     distance_m: float = _num(0.2, -1.0, 1.0, doc="x_f [m]")
     duration_s: float = _num(3.0, 0.0, lo_open=True, doc="t_f [s]")
     direction: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    """The unit vector u of the motion in world coordinates (the paper: +x): 3 finite numbers, not all
+    zero, scaled to unit length when the config is built (a vector within 1e-12 of unit length is kept)."""
+
+    def _check(self) -> None:
+        u = self.direction
+        scale = max(abs(c) for c in u)
+        if scale == 0.0:
+            raise ParameterError(f"trajectory.direction = {list(u)!r} is the zero vector; give the direction of motion")
+        norm = math.hypot(*u)
+        if abs(norm - 1.0) > 1e-12:
+            w = [c / scale for c in u]  # scaled first: no overflow or underflow in the norm
+            n = math.hypot(*w)
+            object.__setattr__(self, "direction", tuple(c / n for c in w))
 
 
 @dataclass(frozen=True)
-class ModelErrorConfig:
+class ModelErrorConfig(_Validated):
     """Relative errors of the controller's and estimator's model against the plant (0: exact model)."""
+
+    SECTION: ClassVar[str] = "model_error"
 
     stiffness: float = _num(0.0, -0.9, 10.0, doc="K_f of the estimator (eq. 19) is K_f (1 + stiffness)")
     appendage_mass: float = _num(0.0, -0.9, 10.0, doc="appendage inertia of the control model, scaled by (1 + ·)")
@@ -116,14 +308,14 @@ class ModelErrorConfig:
 
 
 @dataclass(frozen=True)
-class TrialConfig:
+class TrialConfig(_Validated):
     """One trial of the paper's experiment (Sec. IV.C)."""
 
     robot: str = ""
     """A robot name of :mod:`spacebot.model.registry` (``paper``, ``orbit-panda``, ``orbit-ur5``) or a ``.urdf``
     file (with its companion file); empty: the paper's robot from ``urdf/``."""
-    root: str = _choice("free-flyer", "free-flyer", "planar")
-    duration_s: float = _num(10.0, 0.0, 3600.0, lo_open=True, doc="length of the trial [s]")
+    root: RootJoint = "free-flyer"
+    duration_s: float = _num(10.0, 0.0, 3600.0, lo_open=True, doc="length of the trial [s], at least one period")
     control_period_s: float = _num(0.002, 1e-5, 0.1, doc="Δt of the control loop [s] (the paper: 2 ms)")
     substeps: int = _num(1, 1, 100, doc="RK4 steps of the plant per control period")
     initial_appendage_rad: float = _num(0.0, -0.5, 0.5, doc="initial virtual-joint angle φ_f(0) [rad] (the paper: 0)")
@@ -134,6 +326,19 @@ class TrialConfig:
     trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)
     model_error: ModelErrorConfig = field(default_factory=ModelErrorConfig)
 
+    def _check(self) -> None:
+        if self.n_steps < 1:
+            raise ParameterError(
+                f"duration_s = {self.duration_s!r} is shorter than one control period "
+                f"(control_period_s = {self.control_period_s:g} s)"
+            )
+        nyquist_hz = 0.5 / self.control_period_s
+        if self.estimator.cutoff_hz >= nyquist_hz:
+            raise ParameterError(
+                f"estimator.cutoff_hz = {self.estimator.cutoff_hz!r} is out of range; allowed: (0, {nyquist_hz:g}) Hz, "
+                f"below the Nyquist frequency of control_period_s = {self.control_period_s:g} s"
+            )
+
     @property
     def n_steps(self) -> int:
         """Number of control periods in the trial."""
@@ -141,9 +346,9 @@ class TrialConfig:
 
 
 def to_dict(config: Any) -> dict[str, Any]:
-    """The config as plain data (for TOML-like files and the trial's ``meta``)."""
+    """The config as plain data (for TOML-like files and the trial's ``meta``); inf is written ``"inf"``."""
     out = dataclasses.asdict(config)
-    return _plain(out)
+    return cast(dict[str, Any], _plain(out))
 
 
 def _plain(value: Any) -> Any:
@@ -156,66 +361,28 @@ def _plain(value: Any) -> Any:
     return value
 
 
-@functools.cache
-def _type_hints(cls: type) -> dict[str, Any]:
-    return get_type_hints(cls)
-
-
 def from_dict(cls: type[T], data: dict[str, Any], prefix: str = "") -> T:
-    """Build (and validate) the dataclass ``cls`` from nested plain data."""
+    """Build (and so validate) the config dataclass ``cls`` from nested plain data; missing keys keep their
+    defaults, unknown keys are refused with the list of valid ones."""
     if not isinstance(data, dict):
         raise ParameterError(f"{prefix.rstrip('.') or 'config'} must be a table, got {data!r}")
     hints = _type_hints(cast(type, cls))
-    names = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-    unknown = sorted(set(data) - set(names))
+    names = {f.name for f in dataclasses.fields(cast(Any, cls))}
+    unknown = sorted(set(data) - names, key=str)
     if unknown:
-        raise ParameterError(
-            f"unknown key {prefix}{unknown[0]}; valid keys{' in ' + prefix.rstrip('.') if prefix else ''}: "
-            + ", ".join(sorted(names))
-        )
-    kwargs = {}
+        where = f" in {prefix.rstrip('.')}" if prefix else ""
+        hint = _did_you_mean(str(unknown[0]), sorted(names), prefix + "{}")
+        raise ParameterError(f"unknown key {prefix}{unknown[0]}{hint}; valid keys{where}: " + ", ".join(sorted(names)))
+    kwargs: dict[str, Any] = {}
     for key, value in data.items():
-        f, hint = names[key], hints[key]
+        hint = hints[key]
         if dataclasses.is_dataclass(hint):
-            kwargs[key] = from_dict(hint, value, prefix=f"{prefix}{key}.")  # type: ignore[arg-type]
+            kwargs[key] = from_dict(cast(type, hint), value, prefix=f"{prefix}{key}.")
+        elif hint is float and isinstance(value, str) and value in ("inf", "-inf"):
+            kwargs[key] = INF if value == "inf" else -INF
         else:
-            kwargs[key] = _check_value(f"{prefix}{key}", f, hint, value)
+            kwargs[key] = value
     return cls(**kwargs)
-
-
-def _check_value(key: str, f: dataclasses.Field[Any], hint: Any, value: Any) -> Any:
-    if value in ("inf", "-inf"):
-        value = INF if value == "inf" else -INF
-    if hint is bool:
-        if not isinstance(value, bool):
-            raise ParameterError(f"{key} must be true or false, got {value!r}")
-        return value
-    if hint is str:
-        if not isinstance(value, str):
-            raise ParameterError(f"{key} must be a string, got {value!r}")
-        choices = f.metadata.get("choices")
-        if choices and value not in choices:
-            raise ParameterError(f"{key} = {value!r} is not allowed; choose one of {', '.join(choices)}")
-        return value
-    if get_origin(hint) is tuple:
-        n = len(get_args(hint))
-        if not isinstance(value, list | tuple) or len(value) != n:
-            raise ParameterError(f"{key} must be a list of {n} numbers, got {value!r}")
-        return tuple(float(v) for v in value)
-    if hint is int:
-        if isinstance(value, bool) or not isinstance(value, int | float) or int(value) != value:
-            raise ParameterError(f"{key} must be an integer, got {value!r}")
-        value = int(value)
-    elif hint is float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ParameterError(f"{key} must be a number, got {value!r}")
-        value = float(value)
-    lo, hi = f.metadata.get("range", (-INF, INF))
-    lo_open = f.metadata.get("lo_open", False)
-    if math.isnan(value) or value < lo or value > hi or (lo_open and value == lo):
-        lo_text = f"{'(' if lo_open else '['}{lo:g}"
-        raise ParameterError(f"{key} = {value!r} is out of range; allowed: {lo_text}, {hi:g}]")
-    return value
 
 
 def read_config_data(path: str | Path, what: str = "config file") -> dict[str, Any]:
@@ -256,7 +423,8 @@ def with_overrides(config: TrialConfig, overrides: dict[str, Any]) -> TrialConfi
                 raise ParameterError(f"unknown key {dotted}: {part!r} is not a section")
             node = node[part]
         if leaf not in node:
-            raise ParameterError(f"unknown key {dotted}; valid keys here: {', '.join(sorted(node))}")
+            hint = _did_you_mean(leaf, sorted(node), ".".join([*parents, "{}"]))
+            raise ParameterError(f"unknown key {dotted}{hint}; valid keys here: {', '.join(sorted(node))}")
         node[leaf] = value
     return from_dict(TrialConfig, data)
 

@@ -40,10 +40,20 @@ def run_trial(
     Raises:
         TrialDiverged: NaN or exploding state; ``exc.trial`` holds the log up to that step.
         TrialInterrupted: Ctrl-C; ``exc.trial`` holds the log so far (``meta["complete"] = False``).
+        TypeError: ``config`` is not a :class:`TrialConfig` (a dict, a path…: build one with
+            ``TrialConfig(...)``, :func:`~spacebot.sim.config.load_config` or
+            :func:`~spacebot.sim.config.from_dict`).
         SpacebotError: an unknown engine, ``engine="compiled"`` when the extension is not built, or
             ``engine="compiled"`` for a trial it does not support (a 3-D servicer, the observer).
     """
-    config = config or TrialConfig()
+    if config is None:
+        config = TrialConfig()
+    elif not isinstance(config, TrialConfig):
+        raise TypeError(
+            f"run_trial expects a TrialConfig (or None for the default), got {type(config).__name__}: "
+            f"{config!r:.80}; build one with TrialConfig(...), load_config(path), from_dict(TrialConfig, data) "
+            "or with_overrides(TrialConfig(), {...})"
+        )
     requested = None if engine is None else resolve_engine(engine)
     setup = prepare_trial(config, robot, requested or "python")
     unsupported = compiled_unsupported(setup)
