@@ -7,10 +7,12 @@ with ``SPACEBOT_HEADLESS=1``: no live viewer, no wall-clock pacing, shorter swee
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 
 import nbformat
+import numpy as np
 import pytest
 
 NOTEBOOKS = sorted((Path(__file__).resolve().parent.parent / "notebooks").glob("*.ipynb"))
@@ -59,31 +61,119 @@ def run(path: Path, kernel: str) -> str:
     return "\n".join(texts)
 
 
+def numbers(pattern: str, text: str) -> list[float]:
+    """The groups of the one match of ``pattern`` in ``text``, as floats (fails if the notebook did not print it)."""
+    found = re.findall(pattern, text, re.MULTILINE)
+    assert len(found) == 1, f"expected one line matching {pattern!r}, found {len(found)}"
+    groups = found[0] if isinstance(found[0], tuple) else (found[0],)
+    return [float(g) for g in groups]
+
+
+NUMBER = r"([-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?)"
+
+
 def test_01_model(kernel: str) -> None:
     text = run(NOTEBOOKS[0], kernel)
     assert "arm_joint3" in text and "Table I" in text
-    assert re.search(r"K_f from eq\. \(3\)\s+0\.5560", text)
-    assert re.search(r"γ along \(ii\) simultaneous\s+[\d.e-]+ … \d\.\d{3}", text)
-    assert re.search(r"best γ over this map: \d\.\d{3} … \d\.\d{3}", text)
+    # eq. (3) gives K_f of Table I back, and makes the virtual joint's frequency (2) the beam's (1)
+    (K_f,) = numbers(rf"K_f from eq\. \(3\)\s+{NUMBER} N m/rad", text)
+    assert K_f == pytest.approx(0.556, abs=1e-4)
+    (f_b,) = numbers(rf"f_b, Rayleigh eq\. \(1\)\s+{NUMBER} Hz", text)
+    (f_j,) = numbers(rf"f_j, virtual joint eq\. \(2\)\s+{NUMBER} Hz", text)
+    assert f_b == f_j and 0.5 < f_b < 1.0
+    (rayleigh_vs_fe,) = numbers(rf"Rayleigh vs FE, mode 1\s+{NUMBER} %", text)
+    assert abs(rayleigh_vs_fe) < 1.0
+    # freeing the base lowers the appendage's inertia (Ĥ_f < I_f), so its mode is faster than the fixed-base one
+    H_f, I_f = numbers(rf"Ĥ_f = {NUMBER} kg m² against I_f = {NUMBER} kg m²", text)
+    f_free, f_fixed = numbers(rf"the free-floating mode is {NUMBER} Hz, the fixed-base one {NUMBER} Hz", text)
+    assert H_f < I_f and f_fixed == f_j and f_free > f_fixed
+    assert f_free == pytest.approx(math.sqrt(K_f / H_f) / (2 * math.pi), rel=1e-3)
+    rows = re.findall(rf"^(?:φ1|φ2|φ3|φ_f)\s+{NUMBER}\s+{NUMBER}\s+{NUMBER}\s+{NUMBER}\s*$", text, re.MULTILINE)
+    H_hat = np.array(rows, dtype=float)
+    assert H_hat.shape == (4, 4) and H_hat[3, 3] == H_f
+    np.testing.assert_allclose(H_hat, H_hat.T, atol=1e-5)  # eq. (7): symmetric (to the printed digits)
+    assert np.linalg.eigvalsh(H_hat).min() > 0  # and positive definite
+    # γ is a ratio of traces in [0, 1]; the paths sit in a valley of it, (ii) passes near γ = 0
+    paths = {kind: numbers(rf"γ along \({label}\) {kind}\s+{NUMBER} … {NUMBER}", text)
+             for kind, label in (("rigid", "i"), ("simultaneous", "ii"))}  # fmt: skip
+    assert all(0.0 <= lo <= hi <= 1.0 for lo, hi in paths.values())
+    assert paths["simultaneous"][0] < 0.01
+    best_lo, best_hi = numbers(rf"best γ over this map: {NUMBER} … {NUMBER}", text)
+    assert 0.0 <= best_lo <= best_hi <= 1.0
+    assert best_hi > 3 * max(hi for _, hi in paths.values())  # other self-motions have several times more
+
+
+CLAIMS = (
+    "velocity_error_during_smaller",
+    "velocity_error_after_smaller",
+    "position_error_during_smaller",
+    "position_oscillation_after_smaller",
+    "arm_keeps_moving_after_t_f",
+    "end_point_holds_goal_after_t_f",
+    "tip_vibration_halved",
+    "base_attitude_oscillation_halved",
+)
 
 
 def test_02_fig9(kernel: str) -> None:
     text = run(NOTEBOOKS[1], kernel)
     assert "(ii)/(i)" in text and "residual_tip_rms" in text
-    assert re.search(r"tip_vibration_halved\s+(True|False)", text)
+    # Sec. IV.D, every claim holds in the table that ends the notebook
+    table = dict(re.findall(r"^(\w+)\s+(True|False)$", text, re.MULTILINE))
+    assert set(table) == set(CLAIMS) and all(v == "True" for v in table.values()), table
+    (ratio,) = numbers(rf"residual tip deflection RMS: .* ratio {NUMBER}$", text)
+    assert ratio <= 0.5
+    error, amplitude, delay_ms = numbers(
+        rf"estimator RMS error {NUMBER} rad/s against an RMS φ̇_f of {NUMBER} rad/s; delay {NUMBER} ms", text
+    )
+    assert error < 0.5 * amplitude and 0 < delay_ms < 200  # eq. (19) follows φ̇_f, with the filter's lag
+    # zero gravity and no external force: both trials conserve momentum to round-off
+    drifts = numbers(rf"^momentum_drift_linear \[kg m/s\]\s+{NUMBER}\s+{NUMBER}", text)
+    drifts += numbers(rf"^momentum_drift_angular \[kg m²/s\]\s+{NUMBER}\s+{NUMBER}", text)
+    assert max(drifts) < 1e-9
 
 
 def test_03_gains(kernel: str) -> None:
     text = run(NOTEBOOKS[2], kernel)
     assert "controller.D_c" in text and "servo.time_constant_s" in text
-    assert re.search(r"measured ζ within \d+\.\d % of eq\. \(15\)", text)
+    (worst_percent,) = numbers(r"measured ζ within (\d+\.\d) % of eq\. \(15\)", text)
+    assert worst_percent < 5.0  # eq. (15) predicts the damping that eq. (14) puts on the appendage
+    gains, tips = (re.findall(r"[\d.e+-]+", part) for part in
+                   re.findall(r"^residual tip RMS over D_c = (.*): (.*) mm$", text, re.MULTILINE)[0])  # fmt: skip
+    assert [float(g) for g in gains] == [0.0, 2.0, 5.0]
+    assert np.all(np.diff([float(t) for t in tips]) < 0)  # more suppression gain, less residual vibration
+    lags, errors = (re.findall(r"[\d.e+-]+", part) for part in
+                    re.findall(r"^max end-point error over the servo lag = (.*) s: (.*) mm$", text, re.MULTILINE)[0])  # fmt: skip
+    assert [float(t) for t in lags] == [0.005, 0.1] and float(errors[1]) > 2 * float(errors[0])  # a slower servo
 
 
 def test_04_orbit(kernel: str) -> None:
     text = run(NOTEBOOKS[3], kernel)
     assert "residual_tip_rms" in text and "(ii)/(i)" in text
-    assert re.search(r"residual vibration \(ii\)/\(i\) in 3-D: \d+\.\d{3}", text)
+    (ratio,) = numbers(rf"residual vibration \(ii\)/\(i\) in 3-D: {NUMBER}", text)
+    assert ratio < 0.5  # claim (b) in 3-D: the Panda's one redundant DoF damps the panels
     fits = re.findall(r"^\s*(\d)\s+(\d)\s+([\d.]+)\s+([\d.]+)\s+([+-][\d.e+-]+)$", text, re.MULTILINE)
-    assert len(fits) == 6 and all(abs(float(err)) < 0.01 for *_, err in fits)  # within 1 % of the beam
-    assert re.search(r"observer / eq\. \(19\): rate error [\d.]+, residual vibration [\d.]+", text)
-    assert re.search(r"orbit-panda\s+stiffness \+20%", text)
+    assert [(int(n), int(k)) for n, k, *_ in fits] == [(1, 1), (2, 1), (2, 2), (3, 1), (3, 2), (3, 3)]
+    assert all(abs(float(err)) < 1e-6 for *_, err in fits)  # each chain has the beam's first N modes
+    assert len({target for _, k, target, *_ in fits if k == "1"}) == 1  # the same beam for every N
+    # eq. (19)'s filter lags the true rate, the model-based observer does not; delays within the 200 ms searched
+    rows = re.findall(rf"^\s*(lab|servicer)\s+(eq19|observer)\s+{NUMBER}\s+{NUMBER}\s+{NUMBER}$", text, re.MULTILINE)
+    delay = {(sensors, kind): float(d) for sensors, kind, _, d, _ in rows}
+    assert len(delay) == 4 and all(0 <= d <= 200 for d in delay.values())
+    assert all(delay[s, "observer"] < delay[s, "eq19"] for s in ("lab", "servicer"))
+    for sensors in ("lab", "servicer"):
+        rate, vibration, _ = numbers(
+            rf"^{sensors}: observer / eq\. \(19\): rate error {NUMBER}, residual vibration {NUMBER}; "
+            rf"\(ii\) / \(i\) with eq\. \(19\) {NUMBER}$",
+            text,
+        )
+        assert rate > 0 and vibration > 0
+    (*_, servicer_ratio) = numbers(r"^servicer: .* with eq\. \(19\) ([\d.]+)$", text)
+    assert servicer_ratio < 1.0  # with flight-grade sensors (ii) suppresses the panels' vibration
+    # robustness: a ±20 % K_f error leaves (i) unchanged (eq. 25 has no K_f) and (ii) still below (i)
+    cases = re.findall(
+        rf"^orbit-panda\s+(nominal|stiffness [+-]20%)\s+{NUMBER}\s+{NUMBER}\s+{NUMBER}", text, re.MULTILINE
+    )
+    assert [c[0] for c in cases] == ["nominal", "stiffness -20%", "stiffness +20%"]
+    assert len({rigid for _, rigid, _, _ in cases}) == 1
+    assert all(float(r) < 1.0 for *_, r in cases)
