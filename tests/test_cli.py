@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import json
+import re
+import struct
 from pathlib import Path
 
 import pytest
 
+from spacebot.analysis.metrics import paper_claims, trial_metrics
 from spacebot.apps.cli import main
 from spacebot.sim.trial import load_trial
 from tests.conftest import load_script
@@ -33,8 +36,16 @@ def test_compare_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixture
     for name in ("rigid.npz", "simultaneous.npz", "fig9.png", "metrics.json"):
         assert (tmp_path / name).stat().st_size > 1000
     doc = json.loads((tmp_path / "metrics.json").read_text())
-    assert set(doc) == {"rigid", "simultaneous", "claims"}
-    assert load_trial(tmp_path / "rigid.npz").controller == "rigid"
+    trials = {kind: load_trial(tmp_path / f"{kind}.npz") for kind in ("rigid", "simultaneous")}
+    assert [trials[k].controller for k in trials] == ["rigid", "simultaneous"]
+    metrics = {kind: trial_metrics(trial) for kind, trial in trials.items()}
+    # the report is the saved logs' metrics and claims, not figures of some other run
+    assert doc == {
+        **{kind: pytest.approx(m.as_dict(), nan_ok=True) for kind, m in metrics.items()},
+        "claims": paper_claims(metrics["rigid"], metrics["simultaneous"]),
+    }
+    assert doc["claims"]["velocity_error_during_smaller"] and doc["claims"]["position_error_during_smaller"]
+    assert png_size(tmp_path / "fig9.png") == (1800, 1500)
 
 
 def test_trial_with_overrides(tmp_path: Path) -> None:
@@ -42,30 +53,66 @@ def test_trial_with_overrides(tmp_path: Path) -> None:
     assert main([*args, "--set", "controller.D_c=0.5", "--out", str(tmp_path), "--quiet"]) == 0
     tr = load_trial(tmp_path / "suppression.npz")
     assert tr.meta["config"]["controller"]["D_c"] == 0.5 and tr.meta["config"]["sensors"]["preset"] == "lab"
+    assert tr.controller == "suppression" and tr.t[-1] == pytest.approx(1.0)
 
 
 def test_bad_input_is_one_clear_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["trial", "--set", "controller.D_c=-1", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("spacebot: error: controller.D_c = -1") and "Traceback" not in err
+    assert main(["trial", "--set", "controller.kind=rigd", "--out", str(tmp_path)]) == 2
+    assert "did you mean 'rigid'?" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())  # nothing was run, nothing written
     assert main(["trial", "--config", str(tmp_path / "nope.toml")]) == 2
     assert "config file not found" in capsys.readouterr().err
 
 
-def test_paper_experimentload_script(tmp_path: Path) -> None:
-    assert load_script("paper_experiment").main(["--duration", "3.5", "--out", str(tmp_path)]) == 0
-    assert (tmp_path / "fig9.png").exists()
+def png_size(path: Path) -> tuple[int, int]:
+    """Width and height of a PNG file, read from its header."""
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG"
+    width, height = struct.unpack(">II", data[16:24])
+    return width, height
 
 
-def test_gain_studyload_script(tmp_path: Path) -> None:
-    assert load_script("gain_study").main(["--gains", "0", "5", "--duration", "3.5", "--out", str(tmp_path)]) == 0
-    assert (tmp_path / "gain_study.png").exists()
+def test_paper_experiment_script_saves_both_trials_and_fig9_and_every_claim_holds(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The script's own settings (10 s, lab sensors): what it writes, and the claims it prints, which all hold."""
+    assert load_script("paper_experiment").main(["--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    trials = {kind: load_trial(tmp_path / f"{kind}.npz") for kind in ("rigid", "simultaneous")}
+    for kind, trial in trials.items():
+        assert trial.controller == kind and trial.t[-1] == pytest.approx(10.0)
+        assert trial.meta["config"]["sensors"]["preset"] == "lab" and trial.meta["config"]["controller"]["D_c"] == 5.0
+    assert png_size(tmp_path / "fig9.png") == (1800, 1500)  # Fig. 9's six panels, 12 × 10 in at 150 dpi
+    printed = {name: mark for mark, name in re.findall(r"^  \[([x ])\] (\w+)$", out, re.MULTILINE)}
+    claims = paper_claims(*(trial_metrics(trials[k]) for k in ("rigid", "simultaneous")))
+    assert printed == {name: "x" if holds else " " for name, holds in claims.items()}  # the saved logs' claims
+    assert all(claims.values()), claims  # Sec. IV.D, with the paper's lab sensors
 
 
-def test_authorityload_script(capsys: pytest.CaptureFixture[str]) -> None:
+def test_gain_study_script_shows_suppression_growing_with_D_c(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert load_script("gain_study").main(["--gains", "0", "5", "--duration", "6", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    rows = [
+        [float(v) for v in m] for m in re.findall(r"^\s*([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)$", out, re.MULTILINE)
+    ]
+    assert [r[0] for r in rows] == [0.0, 5.0]
+    (_, tip_off, *_), (_, tip_on, *_) = rows
+    assert tip_on < 0.5 * tip_off  # eq. (18) with D_c = 5 at least halves the residual tip vibration
+    assert all(0 < r[2] < 5.0 for r in rows)  # the end point still follows the path within mm either way
+    assert png_size(tmp_path / "gain_study.png") == (1050, 600)  # 7 × 4 in at 150 dpi
+
+
+def test_authority_script_prints_gamma_and_the_workspace_margin_per_controller(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
     assert load_script("authority_along_path").main(["--duration", "3.2", "--every", "100"]) == 0
     rows = [line.split() for line in capsys.readouterr().out.splitlines()[1:]]
     assert [r[0] for r in rows] == ["rigid", "simultaneous"]
     for r in rows:
-        assert 0.0 <= float(r[1]) <= float(r[2]) <= 1.0
+        assert 0.0 <= float(r[1]) <= float(r[3]) <= float(r[2]) <= 1.0  # γ min ≤ γ end ≤ γ max, a ratio of traces
         assert float(r[4]) >= 20.0  # the experiment stays at least 2 cm inside the workspace
