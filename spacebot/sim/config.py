@@ -102,14 +102,14 @@ def _is_bool(value: Any) -> bool:
     return isinstance(value, bool | np.bool_)
 
 
-def _as_float(key: str, value: Any, what: str = "a number") -> float:
+def _as_float(key: str, value: Any) -> float:
     """``value`` as a float if it is a real number (not a boolean), else a ParameterError naming ``key``."""
     if not isinstance(value, numbers.Real) or _is_bool(value):
-        raise ParameterError(f"{key} must be {what}, got {value!r}")
+        raise ParameterError(f"{key} must be a number, got {value!r}")
     try:
         return float(value)
-    except (OverflowError, ValueError, TypeError):
-        raise ParameterError(f"{key} must be {what} that fits a float, got {value!r}") from None
+    except (OverflowError, ValueError, TypeError):  # an int beyond the float range
+        raise ParameterError(f"{key} must be a number that fits a float, got {value!r}") from None
 
 
 def _validated(key: str, f: dataclasses.Field[Any], hint: Any, value: Any) -> Any:
