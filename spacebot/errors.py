@@ -25,3 +25,11 @@ class ParameterError(SpacebotError, ValueError):
 
 class StateError(SpacebotError, ValueError):
     """A configuration or velocity vector is malformed (wrong size, NaN, infinite)."""
+
+
+class TrialFileError(SpacebotError):
+    """A trial log (``.npz``) is missing, truncated, corrupt or not a spacebot log; the message names the file."""
+
+
+class OutputPathError(SpacebotError):
+    """An output location cannot be written; the message names the path and what to do."""

@@ -8,14 +8,19 @@ v = [v_local, ω_local, joints]); ``x_e``-like arrays are N × 3 in world coordi
 
 from __future__ import annotations
 
+import io
 import json
+import math
+import struct
+import zipfile
+import zlib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from spacebot.errors import SpacebotError
+from spacebot.errors import OutputPathError, SpacebotError, TrialFileError
 
 ARRAY_FIELDS: tuple[str, ...] = (
     "t",
@@ -102,35 +107,185 @@ class Trial:
         return str(self.meta.get("config", {}).get("controller", {}).get("kind", "?"))
 
     def save(self, path: str | Path) -> Path:
-        """Write the trial to ``path`` (``.npz``), creating the folder; returns the path."""
+        """Write the trial to ``path`` (``.npz``), creating the folder; returns the path.
+
+        The log is written under a temporary name and renamed, so an interrupted save never leaves a
+        half-written log under the real name. ``meta`` is strict JSON: a non-finite float in it is
+        written as ``null``.
+
+        Raises:
+            OutputPathError: the folder cannot be created or written (the message names it).
+        """
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         arrays = {name: getattr(self, name) for name in ARRAY_FIELDS}
         tmp = path.with_name(path.name + ".part.npz")
-        np.savez_compressed(tmp, **arrays, joint_names=np.array(self.joint_names), meta=np.array(json.dumps(self.meta)))
-        tmp.replace(path)  # an interrupted save never leaves a half-written log under the real name
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            np.savez_compressed(
+                tmp, **arrays, joint_names=np.array(self.joint_names), meta=np.array(meta_json(self.meta))
+            )
+            tmp.replace(path)
+        except OSError as exc:
+            tmp.unlink(missing_ok=True)
+            raise OutputPathError(
+                f"cannot write the trial log {path}: {exc.strerror or exc}; choose a folder you can write to"
+            ) from exc
         return path
 
     def __len__(self) -> int:
         return len(self.t)
 
 
-def load_trial(path: str | Path) -> Trial:
-    """Read a trial written by :meth:`Trial.save`."""
-    path = Path(path)
-    if not path.is_file():
-        raise SpacebotError(f"trial log not found: {path}")
+def meta_json(meta: dict[str, Any]) -> str:
+    """``meta`` as strict JSON text: NaN and ±inf (which JSON cannot hold) become ``null``."""
     try:
-        with np.load(path, allow_pickle=False) as data:
-            missing = [name for name in (*ARRAY_FIELDS, "joint_names", "meta") if name not in data.files]
-            if missing:
-                raise SpacebotError(f"{path} is not a spacebot trial log: missing {', '.join(missing)}")
-            kwargs: dict[str, Any] = {name: data[name] for name in ARRAY_FIELDS}
-            kwargs["joint_names"] = tuple(str(n) for n in data["joint_names"])
-            kwargs["meta"] = json.loads(str(data["meta"]))
-    except (OSError, ValueError) as exc:
-        raise SpacebotError(f"cannot read trial log {path}: {exc}") from exc
-    return Trial(**kwargs)
+        return json.dumps(meta, allow_nan=False)
+    except ValueError:
+        return json.dumps(_finite_or_none(meta), allow_nan=False)
+
+
+def _finite_or_none(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite_or_none(v) for v in value]
+    return value
+
+
+_ZIP_MAGIC = b"PK\x03\x04"
+_NPY_MAGIC = b"\x93NUMPY"
+_READ_ERRORS: tuple[type[BaseException], ...] = (
+    OSError,
+    EOFError,
+    ValueError,
+    KeyError,
+    TypeError,
+    OverflowError,
+    RuntimeError,
+    NotImplementedError,
+    struct.error,
+    zipfile.BadZipFile,
+    zlib.error,
+)
+"""What the zip and .npy readers raise on damaged bytes (RuntimeError: a member flagged as encrypted)."""
+
+
+def _bad(path: Path, what: str) -> TrialFileError:
+    return TrialFileError(f"{path} is not a readable spacebot trial log: {what}")
+
+
+def _open_log(path: Path) -> zipfile.ZipFile:
+    """The log's zip archive, after telling an empty file, a lone .npy array or a text file from an .npz."""
+    if not path.is_file():
+        raise TrialFileError(f"trial log not found: {path} (give a .npz written by `spacebot trial` or `compare`)")
+    with path.open("rb") as f:
+        head = f.read(64)
+    if not head:
+        raise _bad(path, "the file is empty (0 bytes); the run that wrote it probably stopped before saving")
+    if head.startswith(_NPY_MAGIC):
+        raise _bad(path, "it holds a single NumPy array (.npy), not the arrays and meta of a trial (.npz)")
+    if not head.startswith(_ZIP_MAGIC):
+        try:
+            head.decode("utf-8")
+            kind = "a text file"
+        except UnicodeDecodeError:
+            kind = f"not a zip archive (it starts with {head[:8]!r})"
+        raise _bad(path, f"it is {kind}, not an .npz archive")
+    try:
+        return zipfile.ZipFile(path)
+    except _READ_ERRORS as exc:
+        raise _bad(path, f"the archive is truncated or corrupt ({exc}); rerun the trial that wrote it") from exc
+
+
+def _read_member(path: Path, archive: zipfile.ZipFile, name: str) -> np.ndarray:
+    """The array ``name`` of the archive, its header checked against its size before anything is allocated."""
+    try:
+        raw = archive.read(name + ".npy")
+        f = io.BytesIO(raw)
+        major, _ = np.lib.format.read_magic(f)
+        read_header = np.lib.format.read_array_header_1_0 if major == 1 else np.lib.format.read_array_header_2_0
+        shape, fortran_order, dtype = read_header(f)
+        if dtype.hasobject:
+            raise ValueError("it holds Python objects, which a trial log never does")
+        size = math.prod(shape) * dtype.itemsize
+        if size != len(raw) - f.tell():
+            raise ValueError(f"its header says {shape} of {dtype} but it holds {len(raw) - f.tell()} bytes of data")
+        data = np.frombuffer(raw, dtype=dtype, count=math.prod(shape), offset=f.tell())
+        return data.reshape(shape, order="F" if fortran_order else "C").copy()
+    except _READ_ERRORS as exc:
+        raise _bad(path, f"its array {name!r} is corrupt ({exc}); rerun the trial that wrote it") from exc
+
+
+def _read_meta(path: Path, archive: zipfile.ZipFile) -> dict[str, Any]:
+    text = _read_member(path, archive, "meta")
+    if text.shape != () or text.dtype.kind != "U":
+        raise _bad(path, f"its meta is not one JSON string (got {text.dtype} of shape {text.shape})")
+    try:
+        meta = json.loads(str(text))
+    except ValueError as exc:
+        raise _bad(path, f"its meta is not valid JSON ({exc})") from exc
+    if not isinstance(meta, dict):
+        raise _bad(path, f"its meta is JSON {type(meta).__name__}, not an object of named fields")
+    return meta
+
+
+def _check_arrays(path: Path, arrays: dict[str, np.ndarray], joint_names: np.ndarray) -> None:
+    """Every array numeric, t one-dimensional with at least one sample, the others N × something."""
+    for name, a in arrays.items():
+        if a.dtype.kind not in "fiub":
+            raise _bad(path, f"its array {name!r} is {a.dtype}, not numbers")
+    t = arrays["t"]
+    if t.ndim != 1:
+        raise _bad(path, f"its time array t has shape {t.shape}, not (N,)")
+    if len(t) == 0:
+        raise _bad(path, "it has zero samples (t is empty): the trial stopped before its first step")
+    for name, a in arrays.items():
+        if name != "t" and (a.ndim != 2 or a.shape[0] != len(t)):
+            raise _bad(path, f"its array {name!r} has shape {a.shape}, not ({len(t)}, n) like t")
+    if joint_names.ndim != 1 or joint_names.dtype.kind != "U":
+        raise _bad(path, f"its joint_names are {joint_names.dtype} of shape {joint_names.shape}, not a list of names")
+
+
+def read_trial_meta(path: str | Path) -> dict[str, Any]:
+    """The ``meta`` of the trial log at ``path`` alone (its config, ``complete``, ...), without the arrays.
+
+    Raises:
+        TrialFileError: the file is missing or is not a readable trial log (the message says why).
+    """
+    path = Path(path)
+    with _open_log(path) as archive:
+        if "meta.npy" not in archive.namelist():
+            raise _bad(path, "it has no meta")
+        return _read_meta(path, archive)
+
+
+def load_trial(path: str | Path) -> Trial:
+    """Read a trial written by :meth:`Trial.save`.
+
+    Every member is checked: a log from elsewhere or a damaged one gives a :class:`TrialFileError`,
+    never a half-read :class:`Trial`.
+
+    Raises:
+        TrialFileError: the file is missing, empty, truncated, corrupt, not an ``.npz``, or lacks what a
+            trial log holds (the message names the file and what is wrong).
+    """
+    path = Path(path)
+    with _open_log(path) as archive:
+        try:
+            members = archive.namelist()
+        except _READ_ERRORS as exc:
+            raise _bad(path, f"the archive is corrupt ({exc})") from exc
+        present = {m.removesuffix(".npy") for m in members}
+        missing = [name for name in (*ARRAY_FIELDS, "joint_names", "meta") if name not in present]
+        if missing:
+            raise _bad(path, f"missing {', '.join(missing)}")
+        arrays = {name: _read_member(path, archive, name) for name in ARRAY_FIELDS}
+        joint_names = _read_member(path, archive, "joint_names")
+        meta = _read_meta(path, archive)
+    _check_arrays(path, arrays, joint_names)
+    return Trial(**arrays, joint_names=tuple(str(n) for n in joint_names), meta=meta)
 
 
 assert {f.name for f in fields(Trial)} == {*ARRAY_FIELDS, "joint_names", "meta"}
