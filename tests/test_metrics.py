@@ -254,7 +254,7 @@ def test_as_dict_and_table_list_every_metric_with_ratios() -> None:
         assert line.startswith(stem), (stem, line)
         a, b = getattr(rigid, name), getattr(simultaneous, name)
         ratio = b / a if a != 0 else (math.inf if b > 0 else math.nan)
-        assert line.split()[-1] == f"{ratio:.4g}"
+        assert line.split()[-1] == ("n/a" if math.isnan(ratio) else f"{ratio:.4g}")
     row = next(line for line in lines if line.startswith("position_max_error_during"))
     assert "[mm]" in row and f"{rigid.position_max_error_during_m * 1e3:.4g}" in row
     assert "[deg]" in next(line for line in lines if line.startswith("base_attitude_oscillation"))

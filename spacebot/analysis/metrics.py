@@ -5,11 +5,16 @@ end-point errors are norms over the controlled position rows (``meta["task_rows"
 in the paper's experiment (Sec. IV.C), x, y, z for the 3-D servicers; the base attitude is the yaw for
 a planar task, roll-pitch-yaw otherwise; the tip deflection is the norm over every appendage (or
 panel) column; an empty selection (e.g. a trial interrupted before t_f) gives NaN rather than an error.
+
+A NaN metric is *undefined*, not a number: :meth:`TrialMetrics.as_json_dict` writes it as ``null``,
+:func:`comparison_table` as "n/a", :func:`undefined_metric_reasons` says why, and a claim of
+:func:`paper_claims` that reads one is ``None`` (neither held nor failed).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
@@ -76,6 +81,14 @@ class TrialMetrics:
     def as_dict(self) -> dict[str, float]:
         """The metrics as a plain ``{name: value}`` dict (e.g. for JSON)."""
         return {k: float(v) for k, v in asdict(self).items()}
+
+    def as_json_dict(self) -> dict[str, float | None]:
+        """The metrics for strict JSON (``json.dumps(..., allow_nan=False)``): a non-finite one is ``None``."""
+        return {k: (v if math.isfinite(v) else None) for k, v in self.as_dict().items()}
+
+    def undefined(self) -> tuple[str, ...]:
+        """Names of the metrics that are undefined (NaN) for this trial, in field order."""
+        return tuple(k for k, v in self.as_dict().items() if math.isnan(v))
 
 
 def _meta_float(meta: dict[str, Any], keys: tuple[str, ...], default: float) -> float:
@@ -269,6 +282,55 @@ def trial_metrics(
     )
 
 
+_AFTER_T_F = (
+    "velocity_rms_error_after_mps",
+    "position_oscillation_after_m",
+    "goal_max_distance_after_m",
+    "arm_rate_rms_after_radps",
+)
+_DURING_T_F = ("velocity_rms_error_during_mps", "position_max_error_during_m")
+
+
+def undefined_metric_reasons(
+    trial: Trial, metrics: TrialMetrics, *, t_f: float | None = None, mode_frequency_hz: float | None = None
+) -> dict[str, str]:
+    """Why each undefined (NaN) metric of ``metrics`` (computed from ``trial``) is undefined.
+
+    Returns ``{metric name: reason}`` for the names of :meth:`TrialMetrics.undefined`; ``t_f`` and
+    ``mode_frequency_hz`` as given to :func:`trial_metrics`.
+    """
+    t_f = trial_t_f(trial) if t_f is None else float(t_f)
+    f_mode = trial_mode_frequency_hz(trial) if mode_frequency_hz is None else float(mode_frequency_hz)
+    t = np.asarray(trial.t, dtype=float)
+    t0, t_end = (float(t[0]), float(t[-1])) if len(t) else (0.0, 0.0)
+    n_settled = int(np.count_nonzero(t >= t0 + ESTIMATOR_SETTLE_S))
+    reasons: dict[str, str] = {}
+    for name in metrics.undefined():
+        if name in _AFTER_T_F and t_end < t_f:
+            why = (
+                f"the trial ends at t = {t_end:g} s, before t_f = {t_f:g} s (the end of the motion, eq. 22): "
+                "there is no sample after t_f; run it longer than t_f"
+            )
+        elif name in _DURING_T_F and t_f <= t0:
+            why = f"t_f = {t_f:g} s leaves no sample during the motion"
+        elif name == "base_attitude_oscillation_rad" and f_mode > 0 and t_end - t0 < 1.0 / f_mode:
+            why = (
+                f"the record ({t_end - t0:g} s) is shorter than one appendage period "
+                f"(1 / {f_mode:g} Hz = {1.0 / f_mode:g} s), over which the drift is removed"
+            )
+        elif name.startswith("estimator_") and n_settled < (3 if name == "estimator_delay_s" else 1):
+            why = (
+                f"the record has {n_settled} sample(s) after the estimator's {ESTIMATOR_SETTLE_S:g} s start-up "
+                "(which is left out), too few to measure it"
+            )
+        elif name == "estimator_delay_s":
+            why = "the virtual-joint rate or its estimate (eq. 19) is constant: there is nothing to correlate"
+        else:
+            why = "its samples are not finite or its time window is empty"
+        reasons[name] = why
+    return reasons
+
+
 def _parabolic_vertex(y0: float, y1: float, y2: float) -> tuple[float, float]:
     """Offset (in samples, from the middle one) and value of the parabola through three samples."""
     den = y0 - 2.0 * y1 + y2
@@ -366,8 +428,17 @@ def _display(name: str) -> tuple[str, str, float]:
     return name, "", 1.0
 
 
+UNDEFINED = "n/a"
+"""How an undefined (NaN) metric, ratio or claim is shown in text."""
+
+
+def format_metric(value: float, spec: str = ".4g") -> str:
+    """``value`` formatted with ``spec``, or "n/a" when it is undefined (NaN)."""
+    return UNDEFINED if math.isnan(value) else format(value, spec)
+
+
 def _fmt(value: float) -> str:
-    return f"{value:.4g}"
+    return format_metric(value)
 
 
 def _ratio(b: float, a: float) -> float:
@@ -380,7 +451,9 @@ def _ratio(b: float, a: float) -> float:
 
 
 def comparison_table(rigid: TrialMetrics, simultaneous: TrialMetrics) -> str:
-    """An aligned text table of every metric: (i) rigid, (ii) simultaneous, and (ii)/(i) (Sec. IV.D)."""
+    """An aligned text table of every metric: (i) rigid, (ii) simultaneous, and (ii)/(i) (Sec. IV.D).
+
+    An undefined (NaN) metric, and a ratio with one, reads "n/a"."""
     header = ("metric", "(i) rigid", "(ii) simultaneous", "(ii)/(i)")
     rows = []
     for f in fields(TrialMetrics):
@@ -395,8 +468,63 @@ def comparison_table(rigid: TrialMetrics, simultaneous: TrialMetrics) -> str:
     return "\n".join([line(header), "  ".join("-" * w for w in widths), *(line(r) for r in rows)])
 
 
-def paper_claims(rigid: TrialMetrics, simultaneous: TrialMetrics) -> dict[str, bool]:
-    """The claims of Sec. IV.D (Fig. 9) as booleans; NaN metrics make a claim False.
+_Claim = tuple[str, tuple[str, ...], tuple[str, ...], Callable[[TrialMetrics, TrialMetrics], bool]]
+_CLAIMS: tuple[_Claim, ...] = (
+    (
+        "velocity_error_during_smaller",
+        ("velocity_rms_error_during_mps",),
+        ("velocity_rms_error_during_mps",),
+        lambda r, s: s.velocity_rms_error_during_mps < r.velocity_rms_error_during_mps,
+    ),
+    (
+        "velocity_error_after_smaller",
+        ("velocity_rms_error_after_mps",),
+        ("velocity_rms_error_after_mps",),
+        lambda r, s: s.velocity_rms_error_after_mps < r.velocity_rms_error_after_mps,
+    ),
+    (
+        "position_error_during_smaller",
+        ("position_max_error_during_m",),
+        ("position_max_error_during_m",),
+        lambda r, s: s.position_max_error_during_m < r.position_max_error_during_m,
+    ),
+    (
+        "position_oscillation_after_smaller",
+        ("position_oscillation_after_m",),
+        ("position_oscillation_after_m",),
+        lambda r, s: s.position_oscillation_after_m < r.position_oscillation_after_m,
+    ),
+    (
+        "arm_keeps_moving_after_t_f",
+        (),
+        ("arm_rate_rms_after_radps",),
+        lambda r, s: s.arm_rate_rms_after_radps > ARM_MOVING_RADPS,
+    ),
+    (
+        "end_point_holds_goal_after_t_f",
+        (),
+        ("goal_max_distance_after_m",),
+        lambda r, s: s.goal_max_distance_after_m < GOAL_HELD_M,
+    ),
+    (
+        "tip_vibration_halved",
+        ("residual_tip_rms_m",),
+        ("residual_tip_rms_m",),
+        lambda r, s: s.residual_tip_rms_m <= 0.5 * r.residual_tip_rms_m,
+    ),
+    (
+        "base_attitude_oscillation_halved",
+        ("base_attitude_oscillation_rad",),
+        ("base_attitude_oscillation_rad",),
+        lambda r, s: s.base_attitude_oscillation_rad <= 0.5 * r.base_attitude_oscillation_rad,
+    ),
+)
+"""(claim, the metrics of (i) it reads, those of (ii), the claim as a predicate of ((i), (ii)))."""
+
+
+def paper_claims(rigid: TrialMetrics, simultaneous: TrialMetrics) -> dict[str, bool | None]:
+    """The claims of Sec. IV.D (Fig. 9): True (holds), False (fails), or None when a metric it reads is
+    undefined (NaN), so that it cannot be evaluated.
 
     - (c) the end-point velocity error of (ii) is smaller than (i)'s, during and after t_f;
     - (e) the position error during the motion and the oscillation after it are smaller in (ii);
@@ -404,16 +532,15 @@ def paper_claims(rigid: TrialMetrics, simultaneous: TrialMetrics) -> dict[str, b
     - (b) the residual tip vibration of (ii) is at most half of (i)'s;
     - (f) the base attitude vibration of (ii) is at most half of (i)'s.
     """
-    r, s = rigid, simultaneous
+    undefined_r, undefined_s = set(rigid.undefined()), set(simultaneous.undefined())
     return {
-        "velocity_error_during_smaller": bool(s.velocity_rms_error_during_mps < r.velocity_rms_error_during_mps),
-        "velocity_error_after_smaller": bool(s.velocity_rms_error_after_mps < r.velocity_rms_error_after_mps),
-        "position_error_during_smaller": bool(s.position_max_error_during_m < r.position_max_error_during_m),
-        "position_oscillation_after_smaller": bool(s.position_oscillation_after_m < r.position_oscillation_after_m),
-        "arm_keeps_moving_after_t_f": bool(s.arm_rate_rms_after_radps > ARM_MOVING_RADPS),
-        "end_point_holds_goal_after_t_f": bool(s.goal_max_distance_after_m < GOAL_HELD_M),
-        "tip_vibration_halved": bool(s.residual_tip_rms_m <= 0.5 * r.residual_tip_rms_m),
-        "base_attitude_oscillation_halved": bool(
-            s.base_attitude_oscillation_rad <= 0.5 * r.base_attitude_oscillation_rad
-        ),
+        claim: None
+        if undefined_r.intersection(reads_r) or undefined_s.intersection(reads_s)
+        else bool(holds(rigid, simultaneous))
+        for claim, reads_r, reads_s, holds in _CLAIMS
     }
+
+
+def claim_mark(holds: bool | None) -> str:
+    """A claim as a check box: "[x]" holds, "[ ]" fails, "[n/a]" cannot be evaluated."""
+    return f"[{UNDEFINED}]" if holds is None else f"[{'x' if holds else ' '}]"
