@@ -27,7 +27,7 @@ def test_report(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_compare_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["compare", "--duration", "4", "--out", str(tmp_path), "--quiet"]) == 0
+    assert main(["compare", "--duration", "4", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "(ii)/(i)" in out and "residual_tip_rms" in out
     for name in ("rigid.npz", "simultaneous.npz", "fig9.png", "metrics.json"):

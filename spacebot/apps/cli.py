@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import io
+import ipaddress
 import json
+import os
 import sys
+import tempfile
 import threading
 import time
 import warnings
@@ -14,7 +18,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from spacebot.errors import SpacebotError
+from spacebot.errors import OutputPathError, SpacebotError
 from spacebot.sim.sensors import SENSOR_PRESET_NAMES
 
 DEFAULT_OUT = Path("runs")
@@ -50,7 +54,9 @@ def _add_trial_options(p: argparse.ArgumentParser, *, controller: bool) -> None:
         help="override any config value, e.g. --set controller.D_c=2.0 --set estimator.cutoff_hz=8 (repeatable)",
     )
     p.add_argument("--out", type=Path, default=None, metavar="DIR", help="output folder (default: runs/<command>)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--quiet", action="store_true", help="no progress bar and no metrics table (warnings and errors still show)"
+    )
     _add_view_options(p, live=True)
 
 
@@ -99,6 +105,69 @@ def _config_from(args: argparse.Namespace, **fixed: Any) -> Any:
     return with_overrides(config, overrides)
 
 
+def check_output_folder(out: Path, names: Sequence[str], option: str = "--out") -> Path:
+    """Make sure the folder ``out`` can receive the files ``names`` before anything is computed.
+
+    Creates ``out`` if it is missing, then writes and removes a probe file in it: a permission
+    check alone (``os.access``) is not enough, e.g. as root, on a read-only mount, or a full disk.
+
+    Raises:
+        OutputPathError: ``out`` is a file, lies under a file, cannot be created or written, or one of
+            ``names`` in it is a folder; the message names the path and what to do.
+    """
+    if out.exists() and not out.is_dir():
+        raise OutputPathError(
+            f"{option} {out} is an existing file, not a folder: give a folder (it is created if missing)"
+        )
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputPathError(
+            f"{option} {out}: cannot create the folder ({exc.strerror or exc}); give a folder you can write to"
+        ) from exc
+    problem = None if os.access(out, os.W_OK | os.X_OK) else "permission denied"
+    if problem is None:
+        try:
+            with tempfile.NamedTemporaryFile(dir=out, prefix=".spacebot-probe-"):
+                pass
+        except OSError as exc:
+            problem = exc.strerror or str(exc)
+    if problem is not None:
+        raise OutputPathError(
+            f"{option} {out}: cannot write in this folder ({problem}); give another folder or make it writable"
+        )
+    for name in names:
+        if (out / name).is_dir():
+            raise OutputPathError(
+                f"{option} {out}: {out / name} is a folder, where the output file {name} goes; move it"
+            )
+    return out
+
+
+def partial_log_path(path: Path) -> Path:
+    """Where the partial log of a failed trial goes: ``path`` itself, unless ``path`` holds a complete
+    log (a finished earlier run), which is kept; then ``NAME.partial.npz`` beside it."""
+    from spacebot.sim.trial import read_trial_meta
+
+    if not path.exists():
+        return path
+    try:
+        complete = bool(read_trial_meta(path).get("complete", True))
+    except SpacebotError:
+        complete = False  # not a readable log: nothing finished to keep
+    return path.with_name(f"{path.stem}.partial{path.suffix}") if complete else path
+
+
+def _save_partial(trial: Any, path: Path) -> str:
+    """Save the partial log of a failed trial (see :func:`partial_log_path`); says where, for the message."""
+    target = partial_log_path(path)
+    trial.save(target)
+    where = f"the partial log ({len(trial)} samples) is in {target}"
+    if target != path:
+        where += f"; the complete log of an earlier run is kept in {path}"
+    return where
+
+
 @contextmanager
 def _progress_bar(label: str, quiet: bool, position: int = 0) -> Iterator[Callable[[int, int], None] | None]:
     """A tqdm bar that appears only for runs longer than a second."""
@@ -144,12 +213,10 @@ def _run_and_save(
         try:
             trial = run_trial(config, robot=robot, progress=progress, observer=observer)
         except TrialInterrupted as exc:
-            exc.trial.save(path)
-            print(f"interrupted: the partial log ({len(exc.trial)} samples) is in {path}", file=sys.stderr)
+            print(f"interrupted: {_save_partial(exc.trial, path)}", file=sys.stderr)
             raise
         except TrialDiverged as exc:
-            exc.trial.save(path)
-            raise SpacebotError(f"{exc} (log up to then saved in {path})") from None
+            raise SpacebotError(f"{exc} ({_save_partial(exc.trial, path)})") from None
     trial.save(path)
     elapsed = time.perf_counter() - start
     print(
@@ -277,24 +344,67 @@ def _run_concurrently(jobs: list[dict[str, Any]]) -> list[Any]:
     return results
 
 
+def warn(message: str) -> None:
+    """One ``spacebot: warning:`` line on stderr."""
+    print(f"spacebot: warning: {message}", file=sys.stderr, flush=True)
+
+
+def viewer_host_warning(host: str) -> str | None:
+    """The warning for a viewer bound to a non-loopback ``host`` (it has no authentication), else None."""
+    if host.lower() == "localhost":
+        return None
+    try:
+        if ipaddress.ip_address(host).is_loopback:
+            return None
+    except ValueError:
+        pass  # a host name other than localhost: it may be reachable from elsewhere
+    return (
+        f"the viewer listens on {host}, which other machines may reach, and it has no authentication: "
+        "anyone who can reach its port can watch the robot; use --host 127.0.0.1 (the default) "
+        "unless the network is trusted"
+    )
+
+
+def _warn_about_host(args: argparse.Namespace) -> None:
+    message = viewer_host_warning(str(args.host))
+    if message is not None:
+        warn(message)
+
+
+def _warn_undefined(label: str, trial: Any, metrics: Any) -> None:
+    """One warning per reason for the undefined metrics of ``trial``: they are null / n/a, not numbers."""
+    from spacebot.analysis.metrics import undefined_metric_reasons
+
+    by_reason: dict[str, list[str]] = {}
+    for name, why in undefined_metric_reasons(trial, metrics).items():
+        by_reason.setdefault(why, []).append(name)
+    for why, names in by_reason.items():
+        warn(f"{label}: {', '.join(names)} undefined (null in JSON, n/a in tables): {why}")
+
+
 def _cmd_trial(args: argparse.Namespace) -> int:
-    from spacebot.analysis.metrics import trial_metrics
+    from spacebot.analysis.metrics import format_metric, trial_metrics
 
     config = _config_from(args)
     out = args.out or DEFAULT_OUT / "trial"
     kind = config.controller.kind
+    check_output_folder(out, [f"{kind}.npz"])
+    if args.view:
+        _warn_about_host(args)
     robot = _load_robot(config)
     with _viewer_warnings(), _live_viewer(args, [(kind, config, robot)]) as viewer:
         observer = viewer.observer(kind) if viewer is not None else None
         trial = _run_and_save(config, out / f"{kind}.npz", kind, args.quiet, robot=robot, observer=observer)
     metrics = trial_metrics(trial)
-    for name, value in metrics.as_dict().items():
-        print(f"  {name:34s} {value:.6g}")
+    _warn_undefined(kind, trial, metrics)
+    if not args.quiet:
+        for name, value in metrics.as_dict().items():
+            print(f"  {name:34s} {format_metric(value, '.6g')}")
     return 0
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from spacebot.analysis.metrics import comparison_table, paper_claims, trial_metrics
+    from spacebot.analysis.metrics import claim_mark, comparison_table, paper_claims, trial_metrics
     from spacebot.analysis.plots import fig9
 
     out = args.out or DEFAULT_OUT / "compare"
@@ -302,11 +412,13 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     kinds = ("rigid", "simultaneous")
     labels = {"rigid": "(i) rigid", "simultaneous": "(ii) simultaneous"}
     configs = {kind: _config_from(args, **{"controller.kind": kind}) for kind in kinds}
+    check_output_folder(out, [*(f"{kind}.npz" for kind in kinds), "fig9.png", "metrics.json"])
     if not args.view:
         robot = _load_robot(configs["rigid"])  # one load serves both trials, run one after the other
         for kind in kinds:
             trials[kind] = _run_and_save(configs[kind], out / f"{kind}.npz", labels[kind], args.quiet, robot=robot)
     else:
+        _warn_about_host(args)
         # (i) and (ii) side by side in the viewer, run at the same time so that they move in step.
         robots = {kind: _load_robot(configs[kind]) for kind in kinds}
         with _viewer_warnings(), _live_viewer(args, [(k, configs[k], robots[k]) for k in kinds]) as viewer:
@@ -317,16 +429,22 @@ def _cmd_compare(args: argparse.Namespace) -> int:
             ]  # fmt: skip
             trials = dict(zip(kinds, _run_concurrently(jobs), strict=True))
     metrics = {kind: trial_metrics(trial) for kind, trial in trials.items()}
+    for kind in kinds:
+        _warn_undefined(labels[kind], trials[kind], metrics[kind])
     claims = paper_claims(metrics["rigid"], metrics["simultaneous"])
     fig9(trials["rigid"], trials["simultaneous"], path=out / "fig9.png")
-    doc: dict[str, Any] = {kind: m.as_dict() for kind, m in metrics.items()}
+    doc: dict[str, Any] = {kind: m.as_json_dict() for kind, m in metrics.items()}
     doc["claims"] = claims
-    (out / "metrics.json").write_text(json.dumps(doc, indent=2) + "\n")
-    print()
-    print(comparison_table(metrics["rigid"], metrics["simultaneous"]))
-    print()
+    (out / "metrics.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    if not args.quiet:
+        print()
+        print(comparison_table(metrics["rigid"], metrics["simultaneous"]))
+        print()
     for claim, holds in claims.items():
-        print(f"  [{'x' if holds else ' '}] {claim}")
+        print(f"  {claim_mark(holds)} {claim}")
+    n_undefined = sum(holds is None for holds in claims.values())
+    if n_undefined:
+        warn(f"{n_undefined} of {len(claims)} claims cannot be evaluated (n/a): they read undefined metrics")
     print(f"\nwrote {out / 'rigid.npz'}, {out / 'simultaneous.npz'}, {out / 'fig9.png'}, {out / 'metrics.json'}")
     return 0
 
@@ -335,6 +453,8 @@ def _cmd_view(args: argparse.Namespace) -> int:
     from spacebot.sim.trial import load_trial
     from spacebot.viz.viewer import EXPORT_RATE_HZ, export_html, replay, replay_viewer, wait_for_browser
 
+    if args.html is not None:
+        check_output_folder(args.html.parent, [args.html.name], option="--html")
     trials = [load_trial(path) for path in args.logs]
     if args.html is not None:
         path = export_html(trials, args.html, urdf=args.urdf, repetitions=1000 if args.loop else 1)
@@ -345,6 +465,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
             f"{path.name}#t=2.5 opens it paused at t = 2.5 s"
         )
         return 0
+    _warn_about_host(args)
     with _viewer_warnings():
         viewer = replay_viewer(trials, urdf=args.urdf, host=args.host, port=args.port)
         try:
@@ -422,17 +543,64 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _ClosedPipeTolerantStdout(io.TextIOBase):
+    """stdout that, once its reader has gone (``spacebot compare | head``), drops what is written to it.
+
+    The command then runs to its end (its files are all written) instead of stopping at the next print.
+    """
+
+    def __init__(self, stream: Any) -> None:
+        self.stream = stream
+        self.broken = False
+
+    def write(self, text: str) -> int:
+        if not self.broken:
+            try:
+                self.stream.write(text)
+            except BrokenPipeError:
+                self.broken = True
+        return len(text)
+
+    def flush(self) -> None:
+        if not self.broken:
+            try:
+                self.stream.flush()
+            except BrokenPipeError:
+                self.broken = True
+
+    def isatty(self) -> bool:
+        return not self.broken and bool(self.stream.isatty())
+
+    def fileno(self) -> int:
+        return int(self.stream.fileno())
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run one ``spacebot`` command; returns the exit status (0 ok, 2 a bad input or output, 130 Ctrl-C)."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    stdout = sys.stdout
+    tolerant = _ClosedPipeTolerantStdout(stdout)
+    sys.stdout = tolerant
     try:
         return int(args.func(args))
     except SpacebotError as exc:
         print(f"spacebot: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        if exc.filename is None:
+            raise
+        print(f"spacebot: error: {exc.filename}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("spacebot: interrupted", file=sys.stderr)
         return 130
+    finally:
+        sys.stdout = stdout
+        real = sys.__stdout__
+        if tolerant.broken and real is not None and stdout is real:
+            # the interpreter flushes stdout once more at exit: point it at /dev/null, not the closed pipe
+            os.dup2(os.open(os.devnull, os.O_WRONLY), real.fileno())
 
 
 if __name__ == "__main__":
