@@ -542,5 +542,5 @@ def paper_claims(rigid: TrialMetrics, simultaneous: TrialMetrics) -> dict[str, b
 
 
 def claim_mark(holds: bool | None) -> str:
-    """A claim as a check box: "[x]" holds, "[ ]" fails, "[n/a]" cannot be evaluated."""
-    return f"[{UNDEFINED}]" if holds is None else f"[{'x' if holds else ' '}]"
+    """A claim as a check box, all five characters wide: "[x]" holds, "[ ]" fails, "[n/a]" cannot be evaluated."""
+    return f"[{UNDEFINED}]" if holds is None else f"[{'x' if holds else ' '}]  "
