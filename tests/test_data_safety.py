@@ -442,9 +442,10 @@ def test_compare_into_a_closed_pipe_ends_without_traceback(tmp_path: Path) -> No
 @pytest.mark.parametrize(
     ("host", "exposed"),
     [("127.0.0.1", False), ("127.0.0.2", False), ("::1", False), ("localhost", False), ("0.0.0.0", True),
-     ("::", True), ("192.168.1.20", True), ("robots.lab", True)],
+     ("::", True), ("192.168.1.20", True), ("256.1.1.1", False)],
 )  # fmt: skip
 def test_a_viewer_on_a_non_loopback_host_warns(host: str, exposed: bool) -> None:
+    """256.1.1.1 is no address (the viewer cannot start there and says so): nothing to warn about."""
     message = viewer_host_warning(host)
     assert (message is not None) == exposed
     if message is not None:

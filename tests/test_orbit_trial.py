@@ -145,7 +145,7 @@ def test_compare_command_on_the_servicer(tmp_path, capsys: pytest.CaptureFixture
     from spacebot.sim.trial import load_trial
 
     out = tmp_path / "cmp"
-    assert main(["compare", "--robot", "orbit-panda", "--duration", "1", "--quiet", "--out", str(out)]) == 0
+    assert main(["compare", "--robot", "orbit-panda", "--duration", "1", "--out", str(out)]) == 0
     assert (out / "fig9.png").stat().st_size > 0
     doc = json.loads((out / "metrics.json").read_text())
     assert set(doc) >= {"rigid", "simultaneous", "claims"}

@@ -8,6 +8,7 @@ import io
 import ipaddress
 import json
 import os
+import socket
 import sys
 import tempfile
 import threading
@@ -350,14 +351,20 @@ def warn(message: str) -> None:
 
 
 def viewer_host_warning(host: str) -> str | None:
-    """The warning for a viewer bound to a non-loopback ``host`` (it has no authentication), else None."""
-    if host.lower() == "localhost":
-        return None
+    """The warning for a viewer bound to a ``host`` other machines may reach (it has no authentication).
+
+    None for a loopback address, and for a name that does not resolve (the viewer then cannot start
+    and says so); a name is looked up, and warned about if any of its addresses is not loopback.
+    """
     try:
-        if ipaddress.ip_address(host).is_loopback:
-            return None
+        addresses = {ipaddress.ip_address(host)}
     except ValueError:
-        pass  # a host name other than localhost: it may be reachable from elsewhere
+        try:
+            addresses = {ipaddress.ip_address(str(info[4][0]).split("%")[0]) for info in socket.getaddrinfo(host, None)}
+        except (OSError, UnicodeError, ValueError):
+            return None
+    if all(address.is_loopback for address in addresses):
+        return None
     return (
         f"the viewer listens on {host}, which other machines may reach, and it has no authentication: "
         "anyone who can reach its port can watch the robot; use --host 127.0.0.1 (the default) "
