@@ -396,12 +396,18 @@ def test_an_interrupted_rerun_keeps_the_complete_log(
     assert not load_trial(tmp_path / "simultaneous.partial.npz").complete
 
 
-def test_quiet_prints_no_metrics_table(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_quiet_prints_no_metrics_table_and_the_table_shows_n_a(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     assert main(["trial", *SHORT, "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "residual_tip_rms" not in out and len(out.splitlines()) == 1 and str(tmp_path) in out
+    assert "spacebot: warning:" not in capsys.readouterr().err  # nothing shown is undefined
     assert main(["trial", "--duration", "0.2", "--out", str(tmp_path)]) == 0
-    assert "residual_tip_rms_m" in capsys.readouterr().out
+    captured = capsys.readouterr()
+    assert "residual_tip_rms_m" in captured.out
+    row = next(line for line in captured.out.splitlines() if "velocity_rms_error_after_mps" in line)
+    assert row.split()[-1] == "n/a" and "before t_f = 3 s" in captured.err
 
 
 class _ClosedPipe(io.TextIOBase):

@@ -402,11 +402,12 @@ def _cmd_trial(args: argparse.Namespace) -> int:
     with _viewer_warnings(), _live_viewer(args, [(kind, config, robot)]) as viewer:
         observer = viewer.observer(kind) if viewer is not None else None
         trial = _run_and_save(config, out / f"{kind}.npz", kind, args.quiet, robot=robot, observer=observer)
+    if args.quiet:
+        return 0  # the metrics are neither printed nor written: nothing to measure or warn about
     metrics = trial_metrics(trial)
     _warn_undefined(kind, trial, metrics)
-    if not args.quiet:
-        for name, value in metrics.as_dict().items():
-            print(f"  {name:34s} {format_metric(value, '.6g')}")
+    for name, value in metrics.as_dict().items():
+        print(f"  {name:34s} {format_metric(value, '.6g')}")
     return 0
 
 
