@@ -118,3 +118,47 @@ def test_lazy_names_resolve_to_their_modules() -> None:
     assert set(spacebot.__all__) <= set(dir(spacebot))
     with pytest.raises(AttributeError, match="no attribute 'nope'"):
         _ = spacebot.nope  # type: ignore[attr-defined]
+
+
+CORE = (
+    "spacebot.model",
+    "spacebot.dynamics",
+    "spacebot.control",
+    "spacebot.estimator",
+    "spacebot.observer",
+    "spacebot.sim",
+)
+"""Robot model → dynamics → control and estimation → simulation."""
+PERIPHERY = ("spacebot.analysis", "spacebot.viz", "spacebot.apps")
+"""What reads trials and shows them, in that order: analysis, viewing, applications."""
+
+
+def _within(module: str, stages: tuple[str, ...]) -> bool:
+    return any(module == s or module.startswith(s + ".") for s in stages)
+
+
+def test_the_core_never_imports_the_periphery() -> None:
+    graph = _import_graph()
+    bad = {m: sorted(d for d in deps if _within(d, PERIPHERY)) for m, deps in graph.items() if _within(m, CORE)}
+    assert {m: d for m, d in bad.items() if d} == {}
+
+
+@pytest.mark.parametrize(
+    ("stage", "later"), [("spacebot.analysis", ("spacebot.viz", "spacebot.apps")), ("spacebot.viz", ("spacebot.apps",))]
+)
+def test_the_periphery_imports_in_order(stage: str, later: tuple[str, ...]) -> None:
+    graph = _import_graph()
+    bad = {m: sorted(d for d in deps if _within(d, later)) for m, deps in graph.items() if _within(m, (stage,))}
+    assert {m: d for m, d in bad.items() if d} == {}
+
+
+def test_no_type_checking_imports() -> None:
+    """Type-only imports would hide a cycle from the interpreter: every import is a real one."""
+    package = Path(spacebot.__file__).parent
+    found = [
+        str(path.relative_to(package.parent))
+        for path in sorted(package.rglob("*.py"))
+        for node in ast.walk(ast.parse(path.read_text()))
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
+    ]
+    assert found == []

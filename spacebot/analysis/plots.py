@@ -9,20 +9,18 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal
+from typing import Literal
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from matplotlib.typing import LineStyleType
 
 from spacebot.analysis.metrics import trial_position_rows, trial_t_f
 from spacebot.errors import SpacebotError
 from spacebot.sim.trial import ARRAY_FIELDS, Trial
-
-if TYPE_CHECKING:
-    from matplotlib.typing import LineStyleType
 
 _LegendLoc = Literal["best", "upper right", "upper left", "lower right", "lower left", "center right", "center left"]
 

@@ -46,14 +46,13 @@ from typing import Any
 
 import numpy as np
 
-from spacebot import control
+from spacebot.control import CHAIN_DAMPING_FRACTION, ROW_PINV_EPS
 from spacebot.errors import SpacebotError
 from spacebot.estimator import AppendageEstimator
 from spacebot.model.robot import SpaceRobot
-from spacebot.sim import setup
 from spacebot.sim.log import ENGINE_FIELDS
 from spacebot.sim.sensors import ChannelNoise, noise_columns
-from spacebot.sim.setup import TrialSetup
+from spacebot.sim.setup import DIVERGENCE_RATE, TrialSetup
 from spacebot.sim.trial import ARRAY_FIELDS, Trial
 
 ENGINES: tuple[str, ...] = ("compiled", "python")
@@ -231,7 +230,7 @@ def loop_spec(s: TrialSetup) -> Any:
     return load_core().TrialSpec(
         n_rows=int(s.n_rows),
         control_period_s=float(s.config.control_period_s),
-        divergence_rate=float(setup.DIVERGENCE_RATE),
+        divergence_rate=float(DIVERGENCE_RATE),
         plant=plant_spec(s),
         control=control_spec(s),
         estimator=estimator_spec(s.estimator, s.measured),
@@ -316,8 +315,8 @@ def law_spec(cfg: Any) -> Any:
         relaxation=bool(cfg.relaxation),
         relaxation_gamma=float(cfg.relaxation_gamma),
         max_command_radps=float(cfg.max_command_radps),
-        row_pinv_eps=float(control.ROW_PINV_EPS),
-        chain_damping_fraction=float(control.CHAIN_DAMPING_FRACTION),
+        row_pinv_eps=float(ROW_PINV_EPS),
+        chain_damping_fraction=float(CHAIN_DAMPING_FRACTION),
     )
 
 
