@@ -6,7 +6,7 @@ Velocity convention is Pinocchio's: for the free-flyer root v = [v_base_local, �
 Each equation is one function: eq. (7) :func:`generalized_inertia`, eq. (8)
 :func:`generalized_velocity_terms`, eq. (10)-(11) :func:`generalized_jacobian`, the upper row of
 eq. (4) from rest :func:`zero_momentum_base_velocity`; :func:`coupled_dynamics` evaluates them at one
-state. The base block H_b is factored once per configuration (``scipy.linalg.cho_factor``,
+state. The base block H_b is factored once per configuration (:func:`cho_factor`, LAPACK's Cholesky,
 :func:`base_factor`, with eq. 9's H_bc) and every H_b⁻¹ is a ``cho_solve`` with that factor.
 """
 
@@ -18,6 +18,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 import scipy.linalg
+from scipy.linalg import lapack
 
 from spacebot.model.robot import SpaceRobot
 
@@ -27,8 +28,21 @@ POSITION_ROWS = (0, 1)
 GAMMA_FLOOR = 1e-300
 """The denominator |Ĥ_fm|² of :func:`null_space_gamma` is at least this (γ = 0 for a zero coupling)."""
 
-CholeskyFactor = tuple[np.ndarray, bool]
-"""``scipy.linalg.cho_factor``'s result: the factor and whether it is the lower triangle."""
+
+def cho_factor(A: np.ndarray) -> np.ndarray:
+    """The Cholesky factor (upper triangle) of a symmetric positive-definite A: LAPACK's ``dpotrf``, which
+    ``scipy.linalg.cho_factor`` calls, without its argument checks (they cost more than factoring these
+    6 × 6 blocks, every control step). LinAlgError when A is not positive definite."""
+    factor, info = lapack.dpotrf(A)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"the matrix is not positive definite (LAPACK dpotrf info {info})")
+    return factor
+
+
+def cho_solve(factor: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """A⁻¹ B from :func:`cho_factor`'s factor of A (LAPACK's ``dpotrs``, as ``scipy.linalg.cho_solve``)."""
+    x, _ = lapack.dpotrs(factor, B)
+    return x
 
 
 @dataclass(frozen=True)
@@ -66,8 +80,7 @@ class CoupledDynamics:
     def drift(self) -> np.ndarray:
         """End-point velocity due to the momentum, J_b H_b⁻¹ (H_b v_b + H_bc φ̇), so that ẋ_e = J_g φ̇ + drift."""
         nb = self.n_base
-        H_b = scipy.linalg.cho_factor(self.H[:nb, :nb])
-        return self.J[:, :nb] @ scipy.linalg.cho_solve(H_b, self.momentum)
+        return self.J[:, :nb] @ cho_solve(cho_factor(self.H[:nb, :nb]), self.momentum)
 
     @property
     def J_gm(self) -> np.ndarray:
@@ -109,21 +122,21 @@ class BaseFactor(NamedTuple):
     """What eq. (7), (8) and (10) share at one configuration: H_b factored, H_bc of eq. (9), H_b⁻¹ H_bc.
 
     Attributes:
-        H_b: ``scipy.linalg.cho_factor`` of the base's block of H.
+        H_b: :func:`cho_factor` of the base's block of H.
         H_bc: eq. (9), [H_bm H_bf]: the base rows of H over the joints φ = [φ_m; φ_f].
         Hb_inv_Hbc: ``cho_solve(H_b, H_bc)``.
     """
 
-    H_b: CholeskyFactor
+    H_b: np.ndarray
     H_bc: np.ndarray
     Hb_inv_Hbc: np.ndarray
 
 
 def base_factor(H: np.ndarray, base: slice, joints: np.ndarray) -> BaseFactor:
-    """H_b factored by Cholesky (``scipy.linalg.cho_factor``), H_bc (eq. 9) and H_b⁻¹ H_bc by ``cho_solve``."""
-    H_b = scipy.linalg.cho_factor(H[base, base], check_finite=False)
+    """H_b factored by Cholesky (:func:`cho_factor`), H_bc (eq. 9) and H_b⁻¹ H_bc by :func:`cho_solve`."""
+    H_b = cho_factor(H[base, base])
     H_bc = H[base, joints]  # eq. (9)
-    return BaseFactor(H_b, H_bc, scipy.linalg.cho_solve(H_b, H_bc, check_finite=False))
+    return BaseFactor(H_b, H_bc, cho_solve(H_b, H_bc))
 
 
 def zero_momentum_base_velocity(base: BaseFactor, phidot: np.ndarray) -> np.ndarray:
@@ -142,7 +155,7 @@ def generalized_inertia(H_rr: np.ndarray, base: BaseFactor) -> np.ndarray:
 
 def generalized_velocity_terms(c_r: np.ndarray, c_b: np.ndarray, base: BaseFactor) -> np.ndarray:
     """Eq. (8): ĉ = c_r − H_bcᵀ H_b⁻¹ c_b, with c_r = [c_m; c_f] and c_b the base's velocity terms."""
-    return c_r - base.H_bc.T @ scipy.linalg.cho_solve(base.H_b, c_b, check_finite=False)
+    return c_r - base.H_bc.T @ cho_solve(base.H_b, c_b)
 
 
 def generalized_jacobian(J_r: np.ndarray, J_b: np.ndarray, base: BaseFactor) -> np.ndarray:
