@@ -15,6 +15,12 @@
         <color rgba="0.85 0.68 0.25 1.0"/>
       </material>
     </visual>
+    <collision name="bus_body">
+      <geometry>
+        <box size="1.2 1.0 1.0"/>
+      </geometry>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    </collision>
   </link>
   <link name="panda_link0">
     <inertial>
@@ -272,6 +278,12 @@
         <color rgba="0.15 0.25 0.65 1.0"/>
       </material>
     </visual>
+    <collision name="panel_left_seg1_plate">
+      <geometry>
+        <box size="0.98 0.025 0.9"/>
+      </geometry>
+      <origin xyz="0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    </collision>
   </link>
   <link name="panel_left_seg2">
     <inertial>
@@ -288,6 +300,12 @@
         <color rgba="0.15 0.25 0.65 1.0"/>
       </material>
     </visual>
+    <collision name="panel_left_seg2_plate">
+      <geometry>
+        <box size="0.98 0.025 0.9"/>
+      </geometry>
+      <origin xyz="0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    </collision>
   </link>
   <link name="panel_left_tip">
     <inertial>
@@ -304,6 +322,12 @@
         <color rgba="0.75 0.75 0.78 1.0"/>
       </material>
     </visual>
+    <collision name="panel_left_tip_edge">
+      <geometry>
+        <box size="0.03 0.03 0.9"/>
+      </geometry>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    </collision>
   </link>
   <link name="panel_right_root"/>
   <link name="panel_right_seg1">
@@ -321,6 +345,12 @@
         <color rgba="0.15 0.25 0.65 1.0"/>
       </material>
     </visual>
+    <collision name="panel_right_seg1_plate">
+      <geometry>
+        <box size="0.98 0.025 0.9"/>
+      </geometry>
+      <origin xyz="0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    </collision>
   </link>
   <link name="panel_right_seg2">
     <inertial>
@@ -337,6 +367,12 @@
         <color rgba="0.15 0.25 0.65 1.0"/>
       </material>
     </visual>
+    <collision name="panel_right_seg2_plate">
+      <geometry>
+        <box size="0.98 0.025 0.9"/>
+      </geometry>
+      <origin xyz="0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    </collision>
   </link>
   <link name="panel_right_tip">
     <inertial>
@@ -353,6 +389,12 @@
         <color rgba="0.75 0.75 0.78 1.0"/>
       </material>
     </visual>
+    <collision name="panel_right_tip_edge">
+      <geometry>
+        <box size="0.03 0.03 0.9"/>
+      </geometry>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    </collision>
   </link>
   <joint name="bus_to_panda" type="fixed">
     <parent link="bus"/>

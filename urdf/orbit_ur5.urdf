@@ -15,6 +15,12 @@
         <color rgba="0.85 0.68 0.25 1.0"/>
       </material>
     </visual>
+    <collision name="bus_body">
+      <geometry>
+        <box size="1.2 1.0 1.0"/>
+      </geometry>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    </collision>
   </link>
   <link name="base_link">
     <inertial>
@@ -178,6 +184,12 @@
         <color rgba="0.15 0.25 0.65 1.0"/>
       </material>
     </visual>
+    <collision name="panel_left_seg1_plate">
+      <geometry>
+        <box size="0.98 0.025 0.9"/>
+      </geometry>
+      <origin xyz="0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    </collision>
   </link>
   <link name="panel_left_seg2">
     <inertial>
@@ -194,6 +206,12 @@
         <color rgba="0.15 0.25 0.65 1.0"/>
       </material>
     </visual>
+    <collision name="panel_left_seg2_plate">
+      <geometry>
+        <box size="0.98 0.025 0.9"/>
+      </geometry>
+      <origin xyz="0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    </collision>
   </link>
   <link name="panel_left_tip">
     <inertial>
@@ -210,6 +228,12 @@
         <color rgba="0.75 0.75 0.78 1.0"/>
       </material>
     </visual>
+    <collision name="panel_left_tip_edge">
+      <geometry>
+        <box size="0.03 0.03 0.9"/>
+      </geometry>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    </collision>
   </link>
   <link name="panel_right_root"/>
   <link name="panel_right_seg1">
@@ -227,6 +251,12 @@
         <color rgba="0.15 0.25 0.65 1.0"/>
       </material>
     </visual>
+    <collision name="panel_right_seg1_plate">
+      <geometry>
+        <box size="0.98 0.025 0.9"/>
+      </geometry>
+      <origin xyz="0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    </collision>
   </link>
   <link name="panel_right_seg2">
     <inertial>
@@ -243,6 +273,12 @@
         <color rgba="0.15 0.25 0.65 1.0"/>
       </material>
     </visual>
+    <collision name="panel_right_seg2_plate">
+      <geometry>
+        <box size="0.98 0.025 0.9"/>
+      </geometry>
+      <origin xyz="0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    </collision>
   </link>
   <link name="panel_right_tip">
     <inertial>
@@ -259,6 +295,12 @@
         <color rgba="0.75 0.75 0.78 1.0"/>
       </material>
     </visual>
+    <collision name="panel_right_tip_edge">
+      <geometry>
+        <box size="0.03 0.03 0.9"/>
+      </geometry>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    </collision>
   </link>
   <joint name="bus_to_ur5" type="fixed">
     <parent link="bus"/>

@@ -15,6 +15,12 @@
         <color rgba="0.55 0.57 0.6 1.0"/>
       </material>
     </visual>
+    <collision name="base_body">
+      <geometry>
+        <box size="0.3 0.3 0.2"/>
+      </geometry>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    </collision>
   </link>
   <link name="appendage_link">
     <inertial>
@@ -31,6 +37,12 @@
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
+    <collision name="appendage_beam">
+      <geometry>
+        <box size="0.3 0.006 0.03"/>
+      </geometry>
+      <origin xyz="0.15 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    </collision>
   </link>
   <link name="appendage_tip">
     <visual name="tip_mass">
@@ -42,6 +54,12 @@
         <color rgba="0.85 0.1 0.1 1.0"/>
       </material>
     </visual>
+    <collision name="tip_mass">
+      <geometry>
+        <box size="0.04 0.04 0.04"/>
+      </geometry>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    </collision>
   </link>
   <link name="link1">
     <inertial>
@@ -67,6 +85,12 @@
         <color rgba="0.15 0.15 0.18 1.0"/>
       </material>
     </visual>
+    <collision name="link1_body">
+      <geometry>
+        <box size="0.12 0.024 0.024"/>
+      </geometry>
+      <origin xyz="0.06 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    </collision>
   </link>
   <link name="link2">
     <inertial>
@@ -92,6 +116,12 @@
         <color rgba="0.15 0.15 0.18 1.0"/>
       </material>
     </visual>
+    <collision name="link2_body">
+      <geometry>
+        <box size="0.12 0.024 0.024"/>
+      </geometry>
+      <origin xyz="0.06 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    </collision>
   </link>
   <link name="link3">
     <inertial>
@@ -117,6 +147,12 @@
         <color rgba="0.15 0.15 0.18 1.0"/>
       </material>
     </visual>
+    <collision name="link3_body">
+      <geometry>
+        <box size="0.067 0.024 0.024"/>
+      </geometry>
+      <origin xyz="0.0335 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    </collision>
   </link>
   <link name="end_point">
     <visual name="end_point_marker">

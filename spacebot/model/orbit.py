@@ -14,6 +14,10 @@ any machine; :func:`spacebot.model.meshes.example_robot_data_share` finds the fo
 Pinocchio's ``package_dirs``), and :func:`orbit_urdf_text` with ``mesh_paths="absolute"`` writes a copy
 with absolute paths for tools that cannot resolve ``package://``.
 
+Collision geometry (:mod:`spacebot.model.collision`): the arm keeps example-robot-data's own collision meshes
+(``meshes/collision/*.stl``; the Panda's fingers are boxes there); the bus and the panels' plates and edge
+bars carry their visual boxes as ``<collision>`` elements.
+
 Bus frame: origin at the box centre; the arm on the +x face, the panels along ±y, the panels' normal
 (their out-of-plane direction) along +z.
 """
@@ -298,6 +302,16 @@ class OrbitComposition:
         return self.companion.to_json()
 
 
+def _with_box_collisions(link: yourdfpy.Link) -> yourdfpy.Link:
+    """A panel link whose boxes (plate, edge bar) are also its collision geometry."""
+    collisions = [
+        yourdfpy.Collision(name=visual.name or link.name, origin=visual.origin, geometry=visual.geometry)
+        for visual in link.visuals
+        if visual.geometry is not None and visual.geometry.box is not None
+    ]
+    return yourdfpy.Link(name=link.name, inertial=link.inertial, visuals=link.visuals, collisions=collisions)
+
+
 def _absolute_mesh_path(fname: str) -> str:
     return str(resolve_mesh_path(fname))
 
@@ -315,6 +329,7 @@ def compose(params: OrbitParams = ORBIT_PANDA, mesh_paths: MeshPaths = "package"
     bus = params.bus
     chain = fit_chain(params.panel, params.panel_joints, torsion=params.panel_torsion)
     arm = load_arm(params.arm)
+    bus_box = yourdfpy.Geometry(box=yourdfpy.Box(size=np.array([bus.size_x_m, bus.size_y_m, bus.size_z_m])))
     bus_link = yourdfpy.Link(
         name=BUS_LINK,
         inertial=yourdfpy.Inertial(origin=np.eye(4), mass=bus.mass_kg, inertia=bus.inertia_kg_m2),
@@ -322,12 +337,13 @@ def compose(params: OrbitParams = ORBIT_PANDA, mesh_paths: MeshPaths = "package"
             yourdfpy.Visual(
                 name="bus_body",
                 origin=np.eye(4),
-                geometry=yourdfpy.Geometry(box=yourdfpy.Box(size=np.array([bus.size_x_m, bus.size_y_m, bus.size_z_m]))),
+                geometry=bus_box,
                 material=yourdfpy.Material(
                     name="bus_foil", color=yourdfpy.Color(rgba=np.array([0.85, 0.68, 0.25, 1.0]))
                 ),
             )
         ],
+        collisions=[yourdfpy.Collision(name="bus_body", origin=np.eye(4), geometry=bus_box)],
     )
     links: list[yourdfpy.Link] = [bus_link]
     joints: list[yourdfpy.Joint] = [
@@ -369,7 +385,7 @@ def compose(params: OrbitParams = ORBIT_PANDA, mesh_paths: MeshPaths = "package"
             stiffness=stiffness,
             damping=damping,
         )
-        links += elements.links
+        links += [_with_box_collisions(link) for link in elements.links]
         joints += elements.joints
         for name, (k, d) in chain.passive_joints(prefix).items():
             passive[name] = PassiveJoint(stiffness_nm_per_rad=k, damping_nms_per_rad=d)

@@ -8,6 +8,12 @@ next to the URDF (``<name>.spacebot.json``, :class:`~spacebot.model.companion.Co
 
 Every URDF writer of spacebot (this module, :mod:`spacebot.model.multimode`, :mod:`spacebot.model.orbit`)
 builds yourdfpy objects and serialises them with :func:`urdf_xml_text` (lxml, yourdfpy's own XML library).
+
+Collision geometry: every body the robot could hit itself with carries its visual box as a ``<collision>``
+(the base, each arm link's body, each appendage segment's strip and the tip-mass cube), which
+:mod:`spacebot.model.collision` reads. The joint cylinders and the end-point sphere are drawn only: the
+cylinders are the joints' axes drawn 40 mm wide; the one at the shoulder sits on the base's -y face
+(the 2 cm standoff is its radius) and turns about its own axis, so its distance to the base never changes.
 """
 
 from __future__ import annotations
@@ -107,6 +113,10 @@ def _visual(name: str, geometry: yourdfpy.Geometry, origin: np.ndarray, color: s
     return yourdfpy.Visual(name=name, origin=origin, geometry=geometry, material=_material(color))
 
 
+def _collision(name: str, geometry: yourdfpy.Geometry, origin: np.ndarray) -> yourdfpy.Collision:
+    return yourdfpy.Collision(name=name, origin=origin, geometry=geometry)
+
+
 def _box(sx: float, sy: float, sz: float) -> yourdfpy.Geometry:
     return yourdfpy.Geometry(box=yourdfpy.Box(size=np.array([sx, sy, sz])))
 
@@ -118,15 +128,17 @@ def _cylinder(radius: float, length: float) -> yourdfpy.Geometry:
 def _arm_link(name: str, link: LinkParams) -> yourdfpy.Link:
     com = link.com_fraction * link.length_m
     w = link.width_m
+    body, body_origin = _box(link.length_m, 0.6 * w, 0.6 * w), _pose(link.length_m / 2)
     return yourdfpy.Link(
         name=name,
         inertial=yourdfpy.Inertial(
             origin=_pose(com), mass=link.mass_kg, inertia=_box_inertia(link.mass_kg, link.length_m, w, w)
         ),
         visuals=[
-            _visual(f"{name}_body", _box(link.length_m, 0.6 * w, 0.6 * w), _pose(link.length_m / 2), "link"),
+            _visual(f"{name}_body", body, body_origin, "link"),
             _visual(f"{name}_motor", _cylinder(0.5 * w, 1.2 * w), _pose(), "joint"),
         ],
+        collisions=[_collision(f"{name}_body", body, body_origin)],
     )
 
 
@@ -153,19 +165,27 @@ def _appendage(params: RobotParams, n_joints: int) -> tuple[list[yourdfpy.Link],
         inertia = np.diag([0.0, ms * seg**2 / 12, ms * seg**2 / 12]) + ms * np.diag([0, 1, 1]) * (seg / 2 - com) ** 2
         if last:
             inertia = inertia + (_box_inertia(mt, tip, tip, tip) + mt * np.diag([0, 1, 1]) * (seg - com) ** 2)
+        strip = _box(seg, 0.006, app.beam_width_m)
         links.append(
             yourdfpy.Link(
                 name=link_name,
                 inertial=yourdfpy.Inertial(origin=_pose(com), mass=mass, inertia=inertia),
-                visuals=[_visual(beam, _box(seg, 0.006, app.beam_width_m), _pose(seg / 2), "panel")],
+                visuals=[_visual(beam, strip, _pose(seg / 2), "panel")],
+                collisions=[_collision(beam, strip, _pose(seg / 2))],
             )
         )
-        end_visual = (
-            _visual("tip_mass", _box(tip, tip, tip), _pose(), "tip")
-            if last
-            else _visual(f"{end}_hinge", _cylinder(0.004, app.beam_width_m), _pose(), "joint")
-        )
-        links.append(yourdfpy.Link(name=end, visuals=[end_visual]))
+        if last:
+            cube = _box(tip, tip, tip)
+            end_link = yourdfpy.Link(
+                name=end,
+                visuals=[_visual("tip_mass", cube, _pose(), "tip")],
+                collisions=[_collision("tip_mass", cube, _pose())],
+            )
+        else:
+            end_link = yourdfpy.Link(
+                name=end, visuals=[_visual(f"{end}_hinge", _cylinder(0.004, app.beam_width_m), _pose(), "joint")]
+            )
+        links.append(end_link)
         joints.append(
             yourdfpy.Joint(
                 name=joint_name,
@@ -198,6 +218,7 @@ def build_urdf(params: RobotParams = PAPER_ROBOT, n_appendage_joints: int = 1) -
                 inertia=_box_inertia(base.mass_kg, base.size_x_m, base.size_y_m, base.size_z_m),
             ),
             visuals=[_visual("base_body", _box(base.size_x_m, base.size_y_m, base.size_z_m), _pose(), "base")],
+            collisions=[_collision("base_body", _box(base.size_x_m, base.size_y_m, base.size_z_m), _pose())],
         )
     ]
     # The appendage comes first in the file on purpose: index sets must come from joint names.
