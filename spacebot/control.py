@@ -49,17 +49,16 @@ def damped_pinv(J: np.ndarray, threshold: float = 0.02, max_damping: float = 0.0
     m, n = J.shape
     if m == 0:
         return np.zeros((n, 0))
-    gram = J @ J.T
-    sigma_min = math.sqrt(max(float(np.linalg.eigvalsh(gram)[0]), 0.0))
-    lam2 = variable_damping(sigma_min, threshold, max_damping)
-    return J.T @ np.linalg.inv(gram + lam2 * np.eye(m))
+    U, sigma, Vt = np.linalg.svd(J, full_matrices=False)  # J = U diag(σ) Vᵀ
+    lam2 = variable_damping(float(sigma[-1]) if m <= n else 0.0, threshold, max_damping)
+    return (Vt.T * (sigma / (sigma**2 + lam2))) @ U.T  # Jᵀ(JJᵀ + λ²I)⁻¹ = V diag(σ / (σ² + λ²)) Uᵀ
 
 
 def row_pinv(h: np.ndarray, eps: float = ROW_PINV_EPS) -> np.ndarray:
     """Pseudo-inverse of a full-rank matrix in closed form: hᵀ(h hᵀ)⁻¹ when wide (a row: hᵀ/|h|²),
     (hᵀh)⁻¹hᵀ when tall (more appendage joints than arm joints); ``eps`` keeps a zero h finite."""
     if h.shape[0] == 1:
-        return h.T / max(float(np.sum(h**2)), eps)
+        return h.T / max(float(h[0] @ h[0]), eps)
     if h.shape[0] <= h.shape[1]:
         return h.T @ np.linalg.inv(h @ h.T + eps * np.eye(h.shape[0]))
     return np.linalg.inv(h.T @ h + eps * np.eye(h.shape[1])) @ h.T
@@ -221,4 +220,4 @@ class Controller:
             cmd = suppression_control(dyn, inp.phidot_m, inp.phidot_f, self.dt, cfg)
         else:
             cmd = simultaneous_control(dyn, inp.phidot_m, inp.phidot_f, inp.xdot_des, self.dt, cfg, self._rows)
-        return np.clip(cmd, -cfg.max_command_radps, cfg.max_command_radps)
+        return cmd.clip(-cfg.max_command_radps, cfg.max_command_radps)

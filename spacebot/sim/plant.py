@@ -135,7 +135,7 @@ class Plant:
             )
         model, q, v, h = self.model, self.q, self.v, self.dt / self.substeps
         limit = self.servo.rate_limit_radps
-        cmd = np.clip(qdot_m_cmd, -limit, limit)
+        cmd = np.asarray(qdot_m_cmd, dtype=float).clip(-limit, limit)
         a_hold = (cmd - v[self._arm]) / self.dt
         tau_sum = np.zeros(len(self._arm))
         for _ in range(self.substeps):

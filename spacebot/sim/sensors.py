@@ -276,7 +276,7 @@ def imperfect(true: np.ndarray, offset: np.ndarray, quantum: np.ndarray, noise: 
     """The readings of true values: value + offset + noise, then quantum · round(· / quantum) where
     quantum > 0 (numpy's rounding, half to even); all arguments columnwise (:func:`noise_columns`)."""
     reading = true + offset + noise
-    grid = np.flatnonzero(quantum)
-    if grid.size:
+    grid = quantum > 0.0
+    if grid.any():
         reading[grid] = quantum[grid] * np.rint(reading[grid] / quantum[grid])
     return reading
