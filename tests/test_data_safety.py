@@ -14,6 +14,7 @@ import os
 import subprocess
 import sys
 import zipfile
+from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -111,22 +112,30 @@ def test_output_file_name_taken_by_a_folder_is_refused(
     assert str(tmp_path / "metrics.json") in line and "is a folder" in line
 
 
-@pytest.mark.skipif(RUNNING_AS_ROOT, reason="root writes into a chmod 555 folder: no read-only folder to test with")
-@pytest.mark.parametrize("command", ["trial", "compare"])
-def test_read_only_out_is_refused_before_simulating(
-    command: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
-) -> None:
-    forbid_simulation(monkeypatch)
+@pytest.fixture
+def read_only_folder(tmp_path: Path) -> Iterator[Path]:
+    """A folder nobody can write in: a chmod 555 folder, or for root (whom chmod does not stop) sysfs's root."""
+    if RUNNING_AS_ROOT:
+        if not Path("/sys").is_dir():
+            pytest.skip("running as root without sysfs: no folder that root cannot write in")
+        yield Path("/sys")
+        return
     out = tmp_path / "ro"
     out.mkdir()
     out.chmod(0o555)
-    try:
-        assert main([command, *SHORT, "--out", str(out)]) == 2
-    finally:
-        out.chmod(0o755)
-    line = one_error_line(capsys.readouterr().err)
-    assert str(out) in line and "cannot write in this folder" in line
+    yield out
+    out.chmod(0o755)
     assert list(out.iterdir()) == []  # not even the probe file is left
+
+
+@pytest.mark.parametrize("command", ["trial", "compare"])
+def test_read_only_out_is_refused_before_simulating(
+    command: str, read_only_folder: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    forbid_simulation(monkeypatch)
+    assert main([command, *SHORT, "--out", str(read_only_folder)]) == 2
+    line = one_error_line(capsys.readouterr().err)
+    assert str(read_only_folder) in line and "cannot write in this folder" in line
 
 
 def test_the_probe_file_decides_not_only_the_permission_bits(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
