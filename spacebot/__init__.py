@@ -32,6 +32,7 @@ from spacebot.model.registry import get_robot, list_robots
 from spacebot.model.robot import SpaceRobot, load_robot
 from spacebot.observer import ModalObserver, ObserverParams
 from spacebot.sim.config import TrialConfig, load_config, with_overrides
+from spacebot.sim.meta import TrialMeta
 from spacebot.sim.run import run_trial
 from spacebot.sim.trajectory import QuinticProfile
 from spacebot.sim.trial import Trial, TrialDiverged, TrialInterrupted, load_trial
@@ -85,6 +86,7 @@ __all__ = [
     "TrialConfig",
     "TrialDiverged",
     "TrialInterrupted",
+    "TrialMeta",
     "TrialMetrics",
     "URDFError",
     "__version__",

@@ -7,6 +7,7 @@ import os
 import sys
 from pathlib import Path
 from types import ModuleType
+from typing import Any
 
 # The matrices here are tiny: BLAS threads only fight over the two cores (set before numpy loads).
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -83,7 +84,16 @@ def assert_engines_agree(compiled: spacebot.Trial, python: spacebot.Trial, label
     assert differences[worst] <= ENGINE_TOLERANCE, differences
 
 
-def synthetic_trial_log(t: np.ndarray, *, meta: dict, **signals: np.ndarray) -> spacebot.Trial:
+def synthetic_meta(t_f_s: float, mode_frequency_hz: float | None, **fields: Any) -> spacebot.TrialMeta:
+    """A :class:`spacebot.TrialMeta` for made-up logs: a config whose motion lasts ``t_f_s`` (eq. 22),
+    the appendage mode, and any other fields as given."""
+    from spacebot.sim.config import TrajectoryConfig
+
+    config = spacebot.TrialConfig(trajectory=TrajectoryConfig(duration_s=t_f_s))
+    return spacebot.TrialMeta(config=config, mode_frequency_hz=mode_frequency_hz, **fields)
+
+
+def synthetic_trial_log(t: np.ndarray, *, meta: spacebot.TrialMeta, **signals: np.ndarray) -> spacebot.Trial:
     """A :class:`spacebot.Trial` of the paper's robot from made-up signals (metrics and plot tests).
 
     The arrays no metric or plot reads (q, v, τ_m, momentum) default to zeros of the right shape.

@@ -52,7 +52,7 @@ def test_trial_with_overrides(tmp_path: Path) -> None:
     args = ["trial", "--controller", "suppression", "--duration", "1", "--sensors", "lab"]
     assert main([*args, "--set", "controller.D_c=0.5", "--out", str(tmp_path), "--quiet"]) == 0
     tr = load_trial(tmp_path / "suppression.npz")
-    assert tr.meta["config"]["controller"]["D_c"] == 0.5 and tr.meta["config"]["sensors"]["preset"] == "lab"
+    assert tr.meta.config.controller.D_c == 0.5 and tr.meta.config.sensors.preset == "lab"
     assert tr.controller == "suppression" and tr.t[-1] == pytest.approx(1.0)
 
 
@@ -84,7 +84,7 @@ def test_paper_experiment_script_saves_both_trials_and_fig9_and_every_claim_hold
     trials = {kind: load_trial(tmp_path / f"{kind}.npz") for kind in ("rigid", "simultaneous")}
     for kind, trial in trials.items():
         assert trial.controller == kind and trial.t[-1] == pytest.approx(10.0)
-        assert trial.meta["config"]["sensors"]["preset"] == "lab" and trial.meta["config"]["controller"]["D_c"] == 5.0
+        assert trial.meta.config.sensors.preset == "lab" and trial.meta.config.controller.D_c == 5.0
     assert png_size(tmp_path / "fig9.png") == (1800, 1500)  # Fig. 9's six panels, 12 × 10 in at 150 dpi
     printed = {name: mark for mark, name in re.findall(r"^  \[([x ])\] (\w+)$", out, re.MULTILINE)}
     claims = paper_claims(*(trial_metrics(trials[k]) for k in ("rigid", "simultaneous")))

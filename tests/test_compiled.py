@@ -81,7 +81,7 @@ def test_compiled_equals_python(case: str, robots: dict[str, spacebot.SpaceRobot
     robot = robots[config.root]
     python = run_trial(config, engine="python", robot=robot)
     compiled = run_trial(config, engine="compiled", robot=robot)
-    assert compiled.meta["engine"] == "compiled" and python.meta["engine"] == "python"
+    assert compiled.meta.engine == "compiled" and python.meta.engine == "python"
     assert len(compiled) == len(python) == config.n_steps + 1
     assert_engines_agree(compiled, python, case)
     # the trial did something: the arm moved and the appendage vibrated
@@ -148,7 +148,7 @@ def test_interrupt_and_reset(robots: dict[str, spacebot.SpaceRobot]) -> None:
 
 def test_compiled_is_the_default(robots: dict[str, spacebot.SpaceRobot]) -> None:
     assert engine.default_engine() == "compiled"
-    assert run_trial(_config(duration_s=0.1), robot=robots["free-flyer"]).meta["engine"] == "compiled"
+    assert run_trial(_config(duration_s=0.1), robot=robots["free-flyer"]).meta.engine == "compiled"
     with pytest.raises(SpacebotError, match="compiled, python"):
         run_trial(_config(duration_s=0.1), engine="fortran")
 
@@ -162,7 +162,7 @@ def test_unbuilt_extension(monkeypatch: pytest.MonkeyPatch, robots: dict[str, sp
     monkeypatch.setattr(engine, "_core", None)
     monkeypatch.setattr(engine.importlib, "import_module", missing)
     assert not engine.compiled_available()
-    assert run_trial(_config(duration_s=0.1), robot=robots["free-flyer"]).meta["engine"] == "python"
+    assert run_trial(_config(duration_s=0.1), robot=robots["free-flyer"]).meta.engine == "python"
     with pytest.raises(SpacebotError, match=r"not built .*pip install -e \."):
         run_trial(_config(duration_s=0.1), engine="compiled", robot=robots["free-flyer"])
 

@@ -408,4 +408,4 @@ def test_a_stale_build_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
         engine.load_core()
     with pytest.raises(engine.StaleBuildError):
         run_trial(TrialConfig(duration_s=0.02))  # the default engine too: no silent fallback
-    assert run_trial(TrialConfig(duration_s=0.02), engine="python").meta["engine"] == "python"
+    assert run_trial(TrialConfig(duration_s=0.02), engine="python").meta.engine == "python"

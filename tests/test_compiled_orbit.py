@@ -78,7 +78,7 @@ def test_compiled_equals_python_3d(case: str, robots: dict[str, spacebot.SpaceRo
     config, robot = _short(name, **overrides), robots[name]
     python = run_trial(config, engine="python", robot=robot)
     compiled = run_trial(config, engine="compiled", robot=robot)
-    assert compiled.meta["engine"] == "compiled" and python.meta["engine"] == "python"
+    assert compiled.meta.engine == "compiled" and python.meta.engine == "python"
     assert len(compiled) == len(python) == config.n_steps + 1
     panels = len(panel_layouts(robot))
     assert compiled.tau_ft.shape == (config.n_steps + 1, panels) and compiled.phi_f_est.shape[1] == robot.n_app
@@ -117,8 +117,8 @@ def test_compiled_is_the_default_for_3d(robots: dict[str, spacebot.SpaceRobot]) 
     panda = robots["orbit-panda"]
     config = _short("orbit-panda", duration_s=0.05)
     assert engine.compiled_unsupported(prepare_trial(config, panda)) is None
-    assert run_trial(config, robot=panda).meta["engine"] == "compiled"
-    assert run_trial(_short("orbit-ur5", duration_s=0.05), robot=robots["orbit-ur5"]).meta["engine"] == "compiled"
+    assert run_trial(config, robot=panda).meta.engine == "compiled"
+    assert run_trial(_short("orbit-ur5", duration_s=0.05), robot=robots["orbit-ur5"]).meta.engine == "compiled"
 
 
 def test_compiled_observer_on_the_paper_robot() -> None:
@@ -128,7 +128,7 @@ def test_compiled_observer_on_the_paper_robot() -> None:
     config = with_overrides(TrialConfig(duration_s=2.0), {"estimator.kind": "observer", "sensors.preset": "lab"})
     python = run_trial(config, engine="python", robot=robot)
     compiled = run_trial(config, robot=robot)
-    assert compiled.meta["engine"] == "compiled"
+    assert compiled.meta.engine == "compiled"
     assert_engines_agree(compiled, python, "paper observer")
     eq19 = run_trial(with_overrides(config, {"estimator.kind": "eq19"}), robot=robot)
     late = slice(len(compiled) // 2, None)

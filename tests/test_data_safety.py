@@ -34,7 +34,7 @@ from spacebot.analysis.metrics import (
 from spacebot.apps.cli import check_output_folder, main, partial_log_path, viewer_host_warning
 from spacebot.errors import OutputPathError, SpacebotError, TrialFileError
 from spacebot.sim.config import TrialConfig
-from spacebot.sim.trial import ARRAY_FIELDS, Trial, load_trial, read_trial_meta
+from spacebot.sim.trial import ARRAY_FIELDS, Trial, load_trial, meta_json, read_trial_meta
 
 SHORT = ["--duration", "0.2", "--quiet"]
 """A trial long enough to log a few samples, short enough for many CLI runs."""
@@ -161,7 +161,7 @@ def _member_data_offset(data: bytes, member: str) -> tuple[int, int]:
 def _savez(path: Path, trial: Trial, **replaced: Any) -> Path:
     """An .npz laid out like a trial log, with some members replaced (e.g. a meta that is not a dict)."""
     arrays: dict[str, Any] = {name: getattr(trial, name) for name in ARRAY_FIELDS}
-    arrays.update(joint_names=np.array(trial.joint_names), meta=np.array(json.dumps(trial.meta)))
+    arrays.update(joint_names=np.array(trial.joint_names), meta=np.array(meta_json(trial.meta)))
     arrays.update(replaced)
     np.savez_compressed(path, **arrays)
     return path
@@ -245,7 +245,7 @@ def test_a_saved_log_reads_back_exactly(tmp_path: Path, trial: Trial) -> None:
 
 def test_meta_is_strict_json(tmp_path: Path, trial: Trial) -> None:
     """A non-finite float in meta (JSON cannot hold it) is written as null, not as a bare NaN."""
-    odd = replace(trial, meta={**trial.meta, "mode_frequency_hz": math.nan, "nested": {"x": [1.0, math.inf]}})
+    odd = replace(trial, meta=replace(trial.meta, mode_frequency_hz=math.nan, appendage_damping=(1.0, math.inf)))
     path = odd.save(tmp_path / "t.npz")
     with zipfile.ZipFile(path) as archive:
         text = str(np.load(io.BytesIO(archive.read("meta.npy"))))
@@ -254,7 +254,11 @@ def test_meta_is_strict_json(tmp_path: Path, trial: Trial) -> None:
         raise AssertionError(f"{constant} in meta")
 
     meta = json.loads(text, parse_constant=refuse)
-    assert meta["mode_frequency_hz"] is None and meta["nested"] == {"x": [1.0, None]}
+    assert meta["mode_frequency_hz"] is None and meta["appendage_damping"] == [1.0, None]
+    assert meta["config"]["servo"]["rate_limit_radps"] == "inf"  # the config's "no limit", read back as inf
+    back = read_trial_meta(path)
+    assert back.mode_frequency_hz is None and back.appendage_damping[0] == 1.0 and math.isnan(back.appendage_damping[1])
+    assert back.config == trial.meta.config and math.isinf(back.config.servo.rate_limit_radps)
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])

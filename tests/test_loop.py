@@ -50,10 +50,10 @@ def test_trial_log_contents(paper_trials, robot: spacebot.SpaceRobot, tmp_path) 
     tr = paper_trials[("simultaneous", "ideal")]
     n = TrialConfig().n_steps + 1
     assert len(tr) == n and tr.q.shape == (n, robot.model.nq) and tr.x_e.shape == (n, 3)
-    assert tr.meta["complete"] and tr.meta["urdf"] == robot.urdf_text
-    assert tr.meta["appendage_joints"] == ["appendage_joint"]
-    assert tr.meta["appendage_stiffness"] == [0.556]
-    assert tr.meta["config"]["controller"]["D_c"] == 5.0
+    assert tr.meta.complete and tr.meta.urdf == robot.urdf_text
+    assert tr.meta.appendage_joints == ("appendage_joint",)
+    assert tr.meta.appendage_stiffness == (0.556,)
+    assert tr.meta.config.controller.D_c == 5.0
     np.testing.assert_allclose(tr.x_e_des[-1] - tr.x_e_des[0], [0.2, 0.0, 0.0], atol=1e-12)
     np.testing.assert_allclose(tr.phi_f_est[:, 0], tr.tau_ft[:, 0] / 0.556)  # eq. (19)
     assert tr.joint_names[0] == "root_joint"
@@ -102,7 +102,7 @@ def test_interrupt_keeps_the_log(robot: spacebot.SpaceRobot, tmp_path) -> None:
     with pytest.raises(TrialInterrupted) as info:
         run_trial(_config(duration_s=2.0), robot=robot, observer=stop_at_half_a_second)
     partial = info.value.trial
-    assert not partial.complete and partial.meta["error"] == "interrupted"
+    assert not partial.complete and partial.meta.error == "interrupted"
     assert 0.49 < partial.t[-1] < 0.51 and np.all(np.isfinite(partial.q))
     assert not load_trial(partial.save(tmp_path / "p.npz")).complete
 
@@ -165,4 +165,4 @@ def test_a_failed_plant_solve_is_a_divergence(monkeypatch: pytest.MonkeyPatch) -
     monkeypatch.setattr(s.plant, "step", failing_step)
     with pytest.raises(TrialDiverged, match="step 4") as info:
         run_python(s, None, None)
-    assert len(info.value.trial) == 5 and not info.value.trial.meta["complete"]
+    assert len(info.value.trial) == 5 and not info.value.trial.meta.complete

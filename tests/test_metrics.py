@@ -18,9 +18,10 @@ from spacebot.analysis.metrics import (
     trial_metrics,
 )
 from spacebot.errors import SpacebotError
+from spacebot.sim.meta import TrialMeta
 from spacebot.sim.trajectory import QuinticProfile
 from spacebot.sim.trial import Trial
-from tests.conftest import synthetic_trial_log
+from tests.conftest import synthetic_meta, synthetic_trial_log
 
 DT = 0.002
 N = 5001  # 10 s at 2 ms
@@ -44,7 +45,7 @@ def synthetic_trial(
     arm_rate_after_radps: float,
     estimator_lag_samples: int = 5,
     n: int = N,
-    meta: dict | None = None,
+    meta: TrialMeta | None = None,
 ) -> Trial:
     """A trial with every field filled: x_e = x_e^d + a decaying oscillation, a damped tip, a drifting
     and vibrating base, an arm that moves during the motion (and after t_f at the given rate)."""
@@ -90,7 +91,7 @@ def synthetic_trial(
         tip_deflection=tip[:, None],
         base_attitude=base_attitude,
         qdot_m_cmd=phidot_m.copy(),
-        meta={"config": {"trajectory": {"duration_s": T_F}}, "mode_frequency_hz": F_MODE} if meta is None else meta,
+        meta=synthetic_meta(T_F, F_MODE) if meta is None else meta,
     )
 
 
@@ -210,8 +211,8 @@ def test_velocity_and_position_metrics_equal_hand_computed_values() -> None:
 def test_t_f_and_mode_frequency_come_from_meta_with_fallbacks() -> None:
     base = rigid_trial()
     from_meta = trial_metrics(base)
-    assert trial_metrics(replace(base, meta={})) == from_meta  # the fallbacks are the paper's 3 s, 0.8 Hz
-    moved = trial_metrics(replace(base, meta={"config": {"trajectory": {"duration_s": 5.0}}}))
+    assert trial_metrics(replace(base, meta=TrialMeta())) == from_meta  # the fallbacks are the paper's 3 s, 0.8 Hz
+    moved = trial_metrics(replace(base, meta=synthetic_meta(5.0, None)))
     assert moved == trial_metrics(base, t_f=5.0)
     assert moved.velocity_rms_error_after_mps != from_meta.velocity_rms_error_after_mps
     other = trial_metrics(base, mode_frequency_hz=2.0)

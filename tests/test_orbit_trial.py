@@ -41,7 +41,7 @@ def test_short_trial_runs_for_each_controller(panda: spacebot.SpaceRobot, kind: 
     config = _short("orbit-panda", **{"controller.kind": kind, "estimator.kind": estimator, "sensors.preset": "lab"})
     tr = run_trial(config, robot=panda)
     n, panels = config.n_steps + 1, len(panel_layouts(panda))
-    assert tr.meta["complete"] and tr.meta["engine"] == _expected_engine(config, panda)
+    assert tr.meta.complete and tr.meta.engine == _expected_engine(config, panda)
     assert tr.tip_deflection.shape == (n, panels) and tr.tau_ft.shape == (n, panels)
     assert tr.phidot_f_est.shape == (n, panda.n_app)
     assert np.all(np.isfinite(tr.q)) and np.abs(tr.tip_deflection).max() > 0.0
@@ -80,7 +80,7 @@ def test_eq19_feeds_back_only_the_measured_root_joints(panda: spacebot.SpaceRobo
     tr = run_trial(_short("orbit-panda"), robot=panda)
     roots = [panda.appendage_joints.index(p.joints[0]) for p in panel_layouts(panda)]
     others = [i for i in range(panda.n_app) if i not in roots]
-    assert tr.meta["measured_appendage_joints"] == [panda.appendage_joints[i] for i in roots]
+    assert tr.meta.measured_appendage_joints == tuple(panda.appendage_joints[i] for i in roots)
     assert np.all(tr.phidot_f_est[:, others] == 0.0)
     k = panda.stiffness[roots]
     np.testing.assert_allclose(tr.phi_f_est[:, roots], tr.tau_ft / k)  # eq. (19) per panel root
@@ -101,11 +101,11 @@ def test_engine_selection(panda: spacebot.SpaceRobot) -> None:
     """A 3-D trial and an observer trial run compiled where the extension is built; python on request."""
     config = _short("orbit-panda", duration_s=0.02)
     observer = with_overrides(TrialConfig(duration_s=0.02), {"estimator.kind": "observer"})
-    assert run_trial(config, robot=panda).meta["engine"] == _expected_engine(config, panda)
-    assert run_trial(observer).meta["engine"] == _expected_engine(observer, get_robot("paper"))
-    assert run_trial(config, robot=panda, engine="python").meta["engine"] == "python"
+    assert run_trial(config, robot=panda).meta.engine == _expected_engine(config, panda)
+    assert run_trial(observer).meta.engine == _expected_engine(observer, get_robot("paper"))
+    assert run_trial(config, robot=panda, engine="python").meta.engine == "python"
     if compiled_available():
-        assert run_trial(TrialConfig(duration_s=0.02)).meta["engine"] == "compiled"
+        assert run_trial(TrialConfig(duration_s=0.02)).meta.engine == "compiled"
 
 
 @pytest.mark.parametrize("sensors", ["ideal", "servicer"])
@@ -150,7 +150,7 @@ def test_compare_command_on_the_servicer(tmp_path, capsys: pytest.CaptureFixture
     doc = json.loads((out / "metrics.json").read_text())
     assert set(doc) >= {"rigid", "simultaneous", "claims"}
     trial = load_trial(out / "simultaneous.npz")
-    assert trial.meta["config"]["robot"] == "orbit-panda" and trial_position_rows(trial) == [0, 1, 2]
+    assert trial.meta.config.robot == "orbit-panda" and trial_position_rows(trial) == [0, 1, 2]
     assert "residual_tip_rms [mm]" in capsys.readouterr().out
 
 

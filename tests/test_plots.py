@@ -15,7 +15,7 @@ from spacebot.analysis.plots import fig9, time_series
 from spacebot.errors import SpacebotError
 from spacebot.sim.trajectory import QuinticProfile
 from spacebot.sim.trial import Trial
-from tests.conftest import synthetic_trial_log
+from tests.conftest import synthetic_meta, synthetic_trial_log
 
 DT = 0.002
 N = 5001
@@ -63,11 +63,7 @@ def make_trial(*, error_m: float, zeta: float, arm_after_radps: float, noise: fl
         tip_deflection=0.3 * np.sin(phi_f),
         base_attitude=np.column_stack([np.zeros(N), np.zeros(N), yaw]),
         qdot_m_cmd=phidot_m,
-        meta={
-            "config": {"trajectory": {"duration_s": T_F}},
-            "mode_frequency_hz": F_MODE,
-            "arm_joints": ["arm_1", "arm_2", "arm_3"],
-        },
+        meta=synthetic_meta(T_F, F_MODE, arm_joints=("arm_1", "arm_2", "arm_3")),
     )
 
 

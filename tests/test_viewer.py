@@ -275,7 +275,7 @@ def test_log_from_a_different_robot_is_a_clear_error(two_trials: list[spacebot.T
     assert any("weighs 0.555 kg vs 0.6 kg" in d for d in robot_differences(text, heavier))
     # A log without its URDF is checked against the default robot by its joints and q.
     planar = spacebot.run_trial(short(0.1, root="planar"))
-    bare = spacebot.Trial(**{**planar.__dict__, "meta": {"root": "free-flyer"}})
+    bare = spacebot.Trial(**{**planar.__dict__, "meta": spacebot.TrialMeta(root="free-flyer")})
     with pytest.raises(RobotMismatch, match="does not fit"):
         view_model_of_trial(bare)
 

@@ -1,7 +1,7 @@
 """The paper's claims as numbers: the metrics of a trial and the comparison of Sec. IV.D (Fig. 9).
 
 Conventions: times are the trial's clock (the trajectory starts at t = 0 and ends at t_f, eq. 22);
-end-point errors are norms over the controlled position rows (``meta["task_rows"]`` below 3): x and y
+end-point errors are norms over the controlled position rows (``meta.task_rows`` below 3): x and y
 in the paper's experiment (Sec. IV.C), x, y, z for the 3-D servicers; the base attitude is the yaw for
 a planar task, roll-pitch-yaw otherwise; the tip deflection is the norm over every appendage (or
 panel) column; an empty selection (e.g. a trial interrupted before t_f) gives NaN rather than an error.
@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, fields
-from typing import Any
 
 import numpy as np
 
@@ -91,31 +90,15 @@ class TrialMetrics:
         return tuple(k for k, v in self.as_dict().items() if math.isnan(v))
 
 
-def _meta_float(meta: dict[str, Any], keys: tuple[str, ...], default: float) -> float:
-    """``meta[k0][k1]...`` as a float, or ``default`` when any level is missing."""
-    value: Any = meta
-    for key in keys:
-        if not isinstance(value, dict) or key not in value:
-            return default
-        value = value[key]
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        return default
-
-
 def trial_t_f(trial: Trial) -> float:
-    """t_f of the trial: ``meta["config"]["trajectory"]["duration_s"]``, else 3 s (Sec. IV.C)."""
-    return _meta_float(trial.meta, ("config", "trajectory", "duration_s"), DEFAULT_T_F_S)
+    """t_f of the trial: ``meta.config.trajectory.duration_s``, else 3 s (Sec. IV.C)."""
+    config = trial.meta.config
+    return DEFAULT_T_F_S if config is None else config.trajectory.duration_s
 
 
 def trial_position_rows(trial: Trial) -> list[int]:
-    """The controlled position rows of the end point: ``meta["task_rows"]`` below 3, else x and y."""
-    rows = trial.meta.get("task_rows")
-    if not isinstance(rows, list | tuple) or not rows:
-        return [0, 1]
-    position = [int(r) for r in rows if int(r) < 3]
-    return position or [0, 1]
+    """The controlled position rows of the end point: ``meta.task_rows`` below 3, else x and y."""
+    return [r for r in trial.meta.task_rows if r < 3] or [0, 1]
 
 
 def trial_attitude_axes(trial: Trial) -> list[int]:
@@ -124,8 +107,9 @@ def trial_attitude_axes(trial: Trial) -> list[int]:
 
 
 def trial_mode_frequency_hz(trial: Trial) -> float:
-    """The appendage mode frequency: ``meta["mode_frequency_hz"]``, else 0.8 Hz."""
-    return _meta_float(trial.meta, ("mode_frequency_hz",), DEFAULT_MODE_FREQUENCY_HZ)
+    """The appendage mode frequency: ``meta.mode_frequency_hz``, else (not recorded or not finite) 0.8 Hz."""
+    f_hz = trial.meta.mode_frequency_hz
+    return f_hz if f_hz is not None and math.isfinite(f_hz) else DEFAULT_MODE_FREQUENCY_HZ
 
 
 def _as_2d(a: np.ndarray) -> np.ndarray:
@@ -229,7 +213,7 @@ def trial_metrics(
         trial: the trial log.
         t_f: end of the end-point motion (eq. 22) [s]; default: the trial's meta, else 3 s.
         mode_frequency_hz: the appendage mode, for the drift removal of the base attitude;
-            default: ``meta["mode_frequency_hz"]``, else 0.8 Hz.
+            default: ``meta.mode_frequency_hz``, else 0.8 Hz.
         window_s: length of the final window of the residual-vibration metrics [s].
     """
     t_f = trial_t_f(trial) if t_f is None else float(t_f)

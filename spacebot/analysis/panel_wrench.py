@@ -8,7 +8,7 @@ import pinocchio as pin
 from spacebot.errors import SpacebotError
 from spacebot.model.panels import panel_layouts, panel_root_wrenches
 from spacebot.model.robot import SpaceRobot
-from spacebot.sim.config import ServoConfig, from_dict
+from spacebot.sim.config import ServoConfig
 from spacebot.sim.plant import Plant
 from spacebot.sim.trial import Trial
 
@@ -27,7 +27,7 @@ def panel_root_wrench_log(trial: Trial, robot: SpaceRobot) -> np.ndarray:
     layouts = panel_layouts(robot)
     if not layouts:
         raise SpacebotError(f"{robot} has no solar panels (panel_root_wrench_log is for the 3-D servicers)")
-    servo = from_dict(ServoConfig, trial.meta.get("config", {}).get("servo", {}))
+    servo = ServoConfig() if trial.meta.config is None else trial.meta.config.servo
     dt = trial.control_period_s
     plant = Plant(robot, servo, dt)
     model, data = robot.model, robot.model.createData()

@@ -89,14 +89,14 @@ def _root_figure(ax: Axes) -> Figure:
 
 def _arm_joint_labels(trial: Trial) -> list[str]:
     n = np.asarray(trial.phi_m).reshape(len(trial.t), -1).shape[1]
-    names = trial.meta.get("arm_joints")
-    if isinstance(names, list | tuple) and len(names) == n:
-        return [str(name) for name in names]
+    names = trial.meta.arm_joints
+    if len(names) == n:
+        return list(names)
     return [f"φ_m{j + 1}" for j in range(n)]
 
 
 def _pair_t_f(rigid: Trial, simultaneous: Trial, t_f: float | None) -> float:
-    return trial_t_f(simultaneous if "config" in simultaneous.meta else rigid) if t_f is None else float(t_f)
+    return trial_t_f(rigid if simultaneous.meta.config is None else simultaneous) if t_f is None else float(t_f)
 
 
 def fig9(
@@ -229,7 +229,7 @@ def _finish_panels(
 
 def is_3d(trial: Trial) -> bool:
     """True for a trial of a 3-D servicer: its task controls z, or its log has panels."""
-    return 2 in trial_position_rows(trial) or bool(trial.meta.get("panels"))
+    return 2 in trial_position_rows(trial) or bool(trial.meta.panels)
 
 
 def fig9_3d(
@@ -250,7 +250,7 @@ def fig9_3d(
     t_f = _pair_t_f(rigid, simultaneous, t_f)
     fig, axes, pairs = _six_panels(rigid, simultaneous, "3-D servicer", figsize)
     (ax_a, ax_b), (ax_c, ax_d), (ax_e, ax_f) = axes
-    panels = [str(p) for p in simultaneous.meta.get("panels", [])]
+    panels = list(simultaneous.meta.panels)
 
     _plot_joint_angles(ax_a, pairs, simultaneous)
 
@@ -273,8 +273,7 @@ def fig9_3d(
     ax_c.set(title="(c) end-point speed", ylabel="|ẋ_e| [m/s]")
     _style_legend(ax_c, [_colour_entry(DESIRED_COLOURS[0], "desired", linewidth=DESIRED_WIDTH)])
 
-    measured = [str(j) for j in simultaneous.meta.get("measured_appendage_joints", [])]
-    joints = [str(j) for j in simultaneous.meta.get("appendage_joints", [])]
+    measured, joints = simultaneous.meta.measured_appendage_joints, simultaneous.meta.appendage_joints
     roots = [joints.index(j) for j in measured if j in joints] or [0]
     for trial, style in pairs:
         rate = np.asarray(trial.phidot_f, dtype=float).reshape(len(trial.t), -1)

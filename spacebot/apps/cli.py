@@ -153,7 +153,7 @@ def partial_log_path(path: Path) -> Path:
     if not path.exists():
         return path
     try:
-        complete = bool(read_trial_meta(path).get("complete", True))
+        complete = read_trial_meta(path).complete
     except SpacebotError:
         complete = False  # not a readable log: nothing finished to keep
     return path.with_name(f"{path.stem}.partial{path.suffix}") if complete else path

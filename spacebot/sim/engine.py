@@ -42,7 +42,7 @@ import re
 from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -51,11 +51,12 @@ from spacebot.errors import SpacebotError
 from spacebot.estimator import AppendageEstimator
 from spacebot.model.robot import SpaceRobot
 from spacebot.sim.log import ENGINE_FIELDS
+from spacebot.sim.meta import EngineName
 from spacebot.sim.sensors import ChannelNoise, noise_columns
 from spacebot.sim.setup import DIVERGENCE_RATE, TrialSetup
 from spacebot.sim.trial import ARRAY_FIELDS, Trial
 
-ENGINES: tuple[str, ...] = ("compiled", "python")
+ENGINES: tuple[EngineName, ...] = ("compiled", "python")
 """The loop engines: the compiled C++ loop and the readable Python reference."""
 
 CHUNK_STEPS = 50
@@ -147,12 +148,12 @@ def compiled_available() -> bool:
     return True
 
 
-def default_engine() -> str:
+def default_engine() -> EngineName:
     """``"compiled"`` where the extension is built, else ``"python"``."""
     return "compiled" if compiled_available() else "python"
 
 
-def resolve_engine(engine: str | None) -> str:
+def resolve_engine(engine: str | None) -> EngineName:
     """The engine to run: ``engine`` checked, or the default for ``None``."""
     if engine is None:
         return default_engine()
@@ -160,7 +161,7 @@ def resolve_engine(engine: str | None) -> str:
         raise SpacebotError(f"unknown engine {engine!r}; choose one of {', '.join(ENGINES)}")
     if engine == "compiled":
         load_core()
-    return engine
+    return cast(EngineName, engine)
 
 
 def compiled_unsupported(s: TrialSetup) -> str | None:
@@ -420,7 +421,7 @@ def log_differences(a: Trial, b: Trial) -> dict[str, float]:
     measured against its physical scale instead: the robot's mass (from the URDF in ``b.meta``)
     times |ẋ_e|_F of ``b``, in kg m/s. Arrays of different shapes give ``inf``.
     """
-    mass_kg = sum(float(m) for m in re.findall(r'<mass\s+value="([^"]+)"', str(b.meta.get("urdf", ""))))
+    mass_kg = sum(float(m) for m in re.findall(r'<mass\s+value="([^"]+)"', b.meta.urdf))
     out: dict[str, float] = {}
     for name in ARRAY_FIELDS:
         x, y = np.asarray(getattr(a, name)), np.asarray(getattr(b, name))

@@ -11,13 +11,13 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from types import MappingProxyType
-from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from spacebot.model.panels import panel_layouts, panel_tip_deflections
 from spacebot.model.robot import SpaceRobot
+from spacebot.sim.meta import TrialMeta
 from spacebot.sim.trajectory import QuinticProfile
 from spacebot.sim.trial import Trial
 
@@ -75,7 +75,7 @@ class TrialLog:
             out[k] = panel_tip_deflections(robot, data, self.panels)
         return out
 
-    def trial(self, robot: SpaceRobot, meta: dict[str, Any]) -> Trial:
+    def trial(self, robot: SpaceRobot, meta: TrialMeta) -> Trial:
         arrays = {k: a[: self.n].copy() for k, a in self.arrays.items()}
         q, v = arrays["q"], arrays["v"]
         t = np.arange(self.n) * self.dt

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 
@@ -11,6 +12,7 @@ from spacebot.model.robot import SpaceRobot
 from spacebot.sim.config import TrialConfig
 from spacebot.sim.engine import compiled_unsupported, default_engine, resolve_engine, run_compiled
 from spacebot.sim.loop import run_python
+from spacebot.sim.meta import EngineName
 from spacebot.sim.setup import Progress, prepare_trial
 from spacebot.sim.trial import Trial, TrialInterrupted
 
@@ -39,7 +41,7 @@ def run_trial(
 
     Raises:
         TrialDiverged: NaN or exploding state; ``exc.trial`` holds the log up to that step.
-        TrialInterrupted: Ctrl-C; ``exc.trial`` holds the log so far (``meta["complete"] = False``).
+        TrialInterrupted: Ctrl-C; ``exc.trial`` holds the log so far (``meta.complete`` False).
         TypeError: ``config`` is not a :class:`TrialConfig` (a dict, a path…: build one with
             ``TrialConfig(...)``, :func:`~spacebot.sim.config.load_config` or
             :func:`~spacebot.sim.config.from_dict`).
@@ -57,23 +59,24 @@ def run_trial(
     requested = None if engine is None else resolve_engine(engine)
     setup = prepare_trial(config, robot, requested or "python")
     unsupported = compiled_unsupported(setup)
+    chosen: EngineName
     if requested is None:
-        engine = "python" if unsupported else default_engine()
+        chosen = "python" if unsupported else default_engine()
     elif requested == "compiled" and unsupported:
         raise SpacebotError(
             f"the compiled engine does not support this trial: {unsupported}; run it with engine='python' "
             "(or leave the engine unset: the Python engine is then picked)"
         )
     else:
-        engine = requested
-    setup.meta["engine"] = engine
+        chosen = requested
+    setup.meta = replace(setup.meta, engine=chosen)
     try:
-        if engine == "python":
+        if chosen == "python":
             run_python(setup, progress, observer)
         else:
             run_compiled(setup, progress, observer)
     except KeyboardInterrupt:
-        setup.meta.update(complete=False, error="interrupted")
+        setup.meta = replace(setup.meta, complete=False, error="interrupted")
         raise TrialInterrupted(setup.trial()) from None
     if progress is not None:
         progress(setup.n_rows - 1, setup.n_rows - 1)

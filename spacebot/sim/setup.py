@@ -5,8 +5,8 @@ estimator, the input tables (sensor noise drawn up front, the desired end-point 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, replace
+from typing import cast
 
 import numpy as np
 
@@ -18,8 +18,9 @@ from spacebot.estimator import AppendageEstimator
 from spacebot.model.registry import get_robot, robot_defaults
 from spacebot.model.robot import SpaceRobot
 from spacebot.observer import ModalObserver, ObserverParams
-from spacebot.sim.config import TrialConfig, to_dict, with_overrides
+from spacebot.sim.config import RootJoint, TrialConfig, with_overrides
 from spacebot.sim.log import TrialLog
+from spacebot.sim.meta import EngineName, TrialMeta
 from spacebot.sim.plant import Plant
 from spacebot.sim.sensors import SensorSuite, preset
 from spacebot.sim.trajectory import QuinticProfile
@@ -52,25 +53,23 @@ def measured_joints(robot: SpaceRobot) -> np.ndarray:
     return np.array(robot.ft_index, dtype=int)
 
 
-def _meta(config: TrialConfig, robot: SpaceRobot, mode_hz: float, engine: str) -> dict[str, Any]:
-    return {
-        "config": to_dict(config),
-        "urdf": robot.urdf_text,
-        "arm_joints": list(robot.arm_joints),
-        "appendage_joints": list(robot.appendage_joints),
-        "appendage_stiffness": robot.stiffness.tolist(),
-        "appendage_damping": robot.damping.tolist(),
-        "end_point_frame": robot.end_point_frame,
-        "root": robot.root,
-        "mode_frequency_hz": mode_hz,
-        "task_rows": list(robot.task_rows),
-        "panels": [panel.name for panel in robot.panels],
-        "measured_appendage_joints": [robot.appendage_joints[i] for i in measured_joints(robot)],
-        "engine": engine,
-        "spacebot_version": __version__,
-        "complete": True,
-        "error": None,
-    }
+def _meta(config: TrialConfig, robot: SpaceRobot, mode_hz: float, engine: EngineName) -> TrialMeta:
+    return TrialMeta(
+        config=config,
+        urdf=robot.urdf_text,
+        arm_joints=tuple(robot.arm_joints),
+        appendage_joints=tuple(robot.appendage_joints),
+        appendage_stiffness=tuple(robot.stiffness.tolist()),
+        appendage_damping=tuple(robot.damping.tolist()),
+        end_point_frame=robot.end_point_frame,
+        root=cast(RootJoint, robot.root),  # checked by TrialMeta
+        mode_frequency_hz=mode_hz,
+        task_rows=tuple(robot.task_rows),
+        panels=tuple(panel.name for panel in robot.panels),
+        measured_appendage_joints=tuple(robot.appendage_joints[i] for i in measured_joints(robot)),
+        engine=engine,
+        spacebot_version=__version__,
+    )
 
 
 @dataclass
@@ -88,7 +87,8 @@ class TrialSetup:
         noise: the sensor noise of every read, drawn up front from the seed (``SensorSuite.noise_table``).
         xdot_des_next: ẋ_e^d(t_k + Δt) over the controlled rows, one row per control instant [m/s, rad/s].
         n_rows: control instants logged, ``config.n_steps + 1``.
-        log, meta: the log buffers and the trial's metadata.
+        log, meta: the log buffers and the trial's metadata (replaced, not mutated, when the trial
+            stops early or the engine is picked).
     """
 
     config: TrialConfig
@@ -104,7 +104,7 @@ class TrialSetup:
     xdot_des_next: np.ndarray
     n_rows: int
     log: TrialLog
-    meta: dict[str, Any]
+    meta: TrialMeta
 
     def trial(self) -> Trial:
         """The log so far as a :class:`Trial`."""
@@ -113,7 +113,7 @@ class TrialSetup:
     def diverged(self, k: int) -> TrialDiverged:
         """The error for a divergence at step k (the log up to and including k)."""
         t = k * self.config.control_period_s
-        self.meta.update(complete=False, error=f"diverged at step {k} (t = {t:.3f} s)")
+        self.meta = replace(self.meta, complete=False, error=f"diverged at step {k} (t = {t:.3f} s)")
         return TrialDiverged(
             f"the simulation diverged at step {k} (t = {t:.3f} s): non-finite or exploding state; "
             "try a smaller gain, a longer control period's substeps, or the relaxation option",
@@ -121,7 +121,7 @@ class TrialSetup:
         )
 
 
-def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: str = "python") -> TrialSetup:
+def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: EngineName = "python") -> TrialSetup:
     """Build the loop's parts and input tables for ``config`` (``robot`` saves re-parsing the URDF)."""
     robot = robot or robot_for(config)
     if config.robot in ("", "paper") and robot.panels:

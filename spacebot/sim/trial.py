@@ -3,7 +3,7 @@
 Conventions: ``q`` and ``v`` are Pinocchio's (free-flyer root: q = [p, quaternion xyzw, joints],
 v = [v_local, ω_local, joints]); ``x_e``-like arrays are N × 3 in world coordinates;
 ``base_attitude`` is N × 3 roll-pitch-yaw [rad]; arm and appendage arrays are ordered as
-``meta["arm_joints"]`` and ``meta["appendage_joints"]``.
+``meta.arm_joints`` and ``meta.appendage_joints`` (a :class:`~spacebot.sim.meta.TrialMeta`).
 """
 
 from __future__ import annotations
@@ -16,11 +16,11 @@ import zipfile
 import zlib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from spacebot.errors import OutputPathError, SpacebotError, TrialFileError
+from spacebot.sim.meta import MetaError, TrialMeta
 
 
 @dataclass(frozen=True)
@@ -45,8 +45,9 @@ class Trial:
         tau_m: arm joint torques the servo needed over the period starting at t_k [N m], N × n_m.
         momentum: total linear and angular momentum about the centre of mass, world frame, N × 6.
         joint_names: Pinocchio's joint order (without the universe joint).
-        meta: config, URDF text (``urdf``), joint roles, stiffness, damping, version, and
-            ``complete`` (False for an interrupted or diverged trial) with ``error``.
+        meta: the :class:`~spacebot.sim.meta.TrialMeta`: config, URDF text, joint roles, stiffness,
+            damping, engine, version, and ``complete`` (False for an interrupted or diverged trial)
+            with ``error``.
     """
 
     t: np.ndarray
@@ -69,12 +70,19 @@ class Trial:
     tau_m: np.ndarray
     momentum: np.ndarray
     joint_names: tuple[str, ...]
-    meta: dict[str, Any] = field(default_factory=dict)
+    meta: TrialMeta = field(default_factory=TrialMeta)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.meta, TrialMeta):
+            raise TypeError(
+                f"Trial.meta must be a TrialMeta, got {type(self.meta).__name__}; build one with TrialMeta(...) "
+                "(plain data as a log stores it: TrialMeta.from_json_dict(data))"
+            )
 
     @property
     def complete(self) -> bool:
         """True unless the trial was interrupted or diverged."""
-        return bool(self.meta.get("complete", True))
+        return self.meta.complete
 
     @property
     def control_period_s(self) -> float:
@@ -82,7 +90,8 @@ class Trial:
 
     @property
     def controller(self) -> str:
-        return str(self.meta.get("config", {}).get("controller", {}).get("kind", "?"))
+        """The control law's kind (``config.controller.kind``), ``"?"`` when the log has no config."""
+        return "?" if self.meta.config is None else self.meta.config.controller.kind
 
     def save(self, path: str | Path) -> Path:
         """Write the trial to ``path`` (``.npz``), creating the folder; returns the path.
@@ -118,22 +127,9 @@ ARRAY_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(Trial) if f.name no
 """The arrays of a :class:`Trial`, in its field order: the fields themselves are the one list of them."""
 
 
-def meta_json(meta: dict[str, Any]) -> str:
-    """``meta`` as strict JSON text: NaN and ±inf (which JSON cannot hold) become ``null``."""
-    try:
-        return json.dumps(meta, allow_nan=False)
-    except ValueError:
-        return json.dumps(_finite_or_none(meta), allow_nan=False)
-
-
-def _finite_or_none(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _finite_or_none(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_finite_or_none(v) for v in value]
-    return value
+def meta_json(meta: TrialMeta) -> str:
+    """``meta`` as strict JSON text (:meth:`TrialMeta.to_json_dict`): NaN and ±inf become ``null``."""
+    return json.dumps(meta.to_json_dict(), allow_nan=False)
 
 
 _ZIP_MAGIC = b"PK\x03\x04"
@@ -200,7 +196,7 @@ def _read_member(path: Path, archive: zipfile.ZipFile, name: str) -> np.ndarray:
         raise _bad(path, f"its array {name!r} is corrupt ({exc}); rerun the trial that wrote it") from exc
 
 
-def _read_meta(path: Path, archive: zipfile.ZipFile) -> dict[str, Any]:
+def _read_meta(path: Path, archive: zipfile.ZipFile) -> TrialMeta:
     text = _read_member(path, archive, "meta")
     if text.shape != () or text.dtype.kind != "U":
         raise _bad(path, f"its meta is not one JSON string (got {text.dtype} of shape {text.shape})")
@@ -210,7 +206,10 @@ def _read_meta(path: Path, archive: zipfile.ZipFile) -> dict[str, Any]:
         raise _bad(path, f"its meta is not valid JSON ({exc})") from exc
     if not isinstance(meta, dict):
         raise _bad(path, f"its meta is JSON {type(meta).__name__}, not an object of named fields")
-    return meta
+    try:
+        return TrialMeta.from_json_dict(meta)
+    except MetaError as exc:
+        raise _bad(path, f"its {exc}") from exc
 
 
 def _check_arrays(path: Path, arrays: dict[str, np.ndarray], joint_names: np.ndarray) -> None:
@@ -230,11 +229,13 @@ def _check_arrays(path: Path, arrays: dict[str, np.ndarray], joint_names: np.nda
         raise _bad(path, f"its joint_names are {joint_names.dtype} of shape {joint_names.shape}, not a list of names")
 
 
-def read_trial_meta(path: str | Path) -> dict[str, Any]:
-    """The ``meta`` of the trial log at ``path`` alone (its config, ``complete``, ...), without the arrays.
+def read_trial_meta(path: str | Path) -> TrialMeta:
+    """The :class:`~spacebot.sim.meta.TrialMeta` of the trial log at ``path`` alone (its config,
+    ``complete``, ...), without the arrays; an older log's missing keys take the documented defaults.
 
     Raises:
-        TrialFileError: the file is missing or is not a readable trial log (the message says why).
+        TrialFileError: the file is missing or is not a readable trial log, or its meta has a key of the
+            wrong type (the message says why, naming the key).
     """
     path = Path(path)
     with _open_log(path) as archive:
@@ -250,8 +251,9 @@ def load_trial(path: str | Path) -> Trial:
     never a half-read :class:`Trial`.
 
     Raises:
-        TrialFileError: the file is missing, empty, truncated, corrupt, not an ``.npz``, or lacks what a
-            trial log holds (the message names the file and what is wrong).
+        TrialFileError: the file is missing, empty, truncated, corrupt, not an ``.npz``, lacks what a
+            trial log holds, or has a meta key of the wrong type (the message names the file and what
+            is wrong).
     """
     path = Path(path)
     with _open_log(path) as archive:

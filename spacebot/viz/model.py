@@ -1,6 +1,6 @@
 """The robot as the viewer sees it: a Pinocchio model and its URDF visuals, built from URDF text.
 
-The model is built from the URDF text a trial was simulated with (``meta["urdf"]``), its
+The model is built from the URDF text a trial was simulated with (``meta.urdf``), its
 ``package://example-robot-data/...`` meshes resolved in the installed example-robot-data
 (:func:`spacebot.model.meshes.example_robot_data_share`); :func:`check_same_robot` refuses a log from a
 different robot than a given URDF. No MeshCat here: this module is plain Pinocchio.
@@ -155,14 +155,13 @@ def robot_differences(urdf_a: str, urdf_b: str, root: str = "free-flyer") -> lis
 def check_same_robot(trial: Trial, urdf_text: str, *, source: str = "the URDF") -> None:
     """Raise :class:`RobotMismatch` unless ``trial`` was simulated with the robot of ``urdf_text``.
 
-    The log's ``meta["urdf"]`` (the URDF text it was simulated with) is compared with
+    The log's ``meta.urdf`` (the URDF text it was simulated with) is compared with
     ``urdf_text`` by :func:`robot_differences`; a log without it is compared by joint names and
     the width of ``q``.
     """
-    root = str(trial.meta.get("root", "free-flyer"))
-    logged = trial.meta.get("urdf")
-    if logged:
-        diffs = robot_differences(str(logged), urdf_text, root)
+    root = trial.meta.root
+    if trial.meta.urdf:
+        diffs = robot_differences(trial.meta.urdf, urdf_text, root)
         if diffs:
             shown = "; ".join(diffs[:3]) + (f"; and {len(diffs) - 3} more" if len(diffs) > 3 else "")
             raise RobotMismatch(
@@ -182,22 +181,21 @@ def check_same_robot(trial: Trial, urdf_text: str, *, source: str = "the URDF") 
 
 
 def view_model_of_trial(trial: Trial, urdf: str | Path | None = None) -> ViewModel:
-    """The model to show ``trial`` with: from ``meta["urdf"]``, or from ``urdf`` after checking it.
+    """The model to show ``trial`` with: from ``meta.urdf``, or from ``urdf`` after checking it.
 
     Raises:
         RobotMismatch: ``urdf`` is a different robot than the log's; or the log has no URDF and
             ``urdf`` (default: the paper's robot) does not fit its joints.
     """
-    end_point = str(trial.meta.get("end_point_frame", "end_point"))
-    root = str(trial.meta.get("root", "free-flyer"))
+    end_point, root = trial.meta.end_point_frame, trial.meta.root
     if urdf is not None:
         path = Path(urdf)
         if not path.is_file():
             raise ViewerError(f"URDF file not found: {path}")
         text = path.read_text()
         check_same_robot(trial, text, source=path.name)
-    elif trial.meta.get("urdf"):
-        text = str(trial.meta["urdf"])
+    elif trial.meta.urdf:
+        text = trial.meta.urdf
     else:
         text = DEFAULT_URDF.read_text()
         check_same_robot(trial, text, source=f"the default robot ({DEFAULT_URDF.name})")
