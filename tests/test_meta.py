@@ -63,6 +63,8 @@ def _write_log(path: Path, trial: Trial, meta: Any) -> Path:
 
 def test_every_field_round_trips_through_json() -> None:
     meta = _full_meta()
+    away = [f.name for f in dataclasses.fields(TrialMeta) if getattr(meta, f.name) != getattr(TrialMeta(), f.name)]
+    assert away == [f.name for f in dataclasses.fields(TrialMeta)]  # a new field joins _full_meta
     data = json.loads(meta_json(meta))
     assert set(data) == {f.name for f in dataclasses.fields(TrialMeta)}
     back = TrialMeta.from_json_dict(data)
