@@ -17,6 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg import lapack
 
 from spacebot.dynamics import POSITION_ROWS, CoupledDynamics, evaluate, null_space_gamma, null_space_projector
 from spacebot.errors import ParameterError
@@ -39,6 +40,16 @@ def variable_damping(sigma_min: float, threshold: float, max_damping: float) -> 
     return 0.0
 
 
+def svd(J: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The thin singular value decomposition J = U diag(σ) Vᵀ (σ descending): LAPACK's ``dgesdd``, which
+    ``numpy.linalg.svd`` calls, without its wrapper's checks (they cost more than the SVD of a 2 × 3 task
+    Jacobian, every control step). LinAlgError if LAPACK does not converge."""
+    U, sigma, Vt, info = lapack.dgesdd(J, full_matrices=False)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"the SVD did not converge (LAPACK dgesdd info {info})")
+    return U, sigma, Vt
+
+
 def damped_pinv(J: np.ndarray, threshold: float = 0.02, max_damping: float = 0.02) -> np.ndarray:
     """J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹ that stays bounded near singularities: damped least squares, λ² from the
     smallest singular value σ_min by :func:`variable_damping`.
@@ -49,7 +60,7 @@ def damped_pinv(J: np.ndarray, threshold: float = 0.02, max_damping: float = 0.0
     m, n = J.shape
     if m == 0:
         return np.zeros((n, 0))
-    U, sigma, Vt = np.linalg.svd(J, full_matrices=False)  # J = U diag(σ) Vᵀ
+    U, sigma, Vt = svd(J)  # J = U diag(σ) Vᵀ
     lam2 = variable_damping(float(sigma[-1]) if m <= n else 0.0, threshold, max_damping)
     return (Vt.T * (sigma / (sigma**2 + lam2))) @ U.T  # Jᵀ(JJᵀ + λ²I)⁻¹ = V diag(σ / (σ² + λ²)) Uᵀ
 
