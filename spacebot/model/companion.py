@@ -103,6 +103,53 @@ class PanelSpec:
         }
 
 
+def _check_each_joint_once(companion: Companion) -> None:
+    """Refuse a joint named twice: once in ``arm_joints`` and once among the passive joints, twice in one
+    list, or in two panels. Each joint has one role (a driven φ_m or a passive φ_f): a joint with two would
+    be both commanded and left to its spring, and the loop would diverge with an error that blames the gains."""
+    lists = [("arm_joints", companion.arm_joints), ("passive_joints", tuple(companion.passive_joints))]
+    lists += [("ft_joints", companion.ft_joints)]
+    for what, names in lists:
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise URDFError(f"joint {twice[0]!r} is listed twice in {what}; list each joint once")
+    both = [n for n in companion.arm_joints if n in companion.passive_joints]
+    if both:
+        raise URDFError(
+            f"joint {both[0]!r} is listed both in arm_joints and in passive_joints; a joint is either driven "
+            "(an arm joint) or passive (an appendage joint with a spring): keep it in one list"
+        )
+    owner: dict[str, str] = {}
+    for panel in companion.panels:
+        for name in panel.joints:
+            if name in owner:
+                where = "twice in" if owner[name] == panel.name else f"in {owner[name]!r} and in"
+                raise URDFError(f"joint {name!r} is listed {where} panel {panel.name!r}; each joint in one panel, once")
+            owner[name] = panel.name
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object's pairs as a dict, refusing a key given twice (``json`` would keep the last silently)."""
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise URDFError(f"{key!r} is given twice in one table; give each key (each joint) once")
+        out[key] = value
+    return out
+
+
+def read_text_file(path: Path, what: str) -> str:
+    """The text of the UTF-8 file ``path``; a file that is not UTF-8 is a :class:`~spacebot.errors.URDFError`
+    naming it (``what``: "URDF", "companion file", ...) and the first bad byte, not a UnicodeDecodeError."""
+    data = path.read_bytes()
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise URDFError(
+            f"{what} {path} is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start}); save it as UTF-8"
+        ) from None
+
+
 def _frozen(mapping: Mapping[str, Any]) -> Mapping[str, Any]:
     return MappingProxyType(dict(mapping))
 
@@ -151,6 +198,7 @@ class Companion:
         bad_roots = [r for r in self.roots if r not in ROOTS]
         if not self.roots or bad_roots:
             raise URDFError(f"roots must be among {', '.join(ROOTS)}, got {list(self.roots)}")
+        _check_each_joint_once(self)
         appendage = set(self.passive_joints)
         for name in self.ft_joints:
             if name not in appendage:
@@ -194,7 +242,7 @@ class Companion:
     def from_json(cls, text: str, source: str = "the companion file") -> Companion:
         """Parse a companion file's text; :class:`~spacebot.errors.URDFError` names what is wrong."""
         try:
-            doc = json.loads(text)
+            doc = json.loads(text, object_pairs_hook=_unique_keys)
             known = {
                 "description", "roots", "arm_joints", "end_point_frame", "appendage_tip_frames",
                 "initial_arm_angles_deg", "passive_joints", "task_rows", "ft_joints", "panels", "trial_defaults",
@@ -229,6 +277,8 @@ class Companion:
                 trial_defaults=dict(doc.get("trial_defaults", {})),
                 notes={k: v for k, v in doc.items() if k not in known},
             )
+        except URDFError as exc:
+            raise URDFError(f"companion file {source}: {exc}") from None
         except (json.JSONDecodeError, KeyError, TypeError, ValueError, AttributeError) as exc:
             raise URDFError(f"malformed companion file {source}: {exc!r}") from exc
 
@@ -241,7 +291,7 @@ class Companion:
                 f"companion file {path.name} not found next to {urdf_path.name}; it names the arm joints, "
                 "the end-point frame and the passive joints' stiffness/damping (see scripts/make_urdf.py)"
             )
-        return cls.from_json(path.read_text(), str(path))
+        return cls.from_json(read_text_file(path, "companion file"), str(path))
 
     def write(self, urdf_path: Path) -> Path:
         """Write the companion of ``urdf_path``; return its path."""

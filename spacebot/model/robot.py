@@ -12,7 +12,7 @@ import numpy as np
 import pinocchio as pin
 
 from spacebot.errors import FrameNotFound, JointNotFound, ParameterError, StateError, URDFError
-from spacebot.model.companion import PAPER_TASK_ROWS, ROOTS, Companion, PanelSpec
+from spacebot.model.companion import PAPER_TASK_ROWS, ROOTS, Companion, PanelSpec, read_text_file
 
 Root = Literal["free-flyer", "planar"]
 
@@ -200,7 +200,7 @@ class SpaceRobot:
             )
         companion = Companion.read(urdf_path)
         chosen = root or companion.roots[0]
-        return cls.from_description(urdf_path.read_text(), companion, chosen, urdf_path=urdf_path)
+        return cls.from_description(read_text_file(urdf_path, "URDF"), companion, chosen, urdf_path=urdf_path)
 
     def _with(self, model: pin.Model, **changes: Any) -> SpaceRobot:
         """A robot like this one on ``model``, with some constructor arguments changed."""
