@@ -85,16 +85,15 @@ def _add_view_options(p: argparse.ArgumentParser, *, live: bool) -> None:
 
 
 def _config_from(args: argparse.Namespace, **fixed: Any) -> Any:
-    from spacebot.sim.config import flatten, parse_override, read_config_data, with_overrides
-    from spacebot.sim.setup import default_config
+    """The trial config of the command line: the file's keys, then the options, then ``--set``, applied to
+    the defaults; naming a robot (anywhere: --robot, the file, --set robot=...) starts from its own defaults
+    (:func:`spacebot.sim.config.with_overrides`)."""
+    from spacebot.sim.config import TrialConfig, flatten, parse_override, read_config_data, with_overrides
 
     data = read_config_data(args.config) if args.config else {}
-    robot = getattr(args, "robot", None)
-    name = robot if robot is not None else str(data.get("robot", ""))
-    # the robot's defaults, then the file, then the command line
-    config = default_config(name)
     overrides: dict[str, Any] = flatten(data)
-    overrides["robot"] = name
+    if getattr(args, "robot", None) is not None:
+        overrides["robot"] = args.robot
     if getattr(args, "controller", None):
         overrides["controller.kind"] = args.controller
     if args.duration is not None:
@@ -103,7 +102,7 @@ def _config_from(args: argparse.Namespace, **fixed: Any) -> Any:
         overrides["sensors.preset"] = args.sensors
     overrides.update(parse_override(o) for o in args.overrides)
     overrides.update(fixed)
-    return with_overrides(config, overrides)
+    return with_overrides(TrialConfig(), overrides)
 
 
 def check_output_folder(out: Path, names: Sequence[str], option: str = "--out") -> Path:

@@ -25,13 +25,15 @@ import functools
 import math
 import numbers
 import sys
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar, Literal, TypeVar, cast, get_args, get_origin, get_type_hints
 
 import numpy as np
 
-from spacebot.errors import ParameterError
+from spacebot.errors import ParameterError, SpacebotError
+from spacebot.model.registry import robot_defaults
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -98,6 +100,27 @@ def _choice_error(key: str, value: str, choices: tuple[str, ...]) -> ParameterEr
     return ParameterError(f"{key} = {value!r} is not allowed{hint}; choose one of {', '.join(choices)}")
 
 
+def _toml_spelling(value: Any) -> str | None:
+    """How ``value`` (a boolean or a number) is written in TOML, or None for other values."""
+    if _is_bool(value):
+        return "true" if value else "false"
+    if isinstance(value, numbers.Real):
+        return repr(value)
+    return None
+
+
+def _quote_hint(key: str, value: Any, choices: tuple[str, ...] | None = None) -> str:
+    """For a bare word that TOML read as a boolean or a number where a string is meant (``true``, ``1``):
+    the hint to quote it, in a file and on the command line."""
+    word = _toml_spelling(value)
+    if word is None or (choices is not None and word not in choices):
+        return ""
+    return (
+        f" ({word} unquoted is read as a {'boolean' if _is_bool(value) else 'number'}): write it in quotes, "
+        f'{key.rsplit(".", 1)[-1]} = "{word}" in a file, --set \'{key}="{word}"\' on the command line'
+    )
+
+
 def _is_bool(value: Any) -> bool:
     return isinstance(value, bool | np.bool_)
 
@@ -117,13 +140,15 @@ def _validated(key: str, f: dataclasses.Field[Any], hint: Any, value: Any) -> An
     if get_origin(hint) is Literal:
         choices = cast(tuple[str, ...], get_args(hint))
         if not isinstance(value, str):
-            raise ParameterError(f"{key} must be a string, one of {', '.join(choices)}; got {value!r}")
+            raise ParameterError(
+                f"{key} must be a string, one of {', '.join(choices)}; got {value!r}{_quote_hint(key, value, choices)}"
+            )
         if value not in choices:
             raise _choice_error(key, value, choices)
         return value
     if hint is str:
         if not isinstance(value, str):
-            raise ParameterError(f"{key} must be a string, got {value!r}")
+            raise ParameterError(f"{key} must be a string, got {value!r}{_quote_hint(key, value)}")
         return value
     if hint is bool:
         if not _is_bool(value):
@@ -390,8 +415,16 @@ def read_config_data(path: str | Path, what: str = "config file") -> dict[str, A
     path = Path(path)
     if not path.is_file():
         raise ParameterError(f"{what} not found: {path}")
+    data = path.read_bytes()
     try:
-        return tomllib.loads(path.read_text())
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ParameterError(
+            f"{what} {path} is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start}); "
+            "TOML files are UTF-8: save it as UTF-8"
+        ) from None
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"{path} is not valid TOML: {exc}") from exc
 
@@ -413,8 +446,17 @@ def flatten(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 
 
 def with_overrides(config: TrialConfig, overrides: dict[str, Any]) -> TrialConfig:
-    """A copy of ``config`` with dotted keys set, e.g. ``{"controller.D_c": 2.0}``, validated."""
+    """A copy of ``config`` with dotted keys set, e.g. ``{"controller.D_c": 2.0}``, validated.
+
+    Setting ``robot`` to another robot moves the config onto that robot's own defaults first (the
+    companion file's ``trial_defaults``: gains, path) — see :func:`for_robot` — then sets every key,
+    so ``{"robot": "orbit-ur5"}`` gives the trial ``--robot orbit-ur5`` runs, wherever it is applied
+    (``--set``, a config file, a sweep axis).
+    """
     data = to_dict(config)
+    robot = overrides.get("robot", config.robot)
+    if isinstance(robot, str) and robot != config.robot:
+        data = to_dict(for_robot(config, robot))
     for dotted, value in overrides.items():
         node = data
         *parents, leaf = dotted.split(".")
@@ -429,6 +471,61 @@ def with_overrides(config: TrialConfig, overrides: dict[str, Any]) -> TrialConfi
     return from_dict(TrialConfig, data)
 
 
+def robot_config(name: str) -> TrialConfig:
+    """The default trial of robot ``name``: :class:`TrialConfig`'s defaults, then the robot's ``trial_defaults``
+    (its companion file), with ``robot = name``; ``""`` is the paper's robot and its defaults.
+
+    Raises:
+        ParameterError: an unknown robot name (the message lists the valid ones), a ``.urdf`` robot whose
+            companion file is missing or malformed, or a default that is not a valid value (naming the key).
+    """
+    config = TrialConfig()
+    if not name:
+        return config
+    try:
+        defaults = robot_defaults(name)
+    except SpacebotError as exc:  # an unknown name, a .urdf file without (or with a bad) companion
+        raise ParameterError(f"robot = {name!r}: {exc}") from None
+    data = to_dict(config)
+    _set_dotted(data, {**defaults, "robot": name}, where=f"robot = {name!r}: its trial_defaults")
+    try:
+        return from_dict(TrialConfig, data)
+    except ParameterError as exc:
+        raise ParameterError(f"robot = {name!r}: its trial_defaults: {exc}") from None
+
+
+def for_robot(config: TrialConfig, name: str) -> TrialConfig:
+    """``config`` moved onto robot ``name``: the new robot's defaults (:func:`robot_config`), then every
+    field in which ``config`` differs from its own robot's defaults (what was chosen for this trial, not
+    inherited from the robot).
+
+    A robot whose defaults cannot be read any more (a ``.urdf`` file since removed) counts as having none.
+    """
+    if name == config.robot:
+        return config
+    try:
+        own = flatten(to_dict(robot_config(config.robot)))
+    except SpacebotError:
+        own = flatten(to_dict(TrialConfig(robot=config.robot)))
+    chosen = {k: v for k, v in flatten(to_dict(config)).items() if k != "robot" and own.get(k) != v}
+    data = to_dict(robot_config(name))
+    _set_dotted(data, chosen, where="config")
+    return from_dict(TrialConfig, data)
+
+
+def _set_dotted(data: dict[str, Any], values: Mapping[str, Any], where: str) -> None:
+    for dotted, value in values.items():
+        node = data
+        *parents, leaf = dotted.split(".")
+        for part in parents:
+            if not isinstance(node.get(part), dict):
+                raise ParameterError(f"{where}: unknown key {dotted}")
+            node = node[part]
+        if leaf not in node:
+            raise ParameterError(f"{where}: unknown key {dotted}")
+        node[leaf] = value
+
+
 def parse_override(text: str) -> tuple[str, Any]:
     """Parse ``key=value`` from the command line; the value is read as TOML (``2.5``, ``"lab"``, ``true``)."""
     if "=" not in text:
@@ -438,4 +535,8 @@ def parse_override(text: str) -> tuple[str, Any]:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
         value = raw  # a bare word such as lab or rigid
+    if isinstance(value, float) and math.isinf(value) and "inf" not in raw.lower():
+        raise ParameterError(
+            f"--set {key}={raw}: {raw} is beyond the range of a float (about 1.8e308); give a finite number"
+        )
     return key, value

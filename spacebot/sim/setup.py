@@ -13,13 +13,13 @@ import numpy as np
 from spacebot._version import __version__
 from spacebot.control import Controller
 from spacebot.dynamics import mode_frequency_hz
-from spacebot.errors import SpacebotError
+from spacebot.errors import ParameterError, SpacebotError
 from spacebot.estimator import AppendageEstimator
-from spacebot.model.registry import get_robot, robot_defaults
+from spacebot.model.registry import get_robot
 from spacebot.model.robot import SpaceRobot
 from spacebot.observer import ModalObserver, ObserverParams
-from spacebot.sim.config import TrialConfig, to_dict, with_overrides
-from spacebot.sim.log import TrialLog
+from spacebot.sim.config import TrialConfig, robot_config, to_dict
+from spacebot.sim.log import TrialLog, engine_widths
 from spacebot.sim.plant import Plant
 from spacebot.sim.sensors import SensorSuite, preset
 from spacebot.sim.trajectory import QuinticProfile
@@ -41,9 +41,40 @@ def default_config(name: str = "") -> TrialConfig:
     """The default :class:`~spacebot.sim.config.TrialConfig` for robot ``name``: its companion's trial defaults applied.
 
     ``""``, ``"paper"`` and ``.urdf`` files without ``trial_defaults`` give the paper's defaults (with
-    ``robot`` set to ``name``); an unknown name raises, listing the valid ones.
+    ``robot`` set to ``name``); an unknown name raises, listing the valid ones. The rule lives in the
+    config layer (:func:`spacebot.sim.config.robot_config`), so that setting ``robot`` anywhere
+    (``with_overrides``, ``--set robot=...``, a sweep axis) gives the same trial.
     """
-    return with_overrides(TrialConfig(), {**robot_defaults(name), "robot": name})
+    return robot_config(name)
+
+
+MAX_LOG_VALUES = 500_000_000
+"""The most values (rows × columns of float64, 4 GB) a trial's log may hold: a longer trial is refused
+before anything is allocated. Rows: ``config.n_steps + 1``; columns: the widths of the engines' arrays
+(:func:`spacebot.sim.log.engine_widths`). The log is held twice at the end (buffers and the trial), and the
+sensor noise table beside it."""
+LOG_COLUMNS_BOUND = 1000
+"""More log columns than any robot here has (the servicers: about 100): a trial with fewer rows than
+``MAX_LOG_VALUES / LOG_COLUMNS_BOUND`` is within the cap whatever its robot, without loading it."""
+
+
+def log_columns(robot: SpaceRobot) -> int:
+    """Columns of a trial log of ``robot``: the widths of the engines' arrays, summed."""
+    return sum(engine_widths(robot, len(measured_joints(robot))).values())
+
+
+def check_log_size(config: TrialConfig, robot: SpaceRobot) -> None:
+    """Refuse (:class:`~spacebot.errors.ParameterError`) a trial whose log would exceed :data:`MAX_LOG_VALUES`,
+    with its size in GB, the limit and what to change."""
+    rows, columns = config.n_steps + 1, log_columns(robot)
+    if rows * columns > MAX_LOG_VALUES:
+        size_gb, limit_gb = rows * columns * 8 / 1e9, MAX_LOG_VALUES * 8 / 1e9
+        raise ParameterError(
+            f"the trial's log would hold {rows:,} rows × {columns} columns = {size_gb:,.1f} GB "
+            f"(duration_s = {config.duration_s:g} s at control_period_s = {config.control_period_s:g} s), "
+            f"above the limit of {limit_gb:g} GB (spacebot.sim.setup.MAX_LOG_VALUES values); "
+            "shorten duration_s or lengthen control_period_s"
+        )
 
 
 def measured_joints(robot: SpaceRobot) -> np.ndarray:
@@ -124,6 +155,7 @@ class TrialSetup:
 def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: str = "python") -> TrialSetup:
     """Build the loop's parts and input tables for ``config`` (``robot`` saves re-parsing the URDF)."""
     robot = robot or robot_for(config)
+    check_log_size(config, robot)
     if config.robot in ("", "paper") and robot.panels:
         raise SpacebotError(
             f"config.robot is {config.robot or 'the paper'!r} but the robot given has solar panels: set "
