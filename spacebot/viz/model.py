@@ -1,8 +1,8 @@
 """The robot as the viewer sees it: a Pinocchio model and its URDF visuals, built from URDF text.
 
-The model is built from the URDF text a trial was simulated with (``meta["urdf"]``), its
-``package://example-robot-data/...`` meshes resolved in the installed example-robot-data
-(:func:`spacebot.model.meshes.example_robot_data_share`); :func:`check_same_robot` refuses a log from a
+The model is built from the URDF text a trial was simulated with (``meta["urdf"]``), its meshes only from
+``package://`` URIs inside the known robot packages (:func:`trusted_visual_urdf`: a log is data from
+elsewhere); :func:`check_same_robot` refuses a log from a
 different robot than a given URDF. No MeshCat here: this module is plain Pinocchio.
 """
 
@@ -16,7 +16,8 @@ import numpy as np
 import pinocchio as pin
 
 from spacebot.errors import URDFError
-from spacebot.model.meshes import PACKAGE_PREFIX, example_robot_data_share
+from spacebot.model.companion import read_text_file
+from spacebot.model.meshes import with_trusted_meshes
 from spacebot.model.robot import DEFAULT_URDF, SpaceRobot
 from spacebot.sim.config import TrialConfig
 from spacebot.sim.trajectory import QuinticProfile
@@ -84,29 +85,29 @@ def _root_joint(root: str) -> pin.JointModel:
     raise ViewerError(f"unknown root {root!r}; choose free-flyer or planar")
 
 
-def mesh_package_dirs(urdf_text: str) -> list[str]:
-    """Folders that resolve the ``package://`` mesh URIs of a URDF text (for Pinocchio's ``package_dirs``).
+def trusted_visual_urdf(urdf_text: str) -> str:
+    """``urdf_text`` with its mesh files checked and made absolute, for Pinocchio to load the visuals from.
 
-    The composed servicers (:mod:`spacebot.model.orbit`) name the arm's meshes
-    ``package://example-robot-data/...``: that package's share folder resolves them.
+    The viewer shows URDFs from elsewhere (a trial log carries the one it was simulated with), so it loads
+    files only from ``package://`` URIs inside the known robot packages
+    (:func:`spacebot.model.meshes.with_trusted_meshes`): example-robot-data's share, for the servicers'
+    arms, and spacebot's own descriptions.
 
     Raises:
-        ViewerError: the URDF needs example-robot-data and it is not installed.
+        ViewerError: a mesh outside those packages (the message names it), or a text that is not XML.
     """
-    if PACKAGE_PREFIX not in urdf_text:
-        return []
     try:
-        return [str(example_robot_data_share())]
+        return with_trusted_meshes(urdf_text)
     except URDFError as exc:
-        raise ViewerError(f"the robot's meshes cannot be found: {exc}") from exc
+        raise ViewerError(f"the robot's meshes are refused: {exc}") from exc
 
 
 def view_model(urdf_text: str, root: str = "free-flyer", end_point_frame: str = "end_point") -> ViewModel:
-    """Build a :class:`ViewModel` from URDF text (no companion file needed; meshes by :func:`mesh_package_dirs`)."""
-    package_dirs = mesh_package_dirs(urdf_text)
+    """Build a :class:`ViewModel` from URDF text (no companion file needed; meshes by :func:`trusted_visual_urdf`)."""
+    visual_text = trusted_visual_urdf(urdf_text)
     try:
         model = pin.buildModelFromXML(urdf_text, _root_joint(root), "root_joint")
-        visual = pin.buildGeomFromUrdfString(model, urdf_text, pin.GeometryType.VISUAL, package_dirs=package_dirs)
+        visual = pin.buildGeomFromUrdfString(model, visual_text, pin.GeometryType.VISUAL, package_dirs=[])
     except (RuntimeError, ValueError) as exc:
         raise ViewerError(f"Pinocchio cannot parse the URDF: {exc}") from exc
     if not model.existFrame(end_point_frame):
@@ -194,7 +195,10 @@ def view_model_of_trial(trial: Trial, urdf: str | Path | None = None) -> ViewMod
         path = Path(urdf)
         if not path.is_file():
             raise ViewerError(f"URDF file not found: {path}")
-        text = path.read_text()
+        try:
+            text = read_text_file(path, "URDF")
+        except URDFError as exc:
+            raise ViewerError(str(exc)) from None
         check_same_robot(trial, text, source=path.name)
     elif trial.meta.get("urdf"):
         text = str(trial.meta["urdf"])
