@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from spacebot._version import __version__
 from spacebot.analysis.metrics import trial_metrics
 from spacebot.analysis.sweep import (
     METRIC_NAMES,
@@ -26,6 +27,7 @@ from spacebot.analysis.sweep import (
     load_spec,
     parse_spec,
     read_results,
+    robot_fingerprint,
     run_sweep,
     run_trial_task,
     sweep_plot,
@@ -203,13 +205,14 @@ def test_draws_depend_on_the_sampler_seed_and_their_own_axis_only() -> None:
     assert again == draws_one and other != draws_one
 
 
-def test_trial_hash_is_the_sha256_of_the_canonical_config() -> None:
+def test_trial_hash_is_the_sha256_of_the_config_the_robot_files_and_the_version() -> None:
     import hashlib
 
     a = with_overrides(TrialConfig(), {"controller.D_c": 2, "estimator.cutoff_hz": 8})
     b = with_overrides(TrialConfig(), {"estimator.cutoff_hz": 8.0, "controller.D_c": 2.0})
     assert trial_hash(a) == trial_hash(b)
-    text = json.dumps(to_dict(a), sort_keys=True, separators=(",", ":"))
+    key = {"config": to_dict(a), "robot_files": robot_fingerprint(""), "spacebot": __version__}
+    text = json.dumps(key, sort_keys=True, separators=(",", ":"))
     assert trial_hash(a) == hashlib.sha256(text.encode()).hexdigest()
     assert trial_hash(with_overrides(a, {"sensors.seed": 1})) != trial_hash(a)
 
@@ -232,13 +235,13 @@ def test_base_config_is_read_relative_to_the_spec_file(tmp_path: Path) -> None:
 
 
 def test_a_trial_that_raises_or_diverges_is_a_failed_row() -> None:
-    ok = run_trial_task(to_dict(with_overrides(TrialConfig(), {"duration_s": 0.05})), METRICS)
+    ok = run_trial_task(to_dict(with_overrides(TrialConfig(), {"duration_s": 0.3})), METRICS)
     assert ok["status"] == "ok" and ok["error"] is None and np.isfinite(ok[METRICS[0]])
     diverged = run_trial_task(to_dict(with_overrides(TrialConfig(), DIVERGES)), METRICS, keep_log=True)
     assert diverged["status"] == "failed" and diverged["error"].startswith("TrialDiverged: ")
     assert all(np.isnan(diverged[m]) for m in METRICS)
     assert diverged["log_npz"] and diverged["wall_s"] > 0
-    missing = run_trial_task(to_dict(with_overrides(TrialConfig(), {"robot": "no/such/robot.urdf"})), METRICS)
+    missing = run_trial_task({**to_dict(TrialConfig()), "robot": "no/such/robot.urdf"}, METRICS)
     assert (
         missing["status"] == "failed" and "URDFError" in missing["error"] and "no/such/robot.urdf" in missing["error"]
     )

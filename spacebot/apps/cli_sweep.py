@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +23,31 @@ def _positive(text: str) -> int:
     return value
 
 
+@contextmanager
+def _sweep_warnings() -> Iterator[None]:
+    """Show each :class:`spacebot.analysis.sweep.SweepWarning` as one ``spacebot: warning:`` line on stderr."""
+    from spacebot.analysis.sweep import SweepWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", SweepWarning)
+        shown = warnings.showwarning
+
+        def show(message: Any, category: Any, filename: str, lineno: int, file: Any = None, line: Any = None) -> None:
+            if issubclass(category, SweepWarning):
+                print(f"spacebot: warning: {message}", file=sys.stderr, flush=True)
+            else:
+                shown(message, category, filename, lineno, file, line)
+
+        warnings.showwarning = show
+        yield
+
+
 def _cmd_sweep(args: argparse.Namespace) -> int:
+    with _sweep_warnings():
+        return _sweep(args)
+
+
+def _sweep(args: argparse.Namespace) -> int:
     from spacebot.analysis.sweep import default_out, load_spec, plot_path, run_sweep, sweep_plot
 
     spec = load_spec(args.spec)
@@ -38,15 +66,20 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         csv=args.csv,
         retry_failed=args.retry_failed,
         progress=not args.quiet,
+        force=args.force,
     )
-    ran, skipped, failed = (table.attrs[k] for k in ("ran", "skipped", "failed"))
-    print(f"ran {ran} trial(s) ({failed} failed), skipped {skipped} done before; table: {out / 'results.parquet'}")
+    ran, skipped, failed, undefined = (table.attrs[k] for k in ("ran", "skipped", "failed", "undefined"))
+    with_undefined = f", {undefined} with undefined metrics" if undefined else ""
+    print(
+        f"ran {ran} trial(s) ({failed} failed{with_undefined}), skipped {skipped} done before; "
+        f"table: {out / 'results.parquet'}"
+    )
     if table.attrs.get("lost"):
         print(f"{table.attrs['lost']} trial(s) were lost by the cluster: rerun the same command to finish them")
     bad = table[table["status"] != "ok"] if len(table) else table
     for _, row in bad.head(MAX_ERRORS_SHOWN).iterrows():
         params = ", ".join(f"{k}={row[k]}" for k in spec.axes)
-        print(f"  failed: trial {row['trial']} ({params}): {row['error']}")
+        print(f"  {row['status']}: trial {row['trial']} ({params}): {row['error']}")
     if len(bad) > MAX_ERRORS_SHOWN:
         print(f"  ... and {len(bad) - MAX_ERRORS_SHOWN} more (see the error column)")
     if spec.plot and not args.no_plot and len(table) and (table["status"] == "ok").any():
@@ -61,12 +94,22 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 def _plot_defaults(directory: Path) -> dict[str, Any]:
     spec_file = directory / "spec.json"
-    if spec_file.is_file():
-        return json.loads(spec_file.read_text()).get("plot") or {}
-    return {}
+    if not spec_file.is_file():
+        return {}
+    try:
+        doc = json.loads(spec_file.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise SpacebotError(f"{spec_file} cannot be read ({exc}); give --x AXIS and --metric NAME") from None
+    plot = doc.get("plot") if isinstance(doc, dict) else None
+    return plot if isinstance(plot, dict) else {}
 
 
 def _cmd_sweep_plot(args: argparse.Namespace) -> int:
+    with _sweep_warnings():
+        return _sweep_plot(args)
+
+
+def _sweep_plot(args: argparse.Namespace) -> int:
     from spacebot.analysis.plots import save_figure
     from spacebot.analysis.sweep import plot_path, read_results, sweep_plot
 
@@ -104,6 +147,11 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--csv", action="store_true", help="also write DIR/results.csv")
     p.add_argument("--retry-failed", action="store_true", help="run again the trials that failed before")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="DIR holds another spec's results: move them into DIR/previous-<time>/ and start this spec",
+    )
     p.add_argument("--dry-run", action="store_true", help="validate the spec and count the trials; run nothing")
     p.add_argument("--no-plot", action="store_true", help="do not draw the spec's [plot] picture")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

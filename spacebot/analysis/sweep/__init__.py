@@ -34,8 +34,11 @@ stream (the sampler ``seed`` and the axis name), so adding an axis leaves the ot
 Everything is validated before anything runs; errors name the spec entry and the config field.
 
 Each trial is a Dask task, a pure function of its config (so Dask may rerun it on another worker);
-results land in ``DIR/results/part-*.parquet`` as they finish, keyed by :func:`trial_hash`, and are
-consolidated into ``DIR/results.parquet`` at the end. A rerun into the same DIR skips finished trials.
+results land in ``DIR/results/part-*.parquet`` as they finish (Ctrl-C and SIGTERM write the rows finished so
+far), keyed by :func:`trial_hash` — the config, the bytes of the robot's URDF and companion file, and
+spacebot's version — and are consolidated into ``DIR/results.parquet`` at the end. A rerun of the same spec
+into the same DIR skips finished trials; one DIR holds one spec (another is refused, or set aside with
+``force``); a file of DIR that cannot be read is skipped with a :class:`SweepWarning` and its trials rerun.
 
 The package reads as the data flow: :mod:`~spacebot.analysis.sweep.spec` (the spec and its trials) →
 :mod:`~spacebot.analysis.sweep.runner` (Dask tasks, :mod:`~spacebot.analysis.sweep._worker` on each worker,
@@ -43,9 +46,9 @@ The package reads as the data flow: :mod:`~spacebot.analysis.sweep.spec` (the sp
 results table) → :mod:`~spacebot.analysis.sweep.plot` (the pictures).
 """
 
-from spacebot.analysis.sweep._worker import STATUS_FAILED, STATUS_OK, run_trial_task
+from spacebot.analysis.sweep._worker import STATUS_FAILED, STATUS_OK, STATUS_UNDEFINED, run_trial_task
 from spacebot.analysis.sweep.plot import LOG_SPAN, plot_path, sweep_plot
-from spacebot.analysis.sweep.runner import default_out, run_sweep
+from spacebot.analysis.sweep.runner import claim_folder, default_out, run_sweep
 from spacebot.analysis.sweep.spec import (
     DISTRIBUTIONS,
     MAX_TRIALS,
@@ -60,9 +63,10 @@ from spacebot.analysis.sweep.spec import (
     config_value,
     load_spec,
     parse_spec,
+    robot_fingerprint,
     trial_hash,
 )
-from spacebot.analysis.sweep.store import META_COLUMNS, RESULTS_FILE, PartWriter, read_results
+from spacebot.analysis.sweep.store import META_COLUMNS, RESULTS_FILE, PartWriter, SweepWarning, read_results
 
 __all__ = [
     "DISTRIBUTIONS",
@@ -74,19 +78,23 @@ __all__ = [
     "SEED_LIMIT",
     "STATUS_FAILED",
     "STATUS_OK",
+    "STATUS_UNDEFINED",
     "GridAxis",
     "PartWriter",
     "PlotSpec",
     "RandomAxis",
     "SweepPoint",
     "SweepSpec",
+    "SweepWarning",
     "as_spec",
+    "claim_folder",
     "config_value",
     "default_out",
     "load_spec",
     "parse_spec",
     "plot_path",
     "read_results",
+    "robot_fingerprint",
     "run_sweep",
     "run_trial_task",
     "sweep_plot",

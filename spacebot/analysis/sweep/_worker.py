@@ -17,14 +17,16 @@ from typing import Any
 
 from distributed import get_worker
 
-from spacebot.analysis.metrics import trial_metrics
+from spacebot.analysis.metrics import trial_metrics, undefined_metric_reasons
 from spacebot.model.registry import get_robot
 from spacebot.model.robot import SpaceRobot
 from spacebot.sim.config import TrialConfig, from_dict
 from spacebot.sim.run import run_trial
 from spacebot.sim.trial import Trial, TrialDiverged
 
-STATUS_OK, STATUS_FAILED = "ok", "failed"
+STATUS_OK, STATUS_FAILED, STATUS_UNDEFINED = "ok", "failed", "undefined"
+"""A row's status: the trial ran and every requested metric is a number; it raised or diverged (``error``
+says why); it ran but a requested metric is undefined, NaN (``error`` names the metrics and why)."""
 
 _WORKER = threading.local()
 """Per worker thread: the loaded robots, so each process parses a URDF once (Pinocchio data is not shared
@@ -49,8 +51,9 @@ def _worker_address() -> str:
 def run_trial_task(config_data: dict[str, Any], metrics: Sequence[str], keep_log: bool = False) -> dict[str, Any]:
     """Run one trial and measure it: the Dask task of a sweep, a pure function of the config.
 
-    Returns ``{metric: value, ..., status, error, wall_s, worker, log_npz}``: status ``ok``, or ``failed``
-    with the error text (a trial that raises or diverges never fails the task); ``log_npz`` is the
+    Returns ``{metric: value, ..., status, error, wall_s, worker, log_npz}``: status ``ok``; ``undefined``
+    when a requested metric is NaN (``error`` names it and why); or ``failed`` with the error text (a trial
+    that raises or diverges never fails the task); ``log_npz`` is the
     trial's ``.npz`` as bytes when ``keep_log`` (the partial log of a diverged trial), else None.
     """
     start = time.perf_counter()
@@ -59,9 +62,17 @@ def run_trial_task(config_data: dict[str, Any], metrics: Sequence[str], keep_log
     try:
         config = from_dict(TrialConfig, config_data)
         trial = run_trial(config, robot=_worker_robot(config))
-        values = trial_metrics(trial).as_dict()
+        measured = trial_metrics(trial)
+        values = measured.as_dict()
         out.update({m: values[m] for m in metrics})
         out.update(status=STATUS_OK, error=None)
+        undefined = {m: why for m, why in undefined_metric_reasons(trial, measured).items() if m in metrics}
+        if undefined:
+            by_reason: dict[str, list[str]] = {}
+            for m, why in undefined.items():
+                by_reason.setdefault(why, []).append(m)
+            text = "; ".join(f"{', '.join(names)} undefined: {why}" for why, names in by_reason.items())
+            out.update(status=STATUS_UNDEFINED, error=text)
     except Exception as exc:
         if isinstance(exc, TrialDiverged):
             trial = exc.trial

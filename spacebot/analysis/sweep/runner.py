@@ -8,24 +8,37 @@ from __future__ import annotations
 
 import json
 import math
+import signal
 import sys
+import threading
 import time
 import uuid
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import pandas as pd
 from distributed import Client, as_completed
 from distributed.scheduler import KilledWorker
 from tqdm import tqdm
 
+from spacebot._version import __version__
 from spacebot.analysis.sweep._cluster import dask_client
-from spacebot.analysis.sweep._worker import STATUS_FAILED, STATUS_OK, run_trial_task
+from spacebot.analysis.sweep._worker import STATUS_FAILED, STATUS_OK, STATUS_UNDEFINED, run_trial_task
 from spacebot.analysis.sweep.spec import SweepPoint, SweepSpec, as_spec
-from spacebot.analysis.sweep.store import PartWriter, consolidate, read_results, write_atomic
-from spacebot.errors import ParameterError
+from spacebot.analysis.sweep.store import (
+    RESULTS_CSV,
+    RESULTS_FILE,
+    RESULTS_PARTS,
+    PartWriter,
+    check_writable,
+    consolidate,
+    read_results,
+    write_atomic,
+)
+from spacebot.errors import OutputPathError, ParameterError
 
 SPEC_FILE = "spec.json"
 POLL_S = 0.05
@@ -37,7 +50,7 @@ class _Progress:
     """A tqdm bar over the trials to run, with ok / failed / remaining and tqdm's ETA."""
 
     def __init__(self, total: int, skipped: int, enabled: bool) -> None:
-        self.ok = self.failed = 0
+        self.ok = self.failed = self.undefined = 0
         self.total = total
         self.bar: Any = None
         if enabled and total:
@@ -46,12 +59,15 @@ class _Progress:
             self._postfix()
 
     def _postfix(self) -> None:
-        remaining = self.total - self.ok - self.failed
-        self.bar.set_postfix_str(f"ok={self.ok} failed={self.failed} remaining={remaining}", refresh=False)
+        remaining = self.total - self.ok - self.failed - self.undefined
+        undefined = f" undefined={self.undefined}" if self.undefined else ""
+        self.bar.set_postfix_str(f"ok={self.ok} failed={self.failed}{undefined} remaining={remaining}", refresh=False)
 
     def update(self, status: str) -> None:
         if status == STATUS_OK:
             self.ok += 1
+        elif status == STATUS_UNDEFINED:
+            self.undefined += 1
         else:
             self.failed += 1
         if self.bar is not None:
@@ -99,6 +115,7 @@ def run_sweep(
     progress: bool = True,
     flush_s: float = 1.0,
     on_result: Callable[[dict[str, Any]], None] | None = None,
+    force: bool = False,
 ) -> pd.DataFrame:
     """Run a sweep on Dask and return its results table, one row per trial of the spec.
 
@@ -111,19 +128,22 @@ def run_sweep(
         workers: worker processes of the local cluster made when neither ``client`` nor ``scheduler``
             is given (default: one per core; one thread each).
         csv: also write DIR/results.csv.
-        retry_failed: run again the trials whose row says ``failed``.
+        retry_failed: run again the trials whose row says ``failed`` (not ``undefined``: a trial is a
+            deterministic function of its key, its metrics would be undefined again).
         progress: a tqdm bar with ok / failed / remaining and the ETA.
         flush_s: finished rows are written to DIR at least this often [s].
         on_result: called with each finished row (e.g. a live plot in a notebook).
+        force: DIR holds another spec's results: move them aside and start over (see :func:`claim_folder`).
 
     Columns: ``trial`` (position in the spec), ``hash`` (:func:`trial_hash`), the axes (dotted names),
-    the metrics, ``status`` (ok / failed), ``error``, ``wall_s`` (the task's time), ``worker``,
+    the metrics, ``status`` (ok / undefined / failed), ``error``, ``wall_s`` (the task's time), ``worker``,
     ``finished_at``, ``log`` (path in DIR of the trial's .npz, with ``keep_logs``). ``attrs`` holds
-    ``ran``, ``skipped``, ``failed``, ``lost`` (tasks the cluster lost: rerun to finish) and ``out``.
+    ``ran``, ``skipped``, ``failed``, ``undefined``, ``lost`` (tasks the cluster lost: rerun to finish) and ``out``.
 
     Raises:
         ParameterError: the spec is invalid (before anything runs).
-        KeyboardInterrupt: Ctrl-C; every row finished until then is on disk.
+        OutputPathError: DIR cannot be written, or holds another spec's results (before anything runs).
+        KeyboardInterrupt: Ctrl-C or SIGTERM; every row finished until then is on disk.
     """
     spec = as_spec(spec)
     if scheduler and workers:
@@ -132,17 +152,17 @@ def run_sweep(
         raise ParameterError(f"workers must be >= 1, got {workers}")
     points = spec.points()
     out = Path(out) if out is not None else default_out(spec)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / SPEC_FILE).write_text(json.dumps(spec.to_dict(), indent=2, default=str) + "\n")
+    check_writable(out, (RESULTS_PARTS, LOGS) if spec.keep_logs else (RESULTS_PARTS,))
+    claim_folder(spec, out, force=force)
     existing = read_results(out)
     done: set[str] = set()
     if len(existing):
-        keep = existing if not retry_failed else existing[existing["status"] == STATUS_OK]
+        keep = existing[existing["status"] != STATUS_FAILED] if retry_failed else existing
         done = set(keep["hash"])
     todo = [p for p in points if p.hash not in done]
-    stats = {"ran": 0, "skipped": len(points) - len(todo), "failed": 0, "lost": 0}
+    stats = {"ran": 0, "skipped": len(points) - len(todo), "failed": 0, "undefined": 0, "lost": 0}
     if todo:
-        with dask_client(client, scheduler, workers) as connected:
+        with dask_client(client, scheduler, workers) as connected, _sigterm_as_interrupt():
             _run(connected, spec, todo, out, stats, progress, flush_s, on_result)
     table = consolidate(out, csv)
     index = {p.hash: p.trial for p in points}
@@ -152,6 +172,71 @@ def run_sweep(
         table = table.sort_values("trial").reset_index(drop=True)
     table.attrs.update(stats, out=str(out))
     return table
+
+
+def _spec_identity(spec: SweepSpec) -> dict[str, Any]:
+    """The spec as it is written to DIR/spec.json (plain JSON data), which decides what a folder holds."""
+    return cast(dict[str, Any], json.loads(json.dumps(spec.to_dict(), default=str)))
+
+
+def claim_folder(spec: SweepSpec, out: Path, *, force: bool = False) -> None:
+    """Make DIR the folder of ``spec``: one results folder holds one spec.
+
+    A folder with no results, or the results of this same spec (a rerun: finished trials are skipped), is
+    used; its spec.json is written. A folder with another spec's results (or results and no spec.json) is
+    refused, unless ``force``: the old results are then moved into ``DIR/previous-<UTC time>/``, not deleted.
+
+    Raises:
+        OutputPathError: DIR holds another spec's results and ``force`` is False.
+    """
+    spec_file = out / SPEC_FILE
+    mine = _spec_identity(spec)
+    stored: Any = None
+    if spec_file.is_file():
+        try:
+            stored = json.loads(spec_file.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+            stored = "unreadable"
+    if isinstance(stored, dict):
+        stored.pop("spacebot_version", None)
+    old = [out / name for name in (SPEC_FILE, RESULTS_FILE, RESULTS_PARTS, RESULTS_CSV, LOGS) if (out / name).exists()]
+    has_results = any(p.name != SPEC_FILE and (p.is_file() or any(p.iterdir())) for p in old)
+    if has_results and stored != mine:
+        if not force:
+            if isinstance(stored, dict):
+                changed = sorted(k for k in set(stored) | set(mine) if stored.get(k) != mine.get(k))
+                what = f"another sweep spec ({stored.get('name')!r}; it differs in {', '.join(changed)})"
+            else:
+                what = "results of a sweep whose spec.json is missing or unreadable"
+            raise OutputPathError(
+                f"{out} holds {what}: one results folder holds one spec. Give another folder (--out DIR), "
+                f"or --force to move the old results into {out}/previous-<time>/ and start this spec there"
+            )
+        aside = out / f"previous-{datetime.now(timezone.utc):%Y%m%dT%H%M%S%fZ}"
+        aside.mkdir()
+        for path in old:
+            path.rename(aside / path.name)
+        print(f"sweep: the previous results in {out} were moved to {aside}", file=sys.stderr)
+    doc = {**mine, "spacebot_version": __version__}
+    write_atomic(spec_file, lambda p: p.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8"))
+
+
+@contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """SIGTERM (a job scheduler, ``kill``) stops the sweep as Ctrl-C does: the rows finished so far are
+    written before it exits (in the main thread only, where signal handlers run)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _run(
@@ -199,7 +284,8 @@ def _run(
                 row = _row(point, result, spec.metrics, out)
                 if writer.add(row):
                     stats["ran"] += 1
-                    stats["failed"] += row["status"] != STATUS_OK
+                    stats["failed"] += row["status"] == STATUS_FAILED
+                    stats["undefined"] += row["status"] == STATUS_UNDEFINED
                     bar.update(row["status"])
                     if on_result is not None:
                         on_result(row)

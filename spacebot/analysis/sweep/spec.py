@@ -21,10 +21,13 @@ from typing import Any
 
 import numpy as np
 
+from spacebot._version import __version__
 from spacebot.analysis.metrics import TrialMetrics
 from spacebot.errors import ParameterError
-from spacebot.sim.config import TrialConfig, from_dict, read_config_data, to_dict, with_overrides
-from spacebot.sim.setup import default_config
+from spacebot.model.companion import companion_path
+from spacebot.model.registry import robot_path
+from spacebot.sim.config import TrialConfig, flatten, from_dict, read_config_data, to_dict, with_overrides
+from spacebot.sim.setup import LOG_COLUMNS_BOUND, MAX_LOG_VALUES, check_log_size, default_config, robot_for
 
 METRIC_NAMES: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(TrialMetrics))
 """The metrics a spec may keep (the fields of :class:`spacebot.analysis.metrics.TrialMetrics`)."""
@@ -123,6 +126,18 @@ class SweepSpec:
     keep_logs: bool = False
     plot: PlotSpec | None = None
     name: str = "sweep"
+    base_keys: Mapping[str, Any] | None = None
+    """The dotted config keys the spec sets itself (``base_config``'s, then ``[base]``'s), on top of the
+    robot's defaults; a sweep over ``robot`` applies them to each robot's own defaults. None: ``base`` as given
+    (each robot then gets ``base`` moved onto it, :func:`spacebot.sim.config.for_robot`)."""
+
+    def base_for(self, robot: str) -> TrialConfig:
+        """The base trial on robot ``robot``: that robot's defaults, then the spec's own keys."""
+        if robot == self.base.robot:
+            return self.base
+        if self.base_keys is None:
+            return with_overrides(self.base, {"robot": robot})
+        return with_overrides(TrialConfig(), {**self.base_keys, "robot": robot})
 
     @property
     def axes(self) -> tuple[str, ...]:
@@ -161,6 +176,9 @@ class SweepSpec:
                     self._canonical(r.key, v, where, hint)
                 columns[r.key] = [(v, v) for v in values]
         base = to_dict(self.base)
+        by_robot = "robot" in self.axes
+        bases: dict[str, dict[str, Any]] = {}
+        fingerprints: dict[str, str] = {}
         crossed = [a.key for a in self.grid] + [a.key for a in seeds]
         points: list[SweepPoint] = []
         seen: set[str] = set()
@@ -168,19 +186,64 @@ class SweepSpec:
             for j in range(self.samples):
                 chosen = [(k, columns[k][i]) for k, i in zip(crossed, combo, strict=True)]
                 chosen += [(a.key, columns[a.key][j]) for a in sampled]
-                data = _with_plain(base, {k: plain for k, (_, plain) in chosen})
-                digest = _data_hash(data)
+                plain_values = {k: plain for k, (_, plain) in chosen}
+                start = base
+                if by_robot:  # each robot starts from its own defaults
+                    robot = str(plain_values["robot"])
+                    if robot not in bases:
+                        bases[robot] = to_dict(self.base_for(robot))
+                    start = bases[robot]
+                data = _with_plain(start, plain_values)
+                if by_robot:
+                    self._check_point(data, chosen)
+                robot_name = str(data["robot"])
+                if robot_name not in fingerprints:
+                    fingerprints[robot_name] = robot_fingerprint(robot_name)
+                digest = _trial_key(data, fingerprints[robot_name])
                 if digest in seen:
                     continue
                 seen.add(digest)
                 params = {k: _canonical(value) for k, (value, _) in chosen}
                 points.append(SweepPoint(len(points), {k: params[k] for k in self.axes}, data, digest))
+        self._check_log_sizes(points)
         return points
+
+    def _check_point(self, data: dict[str, Any], chosen: list[tuple[str, tuple[Any, Any]]]) -> None:
+        """Validate one trial's whole config (a sweep over robots: its values meet each robot's defaults)."""
+        try:
+            from_dict(TrialConfig, data)
+        except ParameterError as exc:
+            values = ", ".join(f"{k} = {plain!r}" for k, (_, plain) in chosen)
+            raise ParameterError(f"sweep spec: the trial with {values}: {exc}") from None
+
+    def _check_log_sizes(self, points: Sequence[SweepPoint]) -> None:
+        """Refuse the spec if one of its trials would log more than the cap (:func:`spacebot.sim.setup.check_log_size`),
+        naming the axes that set the trial's length; robots are loaded only for trials long enough to matter."""
+        longest: dict[tuple[str, str], tuple[int, SweepPoint]] = {}
+        for p in points:
+            period, duration = float(p.config_data["control_period_s"]), float(p.config_data["duration_s"])
+            rows = round(duration / period) + 1
+            key = (str(p.config_data["robot"]), str(p.config_data["root"]))
+            if rows * LOG_COLUMNS_BOUND > MAX_LOG_VALUES and rows > longest.get(key, (0, p))[0]:
+                longest[key] = (rows, p)
+        for _, p in longest.values():
+            config = p.config
+            try:
+                check_log_size(config, robot_for(config))
+            except ParameterError as exc:
+                sizing = [k for k in ("duration_s", "control_period_s", "robot") if k in self.axes]
+                where = ", ".join(f"{k} = {p.params[k]!r}" for k in sizing) or "[base]"
+                raise ParameterError(f"sweep spec ({where}): {exc}") from None
 
     def _canonical(self, key: str, value: Any, where: str, hint: str = "") -> tuple[Any, Any]:
         """(the value as a validated config holds it, as plain data), or a ParameterError naming ``where``."""
         try:
-            config = with_overrides(self.base, {key: value})
+            if key == "robot":
+                if not isinstance(value, str):
+                    raise ParameterError(f"robot must be a string, got {value!r}")
+                config = self.base_for(value)
+            else:
+                config = with_overrides(self.base, {key: value})
         except ParameterError as exc:
             raise ParameterError(f"sweep spec {where}: {exc}{hint}") from None
         node: Any = to_dict(config)
@@ -225,8 +288,33 @@ def _canonical(value: Any) -> Any:
 
 
 def trial_hash(config: TrialConfig) -> str:
-    """sha256 (hex) of the canonical JSON of the full trial config: the key of a trial's results row."""
-    return _data_hash(to_dict(config))
+    """The key of a trial's results row: sha256 (hex) of everything that decides the result — the full
+    trial config (canonical JSON), the contents of the robot's URDF and companion files
+    (:func:`robot_fingerprint`) and spacebot's version. Editing the robot or upgrading spacebot changes
+    every key, so a rerun runs those trials again instead of reporting old rows as done."""
+    return _trial_key(to_dict(config), robot_fingerprint(config.robot))
+
+
+def robot_fingerprint(robot: str) -> str:
+    """sha256 (hex) of the bytes of robot ``robot``'s URDF and companion file (a registry name, a ``.urdf``
+    file or ``""``); a file that cannot be read counts by its name and the reason (the trial then fails)."""
+    digest = hashlib.sha256()
+    try:
+        urdf = robot_path(robot)
+    except ParameterError as exc:
+        return hashlib.sha256(f"unknown robot {robot!r}: {exc}".encode()).hexdigest()
+    for path in (urdf, companion_path(urdf)):
+        digest.update(path.name.encode() + b"\0")
+        try:
+            digest.update(path.read_bytes())
+        except OSError as exc:
+            digest.update(f"unreadable: {exc.strerror or exc}".encode())
+        digest.update(b"\0")
+    return digest.hexdigest()
+
+
+def _trial_key(data: dict[str, Any], fingerprint: str) -> str:
+    return _data_hash({"config": data, "robot_files": fingerprint, "spacebot": __version__})
 
 
 def _data_hash(data: dict[str, Any]) -> str:
@@ -289,8 +377,9 @@ def _positive_int(where: str, value: Any) -> int:
     return value
 
 
-def _parse_base(data: Mapping[str, Any], root: Path) -> TrialConfig:
-    """The base trial: the robot's own defaults, then ``base_config``'s keys, then ``[base]``'s."""
+def _parse_base(data: Mapping[str, Any], root: Path) -> tuple[TrialConfig, dict[str, Any]]:
+    """The base trial: the robot's own defaults, then ``base_config``'s keys, then ``[base]``'s; and those
+    keys (dotted, the later layer winning), for :meth:`SweepSpec.base_for`."""
     layers: list[tuple[str, Mapping[str, Any]]] = []
     if "base_config" in data:
         path = data["base_config"]
@@ -317,7 +406,10 @@ def _parse_base(data: Mapping[str, Any], root: Path) -> TrialConfig:
             from_dict(TrialConfig, merged)
         except ParameterError as exc:
             raise ParameterError(f"sweep spec {where}: {exc}") from None
-    return from_dict(TrialConfig, merged)
+    keys: dict[str, Any] = {}
+    for _, layer in layers:
+        keys.update(flatten(dict(layer)))
+    return from_dict(TrialConfig, merged), keys
 
 
 def _deep_update(target: dict[str, Any], update: Mapping[str, Any]) -> None:
@@ -475,7 +567,7 @@ def parse_spec(data: Mapping[str, Any], *, root: str | Path = ".") -> SweepSpec:
     unknown = sorted(set(data) - set(SPEC_KEYS))
     if unknown:
         raise ParameterError(f"sweep spec: {unknown_name('entry', unknown[0], SPEC_KEYS)}")
-    base = _parse_base(data, Path(root))
+    base, base_keys = _parse_base(data, Path(root))
     grid = _parse_grid(data.get("grid", {}), base)
     random, samples, seed = _parse_random(data.get("random", {}), base)
     both = sorted({a.key for a in grid} & {a.key for a in random})
@@ -490,7 +582,7 @@ def parse_spec(data: Mapping[str, Any], *, root: str | Path = ".") -> SweepSpec:
         raise ParameterError(f"sweep spec name must be a string, got {name!r}")
     axes = [a.key for a in grid] + [a.key for a in random]
     plot = _parse_plot(data.get("plot"), axes, grid, metrics)
-    spec = SweepSpec(base, grid, random, samples, seed, metrics, keep_logs, plot, name)
+    spec = SweepSpec(base, grid, random, samples, seed, metrics, keep_logs, plot, name, base_keys)
     if spec.n_trials > MAX_TRIALS:
         raise ParameterError(f"sweep spec expands to {spec.n_trials} trials (more than {MAX_TRIALS}); split it")
     return spec
