@@ -34,7 +34,7 @@ from spacebot.analysis.sweep import (
     trial_hash,
 )
 from spacebot.apps.cli import main
-from spacebot.errors import ParameterError
+from spacebot.errors import OutputPathError, ParameterError
 from spacebot.sim.config import TrialConfig, to_dict, with_overrides
 from spacebot.sim.run import run_trial
 from spacebot.sim.trial import load_trial
@@ -445,3 +445,154 @@ def test_base_starts_from_the_robots_defaults() -> None:
     expected = with_overrides(default_config("orbit-panda"), {"duration_s": 2.0})
     assert spec.base == expected
     assert spec.base.controller.D_c != TrialConfig().controller.D_c  # the servicer's gain, not the paper's
+
+
+# ---------------------------------------------------------------------------------------------------
+# Resume trusts contents, not names (issue 15, item 6)
+
+ONE = {"name": "one", "base": {"duration_s": 0.3}, "grid": {"controller.D_c": [2.0]}, "metrics": METRICS}
+"""One 0.3 s trial of the paper's robot."""
+
+
+def _robot_copy(tmp_path: Path) -> Path:
+    from spacebot.model.registry import robot_path
+
+    urdf = robot_path("paper")
+    for f in (urdf, urdf.with_name("paper_robot.spacebot.json")):
+        (tmp_path / f.name).write_bytes(f.read_bytes())
+    return tmp_path / urdf.name
+
+
+def _set_stiffness(urdf: Path, k: float) -> None:
+    companion = urdf.with_name("paper_robot.spacebot.json")
+    doc = json.loads(companion.read_text())
+    doc["passive_joints"]["appendage_joint"]["stiffness_nm_per_rad"] = k
+    companion.write_text(json.dumps(doc, indent=2))
+
+
+def _no_cluster(monkeypatch: pytest.MonkeyPatch) -> None:
+    def refuse(*args: Any, **kwargs: Any) -> None:
+        raise AssertionError("a cluster was started: the check should have come first")
+
+    monkeypatch.setattr("spacebot.analysis.sweep.runner.dask_client", refuse)
+
+
+def test_the_key_changes_with_the_robot_files_and_the_version(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    urdf = _robot_copy(tmp_path)
+    spec = {**ONE, "base": {**ONE["base"], "robot": str(urdf)}}
+    before = [p.hash for p in parse_spec(spec).points()]
+    _set_stiffness(urdf, 0.6)
+    edited_companion = [p.hash for p in parse_spec(spec).points()]
+    _set_stiffness(urdf, 0.556)
+    urdf.write_text(urdf.read_text().replace('mass value="', 'mass  value="', 1))  # one byte more
+    edited_urdf = [p.hash for p in parse_spec(spec).points()]
+    monkeypatch.setattr("spacebot.analysis.sweep.spec.__version__", "0.0.0+other")
+    other_version = [p.hash for p in parse_spec(spec).points()]
+    assert len({before[0], edited_companion[0], edited_urdf[0], other_version[0]}) == 4
+
+
+def test_a_rerun_after_editing_the_robot_runs_its_trials_again(client: Any, tmp_path: Path) -> None:
+    urdf = _robot_copy(tmp_path)
+    spec = {**ONE, "base": {**ONE["base"], "robot": str(urdf)}}
+    first = run_sweep(spec, tmp_path / "out", client=client, progress=False)
+    assert run_sweep(spec, tmp_path / "out", client=client, progress=False).attrs["skipped"] == 1
+    _set_stiffness(urdf, 2 * 0.556)  # a stiffer appendage: another trial
+    again = run_sweep(spec, tmp_path / "out", client=client, progress=False)
+    assert (again.attrs["ran"], again.attrs["skipped"], len(again)) == (1, 0, 1)
+    assert again.loc[0, "hash"] != first.loc[0, "hash"]
+    assert again.loc[0, METRICS[0]] != first.loc[0, METRICS[0]]  # and it moves differently
+
+
+def test_another_spec_into_the_same_folder_is_refused_and_force_sets_the_old_aside(
+    client: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    first = run_sweep(ONE, tmp_path, client=client, progress=False)
+    other = {**ONE, "name": "other", "grid": {"controller.D_c": [3.0]}}
+    with monkeypatch.context() as m:
+        _no_cluster(m)
+        with pytest.raises(OutputPathError, match=r"another sweep spec \('one'; it differs in .*grid") as info:
+            run_sweep(other, tmp_path, progress=False)
+        assert "--out" in str(info.value) and "--force" in str(info.value)
+    pd.testing.assert_frame_equal(read_results(tmp_path), first)  # untouched
+    assert json.loads((tmp_path / "spec.json").read_text())["name"] == "one"
+    forced = run_sweep(other, tmp_path, client=client, progress=False, force=True)
+    assert list(forced["controller.D_c"]) == [3.0] and list(read_results(tmp_path)["controller.D_c"]) == [3.0]
+    (aside,) = tmp_path.glob("previous-*")
+    assert list(read_results(aside)["hash"]) == list(first["hash"])  # set aside, not lost
+    assert json.loads((aside / "spec.json").read_text())["name"] == "one"
+
+
+def test_a_corrupt_table_or_part_is_skipped_with_a_warning_and_its_trials_rerun(
+    client: Any, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from spacebot.analysis.sweep import SweepWarning
+
+    spec = {**ONE, "grid": {"controller.D_c": [1.0, 2.0]}}
+    first = run_sweep(spec, tmp_path, client=client, progress=False)
+    table = tmp_path / "results.parquet"
+    table.write_bytes(table.read_bytes()[:100])  # truncated
+    (tmp_path / "results" / "part-0-junk.parquet").write_bytes(b"not parquet")
+    with pytest.warns(SweepWarning) as caught:
+        assert len(read_results(tmp_path)) == 0
+    assert {Path(str(w.message).split(" cannot be read")[0]).name for w in caught} == {
+        "results.parquet",
+        "part-0-junk.parquet",
+    }
+    assert main(["sweep-plot", str(tmp_path), "--x", "controller.D_c", "--metric", METRICS[0]]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "ArrowInvalid" not in err.split("spacebot: error:")[-1]
+    assert err.count("spacebot: warning:") == 2 and "results table is empty" in err
+    with pytest.warns(SweepWarning):
+        again = run_sweep(spec, tmp_path, client=client, progress=False)
+    assert (again.attrs["ran"], again.attrs["skipped"]) == (2, 0)
+    pd.testing.assert_frame_equal(_metrics(again), _metrics(first))
+    assert (tmp_path / "results.parquet.corrupt").is_file()  # kept for a look, no longer read
+    assert (tmp_path / "results" / "part-0-junk.parquet.corrupt").is_file()
+
+
+def test_sigterm_keeps_every_finished_row(client: Any, tmp_path: Path) -> None:
+    finished: list[dict[str, Any]] = []
+
+    def terminated_after_two(row: dict[str, Any]) -> None:
+        finished.append(row)
+        if len(finished) == 2:
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(SPEC, tmp_path, client=client, progress=False, flush_s=3600.0, on_result=terminated_after_two)
+    assert sorted(read_results(tmp_path)["hash"]) == sorted(r["hash"] for r in finished)
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # the sweep's handler is gone
+
+
+def test_a_read_only_results_folder_is_refused_before_any_trial(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The probe file decides (as root, chmod does not make a folder read-only)."""
+    import tempfile
+
+    real = tempfile.NamedTemporaryFile
+
+    def read_only_results(*args: Any, dir: Any = None, **kwargs: Any) -> Any:
+        if Path(dir).name == "results":
+            raise PermissionError(13, "Permission denied")
+        return real(*args, dir=dir, **kwargs)
+
+    _no_cluster(monkeypatch)
+    monkeypatch.setattr("spacebot.analysis.sweep.store.tempfile.NamedTemporaryFile", read_only_results)
+    spec_file = tmp_path / "one.toml"
+    spec_file.write_text('[base]\nduration_s = 0.3\n[grid]\n"controller.D_c" = [2.0]\n')
+    assert main(["sweep", str(spec_file), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    (line,) = [x for x in err.splitlines() if x.startswith("spacebot: error:")]
+    assert "Traceback" not in err and str(tmp_path / "out" / "results") in line and "Permission denied" in line
+
+
+def test_a_row_with_an_undefined_requested_metric_says_so() -> None:
+    """A trial shorter than t_f has no 'after t_f' metrics: its row is not ok, and says which and why."""
+    config = with_overrides(TrialConfig(), {"duration_s": 0.5})
+    assert config.trajectory.duration_s > config.duration_s
+    row = run_trial_task(to_dict(config), ["residual_tip_rms_m", "goal_max_distance_after_m"])
+    assert row["status"] == "undefined" and np.isnan(row["goal_max_distance_after_m"])
+    assert np.isfinite(row["residual_tip_rms_m"])
+    assert "goal_max_distance_after_m undefined" in row["error"] and "residual_tip_rms_m" not in row["error"]
+    assert run_trial_task(to_dict(config), ["residual_tip_rms_m"])["status"] == "ok"  # only what was asked
