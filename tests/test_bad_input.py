@@ -28,7 +28,7 @@ from spacebot.model.registry import get_robot, robot_path
 from spacebot.model.robot import URDF_DIR, load_robot
 from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.setup import MAX_LOG_VALUES, check_log_size, default_config, log_columns
-from spacebot.sim.trial import Trial, load_trial
+from spacebot.sim.trial import Trial
 from spacebot.viz.errors import ViewerError
 from spacebot.viz.model import view_model_of_robot
 
@@ -89,10 +89,13 @@ def test_a_bad_set_value_is_one_error_line_before_simulating(
     assert list(tmp_path.iterdir()) == []
 
 
-def test_the_quoted_word_is_what_the_hint_says(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_the_quoted_word_is_what_the_hint_says(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     """Following the hint (``--set 'controller.feedback="true"'``) runs the trial on the true φ̇_f."""
-    assert main(["trial", *SHORT, "--out", str(tmp_path), "--set", 'controller.feedback="true"']) == 0
-    assert load_trial(tmp_path / "simultaneous.npz").meta["config"]["controller"]["feedback"] == "true"
+    argv = ["trial", *SHORT, "--out", str(tmp_path), "--set", 'controller.feedback="true"']
+    (config,) = _captured_configs(monkeypatch, argv)
+    assert config.controller.feedback == "true"
 
 
 def test_a_config_file_that_is_not_utf8_is_named(
@@ -310,11 +313,20 @@ def test_a_sweep_over_robots_gives_each_robot_its_own_trial() -> None:
 # --- item 7: a log's URDF may name meshes only inside known robot packages ---------------------------
 
 
-def _with_mesh(trial: Trial, filename: str) -> str:
-    """The log's URDF with one more visual, a mesh named ``filename``."""
-    urdf = str(trial.meta["urdf"])
+def _with_mesh(urdf: str, filename: str) -> str:
+    """``urdf`` with one more visual, a mesh named ``filename``."""
     k = urdf.index("</link>")
     return urdf[:k] + f'<visual><geometry><mesh filename="{filename}"/></geometry></visual>' + urdf[k:]
+
+
+def _log_from_elsewhere(trial: Trial, urdf: str, path: Path) -> Path:
+    """``trial`` saved to ``path`` as if simulated with ``urdf`` (a log made elsewhere)."""
+    kept = trial.meta["urdf"]
+    trial.meta["urdf"] = urdf
+    try:
+        return trial.save(path)
+    finally:
+        trial.meta["urdf"] = kept
 
 
 @pytest.fixture(scope="module")
@@ -337,11 +349,8 @@ def short_trial() -> Trial:
 def test_view_refuses_a_log_whose_urdf_names_a_file_elsewhere(
     filename: str, words: list[str], short_trial: Trial, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    short_trial.meta["urdf"], urdf = _with_mesh(short_trial, filename), short_trial.meta["urdf"]
-    try:
-        log = short_trial.save(tmp_path / "from_elsewhere.npz")
-    finally:
-        short_trial.meta["urdf"] = urdf
+    urdf = _with_mesh(robot_path("paper").read_text(), filename)
+    log = _log_from_elsewhere(short_trial, urdf, tmp_path / "from_elsewhere.npz")
     html = tmp_path / "out.html"
     assert main(["view", str(log), "--html", str(html)]) == 2
     line = one_error_line(capsys.readouterr().err)
@@ -362,9 +371,9 @@ def test_a_symbolic_link_out_of_a_package_is_refused(tmp_path: Path) -> None:
         resolve_trusted_mesh("package://pkg/meshes/link.stl", roots)
 
 
-def test_the_live_viewer_refuses_a_robot_with_local_mesh_paths(short_trial: Trial) -> None:
+def test_the_live_viewer_refuses_a_robot_with_local_mesh_paths() -> None:
     robot = load_robot()
-    robot.urdf_text = _with_mesh(short_trial, str(URDF_DIR / "paper_robot.urdf"))
+    robot.urdf_text = _with_mesh(robot.urdf_text, str(URDF_DIR / "paper_robot.urdf"))
     with pytest.raises(ViewerError, match="not a package:// URI"):
         view_model_of_robot(robot)
 

@@ -54,8 +54,9 @@ before anything is allocated. Rows: ``config.n_steps + 1``; columns: the widths 
 (:func:`spacebot.sim.log.engine_widths`). The log is held twice at the end (buffers and the trial), and the
 sensor noise table beside it."""
 LOG_COLUMNS_BOUND = 1000
-"""More log columns than any robot here has (the servicers: about 100): a trial with fewer rows than
-``MAX_LOG_VALUES / LOG_COLUMNS_BOUND`` is within the cap whatever its robot, without loading it."""
+"""More log columns than the robots here have (the paper's 45, the servicers' 70-74): a sweep loads a robot
+to check a trial against the cap only when the trial has more rows than ``MAX_LOG_VALUES / LOG_COLUMNS_BOUND``
+(a robot with more columns is still checked when its trial starts)."""
 
 
 def log_columns(robot: SpaceRobot) -> int:
