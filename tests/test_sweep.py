@@ -542,8 +542,9 @@ def test_a_corrupt_table_or_part_is_skipped_with_a_warning_and_its_trials_rerun(
     err = capsys.readouterr().err
     assert "Traceback" not in err and "ArrowInvalid" not in err.split("spacebot: error:")[-1]
     assert err.count("spacebot: warning:") == 2 and "results table is empty" in err
-    with pytest.warns(SweepWarning):
+    with pytest.warns(SweepWarning) as rerun:
         again = run_sweep(spec, tmp_path, client=client, progress=False)
+    assert len(rerun) == 2  # once per damaged file
     assert (again.attrs["ran"], again.attrs["skipped"]) == (2, 0)
     pd.testing.assert_frame_equal(_metrics(again), _metrics(first))
     assert (tmp_path / "results.parquet.corrupt").is_file()  # kept for a look, no longer read

@@ -40,9 +40,9 @@ def _part_files(out: Path) -> list[Path]:
     return sorted((out / RESULTS_PARTS).glob("part-*.parquet"))
 
 
-def _read_frames(out: Path) -> tuple[list[pd.DataFrame], list[Path]]:
+def _read_frames(out: Path, warn: bool = True) -> tuple[list[pd.DataFrame], list[Path]]:
     """The readable results files of DIR as frames, and the files that are not (corrupt, truncated, not a
-    results table), each warned about once."""
+    results table), each with a :class:`SweepWarning` if ``warn``."""
     files = ([out / RESULTS_FILE] if (out / RESULTS_FILE).is_file() else []) + _part_files(out)
     frames: list[pd.DataFrame] = []
     bad: list[Path] = []
@@ -54,6 +54,8 @@ def _read_frames(out: Path) -> tuple[list[pd.DataFrame], list[Path]]:
                 raise ValueError(f"no {', '.join(missing)} column: not a sweep results table")
         except Exception as exc:  # pyarrow raises ArrowInvalid, OSError, ... for a damaged file
             bad.append(path)
+            if not warn:
+                continue
             reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             warnings.warn(
                 f"{path} cannot be read ({reason}); skipped: the trials it held are not done and run again",
@@ -145,7 +147,7 @@ def consolidate(out: Path, csv: bool) -> pd.DataFrame:
     """Merge the parts into DIR/results.parquet (and results.csv), then remove the merged parts; a file that
     cannot be read is renamed ``NAME.corrupt`` (kept for inspection, no longer read)."""
     parts = _part_files(out)
-    frames, bad = _read_frames(out)
+    frames, bad = _read_frames(out, warn=False)  # the sweep warned when it read DIR at its start
     for path in bad:
         path.replace(path.with_name(path.name + CORRUPT_SUFFIX))
     table = read_results(out) if frames else pd.DataFrame()
