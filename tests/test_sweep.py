@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import os
 import signal
 import socket
@@ -597,3 +598,23 @@ def test_a_row_with_an_undefined_requested_metric_says_so() -> None:
     assert np.isfinite(row["residual_tip_rms_m"])
     assert "goal_max_distance_after_m undefined" in row["error"] and "residual_tip_rms_m" not in row["error"]
     assert run_trial_task(to_dict(config), ["residual_tip_rms_m"])["status"] == "ok"  # only what was asked
+
+
+def test_the_plot_uses_every_trial_with_a_value_of_its_metric() -> None:
+    """A row 'undefined' for another metric still has this one; a failed row or a NaN value is left out."""
+    table = pd.DataFrame(
+        {
+            "trial": [0, 1, 2, 3],
+            "hash": ["a", "b", "c", "d"],
+            "controller.D_c": [1.0, 1.0, 2.0, 2.0],
+            "m": [1.0, 3.0, 5.0, math.nan],
+            "status": ["ok", "undefined", "failed", "undefined"],
+            "error": [None, "other undefined", "boom", "m undefined"],
+        }
+    )
+    fig = sweep_plot(table, x="controller.D_c", metric="m")
+    trials, mean = fig.axes[0].lines  # the trials' dots, then the line of their means
+    assert sorted(trials.get_ydata()) == [1.0, 3.0]
+    assert list(mean.get_xdata()) == [1.0, 2.0]
+    assert mean.get_ydata()[0] == 2.0 and math.isnan(mean.get_ydata()[1])  # mean of 1 and 3; none at D_c = 2
+    assert "1 failed, 1 undefined" in fig.axes[0].get_title()

@@ -82,7 +82,7 @@ def _sweep(args: argparse.Namespace) -> int:
         print(f"  {row['status']}: trial {row['trial']} ({params}): {row['error']}")
     if len(bad) > MAX_ERRORS_SHOWN:
         print(f"  ... and {len(bad) - MAX_ERRORS_SHOWN} more (see the error column)")
-    if spec.plot and not args.no_plot and len(table) and (table["status"] == "ok").any():
+    if spec.plot and not args.no_plot and len(table) and (table["status"] != "failed").any():
         p = spec.plot
         path = plot_path(out, x=p.x, y=p.y, metric=p.metric)
         from spacebot.analysis.plots import save_figure

@@ -15,7 +15,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 
-from spacebot.analysis.sweep._worker import STATUS_OK
+from spacebot.analysis.sweep._worker import STATUS_FAILED
 from spacebot.analysis.sweep.spec import unknown_name
 from spacebot.analysis.sweep.store import META_COLUMNS, read_results
 from spacebot.errors import SpacebotError
@@ -57,9 +57,9 @@ def sweep_plot(
 ) -> Figure:
     """A heat map of ``metric`` over axes ``x`` and ``y``, or a line plot over ``x`` alone.
 
-    Each cell (or point) aggregates (``agg``: mean, median, min or max) the ``ok`` trials that share
-    its axis values, i.e. over the other axes (seeds, Monte Carlo samples); cells with no ``ok``
-    trial are grey. ``results`` is a table from :func:`run_sweep` or a results folder. ``log``: a
+    Each cell (or point) aggregates (``agg``: mean, median, min or max) the trials that share its axis
+    values and have a value of ``metric`` (status ``ok``, or ``undefined`` for another metric), i.e. over
+    the other axes (seeds, Monte Carlo samples); cells with none are grey. ``results`` is a table from :func:`run_sweep` or a results folder. ``log``: a
     logarithmic colour (or y) scale; default: when the values are positive and span more than
     :data:`LOG_SPAN` (residual vibration often spans decades across a gain grid).
     """
@@ -73,13 +73,15 @@ def sweep_plot(
     for name, what in ((x, "axis"), (y, "axis"), (metric, "metric")):
         if name is not None and name not in table.columns:
             raise SpacebotError(unknown_name(f"{what} column", name, columns))
-    ok = table[table["status"] == STATUS_OK]
-    n_failed = len(table) - len(ok)
+    # every trial that ran and has this metric: a row 'undefined' for another metric still counts
+    ran = table[table["status"] != STATUS_FAILED]
+    ok = ran[np.isfinite(ran[metric].to_numpy(dtype=float))]
+    n_failed, n_undefined = len(table) - len(ran), len(ran) - len(ok)
     fig = Figure(figsize=(7.0, 5.0) if y else (7.0, 4.0), layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     xs = _sorted_unique(table[x])
-    failed_note = f", {n_failed} failed" if n_failed else ""
+    failed_note = (f", {n_failed} failed" if n_failed else "") + (f", {n_undefined} undefined" if n_undefined else "")
     if y is None:
         grouped = ok.groupby(x)[metric]
         stat = grouped.agg(agg).reindex(xs)
