@@ -1,4 +1,5 @@
-"""Write urdf/paper_robot.urdf and its companion from spacebot.model.params (never edit them by hand).
+"""Write urdf/paper_robot.urdf and its companion, and the beam plants of urdf/beam/ (spacebot.model.beam),
+from spacebot.model.params (never edit them by hand).
 
 python scripts/make_urdf.py          # regenerate
 python scripts/make_urdf.py --check  # exit 1 if the committed files are stale
@@ -10,6 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from spacebot.model.beam import beam_files
 from spacebot.model.companion import COMPANION_SUFFIX
 from spacebot.model.urdf import companion_text, urdf_text
 
@@ -21,6 +23,7 @@ def generated_files() -> dict[Path, str]:
     return {
         URDF_DIR / "paper_robot.urdf": urdf_text(),
         URDF_DIR / f"paper_robot{COMPANION_SUFFIX}": companion_text(),
+        **{URDF_DIR / name: text for name, text in beam_files().items()},
     }
 
 
@@ -34,6 +37,7 @@ def main(argv: list[str] | None = None) -> int:
             if not path.exists() or path.read_text() != text:
                 stale.append(path.name)
         else:
+            path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(text)
             print(f"wrote {path}")
     if stale:

@@ -20,7 +20,10 @@ from typing import Any
 
 from spacebot.errors import ParameterError
 from spacebot.model.companion import Companion
-from spacebot.model.robot import URDF_DIR, SpaceRobot, load_robot
+from spacebot.model.robot import URDF_DIR, Root, SpaceRobot, load_robot
+
+BEAM_JOINTS_MAX = 8
+"""The beam plants committed in ``urdf/beam/``: N = 1 … 8 joints (:mod:`spacebot.model.beam`)."""
 
 
 @dataclass(frozen=True)
@@ -129,3 +132,27 @@ def robot_task_rows(name: str) -> tuple[int, ...]:
 def robot_defaults(name: str) -> Mapping[str, Any]:
     """The dotted trial-config overrides of robot ``name`` (``controller.D_c`` …), from its companion."""
     return robot_companion(name).trial_defaults
+
+
+def beam_urdf_path(n_joints: int) -> Path:
+    """The committed URDF of the paper robot's beam plant with N joints (its companion beside it)."""
+    if isinstance(n_joints, bool) or not isinstance(n_joints, int) or not 1 <= n_joints <= BEAM_JOINTS_MAX:
+        raise ParameterError(f"a beam plant has 1 to {BEAM_JOINTS_MAX} joints, got {n_joints!r}")
+    return URDF_DIR / "beam" / f"paper_robot_beam{n_joints}.urdf"
+
+
+@lru_cache(maxsize=BEAM_JOINTS_MAX)
+def _beam_description(n_joints: int) -> tuple[str, Companion]:
+    path = beam_urdf_path(n_joints)
+    return path.read_text(), Companion.read(path)
+
+
+def beam_robot(n_joints: int, root: Root | None = None) -> SpaceRobot:
+    """The paper robot whose appendage is the cantilever as a chain of N fitted virtual joints: the beam
+    plant (:mod:`spacebot.model.beam` fits and writes it). Each call builds a fresh robot (its own
+    Pinocchio model and data) from the description, read once per N."""
+    text, companion = _beam_description(n_joints)
+    chosen = root or companion.roots[0]
+    if chosen not in companion.roots:
+        raise ParameterError(f"the beam plant has no {chosen!r} root; choose one of {', '.join(companion.roots)}")
+    return SpaceRobot.from_description(text, companion, chosen, urdf_path=beam_urdf_path(n_joints))

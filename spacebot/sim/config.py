@@ -32,6 +32,7 @@ from typing import Any, ClassVar, Literal, TypeVar, cast, get_args, get_origin, 
 import numpy as np
 
 from spacebot.errors import ParameterError
+from spacebot.model.registry import BEAM_JOINTS_MAX
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -50,6 +51,13 @@ SensorPreset = Literal["ideal", "lab", "servicer"]
 """The names of :data:`spacebot.sim.sensors.SENSOR_PRESETS` (a test holds the two equal)."""
 ServoModel = Literal["ideal", "lag"]
 RootJoint = Literal["free-flyer", "planar"]
+PlantAppendage = Literal["virtual-joint", "beam"]
+"""The plant's appendage: the paper's single virtual joint (eq. 1-3, the controller's own model), or the
+cantilever beam as a chain of virtual joints fitted to its first modes (:func:`spacebot.model.registry.beam_robot`)."""
+
+BEAM_JOINTS_DEFAULT = 4
+"""The beam plant's default N: its first mode within 1 % of the FE beam's and the claims' figures within
+5 % of N = 8 (scripts/beam_convergence.py prints the study)."""
 
 SEED_MAX = 2**63 - 1
 """The largest sensor seed: a 64-bit signed integer, what TOML and the sweep store hold."""
@@ -308,6 +316,28 @@ class ModelErrorConfig(_Validated):
 
 
 @dataclass(frozen=True)
+class PlantConfig(_Validated):
+    """What the simulated robot is, as against the controller's and the estimator's model of it.
+
+    With ``appendage = "beam"`` the paper robot's appendage in the plant is a chain of ``beam_joints``
+    virtual joints whose fixed-base eigenfrequencies are the first ``beam_joints`` modes of the
+    cantilever with its tip mass (FE, :meth:`spacebot.model.appendage.CantileverBeam.fe_frequencies_hz`);
+    the controller and the estimator keep the single virtual joint of eq. (1)-(3) as their model.
+    """
+
+    SECTION: ClassVar[str] = "plant"
+
+    appendage: PlantAppendage = "virtual-joint"
+    beam_joints: int = _num(
+        BEAM_JOINTS_DEFAULT,
+        1,
+        BEAM_JOINTS_MAX,
+        doc="N, the chain's joints and the beam modes it matches (appendage = beam); "
+        f"{BEAM_JOINTS_DEFAULT} by convergence against N = 8 (scripts/beam_convergence.py)",
+    )
+
+
+@dataclass(frozen=True)
 class TrialConfig(_Validated):
     """One trial of the paper's experiment (Sec. IV.C)."""
 
@@ -325,8 +355,20 @@ class TrialConfig(_Validated):
     servo: ServoConfig = field(default_factory=ServoConfig)
     trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)
     model_error: ModelErrorConfig = field(default_factory=ModelErrorConfig)
+    plant: PlantConfig = field(default_factory=PlantConfig)
 
     def _check(self) -> None:
+        if self.plant.appendage == "beam":
+            if self.robot not in ("", "paper"):
+                raise ParameterError(
+                    f"plant.appendage = 'beam' is the paper robot's appendage as a beam, but robot = {self.robot!r}; "
+                    "use robot = 'paper' or plant.appendage = 'virtual-joint'"
+                )
+            if self.estimator.kind == "observer":
+                raise ParameterError(
+                    "estimator.kind = 'observer' needs plant.appendage = 'virtual-joint': the observer's state is "
+                    "the plant's appendage joints; with the beam plant use estimator.kind = 'eq19'"
+                )
         if self.n_steps < 1:
             raise ParameterError(
                 f"duration_s = {self.duration_s!r} is shorter than one control period "

@@ -8,6 +8,7 @@ deflection, the desired path) follows from them in :meth:`TrialLog.trial`.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping
 from types import MappingProxyType
@@ -63,16 +64,21 @@ class TrialLog:
         self.dt, self.profile = dt, profile
         self.tip_lengths = tip_lengths(robot)
         self.panels = panel_layouts(robot)
+        self.chain = robot.n_app > 1 and not self.panels and is_serial_chain(robot)
 
     def tip_deflection(self, robot: SpaceRobot, q: np.ndarray) -> np.ndarray:
-        """l_f sin φ_f per joint (the paper); per panel, the tip's displacement along its normal (3-D)."""
-        if not self.panels:
+        """l_f sin φ_f per joint (the paper); for a chain appendage (the beam plant), its tip's displacement
+        normal to the undeformed strip (:func:`chain_tip_deflection`), one column; per panel, the tip's
+        displacement along its normal (3-D)."""
+        if not self.panels and not self.chain:
             return self.tip_lengths * np.sin(q[:, robot.app_q])
         model, data = robot.model, robot.model.createData()
-        out = np.empty((len(q), len(self.panels)))
+        out = np.empty((len(q), len(self.panels) or 1))
         for k, qk in enumerate(q):
             pin.framesForwardKinematics(model, data, qk)
-            out[k] = panel_tip_deflections(robot, data, self.panels)
+            out[k] = (
+                panel_tip_deflections(robot, data, self.panels) if self.panels else chain_tip_deflection(robot, data)
+            )
         return out
 
     def trial(self, robot: SpaceRobot, meta: dict[str, Any]) -> Trial:
@@ -104,3 +110,25 @@ def tip_lengths(robot: SpaceRobot) -> np.ndarray:
     if len(lengths) < robot.n_app:
         lengths += [math.nan] * (robot.n_app - len(lengths))
     return np.array(lengths)
+
+
+def is_serial_chain(robot: SpaceRobot) -> bool:
+    """The appendage joints are one chain, root to tip (each joint's parent the one before), ending at
+    the last of ``appendage_tip_frames``."""
+    ids = robot.appendage_joint_ids
+    serial = all(robot.model.parents[b] == a for a, b in itertools.pairwise(ids))
+    tips = robot.appendage_tip_frame_ids
+    return serial and len(tips) > 0 and robot.model.frames[tips[-1]].parentJoint == ids[-1]
+
+
+def chain_tip_deflection(robot: SpaceRobot, data: pin.Data) -> float:
+    """The chain's tip displacement normal to the undeformed strip [m], from ``data``'s frame placements.
+
+    The undeformed strip's frame is the root joint's at zero angle (its parent's placement times the
+    joint placement): x along the strip, z the joints' axis, so the normal is its y. One joint: l_f sin φ_f.
+    """
+    root = robot.appendage_joint_ids[0]
+    model = robot.model
+    undeformed = data.oMi[model.parents[root]] * model.jointPlacements[root]
+    tip = data.oMf[robot.appendage_tip_frame_ids[-1]].translation
+    return float(undeformed.rotation[:, 1] @ (tip - undeformed.translation))

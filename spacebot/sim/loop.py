@@ -46,7 +46,7 @@ def run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[flo
     robot, plant, controller, estimator, sensors = s.robot, s.plant, s.controller, s.estimator, s.sensors
     kalman, measured = s.observer, s.measured
     model, data, fid = robot.model, robot.model.createData(), robot.end_point_frame_id
-    dt, log, true_feedback = s.config.control_period_s, s.log.arrays, s.config.controller.feedback == "true"
+    dt, log = s.config.control_period_s, s.log.arrays
     # the observer's inputs over the last period: the ideal servo's φ̈_m, and Ĥ_fm, ĉ_f of the last model
     arm_accel: np.ndarray | None = None
     coupling: np.ndarray | None = None
@@ -73,7 +73,7 @@ def run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[flo
         else:
             phi_f_est, phidot_f_est = np.zeros(robot.n_app), np.zeros(robot.n_app)
             phi_f_est[measured], phidot_f_est[measured] = estimator.update(read.tau_ft)
-        feedback = v[robot.app_v] if true_feedback else phidot_f_est
+        feedback = s.model_feedback(v, phidot_f_est)  # φ̇_f of the controller's model
         inp = ControlInput(read.base_attitude, read.phi_m, read.phidot_m, feedback, s.xdot_des_next[k])
 
         # the model (eq. 6-11) and the law (eq. 17, 18 or 25)

@@ -4,18 +4,20 @@ estimator, the input tables (sensor noise drawn up front, the desired end-point 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from spacebot._version import __version__
 from spacebot.control import Controller
 from spacebot.dynamics import mode_frequency_hz
 from spacebot.errors import SpacebotError
 from spacebot.estimator import AppendageEstimator
-from spacebot.model.registry import get_robot, robot_defaults
+from spacebot.model.registry import beam_robot, get_robot, robot_defaults
 from spacebot.model.robot import SpaceRobot
 from spacebot.observer import ModalObserver, ObserverParams
 from spacebot.sim.config import TrialConfig, to_dict, with_overrides
@@ -52,12 +54,64 @@ def measured_joints(robot: SpaceRobot) -> np.ndarray:
     return np.array(robot.ft_index, dtype=int)
 
 
-def _meta(config: TrialConfig, robot: SpaceRobot, mode_hz: float, engine: str) -> dict[str, Any]:
+def plant_robot(config: TrialConfig, model: SpaceRobot) -> SpaceRobot:
+    """The robot the plant simulates: ``model`` itself, or with ``plant.appendage = "beam"`` the paper robot
+    whose appendage is the cantilever as ``plant.beam_joints`` fitted virtual joints
+    (:func:`spacebot.model.registry.beam_robot`), on ``model``'s root joint."""
+    if config.plant.appendage == "beam":
+        if model.n_app != 1 or model.panels:
+            raise SpacebotError(f"the beam plant replaces the paper robot's single virtual joint; {model} is not it")
+        return beam_robot(config.plant.beam_joints, root=model.root)  # type: ignore[arg-type]
+    return model
+
+
+RK4_STABLE_STEP = 2.0
+"""|λ| h below which a classical RK4 step of h is stable with a margin (the region reaches 2.78 on the
+negative real axis and 2.83 on the imaginary one)."""
+
+
+def stable_substeps(robot: SpaceRobot, control_period_s: float) -> int:
+    """The fewest RK4 substeps per period that keep the appendage's fastest mode stable.
+
+    The appendage on a fixed base, M φ̈ + D φ̇ + K φ = 0 (M the appendage block of CRBA at the initial
+    configuration, K and D of eq. 5): its largest eigenvalue |λ| of the first-order system, and
+    ⌈|λ| Δt / :data:`RK4_STABLE_STEP`⌉. The beam plant's stiff higher modes (the FE beam's modes 5-8
+    are 0.2-0.6 kHz, their stiffness-proportional damping ratios above 1) need more than one step per 2 ms.
+    """
+    H = pin.crba(robot.model, robot.model.createData(), robot.initial_configuration())
+    M = H[np.ix_(robot.app_v, robot.app_v)]
+    n = robot.n_app
+    Minv = np.linalg.inv(0.5 * (M + M.T))
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ np.diag(robot.stiffness), -Minv @ np.diag(robot.damping)]])
+    fastest = float(np.abs(np.linalg.eigvals(A)).max())
+    return max(1, math.ceil(fastest * control_period_s / RK4_STABLE_STEP))
+
+
+def model_joints(robot: SpaceRobot, model: SpaceRobot) -> tuple[np.ndarray, np.ndarray]:
+    """Where the model's appendage joints are read in the plant's φ_f, and the scale of the true rate.
+
+    Returns ``(joints, scale)``, one entry per appendage joint of ``model`` (the controller's model
+    before model error): the index into the plant's φ_f whose estimate (eq. 19, in the model's
+    coordinates already) is fed back for it, and the factor that turns that joint's true rate into
+    the model's (``controller.feedback = "true"``). The same robot: every joint itself, factor 1. The
+    beam plant: the root joint, whose F/T moment the model reads as K_f φ_f, so its spring moment
+    k_1 φ_1 is the model's φ_f = (k_1 / K_f) φ_1.
+    """
+    if robot is model:
+        return np.arange(model.n_app), np.ones(model.n_app)
+    root = measured_joints(robot)
+    if len(root) != model.n_app:
+        raise SpacebotError(f"the plant's F/T sensors read {len(root)} joints, the model has {model.n_app}")
+    return root, robot.stiffness[root] / model.stiffness
+
+
+def _meta(config: TrialConfig, robot: SpaceRobot, model: SpaceRobot, mode_hz: float, engine: str) -> dict[str, Any]:
     return {
         "config": to_dict(config),
         "urdf": robot.urdf_text,
         "arm_joints": list(robot.arm_joints),
         "appendage_joints": list(robot.appendage_joints),
+        "model_appendage_joints": list(model.appendage_joints),
         "appendage_stiffness": robot.stiffness.tolist(),
         "appendage_damping": robot.damping.tolist(),
         "end_point_frame": robot.end_point_frame,
@@ -79,12 +133,16 @@ class TrialSetup:
 
     Attributes:
         config: the trial.
-        robot: the plant's robot; ``believed``: the controller's and estimator's (``config.model_error``).
+        robot: the plant's robot; ``believed``: the controller's and estimator's (its model of the
+            robot, with ``config.model_error``): the same robot, or with the beam plant
+            (``config.plant``) the paper's single virtual joint while the plant is a chain.
         plant, controller, estimator, sensors: the loop's parts (the Python engine steps them);
             ``estimator`` is eq. (19) over the ``measured`` joints.
         observer: the model-based observer when ``config.estimator.kind == "observer"`` (it then
             replaces ``estimator``), else None.
         measured: indices into φ_f of the joints the F/T sensors read (one reading each).
+        feedback_joints, true_feedback_scale: for each of the model's appendage joints, the plant's
+            joint whose estimate is fed back, and the factor of its true rate (:func:`model_joints`).
         noise: the sensor noise of every read, drawn up front from the seed (``SensorSuite.noise_table``).
         xdot_des_next: ẋ_e^d(t_k + Δt) over the controlled rows, one row per control instant [m/s, rad/s].
         n_rows: control instants logged, ``config.n_steps + 1``.
@@ -100,11 +158,20 @@ class TrialSetup:
     sensors: SensorSuite
     observer: ModalObserver | None
     measured: np.ndarray
+    feedback_joints: np.ndarray
+    true_feedback_scale: np.ndarray
     noise: np.ndarray
     xdot_des_next: np.ndarray
     n_rows: int
     log: TrialLog
     meta: dict[str, Any]
+
+    def model_feedback(self, v: np.ndarray, phidot_f_est: np.ndarray) -> np.ndarray:
+        """φ̇_f of the controller's model: the plant's true rates (``controller.feedback = "true"``) or the
+        estimates over the plant's φ_f, read at :attr:`feedback_joints`."""
+        if self.config.controller.feedback == "true":
+            return v[self.robot.app_v][self.feedback_joints] * self.true_feedback_scale
+        return phidot_f_est[self.feedback_joints]
 
     def trial(self) -> Trial:
         """The log so far as a :class:`Trial`."""
@@ -122,9 +189,14 @@ class TrialSetup:
 
 
 def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: str = "python") -> TrialSetup:
-    """Build the loop's parts and input tables for ``config`` (``robot`` saves re-parsing the URDF)."""
-    robot = robot or robot_for(config)
-    if config.robot in ("", "paper") and robot.panels:
+    """Build the loop's parts and input tables for ``config`` (``robot`` saves re-parsing the URDF).
+
+    ``robot`` (or the config's) is the controller's model; the plant simulates it too, or with
+    ``plant.appendage = "beam"`` the beam chain that the model's single virtual joint stands for.
+    """
+    model = robot or robot_for(config)
+    robot = plant_robot(config, model)
+    if config.robot in ("", "paper") and model.panels:
         raise SpacebotError(
             f"config.robot is {config.robot or 'the paper'!r} but the robot given has solar panels: set "
             "config.robot to its name (e.g. 'orbit-panda'), which selects its task rows and sensors"
@@ -132,21 +204,25 @@ def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: 
     if robot.n_app < 1:
         raise SpacebotError(f"the loop needs at least one appendage joint, {robot} has none")
     dt = config.control_period_s
-    plant = Plant(robot, config.servo, dt, config.substeps)
+    substeps = config.substeps if robot is model else max(config.substeps, stable_substeps(robot, dt))
+    plant = Plant(robot, config.servo, dt, substeps)
     plant.q[robot.app_q] = config.initial_appendage_rad
     err = config.model_error
-    believed = robot
+    believed = model
     if (err.stiffness, err.appendage_mass, err.base_inertia) != (0.0, 0.0, 0.0):
-        believed = robot.perturbed(
+        believed = model.perturbed(
             stiffness=err.stiffness, appendage_mass=err.appendage_mass, base_inertia=err.base_inertia
         )
-    task_rows = robot.task_rows
+    task_rows = model.task_rows
     controller = Controller(believed, config.controller, dt, task_rows)
     sensor_params = preset(config.sensors.preset)
     sensors = SensorSuite(sensor_params, seed=config.sensors.seed)
     measured = measured_joints(robot)
+    feedback_joints, true_feedback_scale = model_joints(robot, model)
+    # eq. (19) divides each reading by the model's K_f of the joint it stands for
+    model_of_measured = [int(np.flatnonzero(feedback_joints == j)[0]) for j in measured]
     estimator = AppendageEstimator(
-        believed.stiffness[measured], dt, config.estimator.cutoff_hz, order=config.estimator.order
+        believed.stiffness[model_of_measured], dt, config.estimator.cutoff_hz, order=config.estimator.order
     )
     observer = None
     if config.estimator.kind == "observer":
@@ -174,9 +250,11 @@ def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: 
         sensors=sensors,
         observer=observer,
         measured=measured,
+        feedback_joints=feedback_joints,
+        true_feedback_scale=true_feedback_scale,
         noise=sensors.noise_table(n, robot.n_arm, len(measured)),
         xdot_des_next=xdot_des_next,
         n_rows=n,
         log=TrialLog(n, robot, dt, profile, len(measured)),
-        meta=_meta(config, robot, mode_frequency_hz(robot, plant.q), engine),
+        meta=_meta(config, robot, believed, mode_frequency_hz(robot, plant.q), engine),
     )
