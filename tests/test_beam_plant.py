@@ -41,7 +41,7 @@ def test_chain_modes_are_the_fe_beams(n_joints: int) -> None:
     assert robot.n_app == n_joints and robot.ft_joints == robot.appendage_joints[:1]
     freqs = chain_frequencies_hz(_fixed_base_mass_matrix(robot), np.asarray(robot.stiffness))
     targets = BEAM.fe_frequencies_hz(n_joints)
-    assert freqs[0] == pytest.approx(targets[0], rel=1e-9)  # the first mode exactly
+    assert freqs[0] == pytest.approx(targets[0], rel=2e-6)  # the first mode (K to 6 digits)
     np.testing.assert_allclose(freqs, targets, rtol=0.04)  # the others as near as equal segments allow
 
 

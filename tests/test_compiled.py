@@ -67,6 +67,26 @@ CASES: dict[str, TrialConfig] = {
     "planar-substeps-true-feedback": _config(
         duration_s=2.0, root="planar", substeps=2, **{"controller.feedback": "true"}
     ),
+    # the beam plant: the chain in the plant, the single virtual joint in the controller and estimator
+    "beam-simultaneous-lab": _config(
+        duration_s=3.0, **{"plant.appendage": "beam", "plant.beam_joints": 4, "sensors.preset": "lab"}
+    ),
+    "beam-rigid": _config(duration_s=2.0, **{"plant.appendage": "beam", "controller.kind": "rigid"}),
+    "beam-model-error-lag": _config(
+        duration_s=2.0,
+        **{
+            "plant.appendage": "beam",
+            "plant.beam_joints": 3,
+            "model_error.stiffness": 0.1,
+            "model_error.appendage_mass": -0.1,
+            "servo.model": "lag",
+        },
+    ),
+    "beam-planar-true-feedback": _config(
+        duration_s=2.0,
+        root="planar",
+        **{"plant.appendage": "beam", "plant.beam_joints": 2, "controller.feedback": "true"},
+    ),
 }
 
 

@@ -39,6 +39,9 @@ from spacebot.model.registry import BEAM_JOINTS_MAX, beam_urdf_path
 from spacebot.model.robot import SpaceRobot
 from spacebot.model.urdf import appendage_joint_names, chain_stiffness_factor, companion, urdf_text
 
+FIT_REGULARISATION = 1e-3
+"""Weight of log k − log(EI / h) beside the log-frequency errors, where no diagonal K is exact."""
+
 __all__ = ["BEAM_JOINTS_MAX", "BeamFit", "beam_files", "fit_beam"]
 
 
@@ -83,11 +86,17 @@ def fit_stiffness(mass_matrix: np.ndarray, targets_hz: np.ndarray, initial: np.n
         pass
     log_target = np.log((2.0 * math.pi * np.asarray(targets_hz)) ** 2)
 
-    def residual(p: np.ndarray) -> np.ndarray:
-        return np.log(scipy.linalg.eigh(np.diag(np.exp(p)), mass_matrix, eigvals_only=True)) - log_target
+    p0 = np.log(initial)
 
-    best = scipy.optimize.least_squares(residual, np.log(initial), xtol=1e-15, ftol=1e-15, gtol=1e-15)
-    k = np.exp(best.x)
+    def residual(p: np.ndarray) -> np.ndarray:
+        lam = scipy.linalg.eigh(np.diag(np.exp(p)), mass_matrix, eigvals_only=True)
+        # a faint pull towards EI / h makes the optimum unique (its valley is flat) and so reproducible
+        return np.concatenate([np.log(lam) - log_target, FIT_REGULARISATION * (p - p0)])
+
+    best = scipy.optimize.least_squares(residual, p0, xtol=1e-14, ftol=1e-14, gtol=1e-14)
+    # the valley stays flat to about 1e-5 across BLAS builds and thread counts: keep 3 digits of the
+    # shape, then make mode 1 exact (a well-conditioned scale), so the result is the same everywhere
+    k = np.array([float(f"{x:.3g}") for x in np.exp(best.x)])
     return k * (targets_hz[0] / chain_frequencies_hz(mass_matrix, k)[0]) ** 2
 
 
@@ -104,6 +113,9 @@ def fit_beam(n_joints: int, params: RobotParams = PAPER_ROBOT) -> BeamFit:
     k = fit_stiffness(M, targets, initial=np.full(n_joints, segment_stiffness))
     d = 2.0 * params.appendage.damping_ratio / (2.0 * math.pi * float(targets[0])) * k
     names = appendage_joint_names(n_joints)
+    # to 6 significant digits: where no K is exact the least-squares optimum is flat, and its last digits
+    # depend on the eigen-solver's round-off; the files stay the same everywhere
+    k, d = (np.array([float(f"{x:.6g}") for x in values]) for values in (k, d))
     passive = {name: PassiveJoint(float(ki), float(di)) for name, ki, di in zip(names, k, d, strict=True)}
     described = replace(
         companion(params, n_joints),

@@ -255,7 +255,7 @@ def plant_spec(s: TrialSetup) -> Any:
         stiffness=_floats(robot.stiffness),
         damping=_floats(robot.damping),
         n_base=int(robot.n_base),
-        substeps=int(s.config.substeps),
+        substeps=int(s.plant.substeps),  # the beam plant may need more than the config's
         servo=core.ServoSpec(
             lag=servo.model == "lag",
             time_constant_s=float(servo.time_constant_s),
@@ -278,6 +278,8 @@ def control_spec(s: TrialSetup) -> Any:
         n_base=int(model_robot.n_base),
         task_rows=_ints(s.controller.task_rows),
         feedback_true=cfg.feedback == "true",
+        feedback_joints=_ints(s.feedback_joints),
+        true_feedback_scale=_floats(s.true_feedback_scale),
         law=law_spec(cfg),
     )
 

@@ -1069,14 +1069,14 @@ namespace spacebot
     Model model; // the plant's model again, for the logged kinematics
     Data data;
     pinocchio::FrameIndex fid;
-    Indices arm_q, arm_v, app_q, app_v, measured;
-    Vec K, D;
+    Indices arm_q, arm_v, app_q, app_v, measured, feedback_joints;
+    Vec K, D, true_feedback_scale;
     Mat xdot_des;
     double dt = 0, divergence_rate = 0;
     bool feedback_true = false, use_observer = false, has_prev_cmd = false;
     Vec prev_cmd, prev_rate, arm_accel;
     Vec phi_m, phidot_m, phi_f, phidot_f, tau_true, phi_m_read, phidot_m_read, tau_read, phi_est, phidot_est,
-      feedback, xdot_row;
+      feedback, xdot_row; // feedback: phidot_f of the controller's model
     Eigen::Vector3d attitude, attitude_read;
 
     Loop(const TrialSpec & spec, std::pair<Model, pinocchio::FrameIndex> plant_model)
@@ -1109,6 +1109,11 @@ namespace spacebot
       if (controller.arm_joints() != n_arm)
         throw SpecError("control.arm_v: the controller's model has another number of arm joints than the plant");
       feedback_true = spec.control.feedback_true;
+      feedback_joints = indices("control.feedback_joints", spec.control.feedback_joints, n_app);
+      true_feedback_scale = spec.control.true_feedback_scale;
+      expect_size("control.true_feedback_scale", true_feedback_scale.size(), Index(feedback_joints.size()));
+      if (controller.appendage_joints() != 0 && Index(feedback_joints.size()) != controller.appendage_joints())
+        throw SpecError("control.feedback_joints: need one plant joint per appendage joint of the controller's model");
       const std::pair<const char *, const ChannelSpec *> channels[] = {
         {"sensors.encoder_angle.noise", &sensors.encoder_angle}, {"sensors.encoder_rate.noise", &sensors.encoder_rate},
         {"sensors.gyro_angle.noise", &sensors.gyro_angle},       {"sensors.gyro_rate.noise", &sensors.gyro_rate},
@@ -1129,7 +1134,7 @@ namespace spacebot
       tau_read.resize(n_ft);
       phi_est = Vec::Zero(n_app); // the joints no F/T sensor reads stay zero
       phidot_est = Vec::Zero(n_app);
-      feedback.resize(n_app);
+      feedback.resize(Index(feedback_joints.size()));
       xdot_row.resize(xdot_des.cols());
       use_observer = spec.observer.on;
       if (use_observer)
@@ -1217,7 +1222,11 @@ namespace spacebot
           phidot_est[measured[size_t(i)]] = estimator.phidot[i];
         }
       }
-      feedback = feedback_true ? phidot_f : phidot_est;
+      for (size_t i = 0; i < feedback_joints.size(); ++i) // setup.TrialSetup.model_feedback
+      {
+        const Index j = feedback_joints[i];
+        feedback[Index(i)] = feedback_true ? phidot_f[j] * true_feedback_scale[Index(i)] : phidot_est[j];
+      }
       xdot_row = xdot_des.row(k).transpose();
       const auto & hg = pinocchio::computeCentroidalMomentum(model, data); // the kinematics of (q, v) above
       // the log row k

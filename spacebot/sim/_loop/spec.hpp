@@ -117,6 +117,8 @@ namespace spacebot
   X(long, n_base, "the base's velocity dimension")                                                                   \
   X(Ints, task_rows, "the rows of the 6-D end-point velocity the task controls")                                     \
   X(bool, feedback_true, "feed back the plant's true phidot_f (else the estimate)")                                  \
+  X(Ints, feedback_joints, "per model appendage joint: the plant's phi_f index whose estimate it is fed")           \
+  X(Vec, true_feedback_scale, "per model appendage joint: the factor of that plant joint's true rate")              \
   X(LawSpec, law, "the law and its gains")
   SPACEBOT_SPEC_STRUCT(ControlSpec, SPACEBOT_CONTROL_SPEC)
 
