@@ -19,6 +19,7 @@ from spacebot.sim.config import BEAM_JOINTS_DEFAULT, TrialConfig, with_overrides
 from spacebot.sim.log import chain_tip_deflection
 from spacebot.sim.run import run_trial
 from spacebot.sim.setup import prepare_trial
+from tests.conftest import load_script
 
 BEAM = beam_from_params(PAPER_ROBOT.appendage)
 
@@ -156,3 +157,12 @@ def test_beam_trial_suppresses_the_beams_vibration() -> None:
 def test_plant_config_is_validated(overrides: dict[str, object], match: str) -> None:
     with pytest.raises(ParameterError, match=match):
         _beam_config(2, **overrides)
+
+
+def test_convergence_script_runs(capsys: pytest.CaptureFixture[str]) -> None:
+    script = load_script("beam_convergence")
+    assert script.main(["--max-joints", "2", "--duration", "4.0"]) == 0
+    out = capsys.readouterr().out
+    assert "smallest N within 1% (first mode) and 5% (figures) of N = 2:" in out
+    rows = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit()]
+    assert [row[0] for row in rows] == ["1", "2"] and rows[1][-2:] == ["0.0%", "yes"]  # the reference itself

@@ -56,8 +56,10 @@ PlantAppendage = Literal["virtual-joint", "beam"]
 cantilever beam as a chain of virtual joints fitted to its first modes (:func:`spacebot.model.registry.beam_robot`)."""
 
 BEAM_JOINTS_DEFAULT = 4
-"""The beam plant's default N: its first mode within 1 % of the FE beam's and the claims' figures within
-5 % of N = 8 (scripts/beam_convergence.py prints the study)."""
+"""The beam plant's default N (scripts/beam_convergence.py prints the study). On the paper's trial with
+ideal sensors every N from 1 meets the bar (first mode within 1 % of the FE beam's, the claims' figures
+within 5 % of N = 8: 1.5 % at worst); N = 4 is 0.4 % from N = 8, its four modes (up to 127 Hz) are the
+beam's exactly, and it is the largest N that one RK4 step per 2 ms keeps stable (N = 5-8 need 4-37)."""
 
 SEED_MAX = 2**63 - 1
 """The largest sensor seed: a 64-bit signed integer, what TOML and the sweep store hold."""
