@@ -39,6 +39,7 @@ def _full_meta() -> TrialMeta:
         urdf="<robot name='x'/>",
         arm_joints=("a1", "a2"),
         appendage_joints=("p1", "p2", "p3"),
+        model_appendage_joints=("p",),
         appendage_stiffness=(0.5, 1.5, 2.5),
         appendage_damping=(0.0, 0.01, 0.02),
         end_point_frame="hand",

@@ -41,7 +41,9 @@ class TrialMeta:
         config: the trial's :class:`~spacebot.sim.config.TrialConfig`; None when the log does not record it.
         urdf: the URDF text the plant was simulated with; ``""`` when not recorded.
         arm_joints: the manipulator's joint names, in the order of the ``phi_m`` columns.
-        appendage_joints: the appendage's (virtual) joint names, in the order of the ``phi_f`` columns.
+        appendage_joints: the plant's appendage (virtual) joint names, in the order of the ``phi_f`` columns.
+        model_appendage_joints: the appendage joints of the controller's model (one virtual joint, eq. 1-3, on
+            the beam plant; the plant's own otherwise).
         appendage_stiffness: K_f of each appendage joint (eq. 1) [N m/rad], as ``appendage_joints``.
         appendage_damping: D_f of each appendage joint (eq. 1) [N m s/rad], as ``appendage_joints``.
         end_point_frame: the Pinocchio frame of the end point x_e (default ``"end_point"``).
@@ -67,6 +69,7 @@ class TrialMeta:
     urdf: str = ""
     arm_joints: tuple[str, ...] = ()
     appendage_joints: tuple[str, ...] = ()
+    model_appendage_joints: tuple[str, ...] = ()
     appendage_stiffness: tuple[float, ...] = ()
     appendage_damping: tuple[float, ...] = ()
     end_point_frame: str = "end_point"
