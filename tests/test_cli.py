@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+import spacebot
+from spacebot.analysis.clearance import trial_clearance
 from spacebot.analysis.metrics import paper_claims, trial_metrics
 from spacebot.apps.cli import main
 from spacebot.sim.trial import load_trial
@@ -40,9 +42,18 @@ def test_compare_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixture
     assert [trials[k].controller for k in trials] == ["rigid", "simultaneous"]
     metrics = {kind: trial_metrics(trial) for kind, trial in trials.items()}
     # the report is the saved logs' metrics and claims, not figures of some other run
+    robot = spacebot.load_robot()
+    clearance = {kind: trial_clearance(trial, robot) for kind, trial in trials.items()}
+    for kind, c in clearance.items():
+        assert doc[kind].pop("min_clearance_pair") == list(c.pair)
+        assert doc[kind].pop("min_clearance_m") == pytest.approx(c.min_clearance_m)
+        assert doc[kind].pop("min_clearance_t_s") == pytest.approx(c.t_s)
     assert doc == {
         **{kind: pytest.approx(m.as_dict(), nan_ok=True) for kind, m in metrics.items()},
-        "claims": paper_claims(metrics["rigid"], metrics["simultaneous"]),
+        "claims": {
+            **paper_claims(metrics["rigid"], metrics["simultaneous"]),
+            "no_body_penetrates_another": not any(c.penetrating for c in clearance.values()),
+        },
     }
     assert doc["claims"]["velocity_error_during_smaller"] and doc["claims"]["position_error_during_smaller"]
     assert png_size(tmp_path / "fig9.png") == (1800, 1500)

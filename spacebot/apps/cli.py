@@ -411,8 +411,10 @@ def _cmd_trial(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
+    from spacebot.analysis.clearance import trial_clearance
     from spacebot.analysis.metrics import claim_mark, comparison_table, paper_claims, trial_metrics
     from spacebot.analysis.plots import fig9
+    from spacebot.sim.setup import plant_robot
 
     out = args.out or DEFAULT_OUT / "compare"
     trials = {}
@@ -422,6 +424,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     check_output_folder(out, [*(f"{kind}.npz" for kind in kinds), "fig9.png", "metrics.json"])
     if not args.view:
         robot = _load_robot(configs["rigid"])  # one load serves both trials, run one after the other
+        robots = dict.fromkeys(kinds, robot)
         for kind in kinds:
             trials[kind] = _run_and_save(configs[kind], out / f"{kind}.npz", labels[kind], args.quiet, robot=robot)
     else:
@@ -438,14 +441,23 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     metrics = {kind: trial_metrics(trial) for kind, trial in trials.items()}
     for kind in kinds:
         _warn_undefined(labels[kind], trials[kind], metrics[kind])
-    claims = paper_claims(metrics["rigid"], metrics["simultaneous"])
+    claims: dict[str, bool | None] = dict(paper_claims(metrics["rigid"], metrics["simultaneous"]))
+    # the bodies that must not touch, with the plant's geometry: a penetrating trial fails this claim
+    clearances = {kind: trial_clearance(trials[kind], plant_robot(configs[kind], robots[kind])) for kind in kinds}
+    claims["no_body_penetrates_another"] = not any(c.penetrating for c in clearances.values())
     fig9(trials["rigid"], trials["simultaneous"], path=out / "fig9.png")
     doc: dict[str, Any] = {kind: m.as_json_dict() for kind, m in metrics.items()}
+    for kind, c in clearances.items():
+        doc[kind].update(min_clearance_m=c.min_clearance_m, min_clearance_pair=list(c.pair), min_clearance_t_s=c.t_s)
     doc["claims"] = claims
     (out / "metrics.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
     if not args.quiet:
         print()
         print(comparison_table(metrics["rigid"], metrics["simultaneous"]))
+        for kind, c in clearances.items():
+            print(
+                f"min clearance {labels[kind]:20s} {c.min_clearance_m * 1e3:8.2f} mm  {' - '.join(c.pair)} at t = {c.t_s:.2f} s"
+            )
         print()
     for claim, holds in claims.items():
         print(f"  {claim_mark(holds)} {claim}")
