@@ -184,8 +184,7 @@ def _progress_bar(label: str, quiet: bool, position: int = 0) -> Iterator[Callab
             bar = tqdm(
                 total=total, desc=label, unit="step", delay=1.0, leave=False, dynamic_ncols=True, position=position
             )
-        bar.n = done
-        bar.refresh()
+        bar.update(done - bar.n)  # tqdm's own pacing: nothing before its delay, at most a few redraws a second
 
     try:
         yield update
