@@ -44,9 +44,9 @@ def free_accelerations(
     q: np.ndarray,
     v: np.ndarray,
     H_ff: np.ndarray,
-    free: np.ndarray,
+    free: np.ndarray | slice,
     tau_free: np.ndarray,
-    known: np.ndarray,
+    known: np.ndarray | slice,
     a_known: np.ndarray,
 ) -> np.ndarray:
     """Eq. (4) with known accelerations ``a_known`` on the joints ``known`` and known torques ``tau_free``
@@ -61,6 +61,11 @@ def free_accelerations(
     a[known] = a_known
     a[free] = solve_spd(H_ff, tau_free - pin.rnea(model, data, q, v, a)[free])
     return a
+
+
+def _block(idx: np.ndarray | slice) -> tuple[slice, slice] | tuple[np.ndarray, ...]:
+    """The index of the square block of H on the joints ``idx`` (a view where ``idx`` is a slice)."""
+    return (idx, idx) if isinstance(idx, slice) else np.ix_(idx, idx)
 
 
 class Plant:
@@ -79,11 +84,14 @@ class Plant:
         self.dt, self.substeps = control_period_s, substeps
         self.q = robot.initial_configuration()
         self.v = np.zeros(self.model.nv)
-        self._arm = robot.arm_v  # prescribed accelerations
+        self._arm_idx = robot.arm_v  # prescribed accelerations
         # the base's and the appendage's accelerations follow from eq. (4): zero wrench on the base, eq. (5)
-        self._free = np.concatenate([np.arange(robot.n_base), robot.app_v])
-        self._free_block = np.ix_(self._free, self._free)  # H_ff of eq. (4) in H
-        self._tau_free = np.zeros(len(self._free))  # the base's zero wrench, then eq. (5) (set per stage)
+        self._free_idx = np.concatenate([np.arange(robot.n_base), robot.app_v])
+        # as slices where contiguous (the paper's robots: [base, appendage] then the arm), so that the
+        # per-stage indexing takes views, not copies
+        self._arm, self._free = index_slice(self._arm_idx), index_slice(self._free_idx)
+        self._free_block = _block(self._free)  # H_ff of eq. (4) in H
+        self._tau_free = np.zeros(len(self._free_idx))  # the base's zero wrench, then eq. (5) (set per stage)
         self._K, self._D = robot.stiffness, robot.damping
         self._app_q, self._app_v = index_slice(robot.app_q), index_slice(robot.app_v)  # views where contiguous
 
@@ -107,10 +115,11 @@ class Plant:
         limit = self.servo.torque_limit_nm
         if math.isfinite(limit) and np.any(np.abs(tau_m) > limit):
             saturated = np.abs(tau_m) > limit
-            driven = np.concatenate([free, arm[saturated]])
+            arm_idx = self._arm_idx
+            driven = np.concatenate([self._free_idx, arm_idx[saturated]])
             tau_driven = np.concatenate([tau_free, np.clip(tau_m[saturated], -limit, limit)])
             H_dd = H[np.ix_(driven, driven)]
-            a = free_accelerations(model, data, q, v, H_dd, driven, tau_driven, arm[~saturated], a_m[~saturated])
+            a = free_accelerations(model, data, q, v, H_dd, driven, tau_driven, arm_idx[~saturated], a_m[~saturated])
             tau_m = pin.rnea(model, data, q, v, a)[arm]
         return a, tau_m
 
@@ -129,15 +138,15 @@ class Plant:
         Classical RK4 on the manifold (``pin.integrate``), ``substeps`` steps of h = Δt / substeps;
         the torques are the steps' RK4-weighted mean.
         """
-        if len(qdot_m_cmd) != len(self._arm):
+        if len(qdot_m_cmd) != len(self._arm_idx):
             raise ValueError(
-                f"step: the command needs one rate per arm joint ({len(self._arm)}), got {len(qdot_m_cmd)}"
+                f"step: the command needs one rate per arm joint ({len(self._arm_idx)}), got {len(qdot_m_cmd)}"
             )
         model, q, v, h = self.model, self.q, self.v, self.dt / self.substeps
         limit = self.servo.rate_limit_radps
         cmd = np.asarray(qdot_m_cmd, dtype=float).clip(-limit, limit)
         a_hold = (cmd - v[self._arm]) / self.dt
-        tau_sum = np.zeros(len(self._arm))
+        tau_sum = np.zeros(len(self._arm_idx))
         for _ in range(self.substeps):
             a1, tau1 = self.accelerations(q, v, self.arm_acceleration(v, cmd, a_hold))
             v2, q2 = v + 0.5 * h * a1, pin.integrate(model, q, 0.5 * h * v)
