@@ -12,6 +12,7 @@ state. The base block H_b is factored once per configuration (:func:`cho_factor`
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -132,10 +133,10 @@ class BaseFactor(NamedTuple):
     Hb_inv_Hbc: np.ndarray
 
 
-def base_factor(H: np.ndarray, base: slice, joints: np.ndarray) -> BaseFactor:
-    """H_b factored by Cholesky (:func:`cho_factor`), H_bc (eq. 9) and H_b⁻¹ H_bc by :func:`cho_solve`."""
-    H_b = cho_factor(H[base, base])
-    H_bc = H[base, joints]  # eq. (9)
+def base_factor(H_base: np.ndarray, H_bc: np.ndarray) -> BaseFactor:
+    """H_b (the base's block ``H_base`` of H) factored by Cholesky (:func:`cho_factor`), H_bc of eq. (9)
+    and H_b⁻¹ H_bc by :func:`cho_solve`."""
+    H_b = cho_factor(H_base)
     return BaseFactor(H_b, H_bc, cho_solve(H_b, H_bc))
 
 
@@ -192,7 +193,8 @@ def evaluate(
     """:func:`coupled_dynamics` into ``data``, without checking q and v (the controller's, every step)."""
     model, base, joints = robot.model, robot.base_v, robot.joint_v
     H = pin.crba(model, data, q)  # Pinocchio's binding returns it whole (both triangles), a new array
-    factor = base_factor(H, base, joints)
+    H_joints = H[:, joints]  # the joints' columns: H_bc of eq. (9) in the base rows, H_rr in the joints'
+    factor = base_factor(H[base, base], H_joints[base])
     v = np.array(v, dtype=float)  # the caller's stays as it is
     if zero_momentum:
         v[base] = zero_momentum_base_velocity(factor, v[joints])
@@ -201,7 +203,7 @@ def evaluate(
     return CoupledDynamics(
         H=H,
         c=c,
-        H_hat=generalized_inertia(H[joints][:, joints], factor),
+        H_hat=generalized_inertia(H_joints[joints], factor),
         c_hat=generalized_velocity_terms(c[joints], c[base], factor),
         J=J,
         J_g=generalized_jacobian(J[:, joints], J[:, base], factor),
@@ -211,10 +213,18 @@ def evaluate(
     )
 
 
+@functools.lru_cache(maxsize=8)
+def identity(n: int) -> np.ndarray:
+    """The n × n identity, made once per size and read-only (every control step subtracts from one)."""
+    eye = np.eye(n)
+    eye.setflags(write=False)
+    return eye
+
+
 def null_space_projector(J: np.ndarray, J_pinv: np.ndarray | None = None) -> np.ndarray:
     """I − J⁺J, the projector onto the null space of J (eq. 12); ``J_pinv``: a J⁺ to use (default: numpy's)."""
     J_pinv = np.linalg.pinv(J) if J_pinv is None else J_pinv
-    return np.eye(J.shape[1]) - J_pinv @ J
+    return identity(J.shape[1]) - J_pinv @ J
 
 
 def null_space_gamma(H_hat_fm: np.ndarray, P: np.ndarray) -> float:

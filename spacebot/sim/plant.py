@@ -155,8 +155,8 @@ class Plant:
             a3, tau3 = self.accelerations(q3, v3, self.arm_acceleration(v3, cmd, a_hold))
             v4, q4 = v + h * a3, pin.integrate(model, q, h * v3)
             a4, tau4 = self.accelerations(q4, v4, self.arm_acceleration(v4, cmd, a_hold))
-            q = pin.integrate(model, q, h / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4))
-            v = v + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-            tau_sum += (tau1 + 2.0 * tau2 + 2.0 * tau3 + tau4) / 6.0
+            q = pin.integrate(model, q, h / 6.0 * (v + 2.0 * (v2 + v3) + v4))
+            v = v + h / 6.0 * (a1 + 2.0 * (a2 + a3) + a4)
+            tau_sum += (tau1 + 2.0 * (tau2 + tau3) + tau4) / 6.0
         self.q, self.v = q, v
         return StepResult(tau_sum / self.substeps)

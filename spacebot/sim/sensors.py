@@ -248,7 +248,7 @@ class SensorSuite:
                 from the generator, in the module's fixed order.
         """
         n = len(phi_m)
-        true = np.concatenate([np.asarray(x, dtype=float) for x in (phi_m, phidot_m, base_attitude, base_rate, tau_ft)])
+        true = np.concatenate((phi_m, phidot_m, base_attitude, base_rate, tau_ft), dtype=float)
         if noise is None:  # one read's draws, in the module's fixed order, as noise_table makes them
             noise = self.noise_table(1, n, len(tau_ft))[0]
         if len(noise) != len(true):
