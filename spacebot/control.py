@@ -21,7 +21,7 @@ from scipy.linalg import lapack
 
 from spacebot.dynamics import POSITION_ROWS, CoupledDynamics, evaluate, null_space_gamma, null_space_projector
 from spacebot.errors import ParameterError
-from spacebot.model.robot import SpaceRobot
+from spacebot.model.robot import SpaceRobot, index_slice
 from spacebot.sim.config import ControllerConfig
 
 ROW_PINV_EPS = 1e-12
@@ -194,6 +194,8 @@ class Controller:
         self._data = self.model_robot.model.createData()
         self._q = self.model_robot.initial_configuration()
         self._v = np.zeros(self.model_robot.model.nv)
+        r = self.model_robot  # its joints' indices, as slices where contiguous (views)
+        self._arm_q, self._arm_v, self._app_v = index_slice(r.arm_q), index_slice(r.arm_v), index_slice(r.app_v)
 
     def model_state(self, inp: ControlInput) -> tuple[np.ndarray, np.ndarray]:
         """(q, v) of the control model: eq. (20)-(21)'s φ_f = 0, the measured attitude and rates.
@@ -208,9 +210,9 @@ class Controller:
             q[2], q[3] = math.cos(inp.base_attitude[2]), math.sin(inp.base_attitude[2])
         else:  # the quaternion (x, y, z, w) of R = R_z(yaw) R_y(pitch) R_x(roll)
             q[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(np.asarray(inp.base_attitude, dtype=float))).coeffs()
-        q[r.arm_q] = inp.phi_m
-        v[r.arm_v] = inp.phidot_m
-        v[r.app_v] = inp.phidot_f[: r.n_app]
+        q[self._arm_q] = inp.phi_m
+        v[self._arm_v] = inp.phidot_m
+        v[self._app_v] = inp.phidot_f[: r.n_app]
         return q, v
 
     def dynamics(self, inp: ControlInput) -> CoupledDynamics:
@@ -231,4 +233,5 @@ class Controller:
             cmd = suppression_control(dyn, inp.phidot_m, inp.phidot_f, self.dt, cfg)
         else:
             cmd = simultaneous_control(dyn, inp.phidot_m, inp.phidot_f, inp.xdot_des, self.dt, cfg, self._rows)
-        return cmd.clip(-cfg.max_command_radps, cfg.max_command_radps)
+        limit = cfg.max_command_radps
+        return np.minimum(np.maximum(cmd, -limit), limit)  # a clip (ndarray.clip's wrapper costs more)

@@ -79,6 +79,7 @@ class AppendageEstimator:
                 f"stiffness_nm_per_rad must be a non-empty vector of finite values > 0, got {stiffness_nm_per_rad}"
             )
         self.b, self.a = low_pass_coefficients(cutoff_hz, control_period_s, order)
+        self._b_col, self._a_col = self.b[:, np.newaxis], self.a[:, np.newaxis]  # for low_pass_step
         self.stiffness_nm_per_rad = k_f
         self.control_period_s = float(control_period_s)
         self.cutoff_hz = float(cutoff_hz)
@@ -108,7 +109,7 @@ class AppendageEstimator:
         phi = tau / self.stiffness_nm_per_rad  # eq. (19)
         rate = (phi - self._phi_prev) / self.control_period_s if self._started else np.zeros_like(phi)
         self._phi_prev, self._started = phi, True
-        return phi.copy(), low_pass_step(self.b, self.a, self._z, rate)
+        return phi.copy(), low_pass_step(self._b_col, self._a_col, self._z, rate)
 
     def group_delay_s(self, frequency_hz: float) -> float:
         """Group delay [s] of the whole φ̇_f path at ``frequency_hz``: filter plus backward difference.
@@ -130,8 +131,9 @@ def low_pass_step(b: np.ndarray, a: np.ndarray, z: np.ndarray, x: np.ndarray) ->
 
         y = b_0 x + z_0,    z_i ← b_(i+1) x − a_(i+1) y + z_(i+1)
 
+    ``b``, ``a``: the coefficients as (order + 1) × 1 columns, so that each row scales the whole input;
     ``z`` is the delay line, (order + 1) × n with a last row of zeros, updated in place.
     """
     y = b[0] * x + z[0]
-    z[:-1] = b[1:, np.newaxis] * x - a[1:, np.newaxis] * y + z[1:]
+    z[:-1] = b[1:] * x - a[1:] * y + z[1:]
     return y

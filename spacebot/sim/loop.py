@@ -38,6 +38,7 @@ import numpy as np
 import pinocchio as pin
 
 from spacebot.control import ControlInput
+from spacebot.model.robot import index_slice
 from spacebot.sim.setup import DIVERGENCE_RATE, Progress, TrialSetup
 
 
@@ -47,6 +48,7 @@ def run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[flo
     kalman, measured = s.observer, s.measured
     model, data, fid = robot.model, robot.model.createData(), robot.end_point_frame_id
     dt, log, true_feedback = s.config.control_period_s, s.log.arrays, s.config.controller.feedback == "true"
+    arm_q, arm_v, app_v = index_slice(robot.arm_q), index_slice(robot.arm_v), index_slice(robot.app_v)  # views
     # the observer's inputs over the last period: the ideal servo's φ̈_m, and Ĥ_fm, ĉ_f of the last model
     arm_accel: np.ndarray | None = None
     coupling: np.ndarray | None = None
@@ -63,7 +65,7 @@ def run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[flo
         tau_ft = -plant.passive_torque(q, v)[measured]  # the reaction on the base, −τ_f of eq. (5)
 
         # sense (the encoders, the gyroscope, the F/T sensors)
-        read = sensors.read(q[robot.arm_q], v[robot.arm_v], attitude, omega_world, tau_ft, noise=s.noise[k])
+        read = sensors.read(q[arm_q], v[arm_v], attitude, omega_world, tau_ft, noise=s.noise[k])
 
         # estimate φ_f, φ̇_f: eq. (19) for the measured joints (the others fed back as zero), or the observer
         if kalman is not None:
@@ -73,7 +75,7 @@ def run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[flo
         else:
             phi_f_est, phidot_f_est = np.zeros(robot.n_app), np.zeros(robot.n_app)
             phi_f_est[measured], phidot_f_est[measured] = estimator.update(read.tau_ft)
-        feedback = v[robot.app_v] if true_feedback else phidot_f_est
+        feedback = v[app_v] if true_feedback else phidot_f_est
         inp = ControlInput(read.base_attitude, read.phi_m, read.phidot_m, feedback, s.xdot_des_next[k])
 
         # the model (eq. 6-11) and the law (eq. 17, 18 or 25)
@@ -112,4 +114,4 @@ def run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[flo
 def diverged(v: np.ndarray, cmd: np.ndarray) -> bool:
     """A velocity component at or above :data:`~spacebot.sim.setup.DIVERGENCE_RATE` or a non-finite
     value (NaN fails every comparison). A command is bounded by ``max_command_radps``: only NaN fails it."""
-    return not ((np.abs(v) < DIVERGENCE_RATE).all() and np.isfinite(cmd).all())
+    return not (np.abs(v).max() < DIVERGENCE_RATE and np.isfinite(cmd).all())  # NaN's max is NaN

@@ -144,7 +144,7 @@ class Plant:
             )
         model, q, v, h = self.model, self.q, self.v, self.dt / self.substeps
         limit = self.servo.rate_limit_radps
-        cmd = np.asarray(qdot_m_cmd, dtype=float).clip(-limit, limit)
+        cmd = np.minimum(np.maximum(qdot_m_cmd, -limit), limit)  # a clip (ndarray.clip's wrapper costs more)
         a_hold = (cmd - v[self._arm]) / self.dt
         tau_sum = np.zeros(len(self._arm_idx))
         for _ in range(self.substeps):

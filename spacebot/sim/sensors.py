@@ -200,6 +200,20 @@ def noise_columns(n_arm: int, n_app: int) -> Mapping[str, slice]:
     return MappingProxyType(out)
 
 
+class ColumnImperfections(NamedTuple):
+    """The offset of every column of a read and the quanta of the quantised ones (:func:`noise_columns`).
+
+    Attributes:
+        offset: each column's offset [channel units].
+        grid: the columns whose quantum is > 0.
+        quantum: their quanta [channel units], one per entry of ``grid``.
+    """
+
+    offset: np.ndarray
+    grid: np.ndarray
+    quantum: np.ndarray
+
+
 class SensorSuite:
     """All the robot's sensors, with one random generator drawn in the documented fixed order."""
 
@@ -210,7 +224,7 @@ class SensorSuite:
             (c.std, c.offset, c.quantum)
             for c in (params.encoder_angle, params.encoder_rate, params.gyro_angle, params.gyro_rate, params.ft_torque)
         )
-        self._imperfections: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+        self._imperfections: dict[tuple[int, int], ColumnImperfections] = {}
 
     def noise_table(self, n_reads: int, n_arm: int, n_app: int) -> np.ndarray:
         """The noise of the next ``n_reads`` reads, drawn now: (n_reads, 2 n_arm + 6 + n_app) [channel units].
@@ -255,28 +269,27 @@ class SensorSuite:
             raise ParameterError(
                 f"the noise row has {len(noise)} values for a read of {len(true)} (noise_table's width)"
             )
-        offset, quantum = self._column_imperfections(n, len(tau_ft))
-        values = imperfect(true, offset, quantum, noise)
+        values = imperfect(true, self._column_imperfections(n, len(tau_ft)), noise)
         return SensorReadings(values[:n], values[n : 2 * n], values[2 * n : 2 * n + 3],
                               values[2 * n + 3 : 2 * n + 6], values[2 * n + 6 :])  # fmt: skip
 
-    def _column_imperfections(self, n_arm: int, n_app: int) -> tuple[np.ndarray, np.ndarray]:
-        """Each column's offset and quantum in a read of ``n_arm`` arm joints and ``n_app`` F/T values
-        (columns as :func:`noise_columns`), made once per shape."""
+    def _column_imperfections(self, n_arm: int, n_app: int) -> ColumnImperfections:
+        """Each column's offset and the quantised columns' quanta in a read of ``n_arm`` arm joints and
+        ``n_app`` F/T values (columns as :func:`noise_columns`), made once per shape."""
         if (n_arm, n_app) not in self._imperfections:
             width = 2 * n_arm + 6 + n_app
             offset, quantum = np.zeros(width), np.zeros(width)
             for cols, (_, off, quant) in zip(noise_columns(n_arm, n_app).values(), self._channels, strict=True):
                 offset[cols], quantum[cols] = off, quant
-            self._imperfections[n_arm, n_app] = (offset, quantum)
+            grid = np.flatnonzero(quantum > 0.0)
+            self._imperfections[n_arm, n_app] = ColumnImperfections(offset, grid, quantum[grid])
         return self._imperfections[n_arm, n_app]
 
 
-def imperfect(true: np.ndarray, offset: np.ndarray, quantum: np.ndarray, noise: np.ndarray) -> np.ndarray:
-    """The readings of true values: value + offset + noise, then quantum · round(· / quantum) where
-    quantum > 0 (numpy's rounding, half to even); all arguments columnwise (:func:`noise_columns`)."""
-    reading = true + offset + noise
-    grid = quantum > 0.0
-    if grid.any():
-        reading[grid] = quantum[grid] * np.rint(reading[grid] / quantum[grid])
+def imperfect(true: np.ndarray, columns: ColumnImperfections, noise: np.ndarray) -> np.ndarray:
+    """The readings of true values: value + offset + noise, then quantum · round(· / quantum) on the
+    quantised columns (numpy's rounding, half to even); ``true`` and ``noise`` columnwise (:func:`noise_columns`)."""
+    reading = true + columns.offset + noise
+    if columns.grid.size:
+        reading[columns.grid] = columns.quantum * np.rint(reading[columns.grid] / columns.quantum)
     return reading
