@@ -6,8 +6,9 @@ Velocity convention is Pinocchio's: for the free-flyer root v = [v_base_local, �
 Each equation is one function: eq. (7) :func:`generalized_inertia`, eq. (8)
 :func:`generalized_velocity_terms`, eq. (10)-(11) :func:`generalized_jacobian`, the upper row of
 eq. (4) from rest :func:`zero_momentum_base_velocity`; :func:`coupled_dynamics` evaluates them at one
-state. The base block H_b is factored once per configuration (:func:`cho_factor`, LAPACK's Cholesky,
-:func:`base_factor`, with eq. 9's H_bc) and every H_b⁻¹ is a ``cho_solve`` with that factor.
+state. The base block H_b is factored once per configuration, together with the one solve H_b⁻¹ H_bc
+that eq. (7), (8) and (10) share (:func:`base_factor`, LAPACK's Cholesky; eq. 9's H_bc); any other
+H_b⁻¹ is a :func:`cho_solve` with that factor.
 """
 
 from __future__ import annotations
@@ -44,6 +45,15 @@ def cho_solve(factor: np.ndarray, B: np.ndarray) -> np.ndarray:
     """A⁻¹ B from :func:`cho_factor`'s factor of A (LAPACK's ``dpotrs``, as ``scipy.linalg.cho_solve``)."""
     x, _ = lapack.dpotrs(factor, B)
     return x
+
+
+def cho_factor_solve(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`cho_factor` of A and A⁻¹ B (:func:`cho_solve`) in one call of LAPACK's ``dposv``, which
+    factors A by Cholesky and solves with that factor. LinAlgError when A is not positive definite."""
+    factor, x, info = lapack.dposv(A, B)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"the matrix is not positive definite (LAPACK dposv info {info})")
+    return factor, x
 
 
 @dataclass(frozen=True)
@@ -123,7 +133,7 @@ class BaseFactor(NamedTuple):
     """What eq. (7), (8) and (10) share at one configuration: H_b factored, H_bc of eq. (9), H_b⁻¹ H_bc.
 
     Attributes:
-        H_b: :func:`cho_factor` of the base's block of H.
+        H_b: the Cholesky factor of the base's block of H, in the upper triangle (for :func:`cho_solve`).
         H_bc: eq. (9), [H_bm H_bf]: the base rows of H over the joints φ = [φ_m; φ_f].
         Hb_inv_Hbc: ``cho_solve(H_b, H_bc)``.
     """
@@ -134,10 +144,10 @@ class BaseFactor(NamedTuple):
 
 
 def base_factor(H_base: np.ndarray, H_bc: np.ndarray) -> BaseFactor:
-    """H_b (the base's block ``H_base`` of H) factored by Cholesky (:func:`cho_factor`), H_bc of eq. (9)
-    and H_b⁻¹ H_bc by :func:`cho_solve`."""
-    H_b = cho_factor(H_base)
-    return BaseFactor(H_b, H_bc, cho_solve(H_b, H_bc))
+    """H_b (the base's block ``H_base`` of H) factored by Cholesky, H_bc of eq. (9) and H_b⁻¹ H_bc: the
+    factor and the solve of :func:`cho_factor` and :func:`cho_solve`, in one LAPACK call (:func:`cho_factor_solve`)."""
+    H_b, Hb_inv_Hbc = cho_factor_solve(H_base, H_bc)
+    return BaseFactor(H_b, H_bc, Hb_inv_Hbc)
 
 
 def zero_momentum_base_velocity(base: BaseFactor, phidot: np.ndarray) -> np.ndarray:
@@ -155,8 +165,11 @@ def generalized_inertia(H_rr: np.ndarray, base: BaseFactor) -> np.ndarray:
 
 
 def generalized_velocity_terms(c_r: np.ndarray, c_b: np.ndarray, base: BaseFactor) -> np.ndarray:
-    """Eq. (8): ĉ = c_r − H_bcᵀ H_b⁻¹ c_b, with c_r = [c_m; c_f] and c_b the base's velocity terms."""
-    return c_r - base.H_bc.T @ cho_solve(base.H_b, c_b)
+    """Eq. (8): ĉ = c_r − H_bcᵀ H_b⁻¹ c_b, with c_r = [c_m; c_f] and c_b the base's velocity terms.
+
+    H_b is symmetric, so H_bcᵀ H_b⁻¹ = (H_b⁻¹ H_bc)ᵀ: the solve :func:`base_factor` made already, no other.
+    """
+    return c_r - base.Hb_inv_Hbc.T @ c_b
 
 
 def generalized_jacobian(J_r: np.ndarray, J_b: np.ndarray, base: BaseFactor) -> np.ndarray:
