@@ -38,6 +38,7 @@ import numpy as np
 import pinocchio as pin
 
 from spacebot.control import ControlInput
+from spacebot.model.robot import index_slice
 from spacebot.sim.setup import DIVERGENCE_RATE, Progress, TrialSetup
 
 
@@ -47,6 +48,7 @@ def run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[flo
     kalman, measured = s.observer, s.measured
     model, data, fid = robot.model, robot.model.createData(), robot.end_point_frame_id
     dt, log = s.config.control_period_s, s.log.arrays
+    arm_q, arm_v = index_slice(robot.arm_q), index_slice(robot.arm_v)  # views
     # the observer's inputs over the last period: the ideal servo's φ̈_m, and Ĥ_fm, ĉ_f of the last model
     arm_accel: np.ndarray | None = None
     coupling: np.ndarray | None = None
@@ -63,7 +65,7 @@ def run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[flo
         tau_ft = -plant.passive_torque(q, v)[measured]  # the reaction on the base, −τ_f of eq. (5)
 
         # sense (the encoders, the gyroscope, the F/T sensors)
-        read = sensors.read(q[robot.arm_q], v[robot.arm_v], attitude, omega_world, tau_ft, noise=s.noise[k])
+        read = sensors.read(q[arm_q], v[arm_v], attitude, omega_world, tau_ft, noise=s.noise[k])
 
         # estimate φ_f, φ̇_f: eq. (19) for the measured joints (the others fed back as zero), or the observer
         if kalman is not None:
@@ -112,4 +114,4 @@ def run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[flo
 def diverged(v: np.ndarray, cmd: np.ndarray) -> bool:
     """A velocity component at or above :data:`~spacebot.sim.setup.DIVERGENCE_RATE` or a non-finite
     value (NaN fails every comparison). A command is bounded by ``max_command_radps``: only NaN fails it."""
-    return not ((np.abs(v) < DIVERGENCE_RATE).all() and np.isfinite(cmd).all())
+    return not (np.abs(v).max() < DIVERGENCE_RATE and np.isfinite(cmd).all())  # NaN's max is NaN
