@@ -104,3 +104,20 @@ def synthetic_trial_log(t: np.ndarray, *, meta: spacebot.TrialMeta, **signals: n
     defaults = {"q": np.zeros((n, 11)), "v": np.zeros((n, 10)), "tau_m": np.zeros((n, 3)), "momentum": np.zeros((n, 6))}
     names = ("root", "arm_1", "arm_2", "arm_3", "appendage")
     return Trial(t=t, **{**defaults, **signals}, joint_names=names, meta=meta)
+
+
+def one_error_line(err: str) -> str:
+    """The single ``spacebot: error:`` line of ``err``; fails on a traceback or several errors."""
+    assert "Traceback" not in err, err
+    errors = [line for line in err.splitlines() if line.startswith("spacebot: error:")]
+    assert len(errors) == 1, err
+    return errors[0]
+
+
+def forbid_simulation(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Make any trial run fail the test: the check under test must come before the simulation."""
+
+    def run_trial(*args: Any, **kwargs: Any) -> spacebot.Trial:
+        raise AssertionError("a trial ran before the bad input was refused")
+
+    monkeypatch.setattr("spacebot.sim.run.run_trial", run_trial)

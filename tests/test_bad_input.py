@@ -32,25 +32,9 @@ from spacebot.sim.setup import MAX_LOG_VALUES, check_log_size, default_config, l
 from spacebot.sim.trial import Trial
 from spacebot.viz.errors import ViewerError
 from spacebot.viz.model import view_model_of_robot
+from tests.conftest import forbid_simulation, one_error_line
 
 SHORT = ["--duration", "0.2", "--quiet"]
-
-
-def one_error_line(err: str) -> str:
-    """The single ``spacebot: error:`` line of ``err``; fails on a traceback or several errors."""
-    assert "Traceback" not in err, err
-    errors = [line for line in err.splitlines() if line.startswith("spacebot: error:")]
-    assert len(errors) == 1, err
-    return errors[0]
-
-
-def forbid_simulation(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Make any trial run fail the test: the check under test must come before the simulation."""
-
-    def run_trial(*args: Any, **kwargs: Any) -> Trial:
-        raise AssertionError("a trial ran before the bad input was refused")
-
-    monkeypatch.setattr("spacebot.sim.run.run_trial", run_trial)
 
 
 def copy_robot(tmp_path: Path, name: str = "paper") -> Path:

@@ -36,6 +36,7 @@ from spacebot.apps.cli import check_output_folder, main, partial_log_path, viewe
 from spacebot.errors import OutputPathError, SpacebotError, TrialFileError
 from spacebot.sim.config import TrialConfig
 from spacebot.sim.trial import ARRAY_FIELDS, Trial, load_trial, meta_json, read_trial_meta
+from tests.conftest import forbid_simulation, one_error_line
 
 SHORT = ["--duration", "0.2", "--quiet"]
 """A trial long enough to log a few samples, short enough for many CLI runs."""
@@ -56,23 +57,6 @@ def trial() -> Trial:
 @pytest.fixture(scope="module")
 def log_bytes(trial: Trial, tmp_path_factory: pytest.TempPathFactory) -> bytes:
     return trial.save(tmp_path_factory.mktemp("log") / "t.npz").read_bytes()
-
-
-def one_error_line(err: str) -> str:
-    """The single ``spacebot: error:`` line of ``err``; fails on a traceback or several errors."""
-    assert "Traceback" not in err, err
-    errors = [line for line in err.splitlines() if line.startswith("spacebot: error:")]
-    assert len(errors) == 1, err
-    return errors[0]
-
-
-def forbid_simulation(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Make any trial run fail the test: the check under test must come before the simulation."""
-
-    def run_trial(*args: Any, **kwargs: Any) -> Trial:
-        raise AssertionError("a trial ran before the output folder was checked")
-
-    monkeypatch.setattr("spacebot.sim.run.run_trial", run_trial)
 
 
 # --- item 1: output locations are checked before any simulation -------------------------------------

@@ -13,12 +13,12 @@ import sys
 import tempfile
 import threading
 import time
-import warnings
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from spacebot.apps._warnings import warnings_as_lines
 from spacebot.errors import OutputPathError, SpacebotError
 from spacebot.sim.sensors import SENSOR_PRESET_NAMES
 
@@ -253,23 +253,11 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
-@contextmanager
-def _viewer_warnings() -> Iterator[None]:
+def _viewer_warnings() -> Any:
     """Show each :class:`spacebot.viz.errors.ViewerWarning` as one ``spacebot: warning:`` line on stderr."""
     from spacebot.viz.errors import ViewerWarning
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("always", ViewerWarning)
-        shown = warnings.showwarning
-
-        def show(message: Any, category: Any, filename: str, lineno: int, file: Any = None, line: Any = None) -> None:
-            if issubclass(category, ViewerWarning):
-                print(f"spacebot: warning: {message}", file=sys.stderr, flush=True)
-            else:
-                shown(message, category, filename, lineno, file, line)
-
-        warnings.showwarning = show
-        yield
+    return warnings_as_lines(ViewerWarning)
 
 
 @contextmanager

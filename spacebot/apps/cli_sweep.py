@@ -4,13 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
-import warnings
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from spacebot.apps._warnings import warnings_as_lines
 from spacebot.errors import SpacebotError
 
 MAX_ERRORS_SHOWN = 5
@@ -23,23 +20,11 @@ def _positive(text: str) -> int:
     return value
 
 
-@contextmanager
-def _sweep_warnings() -> Iterator[None]:
+def _sweep_warnings() -> Any:
     """Show each :class:`spacebot.analysis.sweep.SweepWarning` as one ``spacebot: warning:`` line on stderr."""
     from spacebot.analysis.sweep import SweepWarning
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("always", SweepWarning)
-        shown = warnings.showwarning
-
-        def show(message: Any, category: Any, filename: str, lineno: int, file: Any = None, line: Any = None) -> None:
-            if issubclass(category, SweepWarning):
-                print(f"spacebot: warning: {message}", file=sys.stderr, flush=True)
-            else:
-                shown(message, category, filename, lineno, file, line)
-
-        warnings.showwarning = show
-        yield
+    return warnings_as_lines(SweepWarning)
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
