@@ -500,17 +500,7 @@ def with_overrides(config: TrialConfig, overrides: dict[str, Any]) -> TrialConfi
     robot = overrides.get("robot", config.robot)
     if isinstance(robot, str) and robot != config.robot:
         data = to_dict(for_robot(config, robot))
-    for dotted, value in overrides.items():
-        node = data
-        *parents, leaf = dotted.split(".")
-        for part in parents:
-            if not isinstance(node.get(part), dict):
-                raise ParameterError(f"unknown key {dotted}: {part!r} is not a section")
-            node = node[part]
-        if leaf not in node:
-            hint = _did_you_mean(leaf, sorted(node), ".".join([*parents, "{}"]))
-            raise ParameterError(f"unknown key {dotted}{hint}; valid keys here: {', '.join(sorted(node))}")
-        node[leaf] = value
+    _set_dotted(data, overrides)
     return from_dict(TrialConfig, data)
 
 
@@ -556,16 +546,20 @@ def for_robot(config: TrialConfig, name: str) -> TrialConfig:
     return from_dict(TrialConfig, data)
 
 
-def _set_dotted(data: dict[str, Any], values: Mapping[str, Any], where: str) -> None:
+def _set_dotted(data: dict[str, Any], values: Mapping[str, Any], where: str | None = None) -> None:
+    """Write each ``dotted.key: value`` of ``values`` into the nested ``data`` (a config's :func:`to_dict`);
+    an unknown key is a ParameterError naming it (after ``where``, if given) with the valid keys there."""
+    prefix = f"{where}: " if where else ""
     for dotted, value in values.items():
         node = data
         *parents, leaf = dotted.split(".")
         for part in parents:
             if not isinstance(node.get(part), dict):
-                raise ParameterError(f"{where}: unknown key {dotted}")
+                raise ParameterError(f"{prefix}unknown key {dotted}: {part!r} is not a section")
             node = node[part]
         if leaf not in node:
-            raise ParameterError(f"{where}: unknown key {dotted}")
+            hint = _did_you_mean(leaf, sorted(node), ".".join([*parents, "{}"]))
+            raise ParameterError(f"{prefix}unknown key {dotted}{hint}; valid keys here: {', '.join(sorted(node))}")
         node[leaf] = value
 
 
