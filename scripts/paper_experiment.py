@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from spacebot.analysis.metrics import comparison_table, paper_claims, trial_metrics
+from spacebot.analysis.metrics import claim_mark, comparison_table, paper_claims, rest_trial_config, trial_metrics
 from spacebot.analysis.plots import fig9
 from spacebot.sim.config import TrialConfig, parse_override, with_overrides
 from spacebot.sim.run import run_trial
@@ -41,11 +41,13 @@ def main(argv: list[str] | None = None) -> int:
         config = with_overrides(TrialConfig(), {**settings, "controller.kind": kind})
         trials[kind] = run_trial(config)
         trials[kind].save(args.out / f"{kind}.npz")
+    # the rest trial: (ii) with the end point at rest, the floor of "the arm keeps moving after t_f"
+    rest = trial_metrics(run_trial(rest_trial_config(with_overrides(TrialConfig(), settings))))
     rigid, simultaneous = (trial_metrics(trials[k]) for k in ("rigid", "simultaneous"))
     fig9(trials["rigid"], trials["simultaneous"], path=args.out / "fig9.png")
     print(comparison_table(rigid, simultaneous))
-    for claim, holds in paper_claims(rigid, simultaneous).items():
-        print(f"  [{'x' if holds else ' '}] {claim}")
+    for claim, holds in paper_claims(rigid, simultaneous, rest).items():
+        print(f"  {claim_mark(holds)} {claim}")
     print(f"wrote {args.out}/rigid.npz, simultaneous.npz, fig9.png")
     return 0
 

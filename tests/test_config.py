@@ -60,6 +60,22 @@ def test_defaults_are_the_paper() -> None:
     assert c.n_steps == 5000
 
 
+def test_the_paper_robots_defaults_are_the_experiment_as_the_paper_ran_it() -> None:
+    """``robot_config("")`` is ``robot_config("paper")``: the beam plant, the lagging servo, the lab sensors
+    (the companion's trial defaults, written from PAPER_TRIAL_DEFAULTS); ``TrialConfig()`` stays the idealised
+    case, and IDEAL_OVERRIDES brings the experiment back to it."""
+    from spacebot.model.params import PAPER_TRIAL_DEFAULTS
+    from spacebot.sim.config import IDEAL_OVERRIDES, robot_config
+
+    paper = robot_config("paper")
+    assert robot_config("") == paper
+    assert (paper.plant.appendage, paper.servo.model, paper.sensors.preset) == ("beam", "lag", "lab")
+    assert paper == with_overrides(TrialConfig(), {**PAPER_TRIAL_DEFAULTS, "robot": "paper"})
+    ideal = TrialConfig()
+    assert (ideal.plant.appendage, ideal.servo.model, ideal.sensors.preset) == ("virtual-joint", "ideal", "ideal")
+    assert with_overrides(paper, dict(IDEAL_OVERRIDES)) == dataclasses.replace(ideal, robot="paper")
+
+
 def test_round_trip_and_shipped_toml() -> None:
     c = TrialConfig()
     assert from_dict(TrialConfig, to_dict(c)) == c

@@ -296,10 +296,8 @@ def test_compare_shorter_than_t_f(tmp_path: Path, capsys: pytest.CaptureFixture[
         assert all(doc[kind][name] is None for name in after), doc[kind]
         assert isinstance(doc[kind]["velocity_rms_error_during_mps"], float)
     claims = doc["claims"]
-    for claim in ("velocity_error_after_smaller", "position_oscillation_after_smaller", "arm_keeps_moving_after_t_f",
-                  "end_point_holds_goal_after_t_f"):  # fmt: skip
-        assert claims[claim] is None
-    assert isinstance(claims["velocity_error_during_smaller"], bool)
+    # a trial that ends before t_f leaves every claim about the motion n/a, those on figures it has too
+    assert all(claims[claim] is None for claim in claims if claim != "no_body_penetrates_another"), claims
     row = next(line for line in captured.out.splitlines() if line.startswith("velocity_rms_error_after"))
     assert row.split()[-3:] == ["n/a", "n/a", "n/a"]
     assert "[n/a] arm_keeps_moving_after_t_f" in captured.out

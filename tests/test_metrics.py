@@ -9,12 +9,21 @@ import numpy as np
 import pytest
 
 from spacebot.analysis.metrics import (
+    ARM_MOVING_RADPS,
+    CLAIM_RATIO_MARGIN,
+    DEFAULT_TARGETS,
+    IDEAL_TARGETS,
     TrialMetrics,
     base_attitude_oscillation,
+    claim_results,
     comparison_table,
     damping_ratio_log_decrement,
+    ended_before_t_f,
     estimator_delay,
+    evaluate_targets,
+    format_claim,
     paper_claims,
+    rest_trial_config,
     trial_metrics,
 )
 from spacebot.errors import SpacebotError
@@ -231,11 +240,132 @@ def test_interrupted_trial_gives_nan_after_t_f() -> None:
     assert not any(paper_claims(m, m).values())
 
 
+def rest_trial() -> Trial:
+    """The rest trial of (ii): the same end-point errors and appendage, an arm still after t_f."""
+    return synthetic_trial(
+        position_amplitude_m=5e-4, tip_amplitude_m=0.02, tip_zeta=0.1, yaw_amplitude_rad=0.01, arm_rate_after_radps=0
+    )
+
+
+def test_every_claim_is_na_when_a_trial_ends_before_t_f() -> None:
+    """A trial shorter than t_f: its tip and base figures exist (a last window, a period), but no claim
+    about the whole motion can be judged on it, whichever of (i), (ii) or the rest trial it is."""
+    full = {
+        name: trial_metrics(make()) for name, make in (("r", rigid_trial), ("s", simultaneous_trial), ("0", rest_trial))
+    }
+    short = trial_metrics(
+        synthetic_trial(
+            position_amplitude_m=5e-4, tip_amplitude_m=0.02, tip_zeta=0.1, yaw_amplitude_rad=0.01,
+            arm_rate_after_radps=0.02, n=1000,
+        )
+    )  # fmt: skip
+    assert ended_before_t_f(short) and not ended_before_t_f(full["s"])
+    assert math.isfinite(short.residual_tip_rms_m) and math.isfinite(short.base_attitude_oscillation_rad)
+    assert all(paper_claims(full["r"], full["s"], full["0"]).values())
+    for args in ((short, full["s"], full["0"]), (full["r"], short, full["0"]), (full["r"], full["s"], short)):
+        results = claim_results(*args)
+        assert [c.holds for c in results] == [None] * len(results), results
+        assert all("before t_f" in c.figure for c in results)
+        assert all(format_claim(c).startswith("  [n/a] ") for c in results)
+    targets = evaluate_targets(DEFAULT_TARGETS, short, full["s"], penetrating=False, min_clearance_m=0.01)
+    assert [t.holds for t in targets if t.name != "no_penetration"] == [None] * (len(targets) - 1)
+
+
+def _metrics_with(**values: float) -> TrialMetrics:
+    return TrialMetrics(**{**dict.fromkeys(TrialMetrics.__dataclass_fields__, 1.0), **values})
+
+
+@pytest.mark.parametrize(("ratio", "holds"), [(0.75, True), (0.8, True), (0.85, False), (1.0, False)])
+def test_a_smaller_claim_needs_the_margin(ratio: float, holds: bool) -> None:
+    """(ii)/(i) = 0.85 is not "smaller": the claims ask for 20 % (CLAIM_RATIO_MARGIN), not a tie in noise."""
+    names = ("velocity_rms_error_during_mps", "velocity_rms_error_after_mps", "position_max_error_during_m",
+             "position_oscillation_after_m")  # fmt: skip
+    rigid = _metrics_with(**dict.fromkeys(names, 2e-3))
+    simultaneous = _metrics_with(**dict.fromkeys(names, ratio * 2e-3))
+    claims = {c.name: c for c in claim_results(rigid, simultaneous)}
+    smaller = [name for name in claims if name.endswith("_smaller")]
+    assert len(smaller) == 4 and CLAIM_RATIO_MARGIN == 0.8
+    for name in smaller:
+        assert claims[name].holds is holds
+        assert claims[name].figure == f"(ii)/(i) = {ratio:.3g} ≤ 0.8"
+
+
+@pytest.mark.parametrize(("ratio", "holds"), [(0.45, True), (0.55, False)])
+def test_a_halved_claim_needs_half(ratio: float, holds: bool) -> None:
+    rigid = _metrics_with(residual_tip_rms_m=0.01, base_attitude_oscillation_rad=0.01)
+    simultaneous = _metrics_with(residual_tip_rms_m=ratio * 0.01, base_attitude_oscillation_rad=ratio * 0.01)
+    claims = paper_claims(rigid, simultaneous)
+    assert claims["tip_vibration_halved"] is holds and claims["base_attitude_oscillation_halved"] is holds
+
+
+@pytest.mark.parametrize(
+    ("arm_radps", "rest_radps", "holds"),
+    [
+        (0.02, 0.0, True),  # the arm moves, the rest trial's does not
+        (0.02, 0.012, True),  # noise moves the rest arm, (ii)'s moves more than 1 / 0.8 times as fast
+        (0.02, 0.018, False),  # (ii)'s arm moves hardly more than on noise alone
+        (0.5 * ARM_MOVING_RADPS, 0.0, False),  # below the bar of "moving" at all
+    ],
+)
+def test_the_arm_keeps_moving_against_the_rest_trial(arm_radps: float, rest_radps: float, holds: bool) -> None:
+    rigid = _metrics_with(arm_rate_rms_after_radps=0.0)
+    claims = paper_claims(
+        rigid, _metrics_with(arm_rate_rms_after_radps=arm_radps), _metrics_with(arm_rate_rms_after_radps=rest_radps)
+    )
+    assert claims["arm_keeps_moving_after_t_f"] is holds
+    # without a rest trial it cannot be judged: n/a, not passed on noise
+    assert paper_claims(rigid, _metrics_with(arm_rate_rms_after_radps=arm_radps))["arm_keeps_moving_after_t_f"] is None
+
+
+def test_the_rest_trial_is_ii_with_the_end_point_at_rest() -> None:
+    from spacebot.sim.config import robot_config, with_overrides
+
+    config = with_overrides(robot_config("paper"), {"controller.kind": "rigid", "sensors.seed": 7})
+    rest = rest_trial_config(config)
+    assert rest.trajectory.distance_m == 0.0 and rest.controller.kind == "simultaneous"
+    assert with_overrides(rest, {"trajectory.distance_m": 0.2, "controller.kind": "rigid"}) == config
+
+
+def test_holds_the_goal_shows_i_beside_ii() -> None:
+    claim = next(
+        c
+        for c in claim_results(
+            _metrics_with(goal_max_distance_after_m=2.2e-3), _metrics_with(goal_max_distance_after_m=4e-4)
+        )
+        if c.name == "end_point_holds_goal_after_t_f"
+    )
+    assert claim.holds is True and claim.figure == "(ii) 0.4 mm < 1 mm; (i) 2.2 mm"
+
+
+def test_targets_pass_and_fail_at_their_bars() -> None:
+    rigid = _metrics_with(
+        residual_tip_rms_m=0.01, base_attitude_oscillation_rad=0.01, velocity_rms_error_after_mps=1e-3
+    )
+    good = _metrics_with(
+        residual_tip_rms_m=0.002, base_attitude_oscillation_rad=0.004, velocity_rms_error_after_mps=7e-4,
+        goal_max_distance_after_m=9e-4,
+    )  # fmt: skip
+    results = {
+        t.name: t for t in evaluate_targets(DEFAULT_TARGETS, rigid, good, penetrating=False, min_clearance_m=0.02)
+    }
+    assert all(t.holds for t in results.values()), results
+    assert results["residual_tip_vibration"].value == pytest.approx(0.2)
+    # the idealised experiment's tip bar is 0.05; a penetration fails its target; n/a when not checked
+    ideal = {t.name: t for t in evaluate_targets(IDEAL_TARGETS, rigid, good, penetrating=True)}
+    assert ideal["residual_tip_vibration"].holds is False and ideal["no_penetration"].holds is False
+    unchecked = {t.name: t.holds for t in evaluate_targets(DEFAULT_TARGETS, rigid, good)}
+    assert unchecked["no_penetration"] is None
+    far = replace(good, goal_max_distance_after_m=1.1e-3, velocity_rms_error_after_mps=9e-4)
+    failed = {t.name: t.holds for t in evaluate_targets(DEFAULT_TARGETS, rigid, far, penetrating=False)}
+    assert not failed["goal_within_1_mm_after_t_f"] and not failed["velocity_error_after_t_f"]
+
+
 def test_paper_claims_hold_and_flip_when_swapped() -> None:
     rigid, simultaneous = trial_metrics(rigid_trial()), trial_metrics(simultaneous_trial())
-    claims = paper_claims(rigid, simultaneous)
+    rest = trial_metrics(rest_trial())
+    claims = paper_claims(rigid, simultaneous, rest)
     assert claims and all(claims.values()), claims
-    swapped = paper_claims(simultaneous, rigid)
+    swapped = paper_claims(simultaneous, rigid, rest)
     assert set(swapped) == set(claims)
     assert not any(swapped.values()), swapped
 

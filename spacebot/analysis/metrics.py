@@ -9,17 +9,23 @@ panel) column; an empty selection (e.g. a trial interrupted before t_f) gives Na
 A NaN metric is *undefined*, not a number: :meth:`TrialMetrics.as_json_dict` writes it as ``null``,
 :func:`comparison_table` as "n/a", :func:`undefined_metric_reasons` says why, and a claim of
 :func:`paper_claims` that reads one is ``None`` (neither held nor failed).
+
+The claims carry margins (:data:`CLAIM_RATIO_MARGIN`): "smaller" is (ii)/(i) ≤ 0.8, "halved" ≤ 0.5; "the
+arm keeps moving after t_f" is judged against a rest trial (:func:`rest_trial_config`); the targets of the
+default and the idealised experiment are :data:`DEFAULT_TARGETS` and :data:`IDEAL_TARGETS`.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
 
 import numpy as np
 
 from spacebot.errors import SpacebotError
+from spacebot.model.robot import SpaceRobot
+from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.trial import Trial
 
 DEFAULT_T_F_S = 3.0
@@ -452,79 +458,228 @@ def comparison_table(rigid: TrialMetrics, simultaneous: TrialMetrics) -> str:
     return "\n".join([line(header), "  ".join("-" * w for w in widths), *(line(r) for r in rows)])
 
 
-_Claim = tuple[str, tuple[str, ...], tuple[str, ...], Callable[[TrialMetrics, TrialMetrics], bool]]
-_CLAIMS: tuple[_Claim, ...] = (
-    (
-        "velocity_error_during_smaller",
-        ("velocity_rms_error_during_mps",),
-        ("velocity_rms_error_during_mps",),
-        lambda r, s: s.velocity_rms_error_during_mps < r.velocity_rms_error_during_mps,
-    ),
-    (
-        "velocity_error_after_smaller",
-        ("velocity_rms_error_after_mps",),
-        ("velocity_rms_error_after_mps",),
-        lambda r, s: s.velocity_rms_error_after_mps < r.velocity_rms_error_after_mps,
-    ),
-    (
-        "position_error_during_smaller",
-        ("position_max_error_during_m",),
-        ("position_max_error_during_m",),
-        lambda r, s: s.position_max_error_during_m < r.position_max_error_during_m,
-    ),
-    (
-        "position_oscillation_after_smaller",
-        ("position_oscillation_after_m",),
-        ("position_oscillation_after_m",),
-        lambda r, s: s.position_oscillation_after_m < r.position_oscillation_after_m,
-    ),
-    (
-        "arm_keeps_moving_after_t_f",
-        (),
-        ("arm_rate_rms_after_radps",),
-        lambda r, s: s.arm_rate_rms_after_radps > ARM_MOVING_RADPS,
-    ),
-    (
-        "end_point_holds_goal_after_t_f",
-        (),
-        ("goal_max_distance_after_m",),
-        lambda r, s: s.goal_max_distance_after_m < GOAL_HELD_M,
-    ),
-    (
-        "tip_vibration_halved",
-        ("residual_tip_rms_m",),
-        ("residual_tip_rms_m",),
-        lambda r, s: s.residual_tip_rms_m <= 0.5 * r.residual_tip_rms_m,
-    ),
-    (
-        "base_attitude_oscillation_halved",
-        ("base_attitude_oscillation_rad",),
-        ("base_attitude_oscillation_rad",),
-        lambda r, s: s.base_attitude_oscillation_rad <= 0.5 * r.base_attitude_oscillation_rad,
-    ),
-)
-"""(claim, the metrics of (i) it reads, those of (ii), the claim as a predicate of ((i), (ii)))."""
+CLAIM_RATIO_MARGIN = 0.8
+"""A "smaller" claim of Sec. IV.D needs (ii)/(i) ≤ 0.8: a figure 20 % below (i)'s, not a tie within noise."""
+CLAIM_HALVED_RATIO = 0.5
+"""A "halved" claim (Fig. 9b, 9f) needs (ii)/(i) ≤ 0.5."""
+REST_TRIAL_OVERRIDES: dict[str, Any] = {"controller.kind": "simultaneous", "trajectory.distance_m": 0.0}
+"""What turns trial (ii) into its *rest trial*: the same law (eq. 18), plant, sensors and seed, with the end
+point commanded to stay where it starts. Its arm moves on sensor noise alone, the floor against which
+"the arm keeps moving after t_f" is judged."""
 
 
-def paper_claims(rigid: TrialMetrics, simultaneous: TrialMetrics) -> dict[str, bool | None]:
-    """The claims of Sec. IV.D (Fig. 9): True (holds), False (fails), or None when a metric it reads is
-    undefined (NaN), so that it cannot be evaluated.
+def rest_trial_config(config: TrialConfig) -> TrialConfig:
+    """The rest trial of ``config`` (see :data:`REST_TRIAL_OVERRIDES`): same plant, sensors and seed."""
+    return with_overrides(config, REST_TRIAL_OVERRIDES)
+
+
+def ended_before_t_f(metrics: TrialMetrics) -> bool:
+    """Whether the trial of ``metrics`` has no sample at or after t_f (it ended before the motion did): every
+    after-t_f metric is then undefined, and no claim about the experiment can be evaluated."""
+    return all(math.isnan(getattr(metrics, name)) for name in _AFTER_T_F)
+
+
+@dataclass(frozen=True)
+class ClaimResult:
+    """One claim of Sec. IV.D, judged.
+
+    Attributes:
+        name: the claim (``tip_vibration_halved`` …).
+        holds: True (holds), False (fails), None (n/a: a metric it reads is undefined, e.g. a trial that
+            ended before t_f, or the rest trial it needs was not run).
+        figure: the figures it is judged on and the bar, e.g. ``(ii)/(i) = 0.022 ≤ 0.5``.
+    """
+
+    name: str
+    holds: bool | None
+    figure: str
+
+
+def _mm(value_m: float) -> str:
+    return f"{format_metric(value_m * 1e3, '.3g')} mm"
+
+
+def _ratio_claim(name: str, metric: str, bar: float, rigid: TrialMetrics, simultaneous: TrialMetrics) -> ClaimResult:
+    a, b = getattr(rigid, metric), getattr(simultaneous, metric)
+    ratio = _ratio(b, a)
+    figure = f"(ii)/(i) = {format_metric(ratio, '.3g')} ≤ {bar:g}"
+    return ClaimResult(name, None if math.isnan(a) or math.isnan(b) else bool(ratio <= bar), figure)
+
+
+def _arm_claim(simultaneous: TrialMetrics, rest: TrialMetrics | None) -> ClaimResult:
+    name = "arm_keeps_moving_after_t_f"
+    s = simultaneous.arm_rate_rms_after_radps
+    if rest is None:
+        return ClaimResult(name, None, f"(ii) {format_metric(s, '.3g')} rad/s; no rest trial to judge it against")
+    r = rest.arm_rate_rms_after_radps
+    ratio = _ratio(r, s)
+    figure = (
+        f"(ii) {format_metric(s, '.3g')} rad/s > {ARM_MOVING_RADPS:g}, "
+        f"rest/(ii) = {format_metric(ratio, '.3g')} ≤ {CLAIM_RATIO_MARGIN:g}"
+    )
+    if math.isnan(s) or math.isnan(r):
+        return ClaimResult(name, None, figure)
+    return ClaimResult(name, bool(s > ARM_MOVING_RADPS and r <= CLAIM_RATIO_MARGIN * s), figure)
+
+
+def _goal_claim(rigid: TrialMetrics, simultaneous: TrialMetrics) -> ClaimResult:
+    s, r = simultaneous.goal_max_distance_after_m, rigid.goal_max_distance_after_m
+    figure = f"(ii) {_mm(s)} < {_mm(GOAL_HELD_M)}; (i) {_mm(r)}"
+    return ClaimResult("end_point_holds_goal_after_t_f", None if math.isnan(s) else bool(s < GOAL_HELD_M), figure)
+
+
+def claim_results(
+    rigid: TrialMetrics, simultaneous: TrialMetrics, rest: TrialMetrics | None = None
+) -> tuple[ClaimResult, ...]:
+    """The claims of Sec. IV.D (Fig. 9), each with its figures and its bar:
 
     - (c) the end-point velocity error of (ii) is smaller than (i)'s, during and after t_f;
     - (e) the position error during the motion and the oscillation after it are smaller in (ii);
-    - (a) in (ii) the arm keeps moving after t_f while the end point holds the goal (< 1 mm);
+    - (a) in (ii) the arm keeps moving after t_f — faster than :data:`ARM_MOVING_RADPS` and than in
+      the rest trial ``rest`` by the margin (rest ≤ 0.8 × (ii)): with noisy sensors the arm of any
+      trial moves a little, so only motion beyond the rest trial's is the null-space suppression — while
+      the end point holds the goal (within 1 mm; (i)'s figure is shown beside);
     - (b) the residual tip vibration of (ii) is at most half of (i)'s;
     - (f) the base attitude vibration of (ii) is at most half of (i)'s.
+
+    "Smaller" is (ii)/(i) ≤ :data:`CLAIM_RATIO_MARGIN`, "halved" (ii)/(i) ≤ :data:`CLAIM_HALVED_RATIO`.
+    A claim is n/a (``holds`` None) when a metric it reads is undefined (NaN), when any trial it reads
+    ended before t_f (:func:`ended_before_t_f`: every claim is about the whole motion), and the arm's
+    claim without a rest trial.
     """
-    undefined_r, undefined_s = set(rigid.undefined()), set(simultaneous.undefined())
-    return {
-        claim: None
-        if undefined_r.intersection(reads_r) or undefined_s.intersection(reads_s)
-        else bool(holds(rigid, simultaneous))
-        for claim, reads_r, reads_s, holds in _CLAIMS
-    }
+    results = [
+        _ratio_claim(name, metric, CLAIM_RATIO_MARGIN, rigid, simultaneous)
+        for name, metric in (
+            ("velocity_error_during_smaller", "velocity_rms_error_during_mps"),
+            ("velocity_error_after_smaller", "velocity_rms_error_after_mps"),
+            ("position_error_during_smaller", "position_max_error_during_m"),
+            ("position_oscillation_after_smaller", "position_oscillation_after_m"),
+        )
+    ]
+    results += [_arm_claim(simultaneous, rest), _goal_claim(rigid, simultaneous)]
+    results += [
+        _ratio_claim("tip_vibration_halved", "residual_tip_rms_m", CLAIM_HALVED_RATIO, rigid, simultaneous),
+        _ratio_claim(
+            "base_attitude_oscillation_halved", "base_attitude_oscillation_rad", CLAIM_HALVED_RATIO, rigid, simultaneous
+        ),
+    ]
+    short = [m for m in (rigid, simultaneous, rest) if m is not None and ended_before_t_f(m)]
+    if short:
+        ends = ", ".join(f"{m.duration_s:g} s" for m in short)
+        results = [replace(c, holds=None, figure=f"n/a: a trial ends before t_f ({ends})") for c in results]
+    return tuple(results)
+
+
+def paper_claims(
+    rigid: TrialMetrics, simultaneous: TrialMetrics, rest: TrialMetrics | None = None
+) -> dict[str, bool | None]:
+    """The claims of :func:`claim_results` as ``{claim: True (holds) | False (fails) | None (n/a)}``.
+
+    ``rest`` is the rest trial's metrics (:func:`rest_trial_config`); without it the arm's claim is n/a.
+    """
+    return {c.name: c.holds for c in claim_results(rigid, simultaneous, rest)}
 
 
 def claim_mark(holds: bool | None) -> str:
     """A claim as a check box, all five characters wide: "[x]" holds, "[ ]" fails, "[n/a]" cannot be evaluated."""
     return f"[{UNDEFINED}]" if holds is None else f"[{'x' if holds else ' '}]  "
+
+
+def format_claim(claim: ClaimResult | TargetResult) -> str:
+    """One printed line: the check box, the name, the figures and the bar (``[x]   tip_vibration_halved ...``)."""
+    return f"  {claim_mark(claim.holds)} {claim.name:36s} {claim.figure}"
+
+
+@dataclass(frozen=True)
+class Target:
+    """A bar the default experiment must clear (issue: targets on the default experiment).
+
+    Attributes:
+        name: the target's name (``residual_tip_vibration`` …).
+        metric: the :class:`TrialMetrics` field it reads, or ``"penetration"`` (the clearance check).
+        bound: the bar: (ii)/(i) ≤ bound (``ratio``), or (ii)'s metric ≤ bound in SI units.
+        ratio: whether the figure is (ii)/(i) (True) or (ii)'s own value (False).
+    """
+
+    name: str
+    metric: str
+    bound: float
+    ratio: bool = True
+
+
+@dataclass(frozen=True)
+class TargetResult:
+    """A :class:`Target` judged: ``holds`` True / False, None when its figure is undefined; ``figure`` as printed."""
+
+    name: str
+    holds: bool | None
+    figure: str
+    value: float
+    bound: float
+
+
+PENETRATION = "penetration"
+"""The :attr:`Target.metric` of "no body penetrates another" (judged on the trials' clearances)."""
+
+_COMMON_TARGETS = (
+    Target("base_attitude_oscillation", "base_attitude_oscillation_rad", 0.5),
+    Target("velocity_error_after_t_f", "velocity_rms_error_after_mps", 0.8),
+    Target("goal_within_1_mm_after_t_f", "goal_max_distance_after_m", 1e-3, ratio=False),
+    Target("no_penetration", PENETRATION, 0.0, ratio=False),
+)
+DEFAULT_TARGETS: tuple[Target, ...] = (Target("residual_tip_vibration", "residual_tip_rms_m", 0.3), *_COMMON_TARGETS)
+"""The targets of the default experiment (beam plant, realistic servo, lab sensors): residual tip vibration
+(ii)/(i) ≤ 0.3, base-attitude oscillation ≤ 0.5, velocity error after t_f ≤ 0.8, (ii) within 1 mm of the goal
+after t_f, no penetration."""
+IDEAL_TARGETS: tuple[Target, ...] = (Target("residual_tip_vibration", "residual_tip_rms_m", 0.05), *_COMMON_TARGETS)
+"""The targets of the idealised experiment (``--ideal``: plant = model, ideal servo and sensors): the tip's
+bar is (ii)/(i) ≤ 0.05, the others as in :data:`DEFAULT_TARGETS`."""
+
+
+def evaluate_targets(
+    targets: tuple[Target, ...],
+    rigid: TrialMetrics,
+    simultaneous: TrialMetrics,
+    *,
+    penetrating: bool | None = None,
+    min_clearance_m: float = math.nan,
+) -> tuple[TargetResult, ...]:
+    """Each target judged on (i) and (ii); ``penetrating``: whether a body penetrates another in either
+    trial (None: not checked, the target is n/a), ``min_clearance_m`` the smallest clearance, shown.
+    A trial that ended before t_f makes every target n/a, as it does the claims."""
+    short = ended_before_t_f(rigid) or ended_before_t_f(simultaneous)
+    results = []
+    for target in targets:
+        if target.metric == PENETRATION:
+            value = min_clearance_m
+            holds = None if penetrating is None else not penetrating
+            figure = f"min clearance {_mm(value)}, {'penetrates' if penetrating else 'no penetration'}"
+        elif target.ratio:
+            value = _ratio(getattr(simultaneous, target.metric), getattr(rigid, target.metric))
+            holds = None if math.isnan(value) or short else bool(value <= target.bound)
+            figure = f"(ii)/(i) = {format_metric(value, '.3g')} ≤ {target.bound:g}"
+        else:
+            value = getattr(simultaneous, target.metric)
+            holds = None if math.isnan(value) or short else bool(value <= target.bound)
+            figure = f"(ii) {_mm(value)} ≤ {_mm(target.bound)}"
+        results.append(TargetResult(target.name, holds, figure, float(value), target.bound))
+    return tuple(results)
+
+
+def _joints(n: int) -> str:
+    return f"{n} virtual joint{'s' if n != 1 else ''}"
+
+
+def experiment_description(config: TrialConfig, robot: SpaceRobot) -> str:
+    """On which plant a trial runs, in one line: the plant's appendage, the servo, the sensors, and the
+    controller's model (``robot``: the robot the controller and the estimator use), e.g. ``plant: beam
+    (N = 4 virtual joints), servo lag 10 ms, sensors lab; control model: 1 virtual joint``."""
+    model = _joints(robot.n_app)
+    if config.plant.appendage == "beam":
+        plant = f"beam (N = {config.plant.beam_joints} virtual joints)"
+    else:
+        plant = f"the control model ({model})"
+    servo: str = config.servo.model
+    if servo == "lag":
+        servo = f"lag {config.servo.time_constant_s * 1e3:g} ms"
+    return f"plant: {plant}, servo {servo}, sensors {config.sensors.preset}; control model: {model}"

@@ -107,6 +107,7 @@ def fig9(
     t_f: float | None = None,
     inset_start_s: float | None = None,
     figsize: tuple[float, float] = (12.0, 10.0),
+    subtitle: str = "",
 ) -> Figure:
     """Fig. 9 of the paper: (i) ``rigid`` dotted and (ii) ``simultaneous`` solid (Sec. IV.D).
 
@@ -121,13 +122,14 @@ def fig9(
         t_f: end of the motion [s]; default: the trials' meta, else 3 s.
         inset_start_s: first time shown in the inset of (e); default t_f − 0.5 s.
         figsize: figure size [inch].
+        subtitle: a second title line, e.g. the plant the trials ran on.
 
     Trials of a 3-D robot (a task with z, or several panels) get :func:`fig9_3d` instead.
     """
     if is_3d(simultaneous) or is_3d(rigid):
-        return fig9_3d(rigid, simultaneous, path, t_f=t_f, figsize=figsize)
+        return fig9_3d(rigid, simultaneous, path, t_f=t_f, figsize=figsize, subtitle=subtitle)
     t_f = _pair_t_f(rigid, simultaneous, t_f)
-    fig, axes, pairs = _six_panels(rigid, simultaneous, "Fig. 9", figsize)
+    fig, axes, pairs = _six_panels(rigid, simultaneous, "Fig. 9", figsize, subtitle)
     (ax_a, ax_b), (ax_c, ax_d), (ax_e, ax_f) = axes
 
     _plot_joint_angles(ax_a, pairs, simultaneous)  # (a) manipulator joint angles, one colour per joint
@@ -189,11 +191,13 @@ def fig9(
 
 
 def _six_panels(
-    rigid: Trial, simultaneous: Trial, title: str, figsize: tuple[float, float]
+    rigid: Trial, simultaneous: Trial, title: str, figsize: tuple[float, float], subtitle: str = ""
 ) -> tuple[Figure, np.ndarray, tuple[tuple[Trial, LineStyleType], ...]]:
-    """The 3 × 2 figure of Fig. 9 and its 3-D layout, titled, and the (trial, line style) pairs (i), (ii)."""
+    """The 3 × 2 figure of Fig. 9 and its 3-D layout, titled (``subtitle`` on a second line), and the
+    (trial, line style) pairs (i), (ii)."""
     fig = _new_figure(figsize)
-    fig.suptitle(f"{title}: (i) end-point control on the rigid model, (ii) simultaneous control", fontsize="medium")
+    text = f"{title}: (i) end-point control on the rigid model, (ii) simultaneous control"
+    fig.suptitle(f"{text}\n{subtitle}" if subtitle else text, fontsize="medium")
     axes = fig.subplots(3, 2, sharex=True)
     return fig, axes, ((rigid, RIGID_STYLE), (simultaneous, SIMULTANEOUS_STYLE))
 
@@ -239,6 +243,7 @@ def fig9_3d(
     *,
     t_f: float | None = None,
     figsize: tuple[float, float] = (12.0, 10.0),
+    subtitle: str = "",
 ) -> Figure:
     """Fig. 9 for a 3-D servicer: (i) ``rigid`` dotted, (ii) ``simultaneous`` solid, one colour per panel.
 
@@ -248,7 +253,7 @@ def fig9_3d(
     (roll, pitch, yaw) from its initial value.
     """
     t_f = _pair_t_f(rigid, simultaneous, t_f)
-    fig, axes, pairs = _six_panels(rigid, simultaneous, "3-D servicer", figsize)
+    fig, axes, pairs = _six_panels(rigid, simultaneous, "3-D servicer", figsize, subtitle)
     (ax_a, ax_b), (ax_c, ax_d), (ax_e, ax_f) = axes
     panels = list(simultaneous.meta.panels)
 

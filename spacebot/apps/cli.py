@@ -43,9 +43,23 @@ def _add_trial_options(p: argparse.ArgumentParser, *, controller: bool) -> None:
         help="robot: a name from `spacebot robots` (paper, orbit-panda, orbit-ur5) or a .urdf file with its "
         "companion; its default gains and path apply under --config and --set (default: the config's, paper)",
     )
+    p.add_argument(
+        "--ideal",
+        action="store_true",
+        help="the idealised case: plant = the controller's model (one virtual joint), ideal servo, ideal sensors; "
+        "applied over the robot's defaults, under --config and --set (default: the experiment as the paper ran it: "
+        "beam plant, servo that lags, lab sensors)",
+    )
     p.add_argument("--config", type=Path, default=None, help="TOML file with a trial config (see scripts/*.toml)")
-    p.add_argument("--duration", type=float, default=None, metavar="S", help="trial length in seconds (default: 10)")
-    p.add_argument("--sensors", choices=SENSOR_PRESET_NAMES, default=None, help="sensor preset (default: ideal)")
+    p.add_argument(
+        "--duration", type=float, default=None, metavar="S", help="trial length in seconds (default: the robot's, 10)"
+    )
+    p.add_argument(
+        "--sensors",
+        choices=SENSOR_PRESET_NAMES,
+        default=None,
+        help="sensor preset (default: the robot's: lab for the paper's experiment, ideal with --ideal)",
+    )
     p.add_argument(
         "--set",
         dest="overrides",
@@ -85,10 +99,18 @@ def _add_view_options(p: argparse.ArgumentParser, *, live: bool) -> None:
 
 
 def _config_from(args: argparse.Namespace, **fixed: Any) -> Any:
-    """The trial config of the command line: the file's keys, then the options, then ``--set``, applied to
-    the defaults; naming a robot (anywhere: --robot, the file, --set robot=...) starts from its own defaults
-    (:func:`spacebot.sim.config.with_overrides`)."""
-    from spacebot.sim.config import TrialConfig, flatten, parse_override, read_config_data, with_overrides
+    """The trial config of the command line: the robot's defaults (:func:`spacebot.sim.config.robot_config`;
+    the robot named anywhere: --robot, the file, --set robot=...; the paper's by default: its experiment as
+    the paper ran it), then --ideal's :data:`~spacebot.sim.config.IDEAL_OVERRIDES`, then the file's keys,
+    the options and ``--set``, the later winning."""
+    from spacebot.sim.config import (
+        IDEAL_OVERRIDES,
+        flatten,
+        parse_override,
+        read_config_data,
+        robot_config,
+        with_overrides,
+    )
 
     data = read_config_data(args.config) if args.config else {}
     overrides: dict[str, Any] = flatten(data)
@@ -102,7 +124,11 @@ def _config_from(args: argparse.Namespace, **fixed: Any) -> Any:
         overrides["sensors.preset"] = args.sensors
     overrides.update(parse_override(o) for o in args.overrides)
     overrides.update(fixed)
-    return with_overrides(TrialConfig(), overrides)
+    robot = overrides.get("robot", "")
+    config = robot_config(robot if isinstance(robot, str) else "")  # a robot that is not a name: refused below
+    if getattr(args, "ideal", False):
+        config = with_overrides(config, dict(IDEAL_OVERRIDES))
+    return with_overrides(config, overrides)
 
 
 def check_output_folder(out: Path, names: Sequence[str], option: str = "--out") -> Path:
@@ -262,18 +288,19 @@ def _viewer_warnings() -> Any:
 
 @contextmanager
 def _live_viewer(args: argparse.Namespace, jobs: list[tuple[str, Any, Any]]) -> Iterator[Any]:
-    """A live viewer of the robots of ``jobs`` ((name, config, robot)), or None without --view.
+    """A live viewer of the plants of ``jobs`` ((name, config, controller's model robot)), or None without --view.
 
     A viewer that cannot start gives one warning and None: the trials run without it.
     """
     if not getattr(args, "view", False):
         yield None
         return
+    from spacebot.sim.setup import plant_robot
     from spacebot.viz.live import open_live_viewer
     from spacebot.viz.model import desired_path, view_model_of_robot
 
-    viewer = open_live_viewer(
-        [(name, view_model_of_robot(robot)) for name, _, robot in jobs],
+    viewer = open_live_viewer(  # the robot drawn is the plant (the beam's chain): the trials report its q
+        [(name, view_model_of_robot(plant_robot(config, robot))) for name, config, robot in jobs],
         paths={name: desired_path(config, robot) for name, config, robot in jobs},
         speed=args.speed,
         host=args.host,
@@ -376,7 +403,7 @@ def _warn_undefined(label: str, trial: Any, metrics: Any) -> None:
 
 
 def _cmd_trial(args: argparse.Namespace) -> int:
-    from spacebot.analysis.metrics import format_metric, trial_metrics
+    from spacebot.analysis.metrics import experiment_description, format_metric, trial_metrics
 
     config = _config_from(args)
     out = args.out or DEFAULT_OUT / "trial"
@@ -385,6 +412,8 @@ def _cmd_trial(args: argparse.Namespace) -> int:
     if args.view:
         _warn_about_host(args)
     robot = _load_robot(config)
+    if not args.quiet:
+        print(experiment_description(config, robot), flush=True)
     with _viewer_warnings(), _live_viewer(args, [(kind, config, robot)]) as viewer:
         observer = viewer.observer(kind) if viewer is not None else None
         trial = _run_and_save(config, out / f"{kind}.npz", kind, args.quiet, robot=robot, observer=observer)
@@ -399,19 +428,34 @@ def _cmd_trial(args: argparse.Namespace) -> int:
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     from spacebot.analysis.clearance import trial_clearance
-    from spacebot.analysis.metrics import claim_mark, comparison_table, paper_claims, trial_metrics
+    from spacebot.analysis.metrics import (
+        DEFAULT_TARGETS,
+        IDEAL_TARGETS,
+        ClaimResult,
+        claim_results,
+        comparison_table,
+        evaluate_targets,
+        experiment_description,
+        format_claim,
+        rest_trial_config,
+        trial_metrics,
+    )
     from spacebot.analysis.plots import fig9
     from spacebot.sim.setup import plant_robot
 
     out = args.out or DEFAULT_OUT / "compare"
     trials = {}
     kinds = ("rigid", "simultaneous")
-    labels = {"rigid": "(i) rigid", "simultaneous": "(ii) simultaneous"}
+    labels = {"rigid": "(i) rigid", "simultaneous": "(ii) simultaneous", "rest": "rest (ii), end point at rest"}
     configs = {kind: _config_from(args, **{"controller.kind": kind}) for kind in kinds}
-    check_output_folder(out, [*(f"{kind}.npz" for kind in kinds), "fig9.png", "metrics.json"])
+    rest_config = rest_trial_config(configs["simultaneous"])
+    names = [*(f"{kind}.npz" for kind in (*kinds, "rest")), "fig9.png", "metrics.json"]
+    check_output_folder(out, names)
+    robot = _load_robot(configs["rigid"])
+    experiment = experiment_description(configs["simultaneous"], robot)
+    print(experiment, flush=True)
     if not args.view:
-        robot = _load_robot(configs["rigid"])  # one load serves both trials, run one after the other
-        robots = dict.fromkeys(kinds, robot)
+        robots = dict.fromkeys(kinds, robot)  # one load serves every trial, run one after the other
         for kind in kinds:
             trials[kind] = _run_and_save(configs[kind], out / f"{kind}.npz", labels[kind], args.quiet, robot=robot)
     else:
@@ -425,18 +469,44 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                 for i, k in enumerate(kinds)
             ]  # fmt: skip
             trials = dict(zip(kinds, _run_concurrently(jobs), strict=True))
+    # the floor of "the arm keeps moving": (ii)'s law with the end point at rest, same plant, sensors, seed
+    rest = _run_and_save(rest_config, out / "rest.npz", labels["rest"], args.quiet, robot=robot)
     metrics = {kind: trial_metrics(trial) for kind, trial in trials.items()}
-    for kind in kinds:
-        _warn_undefined(labels[kind], trials[kind], metrics[kind])
-    claims: dict[str, bool | None] = dict(paper_claims(metrics["rigid"], metrics["simultaneous"]))
+    metrics["rest"] = trial_metrics(rest)
+    for kind in (*kinds, "rest"):
+        _warn_undefined(labels[kind], rest if kind == "rest" else trials[kind], metrics[kind])
+    claims = list(claim_results(metrics["rigid"], metrics["simultaneous"], metrics["rest"]))
     # the bodies that must not touch, with the plant's geometry: a penetrating trial fails this claim
     clearances = {kind: trial_clearance(trials[kind], plant_robot(configs[kind], robots[kind])) for kind in kinds}
-    claims["no_body_penetrates_another"] = not any(c.penetrating for c in clearances.values())
-    fig9(trials["rigid"], trials["simultaneous"], path=out / "fig9.png")
-    doc: dict[str, Any] = {kind: m.as_json_dict() for kind, m in metrics.items()}
+    penetrating = any(c.penetrating for c in clearances.values())
+    min_clearance_m = min(c.min_clearance_m for c in clearances.values())
+    claims.append(
+        ClaimResult(
+            "no_body_penetrates_another",
+            not penetrating,
+            f"min clearance {min_clearance_m * 1e3:.2f} mm ((i) {clearances['rigid'].min_clearance_m * 1e3:.2f}, "
+            f"(ii) {clearances['simultaneous'].min_clearance_m * 1e3:.2f})",
+        )
+    )
+    targets = evaluate_targets(
+        IDEAL_TARGETS if args.ideal else DEFAULT_TARGETS,
+        metrics["rigid"],
+        metrics["simultaneous"],
+        penetrating=penetrating,
+        min_clearance_m=min_clearance_m,
+    )
+    target_title = f"targets (issue: {'idealised' if args.ideal else 'default'} experiment)"
+    fig9(trials["rigid"], trials["simultaneous"], path=out / "fig9.png", subtitle=experiment)
+    doc: dict[str, Any] = {"experiment": experiment}
+    doc.update({kind: m.as_json_dict() for kind, m in metrics.items()})
     for kind, c in clearances.items():
         doc[kind].update(min_clearance_m=c.min_clearance_m, min_clearance_pair=list(c.pair), min_clearance_t_s=c.t_s)
-    doc["claims"] = claims
+    doc["claims"] = {c.name: c.holds for c in claims}
+    doc["claim_figures"] = {c.name: c.figure for c in claims}
+    doc["targets"] = {
+        t.name: {"holds": t.holds, "figure": t.figure, "value": _json_number(t.value), "bound": t.bound}
+        for t in targets
+    }
     (out / "metrics.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
     if not args.quiet:
         print()
@@ -446,13 +516,25 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                 f"min clearance {labels[kind]:20s} {c.min_clearance_m * 1e3:8.2f} mm  {' - '.join(c.pair)} at t = {c.t_s:.2f} s"
             )
         print()
-    for claim, holds in claims.items():
-        print(f"  {claim_mark(holds)} {claim}")
-    n_undefined = sum(holds is None for holds in claims.values())
+    print("claims (Sec. IV.D)")
+    for claim in claims:
+        print(format_claim(claim))
+    print(target_title)
+    for target in targets:
+        print(format_claim(target))
+    n_undefined = sum(c.holds is None for c in claims)
     if n_undefined:
         warn(f"{n_undefined} of {len(claims)} claims cannot be evaluated (n/a): they read undefined metrics")
-    print(f"\nwrote {out / 'rigid.npz'}, {out / 'simultaneous.npz'}, {out / 'fig9.png'}, {out / 'metrics.json'}")
+    written = ", ".join(str(out / name) for name in names)
+    print(f"\nwrote {written}")
     return 0
+
+
+def _json_number(value: float) -> float | None:
+    """``value`` for strict JSON: None when it is not finite."""
+    import math
+
+    return value if math.isfinite(value) else None
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
@@ -503,8 +585,12 @@ def build_parser() -> argparse.ArgumentParser:
         "compare",
         help="run the paper's experiment: (i) rigid-model vs. (ii) simultaneous control, Fig. 9 and metrics",
         description="Run experiments (i) end-point control on the fully rigid model (eq. 25) and (ii) "
-        "simultaneous end-point and vibration-suppression control (eq. 18); write rigid.npz, "
-        "simultaneous.npz, fig9.png and metrics.json, and print the comparison.",
+        "simultaneous end-point and vibration-suppression control (eq. 18), and the rest trial ((ii) with the end "
+        "point at rest: the floor of 'the arm keeps moving'); write rigid.npz, simultaneous.npz, rest.npz, "
+        "fig9.png and metrics.json, and print the plant, the comparison, the claims with their margins and the "
+        "targets. By default the experiment as the paper ran it (the paper robot's defaults: beam plant, servo "
+        "that lags, lab sensors; the controller's model one virtual joint); --ideal: plant = model, ideal servo "
+        "and sensors. Exit status 0 whether or not the claims hold (it is a report); 2 for a bad input.",
     )
     _add_trial_options(p, controller=False)
     p.set_defaults(func=_cmd_compare)

@@ -11,7 +11,10 @@ the centre of the base box. Angles are in radians unless a name says ``_deg``.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -98,3 +101,20 @@ class RobotParams:
 
 PAPER_ROBOT = RobotParams()
 """The robot of the paper's experiment, with our documented assumptions."""
+
+PAPER_TRIAL_DEFAULTS: Mapping[str, Any] = MappingProxyType(
+    {
+        # the appendage is a real beam (a chain of virtual joints fitted to its first modes), while the
+        # controller and the estimator keep the single virtual joint of eq. (1)-(3) as their model
+        "plant.appendage": "beam",
+        # the paper's lab: a small F/T sensor and quantised encoders (spacebot.sim.sensors)
+        "sensors.preset": "lab",
+        # servos that lag: a first-order velocity loop of 10 ms
+        "servo.model": "lag",
+        "servo.time_constant_s": 0.01,
+    }
+)
+"""The paper's experiment as the paper ran it (Sec. IV): dotted trial-config keys that differ from
+:class:`~spacebot.sim.config.TrialConfig`'s idealised defaults (plant = the controller's model, ideal servo,
+ideal sensors). They go into the companion file's ``trial_defaults``, so ``spacebot compare`` and
+:func:`spacebot.sim.config.robot_config` start from them; ``--ideal`` sets the idealised case back."""

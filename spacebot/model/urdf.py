@@ -18,6 +18,7 @@ cylinders are the joints' axes drawn 40 mm wide; the one at the shoulder sits on
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -27,7 +28,7 @@ from lxml import etree
 
 from spacebot.errors import ParameterError, URDFError
 from spacebot.model.companion import COMPANION_SUFFIX, Companion, PassiveJoint
-from spacebot.model.params import PAPER_ROBOT, LinkParams, RobotParams
+from spacebot.model.params import PAPER_ROBOT, PAPER_TRIAL_DEFAULTS, LinkParams, RobotParams
 from spacebot.model.robot import ROOTS, Root, SpaceRobot, load_robot
 
 ARM_JOINT_NAMES = ("arm_joint1", "arm_joint2", "arm_joint3")
@@ -290,8 +291,9 @@ def companion(params: RobotParams = PAPER_ROBOT, n_appendage_joints: int = 1) ->
 
 
 def companion_text(params: RobotParams = PAPER_ROBOT) -> str:
-    """The companion file's text of the paper's robot."""
-    return companion(params).to_json()
+    """The companion file's text of the paper's robot, with the paper's experiment as its trial defaults
+    (:data:`~spacebot.model.params.PAPER_TRIAL_DEFAULTS`)."""
+    return dataclasses.replace(companion(params), trial_defaults=PAPER_TRIAL_DEFAULTS).to_json()
 
 
 def chain_robot(n_joints: int, folder: Path, root: Root = "free-flyer") -> SpaceRobot:

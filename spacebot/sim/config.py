@@ -28,6 +28,7 @@ import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any, ClassVar, Literal, TypeVar, cast, get_args, get_origin, get_type_hints
 
 import numpy as np
@@ -504,17 +505,25 @@ def with_overrides(config: TrialConfig, overrides: dict[str, Any]) -> TrialConfi
     return from_dict(TrialConfig, data)
 
 
+IDEAL_OVERRIDES: Mapping[str, Any] = MappingProxyType(
+    {"plant.appendage": "virtual-joint", "servo.model": "ideal", "sensors.preset": "ideal"}
+)
+"""The idealised experiment (``spacebot compare --ideal``), applied over a robot's defaults: the plant is the
+controller's model (one virtual joint), the servos reach each command within the period, the sensors are exact."""
+
+
 def robot_config(name: str) -> TrialConfig:
     """The default trial of robot ``name``: :class:`TrialConfig`'s defaults, then the robot's ``trial_defaults``
-    (its companion file), with ``robot = name``; ``""`` is the paper's robot and its defaults.
+    (its companion file), with ``robot = name``. ``""`` is the paper's robot: ``robot_config("")`` is
+    ``robot_config("paper")``, the paper's experiment as the paper ran it
+    (:data:`spacebot.model.params.PAPER_TRIAL_DEFAULTS`), whereas ``TrialConfig()`` stays the idealised case.
 
     Raises:
         ParameterError: an unknown robot name (the message lists the valid ones), a ``.urdf`` robot whose
             companion file is missing or malformed, or a default that is not a valid value (naming the key).
     """
+    name = name or "paper"
     config = TrialConfig()
-    if not name:
-        return config
     try:
         defaults = robot_defaults(name)
     except SpacebotError as exc:  # an unknown name, a .urdf file without (or with a bad) companion

@@ -137,7 +137,7 @@ class SweepSpec:
             return self.base
         if self.base_keys is None:
             return with_overrides(self.base, {"robot": robot})
-        return with_overrides(TrialConfig(), {**self.base_keys, "robot": robot})
+        return with_overrides(default_config(robot), {**self.base_keys, "robot": robot})
 
     @property
     def axes(self) -> tuple[str, ...]:
