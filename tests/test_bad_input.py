@@ -256,12 +256,13 @@ def test_keys_given_with_the_robot_win_over_its_defaults(
 
 
 def test_moving_a_config_to_another_robot_keeps_what_was_chosen() -> None:
-    ur5 = with_overrides(default_config("orbit-ur5"), {"controller.D_q": 2.0, "sensors.preset": "lab"})
+    ur5 = with_overrides(default_config("orbit-ur5"), {"controller.D_q": 2.0, "sensors.seed": 3})
     paper = with_overrides(ur5, {"robot": "paper"})
-    # the servicer's gain and path go, the choices made for this trial stay
+    # the servicer's gain and path go, the paper's experiment comes, the choices made for this trial stay
     assert paper.controller.D_c == TrialConfig().controller.D_c
     assert paper.trajectory == TrialConfig().trajectory
-    assert (paper.controller.D_q, paper.sensors.preset) == (2.0, "lab")
+    assert paper.plant == default_config("paper").plant and paper.sensors.preset == "lab"
+    assert (paper.controller.D_q, paper.sensors.seed) == (2.0, 3)
     assert with_overrides(paper, {"robot": "orbit-ur5"}) == ur5  # and back
     assert with_overrides(ur5, {"controller.D_c": 7.0}).controller.D_c == 7.0  # no robot change: as given
 
@@ -286,7 +287,7 @@ def test_a_sweep_over_robots_gives_each_robot_its_own_trial() -> None:
     assert len(by_robot) == 4
     for (robot, seed), config in by_robot.items():
         same_as_cli = with_overrides(
-            TrialConfig(), {"robot": robot, "duration_s": 0.5, "controller.D_q": 1.5, "sensors.seed": seed}
+            default_config(robot), {"robot": robot, "duration_s": 0.5, "controller.D_q": 1.5, "sensors.seed": seed}
         )
         assert config == same_as_cli
     assert by_robot[("orbit-ur5", 0)].controller.D_c == 100.0 and by_robot[("paper", 0)].controller.D_c == 5.0

@@ -318,7 +318,8 @@ def test_a_claim_on_an_undefined_metric_is_neither_held_nor_failed() -> None:
     assert claims["velocity_error_during_smaller"] is False  # defined and failed stays failed
     # a metric only (i)'s claims read does not touch a claim about (ii) alone
     rigid_nan = _metrics_of({"arm_rate_rms_after_radps": math.nan})
-    assert paper_claims(rigid_nan, _metrics_of({"arm_rate_rms_after_radps": 0.01}))["arm_keeps_moving_after_t_f"]
+    still = _metrics_of({"arm_rate_rms_after_radps": 0.0})  # the rest trial
+    assert paper_claims(rigid_nan, _metrics_of({"arm_rate_rms_after_radps": 0.01}), still)["arm_keeps_moving_after_t_f"]
     table = comparison_table(rigid, simultaneous)
     row = next(line for line in table.splitlines() if line.startswith("residual_tip_rms"))
     assert row.split()[-3:] == ["10", "n/a", "n/a"]

@@ -131,7 +131,7 @@ def test_robot_defaults_under_file_and_command_line(tmp_path) -> None:
     assert config.robot == "orbit-ur5" and config.controller.D_c == 60.0 and config.trajectory.duration_s == 2.5
     assert config.duration_s == default_config("orbit-ur5").duration_s != TrialConfig().duration_s
     assert _config_from(parse(["trial", "--robot", "orbit-panda"])).controller.D_c == 100.0
-    assert _config_from(parse(["trial"])) == TrialConfig()  # the paper's defaults, untouched
+    assert _config_from(parse(["trial"])) == default_config("paper")  # the paper's experiment, untouched
     with pytest.raises(SpacebotError, match="unknown robot"):
         _config_from(parse(["trial", "--robot", "nope"]))
 

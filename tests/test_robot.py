@@ -137,6 +137,7 @@ def test_shared_arrays_are_read_only(robot: spacebot.SpaceRobot) -> None:
 
 def test_what_the_robot_needs_comes_from_its_companion(robot_copy: Path) -> None:
     """Task rows, F/T joints and trial defaults are read from the companion file, not from tables in code."""
+    from spacebot.model.params import PAPER_TRIAL_DEFAULTS
     from spacebot.sim.setup import default_config, measured_joints
 
     paper = spacebot.load_robot(robot_copy)
@@ -144,7 +145,7 @@ def test_what_the_robot_needs_comes_from_its_companion(robot_copy: Path) -> None
         (0, 1),
         ("appendage_joint",),
         (),
-        {},
+        dict(PAPER_TRIAL_DEFAULTS),
     )
     _edit_companion(robot_copy, lambda d: d.update(task_rows=[0, 1, 5], trial_defaults={"controller.D_c": 3.0}))
     edited = spacebot.load_robot(robot_copy)

@@ -386,7 +386,9 @@ class TrialConfig(_Validated):
 
     def _check(self) -> None:
         if self.plant.appendage == "beam":
-            if self.robot not in ("", "paper"):
+            # a .urdf file may be a copy of the paper robot (its companion carries the paper's trial defaults):
+            # the plant then refuses it at the start unless its appendage is one virtual joint (setup.plant_robot)
+            if self.robot not in ("", "paper") and not self.robot.endswith(".urdf"):
                 raise ParameterError(
                     f"plant.appendage = 'beam' is the paper robot's appendage as a beam, but robot = {self.robot!r}; "
                     "use robot = 'paper' or plant.appendage = 'virtual-joint'"
