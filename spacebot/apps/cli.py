@@ -391,13 +391,15 @@ def _warn_about_host(args: argparse.Namespace) -> None:
         warn(message)
 
 
-def _warn_undefined(label: str, trial: Any, metrics: Any) -> None:
-    """One warning per reason for the undefined metrics of ``trial``: they are null / n/a, not numbers."""
+def _warn_undefined(label: str, trial: Any, metrics: Any, only: Sequence[str] | None = None) -> None:
+    """One warning per reason for the undefined metrics of ``trial`` (those in ``only``, if given): they are
+    null / n/a, not numbers."""
     from spacebot.analysis.metrics import undefined_metric_reasons
 
     by_reason: dict[str, list[str]] = {}
     for name, why in undefined_metric_reasons(trial, metrics).items():
-        by_reason.setdefault(why, []).append(name)
+        if only is None or name in only:
+            by_reason.setdefault(why, []).append(name)
     for why, names in by_reason.items():
         warn(f"{label}: {', '.join(names)} undefined (null in JSON, n/a in tables): {why}")
 
@@ -473,8 +475,10 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     rest = _run_and_save(rest_config, out / "rest.npz", labels["rest"], args.quiet, robot=robot)
     metrics = {kind: trial_metrics(trial) for kind, trial in trials.items()}
     metrics["rest"] = trial_metrics(rest)
-    for kind in (*kinds, "rest"):
-        _warn_undefined(labels[kind], rest if kind == "rest" else trials[kind], metrics[kind])
+    for kind in kinds:
+        _warn_undefined(labels[kind], trials[kind], metrics[kind])
+    # of the rest trial only the arm's rate is read (its appendage is still: an estimator delay is undefined)
+    _warn_undefined(labels["rest"], rest, metrics["rest"], only=("arm_rate_rms_after_radps",))
     claims = list(claim_results(metrics["rigid"], metrics["simultaneous"], metrics["rest"]))
     # the bodies that must not touch, with the plant's geometry: a penetrating trial fails this claim
     clearances = {kind: trial_clearance(trials[kind], plant_robot(configs[kind], robots[kind])) for kind in kinds}
