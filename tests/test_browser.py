@@ -309,8 +309,9 @@ def test_live_view_of_compare_in_a_browser(browser: Browser, robot: spacebot.Spa
     out = tmp_path / "compare"
     # half speed: the 3 s motion lasts 6 s of wall time, so both shots fall inside it even when the
     # browser is slow to connect on a loaded machine
-    args = [sys.executable, "-m", "spacebot.apps.cli", "compare", "--view", "--speed", "0.5", "--duration", "5",
-            "--port", str(_free_port()), "--out", str(out), "--quiet"]  # fmt: skip
+    # --ideal: the plant is the robot the regions below are computed on (one virtual joint)
+    args = [sys.executable, "-m", "spacebot.apps.cli", "compare", "--ideal", "--view", "--speed", "0.5",
+            "--duration", "5", "--port", str(_free_port()), "--out", str(out), "--quiet"]  # fmt: skip
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         url = None
