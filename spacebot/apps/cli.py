@@ -41,7 +41,8 @@ def _add_trial_options(p: argparse.ArgumentParser, *, controller: bool) -> None:
         default=None,
         metavar="NAME",
         help="robot: a name from `spacebot robots` (paper, orbit-panda, orbit-ur5) or a .urdf file with its "
-        "companion; its default gains and path apply under --config and --set (default: the config's, paper)",
+        "companion; its defaults (the paper's: its experiment as the paper ran it; a servicer's: its gains and path) "
+        "apply under --ideal, --config and --set (default: the config's, paper)",
     )
     p.add_argument(
         "--ideal",
