@@ -296,10 +296,8 @@ def test_compare_shorter_than_t_f(tmp_path: Path, capsys: pytest.CaptureFixture[
         assert all(doc[kind][name] is None for name in after), doc[kind]
         assert isinstance(doc[kind]["velocity_rms_error_during_mps"], float)
     claims = doc["claims"]
-    for claim in ("velocity_error_after_smaller", "position_oscillation_after_smaller", "arm_keeps_moving_after_t_f",
-                  "end_point_holds_goal_after_t_f"):  # fmt: skip
-        assert claims[claim] is None
-    assert isinstance(claims["velocity_error_during_smaller"], bool)
+    # a trial that ends before t_f leaves every claim about the motion n/a, those on figures it has too
+    assert all(claims[claim] is None for claim in claims if claim != "no_body_penetrates_another"), claims
     row = next(line for line in captured.out.splitlines() if line.startswith("velocity_rms_error_after"))
     assert row.split()[-3:] == ["n/a", "n/a", "n/a"]
     assert "[n/a] arm_keeps_moving_after_t_f" in captured.out
@@ -320,7 +318,8 @@ def test_a_claim_on_an_undefined_metric_is_neither_held_nor_failed() -> None:
     assert claims["velocity_error_during_smaller"] is False  # defined and failed stays failed
     # a metric only (i)'s claims read does not touch a claim about (ii) alone
     rigid_nan = _metrics_of({"arm_rate_rms_after_radps": math.nan})
-    assert paper_claims(rigid_nan, _metrics_of({"arm_rate_rms_after_radps": 0.01}))["arm_keeps_moving_after_t_f"]
+    still = _metrics_of({"arm_rate_rms_after_radps": 0.0})  # the rest trial
+    assert paper_claims(rigid_nan, _metrics_of({"arm_rate_rms_after_radps": 0.01}), still)["arm_keeps_moving_after_t_f"]
     table = comparison_table(rigid, simultaneous)
     row = next(line for line in table.splitlines() if line.startswith("residual_tip_rms"))
     assert row.split()[-3:] == ["10", "n/a", "n/a"]
