@@ -14,15 +14,22 @@ from lxml import etree
 import spacebot
 from spacebot.analysis.clearance import clearance_along, clearance_history, trial_clearance
 from spacebot.errors import ParameterError
-from spacebot.model.collision import CONTACT_TOLERANCE_M, collision_model, geometry_model, pair_index
+from spacebot.model.collision import (
+    CONTACT_TOLERANCE_M,
+    CollisionModel,
+    collision_model,
+    geometry_model,
+    pair_index,
+)
 from spacebot.model.params import PAPER_ROBOT
 from spacebot.model.robot import SpaceRobot
 from spacebot.model.urdf import companion, urdf_text
 
 ARM, BASE = PAPER_ROBOT.arm, PAPER_ROBOT.base
 HALF_WIDTH = 0.3 * ARM.links[0].width_m  # link 1's box is 0.6 w wide
-STANDOFF = -BASE.size_y_m / 2 - ARM.mount_xy_m[1]  # joint 1's axis below the base's -y face: 20 mm
+STANDOFF = -BASE.size_y_m / 2 - ARM.mount_xy_m[1]  # joint 1's axis below the base's -y face: 50 mm
 CORNER_X = BASE.size_x_m / 2 - ARM.mount_xy_m[0]  # the base's +x/-y corner, beside joint 1: 50 mm
+BRACKET_GAP = BASE.size_z_m / 2 - ARM.mount_bracket_thickness_m - HALF_WIDTH  # links above the bracket: 68 mm
 
 
 @pytest.fixture(scope="module")
@@ -36,25 +43,37 @@ def _link1_at(robot: SpaceRobot, angle_rad: float) -> np.ndarray:
     return q
 
 
+def _geometry_pair(collision: CollisionModel, first: str, second: str) -> int:
+    (k,) = [i for i, names in enumerate(collision.geometry_names) if names == (first, second)]
+    return k
+
+
 def test_link1_against_the_base_at_hand_placed_angles(paper: SpaceRobot) -> None:
     """φ1 = 180° + α lays link 1 along the base's -y face (joint 1's zero is along -x): the box's upper face
-    is the standoff minus its half-width below the face (8 mm); tilting it up (α > 0) brings the base's
-    corner to the face, until it cuts in: d = standoff cos α − corner_x sin α − w/2, signed."""
+    is the standoff minus its half-width below the face; tilting it up (α > 0) brings the base's corner to
+    the face, until it cuts in: d = standoff cos α − corner_x sin α − w/2, signed. The shoulder's bracket
+    lies under the links' plane: link 1 passes over it at the same height whatever its angle."""
     collision = collision_model(paper)
-    (k,) = pair_index(collision, "base", "link1")
+    assert len(pair_index(collision, "base", "link1")) == 2  # the base's box and the shoulder's bracket
+    k = _geometry_pair(collision, "base_0", "link1_0")  # the base box, its first <collision>
+    bracket = _geometry_pair(collision, "base_1", "link1_0")  # the bracket
     assert collision.rest_distance_m[k] == pytest.approx(STANDOFF, abs=1e-9)  # φ1 = 90°: the box's end face
     # tilted down: the box's corner at the joint end is the closest point
     alpha = math.radians(-10.0)
     gap = collision.distances(_link1_at(paper, math.pi + alpha))[k]
     assert gap == pytest.approx(STANDOFF - HALF_WIDTH * math.cos(alpha), abs=1e-9)
-    for degrees in (5.0, 20.0, 30.0):
+    signs = set()
+    for degrees in (5.0, 20.0, 30.0, 45.0, 60.0):
         alpha = math.radians(degrees)
         expected = STANDOFF * math.cos(alpha) - CORNER_X * math.sin(alpha) - HALF_WIDTH
         d = collision.distances(_link1_at(paper, math.pi + alpha))
         assert d[k] == pytest.approx(expected, abs=1e-9), degrees
+        assert d[bracket] == pytest.approx(BRACKET_GAP, abs=1e-9), degrees
         clearance = collision.clearances(d)
         assert collision.colliding(clearance)[k] == (expected <= 0)
-    assert expected < -0.019  # 30°: 19.7 mm into the base
+        signs.add(expected > 0)
+    assert signs == {True, False}  # the sweep crosses from clear to cutting into the base
+    assert collision.rest_distance_m[bracket] == pytest.approx(BRACKET_GAP, abs=1e-9)
 
 
 def test_pairs_are_the_ones_that_must_not_touch(paper: SpaceRobot) -> None:

@@ -36,14 +36,21 @@ class LinkParams:
 
 @dataclass(frozen=True)
 class ArmParams:
-    """The 3-joint planar manipulator (joints about z), mounted on the base."""
+    """The 3-joint planar manipulator (joints about z), mounted on the base.
+
+    The shoulder stands 5 cm off the base's -y face, on a bracket plate along the base's bottom (well below
+    the links' plane) and a column up to joint 1's motor housing, so the links sweep over the bracket. With a
+    2 cm standoff (the housing's radius) the null-space motion of experiment (ii) turned link 1 11 mm into the
+    base's corner; with 5 cm, (i) and (ii) stay clear (README, "On which plant").
+    """
 
     links: tuple[LinkParams, ...] = (
         LinkParams(length_m=0.120, mass_kg=0.555),  # paper, l1, m1
         LinkParams(length_m=0.120, mass_kg=0.621),  # paper, l2, m2
         LinkParams(length_m=0.067, mass_kg=0.267),  # paper, l3, m3
     )
-    mount_xy_m: tuple[float, float] = (0.10, -0.17)  # assumed: shoulder on a 2 cm standoff, -y face
+    mount_xy_m: tuple[float, float] = (0.10, -0.20)  # assumed: shoulder on a 5 cm standoff, -y face
+    mount_bracket_thickness_m: float = 0.02  # assumed: the standoff's plate, along the base's bottom
     mount_yaw_rad: float = math.pi  # assumed: joint-1 zero along the base's -x (φ1 = 90° points out, -y)
     initial_angles_deg: tuple[float, ...] = (90.0, -45.0, -45.0)  # paper, Sec. IV.C
     joint_limit_rad: float = math.radians(270.0)  # assumed: the null-space motion turns joint 1 past 180°

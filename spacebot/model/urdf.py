@@ -12,8 +12,10 @@ builds yourdfpy objects and serialises them with :func:`urdf_xml_text` (lxml, yo
 Collision geometry: every body the robot could hit itself with carries its visual box as a ``<collision>``
 (the base, each arm link's body, each appendage segment's strip and the tip-mass cube), which
 :mod:`spacebot.model.collision` reads. The joint cylinders and the end-point sphere are drawn only: the
-cylinders are the joints' axes drawn 40 mm wide; the one at the shoulder sits on the base's -y face
-(the 2 cm standoff is its radius) and turns about its own axis, so its distance to the base never changes.
+cylinders are the joints' axes drawn 40 mm wide. The shoulder stands 5 cm off the base's -y face on a
+bracket plate along the base's bottom, below the links' plane, and a column up to joint 1's motor
+(:func:`_mount_bracket`; the plate is a collision box of the base, the column is drawn only), so the links
+sweep over the bracket, never through it.
 """
 
 from __future__ import annotations
@@ -142,6 +144,32 @@ def _arm_link(name: str, link: LinkParams) -> yourdfpy.Link:
     )
 
 
+def _mount_bracket(params: RobotParams) -> tuple[yourdfpy.Geometry, np.ndarray, yourdfpy.Geometry, np.ndarray] | None:
+    """The standoff that holds the shoulder off the base's -y face: a plate and a column (geometry, origin each),
+    or None when joint 1's motor housing sits on the face itself.
+
+    The plate runs along the base's bottom from the face to the far side of joint 1's motor housing, as wide
+    as the housing: the links sweep over it, never through it, and it is part of the base's collision
+    geometry. The column rises from the plate to the housing, coaxial with joint 1 and narrower than the
+    housing; link 1 turns on it the way adjacent links turn on their shared joint, so it is drawn only, like
+    the joint cylinders.
+    """
+    base, arm = params.base, params.arm
+    w = arm.links[0].width_m
+    x, y = arm.mount_xy_m
+    near, far = -base.size_y_m / 2, y - 0.5 * w  # the face; the housing's far side
+    if y >= near - 0.5 * w or abs(x) > base.size_x_m / 2:  # the housing on the face, or off the face
+        return None
+    t, bottom, housing = arm.mount_bracket_thickness_m, -base.size_z_m / 2, -0.6 * w
+    column = housing - (bottom + t)
+    return (
+        _box(w, near - far, t),
+        _pose(x, (near + far) / 2, bottom + t / 2),
+        _cylinder(0.4 * w, column),
+        _pose(x, y, bottom + t + column / 2),
+    )
+
+
 def _appendage(params: RobotParams, n_joints: int) -> tuple[list[yourdfpy.Link], list[yourdfpy.Joint]]:
     """The appendage as ``n_joints`` equal rigid segments (one: the virtual-joint link of eq. 1-3).
 
@@ -221,6 +249,14 @@ def build_urdf(params: RobotParams = PAPER_ROBOT, n_appendage_joints: int = 1) -
             collisions=[_collision("base_body", _box(base.size_x_m, base.size_y_m, base.size_z_m), _pose())],
         )
     ]
+    bracket = _mount_bracket(params)
+    if bracket is not None:
+        plate, plate_origin, column, column_origin = bracket
+        links[0].visuals += [
+            _visual("shoulder_bracket", plate, plate_origin, "base"),
+            _visual("shoulder_column", column, column_origin, "joint"),
+        ]
+        links[0].collisions.append(_collision("shoulder_bracket", plate, plate_origin))
     # The appendage comes first in the file on purpose: index sets must come from joint names.
     app_links, joints = _appendage(params, n_appendage_joints)
     links += app_links

@@ -15,11 +15,35 @@
         <color rgba="0.55 0.57 0.6 1.0"/>
       </material>
     </visual>
+    <visual name="shoulder_bracket">
+      <geometry>
+        <box size="0.04 0.07 0.02"/>
+      </geometry>
+      <origin xyz="0.1 -0.185 -0.09000000000000001" rpy="0.0 -0.0 0.0"/>
+      <material name="base">
+        <color rgba="0.55 0.57 0.6 1.0"/>
+      </material>
+    </visual>
+    <visual name="shoulder_column">
+      <geometry>
+        <cylinder radius="0.016" length="0.056"/>
+      </geometry>
+      <origin xyz="0.1 -0.2 -0.052000000000000005" rpy="0.0 -0.0 0.0"/>
+      <material name="joint">
+        <color rgba="0.15 0.15 0.18 1.0"/>
+      </material>
+    </visual>
     <collision name="base_body">
       <geometry>
         <box size="0.3 0.3 0.2"/>
       </geometry>
       <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    </collision>
+    <collision name="shoulder_bracket">
+      <geometry>
+        <box size="0.04 0.07 0.02"/>
+      </geometry>
+      <origin xyz="0.1 -0.185 -0.09000000000000001" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_link1">
@@ -270,7 +294,7 @@
   <joint name="arm_joint1" type="revolute">
     <parent link="base"/>
     <child link="link1"/>
-    <origin xyz="0.1 -0.17 0.0" rpy="0.0 -0.0 3.141592653589793"/>
+    <origin xyz="0.1 -0.2 0.0" rpy="0.0 -0.0 3.141592653589793"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="5.0" velocity="3.0" lower="-4.71238898038469" upper="4.71238898038469"/>
   </joint>
