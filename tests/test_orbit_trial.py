@@ -110,14 +110,37 @@ def test_engine_selection(panda: spacebot.SpaceRobot) -> None:
 
 @pytest.mark.parametrize("sensors", ["ideal", "servicer"])
 def test_simultaneous_damps_the_panels(panda: spacebot.SpaceRobot, sensors: str) -> None:
-    """The 3-D (i) vs (ii) comparison of `spacebot compare --robot orbit-panda`: (ii) leaves less residual
-    panel vibration than (i), over the last 3 s of the default 12 s trial, with ideal sensors and with
-    the flight-grade ``servicer`` set (whose encoder-rate noise, fed through eq. 17, is the floor)."""
+    """The 3-D (i) vs (ii) comparison of `spacebot compare --robot orbit-panda`: (ii) leaves at most 0.3 of
+    the residual panel vibration of (i), over the last 3 s of the default 12 s trial, with ideal sensors and
+    with the flight-grade ``servicer`` set (whose encoder-rate noise, fed through eq. 17, is the floor)."""
     config = with_overrides(default_config("orbit-panda"), {"sensors.preset": sensors})
     rigid = trial_metrics(run_trial(with_overrides(config, {"controller.kind": "rigid"}), robot=panda))
     simultaneous = trial_metrics(run_trial(config, robot=panda))
     assert rigid.residual_tip_rms_m > 0.0
-    assert simultaneous.residual_tip_rms_m < 0.5 * rigid.residual_tip_rms_m
+    assert simultaneous.residual_tip_rms_m <= 0.3 * rigid.residual_tip_rms_m
+
+
+@pytest.mark.parametrize("name", ["orbit-panda", "orbit-ur5"])
+def test_servicer_default_is_a_problem_worth_solving(name: str) -> None:
+    """The servicers' default move (along the panels' normal) leaves (i) at least 1 mm RMS of panel-tip
+    vibration in its last 3 s, (ii) at most 0.3 of it, the end point within 1 mm of the goal after t_f,
+    and no pair of bodies (arm–bus, arm–arm, arm–panel) touching in either trial."""
+    from spacebot.analysis.clearance import trial_clearance
+
+    robot = get_robot(name)
+    config = default_config(name)
+    trials = {
+        kind: run_trial(with_overrides(config, {"controller.kind": kind}), robot=robot)
+        for kind in ("rigid", "simultaneous")
+    }
+    rigid, simultaneous = (trial_metrics(trials[kind]) for kind in ("rigid", "simultaneous"))
+    assert config.duration_s - config.trajectory.duration_s >= 3.0  # the last 3 s are after the move
+    assert rigid.residual_tip_rms_m >= 1e-3
+    assert simultaneous.residual_tip_rms_m <= 0.3 * rigid.residual_tip_rms_m
+    assert simultaneous.goal_max_distance_after_m < 1e-3
+    for trial in trials.values():
+        clearance = trial_clearance(trial, robot)
+        assert not clearance.penetrating and clearance.min_clearance_m > 0.0
 
 
 def test_robot_defaults_under_file_and_command_line(tmp_path) -> None:

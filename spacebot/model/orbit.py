@@ -167,11 +167,14 @@ ORBIT_TRIAL_DEFAULTS: Mapping[str, Any] = MappingProxyType(
         # a root joint; the arm's rates stay under 1 rad/s.
         "controller.D_c": 100.0,
         "controller.D_q": 1.0,
-        # 0.2 m out of the bus's arm face (world +x at t = 0) in 2 s: the capture approach; the hand stays
-        # 0.34-0.47 m (Panda) and 0.43-0.47 m (UR5) from the shoulder, against reaches of about 0.85 m.
-        "trajectory.direction": (1.0, 0.0, 0.0),
-        "trajectory.distance_m": 0.2,
-        "trajectory.duration_s": 2.0,
+        # 0.15 m along the panels' normal (world +z at t = 0) in 1.2 s: the hand lifts toward a client above
+        # the bus's arm face (peak 0.23 m/s). The bus recoils along -z, which drives the panels' symmetric
+        # first bending mode (0.6 Hz) head on: (i) leaves about 3 mm (Panda) and 2 mm (UR5) RMS of panel-tip
+        # vibration after the move, where the former 0.2 m out of the face (+x) in 2 s left 0.011 mm on the
+        # Panda, nothing for eq. (18) to do. The hand stays well inside the arms' reach (about 0.85 m).
+        "trajectory.direction": (0.0, 0.0, 1.0),
+        "trajectory.distance_m": 0.15,
+        "trajectory.duration_s": 1.2,
         "duration_s": 12.0,
     }
 )
