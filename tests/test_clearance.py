@@ -174,3 +174,23 @@ def test_clearance_refuses_a_log_of_another_robot(paper: SpaceRobot) -> None:
     with pytest.raises(ParameterError, match="another robot"):
         config = spacebot.with_overrides(spacebot.TrialConfig(), {"duration_s": 0.1})
         clearance_history(spacebot.run_trial(config, robot=paper), panda, collision=collision_model(paper))
+
+
+@pytest.mark.parametrize("sensors", ["ideal", "lab"])
+@pytest.mark.parametrize("appendage", ["virtual-joint", "beam"])
+def test_the_paper_experiment_is_collision_free(paper: SpaceRobot, sensors: str, appendage: str) -> None:
+    """(i) and (ii) of the paper's experiment, on either plant and either sensor set: no pair of bodies
+    touches. The 5 cm shoulder standoff keeps the base's corner out of link 1's sweep, by more than the
+    largest change of the clearance between two samples (so no overlap passes between them)."""
+    from spacebot.sim.setup import plant_robot
+
+    for kind in ("rigid", "simultaneous"):
+        config = spacebot.with_overrides(
+            spacebot.TrialConfig(),
+            {"controller.kind": kind, "sensors.preset": sensors, "plant.appendage": appendage},
+        )
+        robot = plant_robot(config, paper)
+        history = clearance_history(spacebot.run_trial(config, robot=paper), robot)
+        summary = history.summary()
+        assert not summary.penetrating, (kind, summary)
+        assert summary.min_clearance_m > history.max_step_m > 0.0, (kind, summary)

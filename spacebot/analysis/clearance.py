@@ -5,8 +5,9 @@ The log is sampled every ``every``-th control step (:data:`DEFAULT_EVERY`: every
 Between two samples a pair's distance changes by at most the relative speed of its two bodies times the
 sample period. In the paper's trial (ii) the smallest clearance changes by under 1 mm between two samples
 (:attr:`ClearanceHistory.max_step_m` measures it on any log), and the sampled minimum is within 2 µm of the
-one over every control step (−11.043 against −11.044 mm): an 11 mm overlap cannot pass unseen. Checking 500
-samples of the paper's robot (10 box pairs) costs about 12 ms; of a servicer (70-190 pairs of convex hulls
+one over every control step (17.501 against 17.500 mm; on the first layout, whose 2 cm shoulder standoff let
+link 1 into the base, −11.043 against −11.044 mm): an overlap of a millimetre cannot pass unseen. Checking
+500 samples of the paper's robot (13 box pairs) costs 12-25 ms; of a servicer (70-190 pairs of convex hulls
 and boxes), 50-130 ms.
 """
 
