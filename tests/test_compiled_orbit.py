@@ -45,6 +45,7 @@ CASES: dict[str, tuple[str, dict[str, object]]] = {
     for kind in ("rigid", "simultaneous")
     for sensors in ("ideal", "lab")
 }
+CASES["orbit-panda-simultaneous-servicer"] = ("orbit-panda", {"sensors.preset": "servicer"})  # rate differenced
 CASES["orbit-panda-model-error"] = (
     "orbit-panda",
     {

@@ -52,7 +52,7 @@ from spacebot.estimator import AppendageEstimator
 from spacebot.model.robot import SpaceRobot
 from spacebot.sim.log import ENGINE_FIELDS
 from spacebot.sim.meta import EngineName
-from spacebot.sim.sensors import ChannelNoise, noise_columns
+from spacebot.sim.sensors import CHANNELS, ChannelNoise, noise_columns
 from spacebot.sim.setup import DIVERGENCE_RATE, TrialSetup
 from spacebot.sim.trial import ARRAY_FIELDS, Trial
 
@@ -220,9 +220,14 @@ def model_spec(robot: SpaceRobot) -> Any:
     )
 
 
-def _channel(core: ModuleType, noise: ChannelNoise, drawn: np.ndarray) -> Any:
+def _channel(core: ModuleType, noise: ChannelNoise, drawn: np.ndarray, increments: np.ndarray) -> Any:
     return core.ChannelSpec(
-        offset=float(noise.offset), quantum=float(noise.quantum), noisy=bool(noise.std > 0.0), noise=_floats(drawn)
+        offset=float(noise.offset),
+        quantum=float(noise.quantum),
+        noisy=bool(noise.std > 0.0),
+        noise=_floats(drawn),
+        drifts=bool(noise.drift_per_sqrt_s > 0.0),
+        drift=_floats(increments),
     )
 
 
@@ -298,13 +303,16 @@ def estimator_spec(estimator: AppendageEstimator, measured: Any) -> Any:
 
 
 def sensor_spec(s: TrialSetup) -> Any:
-    """The sensors of trial ``s``, each channel with its columns of the noise table, as a ``SensorSpec``."""
+    """The sensors of trial ``s``, each channel with its columns of the noise table (white noise and the
+    walk's increments), and the encoder rate's difference window, as a ``SensorSpec``."""
     core = load_core()
     columns = noise_columns(s.robot.n_arm, len(s.measured))
     params = s.sensors.params
-    return core.SensorSpec(
-        **{name: _channel(core, getattr(params, name), s.noise[:, columns[name]]) for name in columns}
-    )
+    channels = {
+        name: _channel(core, getattr(params, name), s.noise[:, columns[name]], s.noise[:, columns[f"{name}_drift"]])
+        for name in CHANNELS
+    }
+    return core.SensorSpec(**channels, encoder_rate_window=int(params.encoder_rate_window))
 
 
 def law_spec(cfg: Any) -> Any:

@@ -49,6 +49,7 @@ def run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[flo
     model, data, fid = robot.model, robot.model.createData(), robot.end_point_frame_id
     dt, log = s.config.control_period_s, s.log.arrays
     arm_q, arm_v = index_slice(robot.arm_q), index_slice(robot.arm_v)  # views
+    sensors.reset()  # the encoders' rate window and the offsets' walks start with this trial
     # the observer's inputs over the last period: the ideal servo's φ̈_m, and Ĥ_fm, ĉ_f of the last model
     arm_accel: np.ndarray | None = None
     coupling: np.ndarray | None = None

@@ -1,22 +1,43 @@
 """Sensor models sampled at the 500 Hz control instants: arm encoders, base gyroscope, F/T sensor.
 
-Every channel is the true value plus three imperfections (:class:`ChannelNoise`)::
+Every channel is the true value plus four imperfections (:class:`ChannelNoise`)::
 
-    reading = value + offset + std * N(0, 1)          then, when quantum > 0,
-    reading = quantum * round(reading / quantum)      (numpy rounding: half to even)
+    reading_k = value_k + offset + b_k + std * N(0, 1)      then, when quantum > 0,
+    reading_k = quantum * round(reading_k / quantum)        (numpy rounding: half to even)
+
+where b_k is the offset's drift, a random walk started at zero one period before the first read
+(the sensor tared at t = −Δt): b_k = b_{k−1} + drift_per_sqrt_s √Δt N(0, 1), b_{−1} = 0, so
+Var b_k = (k + 1) Δt drift_per_sqrt_s².
+
+**Encoder rates.** With ``SensorParams.encoder_rate_window = N ≥ 1`` the rate is not a channel of its
+own but the difference of the *quantised angle readings* θ̃ over the last N periods, as a servo
+drive's velocity loop measures it (the fixed-window "M-method": counts gained in a fixed time)::
+
+    φ̇_m,k = (θ̃_k − θ̃_{k−N}) / (N Δt)        H(z) = (1 − z^−N) / (N Δt)
+
+the mean of the last N backward differences: a moving average, linear phase, group delay N Δt / 2
+(the exact derivative at t_k − N Δt / 2 of a quadratic). A constant rate is read to within
+quantum / (N Δt); at rest the reading is exactly zero. Then the ``encoder_rate`` channel's own
+imperfections apply to that value (the presets leave them ideal). The first read has no history:
+the window is filled with the first angle reading (the arm at rest before t = 0), so the first rate
+is zero and read k < N differences over θ̃_0. ``N = 0`` keeps the rate a channel of its own, the true
+rate plus its noise (white noise when ``std > 0``). The suite therefore has state (the window and the
+walks): :meth:`SensorSuite.reset` clears it.
 
 **Random stream.** A :class:`SensorSuite` owns one ``np.random.default_rng(seed)`` (PCG64). Each
-read draws ``standard_normal(n)`` once per channel whose ``std > 0``, in this fixed order (channels
-with ``std == 0`` draw nothing):
+read draws ``standard_normal(n)`` once per channel whose ``std > 0``, then once per channel whose
+``drift_per_sqrt_s > 0``, each time in this fixed channel order (channels with a zero figure draw
+nothing):
 
 1. encoder angle (n_arm), 2. encoder rate (n_arm), 3. gyro angle (3), 4. gyro rate (3), 5. F/T (n_app).
 
 A trial draws the whole table up front with :meth:`SensorSuite.noise_table`: one row per read,
-columns in the order above (:func:`noise_columns`), each draw already scaled by its channel's
-``std`` and zero for noise-free channels. The table consumes the generator read by read in that
-order, so it holds exactly the draws that successive :meth:`SensorSuite.read` calls would make;
-both loop engines (Python and compiled) take their noise from the same table, and the same seed
-gives the same readings in either. No engine reimplements the generator.
+columns in the order above (:func:`noise_columns`): the five channels' white noise, each scaled by its
+``std``, then the five channels' walk increments, each scaled by ``drift_per_sqrt_s √Δt``; zero for
+the channels that draw nothing. The table consumes the generator read by read in that order, so it
+holds exactly the draws that successive :meth:`SensorSuite.read` calls would make; both loop engines
+(Python and compiled) take their noise from the same table and sum the walks in the same order, and
+the same seed gives the same readings in either. No engine reimplements the generator.
 
 **F/T sensor convention.** The sensor sits between the base and the appendage and measures the
 reaction torque the appendage exerts on the base about the virtual joint's axis::
@@ -32,7 +53,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from types import MappingProxyType
 from typing import NamedTuple
 
@@ -47,16 +68,19 @@ class ChannelNoise:
 
     Attributes:
         std: standard deviation of the additive white Gaussian noise, >= 0.
-        offset: constant bias added to every reading.
+        offset: bias added to every reading (its value at the tare).
         quantum: quantisation step (resolution) of the reading, >= 0; 0 means no quantisation.
+        drift_per_sqrt_s: the offset's random walk, the standard deviation it gains per √s
+            [channel units/√s], >= 0; 0 holds the offset constant.
     """
 
     std: float = 0.0
     offset: float = 0.0
     quantum: float = 0.0
+    drift_per_sqrt_s: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("std", "offset", "quantum"):
+        for name in ("std", "offset", "quantum", "drift_per_sqrt_s"):
             value = getattr(self, name)
             if not math.isfinite(value):
                 raise ParameterError(f"ChannelNoise.{name} must be finite, got {value}")
@@ -64,11 +88,19 @@ class ChannelNoise:
             raise ParameterError(f"ChannelNoise.std must be >= 0, got {self.std}")
         if self.quantum < 0.0:
             raise ParameterError(f"ChannelNoise.quantum must be >= 0 (0 = no quantisation), got {self.quantum}")
+        if self.drift_per_sqrt_s < 0.0:
+            raise ParameterError(
+                f"ChannelNoise.drift_per_sqrt_s must be >= 0 (0 = a constant offset), got {self.drift_per_sqrt_s}"
+            )
 
     @property
     def is_ideal(self) -> bool:
         """True when the channel returns its input unchanged."""
-        return self.std == 0.0 and self.offset == 0.0 and self.quantum == 0.0
+        return self.std == 0.0 and self.offset == 0.0 and self.quantum == 0.0 and self.drift_per_sqrt_s == 0.0
+
+
+CHANNELS: tuple[str, ...] = ("encoder_angle", "encoder_rate", "gyro_angle", "gyro_rate", "ft_torque")
+"""The channels of a read, in the draw order of the module docstring."""
 
 
 @dataclass(frozen=True)
@@ -77,10 +109,14 @@ class SensorParams:
 
     Attributes:
         encoder_angle: arm joint angles φ_m [rad].
-        encoder_rate: arm joint rates φ̇_m [rad/s].
+        encoder_rate: arm joint rates φ̇_m [rad/s]; with ``encoder_rate_window > 0`` its
+            imperfections apply to the differenced rate.
         gyro_angle: base attitude, roll-pitch-yaw [rad].
         gyro_rate: base angular velocity [rad/s].
         ft_torque: F/T sensor torque about each virtual joint axis, τ_ft [N m].
+        encoder_rate_window: N, the periods over which the rate is differenced from the encoder
+            angle readings, (θ̃_k − θ̃_{k−N}) / (N Δt), group delay N Δt / 2 (module docstring);
+            0 reads the true rate through ``encoder_rate`` alone (the white-noise channel).
     """
 
     encoder_angle: ChannelNoise = ChannelNoise()
@@ -88,70 +124,97 @@ class SensorParams:
     gyro_angle: ChannelNoise = ChannelNoise()
     gyro_rate: ChannelNoise = ChannelNoise()
     ft_torque: ChannelNoise = ChannelNoise()
+    encoder_rate_window: int = 0
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
+        for name in CHANNELS:
+            value = getattr(self, name)
             if not isinstance(value, ChannelNoise):
-                raise ParameterError(f"SensorParams.{f.name} must be a ChannelNoise, got {type(value).__name__}")
+                raise ParameterError(f"SensorParams.{name} must be a ChannelNoise, got {type(value).__name__}")
+        window = self.encoder_rate_window
+        if isinstance(window, bool) or not isinstance(window, int) or window < 0:
+            raise ParameterError(
+                f"SensorParams.encoder_rate_window must be an integer >= 0 (periods; 0 = the rate channel "
+                f"alone), got {window!r}"
+            )
+
+    @property
+    def is_ideal(self) -> bool:
+        """True when every reading is its true value (the differenced rate is not)."""
+        return self.encoder_rate_window == 0 and all(getattr(self, c).is_ideal for c in CHANNELS)
 
 
-_ENCODER_QUANTUM_RAD = 2.0 * math.pi / 16384.0
-"""A 4096-line encoder read in x4 quadrature: 16384 counts per revolution, 3.83e-4 rad."""
+_LAB_ENCODER_COUNTS_PER_JOINT_TURN = 500 * 4 * 100
+"""A 500-line motor-side encoder in x4 quadrature (2000 counts per motor turn) behind a 100:1 gear."""
+
+_SERVICER_ENCODER_COUNTS_PER_JOINT_TURN = 2**20
+"""A 20-bit absolute encoder on the joint's output side."""
 
 SENSOR_PRESETS: dict[str, SensorParams] = {
     "ideal": SensorParams(),
     "lab": SensorParams(
-        encoder_angle=ChannelNoise(quantum=_ENCODER_QUANTUM_RAD),
-        encoder_rate=ChannelNoise(std=0.01),
-        gyro_angle=ChannelNoise(std=1e-4),
+        encoder_angle=ChannelNoise(quantum=2.0 * math.pi / _LAB_ENCODER_COUNTS_PER_JOINT_TURN),
+        encoder_rate_window=4,
+        gyro_angle=ChannelNoise(std=1e-5, drift_per_sqrt_s=3.5e-6),
         gyro_rate=ChannelNoise(std=1e-4),
-        ft_torque=ChannelNoise(std=1.5e-3, offset=0.01, quantum=1.0 / 8000.0),
+        ft_torque=ChannelNoise(std=1.5e-3, offset=0.01, quantum=1.0 / 8000.0, drift_per_sqrt_s=1.5e-4),
     ),
     "servicer": SensorParams(
-        encoder_angle=ChannelNoise(quantum=2.0 * math.pi / 2**20),
-        encoder_rate=ChannelNoise(std=2e-4),
+        encoder_angle=ChannelNoise(quantum=2.0 * math.pi / _SERVICER_ENCODER_COUNTS_PER_JOINT_TURN),
+        encoder_rate_window=8,
         gyro_angle=ChannelNoise(std=2e-5),
         gyro_rate=ChannelNoise(std=5e-6),
-        ft_torque=ChannelNoise(std=2e-5, offset=2e-4, quantum=1e-6),
+        ft_torque=ChannelNoise(std=2e-5, offset=2e-4, quantum=1e-6, drift_per_sqrt_s=2e-6),
     ),
 }
 """Named sensor sets.
 
 ``"ideal"``: every channel returns the true value.
 
-``"lab"``: plausible values for the small air-bed robot of the paper (assumed, not from the paper):
+``"lab"``: datasheet-like values for the small air-bed robot of the paper (assumed: the paper names
+no parts). Δt = 2 ms.
 
-- encoder angle: 4096-line encoders read in x4 quadrature, quantum 2π/16384 = 3.83e-4 rad, no noise.
-- encoder rate: std 0.01 rad/s. Differencing that quantised angle at 500 Hz gives
-  √2 · (q/√12) / Δt = 0.078 rad/s; servo drives average the count over ~8 periods (16 ms), which
-  brings it to ≈ 0.01 rad/s, applied as continuous (unquantised) white noise.
-- gyro: a fibre-optic gyro; angle random walk ~3.5e-6 rad/s/√Hz over a 250 Hz band gives
-  ≈ 6e-5 rad/s, rounded up to a rate std of 1e-4 rad/s; the attitude output std is 1e-4 rad
-  (no drift modelled).
-- F/T: an ATI Mini40-class sensor: torque resolution 1/8000 N m (the quantum), raw torque noise
-  std 1.5e-3 N m and a 0.01 N m offset (the paper: the F/T sensor "often has offset error").
-  With K_f = 0.556 N m/rad that is 2.7e-3 rad of φ_f noise and an 0.018 rad offset, against
-  deflections up to ~0.1 rad of the 0.8 Hz mode: visible, not swamping. Differentiated raw at
-  500 Hz it would be √2 · 2.7e-3 / 2 ms ≈ 1.9 rad/s of φ̇_f noise, hence the low-pass in
-  :mod:`spacebot.estimator`.
+- encoders: each joint a small DC motor with a 100:1 gearhead and a 500-line incremental encoder on
+  the motor shaft (the usual motor-gearhead-encoder stack of a small geared arm), read in x4
+  quadrature: 2000 counts per motor turn, 2000 · 100 = 200 000 per joint turn, quantum
+  2π / 200 000 = 3.14e-5 rad at the joint (the gear's backlash is not modelled). No angle noise.
+- encoder rate: differenced from the counts by the drive over N = 4 periods (8 ms, group delay
+  4 ms, 1.2° of phase at the 0.8 Hz mode): within q / (N Δt) = 3.9e-3 rad/s of a constant rate,
+  ≈ q / (√6 N Δt) = 1.6e-3 rad/s RMS while moving (two readings' uniform errors, q / √12 each),
+  exactly zero at rest; and its error does not accumulate: the readings summed over a motion give
+  the angle travelled (late by the window) to a quantum. (A white 0.01 rad/s rate noise, the old model, random-walks the
+  redundant joints through eq. 17's φ̇_m.)
+- gyro: a fibre-optic gyro, angle random walk 0.012 °/√h = 0.012 · (π/180) / 60 = 3.5e-6 rad/√s:
+  the attitude it integrates walks by that (1.1e-5 rad after a 10 s trial), over an output
+  resolution of 1e-5 rad (2 arcsec) taken as white noise; the rate output over a 250 Hz band
+  carries 3.5e-6 · √250 = 5.5e-5 rad/s, rounded up to a std of 1e-4 rad/s.
+- F/T: an ATI Mini40-class sensor (calibrated range ±1 N m in torque): resolution 1/8000 N m (the
+  quantum); noise std 1.5e-3 N m at 500 Hz unfiltered, 12 resolution steps (the paper: small
+  deflections "can not be measured precisely owing to electrical noise"); offset 0.01 N m, 1 % of the
+  range (the paper: the F/T sensor "often has offset error"); the zero's thermal drift as a random
+  walk of 1.5e-4 N m/√s: 4.7e-4 N m (4 steps) over a 10 s trial, 3.7e-3 N m (0.4 % of the range)
+  after 10 minutes without a re-tare, the order of a strain-gauge sensor's warm-up drift. With
+  K_f = 0.556 N m/rad that is 2.7e-3 rad of φ_f noise and an 0.018 rad offset, against deflections
+  up to ~0.1 rad of the 0.8 Hz mode: visible, not swamping. Differentiated raw at 500 Hz it would be
+  √2 · 2.7e-3 / 2 ms ≈ 1.9 rad/s of φ̇_f noise, hence the low-pass in :mod:`spacebot.estimator`.
 
 ``"servicer"``: plausible flight-grade values for the orbital servicers of :mod:`spacebot.model.orbit`
 (assumed). The ``lab`` F/T sensor does not suit them: the arm's motion loads a 300 kg bus's panel
 roots with moments of ~1e-3 N m, as small as that sensor's noise.
 
 - encoders: 20-bit absolute encoders on the joints' output side (space arms use them: no
-  homing after a power cycle), quantum 2π/2²⁰ = 6.0e-6 rad; the rate differenced at 500 Hz and
-  averaged over 8 periods like ``lab``'s, √2 · (q/√12) / 16 ms ≈ 1.5e-4 rad/s, rounded up to a
-  std of 2e-4 rad/s. (``lab``'s 0.01 rad/s passes straight into eq. (17)'s φ̇_m and shakes the
-  panels more than the motion does.)
+  homing after a power cycle), quantum 2π/2²⁰ = 6.0e-6 rad; the rate differenced over N = 8
+  periods (16 ms, delay 8 ms, far below the panels' periods of seconds): within
+  q / (N Δt) = 3.7e-4 rad/s of a constant rate, ≈ q / (√6 N Δt) = 1.5e-4 rad/s RMS while moving,
+  zero at rest.
 - gyro: a navigation-grade gyro (angle random walk ~1e-3 deg/√h, 2.9e-7 rad/√s, over a 250 Hz
   band ≈ 4.6e-6 rad/s, rounded up to a rate std of 5e-6 rad/s); attitude from the star tracker
-  blended with it, std 2e-5 rad (4 arcsec).
+  blended with it, std 2e-5 rad (4 arcsec), which bounds the gyro's walk (no drift).
 - panel-root moment: strain-gauge bridges on each panel's yoke read by a 24-bit ADC at 500 Hz,
-  range ±1 N m: noise std 2e-5 N m (2e-5 of the range), quantum 1e-6 N m, offset 2e-4 N m (the
-  bridge's thermal zero drift). With the root joints' K ≈ 315 N m/rad that is 6e-8 rad of noise
-  against deflections of ~4e-6 rad.
+  range ±1 N m: noise std 2e-5 N m (2e-5 of the range), quantum 1e-6 N m, offset 2e-4 N m at the
+  tare, and the bridge's thermal zero drift as a walk of 2e-6 N m/√s (6e-6 N m over a 10 s trial,
+  1.3e-4 N m over a 75-minute orbit). With the root joints' K ≈ 315 N m/rad that is 6e-8 rad of
+  noise against deflections of ~4e-6 rad.
 """
 
 SENSOR_PRESET_NAMES: tuple[str, ...] = tuple(SENSOR_PRESETS)
@@ -186,18 +249,23 @@ class SensorReadings(NamedTuple):
     tau_ft: np.ndarray
 
 
-_Channel = tuple[float, float, float]
-
-
 @functools.lru_cache(maxsize=16)
 def noise_columns(n_arm: int, n_app: int) -> Mapping[str, slice]:
-    """The columns of each channel in a noise table row (see :meth:`SensorSuite.noise_table`), in draw order."""
-    widths = {"encoder_angle": n_arm, "encoder_rate": n_arm, "gyro_angle": 3, "gyro_rate": 3, "ft_torque": n_app}
+    """The columns of each channel in a noise table row (see :meth:`SensorSuite.noise_table`), in draw
+    order: the white noise of the five channels (keyed by :data:`CHANNELS`), then their walk increments
+    (keyed ``"<channel>_drift"``)."""
+    widths = dict(zip(CHANNELS, (n_arm, n_arm, 3, 3, n_app), strict=True))
     out, start = {}, 0
-    for name, width in widths.items():
+    for name in (*CHANNELS, *(f"{c}_drift" for c in CHANNELS)):
+        width = widths[name.removesuffix("_drift")]
         out[name] = slice(start, start + width)
         start += width
     return MappingProxyType(out)
+
+
+def read_width(n_arm: int, n_app: int) -> int:
+    """The values of one read: φ_m, φ̇_m (n_arm each), attitude, rate (3 each), τ_ft (n_app)."""
+    return 2 * n_arm + 6 + n_app
 
 
 class ColumnImperfections(NamedTuple):
@@ -215,34 +283,55 @@ class ColumnImperfections(NamedTuple):
 
 
 class SensorSuite:
-    """All the robot's sensors, with one random generator drawn in the documented fixed order."""
+    """All the robot's sensors, with one random generator drawn in the documented fixed order.
 
-    def __init__(self, params: SensorParams, seed: int | None = 0) -> None:
+    The suite has state, cleared by :meth:`reset`: the walks of the offsets and, with
+    ``params.encoder_rate_window > 0``, the window of past angle readings the rate is differenced over.
+
+    Args:
+        params: the channels' imperfections.
+        seed: the generator's seed (None: fresh entropy).
+        control_period_s: Δt between reads [s]: the walks' increments scale with √Δt and the
+            differenced rate divides by N Δt (the paper's 2 ms by default).
+    """
+
+    def __init__(self, params: SensorParams, seed: int | None = 0, control_period_s: float = 0.002) -> None:
+        if not (math.isfinite(control_period_s) and control_period_s > 0.0):
+            raise ParameterError(f"SensorSuite.control_period_s must be > 0 [s], got {control_period_s}")
         self.params = params
+        self.control_period_s = float(control_period_s)
         self._rng = np.random.default_rng(seed)
-        self._channels: tuple[_Channel, ...] = tuple(
-            (c.std, c.offset, c.quantum)
-            for c in (params.encoder_angle, params.encoder_rate, params.gyro_angle, params.gyro_rate, params.ft_torque)
-        )
+        self._channels: tuple[ChannelNoise, ...] = tuple(getattr(params, c) for c in CHANNELS)
         self._imperfections: dict[tuple[int, int], ColumnImperfections] = {}
+        self._shape: tuple[int, int] | None = None
+        self._walk = np.zeros(0)
+        self._window = np.zeros((0, 0))  # the last N angle readings, oldest at row self._oldest
+        self._oldest = 0
+
+    def reset(self) -> None:
+        """Forget the state: the walks back to zero, the rate's window empty (the generator is not reset)."""
+        self._shape = None
 
     def noise_table(self, n_reads: int, n_arm: int, n_app: int) -> np.ndarray:
-        """The noise of the next ``n_reads`` reads, drawn now: (n_reads, 2 n_arm + 6 + n_app) [channel units].
+        """The noise of the next ``n_reads`` reads, drawn now: (n_reads, 2 read_width) [channel units].
 
-        Row k holds ``std * N(0, 1)`` for every value of read k, columns as :func:`noise_columns`
-        (zero for channels with ``std == 0``). The generator advances exactly as ``n_reads`` calls of
+        Row k holds, columns as :func:`noise_columns`, ``std * N(0, 1)`` for every value of read k,
+        then ``drift_per_sqrt_s * √Δt * N(0, 1)``, the walks' increments at read k (zero for the
+        channels whose figure is 0). The generator advances exactly as ``n_reads`` calls of
         :meth:`read` would advance it (a read without a row draws one row of this table).
         """
         columns = noise_columns(n_arm, n_app)
-        table = np.zeros((n_reads, 2 * n_arm + 6 + n_app))
-        noisy = [(cols, ch[0]) for cols, ch in zip(columns.values(), self._channels, strict=True) if ch[0] > 0.0]
-        width = sum(cols.stop - cols.start for cols, _ in noisy)
+        table = np.zeros((n_reads, 2 * read_width(n_arm, n_app)))
+        sqrt_dt = math.sqrt(self.control_period_s)
+        scales = [ch.std for ch in self._channels] + [ch.drift_per_sqrt_s * sqrt_dt for ch in self._channels]
+        drawn = [(cols, scale) for cols, scale in zip(columns.values(), scales, strict=True) if scale > 0.0]
+        width = sum(cols.stop - cols.start for cols, _ in drawn)
         # one read's draws are consecutive in the stream: a row-major (n_reads, width) block is the same stream
         draws = self._rng.standard_normal((n_reads, width))
         start = 0
-        for cols, std in noisy:
+        for cols, scale in drawn:
             n = cols.stop - cols.start
-            table[:, cols] = std * draws[:, start : start + n]
+            table[:, cols] = scale * draws[:, start : start + n]
             start += n
         return table
 
@@ -255,32 +344,66 @@ class SensorSuite:
         tau_ft: np.ndarray,
         noise: np.ndarray | None = None,
     ) -> SensorReadings:
-        """Sample every channel from the true values.
+        """Sample every channel from the true values (``phidot_m`` is unused when the rate is differenced).
 
         Args:
             noise: one row of :meth:`noise_table` for this read; without it the noise is drawn now
                 from the generator, in the module's fixed order.
         """
-        n = len(phi_m)
+        n, m = len(phi_m), len(tau_ft)
         true = np.concatenate((phi_m, phidot_m, base_attitude, base_rate, tau_ft), dtype=float)
+        width = len(true)
         if noise is None:  # one read's draws, in the module's fixed order, as noise_table makes them
-            noise = self.noise_table(1, n, len(tau_ft))[0]
-        if len(noise) != len(true):
+            noise = self.noise_table(1, n, m)[0]
+        if len(noise) != 2 * width:
             raise ParameterError(
-                f"the noise row has {len(noise)} values for a read of {len(true)} (noise_table's width)"
+                f"the noise row has {len(noise)} values for a read of {width} (noise_table's width is {2 * width})"
             )
-        values = imperfect(true, self._column_imperfections(n, len(tau_ft)), noise)
+        if self._shape is None:
+            self._start(n, m)
+        elif self._shape != (n, m):
+            raise ParameterError(
+                f"a read of {n} arm joints and {m} F/T values after reads of {self._shape[0]} and {self._shape[1]}; "
+                "reset() the suite first"
+            )
+        self._walk = self._walk + noise[width:]  # b_k = b_(k-1) + increment
+        disturbance = noise[:width] + self._walk
+        columns = self._column_imperfections(n, m)
+        values = imperfect(true, columns, disturbance)
+        if self.params.encoder_rate_window:
+            rate = slice(n, 2 * n)
+            differenced = self._differenced_rate(values[:n])
+            values[rate] = imperfect_channel(differenced, self.params.encoder_rate, disturbance[rate])
         return SensorReadings(values[:n], values[n : 2 * n], values[2 * n : 2 * n + 3],
                               values[2 * n + 3 : 2 * n + 6], values[2 * n + 6 :])  # fmt: skip
+
+    def _start(self, n_arm: int, n_app: int) -> None:
+        """The state before the first read of ``n_arm`` arm joints and ``n_app`` F/T values."""
+        self._shape = (n_arm, n_app)
+        self._walk = np.zeros(read_width(n_arm, n_app))
+        self._window = np.zeros((0, n_arm))
+        self._oldest = 0
+
+    def _differenced_rate(self, angles: np.ndarray) -> np.ndarray:
+        """(θ̃_k − θ̃_{k−N}) / (N Δt) of this read's angle readings; the window then holds θ̃_k.
+        The first read fills the window with its own readings (the arm at rest before it)."""
+        window = self.params.encoder_rate_window
+        if len(self._window) == 0:
+            self._window = np.tile(angles, (window, 1))
+        oldest = self._window[self._oldest].copy()
+        self._window[self._oldest] = angles
+        self._oldest = (self._oldest + 1) % window
+        return (angles - oldest) / (window * self.control_period_s)
 
     def _column_imperfections(self, n_arm: int, n_app: int) -> ColumnImperfections:
         """Each column's offset and the quantised columns' quanta in a read of ``n_arm`` arm joints and
         ``n_app`` F/T values (columns as :func:`noise_columns`), made once per shape."""
         if (n_arm, n_app) not in self._imperfections:
-            width = 2 * n_arm + 6 + n_app
+            width = read_width(n_arm, n_app)
             offset, quantum = np.zeros(width), np.zeros(width)
-            for cols, (_, off, quant) in zip(noise_columns(n_arm, n_app).values(), self._channels, strict=True):
-                offset[cols], quantum[cols] = off, quant
+            for name, ch in zip(CHANNELS, self._channels, strict=True):
+                cols = noise_columns(n_arm, n_app)[name]
+                offset[cols], quantum[cols] = ch.offset, ch.quantum
             grid = np.flatnonzero(quantum > 0.0)
             self._imperfections[n_arm, n_app] = ColumnImperfections(offset, grid, quantum[grid])
         return self._imperfections[n_arm, n_app]
@@ -288,8 +411,17 @@ class SensorSuite:
 
 def imperfect(true: np.ndarray, columns: ColumnImperfections, noise: np.ndarray) -> np.ndarray:
     """The readings of true values: value + offset + noise, then quantum · round(· / quantum) on the
-    quantised columns (numpy's rounding, half to even); ``true`` and ``noise`` columnwise (:func:`noise_columns`)."""
+    quantised columns (numpy's rounding, half to even); ``true`` and ``noise`` columnwise (:func:`noise_columns`),
+    ``noise`` the white noise plus the offsets' walks."""
     reading = true + columns.offset + noise
     if columns.grid.size:
         reading[columns.grid] = columns.quantum * np.rint(reading[columns.grid] / columns.quantum)
+    return reading
+
+
+def imperfect_channel(true: np.ndarray, channel: ChannelNoise, noise: np.ndarray) -> np.ndarray:
+    """:func:`imperfect` for the values of one channel: value + offset + noise, quantised."""
+    reading = true + channel.offset + noise
+    if channel.quantum > 0.0:
+        reading = channel.quantum * np.rint(reading / channel.quantum)
     return reading

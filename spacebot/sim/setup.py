@@ -249,7 +249,7 @@ def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: 
     task_rows = model.task_rows
     controller = Controller(believed, config.controller, dt, task_rows)
     sensor_params = preset(config.sensors.preset)
-    sensors = SensorSuite(sensor_params, seed=config.sensors.seed)
+    sensors = SensorSuite(sensor_params, seed=config.sensors.seed, control_period_s=dt)
     measured = measured_joints(robot)
     feedback_joints, true_feedback_scale = model_joints(robot, model)
     # eq. (19) divides each reading by the model's K_f of the joint it stands for

@@ -163,6 +163,26 @@ namespace
         },
         "q"_a, "v"_a, "a_m"_a, "The full acceleration and the arm torques for prescribed a_m (eq. 4).");
 
+    nb::class_<Sensors>(m, "Sensors", "spacebot.sim.sensors.SensorSuite: the read of every channel the loop uses.")
+      .def(nb::init<const SensorSpec &, Index, Index, Index, double>(), "spec"_a, "n_rows"_a, "n_arm"_a, "n_ft"_a,
+           "control_period_s"_a)
+      .def("reset", &Sensors::reset, "Before the first read: the walks at zero, the rate's window empty.")
+      .def(
+        "read",
+        [](Sensors & self, Index k, const Vec & phi_m, const Vec & phidot_m, const Vec & attitude, const Vec & tau_ft)
+        {
+          if (k < 0 || k >= self.rows())
+            throw SpecError("k must be in [0, n_rows)");
+          expect_size("phi_m", phi_m.size(), self.phi_m.size());
+          expect_size("phidot_m", phidot_m.size(), self.phidot_m.size());
+          expect_size("attitude", attitude.size(), 3);
+          expect_size("tau_ft", tau_ft.size(), self.tau_ft.size());
+          self.read(k, phi_m, phidot_m, Eigen::Vector3d(attitude), tau_ft);
+          return nb::make_tuple(Vec(self.phi_m), Vec(self.phidot_m), Vec(self.attitude), Vec(self.tau_ft));
+        },
+        "k"_a, "phi_m"_a, "phidot_m"_a, "attitude"_a, "tau_ft"_a,
+        "Read k from the true values: (phi_m, phidot_m, attitude, tau_ft) as the loop sees them.");
+
     nb::class_<Laws>(m, "Laws", "The laws of spacebot.control on the model's blocks.")
       .def(nb::init<const LawSpec &, double>(), "spec"_a, "control_period_s"_a)
       .def(

@@ -1001,6 +1001,117 @@ namespace spacebot
     Vec k, d, qc;
   };
 
+  /// spacebot.sim.sensors.SensorSuite.read: each channel's offset, drawn noise, offset walk and quantum, and
+  /// with encoder_rate_window = N > 0 the arm rates differenced from the angle readings over N periods.
+  class Sensors
+  {
+  public:
+    Sensors() = default;
+
+    Sensors(const SensorSpec & spec, Index n_rows, Index n_arm, Index n_ft, double dt)
+    : spec(spec)
+    , n_rows(n_rows)
+    , n_arm(n_arm)
+    , n_ft(n_ft)
+    , dt(dt)
+    {
+      const std::pair<const char *, const ChannelSpec *> channels[] = {
+        {"sensors.encoder_angle", &spec.encoder_angle}, {"sensors.encoder_rate", &spec.encoder_rate},
+        {"sensors.gyro_angle", &spec.gyro_angle},       {"sensors.gyro_rate", &spec.gyro_rate},
+        {"sensors.ft_torque", &spec.ft_torque}};
+      const Index widths[] = {n_arm, n_arm, 3, 3, n_ft};
+      for (int i = 0; i < 5; ++i)
+      {
+        expect_shape(std::string(channels[i].first) + ".noise", channels[i].second->noise, n_rows, widths[i]);
+        expect_shape(std::string(channels[i].first) + ".drift", channels[i].second->drift, n_rows, widths[i]);
+      }
+      if (spec.encoder_rate_window < 0)
+        throw SpecError("sensors.encoder_rate_window must be >= 0");
+      window = Index(spec.encoder_rate_window);
+      phi_m.resize(n_arm);
+      phidot_m.resize(n_arm);
+      tau_ft.resize(n_ft);
+      reset();
+    }
+
+    /// Before the first read: the walks at zero, the rate's window empty.
+    void reset()
+    {
+      walk_angle = Vec::Zero(n_arm);
+      walk_rate = Vec::Zero(n_arm);
+      walk_attitude.setZero();
+      walk_ft = Vec::Zero(n_ft);
+      history.resize(window, n_arm);
+      oldest = 0;
+      started = false;
+    }
+
+    /// Read k: phi_m, phidot_m, attitude and tau_ft from the true values (the gyro rate is not read here:
+    /// the loop does not use it, and its walk, read by read, does not touch the other channels).
+    void read(Index k, const Vec & phi_true, const Vec & phidot_true, const Eigen::Vector3d & attitude_true,
+              const Vec & tau_true)
+    {
+      for (Index i = 0; i < n_arm; ++i)
+        phi_m[i] = channel(spec.encoder_angle, walk_angle[i], k, i, phi_true[i]);
+      if (window > 0)
+      {
+        if (!started) // the window filled with the first reading: the arm at rest before it
+          history = phi_m.transpose().replicate(window, 1);
+        for (Index i = 0; i < n_arm; ++i)
+        {
+          const double differenced = (phi_m[i] - history(oldest, i)) / (double(window) * dt);
+          phidot_m[i] = channel(spec.encoder_rate, walk_rate[i], k, i, differenced);
+        }
+        history.row(oldest) = phi_m.transpose();
+        oldest = (oldest + 1) % window;
+      }
+      else
+      {
+        for (Index i = 0; i < n_arm; ++i)
+          phidot_m[i] = channel(spec.encoder_rate, walk_rate[i], k, i, phidot_true[i]);
+      }
+      for (Index i = 0; i < 3; ++i)
+        attitude[i] = channel(spec.gyro_angle, walk_attitude[i], k, i, attitude_true[i]);
+      for (Index i = 0; i < n_ft; ++i)
+        tau_ft[i] = channel(spec.ft_torque, walk_ft[i], k, i, tau_true[i]);
+      started = true;
+    }
+
+    Vec phi_m, phidot_m, tau_ft; // the readings of the last read
+    Eigen::Vector3d attitude;
+
+    /// The reads the drawn noise covers (k = 0 … rows() − 1).
+    Index rows() const
+    {
+      return n_rows;
+    }
+
+  private:
+    SensorSpec spec;
+    Index n_rows = 0, n_arm = 0, n_ft = 0, window = 0, oldest = 0;
+    double dt = 0;
+    bool started = false;
+    Vec walk_angle, walk_rate, walk_ft; // the offsets' walks b_k
+    Eigen::Vector3d walk_attitude;
+    Mat history; // the last N angle readings, the oldest at row `oldest`
+
+    /// One value of a channel at read k: the walk advanced by its increment, then sensors.imperfect:
+    /// value + offset + (noise + walk), quantised (np.rint: half to even).
+    static double channel(const ChannelSpec & ch, double & walk, Index k, Index i, double value)
+    {
+      if (ch.drifts)
+        walk += ch.drift(k, i);
+      double x = value;
+      if (ch.offset != 0.0)
+        x += ch.offset;
+      const double disturbance = (ch.noisy ? ch.noise(k, i) : 0.0) + walk;
+      x += disturbance;
+      if (ch.quantum > 0.0)
+        x = ch.quantum * std::nearbyint(x / ch.quantum);
+      return x;
+    }
+  };
+
   /// The whole loop of spacebot.sim.loop.run_trial, stepping k = 0 … n_rows − 1.
   class Loop
   {
@@ -1030,6 +1141,7 @@ namespace spacebot
       k = 0;
       diverged_at = -1;
       estimator.reset();
+      sensors.reset();
       if (use_observer)
         observer.reset();
       has_prev_cmd = false;
@@ -1065,7 +1177,7 @@ namespace spacebot
     Controller controller;
     Estimator estimator;
     Observer observer;
-    SensorSpec sensors;
+    Sensors sensors;
     Model model; // the plant's model again, for the logged kinematics
     Data data;
     pinocchio::FrameIndex fid;
@@ -1075,15 +1187,14 @@ namespace spacebot
     double dt = 0, divergence_rate = 0;
     bool feedback_true = false, use_observer = false, has_prev_cmd = false;
     Vec prev_cmd, prev_rate, arm_accel;
-    Vec phi_m, phidot_m, phi_f, phidot_f, tau_true, phi_m_read, phidot_m_read, tau_read, phi_est, phidot_est,
-      feedback, xdot_row; // feedback: phidot_f of the controller's model
-    Eigen::Vector3d attitude, attitude_read;
+    Vec phi_m, phidot_m, phi_f, phidot_f, tau_true, phi_est, phidot_est, feedback,
+      xdot_row; // feedback: phidot_f of the controller's model
+    Eigen::Vector3d attitude;
 
     Loop(const TrialSpec & spec, std::pair<Model, pinocchio::FrameIndex> plant_model)
     : plant(spec.plant, plant_model.first, spec.control_period_s)
     , controller(spec.control, spec.control_period_s)
     , estimator(spec.estimator)
-    , sensors(spec.sensors)
     , model(plant_model.first)
     , data(plant_model.first)
     , fid(plant_model.second)
@@ -1114,13 +1225,7 @@ namespace spacebot
       expect_size("control.true_feedback_scale", true_feedback_scale.size(), Index(feedback_joints.size()));
       if (controller.appendage_joints() != 0 && Index(feedback_joints.size()) != controller.appendage_joints())
         throw SpecError("control.feedback_joints: need one plant joint per appendage joint of the controller's model");
-      const std::pair<const char *, const ChannelSpec *> channels[] = {
-        {"sensors.encoder_angle.noise", &sensors.encoder_angle}, {"sensors.encoder_rate.noise", &sensors.encoder_rate},
-        {"sensors.gyro_angle.noise", &sensors.gyro_angle},       {"sensors.gyro_rate.noise", &sensors.gyro_rate},
-        {"sensors.ft_torque.noise", &sensors.ft_torque}};
-      const Index widths[] = {n_arm, n_arm, 3, 3, n_ft};
-      for (int i = 0; i < 5; ++i)
-        expect_shape(channels[i].first, channels[i].second->noise, n_rows, widths[i]);
+      sensors = Sensors(spec.sensors, n_rows, n_arm, n_ft, dt);
       expect_shape(
         "xdot_des_next", spec.xdot_des_next, n_rows, Index(spec.control.task_rows.size()));
       xdot_des = spec.xdot_des_next;
@@ -1129,9 +1234,6 @@ namespace spacebot
       phi_f.resize(n_app);
       phidot_f.resize(n_app);
       tau_true.resize(n_ft);
-      phi_m_read.resize(n_arm);
-      phidot_m_read.resize(n_arm);
-      tau_read.resize(n_ft);
       phi_est = Vec::Zero(n_app); // the joints no F/T sensor reads stay zero
       phidot_est = Vec::Zero(n_app);
       feedback.resize(Index(feedback_joints.size()));
@@ -1143,19 +1245,6 @@ namespace spacebot
       prev_rate = Vec::Zero(n_arm);
       arm_accel = Vec::Zero(n_arm);
       reset();
-    }
-
-    /// sensors.imperfect_read for one value of a channel: offset, the drawn noise, quantisation.
-    static double read(const ChannelSpec & ch, double value, double drawn)
-    {
-      double x = value;
-      if (ch.offset != 0.0)
-        x += ch.offset;
-      if (ch.noisy)
-        x += drawn;
-      if (ch.quantum > 0.0)
-        x = ch.quantum * std::nearbyint(x / ch.quantum); // np.round: half to even
-      return x;
     }
 
     using Clock = std::chrono::steady_clock;
@@ -1197,14 +1286,11 @@ namespace spacebot
         tau_true[i] = K[j] * phi_f[j] + D[j] * phidot_f[j];
       }
       // the sensors, with the noise drawn for this row (the gyro rate is drawn but not used here)
-      for (Index i = 0; i < n_arm; ++i)
-        phi_m_read[i] = read(sensors.encoder_angle, phi_m[i], sensors.encoder_angle.noise(k, i));
-      for (Index i = 0; i < n_arm; ++i)
-        phidot_m_read[i] = read(sensors.encoder_rate, phidot_m[i], sensors.encoder_rate.noise(k, i));
-      for (Index i = 0; i < 3; ++i)
-        attitude_read[i] = read(sensors.gyro_angle, attitude[i], sensors.gyro_angle.noise(k, i));
-      for (Index i = 0; i < n_ft; ++i)
-        tau_read[i] = read(sensors.ft_torque, tau_true[i], sensors.ft_torque.noise(k, i));
+      sensors.read(k, phi_m, phidot_m, attitude, tau_true);
+      const Vec & phi_m_read = sensors.phi_m;
+      const Vec & phidot_m_read = sensors.phidot_m;
+      const Eigen::Vector3d & attitude_read = sensors.attitude;
+      const Vec & tau_read = sensors.tau_ft;
       if (use_observer)
       {
         if (has_prev_cmd) // the ideal servo's φ̈_m over the period that ended now

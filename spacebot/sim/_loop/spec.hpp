@@ -137,7 +137,9 @@ namespace spacebot
   X(double, offset, "the constant offset added to each read")                                                        \
   X(double, quantum, "the quantisation step (0: none)")                                                              \
   X(bool, noisy, "std > 0: the drawn noise is added")                                                                \
-  X(Mat, noise, "n_rows x width: the drawn noise of each read, already scaled by std")
+  X(Mat, noise, "n_rows x width: the drawn noise of each read, already scaled by std")                               \
+  X(bool, drifts, "drift_per_sqrt_s > 0: the offset walks")                                                          \
+  X(Mat, drift, "n_rows x width: the walk's increment at each read, already scaled by drift_per_sqrt_s sqrt(dt)")
   SPACEBOT_SPEC_STRUCT(ChannelSpec, SPACEBOT_CHANNEL_SPEC)
 
   /// spacebot.sim.sensors.SensorSuite: its channels in draw order.
@@ -146,7 +148,8 @@ namespace spacebot
   X(ChannelSpec, encoder_rate, "phidot_m [rad/s]")                                                                   \
   X(ChannelSpec, gyro_angle, "the base's roll, pitch, yaw [rad]")                                                    \
   X(ChannelSpec, gyro_rate, "the base's angular rate [rad/s] (drawn, not used by the loop)")                         \
-  X(ChannelSpec, ft_torque, "tau_ft of each measured joint [N m]")
+  X(ChannelSpec, ft_torque, "tau_ft of each measured joint [N m]")                                                  \
+  X(long, encoder_rate_window, "N: phidot_m differenced from the angle readings over N periods (0: its own channel)")
   SPACEBOT_SPEC_STRUCT(SensorSpec, SPACEBOT_SENSOR_SPEC)
 
   /// spacebot.observer.ModalObserver at the start of the trial: state [phi_f; phidot_f; b], b the F/T offsets.
