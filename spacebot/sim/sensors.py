@@ -161,7 +161,7 @@ SENSOR_PRESETS: dict[str, SensorParams] = {
     ),
     "servicer": SensorParams(
         encoder_angle=ChannelNoise(quantum=2.0 * math.pi / _SERVICER_ENCODER_COUNTS_PER_JOINT_TURN),
-        encoder_rate_window=8,
+        encoder_rate_window=4,
         gyro_angle=ChannelNoise(std=2e-5),
         gyro_rate=ChannelNoise(std=5e-6),
         ft_torque=ChannelNoise(std=2e-5, offset=2e-4, quantum=1e-6, drift_per_sqrt_s=2e-6),
@@ -203,10 +203,11 @@ no parts). Δt = 2 ms.
 roots with moments of ~1e-3 N m, as small as that sensor's noise.
 
 - encoders: 20-bit absolute encoders on the joints' output side (space arms use them: no
-  homing after a power cycle), quantum 2π/2²⁰ = 6.0e-6 rad; the rate differenced over N = 8
-  periods (16 ms, delay 8 ms, far below the panels' periods of seconds): within
-  q / (N Δt) = 3.7e-4 rad/s of a constant rate, ≈ q / (√6 N Δt) = 1.5e-4 rad/s RMS while moving,
-  zero at rest.
+  homing after a power cycle), quantum 2π/2²⁰ = 6.0e-6 rad; the rate differenced over N = 4
+  periods like ``lab``'s (8 ms, delay 4 ms, far below the panels' periods of seconds): within
+  q / (N Δt) = 7.5e-4 rad/s of a constant rate, ≈ q / (√6 N Δt) = 3.1e-4 rad/s RMS while moving,
+  zero at rest. (Over the arm's accelerations the delay costs more than the quantum: a 16 ms
+  window reads φ̇_m 1.2e-3 rad/s RMS off in the default trial, this one 6e-4.)
 - gyro: a navigation-grade gyro (angle random walk ~1e-3 deg/√h, 2.9e-7 rad/√s, over a 250 Hz
   band ≈ 4.6e-6 rad/s, rounded up to a rate std of 5e-6 rad/s); attitude from the star tracker
   blended with it, std 2e-5 rad (4 arcsec), which bounds the gyro's walk (no drift).
