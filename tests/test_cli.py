@@ -106,7 +106,9 @@ def test_paper_experiment_script_saves_both_trials_and_fig9_and_every_claim_hold
 def test_gain_study_script_shows_suppression_growing_with_D_c(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    assert load_script("gain_study").main(["--gains", "0", "5", "--duration", "6", "--out", str(tmp_path)]) == 0
+    # 8 s: the last 3 s of a 6 s trial start at t_f, inside the suppression's transient (there even ideal
+    # sensors leave 1.7 of 3.2 mm); the old white encoder-rate noise happened to pass it
+    assert load_script("gain_study").main(["--gains", "0", "5", "--duration", "8", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     rows = [
         [float(v) for v in m] for m in re.findall(r"^\s*([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)$", out, re.MULTILINE)
