@@ -178,12 +178,14 @@ no parts). Δt = 2 ms.
   the motor shaft (the usual motor-gearhead-encoder stack of a small geared arm), read in x4
   quadrature: 2000 counts per motor turn, 2000 · 100 = 200 000 per joint turn, quantum
   2π / 200 000 = 3.14e-5 rad at the joint (the gear's backlash is not modelled). No angle noise.
-- encoder rate: differenced from the counts by the drive over N = 4 periods (8 ms, group delay
-  4 ms, 1.2° of phase at the 0.8 Hz mode): within q / (N Δt) = 3.9e-3 rad/s of a constant rate,
-  ≈ q / (√6 N Δt) = 1.6e-3 rad/s RMS while moving (two readings' uniform errors, q / √12 each),
-  exactly zero at rest; and its error does not accumulate: the readings summed over a motion give
-  the angle travelled (late by the window) to a quantum. (A white 0.01 rad/s rate noise, the old model, random-walks the
-  redundant joints through eq. 17's φ̇_m.)
+- encoder rate: differenced from the counts by the drive over N = 4 periods, the counts gained in
+  a fixed window (8 ms, group delay 4 ms, 1.2° of phase at the 0.8 Hz mode): within
+  q / (N Δt) = 3.9e-3 rad/s of a constant rate, ≈ q / (√6 N Δt) = 1.6e-3 rad/s RMS while moving
+  (two readings' uniform errors, q / √12 each), exactly zero at rest; and its error does not
+  accumulate: the readings summed over a motion give the angle travelled (late by the window) to a
+  quantum. (A white 0.01 rad/s rate noise, the older model, random-walks the redundant joints
+  through eq. 17's φ̇_m.) The delay is what costs: eq. (17)'s literal φ̇_m + Δt φ̈_m, built on a
+  rate late by a fraction of a period, loses that fraction of each step's suppression (README).
 - gyro: a fibre-optic gyro, angle random walk 0.012 °/√h = 0.012 · (π/180) / 60 = 3.5e-6 rad/√s:
   the attitude it integrates walks by that (1.1e-5 rad after a 10 s trial), over an output
   resolution of 1e-5 rad (2 arcsec) taken as white noise; the rate output over a 250 Hz band
