@@ -115,14 +115,20 @@ def rigid_control(
 def suppression_acceleration(
     dyn: CoupledDynamics, phidot_m: np.ndarray, phidot_f: np.ndarray, cfg: ControllerConfig
 ) -> np.ndarray:
-    """Eq. (16): φ̈_m^d = Ĥ_fm⁺ (D_c φ̇_f − ĉ_f) − D_q φ̇_m."""
+    """Eq. (16): φ̈_m^d = Ĥ_fm⁺ (D_c φ̇_f − ĉ_f) − D_q φ̇_m.
+
+    ``phidot_m`` is the reference rate of ``cfg.rate_reference`` (:meth:`Controller.reference_rate`):
+    the previous command or the measured rate."""
     return suppression_pinv(dyn.H_hat_fm) @ (cfg.D_c * phidot_f - dyn.c_hat_f) - cfg.D_q * phidot_m
 
 
 def suppression_control(
     dyn: CoupledDynamics, phidot_m: np.ndarray, phidot_f: np.ndarray, dt: float, cfg: ControllerConfig
 ) -> np.ndarray:
-    """Eq. (17): φ̇_m^d = φ̇_m + Δt φ̈_m^d, the acceleration of eq. (16) held over one period."""
+    """Eq. (17): φ̇_m^d = φ̇_m + Δt φ̈_m^d, the acceleration of eq. (16) held over one period.
+
+    ``phidot_m`` is the reference rate (:meth:`Controller.reference_rate`): with ``rate_reference =
+    "command"`` the previous command, φ̇_m^d(k−1) + Δt φ̈_m^d; with ``"measured"`` the paper's literal form."""
     return phidot_m + dt * suppression_acceleration(dyn, phidot_m, phidot_f, cfg)
 
 
@@ -139,6 +145,8 @@ def simultaneous_control(
 
     φ̇_m^d = J_gm⁺ (ẋ_e^d − J_gf φ̇_f) + (I − J_gm⁺ J_gm) (φ̇_m + Δt φ̈_m^d)
 
+    ``phidot_m`` is eq. (17)'s reference rate (:meth:`Controller.reference_rate`), the previous command
+    or the measured rate; the model ``dyn`` was evaluated at the measured rates.
     J_gm⁺ is :func:`damped_pinv`. With ``cfg.relaxation`` the null-space term is scaled by
     min(1, γ / relaxation_gamma), γ of :func:`spacebot.dynamics.null_space_gamma` for this projector:
     near an algorithmic singularity (γ → 0) the lower-priority task fades out instead of pushing the
@@ -178,6 +186,9 @@ class Controller:
     attitude, the encoders' φ_m, φ_f = 0 (eq. 20-21), and the base velocity from zero momentum
     (the robot starts at rest, and nothing external acts on it). The model is evaluated into the
     controller's own Pinocchio data.
+
+    The controller keeps its last command: eq. (16)-(17) build on it with ``cfg.rate_reference =
+    "command"`` (:meth:`reference_rate`). One controller runs one trial; :meth:`reset` forgets the command.
     """
 
     def __init__(
@@ -196,6 +207,19 @@ class Controller:
         self._v = np.zeros(self.model_robot.model.nv)
         r = self.model_robot  # its joints' indices, as slices where contiguous (views)
         self._arm_q, self._arm_v, self._app_v = index_slice(r.arm_q), index_slice(r.arm_v), index_slice(r.app_v)
+        self.last_command: np.ndarray | None = None
+        """The command of the previous :meth:`law` call, None before the first."""
+
+    def reset(self) -> None:
+        """Forget the previous command (a new trial)."""
+        self.last_command = None
+
+    def reference_rate(self, phidot_m: np.ndarray) -> np.ndarray:
+        """The φ̇_m of eq. (16)-(17): the previous command φ̇_m^d(k−1) with ``rate_reference = "command"``
+        (the measured ``phidot_m`` at the first step), else the measured ``phidot_m``."""
+        if self.cfg.rate_reference == "command" and self.last_command is not None:
+            return self.last_command
+        return phidot_m
 
     def model_state(self, inp: ControlInput) -> tuple[np.ndarray, np.ndarray]:
         """(q, v) of the control model: eq. (20)-(21)'s φ_f = 0, the measured attitude and rates.
@@ -225,13 +249,18 @@ class Controller:
         return self.law(self.dynamics(inp), inp)
 
     def law(self, dyn: CoupledDynamics, inp: ControlInput) -> np.ndarray:
-        """The configured law (eq. 25, 17 or 18) on the model ``dyn``, clipped to ``max_command_radps``."""
+        """The configured law (eq. 25, 17 or 18) on the model ``dyn``, clipped to ``max_command_radps``; the
+        command is kept as :attr:`last_command` for the next call's reference rate."""
         cfg = self.cfg
         if cfg.kind == "rigid":
             cmd = rigid_control(dyn, inp.xdot_des, cfg, self._rows)
-        elif cfg.kind == "suppression":
-            cmd = suppression_control(dyn, inp.phidot_m, inp.phidot_f, self.dt, cfg)
         else:
-            cmd = simultaneous_control(dyn, inp.phidot_m, inp.phidot_f, inp.xdot_des, self.dt, cfg, self._rows)
+            ref = self.reference_rate(inp.phidot_m)
+            if cfg.kind == "suppression":
+                cmd = suppression_control(dyn, ref, inp.phidot_f, self.dt, cfg)
+            else:
+                cmd = simultaneous_control(dyn, ref, inp.phidot_f, inp.xdot_des, self.dt, cfg, self._rows)
         limit = cfg.max_command_radps
-        return np.minimum(np.maximum(cmd, -limit), limit)  # a clip (ndarray.clip's wrapper costs more)
+        cmd = np.minimum(np.maximum(cmd, -limit), limit)  # a clip (ndarray.clip's wrapper costs more)
+        self.last_command = cmd
+        return cmd

@@ -62,7 +62,13 @@ CASES: dict[str, TrialConfig] = {
     "random-gains": _random_gains_config(),
     "lag-servo-limits": _config(
         duration_s=3.0,
-        **{"servo.model": "lag", "servo.rate_limit_radps": 0.4, "servo.torque_limit_nm": 0.02, "sensors.preset": "lab"},
+        **{
+            "servo.model": "lag",
+            "servo.rate_limit_radps": 0.4,
+            "servo.torque_limit_nm": 0.02,
+            "sensors.preset": "lab",
+            "controller.rate_reference": "measured",  # the command reference winds up on a rate limit
+        },
     ),
     "planar-substeps-true-feedback": _config(
         duration_s=2.0, root="planar", substeps=2, **{"controller.feedback": "true"}
@@ -86,6 +92,35 @@ CASES: dict[str, TrialConfig] = {
         duration_s=2.0,
         root="planar",
         **{"plant.appendage": "beam", "plant.beam_joints": 2, "controller.feedback": "true"},
+    ),
+    # the velocity-loop servo (torque-driven joints, armature, ABA), eq. (17)'s reference rates, the base's drift
+    "velocity-loop-lab": _config(duration_s=3.0, **{"servo.model": "velocity-loop", "sensors.preset": "lab"}),
+    "velocity-loop-saturated": _config(
+        duration_s=2.0,
+        **{"servo.model": "velocity-loop", "servo.motor_torque_nm": 2e-4, "servo.bandwidth_hz": 30.0},
+    ),
+    "beam-velocity-loop-lab": _config(
+        duration_s=2.0, **{"plant.appendage": "beam", "servo.model": "velocity-loop", "sensors.preset": "lab"}
+    ),
+    "lag-measured-reference": _config(
+        duration_s=2.0, **{"servo.model": "lag", "controller.rate_reference": "measured", "sensors.preset": "lab"}
+    ),
+    "drift-lag": _config(
+        duration_s=2.0,
+        **{
+            "servo.model": "lag",
+            "plant.base_force_n": [0.01, -0.005, 0.002],
+            "plant.base_torque_nm": [0.0, 1e-3, 2e-3],
+        },
+    ),
+    "planar-drift-velocity-loop": _config(
+        duration_s=2.0,
+        root="planar",
+        **{
+            "servo.model": "velocity-loop",
+            "plant.base_force_n": [0.01, -0.005, 0.0],
+            "plant.base_torque_nm": [0, 0, 2e-3],
+        },
     ),
 }
 

@@ -265,6 +265,9 @@ PLANT_CASES = {
     "lag": {"servo.model": "lag"},
     "torque-limit": {"servo.torque_limit_nm": 0.02, "servo.rate_limit_radps": 0.3},
     "substeps": {"substeps": 3},
+    "velocity-loop": {"servo.model": "velocity-loop"},
+    "velocity-loop-saturated": {"servo.model": "velocity-loop", "servo.motor_torque_nm": 2e-4},
+    "drift": {"plant.base_force_n": [0.02, -0.01, 0.005], "plant.base_torque_nm": [1e-3, -2e-3, 3e-3]},
 }
 
 
@@ -281,11 +284,14 @@ def test_plant_step(case: str, name: str, robots, core, rng: np.random.Generator
         cmd = rng.uniform(-0.5, 0.5, robot.n_arm)
         s.plant.q, s.plant.v = q.copy(), v.copy()
         cpp.q, cpp.v = q, v
+        integral = rng.uniform(-0.01, 0.01, robot.n_arm)  # the velocity loop's state
+        s.plant.servo_integral, cpp.integral = integral.copy(), integral
         tau_py = s.plant.step(cmd).tau_m
         tau_cpp = cpp.step(cmd)
         _close(cpp.q, s.plant.q, f"Plant.step: q ({case})")
         _close(cpp.v, s.plant.v, f"Plant.step: v ({case})")
         _close(tau_cpp, tau_py, f"Plant.step: tau_m ({case})")
+        _close(cpp.integral, s.plant.servo_integral, f"Plant.step: servo integral ({case})")
         a_m = rng.uniform(-1, 1, robot.n_arm)
         for got, want, what in zip(
             cpp.accelerations(q, v, a_m), s.plant.accelerations(q, v, a_m), ("a", "tau_m"), strict=True
@@ -306,7 +312,15 @@ def test_plant_step(case: str, name: str, robots, core, rng: np.random.Generator
 
 def test_spec_fields_are_typed(core) -> None:  # type: ignore[no-untyped-def]
     """A missing, unknown or mistyped field is a TypeError that names it; a misspelt attribute is refused."""
-    good = {"lag": True, "time_constant_s": 0.01, "rate_limit_radps": np.inf, "torque_limit_nm": np.inf}
+    good = {
+        "lag": True,
+        "time_constant_s": 0.01,
+        "rate_limit_radps": np.inf,
+        "torque_limit_nm": np.inf,
+        "velocity_loop": False,
+        "k_p": np.zeros(0),
+        "k_i": np.zeros(0),
+    }
     servo = core.ServoSpec(**good)
     assert servo.lag is True and servo.time_constant_s == 0.01
     with pytest.raises(TypeError, match="ServoSpec is missing torque_limit_nm"):

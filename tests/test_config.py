@@ -340,7 +340,9 @@ def _assert_valid(config: Any) -> None:
             assert type(value) is str
         elif typing.get_origin(hint) is tuple:
             assert type(value) is tuple and len(value) == 3 and all(type(v) is float for v in value)
-            assert all(math.isfinite(v) for v in value) and math.hypot(*value) == pytest.approx(1.0, abs=1e-12)
+            assert all(math.isfinite(v) for v in value)
+            if f.name == "direction":  # the trajectory's unit vector (the others are forces and torques)
+                assert math.hypot(*value) == pytest.approx(1.0, abs=1e-12)
         else:
             assert type(value) is hint, (f.name, value)
             lo, hi, lo_open, hi_open = f.metadata["range"]

@@ -312,6 +312,13 @@ class SpaceRobot:
             model.inertias[jid] = pin.Inertia(factor * inertia.mass, inertia.lever, factor * inertia.inertia)
         return self._with(model, stiffness=self.stiffness * (1.0 + stiffness))
 
+    def with_arm_armature(self, armature_kg_m2: float) -> SpaceRobot:
+        """A copy whose arm joints carry the rotor inertia ``armature_kg_m2`` (Pinocchio's ``armature``, n² J_rotor
+        of a geared motor): the plant of a velocity-loop servo. The base rows of H do not contain it."""
+        model = pin.Model(self.model)
+        model.armature[self.arm_v] = armature_kg_m2
+        return self._with(model)
+
     def __repr__(self) -> str:
         return (
             f"SpaceRobot({self._source!r}, root={self.root!r}, arm={list(self.arm_joints)}, "

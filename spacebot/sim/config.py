@@ -50,7 +50,12 @@ Feedback = Literal["estimated", "true"]
 EstimatorKind = Literal["eq19", "observer"]
 SensorPreset = Literal["ideal", "lab", "servicer"]
 """The names of :data:`spacebot.sim.sensors.SENSOR_PRESETS` (a test holds the two equal)."""
-ServoModel = Literal["ideal", "lag"]
+ServoModel = Literal["ideal", "lag", "velocity-loop"]
+"""``ideal``: each command reached within the period; ``lag``: a first-order lag; ``velocity-loop``: the torque
+of a geared motor's PI velocity loop, with the motor's inertia on the joint (:class:`ServoConfig`)."""
+RateReference = Literal["command", "measured"]
+"""The rate φ̇_m that eq. (16)-(17) build on: ``command``, the previous command φ̇_m^d(k−1); ``measured``, the
+encoders' rate (the paper's literal form)."""
 RootJoint = Literal["free-flyer", "planar"]
 PlantAppendage = Literal["virtual-joint", "beam"]
 """The plant's appendage: the paper's single virtual joint (eq. 1-3, the controller's own model), or the
@@ -248,6 +253,15 @@ class ControllerConfig(_Validated):
     max_command_radps: float = _num(
         10.0, 0.0, lo_open=True, hi_open=False, doc="bound on every commanded joint rate [rad/s] (inf: none)"
     )
+    rate_reference: RateReference = "command"
+    """The rate eq. (17) adds Δt φ̈_m^d to, and eq. (16)'s −D_q φ̇_m damps: ``command``, the previous command
+    φ̇_m^d(k−1) (the measured rate at the first step, with no previous command); ``measured``, the encoders'
+    φ̇_m as the paper writes it. With a servo that lags, the measured rate has not reached the last command
+    yet, so the literal form realises only about Δt / T of the suppression; built on the command, the
+    suppression accumulates in the commands whatever the lag. The model state (eq. 6-11) keeps the
+    measured rates either way. Built on the command, eq. (17) integrates in the controller: where the
+    servo cannot follow (a rate limit below ``max_command_radps``, a torque limit held for long) the
+    commands wind up to ``max_command_radps``, so keep that bound at or below the servo's rate limit."""
 
 
 @dataclass(frozen=True)
@@ -290,13 +304,32 @@ class SensorConfig(_Validated):
 
 @dataclass(frozen=True)
 class ServoConfig(_Validated):
-    """How the joint servos realise the commanded rates (the plant side)."""
+    """How the joint servos realise the commanded rates (the plant side).
+
+    The ``velocity-loop`` servo is that of a small geared arm like the paper's air-bed arm: a DC motor
+    with a planetary gearhead on each joint, a PI loop on the joint rate in the driver. Its defaults are
+    datasheet-like figures of a 20 W, 25 mm graphite-brush DC motor with a 100:1 planetary gearhead:
+
+    - rotor inertia 1.08 g cm² plus about 0.1 g cm² of the gearhead's input stage, at the motor shaft:
+      ``rotor_inertia_kg_m2`` = 1.2e-6; on the joint it is n² J = 0.012 kg m² (Pinocchio's ``armature``),
+      of the order of the link inertia each joint moves (0.005-0.03 kg m² at the initial configuration);
+    - continuous (nominal) torque 28 mN m: ``motor_torque_nm``; × n gives 2.8 N m at the joint;
+    - no-load speed about 10 000 rpm = 1050 rad/s: ``motor_speed_radps``; / n gives 10.5 rad/s at the joint;
+    - the driver's velocity loop closed at ``bandwidth_hz`` = 20 Hz with damping ratio 0.7, the range a
+      current-controlled driver reaches on a geared joint read by a 2 ms encoder (a few tens of Hz).
+
+    The joint's limits are the motor's (n × motor torque, no-load speed / n) and ``torque_limit_nm`` /
+    ``rate_limit_radps``, whichever is tighter (:attr:`joint_torque_limit_nm`, :attr:`joint_rate_limit_radps`);
+    the ``ideal`` and ``lag`` servos have no motor and use the two limits alone.
+    """
 
     SECTION: ClassVar[str] = "servo"
 
     model: ServoModel = "ideal"
     """``ideal``: the commanded rate is reached at the end of each period (constant acceleration);
-    ``lag``: a first-order velocity loop, φ̈_m = (φ̇_m^d − φ̇_m) / time_constant_s."""
+    ``lag``: a first-order velocity loop, φ̈_m = (φ̇_m^d − φ̇_m) / time_constant_s; ``velocity-loop``:
+    the joints are torque-driven by τ_m = sat(K_P e + K_I ∫e), e = φ̇_m^d − φ̇_m, with the rotor inertia
+    n² J_rotor on each joint (:func:`spacebot.sim.plant.velocity_loop_gains`)."""
     time_constant_s: float = _num(0.01, 0.0, lo_open=True, doc="time constant of the lag servo [s]")
     rate_limit_radps: float = _num(
         INF, 0.0, lo_open=True, hi_open=False, doc="joint-rate limit applied to commands [rad/s] (inf: none)"
@@ -304,6 +337,51 @@ class ServoConfig(_Validated):
     torque_limit_nm: float = _num(
         INF, 0.0, lo_open=True, hi_open=False, doc="joint-torque limit of the servos [N m] (inf: none)"
     )
+    gear_ratio: float = _num(
+        100.0, 1.0, doc="gear ratio n of the velocity-loop servo's gearhead (motor turns per joint turn)"
+    )
+    rotor_inertia_kg_m2: float = _num(
+        1.2e-6, 0.0, doc="motor rotor and gearhead inertia at the motor shaft [kg m²]; the joint sees n² times it"
+    )
+    motor_torque_nm: float = _num(
+        0.028,
+        0.0,
+        lo_open=True,
+        hi_open=False,
+        doc="the motor's continuous torque [N m]; the joint's limit is n times it",
+    )
+    motor_speed_radps: float = _num(
+        1050.0,
+        0.0,
+        lo_open=True,
+        hi_open=False,
+        doc="the motor's no-load speed [rad/s]; the joint's rate limit is it / n",
+    )
+    bandwidth_hz: float = _num(
+        20.0, 0.0, lo_open=True, doc="natural frequency of the velocity loop's closed-loop poles [Hz]"
+    )
+    loop_damping_ratio: float = _num(
+        0.7, 0.0, lo_open=True, doc="damping ratio of the velocity loop's closed-loop poles"
+    )
+
+    @property
+    def armature_kg_m2(self) -> float:
+        """n² J_rotor: the rotor's inertia seen at the joint (velocity-loop servo; 0 for the others) [kg m²]."""
+        return self.gear_ratio**2 * self.rotor_inertia_kg_m2 if self.model == "velocity-loop" else 0.0
+
+    @property
+    def joint_torque_limit_nm(self) -> float:
+        """The torque bound the plant applies [N m]: ``torque_limit_nm``, and n × the motor's torque for the velocity loop."""
+        if self.model == "velocity-loop":
+            return min(self.torque_limit_nm, self.gear_ratio * self.motor_torque_nm)
+        return self.torque_limit_nm
+
+    @property
+    def joint_rate_limit_radps(self) -> float:
+        """The bound on the commanded rates [rad/s]: ``rate_limit_radps``, and no-load speed / n for the velocity loop."""
+        if self.model == "velocity-loop":
+            return min(self.rate_limit_radps, self.motor_speed_radps / self.gear_ratio)
+        return self.rate_limit_radps
 
 
 @dataclass(frozen=True)
@@ -361,6 +439,12 @@ class PlantConfig(_Validated):
         doc="N, the chain's joints and the beam modes it matches (appendage = beam); "
         f"{BEAM_JOINTS_DEFAULT} by convergence against N = 8 (scripts/beam_convergence.py)",
     )
+    base_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """A constant force on the base, world axes [N], at the base frame's origin: the air bearing's drift on
+    a floor that is not level (m g sin θ: 8 kg on a 1e-4 rad slope is 8e-3 N). Off (zero) by default."""
+    base_torque_nm: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """A constant torque on the base, world axes [N m] (e.g. the air film's drag on a spinning base). Off by
+    default. With the planar root only the x, y force and the z torque act."""
 
 
 @dataclass(frozen=True)

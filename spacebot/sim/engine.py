@@ -242,9 +242,15 @@ def loop_spec(s: TrialSetup) -> Any:
 
 
 def plant_spec(s: TrialSetup) -> Any:
-    """The plant of trial ``s`` (its robot, initial state and servo) as a ``PlantSpec``."""
+    """The plant of trial ``s`` (its robot, initial state and servo) as a ``PlantSpec``.
+
+    The model is the plant's own (with the velocity-loop servo, the copy whose arm joints carry the
+    armature); the servo's limits are the effective ones (:attr:`~spacebot.sim.config.ServoConfig.joint_torque_limit_nm`).
+    """
     core = load_core()
-    robot, plant, servo = s.robot, s.plant, s.config.servo
+    plant, servo = s.plant, s.config.servo
+    robot = plant.robot
+    gains = plant.gains if plant.gains is not None else (np.zeros(robot.n_arm), np.zeros(robot.n_arm))
     return core.PlantSpec(
         model=model_spec(robot),
         q0=_floats(plant.q),
@@ -260,9 +266,14 @@ def plant_spec(s: TrialSetup) -> Any:
         servo=core.ServoSpec(
             lag=servo.model == "lag",
             time_constant_s=float(servo.time_constant_s),
-            rate_limit_radps=float(servo.rate_limit_radps),
-            torque_limit_nm=float(servo.torque_limit_nm),
+            rate_limit_radps=float(plant.rate_limit_radps),
+            torque_limit_nm=float(plant.torque_limit_nm),
+            velocity_loop=plant.velocity_loop,
+            k_p=_floats(gains[0]),
+            k_i=_floats(gains[1]),
         ),
+        base_force_n=_floats(plant.base_force_n),
+        base_torque_nm=_floats(plant.base_torque_nm),
     )
 
 
@@ -281,6 +292,7 @@ def control_spec(s: TrialSetup) -> Any:
         feedback_true=cfg.feedback == "true",
         feedback_joints=_ints(s.feedback_joints),
         true_feedback_scale=_floats(s.true_feedback_scale),
+        rate_from_command=cfg.rate_reference == "command",
         law=law_spec(cfg),
     )
 

@@ -1,11 +1,15 @@
 """The simulated air-floating robot: full nonlinear free-floating dynamics from Pinocchio.
 
-No gravity and no external wrench act; the appendage's passive joint carries the spring-damper
-torque of eq. (5), τ_f = −K_f φ_f − D_f φ̇_f. The manipulator is velocity-commanded and realised
-as a *prescribed joint acceleration*: the base and appendage accelerations follow from eq. (4),
-and the torque the servos need is computed. The state is integrated with classical RK4 on the
-configuration manifold (``pin.integrate``), aligned with the control period so that the
-piecewise-constant servo acceleration is smooth inside every step.
+No gravity acts, and no external wrench unless the air bearing's drift is switched on (a constant
+world-frame force and torque on the base, :class:`~spacebot.sim.config.PlantConfig`); the appendage's
+passive joint carries the spring-damper torque of eq. (5), τ_f = −K_f φ_f − D_f φ̇_f. The manipulator
+is velocity-commanded. The ``ideal`` and ``lag`` servos are realised as a *prescribed joint
+acceleration*: the base and appendage accelerations follow from eq. (4), and the torque the servos
+need is computed. The ``velocity-loop`` servo drives the joints by torque, τ_m = sat(K_P e + K_I ∫e)
+with e = φ̇_m^d − φ̇_m, on a plant whose arm joints carry the motor's rotor inertia (Pinocchio's
+``armature``); the accelerations are Pinocchio's forward dynamics (ABA), and ∫e is plant state. The
+state is integrated with classical RK4 on the configuration manifold (``pin.integrate``), aligned
+with the control period so that the piecewise-constant command is smooth inside every step.
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ import pinocchio as pin
 from scipy.linalg import lapack
 
 from spacebot.model.robot import SpaceRobot, index_slice
-from spacebot.sim.config import ServoConfig
+from spacebot.sim.config import PlantConfig, ServoConfig
 
 
 class StepResult(NamedTuple):
@@ -68,22 +72,76 @@ def _block(idx: np.ndarray | slice) -> tuple[slice, slice] | tuple[np.ndarray, .
     return (idx, idx) if isinstance(idx, slice) else np.ix_(idx, idx)
 
 
+def nominal_arm_inertia(robot: SpaceRobot, q: np.ndarray | None = None) -> np.ndarray:
+    """The inertia each arm joint moves [kg m²]: the arm diagonal of Ĥ (eq. 7: the base free, the other
+    joints held) at ``q`` (the initial configuration by default), armature included when the model has it.
+
+    It is the J of the velocity loop's design (:func:`velocity_loop_gains`): what joint i accelerates
+    against when its servo acts and the other servos hold their joints.
+    """
+    q = robot.initial_configuration() if q is None else q
+    H = pin.crba(robot.model, robot.model.createData(), q)
+    H = np.triu(H) + np.triu(H, 1).T
+    nb, r = robot.n_base, robot.joint_v
+    H_bc = H[:nb, r]
+    H_hat = H[np.ix_(r, r)] - H_bc.T @ np.linalg.solve(H[:nb, :nb], H_bc)  # eq. (7)
+    return np.diag(H_hat)[: robot.n_arm].copy()
+
+
+def velocity_loop_gains(servo: ServoConfig, inertia_kg_m2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(K_P [N m s/rad], K_I [N m/rad]) of the PI velocity loop on joints of inertia J = ``inertia_kg_m2``.
+
+    A joint J φ̈ = K_P e + K_I ∫e, e = φ̇^d − φ̇, has the closed loop φ̇ / φ̇^d = (K_P s + K_I) / (J s² +
+    K_P s + K_I); its poles are placed at the natural frequency ω = 2π ``bandwidth_hz`` with the damping
+    ratio ζ = ``loop_damping_ratio``: K_P = 2 ζ ω J, K_I = ω² J.
+    """
+    omega = 2.0 * math.pi * servo.bandwidth_hz
+    J = np.asarray(inertia_kg_m2, dtype=float)
+    return 2.0 * servo.loop_damping_ratio * omega * J, omega**2 * J
+
+
 class Plant:
     """State (q, v) of the robot and its integrator.
 
     Args:
-        robot: the robot (its model is used as the plant; the controller has its own copy).
+        robot: the robot (its model is used as the plant; the controller has its own copy). With the
+            velocity-loop servo the plant runs on a copy whose arm joints carry the armature n² J_rotor
+            (:meth:`~spacebot.model.robot.SpaceRobot.with_arm_armature`; ``robot`` is not changed): then
+            :attr:`robot` is that copy.
         servo: how commanded joint rates become joint accelerations.
         control_period_s: Δt of the control loop.
         substeps: RK4 steps per control period.
+        drift: the constant force and torque on the base (``base_force_n``, ``base_torque_nm`` of a
+            :class:`~spacebot.sim.config.PlantConfig`); None: none.
+
+    Attributes:
+        q, v: the state; ``servo_integral``: ∫e of the velocity loop per arm joint [rad] (zero for the others).
+        gains: (K_P, K_I) of the velocity loop (:func:`velocity_loop_gains` on :func:`nominal_arm_inertia`),
+            None for the other servos.
     """
 
-    def __init__(self, robot: SpaceRobot, servo: ServoConfig, control_period_s: float, substeps: int = 1) -> None:
+    def __init__(
+        self,
+        robot: SpaceRobot,
+        servo: ServoConfig,
+        control_period_s: float,
+        substeps: int = 1,
+        drift: PlantConfig | None = None,
+    ) -> None:
+        self.velocity_loop = servo.model == "velocity-loop"
+        if self.velocity_loop:
+            robot = robot.with_arm_armature(servo.armature_kg_m2)
         self.robot, self.servo = robot, servo
         self.model, self.data = robot.model, robot.model.createData()
         self.dt, self.substeps = control_period_s, substeps
         self.q = robot.initial_configuration()
         self.v = np.zeros(self.model.nv)
+        self.servo_integral = np.zeros(robot.n_arm)
+        self.gains = velocity_loop_gains(servo, nominal_arm_inertia(robot)) if self.velocity_loop else None
+        self.torque_limit_nm, self.rate_limit_radps = servo.joint_torque_limit_nm, servo.joint_rate_limit_radps
+        self.base_force_n = np.array(drift.base_force_n if drift is not None else (0.0, 0.0, 0.0))
+        self.base_torque_nm = np.array(drift.base_torque_nm if drift is not None else (0.0, 0.0, 0.0))
+        self._drift = bool(np.any(self.base_force_n) or np.any(self.base_torque_nm))
         self._arm_idx = robot.arm_v  # prescribed accelerations
         # the base's and the appendage's accelerations follow from eq. (4): zero wrench on the base, eq. (5)
         self._free_idx = np.concatenate([np.arange(robot.n_base), robot.app_v])
@@ -99,28 +157,74 @@ class Plant:
         """Eq. (5): τ_f = −K_f φ_f − D_f φ̇_f on the appendage joints."""
         return -self._K * q[self._app_q] - self._D * v[self._app_v]
 
+    def base_wrench(self, q: np.ndarray) -> np.ndarray:
+        """The generalized force of the drift on the base joint at ``q``: the world-frame force F and torque
+        T in the base's own axes, [Rᵀ F; Rᵀ T] for the free-flyer, [(R₂ᵀ F)_xy; T_z] for the planar root
+        (Pinocchio's base velocity and force are in the base frame). Zero without drift."""
+        n_base = self.robot.n_base
+        if not self._drift:
+            return np.zeros(n_base)
+        F, T = self.base_force_n, self.base_torque_nm
+        if self.robot.root == "planar":
+            c, s = q[2], q[3]
+            return np.array([c * F[0] + s * F[1], -s * F[0] + c * F[1], T[2]])
+        R = pin.Quaternion(q[6], q[3], q[4], q[5]).toRotationMatrix()
+        return np.concatenate([R.T @ F, R.T @ T])
+
+    def servo_torque(self, v: np.ndarray, integral: np.ndarray, cmd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The velocity loop: (τ_m, d∫e/dt) at velocity v with the integral ∫e, for the held command.
+
+        τ_m = sat(u), u = K_P e + K_I ∫e, e = φ̇_m^d − φ̇_m, saturated at the joint's torque limit; the
+        integral's rate is e + (sat(u) − u) / K_P, back-calculation anti-windup with the tracking time
+        K_P / K_I (the integral stops growing while the torque is held at the limit).
+        """
+        assert self.gains is not None
+        K_P, K_I = self.gains
+        e = cmd - v[self._arm]
+        u = K_P * e + K_I * integral
+        limit = self.torque_limit_nm
+        tau = np.minimum(np.maximum(u, -limit), limit)
+        return tau, e + (tau - u) / K_P
+
+    def forward_dynamics(self, q: np.ndarray, v: np.ndarray, tau_m: np.ndarray) -> np.ndarray:
+        """The full acceleration for arm torques ``tau_m``: Pinocchio's ABA (armature included) with the base's
+        wrench (zero, or the drift) and eq. (5) on the appendage."""
+        tau = np.zeros(self.model.nv)
+        tau[: self.robot.n_base] = self.base_wrench(q)
+        tau[self._arm] = tau_m
+        tau[self._app_v] = self.passive_torque(q, v)
+        return np.array(pin.aba(self.model, self.data, q, v, tau))
+
     def accelerations(self, q: np.ndarray, v: np.ndarray, a_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Full acceleration and the arm torques for prescribed arm acceleration ``a_m`` (eq. 4).
 
         No wrench on the base, eq. (5) on the appendage (:func:`free_accelerations`); the arm torques
         are those of inverse dynamics, τ_m = H_m a + c_m. With the torque limit, joints whose torque
         would exceed it become torque-driven at the limit and their acceleration follows from the
-        dynamics too.
+        dynamics too, repeated until no other joint's torque exceeds it.
         """
         model, data, arm, free, tau_free = self.model, self.data, self._arm, self._free, self._tau_free
         H = pin.crba(model, data, q)  # whole (both triangles), a new array
-        tau_free[self.robot.n_base :] = self.passive_torque(q, v)  # after the base's zero wrench
+        tau_free[: self.robot.n_base] = self.base_wrench(q)  # zero without the drift
+        tau_free[self.robot.n_base :] = self.passive_torque(q, v)
         a = free_accelerations(model, data, q, v, H[self._free_block], free, tau_free, arm, a_m)
         tau_m = pin.rnea(model, data, q, v, a)[arm]
-        limit = self.servo.torque_limit_nm
+        limit = self.torque_limit_nm
         if math.isfinite(limit) and np.any(np.abs(tau_m) > limit):
-            saturated = np.abs(tau_m) > limit
             arm_idx = self._arm_idx
-            driven = np.concatenate([self._free_idx, arm_idx[saturated]])
-            tau_driven = np.concatenate([tau_free, np.clip(tau_m[saturated], -limit, limit)])
-            H_dd = H[np.ix_(driven, driven)]
-            a = free_accelerations(model, data, q, v, H_dd, driven, tau_driven, arm_idx[~saturated], a_m[~saturated])
-            tau_m = pin.rnea(model, data, q, v, a)[arm]
+            saturated, tau_sat = np.zeros(len(arm_idx), dtype=bool), np.zeros(len(arm_idx))
+            while True:  # a joint held at its limit can push another past it: until none is new
+                new = ~saturated & (np.abs(tau_m) > limit)
+                if not new.any():
+                    break
+                tau_sat[new] = np.clip(tau_m[new], -limit, limit)
+                saturated |= new
+                driven = np.concatenate([self._free_idx, arm_idx[saturated]])
+                tau_driven = np.concatenate([tau_free, tau_sat[saturated]])
+                H_dd = H[np.ix_(driven, driven)]
+                known = ~saturated
+                a = free_accelerations(model, data, q, v, H_dd, driven, tau_driven, arm_idx[known], a_m[known])
+                tau_m = pin.rnea(model, data, q, v, a)[arm]
         return a, tau_m
 
     def arm_acceleration(self, v: np.ndarray, cmd: np.ndarray, a_hold: np.ndarray) -> np.ndarray:
@@ -143,8 +247,10 @@ class Plant:
                 f"step: the command needs one rate per arm joint ({len(self._arm_idx)}), got {len(qdot_m_cmd)}"
             )
         model, q, v, h = self.model, self.q, self.v, self.dt / self.substeps
-        limit = self.servo.rate_limit_radps
+        limit = self.rate_limit_radps
         cmd = np.minimum(np.maximum(qdot_m_cmd, -limit), limit)  # a clip (ndarray.clip's wrapper costs more)
+        if self.velocity_loop:
+            return self._step_velocity_loop(cmd)
         a_hold = (cmd - v[self._arm]) / self.dt
         tau_sum = np.zeros(len(self._arm_idx))
         for _ in range(self.substeps):
@@ -159,4 +265,28 @@ class Plant:
             v = v + h / 6.0 * (a1 + 2.0 * (a2 + a3) + a4)
             tau_sum += (tau1 + 2.0 * (tau2 + tau3) + tau4) / 6.0
         self.q, self.v = q, v
+        return StepResult(tau_sum / self.substeps)
+
+    def _step_velocity_loop(self, cmd: np.ndarray) -> StepResult:
+        """:meth:`step` for the velocity-loop servo: RK4 on (q, v, ∫e), the torques of :meth:`servo_torque`,
+        the accelerations of :meth:`forward_dynamics`."""
+        model, q, v, z, h = self.model, self.q, self.v, self.servo_integral, self.dt / self.substeps
+        tau_sum = np.zeros(len(self._arm_idx))
+        for _ in range(self.substeps):
+            tau1, z1 = self.servo_torque(v, z, cmd)
+            a1 = self.forward_dynamics(q, v, tau1)
+            v2, q2, zs = v + 0.5 * h * a1, pin.integrate(model, q, 0.5 * h * v), z + 0.5 * h * z1
+            tau2, z2 = self.servo_torque(v2, zs, cmd)
+            a2 = self.forward_dynamics(q2, v2, tau2)
+            v3, q3, zs = v + 0.5 * h * a2, pin.integrate(model, q, 0.5 * h * v2), z + 0.5 * h * z2
+            tau3, z3 = self.servo_torque(v3, zs, cmd)
+            a3 = self.forward_dynamics(q3, v3, tau3)
+            v4, q4, zs = v + h * a3, pin.integrate(model, q, h * v3), z + h * z3
+            tau4, z4 = self.servo_torque(v4, zs, cmd)
+            a4 = self.forward_dynamics(q4, v4, tau4)
+            q = pin.integrate(model, q, h / 6.0 * (v + 2.0 * (v2 + v3) + v4))
+            v = v + h / 6.0 * (a1 + 2.0 * (a2 + a3) + a4)
+            z = z + h / 6.0 * (z1 + 2.0 * (z2 + z3) + z4)
+            tau_sum += (tau1 + 2.0 * (tau2 + tau3) + tau4) / 6.0
+        self.q, self.v, self.servo_integral = q, v, z
         return StepResult(tau_sum / self.substeps)

@@ -238,7 +238,7 @@ def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: 
         raise SpacebotError(f"the loop needs at least one appendage joint, {robot} has none")
     dt = config.control_period_s
     substeps = config.substeps if robot is model else max(config.substeps, stable_substeps(robot, dt))
-    plant = Plant(robot, config.servo, dt, substeps)
+    plant = Plant(robot, config.servo, dt, substeps, drift=config.plant)  # the velocity loop: on a copy with armature
     plant.q[robot.app_q] = config.initial_appendage_rad
     err = config.model_error
     believed = model

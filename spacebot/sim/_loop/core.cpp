@@ -151,6 +151,7 @@ namespace
       .def(nb::init<const PlantSpec &, double>(), "spec"_a, "control_period_s"_a)
       .def_rw("q", &Plant::q)
       .def_rw("v", &Plant::v)
+      .def_rw("integral", &Plant::integral, "The velocity loop's integral of the rate error per arm joint [rad].")
       .def("step", [](Plant & self, const Vec & cmd) { return Vec(self.step(cmd)); }, "qdot_m_cmd"_a,
            "One control period (RK4 on the manifold); returns the mean arm torques tau_m.")
       .def(

@@ -29,6 +29,7 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include <pinocchio/multibody.hpp>
+#include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/centroidal.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
@@ -181,7 +182,8 @@ namespace spacebot
   };
   inline const char * const PHASE_NAMES[N_PHASES] = {"sense", "dynamics", "law", "plant"};
 
-  /// spacebot.sim.plant.Plant: prescribed arm acceleration, passive joint, servo, RK4 on the manifold.
+  /// spacebot.sim.plant.Plant: prescribed arm acceleration (ideal, lag) or the velocity loop's torque (ABA),
+  /// passive joint, servo, the base's drift wrench, RK4 on the manifold.
   class Plant
   {
   public:
@@ -223,6 +225,28 @@ namespace spacebot
       rate_limit = spec.servo.rate_limit_radps;
       torque_limit = spec.servo.torque_limit_nm;
       const Index nm = Index(arm_v.size());
+      velocity_loop = spec.servo.velocity_loop;
+      if (velocity_loop)
+      {
+        expect_size("plant.servo.k_p", spec.servo.k_p.size(), nm);
+        expect_size("plant.servo.k_i", spec.servo.k_i.size(), nm);
+      }
+      k_p = spec.servo.k_p;
+      k_i = spec.servo.k_i;
+      expect_size("plant.base_force_n", spec.base_force_n.size(), 3);
+      expect_size("plant.base_torque_nm", spec.base_torque_nm.size(), 3);
+      base_force = spec.base_force_n;
+      base_torque = spec.base_torque_nm;
+      drift = base_force.cwiseAbs().maxCoeff() > 0.0 || base_torque.cwiseAbs().maxCoeff() > 0.0;
+      if (drift && n_base != 6 && n_base != 3)
+        throw SpecError("plant.base_force_n: the drift needs a free-flyer or planar root");
+      wrench.resize(n_base);
+      integral.resize(nm);
+      for (int i = 0; i < 4; ++i)
+        zk[i].resize(nm);
+      zs.resize(nm);
+      u.resize(nm);
+      tau_full.resize(nv);
       H.resize(nv, nv);
       c.resize(nv);
       tau_m.resize(nm);
@@ -252,6 +276,55 @@ namespace spacebot
     {
       q = q0;
       v = v0;
+      integral.setZero();
+    }
+
+    /// Plant.servo_integral: the velocity loop's ∫e per arm joint [rad].
+    Vec integral;
+
+    /// Plant.base_wrench: the drift's world-frame force and torque in the base's axes (zero without drift).
+    void base_wrench(const Vec & qs, Vec & out) const
+    {
+      out.setZero(n_base);
+      if (!drift)
+        return;
+      if (n_base == 3) // planar: q = (x, y, cos, sin), the force in the base's axes
+      {
+        const double c_ = qs[2], s_ = qs[3];
+        out[0] = c_ * base_force[0] + s_ * base_force[1];
+        out[1] = -s_ * base_force[0] + c_ * base_force[1];
+        out[2] = base_torque[2];
+      }
+      else
+      {
+        const Eigen::Matrix3d R = Eigen::Quaterniond(qs[6], qs[3], qs[4], qs[5]).toRotationMatrix();
+        out.head<3>().noalias() = R.transpose() * base_force;
+        out.segment<3>(3).noalias() = R.transpose() * base_torque;
+      }
+    }
+
+    /// Plant.servo_torque: τ_m = sat(K_P e + K_I ∫e) and d∫e/dt = e + (τ_m − u) / K_P (back-calculation).
+    void servo_torque(const Vec & vs, const Vec & z, Vec & tau, Vec & zdot)
+    {
+      for (Index i = 0; i < tau.size(); ++i)
+      {
+        const double e = cmd[i] - vs[arm_v[size_t(i)]];
+        u[i] = k_p[i] * e + k_i[i] * z[i];
+        tau[i] = clip(u[i], -torque_limit, torque_limit);
+        zdot[i] = e + (tau[i] - u[i]) / k_p[i];
+      }
+    }
+
+    /// Plant.forward_dynamics: ABA (armature included) with the base's wrench and eq. (5) on the appendage.
+    void forward_dynamics(const Vec & qs, const Vec & vs, const Vec & tau_m_, Vec & acc)
+    {
+      base_wrench(qs, wrench);
+      tau_full.head(n_base) = wrench;
+      for (size_t i = 0; i < arm_v.size(); ++i)
+        tau_full[arm_v[i]] = tau_m_[Index(i)];
+      for (size_t i = 0; i < app_v.size(); ++i)
+        tau_full[app_v[i]] = -K[Index(i)] * qs[app_q[i]] - D[Index(i)] * vs[app_v[i]]; // eq. (5)
+      acc = pinocchio::aba(model, data, qs, vs, tau_full);
     }
 
     /// Plant.accelerations: the full acceleration and the arm torques for prescribed a_m (eq. 4).
@@ -265,16 +338,19 @@ namespace spacebot
       solve(qs, vs, am, none_saturated, acc, tau);
       if (std::isfinite(torque_limit))
       {
-        bool any = false;
-        for (Index i = 0; i < tau.size(); ++i)
+        std::fill(saturated.begin(), saturated.end(), false);
+        while (true) // a joint held at its limit can push another past it: until none is new
         {
-          saturated[size_t(i)] = std::abs(tau[i]) > torque_limit;
-          any = any || saturated[size_t(i)];
-        }
-        if (any)
-        {
+          bool any = false;
           for (Index i = 0; i < tau.size(); ++i)
-            tau_sat[i] = clip(tau[i], -torque_limit, torque_limit);
+            if (!saturated[size_t(i)] && std::abs(tau[i]) > torque_limit)
+            {
+              saturated[size_t(i)] = true;
+              tau_sat[i] = clip(tau[i], -torque_limit, torque_limit);
+              any = true;
+            }
+          if (!any)
+            break;
           solve(qs, vs, am, saturated, acc, tau);
         }
       }
@@ -289,6 +365,8 @@ namespace spacebot
         cmd[i] = clip(qdot_m_cmd[i], -rate_limit, rate_limit);
         a_hold[i] = (cmd[i] - v[arm_v[size_t(i)]]) / dt;
       }
+      if (velocity_loop)
+        return step_velocity_loop();
       const double h = dt / substeps;
       tau_sum.setZero();
       for (int s = 0; s < substeps; ++s)
@@ -325,13 +403,52 @@ namespace spacebot
       return Index(arm_v.size());
     }
 
+    /// Plant._step_velocity_loop: RK4 on (q, v, ∫e) with the velocity loop's torques and ABA.
+    const Vec & step_velocity_loop()
+    {
+      const double h = dt / substeps;
+      tau_sum.setZero();
+      for (int s = 0; s < substeps; ++s)
+      {
+        servo_torque(v, integral, tk[0], zk[0]);
+        forward_dynamics(q, v, tk[0], ak[0]);
+        v2 = v + 0.5 * h * ak[0];
+        dq = 0.5 * h * v;
+        pinocchio::integrate(model, q, dq, q2);
+        zs = integral + 0.5 * h * zk[0];
+        servo_torque(v2, zs, tk[1], zk[1]);
+        forward_dynamics(q2, v2, tk[1], ak[1]);
+        v3 = v + 0.5 * h * ak[1];
+        dq = 0.5 * h * v2;
+        pinocchio::integrate(model, q, dq, q3);
+        zs = integral + 0.5 * h * zk[1];
+        servo_torque(v3, zs, tk[2], zk[2]);
+        forward_dynamics(q3, v3, tk[2], ak[2]);
+        v4 = v + h * ak[2];
+        dq = h * v3;
+        pinocchio::integrate(model, q, dq, q4);
+        zs = integral + h * zk[2];
+        servo_torque(v4, zs, tk[3], zk[3]);
+        forward_dynamics(q4, v4, tk[3], ak[3]);
+        dq = h / 6.0 * (v + 2.0 * (v2 + v3) + v4);
+        pinocchio::integrate(model, q, dq, q2);
+        q = q2;
+        v = v + h / 6.0 * (ak[0] + 2.0 * (ak[1] + ak[2]) + ak[3]);
+        integral = integral + h / 6.0 * (zk[0] + 2.0 * (zk[1] + zk[2]) + zk[3]);
+        tau_sum += (tk[0] + 2.0 * (tk[1] + tk[2]) + tk[3]) / 6.0;
+      }
+      tau_m = tau_sum / double(substeps);
+      return tau_m;
+    }
+
   private:
     Vec q0, v0, K, D;
     Indices arm_v, app_q, app_v;
     Index n_base = 0;
     double dt = 0, time_constant = 0, rate_limit = 0, torque_limit = 0;
     int substeps = 1;
-    bool lag = false;
+    bool lag = false, velocity_loop = false, drift = false;
+    Vec k_p, k_i, base_force, base_torque, wrench, zk[4], zs, u, tau_full;
     Mat H;
     Vec c, tau_m, tau_sat;
     std::vector<bool> saturated, none_saturated;
@@ -368,6 +485,11 @@ namespace spacebot
         (sat[i] ? free_ : known_).push_back(arm_v[i]);
       const Index nf = Index(free_.size()), nk = Index(known_.size());
       rhs.setZero(nf);
+      if (drift)
+      {
+        base_wrench(qs, wrench);
+        rhs.head(n_base) = wrench;
+      }
       for (size_t i = 0; i < app_v.size(); ++i)
         rhs[Index(n_base + Index(i))] = -K[Index(i)] * qs[app_q[i]] - D[Index(i)] * vs[app_v[i]]; // eq. (5)
       for (size_t i = 0, s = n_u; i < arm_v.size(); ++i)
@@ -689,7 +811,8 @@ namespace spacebot
       coupled_dynamics(true);
     }
 
-    /// Controller.law after dynamics(): φ̇_m^d of the configured law over the task rows, clipped.
+    /// Controller.law after dynamics(): φ̇_m^d of the configured law over the task rows, clipped; eq. (16)-(17)
+    /// on Controller.reference_rate (the previous command with rate_from_command, else the measured rate).
     const Vec & law(const Vec & phidot_m, const Vec & phidot_f, const Vec & xdot_des)
     {
       const Index nt = Index(rows.size());
@@ -698,7 +821,17 @@ namespace spacebot
         J_gm.row(i) = J_g.row(rows[size_t(i)]).head(n_arm);
         J_gf.row(i) = J_g.row(rows[size_t(i)]).tail(n_app);
       }
-      return laws.command(J_gm, J_gf, H_hat_fm(), c_hat_f(), phidot_m, phidot_f, xdot_des);
+      const Vec & ref = (rate_from_command && has_last_cmd) ? last_cmd : phidot_m;
+      const Vec & cmd = laws.command(J_gm, J_gf, H_hat_fm(), c_hat_f(), ref, phidot_f, xdot_des);
+      last_cmd = cmd;
+      has_last_cmd = true;
+      return cmd;
+    }
+
+    /// Controller.reset: forget the previous command.
+    void reset()
+    {
+      has_last_cmd = false;
     }
 
     /// Blocks of the last coupled_dynamics() (CoupledDynamics): Ĥ, ĉ, J_g and Ĥ_fm, Ĥ_f, ĉ_f of eq. (13).
@@ -742,7 +875,8 @@ namespace spacebot
     Vec q0, q_, v_, zero, c, c_hat, y, v_r;
     Indices arm_q, arm_v, app_v, r, rows;
     Index n_base = 0, n_arm = 0, n_app = 0;
-    bool planar = false;
+    bool planar = false, rate_from_command = false, has_last_cmd = false;
+    Vec last_cmd;
     Mat H, H_bc, X, H_hat, J_g, J_gm, J_gf;
     Data::Matrix6x J;
     Eigen::LLT<Mat> llt;
@@ -761,6 +895,7 @@ namespace spacebot
       app_v = indices("control.app_v", spec.app_v, nv);
       expect_size("control.arm_q", Index(arm_q.size()), Index(arm_v.size()));
       planar = spec.planar;
+      rate_from_command = spec.rate_from_command;
       if (planar ? model.nq < 4 : model.nq < 7)
         throw SpecError("control.planar: the model's root does not match");
       n_base = Index(spec.n_base);
@@ -1033,6 +1168,7 @@ namespace spacebot
       if (use_observer)
         observer.reset();
       has_prev_cmd = false;
+      controller.reset();
       for (double & p : phase_ns)
         p = 0;
     }

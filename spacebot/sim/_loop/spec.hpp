@@ -73,7 +73,10 @@ namespace spacebot
   X(bool, lag, "the first-order lag servo (else the ideal one)")                                                     \
   X(double, time_constant_s, "the lag servo's time constant [s]")                                                    \
   X(double, rate_limit_radps, "bound on the commanded joint rates [rad/s] (inf: none)")                              \
-  X(double, torque_limit_nm, "bound on the arm joint torques [N m] (inf: none)")
+  X(double, torque_limit_nm, "bound on the arm joint torques [N m] (inf: none)")                                     \
+  X(bool, velocity_loop, "the PI velocity-loop servo: torque-driven arm joints")                                     \
+  X(Vec, k_p, "the velocity loop's proportional gain per arm joint [N m s/rad]")                                     \
+  X(Vec, k_i, "the velocity loop's integral gain per arm joint [N m/rad]")
   SPACEBOT_SPEC_STRUCT(ServoSpec, SPACEBOT_SERVO_SPEC)
 
   /// spacebot.sim.plant.Plant: the simulated robot and its servo.
@@ -89,7 +92,9 @@ namespace spacebot
   X(Vec, damping, "D_f of each appendage joint, eq. (5) [N m s/rad]")                                                \
   X(long, n_base, "the base's velocity dimension (6 free-flyer, 3 planar)")                                          \
   X(long, substeps, "RK4 steps per control period")                                                                  \
-  X(ServoSpec, servo, "the servo")
+  X(ServoSpec, servo, "the servo")                                                                                   \
+  X(Vec, base_force_n, "3: the constant force on the base, world axes [N] (air-bearing drift)")                      \
+  X(Vec, base_torque_nm, "3: the constant torque on the base, world axes [N m]")
   SPACEBOT_SPEC_STRUCT(PlantSpec, SPACEBOT_PLANT_SPEC)
 
   /// spacebot.sim.config.ControllerConfig's law and gains, and the constants of spacebot.control.
@@ -119,6 +124,7 @@ namespace spacebot
   X(bool, feedback_true, "feed back the plant's true phidot_f (else the estimate)")                                  \
   X(Ints, feedback_joints, "per model appendage joint: the plant's phi_f index whose estimate it is fed")           \
   X(Vec, true_feedback_scale, "per model appendage joint: the factor of that plant joint's true rate")              \
+  X(bool, rate_from_command, "eq. (16)-(17) build on the previous command (rate_reference)")                         \
   X(LawSpec, law, "the law and its gains")
   SPACEBOT_SPEC_STRUCT(ControlSpec, SPACEBOT_CONTROL_SPEC)
 
