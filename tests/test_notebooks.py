@@ -145,6 +145,10 @@ def test_03_gains(kernel: str) -> None:
     lags, errors = (re.findall(r"[\d.e+-]+", part) for part in
                     re.findall(r"^max end-point error over the servo lag = (.*) s: (.*) mm$", text, re.MULTILINE)[0])  # fmt: skip
     assert [float(t) for t in lags] == [0.005, 0.1] and float(errors[1]) > 2 * float(errors[0])  # a slower servo
+    ratios = {ref: [float(r) for r in values.split(", ")] for ref, values in
+              re.findall(r"^tip ratio over T = .* ms, (\w+) reference: (.*)$", text, re.MULTILINE)}  # fmt: skip
+    assert set(ratios) == {"measured", "command"}
+    assert ratios["command"][-1] < 0.5 * ratios["measured"][-1]  # eq. (17) on the command survives the lag
 
 
 def test_04_orbit(kernel: str) -> None:
