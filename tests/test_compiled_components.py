@@ -186,6 +186,34 @@ def test_laws(name: str, relaxation: bool, robots, core, rng: np.random.Generato
         )
 
 
+@pytest.mark.parametrize("reference", ["command", "measured"])
+@pytest.mark.parametrize("name", ["paper", "orbit-panda"])
+def test_controller_rate_reference(name: str, reference: str, robots, core, rng: np.random.Generator) -> None:  # type: ignore[no-untyped-def]
+    """Controller.law (C++) is control.Controller.law over successive calls: eq. (16)-(17) on the previous
+    command (rate_reference = command; the measured rate at the first call) or on the measured rate."""
+    robot, config = robots[name]
+    s = _setup(with_overrides(config, {"controller.rate_reference": reference}), robot)
+    r, ctrl = s.controller.model_robot, s.controller
+    twin = core.twins.Controller(engine.control_spec(s), config.control_period_s)
+    previous = None
+    for _ in range(3):
+        attitude = rng.uniform(-0.2, 0.2, 3)
+        phi_m = r.initial_arm_angles_rad + rng.uniform(-0.3, 0.3, r.n_arm)
+        phidot_m, phidot_f = rng.uniform(-0.3, 0.3, r.n_arm), rng.uniform(-0.3, 0.3, r.n_app)
+        xdot = rng.uniform(-0.05, 0.05, len(ctrl.task_rows))
+        inp = control.ControlInput(attitude, phi_m, phidot_m, phidot_f, xdot)
+        dyn = ctrl.dynamics(inp)
+        want = ctrl.law(dyn, inp)
+        twin.model_state(attitude, phi_m, phidot_m, phidot_f)
+        twin.coupled_dynamics(zero_momentum=True)
+        _close(twin.law(phidot_m, phidot_f, xdot), want, f"Controller.law ({reference})")
+        ref = phidot_m if reference == "measured" or previous is None else previous
+        rows = list(ctrl.task_rows)
+        literal = control.simultaneous_control(dyn, ref, phidot_f, xdot, config.control_period_s, ctrl.cfg, rows)
+        _close(want, literal, f"Controller.law: eq. (18) on the {reference} reference")
+        previous = want
+
+
 @pytest.mark.parametrize("shape", [(1, 3), (2, 3), (3, 7), (6, 7)])
 def test_damped_pinv(shape: tuple[int, int], core, rng: np.random.Generator) -> None:  # type: ignore[no-untyped-def]
     """Laws.damped_pinv is control.damped_pinv, away from singularities and inside the damped band."""

@@ -71,6 +71,22 @@ CASES["orbit-ur5-observer-simultaneous-ideal-model-error"] = (
     {"estimator.kind": "observer", "model_error.appendage_mass": -0.2, "model_error.stiffness": 0.1},
 )
 
+# the velocity-loop servo (a motor sized for these arms' torques), the base's drift, eq. (17)'s literal reference
+CASES["orbit-panda-velocity-loop-drift-lab"] = (
+    "orbit-panda",
+    {
+        "servo.model": "velocity-loop",
+        "servo.motor_torque_nm": 1.0,
+        "plant.base_force_n": [0.05, 0.0, 0.02],
+        "plant.base_torque_nm": [0.0, 0.01, 0.01],
+        "sensors.preset": "lab",
+    },
+)
+CASES["orbit-ur5-velocity-loop-measured"] = (
+    "orbit-ur5",
+    {"servo.model": "velocity-loop", "servo.motor_torque_nm": 1.0, "controller.rate_reference": "measured"},
+)
+
 
 @pytest.mark.parametrize("case", list(CASES))
 def test_compiled_equals_python_3d(case: str, robots: dict[str, spacebot.SpaceRobot]) -> None:

@@ -121,8 +121,14 @@ def test_divergence_names_the_step(robot: spacebot.SpaceRobot) -> None:
 
 
 def test_servo_lag_degrades_damping(robot: spacebot.SpaceRobot) -> None:
-    """With a lag servo only part of eq. (17)'s acceleration is realised: less damping."""
-    base = {"controller.kind": "suppression", "controller.D_c": 0.02, "controller.D_q": 0.0}
+    """With a lag servo only part of eq. (17)'s acceleration is realised when it is built on the measured rate
+    (the paper's literal form): less damping. (Built on the command it survives: tests/test_servo.py.)"""
+    base = {
+        "controller.kind": "suppression",
+        "controller.D_c": 0.02,
+        "controller.D_q": 0.0,
+        "controller.rate_reference": "measured",
+    }
     zetas = {}
     for servo in ("ideal", "lag"):
         tr = run_trial(

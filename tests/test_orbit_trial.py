@@ -176,7 +176,9 @@ def test_panel_root_wrench_log_holds_the_sensor_moment(panda: spacebot.SpaceRobo
 def test_observer_in_the_loop_beats_eq19_under_lab_sensors(robot: spacebot.SpaceRobot) -> None:
     """The paper's experiment with the lab sensors: the observer's φ̇_f is closer to the truth than
     eq. (19)'s, without its delay, and (ii) with it still halves the residual vibration of (i)."""
-    lab = with_overrides(TrialConfig(), {"sensors.preset": "lab"})
+    # eq. (17) on the measured rate: built on the command, (ii) damps the mode to 0.05 mm in the last 3 s and
+    # the delay of φ̇_f (a cross-correlation) is measured on little more than the sensors' noise
+    lab = with_overrides(TrialConfig(), {"sensors.preset": "lab", "controller.rate_reference": "measured"})
     rigid = trial_metrics(run_trial(with_overrides(lab, {"controller.kind": "rigid"}), robot=robot))
     eq19 = trial_metrics(run_trial(lab, robot=robot))
     observer = trial_metrics(run_trial(with_overrides(lab, {"estimator.kind": "observer"}), robot=robot))
