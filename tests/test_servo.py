@@ -14,7 +14,7 @@ import spacebot
 from spacebot.dynamics import coupled_dynamics
 from spacebot.model.registry import beam_robot
 from spacebot.sim.config import ControllerConfig, PlantConfig, ServoConfig, TrialConfig, with_overrides
-from spacebot.sim.plant import Plant, nominal_arm_inertia, velocity_loop_gains
+from spacebot.sim.plant import Plant, logged_servo_integral, nominal_arm_inertia, velocity_loop_gains
 from tests.conftest import load_script
 
 DT = 0.002
@@ -266,3 +266,37 @@ def test_servo_lag_script_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert "measured:" in header and "command:" in header
     measured_tip, command_tip = float(rows[10.0][2]), float(rows[10.0][5])  # T, (i) goal, then 3 per reference
     assert command_tip < measured_tip
+
+
+def test_the_integral_is_recovered_from_the_log(robot: spacebot.SpaceRobot) -> None:
+    """logged_servo_integral: Σ φ̇_m^d Δt − (φ_m − φ_m(0)) is the plant's own ∫e at every instant (RK4 moves
+    both with the same stage rates), while the torque stays inside the limit."""
+    plant = Plant(robot, LOOP, DT, substeps=2)
+    phi, cmds, integrals = [], [], []
+    for k in range(300):
+        cmd = 0.3 * np.array([np.sin(4 * k * DT), np.cos(3 * k * DT) - 1, np.sin(7 * k * DT)])
+        phi.append(plant.q[robot.arm_q].copy())
+        integrals.append(plant.servo_integral.copy())
+        cmds.append(cmd)
+        plant.step(cmd)
+    got = logged_servo_integral(np.array(phi), np.array(cmds), DT)
+    want = np.array(integrals)
+    assert np.abs(want).max() > 1e-5  # the loop did integrate an error
+    np.testing.assert_allclose(got, want, atol=1e-12)
+
+
+def test_panel_wrench_of_a_velocity_loop_trial() -> None:
+    """The panel-root wrench over a velocity-loop trial (the servo's torque, forward dynamics, the integral
+    from the log): its moment about the first joint axis is the F/T reading."""
+    from spacebot.analysis.panel_wrench import panel_root_wrench_log
+    from spacebot.model.registry import get_robot
+    from spacebot.sim.setup import default_config
+
+    panda = get_robot("orbit-panda")
+    config = with_overrides(
+        default_config("orbit-panda"), {"duration_s": 0.2, "servo.model": "velocity-loop", "servo.motor_torque_nm": 1.0}
+    )
+    tr = spacebot.run_trial(config, robot=panda)
+    wrench = panel_root_wrench_log(tr, panda)
+    np.testing.assert_allclose(wrench[:, :, 5], tr.tau_ft, rtol=1e-6, atol=1e-9 * np.abs(tr.tau_ft).max())
+    assert np.abs(wrench[:, :, :3]).max() > 0.0

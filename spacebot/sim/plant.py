@@ -100,6 +100,16 @@ def velocity_loop_gains(servo: ServoConfig, inertia_kg_m2: np.ndarray) -> tuple[
     return 2.0 * servo.loop_damping_ratio * omega * J, omega**2 * J
 
 
+def logged_servo_integral(phi_m: np.ndarray, cmd: np.ndarray, control_period_s: float) -> np.ndarray:
+    """The velocity loop's ∫e at each logged instant, from the log alone: ∫(φ̇_m^d − φ̇_m) dt = Σ_j φ̇_m^d(j) Δt
+    − (φ_m(t_k) − φ_m(0)), rows k = 0 … N−1 of the (N, n_arm) angles ``phi_m`` and held (rate-limited)
+    commands ``cmd``. RK4 integrates ∫e and φ_m with the same stage rates, so this is the plant's own value to
+    round-off while the torque stays inside its limit (the anti-windup changes ∫e only at the limit)."""
+    phi_m, cmd = np.asarray(phi_m, dtype=float), np.asarray(cmd, dtype=float)
+    held = np.vstack([np.zeros((1, cmd.shape[1])), np.cumsum(cmd[:-1], axis=0) * control_period_s])
+    return held - (phi_m - phi_m[0])
+
+
 class Plant:
     """State (q, v) of the robot and its integrator.
 
