@@ -186,6 +186,34 @@ def test_laws(name: str, relaxation: bool, robots, core, rng: np.random.Generato
         )
 
 
+@pytest.mark.parametrize("reference", ["command", "measured"])
+@pytest.mark.parametrize("name", ["paper", "orbit-panda"])
+def test_controller_rate_reference(name: str, reference: str, robots, core, rng: np.random.Generator) -> None:  # type: ignore[no-untyped-def]
+    """Controller.law (C++) is control.Controller.law over successive calls: eq. (16)-(17) on the previous
+    command (rate_reference = command; the measured rate at the first call) or on the measured rate."""
+    robot, config = robots[name]
+    s = _setup(with_overrides(config, {"controller.rate_reference": reference}), robot)
+    r, ctrl = s.controller.model_robot, s.controller
+    twin = core.twins.Controller(engine.control_spec(s), config.control_period_s)
+    previous = None
+    for _ in range(3):
+        attitude = rng.uniform(-0.2, 0.2, 3)
+        phi_m = r.initial_arm_angles_rad + rng.uniform(-0.3, 0.3, r.n_arm)
+        phidot_m, phidot_f = rng.uniform(-0.3, 0.3, r.n_arm), rng.uniform(-0.3, 0.3, r.n_app)
+        xdot = rng.uniform(-0.05, 0.05, len(ctrl.task_rows))
+        inp = control.ControlInput(attitude, phi_m, phidot_m, phidot_f, xdot)
+        dyn = ctrl.dynamics(inp)
+        want = ctrl.law(dyn, inp)
+        twin.model_state(attitude, phi_m, phidot_m, phidot_f)
+        twin.coupled_dynamics(zero_momentum=True)
+        _close(twin.law(phidot_m, phidot_f, xdot), want, f"Controller.law ({reference})")
+        ref = phidot_m if reference == "measured" or previous is None else previous
+        rows = list(ctrl.task_rows)
+        literal = control.simultaneous_control(dyn, ref, phidot_f, xdot, config.control_period_s, ctrl.cfg, rows)
+        _close(want, literal, f"Controller.law: eq. (18) on the {reference} reference")
+        previous = want
+
+
 @pytest.mark.parametrize("shape", [(1, 3), (2, 3), (3, 7), (6, 7)])
 def test_damped_pinv(shape: tuple[int, int], core, rng: np.random.Generator) -> None:  # type: ignore[no-untyped-def]
     """Laws.damped_pinv is control.damped_pinv, away from singularities and inside the damped band."""
@@ -265,6 +293,9 @@ PLANT_CASES = {
     "lag": {"servo.model": "lag"},
     "torque-limit": {"servo.torque_limit_nm": 0.02, "servo.rate_limit_radps": 0.3},
     "substeps": {"substeps": 3},
+    "velocity-loop": {"servo.model": "velocity-loop"},
+    "velocity-loop-saturated": {"servo.model": "velocity-loop", "servo.motor_torque_nm": 2e-4},
+    "drift": {"plant.base_force_n": [0.02, -0.01, 0.005], "plant.base_torque_nm": [1e-3, -2e-3, 3e-3]},
 }
 
 
@@ -281,11 +312,14 @@ def test_plant_step(case: str, name: str, robots, core, rng: np.random.Generator
         cmd = rng.uniform(-0.5, 0.5, robot.n_arm)
         s.plant.q, s.plant.v = q.copy(), v.copy()
         cpp.q, cpp.v = q, v
+        integral = rng.uniform(-0.01, 0.01, robot.n_arm)  # the velocity loop's state
+        s.plant.servo_integral, cpp.integral = integral.copy(), integral
         tau_py = s.plant.step(cmd).tau_m
         tau_cpp = cpp.step(cmd)
         _close(cpp.q, s.plant.q, f"Plant.step: q ({case})")
         _close(cpp.v, s.plant.v, f"Plant.step: v ({case})")
         _close(tau_cpp, tau_py, f"Plant.step: tau_m ({case})")
+        _close(cpp.integral, s.plant.servo_integral, f"Plant.step: servo integral ({case})")
         a_m = rng.uniform(-1, 1, robot.n_arm)
         for got, want, what in zip(
             cpp.accelerations(q, v, a_m), s.plant.accelerations(q, v, a_m), ("a", "tau_m"), strict=True
@@ -306,7 +340,15 @@ def test_plant_step(case: str, name: str, robots, core, rng: np.random.Generator
 
 def test_spec_fields_are_typed(core) -> None:  # type: ignore[no-untyped-def]
     """A missing, unknown or mistyped field is a TypeError that names it; a misspelt attribute is refused."""
-    good = {"lag": True, "time_constant_s": 0.01, "rate_limit_radps": np.inf, "torque_limit_nm": np.inf}
+    good = {
+        "lag": True,
+        "time_constant_s": 0.01,
+        "rate_limit_radps": np.inf,
+        "torque_limit_nm": np.inf,
+        "velocity_loop": False,
+        "k_p": np.zeros(0),
+        "k_i": np.zeros(0),
+    }
     servo = core.ServoSpec(**good)
     assert servo.lag is True and servo.time_constant_s == 0.01
     with pytest.raises(TypeError, match="ServoSpec is missing torque_limit_nm"):
