@@ -673,7 +673,7 @@ def _joints(n: int) -> str:
 def experiment_description(config: TrialConfig, robot: SpaceRobot) -> str:
     """On which plant a trial runs, in one line: the plant's appendage, the servo, the sensors, and the
     controller's model (``robot``: the robot the controller and the estimator use), e.g. ``plant: beam
-    (N = 4 virtual joints), servo lag 10 ms, sensors lab; control model: 1 virtual joint``."""
+    (N = 4 virtual joints), servo velocity-loop 20 Hz, sensors lab; control model: 1 virtual joint``."""
     model = _joints(robot.n_app)
     if config.plant.appendage == "beam":
         plant = f"beam (N = {config.plant.beam_joints} virtual joints)"
@@ -682,4 +682,6 @@ def experiment_description(config: TrialConfig, robot: SpaceRobot) -> str:
     servo: str = config.servo.model
     if servo == "lag":
         servo = f"lag {config.servo.time_constant_s * 1e3:g} ms"
+    elif servo == "velocity-loop":
+        servo = f"velocity-loop {config.servo.bandwidth_hz:g} Hz"
     return f"plant: {plant}, servo {servo}, sensors {config.sensors.preset}; control model: {model}"

@@ -116,9 +116,9 @@ PAPER_TRIAL_DEFAULTS: Mapping[str, Any] = MappingProxyType(
         "plant.appendage": "beam",
         # the paper's lab: a small F/T sensor and quantised encoders (spacebot.sim.sensors)
         "sensors.preset": "lab",
-        # servos that lag: a first-order velocity loop of 10 ms
-        "servo.model": "lag",
-        "servo.time_constant_s": 0.01,
+        # the servos of a small geared arm: a PI velocity loop on each joint, motor and gear inertia,
+        # torque and rate limits (spacebot.sim.config.ServoConfig's velocity-loop defaults)
+        "servo.model": "velocity-loop",
     }
 )
 """The paper's experiment as the paper ran it (Sec. IV): dotted trial-config keys that differ from
