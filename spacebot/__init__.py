@@ -12,7 +12,13 @@ from typing import Any
 
 from spacebot._version import __version__
 from spacebot.analysis.metrics import TrialMetrics, paper_claims, trial_metrics
-from spacebot.dynamics import CoupledDynamics, coupled_dynamics, null_space_authority, null_space_projector
+from spacebot.dynamics import (
+    CoupledDynamics,
+    coupled_dynamics,
+    null_space_authority,
+    null_space_gamma_gradient,
+    null_space_projector,
+)
 from spacebot.errors import (
     FrameNotFound,
     JointNotFound,
@@ -101,6 +107,7 @@ __all__ = [
     "load_spec",
     "load_trial",
     "null_space_authority",
+    "null_space_gamma_gradient",
     "null_space_projector",
     "paper_claims",
     "read_results",

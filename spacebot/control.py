@@ -5,7 +5,8 @@ end-point task is the rows ``task_rows`` of the 6-D end-point velocity (linear, 
 axes): x_e, y_e in the paper's experiment, all six for the Panda servicer, the position for the UR5.
 
 - eq. (16): :func:`suppression_acceleration`, eq. (17): :func:`suppression_control`;
-- eq. (18): :func:`simultaneous_control` (eq. 12 with the desired velocity, eq. 17 in its null space);
+- eq. (18): :func:`simultaneous_control` (eq. 12 with the desired velocity, eq. 17 in its null space),
+  with ``null_space = "authority"`` plus :func:`authority_acceleration` in that null space;
 - eq. (25): :func:`rigid_control`;
 - the pseudo-inverses they use: :func:`damped_pinv` (J_gm⁺), :func:`suppression_pinv` (Ĥ_fm⁺).
 """
@@ -19,13 +20,23 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg import lapack
 
-from spacebot.dynamics import POSITION_ROWS, CoupledDynamics, evaluate, null_space_gamma, null_space_projector
+from spacebot.dynamics import (
+    POSITION_ROWS,
+    CoupledDynamics,
+    evaluate,
+    null_space_gamma,
+    null_space_gamma_gradient,
+    null_space_projector,
+)
 from spacebot.errors import ParameterError
 from spacebot.model.robot import SpaceRobot, index_slice
 from spacebot.sim.config import ControllerConfig
 
 ROW_PINV_EPS = 1e-12
 """Regularisation of :func:`row_pinv`: |h|² (or the Gram matrix's diagonal) is at least this."""
+
+AUTHORITY_GRADIENT_FLOOR = 1e-12
+"""Below this |∇γ| :func:`authority_acceleration` is zero (no direction to follow)."""
 
 CHAIN_DAMPING_FRACTION = 1e-2
 """For an appendage of several virtual joints, Ĥ_fm⁺ is damped below σ_min = this × σ_max (see
@@ -132,6 +143,43 @@ def suppression_control(
     return phidot_m + dt * suppression_acceleration(dyn, phidot_m, phidot_f, cfg)
 
 
+def authority_weight(gamma: float, gamma_0: float) -> float:
+    """w(γ) = clamp(1 − γ/γ_0, 0, 1)² of :func:`authority_acceleration`: 1 at γ = 0, 0 from γ_0 on, and
+    its slope 0 at γ_0 (the term switches on without a jump in φ̈)."""
+    return min(max(1.0 - gamma / gamma_0, 0.0), 1.0) ** 2
+
+
+def authority_acceleration(gamma: float, grad_gamma: np.ndarray, cfg: ControllerConfig) -> np.ndarray:
+    """φ̈_a = k_a w(γ) ∇γ / |∇γ|: the null-space acceleration that keeps eq. (18)'s authority γ off zero.
+
+    Why it raises γ. γ(φ_m) (:func:`spacebot.dynamics.null_space_authority`) is a function of the arm angles
+    (v = 0: Ĥ and J_g depend on q alone). In eq. (18) φ̈_a is added to eq. (16)'s φ̈_m^d, so the arm
+    moves by the projected rate δφ_m = P Δt φ̈_a, P = I − J_gm⁺ J_gm, which leaves the end point where the
+    task puts it. To first order γ changes by ∇γᵀ δφ_m = Δt ∇γᵀ P ∇γ · k_a w / |∇γ| = Δt k_a w |P ∇γ|² / |∇γ|
+    ≥ 0 (P is symmetric and idempotent, so ∇γᵀ P ∇γ = |P ∇γ|²): the self-motion climbs γ unless ∇γ is
+    normal to the null space, where no end-point-preserving motion can change γ. This is Liégeois'
+    gradient projection with γ as the objective.
+
+    Why the weight. w(γ) = clamp(1 − γ/γ_0, 0, 1)² (:func:`authority_weight`) is 1 at the singularity
+    γ = 0, falls to 0 at γ_0 with a zero slope, and is 0 above: where γ ≥ γ_0 the null space is left to
+    the suppression alone (eq. 18 as the paper writes it); as γ falls towards 0, where eq. (16)'s term
+    vanishes under P, the climb takes over. A stationary point of the paper's self-motion with γ < γ_0 is
+    no longer stationary unless P ∇γ = 0 there.
+
+    Why normalised. |∇γ| varies by orders of magnitude over the workspace and is 0 at γ's extrema; with
+    ∇γ / |∇γ| the authority term is an acceleration bounded by k_a [rad/s²] whatever the scale of γ, and
+    its size is set by k_a and w alone. Where |∇γ| < :data:`AUTHORITY_GRADIENT_FLOOR` there is no direction
+    and φ̈_a = 0.
+
+    With ``rate_reference = "command"`` the term is integrated with eq. (17) into the null-space rate and
+    damped by eq. (16)'s −D_q φ̇_m: at steady push the self-motion rate tends to k_a w / D_q.
+    """
+    norm = float(np.linalg.norm(grad_gamma))
+    if norm < AUTHORITY_GRADIENT_FLOOR:
+        return np.zeros_like(grad_gamma)
+    return (cfg.authority_gain_radps2 * authority_weight(gamma, cfg.authority_gamma) / norm) * grad_gamma
+
+
 def simultaneous_control(
     dyn: CoupledDynamics,
     phidot_m: np.ndarray,
@@ -140,13 +188,15 @@ def simultaneous_control(
     dt: float,
     cfg: ControllerConfig,
     rows: Rows = _ROWS,
+    phiddot_a: np.ndarray | None = None,
 ) -> np.ndarray:
     """Eq. (18): end-point task first, vibration suppression (eq. 17) in its null space.
 
-    φ̇_m^d = J_gm⁺ (ẋ_e^d − J_gf φ̇_f) + (I − J_gm⁺ J_gm) (φ̇_m + Δt φ̈_m^d)
+    φ̇_m^d = J_gm⁺ (ẋ_e^d − J_gf φ̇_f) + (I − J_gm⁺ J_gm) (φ̇_m + Δt (φ̈_m^d + φ̈_a))
 
     ``phidot_m`` is eq. (17)'s reference rate (:meth:`Controller.reference_rate`), the previous command
-    or the measured rate; the model ``dyn`` was evaluated at the measured rates.
+    or the measured rate; the model ``dyn`` was evaluated at the measured rates. ``phiddot_a``: the
+    authority term of :func:`authority_acceleration` (``null_space = "authority"``), none for the paper's law.
     J_gm⁺ is :func:`damped_pinv`. With ``cfg.relaxation`` the null-space term is scaled by
     min(1, γ / relaxation_gamma), γ of :func:`spacebot.dynamics.null_space_gamma` for this projector:
     near an algorithmic singularity (γ → 0) the lower-priority task fades out instead of pushing the
@@ -156,7 +206,10 @@ def simultaneous_control(
     J_gm_pinv = damped_pinv(J_gm, cfg.singular_value_threshold, cfg.max_damping)
     P = null_space_projector(J_gm, J_gm_pinv)
     primary = J_gm_pinv @ (xdot_des - J_gf @ phidot_f)  # eq. (12) with the desired velocity
-    secondary = P @ suppression_control(dyn, phidot_m, phidot_f, dt, cfg)
+    rate = suppression_control(dyn, phidot_m, phidot_f, dt, cfg)
+    if phiddot_a is not None:
+        rate = rate + dt * phiddot_a
+    secondary = P @ rate
     if cfg.relaxation and cfg.relaxation_gamma > 0.0:
         secondary *= min(1.0, null_space_gamma(dyn.H_hat_fm, P) / cfg.relaxation_gamma)
     return primary + secondary
@@ -203,6 +256,7 @@ class Controller:
         self._rows = task_index(self.task_rows)
         self.model_robot = robot.locked() if cfg.kind == "rigid" else robot
         self._data = self.model_robot.model.createData()
+        self._gradient_data = self.model_robot.model.createData()
         self._q = self.model_robot.initial_configuration()
         self._v = np.zeros(self.model_robot.model.nv)
         r = self.model_robot  # its joints' indices, as slices where contiguous (views)
@@ -244,6 +298,16 @@ class Controller:
         q, v = self.model_state(inp)
         return evaluate(self.model_robot, self._data, q, v, zero_momentum=True)
 
+    def authority(self, dyn: CoupledDynamics, inp: ControlInput) -> np.ndarray:
+        """φ̈_a of :func:`authority_acceleration` at the model state of ``inp``: γ of the exact projector
+        from ``dyn`` (Ĥ and J_g do not depend on v), ∇γ by :func:`spacebot.dynamics.null_space_gamma_gradient`
+        into the controller's second Pinocchio data (``dyn``'s stays untouched)."""
+        q, _ = self.model_state(inp)
+        J_gm = dyn.J_gm[self._rows]
+        gamma = null_space_gamma(dyn.H_hat_fm, null_space_projector(J_gm))
+        grad = null_space_gamma_gradient(self.model_robot, self._gradient_data, q, self.task_rows)
+        return authority_acceleration(gamma, grad, self.cfg)
+
     def command(self, inp: ControlInput) -> np.ndarray:
         """φ̇_m^d for the coming period, bounded by ``max_command_radps`` (NaN passes through: the loop stops)."""
         return self.law(self.dynamics(inp), inp)
@@ -259,7 +323,8 @@ class Controller:
             if cfg.kind == "suppression":
                 cmd = suppression_control(dyn, ref, inp.phidot_f, self.dt, cfg)
             else:
-                cmd = simultaneous_control(dyn, ref, inp.phidot_f, inp.xdot_des, self.dt, cfg, self._rows)
+                extra = self.authority(dyn, inp) if cfg.null_space == "authority" else None
+                cmd = simultaneous_control(dyn, ref, inp.phidot_f, inp.xdot_des, self.dt, cfg, self._rows, extra)
         limit = cfg.max_command_radps
         cmd = np.minimum(np.maximum(cmd, -limit), limit)  # a clip (ndarray.clip's wrapper costs more)
         self.last_command = cmd

@@ -30,6 +30,10 @@ POSITION_ROWS = (0, 1)
 GAMMA_FLOOR = 1e-300
 """The denominator |Ĥ_fm|² of :func:`null_space_gamma` is at least this (γ = 0 for a zero coupling)."""
 
+GAMMA_GRADIENT_STEP = 1e-4
+"""The step h [rad] of :func:`null_space_gamma_gradient`'s central differences over the arm joints: the
+truncation error is O(h²), the rounding error O(1e-16 / h); both engines use this one value."""
+
 
 def cho_factor(A: np.ndarray) -> np.ndarray:
     """The Cholesky factor (upper triangle) of a symmetric positive-definite A: LAPACK's ``dpotrf``, which
@@ -250,15 +254,47 @@ def null_space_gamma(H_hat_fm: np.ndarray, P: np.ndarray) -> float:
     return float(np.sum((H_hat_fm @ P) ** 2) / max(float(np.sum(H_hat_fm**2)), GAMMA_FLOOR))
 
 
-def null_space_authority(robot: SpaceRobot, q: np.ndarray, task_rows: tuple[int, ...] = POSITION_ROWS) -> float:
+def null_space_authority(
+    robot: SpaceRobot,
+    q: np.ndarray,
+    task_rows: tuple[int, ...] = POSITION_ROWS,
+    *,
+    data: pin.Data | None = None,
+) -> float:
     """γ of :func:`null_space_gamma` for the exact null space of the end-point task, at rest (v = 0).
 
     γ ∈ [0, 1] says how much of the vibration-suppression law eq. (16) survives the null-space
     projection of eq. (18): 1 when the arm's null-space motion is fully coupled to the appendage,
-    0 when it cannot move the appendage at all.
+    0 when it cannot move the appendage at all. Ĥ and J_g depend on q alone, so γ does too.
+    ``data``: the Pinocchio data to evaluate into (default: the robot's).
     """
-    dyn = coupled_dynamics(robot, q, np.zeros(robot.model.nv))
+    dyn = coupled_dynamics(robot, q, np.zeros(robot.model.nv), data=data)
     return null_space_gamma(dyn.H_hat_fm, null_space_projector(dyn.J_gm[list(task_rows)]))
+
+
+def null_space_gamma_gradient(
+    robot: SpaceRobot,
+    data: pin.Data,
+    q: np.ndarray,
+    task_rows: tuple[int, ...] = POSITION_ROWS,
+    step: float = GAMMA_GRADIENT_STEP,
+) -> np.ndarray:
+    """∇γ = ∂γ/∂φ_m: the gradient of :func:`null_space_authority` over the arm joint angles at q.
+
+    Central differences, ∂γ/∂φ_i ≈ (γ(q ⊕ h e_i) − γ(q ⊖ h e_i)) / 2h, each configuration stepped on
+    the manifold (``pin.integrate`` along arm joint i's velocity coordinate), with the exact projector
+    I − J_gm⁺ J_gm of the task rows and v = 0. The base pose and the appendage angles stay as in q.
+    Evaluated into ``data``, the caller's own (the controller's: never the plant's).
+    """
+    grad = np.zeros(robot.n_arm)
+    dq = np.zeros(robot.model.nv)
+    for i, k in enumerate(robot.arm_v):
+        dq[k] = step
+        plus = null_space_authority(robot, pin.integrate(robot.model, q, dq), task_rows, data=data)
+        minus = null_space_authority(robot, pin.integrate(robot.model, q, -dq), task_rows, data=data)
+        dq[k] = 0.0
+        grad[i] = (plus - minus) / (2.0 * step)
+    return grad
 
 
 def mode_frequency_hz(robot: SpaceRobot, q: np.ndarray) -> float:

@@ -57,6 +57,9 @@ of a geared motor's PI velocity loop, with the motor's inertia on the joint (:cl
 RateReference = Literal["command", "measured"]
 """The rate φ̇_m that eq. (16)-(17) build on: ``command``, the previous command φ̇_m^d(k−1); ``measured``, the
 encoders' rate (the paper's literal form)."""
+NullSpace = Literal["paper", "authority"]
+"""The null-space term of eq. (18): ``paper``, eq. (17)'s suppression alone; ``authority``, eq. (16)'s acceleration
+plus :func:`spacebot.control.authority_acceleration`, which steers the self-motion away from γ = 0."""
 RootJoint = Literal["free-flyer", "planar"]
 PlantAppendage = Literal["virtual-joint", "beam"]
 """The plant's appendage: the paper's single virtual joint (eq. 1-3, the controller's own model), or the
@@ -253,6 +256,20 @@ class ControllerConfig(_Validated):
     )
     max_command_radps: float = _num(
         10.0, 0.0, lo_open=True, hi_open=False, doc="bound on every commanded joint rate [rad/s] (inf: none)"
+    )
+    null_space: NullSpace = "paper"
+    """The null-space term of eq. (18) (``simultaneous`` only): ``paper``, the suppression of eq. (17) alone;
+    ``authority``, eq. (16)'s φ̈_m^d plus :func:`spacebot.control.authority_acceleration`, a push along ∇γ
+    weighted by how close γ is to 0, so the self-motion does not settle where the suppression vanishes."""
+    authority_gain_radps2: float = _num(
+        2.0, 0.0, doc="k_a: the authority term's acceleration at γ = 0 [rad/s²] (null_space = authority)"
+    )
+    authority_gamma: float = _num(
+        0.05,
+        0.0,
+        1.0,
+        lo_open=True,
+        doc="γ_0: the null-space authority γ above which the authority term is off (null_space = authority)",
     )
     rate_reference: RateReference = "command"
     """The rate eq. (17) adds Δt φ̈_m^d to, and eq. (16)'s −D_q φ̇_m damps: ``command``, the previous command
