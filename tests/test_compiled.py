@@ -122,6 +122,26 @@ CASES: dict[str, TrialConfig] = {
             "plant.base_torque_nm": [0, 0, 2e-3],
         },
     ),
+    # the authority-aware null space (γ_0 = 1: the term acts at every step), on the controller's own model
+    # with ideal sensors and on the beam plant with lab sensors
+    "authority-ideal": _config(
+        duration_s=3.0,
+        **{
+            "controller.null_space": "authority",
+            "controller.authority_gain_radps2": 4.0,
+            "controller.authority_gamma": 1.0,
+        },
+    ),
+    "beam-authority-lab": _config(
+        duration_s=2.5,
+        **{
+            "plant.appendage": "beam",
+            "sensors.preset": "lab",
+            "servo.model": "velocity-loop",
+            "controller.null_space": "authority",
+            "controller.authority_gamma": 1.0,
+        },
+    ),
 }
 
 

@@ -19,7 +19,7 @@ import pytest
 
 import spacebot
 from spacebot import control
-from spacebot.dynamics import coupled_dynamics
+from spacebot.dynamics import coupled_dynamics, null_space_authority, null_space_gamma_gradient
 from spacebot.estimator import AppendageEstimator
 from spacebot.model.registry import get_robot
 from spacebot.sim import engine
@@ -212,6 +212,71 @@ def test_controller_rate_reference(name: str, reference: str, robots, core, rng:
         literal = control.simultaneous_control(dyn, ref, phidot_f, xdot, config.control_period_s, ctrl.cfg, rows)
         _close(want, literal, f"Controller.law: eq. (18) on the {reference} reference")
         previous = want
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_authority_gradient(name: str, robots, core, rng: np.random.Generator) -> None:  # type: ignore[no-untyped-def]
+    """Controller.authority_at and .authority_gradient (C++) are dynamics.null_space_authority and
+    null_space_gamma_gradient (γ of the exact projector, its central differences on the manifold)."""
+    robot, config = robots[name]
+    s = _setup(config, robot)
+    model_robot, rows = s.controller.model_robot, tuple(s.controller.task_rows)
+    twin = core.twins.Controller(engine.control_spec(s), config.control_period_s)
+    data = model_robot.model.createData()
+    for _ in range(3):
+        q, v = random_state(model_robot, rng)
+        twin.set_state(q, v)
+        _close(np.array([twin.authority_at(q)]), np.array([null_space_authority(model_robot, q, rows)]),
+               "Controller.authority_at (dynamics.null_space_authority)")  # fmt: skip
+        _close(twin.authority_gradient(), null_space_gamma_gradient(model_robot, data, q, rows),
+               "Controller.authority_gradient (dynamics.null_space_gamma_gradient)", rtol=1e-8)  # fmt: skip
+
+
+@pytest.mark.parametrize("name", ["paper", "chain2", "orbit-panda"])
+def test_authority_law(name: str, robots, core, rng: np.random.Generator) -> None:  # type: ignore[no-untyped-def]
+    """Laws.authority and .simultaneous with the authority term (C++) are control.authority_acceleration and
+    simultaneous_control; Controller.law with null_space = authority is control.Controller.law."""
+    robot, config = robots[name]
+    config = with_overrides(
+        config,
+        {
+            "controller.null_space": "authority",
+            "controller.authority_gamma": 1.0,
+            "controller.authority_gain_radps2": 3.0,
+        },
+    )
+    cfg, dt = config.controller, config.control_period_s
+    laws = core.twins.Laws(engine.law_spec(cfg), dt)
+    rows = list(prepare_trial(config, robot).controller.task_rows)
+    for gamma in (0.0, 0.3, 0.99):
+        grad = rng.normal(size=robot.n_arm)
+        _close(laws.authority(gamma, grad), control.authority_acceleration(gamma, grad, cfg), "Laws.authority")
+        dyn, phidot_m, phidot_f, xdot = _law_inputs(robot, rng, len(rows))
+        extra = control.authority_acceleration(gamma, grad, cfg)
+        _close(
+            laws.simultaneous(
+                dyn.J_gm[rows], dyn.J_gf[rows], dyn.H_hat_fm, dyn.c_hat_f, phidot_m, phidot_f, xdot, extra
+            ),
+            control.simultaneous_control(dyn, phidot_m, phidot_f, xdot, dt, cfg, rows, extra),
+            "Laws.simultaneous with the authority term",
+        )
+    s = _setup(config, robot)
+    r, ctrl = s.controller.model_robot, s.controller
+    twin = core.twins.Controller(engine.control_spec(s), dt)
+    for _ in range(3):
+        attitude = rng.uniform(-0.2, 0.2, 3)
+        phi_m = r.initial_arm_angles_rad + rng.uniform(-0.3, 0.3, r.n_arm)
+        phidot_m, phidot_f = rng.uniform(-0.3, 0.3, r.n_arm), rng.uniform(-0.3, 0.3, r.n_app)
+        xdot = rng.uniform(-0.05, 0.05, len(ctrl.task_rows))
+        inp = control.ControlInput(attitude, phi_m, phidot_m, phidot_f, xdot)
+        dyn = ctrl.dynamics(inp)
+        ref = ctrl.reference_rate(phidot_m)
+        want = ctrl.law(dyn, inp)
+        twin.model_state(attitude, phi_m, phidot_m, phidot_f)
+        twin.coupled_dynamics(zero_momentum=True)
+        _close(twin.law(phidot_m, phidot_f, xdot), want, "Controller.law (null_space = authority)", rtol=1e-9)
+        paper = control.simultaneous_control(dyn, ref, phidot_f, xdot, dt, cfg, list(ctrl.task_rows))
+        assert np.linalg.norm(want - np.clip(paper, -cfg.max_command_radps, cfg.max_command_radps)) > 1e-6
 
 
 @pytest.mark.parametrize("shape", [(1, 3), (2, 3), (3, 7), (6, 7)])

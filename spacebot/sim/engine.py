@@ -19,7 +19,8 @@ consume the very same noise. :func:`loop_spec` copies all of it into the typed s
 ``spacebot/sim/_loop/spec.hpp`` (``TrialSpec`` and its parts, bound with nanobind: a missing, unknown
 or mistyped field is a ``TypeError`` naming it), from public attributes only; the constants the two
 engines share (:data:`spacebot.sim.setup.DIVERGENCE_RATE`, :data:`spacebot.control.ROW_PINV_EPS`,
-:data:`spacebot.control.CHAIN_DAMPING_FRACTION`) travel in it. The C++ loop rebuilds the Pinocchio
+:data:`spacebot.control.CHAIN_DAMPING_FRACTION`, :data:`spacebot.control.AUTHORITY_GRADIENT_FLOOR`,
+:data:`spacebot.dynamics.GAMMA_GRADIENT_STEP`) travel in it. The C++ loop rebuilds the Pinocchio
 models joint by joint (same joint order, placements and inertias) and writes the log rows straight
 into the arrays of :class:`spacebot.sim.log.TrialLog`, one keyword per logged array
 (:data:`spacebot.sim.log.ENGINE_FIELDS`).
@@ -46,7 +47,8 @@ from typing import Any, cast
 
 import numpy as np
 
-from spacebot.control import CHAIN_DAMPING_FRACTION, ROW_PINV_EPS
+from spacebot.control import AUTHORITY_GRADIENT_FLOOR, CHAIN_DAMPING_FRACTION, ROW_PINV_EPS
+from spacebot.dynamics import GAMMA_GRADIENT_STEP
 from spacebot.errors import SpacebotError
 from spacebot.estimator import AppendageEstimator
 from spacebot.model.robot import SpaceRobot
@@ -338,6 +340,11 @@ def law_spec(cfg: Any) -> Any:
         relaxation=bool(cfg.relaxation),
         relaxation_gamma=float(cfg.relaxation_gamma),
         max_command_radps=float(cfg.max_command_radps),
+        authority=cfg.null_space == "authority",
+        authority_gain_radps2=float(cfg.authority_gain_radps2),
+        authority_gamma=float(cfg.authority_gamma),
+        authority_gradient_floor=float(AUTHORITY_GRADIENT_FLOOR),
+        gamma_gradient_step=float(GAMMA_GRADIENT_STEP),
         row_pinv_eps=float(ROW_PINV_EPS),
         chain_damping_fraction=float(CHAIN_DAMPING_FRACTION),
     )

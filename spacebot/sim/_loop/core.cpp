@@ -223,9 +223,12 @@ namespace
       .def(
         "simultaneous",
         [](Laws & self, const Mat & J_gm, const Mat & J_gf, const Mat & H_fm, const Vec & c_f, const Vec & phidot_m,
-           const Vec & phidot_f, const Vec & xdot)
-        { return Vec(self.simultaneous(J_gm, J_gf, H_fm, c_f, phidot_m, phidot_f, xdot)); },
-        "J_gm"_a, "J_gf"_a, "H_hat_fm"_a, "c_hat_f"_a, "phidot_m"_a, "phidot_f"_a, "xdot_des"_a, "Eq. (18).");
+           const Vec & phidot_f, const Vec & xdot, const Vec & phiddot_a)
+        { return Vec(self.simultaneous(J_gm, J_gf, H_fm, c_f, phidot_m, phidot_f, xdot, phiddot_a)); },
+        "J_gm"_a, "J_gf"_a, "H_hat_fm"_a, "c_hat_f"_a, "phidot_m"_a, "phidot_f"_a, "xdot_des"_a,
+        "phiddot_a"_a = Vec(), "Eq. (18), with the authority term phiddot_a in its null space (empty: none).")
+      .def("authority", [](Laws & self, double gamma, const Vec & grad) { return Vec(self.authority(gamma, grad)); },
+           "gamma"_a, "grad_gamma"_a, "control.authority_acceleration.");
 
     nb::class_<Controller>(m, "Controller", "spacebot.control.Controller: the model evaluation and the law.")
       .def(nb::init<const ControlSpec &, double>(), "spec"_a, "control_period_s"_a)
@@ -240,6 +243,9 @@ namespace
         },
         "base_attitude"_a, "phi_m"_a, "phidot_m"_a, "phidot_f"_a)
       .def("coupled_dynamics", &Controller::coupled_dynamics, "zero_momentum"_a = false, "Eq. (6)-(11).")
+      .def("authority_at", &Controller::authority_at, "q"_a, "dynamics.null_space_authority at q (v = 0).")
+      .def("authority_gradient", [](Controller & self) { return Vec(self.authority_gradient()); },
+           "dynamics.null_space_gamma_gradient at the model state.")
       .def("law", [](Controller & self, const Vec & phidot_m, const Vec & phidot_f, const Vec & xdot)
            { return Vec(self.law(phidot_m, phidot_f, xdot)); }, "phidot_m"_a, "phidot_f"_a, "xdot_des"_a)
       .def_prop_ro("q", [](const Controller & self) { return Vec(self.q()); })

@@ -26,6 +26,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <Eigen/LU>
+#include <Eigen/SVD>
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include <pinocchio/multibody.hpp>
@@ -649,11 +650,39 @@ namespace spacebot
       return cmd;
     }
 
+    /// control.authority_acceleration: φ̈_a = k_a w(γ) ∇γ / |∇γ|, w(γ) = clamp(1 − γ/γ_0, 0, 1)²
+    /// (zero where |∇γ| < authority_gradient_floor).
+    const Vec & authority(double gamma, const ConstVecRef & grad_gamma)
+    {
+      const double norm = grad_gamma.norm();
+      if (norm < gains.authority_gradient_floor)
+      {
+        phiddot_a.setZero(grad_gamma.size());
+        return phiddot_a;
+      }
+      const double w = clip(1.0 - gamma / gains.authority_gamma, 0.0, 1.0);
+      phiddot_a = (gains.authority_gain_radps2 * (w * w) / norm) * grad_gamma;
+      return phiddot_a;
+    }
+
+    /// The spec's null_space is authority (control.Controller.authority feeds simultaneous()).
+    bool authority_on() const
+    {
+      return gains.authority;
+    }
+
+    double gamma_gradient_step() const
+    {
+      return gains.gamma_gradient_step;
+    }
+
     /// control.simultaneous_control, eq. (18): the task first, eq. (17) in its null space
-    /// (scaled by min(1, γ / relaxation_gamma) with the relaxation, γ = |Ĥ_fm P|² / |Ĥ_fm|²).
+    /// (scaled by min(1, γ / relaxation_gamma) with the relaxation, γ = |Ĥ_fm P|² / |Ĥ_fm|²);
+    /// a non-empty phiddot_a (the authority term) is added to eq. (16)'s φ̈_m^d inside the null space.
     const Vec & simultaneous(
       const ConstMatRef & J_gm, const ConstMatRef & J_gf, const ConstMatRef & H_hat_fm, const ConstVecRef & c_hat_f,
-      const ConstVecRef & phidot_m, const ConstVecRef & phidot_f, const ConstVecRef & xdot_des)
+      const ConstVecRef & phidot_m, const ConstVecRef & phidot_f, const ConstVecRef & xdot_des,
+      const ConstVecRef & phiddot_extra)
     {
       const Index n_arm = J_gm.cols();
       damped_pinv(J_gm, gains.singular_value_threshold, gains.max_damping, J_pinv);
@@ -663,6 +692,8 @@ namespace spacebot
       tmp_t.noalias() -= J_gf * phidot_f;
       cmd.noalias() = J_pinv * tmp_t; // eq. (12) with the desired velocity
       suppression_rates(H_hat_fm, c_hat_f, phidot_m, phidot_f, tmp_m);
+      if (phiddot_extra.size() > 0)
+        tmp_m += dt * phiddot_extra;
       secondary.noalias() = P * tmp_m;
       if (gains.relaxation && gains.relaxation_gamma > 0.0)
       {
@@ -678,14 +709,15 @@ namespace spacebot
     /// Controller.law: the configured law, each rate clipped to ±max_command_radps.
     const Vec & command(
       const ConstMatRef & J_gm, const ConstMatRef & J_gf, const ConstMatRef & H_hat_fm, const ConstVecRef & c_hat_f,
-      const ConstVecRef & phidot_m, const ConstVecRef & phidot_f, const ConstVecRef & xdot_des)
+      const ConstVecRef & phidot_m, const ConstVecRef & phidot_f, const ConstVecRef & xdot_des,
+      const ConstVecRef & phiddot_extra)
     {
       if (kind == RIGID)
         rigid(J_gm, xdot_des);
       else if (kind == SUPPRESSION)
         suppression(H_hat_fm, c_hat_f, phidot_m, phidot_f);
       else
-        simultaneous(J_gm, J_gf, H_hat_fm, c_hat_f, phidot_m, phidot_f, xdot_des);
+        simultaneous(J_gm, J_gf, H_hat_fm, c_hat_f, phidot_m, phidot_f, xdot_des, phiddot_extra);
       for (Index i = 0; i < cmd.size(); ++i)
         cmd[i] = clip(cmd[i], -gains.max_command_radps, gains.max_command_radps);
       return cmd;
@@ -694,7 +726,7 @@ namespace spacebot
   private:
     LawSpec gains;
     double dt = 0;
-    Vec cmd, secondary, tmp_t, tmp_f, tmp_m;
+    Vec cmd, secondary, tmp_t, tmp_f, tmp_m, phiddot_a;
     Mat J_pinv, P, h_pinv, hP, gram, gram_inv;
     Eigen::LLT<Mat> llt_small;
 
@@ -822,10 +854,82 @@ namespace spacebot
         J_gf.row(i) = J_g.row(rows[size_t(i)]).tail(n_app);
       }
       const Vec & ref = (rate_from_command && has_last_cmd) ? last_cmd : phidot_m;
-      const Vec & cmd = laws.command(J_gm, J_gf, H_hat_fm(), c_hat_f(), ref, phidot_f, xdot_des);
+      if (laws.kind == Laws::SIMULTANEOUS && laws.authority_on())
+      {
+        authority_gradient();
+        extra = laws.authority(gamma_of(H_hat_fm(), J_gm), grad_gamma);
+      }
+      else
+        extra.resize(0);
+      const Vec & cmd = laws.command(J_gm, J_gf, H_hat_fm(), c_hat_f(), ref, phidot_f, xdot_des, extra);
       last_cmd = cmd;
       has_last_cmd = true;
       return cmd;
+    }
+
+    /// dynamics.null_space_gamma with the exact projector of the task rows J_t: |Ĥ_fm P|² / |Ĥ_fm|²,
+    /// P = I − J_t⁺ J_t, J_t⁺ by the SVD with numpy.linalg.pinv's cutoff 1e-15 σ_max.
+    double gamma_of(const ConstMatRef & H_fm, const ConstMatRef & J_t)
+    {
+      const Index n = J_t.cols();
+      Eigen::JacobiSVD<Mat> svd(J_t, Eigen::ComputeThinU | Eigen::ComputeThinV);
+      const Vec & sigma = svd.singularValues();
+      const double cutoff = sigma.size() > 0 ? 1e-15 * sigma[0] : 0.0;
+      sigma_inv.resize(sigma.size());
+      for (Index i = 0; i < sigma.size(); ++i)
+        sigma_inv[i] = sigma[i] > cutoff ? 1.0 / sigma[i] : 0.0;
+      P_exact.setIdentity(n, n);
+      P_exact.noalias() -= svd.matrixV() * sigma_inv.asDiagonal() * svd.matrixU().transpose() * J_t;
+      hP_exact.noalias() = H_fm * P_exact;
+      const double h2 = H_fm.squaredNorm();
+      return h2 > 0.0 ? hP_exact.squaredNorm() / h2 : 0.0;
+    }
+
+    /// dynamics.null_space_authority at a configuration qs, evaluated into the gradient's own data (v = 0:
+    /// eq. 7's Ĥ_fm and eq. 10's J_g over the task rows; the controller's blocks stay as they are).
+    double authority_at(const Vec & qs)
+    {
+      pinocchio::crba(model, gdata, qs);
+      gH = gdata.M;
+      gH.triangularView<Eigen::StrictlyLower>() = gH.transpose();
+      const Index nr = Index(r.size());
+      for (Index j = 0; j < nr; ++j)
+        gH_bc.col(j) = gH.col(r[size_t(j)]).head(n_base);
+      gllt.compute(gH.topLeftCorner(n_base, n_base));
+      gX = gllt.solve(gH_bc);
+      for (Index i = 0; i < nr; ++i)
+        for (Index j = 0; j < nr; ++j)
+          gH_hat(i, j) = gH(r[size_t(i)], r[size_t(j)]);
+      gH_hat.noalias() -= gH_bc.transpose() * gX; // eq. (7)
+      gH_hat = 0.5 * (gH_hat + gH_hat.transpose()).eval();
+      gJ.setZero();
+      pinocchio::computeFrameJacobian(model, gdata, qs, fid, pinocchio::LOCAL_WORLD_ALIGNED, gJ);
+      for (Index j = 0; j < nr; ++j)
+        gJ_g.col(j) = gJ.col(r[size_t(j)]);
+      gJ_g.noalias() -= gJ.leftCols(n_base) * gX; // eq. (10)
+      for (Index i = 0; i < Index(rows.size()); ++i)
+        gJ_t.row(i) = gJ_g.row(rows[size_t(i)]).head(n_arm);
+      return gamma_of(gH_hat.bottomLeftCorner(n_app, n_arm), gJ_t);
+    }
+
+    /// dynamics.null_space_gamma_gradient at the model state: central differences over the arm joints,
+    /// each configuration stepped on the manifold (pinocchio::integrate), step gamma_gradient_step.
+    const Vec & authority_gradient()
+    {
+      const double h = laws.gamma_gradient_step();
+      gdq.setZero(model.nv);
+      for (Index i = 0; i < n_arm; ++i)
+      {
+        gdq[arm_v[size_t(i)]] = h;
+        pinocchio::integrate(model, q_, gdq, gq);
+        const double plus = authority_at(gq);
+        gdq[arm_v[size_t(i)]] = -h;
+        pinocchio::integrate(model, q_, gdq, gq);
+        const double minus = authority_at(gq);
+        gdq[arm_v[size_t(i)]] = 0.0;
+        grad_gamma[i] = (plus - minus) / (2.0 * h);
+      }
+      return grad_gamma;
     }
 
     /// Controller.reset: forget the previous command.
@@ -870,8 +974,13 @@ namespace spacebot
 
   private:
     Model model;
-    Data data;
+    Data data, gdata;
     pinocchio::FrameIndex fid;
+    // workspace of authority_gradient() and gamma_of()
+    Vec gq, gdq, grad_gamma, sigma_inv, extra;
+    Mat gH, gH_bc, gX, gH_hat, gJ_g, gJ_t, P_exact, hP_exact;
+    Data::Matrix6x gJ;
+    Eigen::LLT<Mat> gllt;
     Vec q0, q_, v_, zero, c, c_hat, y, v_r;
     Indices arm_q, arm_v, app_v, r, rows;
     Index n_base = 0, n_arm = 0, n_app = 0;
@@ -885,6 +994,7 @@ namespace spacebot
     : laws(spec.law, control_period_s)
     , model(m.first)
     , data(m.first)
+    , gdata(m.first)
     , fid(m.second)
     {
       const Index nv = model.nv;
@@ -924,6 +1034,16 @@ namespace spacebot
       J_g.resize(6, nr);
       J_gm.resize(nt, n_arm);
       J_gf.resize(nt, n_app);
+      gq.resize(model.nq);
+      gdq.resize(nv);
+      grad_gamma.setZero(n_arm);
+      gH.resize(nv, nv);
+      gH_bc.resize(n_base, nr);
+      gX.resize(n_base, nr);
+      gH_hat.resize(nr, nr);
+      gJ = Data::Matrix6x::Zero(6, nv);
+      gJ_g.resize(6, nr);
+      gJ_t.resize(nt, n_arm);
     }
   };
 

@@ -107,6 +107,11 @@ namespace spacebot
   X(bool, relaxation, "lower-priority relaxation of eq. (18)'s null-space term")                                     \
   X(double, relaxation_gamma, "the null-space authority gamma below which relaxation scales the term")               \
   X(double, max_command_radps, "bound on every commanded joint rate [rad/s]")                                        \
+  X(bool, authority, "null_space = authority: the authority term of eq. (18)'s null space (else the paper's)")      \
+  X(double, authority_gain_radps2, "k_a: the authority term's acceleration at gamma = 0 [rad/s^2]")                 \
+  X(double, authority_gamma, "gamma_0: the authority gamma above which the authority term is off")                  \
+  X(double, authority_gradient_floor, "spacebot.control.AUTHORITY_GRADIENT_FLOOR: |grad gamma| below it, no term")  \
+  X(double, gamma_gradient_step, "spacebot.dynamics.GAMMA_GRADIENT_STEP: the central differences' step [rad]")      \
   X(double, row_pinv_eps, "spacebot.control.ROW_PINV_EPS: the regulariser of row_pinv")                              \
   X(double, chain_damping_fraction, "spacebot.control.CHAIN_DAMPING_FRACTION: suppression_pinv's damping")
   SPACEBOT_SPEC_STRUCT(LawSpec, SPACEBOT_LAW_SPEC)
