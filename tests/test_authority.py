@@ -1,0 +1,179 @@
+"""The authority-aware null space: γ's gradient on the manifold, the term that climbs it, and the trials.
+
+γ(φ_m) is the null-space authority of :func:`spacebot.dynamics.null_space_authority`; ∇γ its gradient over
+the arm joints (:func:`spacebot.dynamics.null_space_gamma_gradient`); φ̈_a the term of
+:func:`spacebot.control.authority_acceleration` that ``controller.null_space = "authority"`` adds to eq. (18).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import spacebot
+from spacebot.control import authority_acceleration, authority_weight
+from spacebot.dynamics import (
+    POSITION_ROWS,
+    coupled_dynamics,
+    null_space_authority,
+    null_space_gamma_gradient,
+    null_space_projector,
+)
+from spacebot.errors import ParameterError
+from spacebot.sim.config import ControllerConfig, TrialConfig, robot_config, with_overrides
+from spacebot.sim.run import run_trial
+from spacebot.sim.trial import ARRAY_FIELDS, Trial
+from tests.conftest import random_state, require_compiled
+
+
+def _states(robot: spacebot.SpaceRobot, rng: np.random.Generator, n: int) -> list[np.ndarray]:
+    """Random configurations away from the task's kinematic singularity (σ_min(J_gm) > 0.05), where γ is smooth."""
+    out: list[np.ndarray] = []
+    while len(out) < n:
+        q, _ = random_state(robot, rng)
+        dyn = coupled_dynamics(robot, q, np.zeros(robot.model.nv))
+        if np.linalg.svd(dyn.J_gm[list(POSITION_ROWS)], compute_uv=False)[-1] > 0.05:
+            out.append(q)
+    return out
+
+
+def _arm_step(robot: spacebot.SpaceRobot, q: np.ndarray, d_arm: np.ndarray) -> np.ndarray:
+    """q moved by d_arm along the arm joints, on the manifold."""
+    dq = np.zeros(robot.model.nv)
+    dq[robot.arm_v] = d_arm
+    return pin.integrate(robot.model, q, dq)
+
+
+def test_gradient_is_the_derivative_on_the_manifold(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """∇γ (central differences, h = 1e-4) against a five-point stencil with h = 1e-3, each point stepped with
+    pin.integrate: the two differ by truncation and rounding only."""
+    data = robot.model.createData()
+    for q in _states(robot, rng, 6):
+        grad = null_space_gamma_gradient(robot, data, q)
+        h = 1e-3
+        want = np.zeros(robot.n_arm)
+        for i in range(robot.n_arm):
+            e = np.zeros(robot.n_arm)
+            e[i] = h
+            g = [null_space_authority(robot, _arm_step(robot, q, k * e)) for k in (2, 1, -1, -2)]
+            want[i] = (-g[0] + 8 * g[1] - 8 * g[2] + g[3]) / (12 * h)
+        assert np.linalg.norm(grad) > 1e-3, "a flat γ tests nothing"
+        np.testing.assert_allclose(grad, want, rtol=0, atol=1e-6 * np.linalg.norm(want))
+
+
+def test_gradient_predicts_directional_derivatives(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """∇γ · d is the rate of change of γ along a random arm direction d."""
+    data = robot.model.createData()
+    for q in _states(robot, rng, 4):
+        grad = null_space_gamma_gradient(robot, data, q)
+        for _ in range(3):
+            d = rng.normal(size=robot.n_arm)
+            d /= np.linalg.norm(d)
+            eps = 1e-5
+            slope = (
+                null_space_authority(robot, _arm_step(robot, q, eps * d))
+                - null_space_authority(robot, _arm_step(robot, q, -eps * d))
+            ) / (2 * eps)
+            assert slope == pytest.approx(float(grad @ d), abs=1e-6 * np.linalg.norm(grad))
+
+
+def test_gamma_climbs_along_the_projected_gradient(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """A small self-motion step δ = ε P∇γ / |P∇γ| raises γ by ε |P∇γ| to first order (∇γᵀ P ∇γ = |P∇γ|²):
+    the reason the authority term, projected by eq. (18)'s P, climbs γ."""
+    data = robot.model.createData()
+    for q in _states(robot, rng, 6):
+        grad = null_space_gamma_gradient(robot, data, q)
+        dyn = coupled_dynamics(robot, q, np.zeros(robot.model.nv))
+        P = null_space_projector(dyn.J_gm[list(POSITION_ROWS)])
+        p_grad = P @ grad
+        eps = 1e-4
+        rise = null_space_authority(robot, _arm_step(robot, q, eps * p_grad / np.linalg.norm(p_grad)))
+        rise -= null_space_authority(robot, q)
+        assert rise > 0.0
+        assert rise == pytest.approx(eps * np.linalg.norm(p_grad), rel=2e-2)
+
+
+def test_gradient_uses_the_data_it_is_given(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """The robot's own data is left as it was (the controller evaluates into its own)."""
+    q = _states(robot, rng, 1)[0]
+    coupled_dynamics(robot, q, np.zeros(robot.model.nv))
+    before = robot.data.M.copy()
+    null_space_gamma_gradient(robot, robot.model.createData(), pin.neutral(robot.model))
+    np.testing.assert_array_equal(robot.data.M, before)
+
+
+def test_authority_acceleration() -> None:
+    """k_a along ∇γ/|∇γ| at γ = 0, fading as (1 − γ/γ_0)² to none from γ_0 on, none without a gradient."""
+    cfg = ControllerConfig(null_space="authority", authority_gain_radps2=3.0, authority_gamma=0.04)
+    grad = np.array([0.3, -0.4, 0.0])
+    np.testing.assert_allclose(authority_acceleration(0.0, grad, cfg), 3.0 * grad / 0.5, rtol=1e-15)
+    np.testing.assert_allclose(authority_acceleration(0.02, grad, cfg), 0.75 * grad / 0.5, rtol=1e-15)
+    assert not authority_acceleration(0.04, grad, cfg).any() and not authority_acceleration(0.5, grad, cfg).any()
+    assert not authority_acceleration(0.0, np.full(3, 1e-14), cfg).any()
+    assert authority_weight(0.0, 0.04) == 1.0 and authority_weight(-1.0, 0.04) == 1.0
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "match"),
+    [
+        ("authority_gamma", 0.0, r"controller\.authority_gamma = 0\.0 is out of range; allowed: \(0, 1\]"),
+        ("authority_gamma", 1.5, r"controller\.authority_gamma"),
+        ("authority_gain_radps2", -1.0, r"controller\.authority_gain_radps2 .*\[0, inf\)"),
+        ("null_space", "Authority", r"did you mean 'authority'"),
+    ],
+)
+def test_authority_fields_are_validated(key: str, value: object, match: str) -> None:
+    with pytest.raises(ParameterError, match=match):
+        ControllerConfig(**{key: value})  # type: ignore[arg-type]
+
+
+def _same_trials(a: Trial, b: Trial) -> None:
+    for name in ARRAY_FIELDS:
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+
+
+@pytest.mark.parametrize("engine", ["python", "compiled"])
+def test_paper_is_the_old_law(engine: str, robot: spacebot.SpaceRobot) -> None:
+    """With k_a = 0 the authority null space is eq. (18) exactly; with k_a > 0 (γ_0 = 1: always on) it is not."""
+    if engine == "compiled":
+        require_compiled()
+    base = with_overrides(TrialConfig(), {"duration_s": 1.5, "sensors.preset": "lab"})
+    paper = run_trial(base, engine=engine, robot=robot)
+    off = with_overrides(base, {"controller.null_space": "authority", "controller.authority_gain_radps2": 0.0})
+    _same_trials(run_trial(off, engine=engine, robot=robot), paper)
+    on = with_overrides(off, {"controller.authority_gain_radps2": 2.0, "controller.authority_gamma": 1.0})
+    moved = run_trial(on, engine=engine, robot=robot)
+    assert np.abs(moved.phi_m - paper.phi_m).max() > 1e-4
+
+
+def _gamma_after_t_f(trial: Trial, model_robot: spacebot.SpaceRobot, t_f: float) -> np.ndarray:
+    """γ of the control model at the logged arm angles and base attitude, every 10th sample after t_f."""
+    q = model_robot.initial_configuration()
+    out = []
+    for k in np.flatnonzero(trial.t >= t_f)[::10]:
+        q[model_robot.arm_q] = trial.phi_m[k]
+        q[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(trial.base_attitude[k])).coeffs()
+        out.append(null_space_authority(model_robot, q))
+    return np.array(out)
+
+
+def test_authority_keeps_the_suppression_on_the_paper_experiment() -> None:
+    """The default experiment (beam plant, velocity-loop servo, lab sensors), sensor seed 1: eq. (18)'s
+    self-motion settles at the algorithmic singularity (γ → 0) and the residual tip vibration of (ii) is
+    no smaller than (i)'s; the authority term keeps γ off zero and (ii) ≤ 0.3 of (i)."""
+    require_compiled()
+    from spacebot.analysis.metrics import trial_metrics
+
+    config = with_overrides(robot_config("paper"), {"sensors.seed": 1, "duration_s": 10.0})
+    robot = spacebot.load_robot()  # the controller's model: the paper's single virtual joint
+    t_f = config.trajectory.duration_s
+    rigid = trial_metrics(run_trial(with_overrides(config, {"controller.kind": "rigid"}), engine="compiled"))
+    gamma, ratio = {}, {}
+    for null_space in ("paper", "authority"):
+        trial = run_trial(with_overrides(config, {"controller.null_space": null_space}), engine="compiled")
+        gamma[null_space] = _gamma_after_t_f(trial, robot, t_f).min()
+        ratio[null_space] = trial_metrics(trial).residual_tip_rms_m / rigid.residual_tip_rms_m
+    assert gamma["paper"] < 0.01 and ratio["paper"] > 0.5, "seed 1 no longer reaches the singularity"
+    assert gamma["authority"] > gamma["paper"] and gamma["authority"] > 0.01
+    assert ratio["authority"] <= 0.3
