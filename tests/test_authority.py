@@ -172,8 +172,10 @@ def test_authority_keeps_the_suppression_on_the_paper_experiment() -> None:
     gamma, ratio = {}, {}
     for null_space in ("paper", "authority"):
         trial = run_trial(with_overrides(config, {"controller.null_space": null_space}), engine="compiled")
-        gamma[null_space] = _gamma_after_t_f(trial, robot, t_f).min()
+        gamma[null_space] = _gamma_after_t_f(trial, robot, t_f)
         ratio[null_space] = trial_metrics(trial).residual_tip_rms_m / rigid.residual_tip_rms_m
-    assert gamma["paper"] < 0.01 and ratio["paper"] > 0.5, "seed 1 no longer reaches the singularity"
-    assert gamma["authority"] > gamma["paper"] and gamma["authority"] > 0.01
+    n_last = round(2.0 / (10 * config.control_period_s))  # the last 2 s, where the self-motion has settled
+    settled = {k: g[-n_last:] for k, g in gamma.items()}
+    assert settled["paper"].max() < 1e-3 and ratio["paper"] > 0.5, "seed 1 no longer settles at γ = 0"
+    assert gamma["authority"].min() > gamma["paper"].min() and settled["authority"].min() > 0.02
     assert ratio["authority"] <= 0.3
