@@ -172,7 +172,9 @@ def authority_acceleration(gamma: float, grad_gamma: np.ndarray, cfg: Controller
     and φ̈_a = 0.
 
     With ``rate_reference = "command"`` the term is integrated with eq. (17) into the null-space rate and
-    damped by eq. (16)'s −D_q φ̇_m: at steady push the self-motion rate tends to k_a w / D_q.
+    damped by eq. (16)'s −D_q φ̇_m: under a steady push its share of the self-motion rate tends to
+    P φ̈_a / D_q, at most k_a w / D_q in size. With ``relaxation`` the whole null-space term, this one
+    included, is scaled by min(1, γ / relaxation_gamma), which fades it out near γ = 0 as well.
     """
     norm = float(np.linalg.norm(grad_gamma))
     if norm < AUTHORITY_GRADIENT_FLOOR:
