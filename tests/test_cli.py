@@ -59,7 +59,7 @@ def test_compare_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixture
     assert [trials[k].controller for k in trials] == ["rigid", "simultaneous", "simultaneous"]
     for trial in trials.values():
         config = trial.meta.config
-        assert (config.plant.appendage, config.servo.model, config.sensors.preset) == ("beam", "lag", "lab")
+        assert (config.plant.appendage, config.servo.model, config.sensors.preset) == ("beam", "velocity-loop", "lab")
         assert trial.meta.model_appendage_joints == ("appendage_joint",) and len(trial.meta.appendage_joints) == 4
     rest_config = trials["rest"].meta.config
     assert (

@@ -69,7 +69,7 @@ def test_the_paper_robots_defaults_are_the_experiment_as_the_paper_ran_it() -> N
 
     paper = robot_config("paper")
     assert robot_config("") == paper
-    assert (paper.plant.appendage, paper.servo.model, paper.sensors.preset) == ("beam", "lag", "lab")
+    assert (paper.plant.appendage, paper.servo.model, paper.sensors.preset) == ("beam", "velocity-loop", "lab")
     assert paper == with_overrides(TrialConfig(), {**PAPER_TRIAL_DEFAULTS, "robot": "paper"})
     ideal = TrialConfig()
     assert (ideal.plant.appendage, ideal.servo.model, ideal.sensors.preset) == ("virtual-joint", "ideal", "ideal")

@@ -43,9 +43,10 @@ SHORT = ["--duration", "0.2", "--quiet"]
 DIVERGING = [
     "--controller", "suppression", "--duration", "2", "--quiet",
     "--set", "controller.D_c=1e5", "--set", "controller.max_command_radps=1e12",
-    "--set", "initial_appendage_rad=0.05",
+    "--set", "initial_appendage_rad=0.05", "--set", "servo.model=ideal",
 ]  # fmt: skip
-"""A trial that diverges within its first second (an absurd suppression gain, no rate limit)."""
+"""A trial that diverges within its first second (an absurd suppression gain, no rate limit, the ideal servo
+without the motor's limits)."""
 RUNNING_AS_ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
 
 

@@ -51,8 +51,9 @@ SPEC: dict[str, Any] = {
     "random": {"seed": 7, "sensors": {"seed": {"random": 2}}},
     "metrics": METRICS,
 }
-DIVERGES = {"controller.D_c": 1e5, "controller.max_command_radps": 1e9, "duration_s": 0.3}
-"""A gain far too high with the rate bound lifted: the loop raises TrialDiverged within 0.1 s."""
+DIVERGES = {"controller.D_c": 1e5, "controller.max_command_radps": 1e9, "duration_s": 0.3, "servo.model": "ideal"}
+"""A gain far too high with the rate bound lifted (and the ideal servo, which has no motor limits): the loop
+raises TrialDiverged within 0.1 s."""
 
 
 def _spec(**changes: Any) -> dict[str, Any]:
@@ -317,7 +318,7 @@ def test_resume_after_an_interrupted_run(client: Any, tmp_path: Path) -> None:
 
 def test_failed_rows_are_kept_and_retried_on_request(client: Any, tmp_path: Path) -> None:
     spec = _spec(grid={"controller": {"D_c": [1.0, DIVERGES["controller.D_c"]]}},
-                 base={"duration_s": 0.3, "controller": {"max_command_radps": 1e9}},
+                 base={"duration_s": 0.3, "controller": {"max_command_radps": 1e9}, "servo": {"model": "ideal"}},
                  random={}, keep_logs=True)  # fmt: skip
     table = run_sweep(spec, tmp_path, client=client, progress=False)
     assert list(table["status"]) == ["ok", "failed"] and table.attrs["failed"] == 1
