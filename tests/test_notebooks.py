@@ -129,10 +129,11 @@ def test_02_fig9(kernel: str) -> None:
     )
     assert error < 0.5 * amplitude and 0 < delay_ms < 200  # eq. (19) follows φ̇_f, with the filter's lag
     # zero gravity and no external force: every trial conserves momentum, on either plant (the paper's
-    # experiment first: the beam's stiff chain under noisy commands drifts by a few 1e-9 over 10 s)
+    # experiment first: the beam's stiff chain behind the 20 Hz velocity loop drifts by 2e-7 kg m/s over
+    # 10 s, RK4's truncation error, which falls 18x per halving of the step)
     rows = re.findall(rf"^momentum_drift_(?:linear|angular) \[kg m²?/s\]\s+{NUMBER}\s+{NUMBER}", text, re.MULTILINE)
     drifts = [float(v) for row in rows for v in row]
-    assert len(drifts) == 8 and max(drifts[:4]) < 1e-8 and max(drifts[4:]) < 1e-9, drifts
+    assert len(drifts) == 8 and max(drifts[:4]) < 1e-6 and max(drifts[4:]) < 1e-9, drifts
 
 
 def test_03_gains(kernel: str) -> None:

@@ -1,7 +1,8 @@
 """The loop benchmark: µs per control step of every engine on the same trial, and how it scales.
 
 ``spacebot bench`` (and ``scripts/bench.py``) times, in one run and on the same trial (the paper's
-simultaneous-control experiment, 10 s at 500 Hz by default):
+simultaneous-control experiment as ``spacebot compare`` runs it by default, :func:`spacebot.sim.config.robot_config`
+of the paper robot: the beam plant, the velocity-loop servo, the lab sensors; 10 s at 500 Hz by default):
 
 - ``compiled``: the C++ loop called from Python, 100 steps per call (``compiled_1``: 1 step per call);
 - ``python``: the readable reference loop of :mod:`spacebot.sim.loop`;
@@ -42,7 +43,7 @@ from spacebot.errors import SpacebotError
 from spacebot.model.robot import SpaceRobot, load_robot
 from spacebot.model.urdf import chain_robot
 from spacebot.model.urdf import chain_stiffness_factor as chain_stiffness_factor  # re-exported
-from spacebot.sim.config import TrialConfig, with_overrides
+from spacebot.sim.config import TrialConfig, robot_config, with_overrides
 
 LOOP_SOURCES = Path(__file__).resolve().parents[1] / "sim" / "_loop"
 """The C++ sources of the compiled loop (and its CMake project)."""
@@ -265,7 +266,8 @@ QUICK = BenchOptions(duration_s=0.2, repeats=1, scaling_duration_s=0.1)
 
 
 def _trial_config(duration_s: float) -> TrialConfig:
-    return with_overrides(TrialConfig(), {"duration_s": duration_s})
+    """The paper's experiment (``spacebot compare``'s default), ``duration_s`` long."""
+    return with_overrides(robot_config("paper"), {"duration_s": duration_s})
 
 
 def run_bench(options: BenchOptions = BenchOptions(), log: Callable[[str], None] = print) -> dict[str, Any]:
@@ -390,7 +392,8 @@ def _final_q(config: TrialConfig, robot: SpaceRobot) -> np.ndarray:
 
 
 def _scaling(options: BenchOptions, paper: SpaceRobot) -> list[dict[str, Any]]:
-    config = _trial_config(options.scaling_duration_s)
+    # each robot is its own plant here (the idealised case): the chains' cost grows with their joints
+    config = with_overrides(TrialConfig(), {"duration_s": options.scaling_duration_s})
     reps = max(1, min(options.repeats, 3))
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
