@@ -3,7 +3,8 @@
     python scripts/gain_study.py                           # D_c = 0 ... 10, into runs/gain_study
     python scripts/gain_study.py --gains 1 5 --duration 6 --sensors ideal
 
-Each point is one 10 s simultaneous-control trial; the plot shows where suppression works.
+Each point is one 10 s simultaneous-control trial of the paper's experiment (``spacebot compare``'s default,
+the sensors as chosen); the plot shows where suppression works.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from tqdm import tqdm
 from spacebot.analysis.metrics import trial_metrics
 from spacebot.analysis.plots import save_figure
 from spacebot.model.robot import load_robot
-from spacebot.sim.config import TrialConfig, with_overrides
+from spacebot.sim.config import robot_config, with_overrides
 from spacebot.sim.run import run_trial
 from spacebot.sim.sensors import SENSOR_PRESET_NAMES
 
@@ -33,7 +34,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for D_c in tqdm(args.gains, desc="D_c", unit="trial"):
         config = with_overrides(
-            TrialConfig(), {"controller.D_c": D_c, "duration_s": args.duration, "sensors.preset": args.sensors}
+            robot_config("paper"), {"controller.D_c": D_c, "duration_s": args.duration, "sensors.preset": args.sensors}
         )
         m = trial_metrics(run_trial(config, robot=robot))
         rows.append((D_c, m.residual_tip_rms_m, m.position_max_error_during_m, m.goal_max_distance_after_m))

@@ -1,6 +1,6 @@
 """The paper's experiment, (i) rigid vs. (ii) simultaneous, as a script to edit and rerun.
 
-    python scripts/paper_experiment.py                  # 10 s trials, lab sensors, into runs/paper
+    python scripts/paper_experiment.py                  # 10 s trials of spacebot compare's default, into runs/paper
     python scripts/paper_experiment.py --set controller.D_c=2.0 --out runs/dc2
 
 Change the gains below (or pass --set KEY=VALUE) and rerun; the figure and table follow.
@@ -13,13 +13,13 @@ from pathlib import Path
 
 from spacebot.analysis.metrics import claim_mark, comparison_table, paper_claims, rest_trial_config, trial_metrics
 from spacebot.analysis.plots import fig9
-from spacebot.sim.config import TrialConfig, parse_override, with_overrides
+from spacebot.sim.config import parse_override, robot_config, with_overrides
 from spacebot.sim.run import run_trial
 
-# Edit here: the experiment as the paper ran it (Sec. IV.C).
+# Edit here: the experiment as the paper ran it (Sec. IV.C), over the paper robot's defaults
+# (robot_config("paper"): the beam plant, the velocity-loop servo, the lab sensors).
 EXPERIMENT = {
     "duration_s": 10.0,
-    "sensors.preset": "lab",
     "controller.D_c": 5.0,
     "controller.D_q": 1.0,
     "estimator.cutoff_hz": 5.0,
@@ -38,11 +38,11 @@ def main(argv: list[str] | None = None) -> int:
     settings.update(parse_override(o) for o in args.overrides)
     trials = {}
     for kind in ("rigid", "simultaneous"):
-        config = with_overrides(TrialConfig(), {**settings, "controller.kind": kind})
+        config = with_overrides(robot_config("paper"), {**settings, "controller.kind": kind})
         trials[kind] = run_trial(config)
         trials[kind].save(args.out / f"{kind}.npz")
     # the rest trial: (ii) with the end point at rest, the floor of "the arm keeps moving after t_f"
-    rest = trial_metrics(run_trial(rest_trial_config(with_overrides(TrialConfig(), settings))))
+    rest = trial_metrics(run_trial(rest_trial_config(with_overrides(robot_config("paper"), settings))))
     rigid, simultaneous = (trial_metrics(trials[k]) for k in ("rigid", "simultaneous"))
     fig9(trials["rigid"], trials["simultaneous"], path=args.out / "fig9.png")
     print(comparison_table(rigid, simultaneous))

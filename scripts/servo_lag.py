@@ -20,7 +20,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from spacebot.analysis.metrics import TrialMetrics, trial_metrics
-from spacebot.sim.config import RateReference, TrialConfig, with_overrides
+from spacebot.sim.config import RateReference, TrialConfig, robot_config, with_overrides
 from spacebot.sim.run import run_trial
 
 REFERENCES: tuple[RateReference, ...] = ("measured", "command")
@@ -46,8 +46,9 @@ class LagRow:
 
 
 def base_config(duration_s: float = 10.0) -> TrialConfig:
-    """The study's trial: the paper's experiment on the beam plant with the lab sensors."""
-    return with_overrides(TrialConfig(), {"plant.appendage": "beam", "sensors.preset": "lab", "duration_s": duration_s})
+    """The study's trial: the paper's experiment (``spacebot compare``'s default: the beam plant, the lab
+    sensors), its servo replaced by the one of each row."""
+    return with_overrides(robot_config("paper"), {"duration_s": duration_s})
 
 
 def servo_config(base: TrialConfig, time_constant_s: float) -> TrialConfig:

@@ -265,10 +265,13 @@ class Controller:
         self._arm_q, self._arm_v, self._app_v = index_slice(r.arm_q), index_slice(r.arm_v), index_slice(r.app_v)
         self.last_command: np.ndarray | None = None
         """The command of the previous :meth:`law` call, None before the first."""
+        self._held_authority: np.ndarray | None = None  # φ̈_a, held for authority_update_steps periods
+        self._authority_age = 0
 
     def reset(self) -> None:
-        """Forget the previous command (a new trial)."""
+        """Forget the previous command and the held authority term (a new trial)."""
         self.last_command = None
+        self._held_authority, self._authority_age = None, 0
 
     def reference_rate(self, phidot_m: np.ndarray) -> np.ndarray:
         """The φ̇_m of eq. (16)-(17): the previous command φ̇_m^d(k−1) with ``rate_reference = "command"``
@@ -310,6 +313,14 @@ class Controller:
         grad = null_space_gamma_gradient(self.model_robot, self._gradient_data, q, self.task_rows)
         return authority_acceleration(gamma, grad, self.cfg)
 
+    def held_authority(self, dyn: CoupledDynamics, inp: ControlInput) -> np.ndarray:
+        """:meth:`authority` at the first call and every ``authority_update_steps`` calls after it, the last
+        value in between."""
+        if self._held_authority is None or self._authority_age >= self.cfg.authority_update_steps:
+            self._held_authority, self._authority_age = self.authority(dyn, inp), 0
+        self._authority_age += 1
+        return self._held_authority
+
     def command(self, inp: ControlInput) -> np.ndarray:
         """φ̇_m^d for the coming period, bounded by ``max_command_radps`` (NaN passes through: the loop stops)."""
         return self.law(self.dynamics(inp), inp)
@@ -325,7 +336,7 @@ class Controller:
             if cfg.kind == "suppression":
                 cmd = suppression_control(dyn, ref, inp.phidot_f, self.dt, cfg)
             else:
-                extra = self.authority(dyn, inp) if cfg.null_space == "authority" else None
+                extra = self.held_authority(dyn, inp) if cfg.null_space == "authority" else None
                 cmd = simultaneous_control(dyn, ref, inp.phidot_f, inp.xdot_des, self.dt, cfg, self._rows, extra)
         limit = cfg.max_command_radps
         cmd = np.minimum(np.maximum(cmd, -limit), limit)  # a clip (ndarray.clip's wrapper costs more)

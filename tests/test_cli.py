@@ -48,7 +48,10 @@ def test_compare_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixture
     assert main(["compare", "--duration", "4", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     first = out.splitlines()[0]
-    assert first == "plant: beam (N = 4 virtual joints), servo velocity-loop 20 Hz, sensors lab; control model: 1 virtual joint"
+    assert (
+        first
+        == "plant: beam (N = 4 virtual joints), servo velocity-loop 20 Hz, sensors lab; control model: 1 virtual joint"
+    )
     assert "(ii)/(i)" in out and "residual_tip_rms" in out
     assert "targets (issue: default experiment)" in out and "≤ 0.3" in out
     for name in ("rigid.npz", "simultaneous.npz", "rest.npz", "fig9.png", "metrics.json"):

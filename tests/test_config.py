@@ -61,7 +61,7 @@ def test_defaults_are_the_paper() -> None:
 
 
 def test_the_paper_robots_defaults_are_the_experiment_as_the_paper_ran_it() -> None:
-    """``robot_config("")`` is ``robot_config("paper")``: the beam plant, the lagging servo, the lab sensors
+    """``robot_config("")`` is ``robot_config("paper")``: the beam plant, the velocity-loop servo, the lab sensors
     (the companion's trial defaults, written from PAPER_TRIAL_DEFAULTS); ``TrialConfig()`` stays the idealised
     case, and IDEAL_OVERRIDES brings the experiment back to it."""
     from spacebot.model.params import PAPER_TRIAL_DEFAULTS
@@ -73,7 +73,12 @@ def test_the_paper_robots_defaults_are_the_experiment_as_the_paper_ran_it() -> N
     assert paper == with_overrides(TrialConfig(), {**PAPER_TRIAL_DEFAULTS, "robot": "paper"})
     ideal = TrialConfig()
     assert (ideal.plant.appendage, ideal.servo.model, ideal.sensors.preset) == ("virtual-joint", "ideal", "ideal")
-    assert with_overrides(paper, dict(IDEAL_OVERRIDES)) == dataclasses.replace(ideal, robot="paper")
+    # --ideal idealises the plant, the servo and the sensors; the experiment's controller stays
+    assert paper.controller.null_space == "authority"
+    controller = dataclasses.replace(ideal.controller, null_space="authority")
+    assert with_overrides(paper, dict(IDEAL_OVERRIDES)) == dataclasses.replace(
+        ideal, robot="paper", controller=controller
+    )
 
 
 def test_round_trip_and_shipped_toml() -> None:

@@ -20,8 +20,16 @@ def _config(**overrides: object) -> TrialConfig:
 @pytest.fixture(scope="module")
 def paper_trials(robot: spacebot.SpaceRobot) -> dict[tuple[str, str], spacebot.sim.trial.Trial]:
     """Experiments (i) and (ii), 10 s, with the ideal and the lab sensors."""
+    # with the lab sensors the paper's null space alone drifts to where γ = 0 (tests/test_authority.py):
+    # the lab trials keep the null space's authority, as the paper's experiment does (robot_config("paper"))
+    null_space = {"ideal": "paper", "lab": "authority"}
     trials = {
-        (kind, sensors): run_trial(_config(**{"controller.kind": kind, "sensors.preset": sensors}), robot=robot)
+        (kind, sensors): run_trial(
+            _config(
+                **{"controller.kind": kind, "sensors.preset": sensors, "controller.null_space": null_space[sensors]}
+            ),
+            robot=robot,
+        )
         for kind in ("rigid", "simultaneous")
         for sensors in ("ideal", "lab")
     }
@@ -38,9 +46,10 @@ def test_paper_claims_hold(paper_trials, sensors: str) -> None:
     simultaneous = trial_metrics(paper_trials[("simultaneous", sensors)])
     claims = paper_claims(rigid, simultaneous, trial_metrics(paper_trials[("rest", sensors)]))
     failed = {k for k, v in claims.items() if not v}
-    # with the lab sensors (ii)'s arm after t_f moves mostly on the white encoder-rate noise of eq. (16)'s
-    # feedback: its rest trial's arm moves about 0.8 times as fast, so that claim does not hold there
-    assert failed <= ({"arm_keeps_moving_after_t_f"} if sensors == "lab" else set()), failed
+    # with the lab sensors (seed 0) the authority term keeps the self-motion fast after t_f (1.4 rad/s RMS) and
+    # the held commands let it leak into the task: (ii) ends 1.5 mm from the goal ((i) 0.8 mm), the one
+    # claim that fails there (on the beam plant behind the velocity loop, the default, it holds: 0.8 mm)
+    assert failed <= ({"end_point_holds_goal_after_t_f"} if sensors == "lab" else set()), failed
     # the rigid model leaves a visible vibration (≥ 1 mm RMS) for the comparison to mean anything
     assert rigid.residual_tip_rms_m > 1e-3
 

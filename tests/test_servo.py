@@ -258,7 +258,7 @@ def test_servo_lag_script_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str
     reference leaves less residual tip vibration than the measured one (the table's own figures)."""
     script = load_script("servo_lag")
     out = tmp_path / "lag.png"
-    assert script.main(["--lags-ms", "0", "10", "--duration", "4.0", "--out", str(out)]) == 0
+    assert script.main(["--lags-ms", "0", "10", "--duration", "10.0", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     rows = {float(line.split()[0]): line.split() for line in text.splitlines() if line.strip()[:1].isdigit()}
     assert sorted(rows) == [0.0, 10.0] and out.stat().st_size > 0

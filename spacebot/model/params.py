@@ -119,6 +119,10 @@ PAPER_TRIAL_DEFAULTS: Mapping[str, Any] = MappingProxyType(
         # the servos of a small geared arm: a PI velocity loop on each joint, motor and gear inertia,
         # torque and rate limits (spacebot.sim.config.ServoConfig's velocity-loop defaults)
         "servo.model": "velocity-loop",
+        # on this plant eq. (18)'s null-space motion alone settles, for most sensor seeds, at the algorithmic
+        # singularity where γ = 0 and the suppression vanishes: the authority term keeps γ away from zero
+        # (spacebot.control.authority_acceleration); controller.null_space = "paper" is the literal eq. (18)
+        "controller.null_space": "authority",
     }
 )
 """The paper's experiment as the paper ran it (Sec. IV): dotted trial-config keys that differ from

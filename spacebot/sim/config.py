@@ -271,6 +271,16 @@ class ControllerConfig(_Validated):
         lo_open=True,
         doc="γ_0: the null-space authority γ above which the authority term is off (null_space = authority)",
     )
+    authority_update_steps: int = _num(
+        25,
+        1,
+        100_000,
+        doc="control periods over which the authority term φ̈_a is held between evaluations (null_space = authority)",
+    )
+    """γ and ∇γ cost six evaluations of eq. (7) and (10); they change with the arm's configuration, slowly
+    against the 2 ms period, so φ̈_a is evaluated at the first step and every ``authority_update_steps``
+    periods after it (25: every 50 ms, over which the self-motion, at most a few tenths of a rad/s after
+    t_f, moves the arm by ~0.01 rad), and held in between."""
     rate_reference: RateReference = "command"
     """The rate eq. (17) adds Δt φ̈_m^d to, and eq. (16)'s −D_q φ̇_m damps: ``command``, the previous command
     φ̇_m^d(k−1) (the measured rate at the first step, with no previous command); ``measured``, the encoders'

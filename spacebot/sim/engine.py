@@ -344,6 +344,7 @@ def law_spec(cfg: Any) -> Any:
         authority_gain_radps2=float(cfg.authority_gain_radps2),
         authority_gamma=float(cfg.authority_gamma),
         authority_gradient_floor=float(AUTHORITY_GRADIENT_FLOOR),
+        authority_update_steps=int(cfg.authority_update_steps),
         gamma_gradient_step=float(GAMMA_GRADIENT_STEP),
         row_pinv_eps=float(ROW_PINV_EPS),
         chain_damping_fraction=float(CHAIN_DAMPING_FRACTION),

@@ -676,6 +676,11 @@ namespace spacebot
       return gains.gamma_gradient_step;
     }
 
+    long authority_update_steps() const
+    {
+      return gains.authority_update_steps;
+    }
+
     /// control.simultaneous_control, eq. (18): the task first, eq. (17) in its null space
     /// (scaled by min(1, γ / relaxation_gamma) with the relaxation, γ = |Ĥ_fm P|² / |Ĥ_fm|²);
     /// a non-empty phiddot_a (the authority term) is added to eq. (16)'s φ̈_m^d inside the null space.
@@ -856,8 +861,14 @@ namespace spacebot
       const Vec & ref = (rate_from_command && has_last_cmd) ? last_cmd : phidot_m;
       if (laws.kind == Laws::SIMULTANEOUS && laws.authority_on())
       {
-        authority_gradient();
-        extra = laws.authority(gamma_of(H_hat_fm(), J_gm), grad_gamma);
+        // Controller.held_authority: evaluated at the first step and every authority_update_steps after it
+        if (authority_age < 0 || authority_age >= laws.authority_update_steps())
+        {
+          authority_gradient();
+          extra = laws.authority(gamma_of(H_hat_fm(), J_gm), grad_gamma);
+          authority_age = 0;
+        }
+        ++authority_age;
       }
       else
         extra.resize(0);
@@ -936,6 +947,7 @@ namespace spacebot
     void reset()
     {
       has_last_cmd = false;
+      authority_age = -1;
     }
 
     /// Blocks of the last coupled_dynamics() (CoupledDynamics): Ĥ, ĉ, J_g and Ĥ_fm, Ĥ_f, ĉ_f of eq. (13).
@@ -985,6 +997,7 @@ namespace spacebot
     Indices arm_q, arm_v, app_v, r, rows;
     Index n_base = 0, n_arm = 0, n_app = 0;
     bool planar = false, rate_from_command = false, has_last_cmd = false;
+    long authority_age = -1; // periods since the authority term was evaluated (-1: never)
     Vec last_cmd;
     Mat H, H_bc, X, H_hat, J_g, J_gm, J_gf;
     Data::Matrix6x J;
