@@ -43,7 +43,9 @@ from spacebot.errors import SpacebotError
 from spacebot.model.robot import SpaceRobot, load_robot
 from spacebot.model.urdf import chain_robot
 from spacebot.model.urdf import chain_stiffness_factor as chain_stiffness_factor  # re-exported
+from spacebot.analysis.metrics import experiment_description
 from spacebot.sim.config import TrialConfig, robot_config, with_overrides
+from spacebot.sim.setup import plant_robot
 
 LOOP_SOURCES = Path(__file__).resolve().parents[1] / "sim" / "_loop"
 """The C++ sources of the compiled loop (and its CMake project)."""
@@ -347,7 +349,8 @@ def run_bench(options: BenchOptions = BenchOptions(), log: Callable[[str], None]
             "duration_s": config.duration_s,
             "control_period_s": config.control_period_s,
             "n_steps": config.n_steps,
-            "nv": robot.model.nv,
+            "nv": plant_robot(config, robot).model.nv,
+            "experiment": experiment_description(config, robot),
             "integrator": f"RK4 on the manifold, {config.substeps} step(s) per period",
         },
         "repeats": reps,
@@ -426,6 +429,7 @@ def format_report(doc: dict[str, Any]) -> str:
         f"spacebot bench: {trial['controller']} trial, {trial['duration_s']:g} s at "
         f"{1 / trial['control_period_s']:g} Hz ({trial['n_steps']} steps), nv = {trial['nv']}, "
         f"{trial['integrator']}; median of {doc['repeats']} trials; {doc['cores']} cores",
+        trial.get("experiment", ""),
         "",
         "| implementation | µs per control step | × the C++ loop | real time × |",
         "|---|---|---|---|",
