@@ -6,10 +6,13 @@ observer use it too), the appendage links' inertia (``model_error.appendage_mass
 (``model_error.base_inertia``); the plant keeps the true values (:meth:`spacebot.SpaceRobot.perturbed`).
 Both experiments run with the same wrong model, and the table gives the residual tip vibration (RMS
 over the last 3 s) of each and the ratio (ii)/(i): below 1, the simultaneous control still
-suppresses the vibration; the end-point error says whether the task still holds.
+suppresses the vibration; the end-point error says whether the task still holds. Each robot runs its
+own default trial (the paper robot: ``spacebot compare``'s experiment, the beam plant, the velocity-loop
+servo, the lab sensors), and (ii) runs with each null space of ``--null-spaces``: eq. (18) as the paper
+writes it (``paper``) and with the authority term (``authority``, :func:`spacebot.control.authority_acceleration`).
 
-python scripts/robustness.py                                   # paper and orbit-panda, ±20 %
-python scripts/robustness.py --robots paper --error 0.5 --sensors lab --out runs/robustness
+python scripts/robustness.py                                   # paper and orbit-panda, ±20 %, both null spaces
+python scripts/robustness.py --robots paper --error 0.5 --sensors ideal --out runs/robustness
 """
 
 from __future__ import annotations
@@ -42,6 +45,7 @@ class Case:
     """One robot with one model error: the residual vibration of (i) and (ii) and the end-point error of (ii)."""
 
     robot: str
+    null_space: str
     parameter: str
     error: float
     rigid_tip_rms_m: float
@@ -51,6 +55,11 @@ class Case:
     @property
     def label(self) -> str:
         return "nominal" if self.error == 0.0 else f"{self.parameter} {self.error:+.0%}"
+
+    @property
+    def group(self) -> str:
+        """The robot and the null space of (ii), e.g. ``paper, authority``."""
+        return f"{self.robot}, {self.null_space}"
 
     @property
     def ratio(self) -> float:
@@ -74,20 +83,37 @@ def _tip_rms(config: TrialConfig, robot: object) -> tuple[float, float]:
     return m.residual_tip_rms_m, m.final_goal_error_m
 
 
-def run_case(name: str, parameter: str, error: float, base: TrialConfig, robot: object) -> Case:
-    """Both experiments of robot ``name`` with ``model_error.<parameter> = error``."""
+def run_case(
+    name: str, parameter: str, error: float, base: TrialConfig, robot: object, null_spaces: Sequence[str]
+) -> list[Case]:
+    """Both experiments of robot ``name`` with ``model_error.<parameter> = error``: (i) once, (ii) with each
+    null space of ``null_spaces``."""
     config = base if parameter == "none" else with_overrides(base, {f"model_error.{parameter}": error})
     rigid, _ = _tip_rms(with_overrides(config, {"controller.kind": "rigid"}), robot)
-    simultaneous, goal = _tip_rms(with_overrides(config, {"controller.kind": "simultaneous"}), robot)
-    return Case(name, parameter, error, rigid, simultaneous, goal)
+    out = []
+    for null_space in null_spaces:
+        simultaneous, goal = _tip_rms(
+            with_overrides(config, {"controller.kind": "simultaneous", "controller.null_space": null_space}), robot
+        )
+        out.append(Case(name, null_space, parameter, error, rigid, simultaneous, goal))
+    return out
 
 
 def table(results: Sequence[Case]) -> str:
     """The results as an aligned text table."""
-    header = ("robot", "model error", "(i) tip RMS [mm]", "(ii) tip RMS [mm]", "(ii)/(i)", "(ii) goal err [mm]")
+    header = (
+        "robot",
+        "null space",
+        "model error",
+        "(i) tip RMS [mm]",
+        "(ii) tip RMS [mm]",
+        "(ii)/(i)",
+        "(ii) goal err [mm]",
+    )
     rows = [
         (
             c.robot,
+            c.null_space,
             c.label,
             f"{1e3 * c.rigid_tip_rms_m:.4g}",
             f"{1e3 * c.simultaneous_tip_rms_m:.4g}",
@@ -100,26 +126,23 @@ def table(results: Sequence[Case]) -> str:
 
     def line(r: Sequence[str]) -> str:
         return "  ".join(
-            [
-                r[0].ljust(widths[0]),
-                r[1].ljust(widths[1]),
-                *(c.rjust(w) for c, w in zip(r[2:], widths[2:], strict=True)),
-            ]
+            [*(c.ljust(w) for c, w in zip(r[:3], widths[:3], strict=True))]
+            + [c.rjust(w) for c, w in zip(r[3:], widths[3:], strict=True)]
         )
 
     return "\n".join([line(header), "  ".join("-" * w for w in widths), *(line(r) for r in rows)])
 
 
 def plot(results: Sequence[Case], path: Path) -> Path:
-    """Bars of (ii)/(i) per case, one group per robot; the line at 1 is 'no suppression left'."""
-    robots = list(dict.fromkeys(c.robot for c in results))
+    """Bars of (ii)/(i) per case, one series per robot and null space; the line at 1 is 'no suppression left'."""
+    robots = list(dict.fromkeys(c.group for c in results))
     labels = list(dict.fromkeys(c.label for c in results))
     fig = _new_figure((max(6.0, 1.1 * len(labels)), 3.8))
     ax = fig.subplots()
     width = 0.8 / max(len(robots), 1)
     x = np.arange(len(labels))
     for i, name in enumerate(robots):
-        by_label = {c.label: c.ratio for c in results if c.robot == name}
+        by_label = {c.label: c.ratio for c in results if c.group == name}
         ax.bar(x + (i - (len(robots) - 1) / 2) * width, [by_label.get(lb, np.nan) for lb in labels], width, label=name)
     ax.axhline(1.0, color="0.3", linestyle="--", linewidth=0.8)
     ax.set_xticks(x, labels, rotation=30, ha="right", fontsize="small")
@@ -137,25 +160,35 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--error", type=float, default=0.2, help="relative model error, ± (default: %(default)s)")
     parser.add_argument(
-        "--sensors", choices=SENSOR_PRESET_NAMES, default="ideal", help="sensor preset (default: ideal)"
+        "--sensors", choices=SENSOR_PRESET_NAMES, default=None, help="sensor preset (default: the robot's)"
     )
     parser.add_argument("--estimator", choices=["eq19", "observer"], default="eq19", help="estimator.kind")
+    parser.add_argument(
+        "--null-spaces",
+        nargs="+",
+        choices=["paper", "authority"],
+        default=["paper", "authority"],
+        help="eq. (18)'s null space(s) for (ii) (default: both)",
+    )
     parser.add_argument("--duration", type=float, default=None, help="trial length [s] (default: the robot's)")
     parser.add_argument("--out", type=Path, default=Path("runs/robustness"), help="folder of the table and the plot")
     args = parser.parse_args(argv)
     results = []
     for name in args.robots:
         robot = get_robot(name)
-        overrides: dict[str, object] = {"sensors.preset": args.sensors, "estimator.kind": args.estimator}
+        overrides: dict[str, object] = {"estimator.kind": args.estimator}
+        if args.sensors is not None:
+            overrides["sensors.preset"] = args.sensors
         if args.duration is not None:
             overrides["duration_s"] = args.duration
         base = with_overrides(default_config(name), overrides)
         for parameter, error in cases(args.error):
-            results.append(run_case(name, parameter, error, base, robot))
-            print(f"  {name}: {results[-1].label}: (ii)/(i) = {results[-1].ratio:.3f}", file=sys.stderr, flush=True)
+            for case in run_case(name, parameter, error, base, robot, args.null_spaces):
+                results.append(case)
+                print(f"  {case.group}: {case.label}: (ii)/(i) = {case.ratio:.3f}", file=sys.stderr, flush=True)
     print(table(results))
     args.out.mkdir(parents=True, exist_ok=True)
-    doc = [dict(robot=c.robot, case=c.label, parameter=c.parameter, error=c.error, ratio=c.ratio,
+    doc = [dict(robot=c.robot, null_space=c.null_space, case=c.label, parameter=c.parameter, error=c.error, ratio=c.ratio,
                 rigid_tip_rms_m=c.rigid_tip_rms_m, simultaneous_tip_rms_m=c.simultaneous_tip_rms_m,
                 simultaneous_goal_error_m=c.simultaneous_goal_error_m) for c in results]  # fmt: skip
     (args.out / "robustness.json").write_text(json.dumps(doc, indent=2) + "\n")

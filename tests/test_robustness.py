@@ -1,4 +1,4 @@
-"""scripts/robustness.py runs through: every case, both robots, its table, JSON and plot."""
+"""scripts/robustness.py runs through: every case, both robots, both null spaces, its table, JSON and plot."""
 
 from __future__ import annotations
 
@@ -23,11 +23,20 @@ def test_runs_through(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Non
     out = tmp_path / "rob"
     assert script.main(["--robots", "paper", "orbit-panda", "--duration", "0.6", "--out", str(out)]) == 0
     doc = json.loads((out / "robustness.json").read_text())
-    assert len(doc) == 14 and {row["robot"] for row in doc} == {"paper", "orbit-panda"}
+    assert len(doc) == 28 and {row["robot"] for row in doc} == {"paper", "orbit-panda"}
+    assert {row["null_space"] for row in doc} == {"paper", "authority"}
     assert all(math.isfinite(row["ratio"]) and row["rigid_tip_rms_m"] > 0.0 for row in doc)
     # the wrong model changes the controller's trial, never the plant of the rigid baseline's nominal case
-    nominal = {row["robot"]: row for row in doc if row["case"] == "nominal"}
+    nominal = {(row["robot"], row["null_space"]): row for row in doc if row["case"] == "nominal"}
     wrong = [row for row in doc if row["case"] != "nominal"]
-    assert all(row["simultaneous_tip_rms_m"] != nominal[row["robot"]]["simultaneous_tip_rms_m"] for row in wrong)
+    key = ("robot", "null_space")
+    assert all(
+        row["simultaneous_tip_rms_m"] != nominal[tuple(row[k] for k in key)]["simultaneous_tip_rms_m"] for row in wrong
+    )
+    # (i) is run once per case: both null spaces read the same rigid baseline
+    rigid = {(row["robot"], row["case"]): set() for row in doc}
+    for row in doc:
+        rigid[row["robot"], row["case"]].add(row["rigid_tip_rms_m"])
+    assert all(len(values) == 1 for values in rigid.values())
     assert (out / "robustness.png").stat().st_size > 0
     assert "stiffness +20%" in capsys.readouterr().out
