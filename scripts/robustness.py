@@ -84,14 +84,14 @@ def _tip_rms(config: TrialConfig, robot: object) -> tuple[float, float]:
 
 
 def run_case(
-    name: str, parameter: str, error: float, base: TrialConfig, robot: object, null_spaces: Sequence[str]
+    name: str, parameter: str, error: float, base: TrialConfig, robot: object, null_spaces: Sequence[str] = ()
 ) -> list[Case]:
     """Both experiments of robot ``name`` with ``model_error.<parameter> = error``: (i) once, (ii) with each
-    null space of ``null_spaces``."""
+    null space of ``null_spaces`` (none given: the one of ``base``)."""
     config = base if parameter == "none" else with_overrides(base, {f"model_error.{parameter}": error})
     rigid, _ = _tip_rms(with_overrides(config, {"controller.kind": "rigid"}), robot)
     out = []
-    for null_space in null_spaces:
+    for null_space in null_spaces or (config.controller.null_space,):
         simultaneous, goal = _tip_rms(
             with_overrides(config, {"controller.kind": "simultaneous", "controller.null_space": null_space}), robot
         )

@@ -181,7 +181,7 @@ def test_04_orbit(kernel: str) -> None:
     assert servicer_ratio < 1.0  # with flight-grade sensors (ii) suppresses the panels' vibration
     # robustness: a ±20 % K_f error leaves (i) unchanged (eq. 25 has no K_f) and (ii) still below (i)
     cases = re.findall(
-        rf"^orbit-panda\s+(nominal|stiffness [+-]20%)\s+{NUMBER}\s+{NUMBER}\s+{NUMBER}", text, re.MULTILINE
+        rf"^orbit-panda\s+paper\s+(nominal|stiffness [+-]20%)\s+{NUMBER}\s+{NUMBER}\s+{NUMBER}", text, re.MULTILINE
     )
     assert [c[0] for c in cases] == ["nominal", "stiffness -20%", "stiffness +20%"]
     assert len({rigid for _, rigid, _, _ in cases}) == 1

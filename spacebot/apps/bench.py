@@ -39,11 +39,11 @@ from typing import Any
 
 import numpy as np
 
+from spacebot.analysis.metrics import experiment_description
 from spacebot.errors import SpacebotError
 from spacebot.model.robot import SpaceRobot, load_robot
 from spacebot.model.urdf import chain_robot
 from spacebot.model.urdf import chain_stiffness_factor as chain_stiffness_factor  # re-exported
-from spacebot.analysis.metrics import experiment_description
 from spacebot.sim.config import TrialConfig, robot_config, with_overrides
 from spacebot.sim.setup import plant_robot
 
