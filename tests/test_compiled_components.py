@@ -43,6 +43,17 @@ def core():  # type: ignore[no-untyped-def]
     return engine.load_core()
 
 
+def _random_input(rng: np.random.Generator, r: spacebot.SpaceRobot, ctrl: control.Controller) -> control.ControlInput:
+    """A control input near the controller's initial configuration: attitude, arm angles and rates, φ̇_f, ẋ_e^d."""
+    return control.ControlInput(
+        rng.uniform(-0.2, 0.2, 3),
+        r.initial_arm_angles_rad + rng.uniform(-0.3, 0.3, r.n_arm),
+        rng.uniform(-0.3, 0.3, r.n_arm),
+        rng.uniform(-0.3, 0.3, r.n_app),
+        rng.uniform(-0.05, 0.05, len(ctrl.task_rows)),
+    )
+
+
 def _close(cpp: np.ndarray, py: np.ndarray, function: str, rtol: float = RTOL) -> None:
     """|cpp − py| ≤ rtol |py| (norm-wise), the message naming the C++ function and its twin."""
     cpp, py = np.asarray(cpp, dtype=float), np.asarray(py, dtype=float)
@@ -197,11 +208,8 @@ def test_controller_rate_reference(name: str, reference: str, robots, core, rng:
     twin = core.twins.Controller(engine.control_spec(s), config.control_period_s)
     previous = None
     for _ in range(3):
-        attitude = rng.uniform(-0.2, 0.2, 3)
-        phi_m = r.initial_arm_angles_rad + rng.uniform(-0.3, 0.3, r.n_arm)
-        phidot_m, phidot_f = rng.uniform(-0.3, 0.3, r.n_arm), rng.uniform(-0.3, 0.3, r.n_app)
-        xdot = rng.uniform(-0.05, 0.05, len(ctrl.task_rows))
-        inp = control.ControlInput(attitude, phi_m, phidot_m, phidot_f, xdot)
+        inp = _random_input(rng, r, ctrl)
+        attitude, phi_m, phidot_m, phidot_f, xdot = inp
         dyn = ctrl.dynamics(inp)
         want = ctrl.law(dyn, inp)
         twin.model_state(attitude, phi_m, phidot_m, phidot_f)
@@ -264,11 +272,8 @@ def test_authority_law(name: str, robots, core, rng: np.random.Generator) -> Non
     r, ctrl = s.controller.model_robot, s.controller
     twin = core.twins.Controller(engine.control_spec(s), dt)
     for _ in range(3):
-        attitude = rng.uniform(-0.2, 0.2, 3)
-        phi_m = r.initial_arm_angles_rad + rng.uniform(-0.3, 0.3, r.n_arm)
-        phidot_m, phidot_f = rng.uniform(-0.3, 0.3, r.n_arm), rng.uniform(-0.3, 0.3, r.n_app)
-        xdot = rng.uniform(-0.05, 0.05, len(ctrl.task_rows))
-        inp = control.ControlInput(attitude, phi_m, phidot_m, phidot_f, xdot)
+        inp = _random_input(rng, r, ctrl)
+        attitude, phi_m, phidot_m, phidot_f, xdot = inp
         dyn = ctrl.dynamics(inp)
         ref = ctrl.reference_rate(phidot_m)
         want = ctrl.law(dyn, inp)
