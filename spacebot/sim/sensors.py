@@ -39,6 +39,19 @@ holds exactly the draws that successive :meth:`SensorSuite.read` calls would mak
 (Python and compiled) take their noise from the same table and sum the walks in the same order, and
 the same seed gives the same readings in either. No engine reimplements the generator.
 
+**Motion capture.** :class:`MocapParams` (``SensorParams.mocap``) is an external pose measurement of the
+base: its position [m] and roll-pitch-yaw [rad] (the root joint's placement in the world), what the
+end-point position feedback (``controller.position_gain_per_s``) needs and the gyro cannot give. Frames
+are taken at t_j = j T (T = 1 / ``rate_hz``; ``rate_hz = 0``: a frame at every control instant) and
+reach the controller ``latency_s`` later; between frames the last one is held. A frame's true pose is
+the plant's at the control instant at or before t_j (the loop runs at control instants only), and
+before the first frame arrives the controller holds frame 0 (the robot is at rest before t = 0). Each
+frame carries ``std * N(0, 1)`` on each of its 6 values, plus the channel's offset and quantum as above
+(no walk: a calibrated optical system does not drift over a trial). The frames' noise comes from a
+stream of its own, a child of the seed (``SeedSequence(seed).spawn``), drawn up front with
+:meth:`SensorSuite.mocap_table`, so adding the channel leaves the stream of the five channels above,
+and every trial without position feedback, unchanged.
+
 **F/T sensor convention.** The sensor sits between the base and the appendage and measures the
 reaction torque the appendage exerts on the base about the virtual joint's axis::
 
@@ -103,6 +116,46 @@ CHANNELS: tuple[str, ...] = ("encoder_angle", "encoder_rate", "gyro_angle", "gyr
 """The channels of a read, in the draw order of the module docstring."""
 
 
+MOCAP_CHANNELS: tuple[str, ...] = ("position", "attitude")
+"""The two channels of a motion-capture frame (3 values each), in column order."""
+
+
+@dataclass(frozen=True)
+class MocapParams:
+    """A motion-capture system's measurement of the base's pose (module docstring); the default is exact.
+
+    Attributes:
+        position: the base position, world axes [m].
+        attitude: the base roll, pitch, yaw [rad].
+        rate_hz: frames per second; 0 takes a frame at every control instant.
+        latency_s: from a frame's instant to its use by the controller [s], >= 0.
+    """
+
+    position: ChannelNoise = ChannelNoise()
+    attitude: ChannelNoise = ChannelNoise()
+    rate_hz: float = 0.0
+    latency_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in MOCAP_CHANNELS:
+            value = getattr(self, name)
+            if not isinstance(value, ChannelNoise):
+                raise ParameterError(f"MocapParams.{name} must be a ChannelNoise, got {type(value).__name__}")
+            if value.drift_per_sqrt_s != 0.0:
+                raise ParameterError(
+                    f"MocapParams.{name}.drift_per_sqrt_s must be 0 (the motion capture does not drift)"
+                )
+        for name in ("rate_hz", "latency_s"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ParameterError(f"MocapParams.{name} must be finite and >= 0, got {value}")
+
+    @property
+    def is_ideal(self) -> bool:
+        """True when every frame is the current true pose."""
+        return self.position.is_ideal and self.attitude.is_ideal and self.rate_hz == 0.0 and self.latency_s == 0.0
+
+
 @dataclass(frozen=True)
 class SensorParams:
     """The imperfections of every channel; the default is ideal (noise-free) sensors.
@@ -117,6 +170,7 @@ class SensorParams:
         encoder_rate_window: N, the periods over which the rate is differenced from the encoder
             angle readings, (θ̃_k − θ̃_{k−N}) / (N Δt), group delay N Δt / 2 (module docstring);
             0 reads the true rate through ``encoder_rate`` alone (the white-noise channel).
+        mocap: the motion capture of the base's pose (read only with end-point position feedback).
     """
 
     encoder_angle: ChannelNoise = ChannelNoise()
@@ -125,8 +179,11 @@ class SensorParams:
     gyro_rate: ChannelNoise = ChannelNoise()
     ft_torque: ChannelNoise = ChannelNoise()
     encoder_rate_window: int = 0
+    mocap: MocapParams = MocapParams()
 
     def __post_init__(self) -> None:
+        if not isinstance(self.mocap, MocapParams):
+            raise ParameterError(f"SensorParams.mocap must be a MocapParams, got {type(self.mocap).__name__}")
         for name in CHANNELS:
             value = getattr(self, name)
             if not isinstance(value, ChannelNoise):
@@ -141,7 +198,8 @@ class SensorParams:
     @property
     def is_ideal(self) -> bool:
         """True when every reading is its true value (the differenced rate is not)."""
-        return self.encoder_rate_window == 0 and all(getattr(self, c).is_ideal for c in CHANNELS)
+        ideal_channels = all(getattr(self, c).is_ideal for c in CHANNELS)
+        return self.encoder_rate_window == 0 and ideal_channels and self.mocap.is_ideal
 
 
 _LAB_ENCODER_COUNTS_PER_JOINT_TURN = 500 * 4 * 100
@@ -158,6 +216,12 @@ SENSOR_PRESETS: dict[str, SensorParams] = {
         gyro_angle=ChannelNoise(std=1e-5, drift_per_sqrt_s=3.5e-6),
         gyro_rate=ChannelNoise(std=1e-4),
         ft_torque=ChannelNoise(std=1.5e-3, offset=0.01, quantum=1.0 / 8000.0, drift_per_sqrt_s=1.5e-4),
+        mocap=MocapParams(
+            position=ChannelNoise(std=1e-4),
+            attitude=ChannelNoise(std=math.radians(0.05)),
+            rate_hz=100.0,
+            latency_s=0.004,
+        ),
     ),
     "servicer": SensorParams(
         encoder_angle=ChannelNoise(quantum=2.0 * math.pi / _SERVICER_ENCODER_COUNTS_PER_JOINT_TURN),
@@ -165,6 +229,9 @@ SENSOR_PRESETS: dict[str, SensorParams] = {
         gyro_angle=ChannelNoise(std=2e-5),
         gyro_rate=ChannelNoise(std=5e-6),
         ft_torque=ChannelNoise(std=2e-5, offset=2e-4, quantum=1e-6, drift_per_sqrt_s=2e-6),
+        mocap=MocapParams(
+            position=ChannelNoise(std=5e-3), attitude=ChannelNoise(std=2e-5), rate_hz=10.0, latency_s=0.1
+        ),
     ),
 }
 """Named sensor sets.
@@ -199,6 +266,11 @@ no parts). Δt = 2 ms.
   K_f = 0.556 N m/rad that is 2.7e-3 rad of φ_f noise and an 0.018 rad offset, against deflections
   up to ~0.1 rad of the 0.8 Hz mode: visible, not swamping. Differentiated raw at 500 Hz it would be
   √2 · 2.7e-3 / 2 ms ≈ 1.9 rad/s of φ̇_f noise, hence the low-pass in :mod:`spacebot.estimator`.
+- motion capture: a lab optical system (a ring of infrared cameras over the air-bed, a rigid body of
+  markers on the base): 0.1 mm position noise std and 0.05° (8.7e-4 rad) attitude noise std per
+  frame, the order such systems quote for a calibrated volume of a few metres; 100 Hz frames (they run
+  at 100-240 Hz), held over the 5 control periods between them; 4 ms latency from the frame to the
+  controller (exposure, the cameras' processing and the network: 3-5 ms quoted).
 
 ``"servicer"``: plausible flight-grade values for the orbital servicers of :mod:`spacebot.model.orbit`
 (assumed). The ``lab`` F/T sensor does not suit them: the arm's motion loads a 300 kg bus's panel
@@ -218,6 +290,9 @@ roots with moments of ~1e-3 N m, as small as that sensor's noise.
   tare, and the bridge's thermal zero drift as a walk of 2e-6 N m/√s (6e-6 N m over a 10 s trial,
   1.3e-4 N m over a 75-minute orbit). With the root joints' K ≈ 315 N m/rad that is 6e-8 rad of
   noise against deflections of ~4e-6 rad.
+- base pose (the ``mocap`` channel): no motion capture in orbit; the relative navigation to the client
+  (a lidar or camera pose estimate) gives the position, 5 mm std at 10 Hz with 0.1 s latency; the star
+  tracker's attitude, 2e-5 rad std as the gyro's attitude channel.
 """
 
 SENSOR_PRESET_NAMES: tuple[str, ...] = tuple(SENSOR_PRESETS)
@@ -271,6 +346,23 @@ def read_width(n_arm: int, n_app: int) -> int:
     return 2 * n_arm + 6 + n_app
 
 
+FRAME_ROUNDING = 1e-9
+"""Added before rounding a time in frames or control periods down, so that an instant k Δt that is a frame
+instant in exact arithmetic (5 periods of 2 ms at 100 Hz) counts as one despite its float round-off."""
+
+
+class MocapTable(NamedTuple):
+    """The motion-capture frames of a trial, one row per control instant (:meth:`SensorSuite.mocap_table`).
+
+    Attributes:
+        source: the control instant whose true base pose the held frame measured, (n_reads,) int, ≤ its row.
+        noise: the held frame's noise, position then attitude, (n_reads, 6) [m, rad].
+    """
+
+    source: np.ndarray
+    noise: np.ndarray
+
+
 class ColumnImperfections(NamedTuple):
     """The offset of every column of a read and the quanta of the quantised ones (:func:`noise_columns`).
 
@@ -303,7 +395,9 @@ class SensorSuite:
             raise ParameterError(f"SensorSuite.control_period_s must be > 0 [s], got {control_period_s}")
         self.params = params
         self.control_period_s = float(control_period_s)
-        self._rng = np.random.default_rng(seed)
+        seeds = np.random.SeedSequence(seed)
+        self._rng = np.random.default_rng(seeds)  # the same stream as default_rng(seed)
+        self._mocap_rng = np.random.default_rng(seeds.spawn(1)[0])  # the motion capture's own stream
         self._channels: tuple[ChannelNoise, ...] = tuple(getattr(params, c) for c in CHANNELS)
         self._imperfections: dict[tuple[int, int], ColumnImperfections] = {}
         self._shape: tuple[int, int] | None = None
@@ -337,6 +431,33 @@ class SensorSuite:
             table[:, cols] = scale * draws[:, start : start + n]
             start += n
         return table
+
+    def mocap_table(self, n_reads: int) -> MocapTable:
+        """The motion-capture frame held at each of the next ``n_reads`` control instants, drawn now.
+
+        Frame j is taken at t_j = j T and used from t_j + latency on (module docstring); at read k the
+        held frame is j_k = max(0, ⌊(k Δt − latency) / T⌋), and its true pose is the plant's at control
+        instant ⌊t_j / Δt⌋. One row of ``std * N(0, 1)`` (position, then attitude) per frame, from the
+        suite's second stream; frames are drawn in order, the whole table at once.
+        """
+        mocap, dt = self.params.mocap, self.control_period_s
+        period = 1.0 / mocap.rate_hz if mocap.rate_hz > 0.0 else dt
+        t = np.arange(n_reads) * dt
+        frame = np.maximum(np.floor((t - mocap.latency_s) / period + FRAME_ROUNDING), 0.0).astype(np.int64)
+        source = np.minimum(np.floor(frame * period / dt + FRAME_ROUNDING).astype(np.int64), np.arange(n_reads))
+        n_frames = int(frame[-1]) + 1 if n_reads else 0
+        scale = np.repeat([mocap.position.std, mocap.attitude.std], 3)
+        noise = scale * self._mocap_rng.standard_normal((n_frames, 6))
+        return MocapTable(source, np.ascontiguousarray(noise[frame]))
+
+    def mocap_read(
+        self, position: np.ndarray, attitude: np.ndarray, noise: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The motion capture's base position [m] and roll-pitch-yaw [rad] of a frame whose true pose is
+        (``position``, ``attitude``), ``noise`` its row of :meth:`mocap_table`: value + offset + noise, quantised."""
+        mocap = self.params.mocap
+        return (imperfect_channel(np.asarray(position, dtype=float), mocap.position, noise[:3]),
+                imperfect_channel(np.asarray(attitude, dtype=float), mocap.attitude, noise[3:]))  # fmt: skip
 
     def read(
         self,
