@@ -217,6 +217,23 @@ def simultaneous_control(
     return primary + secondary
 
 
+def position_feedback(
+    xdot_des: np.ndarray, x_des: np.ndarray, x_hat: np.ndarray, gain_per_s: float, task_rows: tuple[int, ...]
+) -> np.ndarray:
+    """The task velocity a law is given with end-point position feedback: ẋ_e^d + K_p (x_e^d − x̂_e).
+
+    ``xdot_des`` over the ``task_rows`` of the 6-D end-point velocity [m/s, rad/s]; ``x_des`` and ``x_hat``
+    the desired and the estimated end-point position, world axes (3,) [m]. Only the linear rows (0-2) are
+    corrected: the angular rows of a 6-D task keep ẋ_e^d. Where the law realises the task velocity
+    (ẋ_e = ẋ_e^d + K_p e, e = x_e^d − x_e), the error obeys ė = −K_p e: it decays as exp(−K_p t).
+    """
+    out = np.array(xdot_des, dtype=float)
+    for i, row in enumerate(task_rows):
+        if row < 3:
+            out[i] += gain_per_s * (x_des[row] - x_hat[row])
+    return out
+
+
 class ControlInput(NamedTuple):
     """What the controller knows at a control instant: sensor readings and estimates (an immutable record).
 
@@ -267,6 +284,8 @@ class Controller:
         """The command of the previous :meth:`law` call, None before the first."""
         self._held_authority: np.ndarray | None = None  # φ̈_a, held for authority_update_steps periods
         self._authority_age = 0
+        self._fk_data = self.model_robot.model.createData()  # end_point()'s own (the model's stays untouched)
+        self._fk_q = self.model_robot.initial_configuration()
 
     def reset(self) -> None:
         """Forget the previous command and the held authority term (a new trial)."""
@@ -297,6 +316,21 @@ class Controller:
         v[self._arm_v] = inp.phidot_m
         v[self._app_v] = inp.phidot_f[: r.n_app]
         return q, v
+
+    def end_point(self, base_position: np.ndarray, base_attitude: np.ndarray, phi_m: np.ndarray) -> np.ndarray:
+        """x̂_e: the end point of the control model (φ_f = 0, eq. 20-21) with its base at ``base_position`` [m]
+        and roll-pitch-yaw ``base_attitude`` [rad] (the motion capture's) and the arm at ``phi_m`` [rad] (the
+        encoders'), world axes (3,) [m]: Pinocchio's forward kinematics into the controller's third data."""
+        r, q = self.model_robot, self._fk_q
+        if r.root == "planar":  # x, y and the yaw as a unit complex number
+            q[0], q[1] = base_position[0], base_position[1]
+            q[2], q[3] = math.cos(base_attitude[2]), math.sin(base_attitude[2])
+        else:
+            q[0:3] = base_position
+            q[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(np.asarray(base_attitude, dtype=float))).coeffs()
+        q[self._arm_q] = phi_m
+        pin.forwardKinematics(r.model, self._fk_data, q)
+        return pin.updateFramePlacement(r.model, self._fk_data, r.end_point_frame_id).translation.copy()
 
     def dynamics(self, inp: ControlInput) -> CoupledDynamics:
         """Eq. (6)-(11) on the control model at the measured state, base velocity from zero momentum."""

@@ -290,6 +290,16 @@ class ControllerConfig(_Validated):
     measured rates either way. Built on the command, eq. (17) integrates in the controller: where the
     servo cannot follow (a rate limit below ``max_command_radps``, a torque limit held for long) the
     commands wind up to ``max_command_radps``, so keep that bound at or below the servo's rate limit."""
+    position_gain_per_s: float = _num(
+        0.0,
+        0.0,
+        1000.0,
+        doc="K_p: end-point position feedback, the law is given ẋ_e^d + K_p (x_e^d − x̂_e) [1/s] (0: the paper's ẋ_e^d)",
+    )
+    """On the linear task rows of any law; x̂_e is the forward kinematics of the controller's model at the motion
+    capture's base pose and the encoders' φ_m (:meth:`spacebot.control.Controller.end_point`,
+    :class:`spacebot.sim.sensors.MocapParams`); the angular rows of a 6-D task keep ẋ_e^d. The error then decays
+    as exp(−K_p t) where the law realises the commanded task velocity."""
 
 
 @dataclass(frozen=True)

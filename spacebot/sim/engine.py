@@ -245,6 +245,7 @@ def loop_spec(s: TrialSetup) -> Any:
         observer=observer_spec(s),
         sensors=sensor_spec(s),
         xdot_des_next=_floats(s.xdot_des_next).reshape(s.n_rows, len(s.controller.task_rows)),
+        x_des_next=_floats(s.x_des_next).reshape(s.n_rows, 3),
     )
 
 
@@ -301,6 +302,7 @@ def control_spec(s: TrialSetup) -> Any:
         true_feedback_scale=_floats(s.true_feedback_scale),
         rate_from_command=cfg.rate_reference == "command",
         law=law_spec(cfg),
+        position_gain_per_s=float(cfg.position_gain_per_s),
     )
 
 
@@ -318,7 +320,8 @@ def estimator_spec(estimator: AppendageEstimator, measured: Any) -> Any:
 
 def sensor_spec(s: TrialSetup) -> Any:
     """The sensors of trial ``s``, each channel with its columns of the noise table (white noise and the
-    walk's increments), and the encoder rate's difference window, as a ``SensorSpec``."""
+    walk's increments), the encoder rate's difference window and the motion capture's held frames, as a
+    ``SensorSpec``."""
     core = load_core()
     columns = noise_columns(s.robot.n_arm, len(s.measured))
     params = s.sensors.params
@@ -326,7 +329,14 @@ def sensor_spec(s: TrialSetup) -> Any:
         name: _channel(core, getattr(params, name), s.noise[:, columns[name]], s.noise[:, columns[f"{name}_drift"]])
         for name in CHANNELS
     }
-    return core.SensorSpec(**channels, encoder_rate_window=int(params.encoder_rate_window))
+    mocap, empty = params.mocap, np.zeros((0, 0))
+    return core.SensorSpec(
+        **channels,
+        encoder_rate_window=int(params.encoder_rate_window),
+        mocap_position=_channel(core, mocap.position, s.mocap.noise[:, :3], empty),
+        mocap_attitude=_channel(core, mocap.attitude, s.mocap.noise[:, 3:], empty),
+        mocap_source=_ints(s.mocap.source),
+    )
 
 
 def law_spec(cfg: Any) -> Any:

@@ -3,7 +3,9 @@
 ``run_trial(config)`` runs one trial of the paper's experiment and returns its :class:`Trial` log.
 At each control instant t_k = k Δt the loop samples the sensors, updates the eq. (19) estimator,
 computes φ̇_m^d with the configured law for the desired end-point velocity at t_k + Δt (the rate
-the ideal servo reaches by the end of the period), and advances the plant one period.
+the ideal servo reaches by the end of the period), and advances the plant one period. With
+``controller.position_gain_per_s`` = K_p > 0 the law is given ẋ_e^d + K_p (x_e^d − x̂_e) instead
+(:func:`spacebot.control.position_feedback`), x̂_e from the motion capture's base pose and the encoders.
 
 The same loop runs the 3-D servicers of :mod:`spacebot.model.registry` (``config.robot = "orbit-panda"``):
 
@@ -37,7 +39,7 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from spacebot.control import ControlInput
+from spacebot.control import ControlInput, position_feedback
 from spacebot.model.robot import index_slice
 from spacebot.sim.setup import DIVERGENCE_RATE, Progress, TrialSetup
 
@@ -55,6 +57,8 @@ def run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[flo
     coupling: np.ndarray | None = None
     c_hat_f: np.ndarray | None = None
     last_cmd: np.ndarray | None = None
+    gain = s.config.controller.position_gain_per_s
+    base_pose = np.zeros((s.n_rows, 6))  # the true base position and attitude at each t_k, for the motion capture
     for k in range(s.n_rows):
         q, v = plant.q, plant.v
         # the truth at t_k: the end point, the base's attitude and rate, the moment on each F/T sensor
@@ -77,7 +81,14 @@ def run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[flo
             phi_f_est, phidot_f_est = np.zeros(robot.n_app), np.zeros(robot.n_app)
             phi_f_est[measured], phidot_f_est[measured] = estimator.update(read.tau_ft)
         feedback = s.model_feedback(v, phidot_f_est)  # φ̇_f of the controller's model
-        inp = ControlInput(read.base_attitude, read.phi_m, read.phidot_m, feedback, s.xdot_des_next[k])
+        xdot_des = s.xdot_des_next[k]
+        if gain > 0.0:  # end-point position feedback: x̂_e at the motion capture's base pose and the encoders' φ_m
+            base_pose[k, :3], base_pose[k, 3:] = data.oMi[1].translation, attitude
+            frame = base_pose[s.mocap.source[k]]
+            position, base_rpy = sensors.mocap_read(frame[:3], frame[3:], s.mocap.noise[k])
+            x_hat = controller.end_point(position, base_rpy, read.phi_m)
+            xdot_des = position_feedback(xdot_des, s.x_des_next[k], x_hat, gain, controller.task_rows)
+        inp = ControlInput(read.base_attitude, read.phi_m, read.phidot_m, feedback, xdot_des)
 
         # the model (eq. 6-11) and the law (eq. 17, 18 or 25)
         dyn = controller.dynamics(inp)

@@ -24,7 +24,7 @@ from spacebot.sim.config import RootJoint, TrialConfig, robot_config
 from spacebot.sim.log import TrialLog, engine_widths
 from spacebot.sim.meta import EngineName, TrialMeta
 from spacebot.sim.plant import Plant
-from spacebot.sim.sensors import SensorSuite, preset
+from spacebot.sim.sensors import MocapTable, SensorSuite, preset
 from spacebot.sim.trajectory import QuinticProfile
 from spacebot.sim.trial import Trial, TrialDiverged
 
@@ -138,6 +138,13 @@ def model_joints(robot: SpaceRobot, model: SpaceRobot) -> tuple[np.ndarray, np.n
     return root, robot.stiffness[root] / model.stiffness
 
 
+def initial_end_point(robot: SpaceRobot, q: np.ndarray) -> np.ndarray:
+    """The end point of ``robot`` at configuration ``q``, world axes (3,) [m] (Pinocchio's forward kinematics)."""
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    return data.oMf[robot.end_point_frame_id].translation.copy()
+
+
 def _meta(config: TrialConfig, robot: SpaceRobot, model: SpaceRobot, mode_hz: float, engine: EngineName) -> TrialMeta:
     return TrialMeta(
         config=config,
@@ -176,6 +183,9 @@ class TrialSetup:
             joint whose estimate is fed back, and the factor of its true rate (:func:`model_joints`).
         noise: the sensor noise of every read, drawn up front from the seed (``SensorSuite.noise_table``).
         xdot_des_next: ẋ_e^d(t_k + Δt) over the controlled rows, one row per control instant [m/s, rad/s].
+        x_des_next: x_e^d(t_k + Δt), the desired end-point position from the plant's initial end point,
+            world axes, one row per control instant [m] (the position feedback's, ``controller.position_gain_per_s``).
+        mocap: the motion-capture frame held at each control instant (:meth:`SensorSuite.mocap_table`).
         n_rows: control instants logged, ``config.n_steps + 1``.
         log, meta: the log buffers and the trial's metadata (replaced, not mutated, when the trial
             stops early or the engine is picked).
@@ -194,6 +204,8 @@ class TrialSetup:
     true_feedback_scale: np.ndarray
     noise: np.ndarray
     xdot_des_next: np.ndarray
+    x_des_next: np.ndarray
+    mocap: MocapTable
     n_rows: int
     log: TrialLog
     meta: TrialMeta
@@ -273,6 +285,7 @@ def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: 
     # [linear; angular]: the angular rows (6-D tasks) are zero, the hand holds its initial orientation
     xdot_6 = np.hstack([profile.velocity(t + dt).reshape(n, 3), np.zeros((n, 3))])
     xdot_des_next = np.ascontiguousarray(xdot_6[:, list(task_rows)])
+    x_des_next = np.ascontiguousarray(profile.position(t + dt, initial_end_point(robot, plant.q)).reshape(n, 3))
     return TrialSetup(
         config=config,
         robot=robot,
@@ -287,6 +300,8 @@ def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: 
         true_feedback_scale=true_feedback_scale,
         noise=sensors.noise_table(n, robot.n_arm, len(measured)),
         xdot_des_next=xdot_des_next,
+        x_des_next=x_des_next,
+        mocap=sensors.mocap_table(n),
         n_rows=n,
         log=TrialLog(n, robot, dt, profile, len(measured)),
         meta=_meta(config, robot, believed, mode_frequency_hz(robot, plant.q), engine),

@@ -182,7 +182,17 @@ namespace
           return nb::make_tuple(Vec(self.phi_m), Vec(self.phidot_m), Vec(self.attitude), Vec(self.tau_ft));
         },
         "k"_a, "phi_m"_a, "phidot_m"_a, "attitude"_a, "tau_ft"_a,
-        "Read k from the true values: (phi_m, phidot_m, attitude, tau_ft) as the loop sees them.");
+        "Read k from the true values: (phi_m, phidot_m, attitude, tau_ft) as the loop sees them.")
+      .def(
+        "mocap",
+        [](Sensors & self, Index k, const Eigen::Vector3d & position, const Eigen::Vector3d & rpy)
+        {
+          if (k < 0 || k >= self.rows())
+            throw SpecError("k must be in [0, n_rows)");
+          self.mocap(k, position, rpy);
+          return nb::make_tuple(Vec(self.mocap_position), Vec(self.mocap_attitude));
+        },
+        "k"_a, "position"_a, "rpy"_a, "SensorSuite.mocap_read of the frame held at read k, its true pose given.");
 
     nb::class_<Laws>(m, "Laws", "The laws of spacebot.control on the model's blocks.")
       .def(nb::init<const LawSpec &, double>(), "spec"_a, "control_period_s"_a)
@@ -243,6 +253,14 @@ namespace
         },
         "base_attitude"_a, "phi_m"_a, "phidot_m"_a, "phidot_f"_a)
       .def("coupled_dynamics", &Controller::coupled_dynamics, "zero_momentum"_a = false, "Eq. (6)-(11).")
+      .def(
+        "end_point",
+        [](Controller & self, const Eigen::Vector3d & position, const Eigen::Vector3d & rpy, const Vec & phi_m)
+        {
+          expect_size("phi_m", phi_m.size(), self.arm_joints());
+          return Vec(self.end_point(position, rpy, phi_m));
+        },
+        "base_position"_a, "base_attitude"_a, "phi_m"_a, "Controller.end_point: x_hat at the base pose and phi_m.")
       .def("authority_at", &Controller::authority_at, "q"_a, "dynamics.null_space_authority at q (v = 0).")
       .def("authority_gradient", [](Controller & self) { return Vec(self.authority_gradient()); },
            "dynamics.null_space_gamma_gradient at the model state.")

@@ -841,6 +841,30 @@ namespace spacebot
       J_g.noalias() -= J.leftCols(n_base) * X; // eq. (10)
     }
 
+    /// Controller.end_point: x̂_e, the model's end point (φ_f = 0, eq. 20-21) with its base at (position, rpy)
+    /// and the arm at phi_m, world axes: forward kinematics into the controller's third data.
+    Eigen::Vector3d end_point(const Eigen::Vector3d & position, const Eigen::Vector3d & rpy, const Vec & phi_m)
+    {
+      if (planar)
+      {
+        fq[0] = position[0];
+        fq[1] = position[1];
+        fq[2] = std::cos(rpy[2]);
+        fq[3] = std::sin(rpy[2]);
+      }
+      else
+      {
+        fq.head<3>() = position;
+        const Eigen::Matrix3d R = pinocchio::rpy::rpyToMatrix(rpy[0], rpy[1], rpy[2]);
+        fq.segment<4>(3) = Eigen::Quaterniond(R).coeffs();
+      }
+      for (Index i = 0; i < n_arm; ++i)
+        fq[arm_q[size_t(i)]] = phi_m[i];
+      pinocchio::forwardKinematics(model, fdata, fq);
+      pinocchio::updateFramePlacement(model, fdata, fid);
+      return fdata.oMf[fid].translation();
+    }
+
     /// Controller.dynamics: the model state of the readings, then eq. (6)-(11) with zero momentum.
     void dynamics(const Eigen::Vector3d & attitude, const Vec & phi_m, const Vec & phidot_m, const Vec & phidot_f)
     {
@@ -986,14 +1010,14 @@ namespace spacebot
 
   private:
     Model model;
-    Data data, gdata;
+    Data data, gdata, fdata; // fdata: end_point()'s
     pinocchio::FrameIndex fid;
     // workspace of authority_gradient() and gamma_of()
     Vec gq, gdq, grad_gamma, sigma_inv, extra;
     Mat gH, gH_bc, gX, gH_hat, gJ_g, gJ_t, P_exact, hP_exact;
     Data::Matrix6x gJ;
     Eigen::LLT<Mat> gllt;
-    Vec q0, q_, v_, zero, c, c_hat, y, v_r;
+    Vec q0, q_, v_, zero, c, c_hat, y, v_r, fq;
     Indices arm_q, arm_v, app_v, r, rows;
     Index n_base = 0, n_arm = 0, n_app = 0;
     bool planar = false, rate_from_command = false, has_last_cmd = false;
@@ -1008,11 +1032,13 @@ namespace spacebot
     , model(m.first)
     , data(m.first)
     , gdata(m.first)
+    , fdata(m.first)
     , fid(m.second)
     {
       const Index nv = model.nv;
       expect_size("control.q0", spec.q0.size(), model.nq);
       q0 = spec.q0;
+      fq = q0;
       arm_q = indices("control.arm_q", spec.arm_q, model.nq);
       arm_v = indices("control.arm_v", spec.arm_v, nv);
       app_v = indices("control.app_v", spec.app_v, nv);
@@ -1295,6 +1321,12 @@ namespace spacebot
       }
       if (spec.encoder_rate_window < 0)
         throw SpecError("sensors.encoder_rate_window must be >= 0");
+      expect_shape("sensors.mocap_position.noise", spec.mocap_position.noise, n_rows, 3);
+      expect_shape("sensors.mocap_attitude.noise", spec.mocap_attitude.noise, n_rows, 3);
+      if (spec.mocap_position.drifts || spec.mocap_attitude.drifts)
+        throw SpecError("sensors.mocap_position.drifts: the motion capture does not drift");
+      mocap_source = indices("sensors.mocap_source", spec.mocap_source, n_rows);
+      expect_size("sensors.mocap_source", Index(mocap_source.size()), n_rows);
       window = Index(spec.encoder_rate_window);
       phi_m.resize(n_arm);
       phidot_m.resize(n_arm);
@@ -1345,8 +1377,26 @@ namespace spacebot
       started = true;
     }
 
+    /// SensorSuite.mocap_read of the frame held at read k, whose true pose is (position, rpy): mocap_position,
+    /// mocap_attitude. The true pose is the plant's at mocap_row(k).
+    void mocap(Index k, const Eigen::Vector3d & position, const Eigen::Vector3d & rpy)
+    {
+      double no_walk = 0.0;
+      for (Index i = 0; i < 3; ++i)
+      {
+        mocap_position[i] = channel(spec.mocap_position, no_walk, k, i, position[i]);
+        mocap_attitude[i] = channel(spec.mocap_attitude, no_walk, k, i, rpy[i]);
+      }
+    }
+
+    /// The control instant whose true base pose the frame held at read k measured (≤ k).
+    Index mocap_row(Index k) const
+    {
+      return mocap_source[size_t(k)];
+    }
+
     Vec phi_m, phidot_m, tau_ft; // the readings of the last read
-    Eigen::Vector3d attitude;
+    Eigen::Vector3d attitude, mocap_position, mocap_attitude;
 
     /// The reads the drawn noise covers (k = 0 … rows() − 1).
     Index rows() const
@@ -1362,6 +1412,7 @@ namespace spacebot
     Vec walk_angle, walk_rate, walk_ft; // the offsets' walks b_k
     Eigen::Vector3d walk_attitude;
     Mat history; // the last N angle readings, the oldest at row `oldest`
+    Indices mocap_source;
 
     /// One value of a channel at read k: the walk advanced by its increment, then sensors.imperfect:
     /// value + offset + (noise + walk), quantised (np.rint: half to even).
@@ -1452,8 +1503,9 @@ namespace spacebot
     pinocchio::FrameIndex fid;
     Indices arm_q, arm_v, app_q, app_v, measured, feedback_joints;
     Vec K, D, true_feedback_scale;
-    Mat xdot_des;
-    double dt = 0, divergence_rate = 0;
+    Mat xdot_des, x_des, base_pose; // base_pose: the true base position and rpy at each t_k (the motion capture's)
+    Indices task_rows;
+    double dt = 0, divergence_rate = 0, position_gain = 0;
     bool feedback_true = false, use_observer = false, has_prev_cmd = false;
     Vec prev_cmd, prev_rate, arm_accel;
     Vec phi_m, phidot_m, phi_f, phidot_f, tau_true, phi_est, phidot_est, feedback,
@@ -1498,6 +1550,17 @@ namespace spacebot
       expect_shape(
         "xdot_des_next", spec.xdot_des_next, n_rows, Index(spec.control.task_rows.size()));
       xdot_des = spec.xdot_des_next;
+      expect_shape("x_des_next", spec.x_des_next, n_rows, 3);
+      x_des = spec.x_des_next;
+      task_rows = indices("control.task_rows", spec.control.task_rows, 6);
+      position_gain = spec.control.position_gain_per_s;
+      if (!(position_gain >= 0.0))
+        throw SpecError("control.position_gain_per_s must be >= 0");
+      for (Index i = 0; i < n_rows; ++i)
+        if (sensors.mocap_row(i) > i)
+          throw SpecError("sensors.mocap_source: a frame is read before it is taken, at row " + std::to_string(i));
+      if (position_gain > 0.0)
+        base_pose = Mat::Zero(n_rows, 6);
       phi_m.resize(n_arm);
       phidot_m.resize(n_arm);
       phi_f.resize(n_app);
@@ -1583,6 +1646,17 @@ namespace spacebot
         feedback[Index(i)] = feedback_true ? phidot_f[j] * true_feedback_scale[Index(i)] : phidot_est[j];
       }
       xdot_row = xdot_des.row(k).transpose();
+      if (position_gain > 0.0) // end-point position feedback: x̂_e at the motion capture's pose and the encoders' φ_m
+      {
+        base_pose.row(k).head<3>() = data.oMi[1].translation().transpose();
+        base_pose.row(k).tail<3>() = attitude.transpose();
+        const Index src = sensors.mocap_row(k);
+        sensors.mocap(k, base_pose.row(src).head<3>().transpose(), base_pose.row(src).tail<3>().transpose());
+        const Eigen::Vector3d x_hat = controller.end_point(sensors.mocap_position, sensors.mocap_attitude, phi_m_read);
+        for (size_t i = 0; i < task_rows.size(); ++i) // control.position_feedback: the linear rows
+          if (task_rows[i] < 3)
+            xdot_row[Index(i)] += position_gain * (x_des(k, task_rows[i]) - x_hat[task_rows[i]]);
+      }
       const auto & hg = pinocchio::computeCentroidalMomentum(model, data); // the kinematics of (q, v) above
       // the log row k
       Eigen::Map<Vec>(log.q + k * nq, nq) = q;

@@ -131,7 +131,8 @@ namespace spacebot
   X(Ints, feedback_joints, "per model appendage joint: the plant's phi_f index whose estimate it is fed")           \
   X(Vec, true_feedback_scale, "per model appendage joint: the factor of that plant joint's true rate")              \
   X(bool, rate_from_command, "eq. (16)-(17) build on the previous command (rate_reference)")                         \
-  X(LawSpec, law, "the law and its gains")
+  X(LawSpec, law, "the law and its gains")                                                                           \
+  X(double, position_gain_per_s, "K_p: the law is given xdot_des + K_p (x_des - x_hat) on the linear rows [1/s]")
   SPACEBOT_SPEC_STRUCT(ControlSpec, SPACEBOT_CONTROL_SPEC)
 
   /// spacebot.estimator.AppendageEstimator on the F/T-measured joints: eq. (19) and the low-passed difference.
@@ -161,7 +162,10 @@ namespace spacebot
   X(ChannelSpec, gyro_angle, "the base's roll, pitch, yaw [rad]")                                                    \
   X(ChannelSpec, gyro_rate, "the base's angular rate [rad/s] (drawn, not used by the loop)")                         \
   X(ChannelSpec, ft_torque, "tau_ft of each measured joint [N m]")                                                  \
-  X(long, encoder_rate_window, "N: phidot_m differenced from the angle readings over N periods (0: its own channel)")
+  X(long, encoder_rate_window, "N: phidot_m differenced from the angle readings over N periods (0: its own channel)") \
+  X(ChannelSpec, mocap_position, "the motion capture's base position [m], noise n_rows x 3 (held frames; no walk)")  \
+  X(ChannelSpec, mocap_attitude, "the motion capture's base roll, pitch, yaw [rad], noise n_rows x 3")                \
+  X(Ints, mocap_source, "n_rows: the control instant whose true base pose the held frame measured")
   SPACEBOT_SPEC_STRUCT(SensorSpec, SPACEBOT_SENSOR_SPEC)
 
   /// spacebot.observer.ModalObserver at the start of the trial: state [phi_f; phidot_f; b], b the F/T offsets.
@@ -189,7 +193,8 @@ namespace spacebot
   X(EstimatorSpec, estimator, "the eq. (19) estimator")                                                              \
   X(ObserverSpec, observer, "the model-based observer")                                                              \
   X(SensorSpec, sensors, "the sensors and their noise")                                                              \
-  X(Mat, xdot_des_next, "n_rows x task rows: the desired end-point velocity at t_k + dt [m/s, rad/s]")
+  X(Mat, xdot_des_next, "n_rows x task rows: the desired end-point velocity at t_k + dt [m/s, rad/s]")             \
+  X(Mat, x_des_next, "n_rows x 3: the desired end-point position at t_k + dt, world axes [m]")
   SPACEBOT_SPEC_STRUCT(TrialSpec, SPACEBOT_TRIAL_SPEC)
 
   // ---------------------------------------------------------------------------------------------
