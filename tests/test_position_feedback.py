@@ -223,6 +223,24 @@ def test_compiled_default_experiment_agrees() -> None:
     assert_engines_agree(compiled.trial(), python.trial(), "default experiment, K_p = 3")
 
 
+@pytest.mark.parametrize(
+    ("robot", "overrides"),
+    [
+        ("orbit-panda", {"sensors.preset": "servicer"}),  # a 6-D task (angular rows uncorrected), 10 Hz frames
+        ("paper", {"root": "planar", "plant.appendage": "virtual-joint"}),  # x, y and the yaw of the planar root
+    ],
+)
+def test_compiled_agrees_on_other_robots(robot: str, overrides: dict[str, object]) -> None:
+    """K_p > 0 on the 6-D Panda servicer with its sensors and on the planar root, both engines to 1e-9."""
+    require_compiled()
+    config = with_overrides(robot_config(robot), {"duration_s": 0.5, GAIN: 2.0, **overrides})
+    python = prepare_trial(config)
+    run_python(python, None, None)
+    compiled = prepare_trial(config)
+    run_compiled(compiled, None, None)
+    assert_engines_agree(compiled.trial(), python.trial(), f"{robot} {overrides}")
+
+
 def test_compiled_twins(rng) -> None:  # type: ignore[no-untyped-def]
     """Controller.end_point and the motion capture's read, each against its C++ twin."""
     require_compiled()
