@@ -366,7 +366,7 @@ def test_drift_variance_grows_linearly_in_time() -> None:
 @pytest.mark.parametrize("name", ["lab", "servicer", "ideal"])
 def test_compiled_sensor_read_equals_python(name: str, rng: np.random.Generator) -> None:
     """The C++ read (``_core.twins.Sensors``) of the spec the loop gets equals :meth:`SensorSuite.read`
-    read by read, window, walks and quantisation included."""
+    read by read, window, walks and quantisation included, and its motion-capture read :meth:`SensorSuite.mocap_read`."""
     require_compiled()
     from spacebot.sim.engine import _channel, load_core
 
@@ -376,7 +376,11 @@ def test_compiled_sensor_read_equals_python(name: str, rng: np.random.Generator)
     python = SensorSuite(params, seed=5, control_period_s=DT)
     table = python.noise_table(n_reads, n_arm, n_ft)
     columns = noise_columns(n_arm, n_ft)
+    mocap = python.mocap_table(n_reads)
     spec = core.SensorSpec(
+        mocap_position=_channel(core, params.mocap.position, mocap.noise[:, :3], np.zeros((0, 0))),
+        mocap_attitude=_channel(core, params.mocap.attitude, mocap.noise[:, 3:], np.zeros((0, 0))),
+        mocap_source=mocap.source.tolist(),
         **{
             c: _channel(core, getattr(params, c), table[:, columns[c]], table[:, columns[f"{c}_drift"]])
             for c in CHANNELS
@@ -396,4 +400,7 @@ def test_compiled_sensor_read_equals_python(name: str, rng: np.random.Generator)
         want = python.read(*truth, noise=table[k])
         got = cpp.read(k, truth[0], truth[1], truth[2], truth[4])
         for g, w in zip(got, (want.phi_m, want.phidot_m, want.base_attitude, want.tau_ft), strict=True):
+            np.testing.assert_array_equal(g, w)
+        pose = rng.uniform(-1, 1, 3), rng.uniform(-0.5, 0.5, 3)
+        for g, w in zip(cpp.mocap(k, *pose), python.mocap_read(*pose, mocap.noise[k]), strict=True):
             np.testing.assert_array_equal(g, w)
