@@ -299,7 +299,9 @@ class ControllerConfig(_Validated):
     """On the linear task rows of any law; x̂_e is the forward kinematics of the controller's model at the motion
     capture's base pose and the encoders' φ_m (:meth:`spacebot.control.Controller.end_point`,
     :class:`spacebot.sim.sensors.MocapParams`); the angular rows of a 6-D task keep ẋ_e^d. The error then decays
-    as exp(−K_p t) where the law realises the commanded task velocity."""
+    as exp(−K_p t) where the law realises the commanded task velocity (eq. 18 with φ̇_f fed back). Eq. (25)
+    does not: its model is the locked robot, so the end point carries the vibration, and the correction,
+    chasing that motion with the arm, excites the appendage further."""
 
 
 @dataclass(frozen=True)

@@ -13,9 +13,10 @@ those, the others fed back as zero), and :class:`spacebot.observer.ModalObserver
 matrices Python built, Ĥ_f re-discretised every step).
 
 **The boundary.** Python sets the trial up (:func:`spacebot.sim.setup.prepare_trial`): the models, the
-gains, the filter coefficients, the desired end-point velocities and the sensor noise table, drawn
-up front from the seed (:meth:`spacebot.sim.sensors.SensorSuite.noise_table`), so that both engines
-consume the very same noise. :func:`loop_spec` copies all of it into the typed structs of
+gains, the filter coefficients, the desired end-point velocities and positions, the sensor noise table
+and the motion capture's held frames, drawn up front from the seed
+(:meth:`spacebot.sim.sensors.SensorSuite.noise_table`, :meth:`~spacebot.sim.sensors.SensorSuite.mocap_table`),
+so that both engines consume the very same noise. :func:`loop_spec` copies all of it into the typed structs of
 ``spacebot/sim/_loop/spec.hpp`` (``TrialSpec`` and its parts, bound with nanobind: a missing, unknown
 or mistyped field is a ``TypeError`` naming it), from public attributes only; the constants the two
 engines share (:data:`spacebot.sim.setup.DIVERGENCE_RATE`, :data:`spacebot.control.ROW_PINV_EPS`,

@@ -24,7 +24,8 @@ is zero and read k < N differences over θ̃_0. ``N = 0`` keeps the rate a chann
 rate plus its noise (white noise when ``std > 0``). The suite therefore has state (the window and the
 walks): :meth:`SensorSuite.reset` clears it.
 
-**Random stream.** A :class:`SensorSuite` owns one ``np.random.default_rng(seed)`` (PCG64). Each
+**Random stream.** A :class:`SensorSuite` owns ``np.random.default_rng(seed)`` (PCG64) for the five
+channels below (and a child stream for the motion capture: **Motion capture** below). Each
 read draws ``standard_normal(n)`` once per channel whose ``std > 0``, then once per channel whose
 ``drift_per_sqrt_s > 0``, each time in this fixed channel order (channels with a zero figure draw
 nothing):
