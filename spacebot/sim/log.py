@@ -19,7 +19,7 @@ import pinocchio as pin
 from spacebot.model.panels import panel_layouts, panel_tip_deflections
 from spacebot.model.robot import SpaceRobot
 from spacebot.sim.meta import TrialMeta
-from spacebot.sim.trajectory import QuinticProfile
+from spacebot.sim.trajectory import Profile
 from spacebot.sim.trial import Trial
 
 ENGINE_FIELDS: Mapping[str, str | int] = MappingProxyType(
@@ -57,7 +57,7 @@ class TrialLog:
     and are filled in :meth:`trial`.
     """
 
-    def __init__(self, n: int, robot: SpaceRobot, dt: float, profile: QuinticProfile, n_ft: int | None = None) -> None:
+    def __init__(self, n: int, robot: SpaceRobot, dt: float, profile: Profile, n_ft: int | None = None) -> None:
         widths = engine_widths(robot, robot.n_app if n_ft is None else n_ft)
         self.arrays = {k: np.full((n, w), np.nan) for k, w in widths.items()}
         self.n = 0

@@ -1,12 +1,43 @@
-"""The desired end-point motion, eq. (22)-(24): a quintic (minimum-jerk) rest-to-rest profile."""
+"""The desired end-point motion, eq. (22)-(24): a quintic (minimum-jerk) rest-to-rest profile.
+
+:class:`Profile` is what the loop's set-up and the log read of a profile; the quintic is one, the input-shaped
+quintic of :mod:`spacebot.sim.shaping` another.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
 from spacebot.errors import ParameterError
+
+
+class Profile(Protocol):
+    """A rest-to-rest end-point motion along a fixed direction u: what the set-up and the log read.
+
+    ``duration_s`` is the end of the motion (zero speed from then on), ``distance_m`` the distance reached there.
+    """
+
+    @property
+    def distance_m(self) -> float: ...
+
+    @property
+    def duration_s(self) -> float: ...
+
+    @property
+    def direction(self) -> tuple[float, float, float]: ...
+
+    def distance(self, t: np.ndarray | float) -> np.ndarray: ...
+
+    def speed(self, t: np.ndarray | float) -> np.ndarray: ...
+
+    def acceleration(self, t: np.ndarray | float) -> np.ndarray: ...
+
+    def position(self, t: np.ndarray | float, start: np.ndarray) -> np.ndarray: ...
+
+    def velocity(self, t: np.ndarray | float) -> np.ndarray: ...
 
 
 @dataclass(frozen=True)
@@ -51,6 +82,14 @@ class QuinticProfile:
         s = self._clip(t)
         inside = (t >= 0.0) & (t < self.duration_s)
         return np.where(inside, 3 * a * s**2 + 4 * b * s**3 + 5 * c * s**4, 0.0)
+
+    def acceleration(self, t: np.ndarray | float) -> np.ndarray:
+        """The derivative of eq. (23), 6 a t + 12 b t² + 20 c t³ [m/s²], on [0, t_f), zero elsewhere."""
+        a, b, c = self.coefficients
+        t = np.asarray(t, dtype=float)
+        s = self._clip(t)
+        inside = (t >= 0.0) & (t < self.duration_s)
+        return np.where(inside, 6 * a * s + 12 * b * s**2 + 20 * c * s**3, 0.0)
 
     def position(self, t: np.ndarray | float, start: np.ndarray) -> np.ndarray:
         """Desired end-point position(s), start + distance(t) u: shape (3,) or (N, 3)."""
