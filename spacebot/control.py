@@ -7,7 +7,7 @@ axes): x_e, y_e in the paper's experiment, all six for the Panda servicer, the p
 - eq. (16): :func:`suppression_acceleration`, eq. (17): :func:`suppression_control`;
 - eq. (18): :func:`simultaneous_control` (eq. 12 with the desired velocity, eq. 17 in its null space),
   with ``null_space = "authority"`` plus :func:`authority_acceleration` in that null space;
-- eq. (25): :func:`rigid_control`;
+- eq. (25): :func:`rigid_control` (``kind = "rigid"``, and ``"shaped"`` on the input-shaped profile);
 - the pseudo-inverses they use: :func:`damped_pinv` (J_gm⁺), :func:`suppression_pinv` (Ĥ_fm⁺).
 """
 
@@ -37,6 +37,9 @@ ROW_PINV_EPS = 1e-12
 
 AUTHORITY_GRADIENT_FLOOR = 1e-12
 """Below this |∇γ| :func:`authority_acceleration` is zero (no direction to follow)."""
+
+RIGID_MODEL_KINDS = ("rigid", "shaped")
+"""The kinds whose law is eq. (25) on the appendage-locked model; ``shaped`` tracks an input-shaped profile."""
 
 CHAIN_DAMPING_FRACTION = 1e-2
 """For an appendage of several virtual joints, Ĥ_fm⁺ is damped below σ_min = this × σ_max (see
@@ -256,7 +259,7 @@ class Controller:
         self.cfg, self.dt = cfg, control_period_s
         self.task_rows = tuple(int(r) for r in task_rows)
         self._rows = task_index(self.task_rows)
-        self.model_robot = robot.locked() if cfg.kind == "rigid" else robot
+        self.model_robot = robot.locked() if cfg.kind in RIGID_MODEL_KINDS else robot
         self._data = self.model_robot.model.createData()
         self._gradient_data = self.model_robot.model.createData()
         self._q = self.model_robot.initial_configuration()
@@ -329,7 +332,7 @@ class Controller:
         """The configured law (eq. 25, 17 or 18) on the model ``dyn``, clipped to ``max_command_radps``; the
         command is kept as :attr:`last_command` for the next call's reference rate."""
         cfg = self.cfg
-        if cfg.kind == "rigid":
+        if cfg.kind in RIGID_MODEL_KINDS:  # "shaped": the shaping is in xdot_des (spacebot.sim.shaping)
             cmd = rigid_control(dyn, inp.xdot_des, cfg, self._rows)
         else:
             ref = self.reference_rate(inp.phidot_m)

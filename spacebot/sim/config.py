@@ -44,9 +44,13 @@ else:  # pragma: no cover
 INF = math.inf
 T = TypeVar("T")
 
-ControllerKind = Literal["rigid", "simultaneous", "suppression"]
+ControllerKind = Literal["rigid", "simultaneous", "suppression", "shaped"]
 """``rigid``: eq. (25), the appendage-locked model; ``suppression``: eq. (17), the appendage damped with no
-end-point task; ``simultaneous``: eq. (18), the end-point task with the suppression in its null space."""
+end-point task; ``simultaneous``: eq. (18), the end-point task with the suppression in its null space;
+``shaped``: eq. (25) tracking the end-point profile convolved with an input shaper (:mod:`spacebot.sim.shaping`)."""
+ShaperKind = Literal["zvd", "zv"]
+"""The input shaper of ``controller.kind = "shaped"`` (Singer & Seering): ``zv``, zero vibration at the model's
+mode, T_d / 2 longer; ``zvd``, zero vibration and zero derivative in frequency, T_d longer."""
 Feedback = Literal["estimated", "true"]
 EstimatorKind = Literal["eq19", "observer"]
 SensorPreset = Literal["ideal", "lab", "servicer"]
@@ -290,6 +294,10 @@ class ControllerConfig(_Validated):
     measured rates either way. Built on the command, eq. (17) integrates in the controller: where the
     servo cannot follow (a rate limit below ``max_command_radps``, a torque limit held for long) the
     commands wind up to ``max_command_radps``, so keep that bound at or below the servo's rate limit."""
+    shaper: ShaperKind = "zvd"
+    """The shaper of ``kind = "shaped"``, tuned on the model's mode at the initial configuration. ZVD by default:
+    on the paper's move it leaves 0.44 of the rigid law's residual vibration, ZV 0.69 (no better than a slower
+    quintic), and its residual grows with the square of a frequency error, ZV's linearly (:mod:`spacebot.sim.shaping`)."""
 
 
 @dataclass(frozen=True)

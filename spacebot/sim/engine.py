@@ -332,7 +332,7 @@ def sensor_spec(s: TrialSetup) -> Any:
 def law_spec(cfg: Any) -> Any:
     """The law of a :class:`spacebot.sim.config.ControllerConfig`, with the constants of :mod:`spacebot.control`."""
     return load_core().LawSpec(
-        kind=str(cfg.kind),
+        kind="rigid" if cfg.kind == "shaped" else str(cfg.kind),  # shaped: eq. (25), the shaping in the ẋ_e^d table
         D_c=float(cfg.D_c),
         D_q=float(cfg.D_q),
         singular_value_threshold=float(cfg.singular_value_threshold),

@@ -25,7 +25,8 @@ from spacebot.sim.log import TrialLog, engine_widths
 from spacebot.sim.meta import EngineName, TrialMeta
 from spacebot.sim.plant import Plant
 from spacebot.sim.sensors import SensorSuite, preset
-from spacebot.sim.trajectory import QuinticProfile
+from spacebot.sim.shaping import ShapedProfile, tuned_shaper
+from spacebot.sim.trajectory import Profile, QuinticProfile
 from spacebot.sim.trial import Trial, TrialDiverged
 
 Progress = Callable[[int, int], None]
@@ -267,7 +268,10 @@ def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: 
             params = ObserverParams(disturbance_nm_per_sqrt_hz=q_w)
         observer = ModalObserver.from_robot(believed, dt, params, measured=measured.tolist())
     traj = config.trajectory
-    profile = QuinticProfile(traj.distance_m, traj.duration_s, traj.direction)
+    quintic = QuinticProfile(traj.distance_m, traj.duration_s, traj.direction)
+    profile: Profile = quintic
+    if config.controller.kind == "shaped":  # eq. (25) on the quintic convolved with the model's shaper
+        profile = ShapedProfile(quintic, tuned_shaper(config.controller.shaper, believed))
     n = config.n_steps + 1
     t = np.arange(n) * dt
     # [linear; angular]: the angular rows (6-D tasks) are zero, the hand holds its initial orientation
