@@ -136,6 +136,7 @@ def test_trial_uses_the_shaper_of_the_believed_model(robot: spacebot.SpaceRobot)
     shaper = shaper_for(config, robot)
     assert isinstance(s.log.profile, ShapedProfile) and s.log.profile.shaper == shaper
     assert shaper is not None and shaper.kind == "zvd"
+    assert shaper_for(config) == shaper  # the config's robot, loaded
     believed = robot.perturbed(appendage_mass=0.2)
     assert shaper.frequency_hz == pytest.approx(mode_frequency_hz(believed, believed.initial_configuration()))
     assert shaper.frequency_hz < mode_frequency_hz(robot, robot.initial_configuration())  # heavier: slower

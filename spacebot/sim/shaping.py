@@ -34,19 +34,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg
 
 from spacebot.dynamics import coupled_dynamics, mode_frequency_hz
 from spacebot.errors import ParameterError
+from spacebot.model.registry import get_robot
 from spacebot.model.robot import SpaceRobot
-from spacebot.sim.config import ShaperKind
+from spacebot.sim.config import ShaperKind, TrialConfig
 from spacebot.sim.trajectory import QuinticProfile
-
-if TYPE_CHECKING:
-    from spacebot.sim.config import TrialConfig
 
 AMPLITUDE_SUM_TOLERANCE = 1e-12
 """How far from 1 a shaper's amplitudes may sum (the shaped move then reaches x_f)."""
@@ -179,10 +176,8 @@ def shaper_for(config: TrialConfig, robot: SpaceRobot | None = None) -> Shaper |
     """
     if config.controller.kind != "shaped":
         return None
-    if robot is None:
-        from spacebot.sim.setup import robot_for  # setup imports this module
-
-        robot = robot_for(config)
+    if robot is None:  # as spacebot.sim.setup.robot_for
+        robot = get_robot(config.robot or "paper", root=config.root)
     err = config.model_error
     if (err.stiffness, err.appendage_mass, err.base_inertia) != (0.0, 0.0, 0.0):
         robot = robot.perturbed(
