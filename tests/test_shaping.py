@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -21,11 +22,12 @@ from tests.conftest import assert_engines_agree, require_compiled
 
 MODES = [(0.6, 0.0), (0.8, 0.05), (1.3, 0.2)]
 """(f [Hz], ζ) design points."""
+Design = Callable[[float, float], Shaper]
 
 
 @pytest.mark.parametrize("make", [zv, zvd])
 @pytest.mark.parametrize(("f", "zeta"), MODES)
-def test_amplitudes_positive_sum_to_one_and_cancel_the_mode(make, f: float, zeta: float) -> None:  # type: ignore[no-untyped-def]
+def test_amplitudes_positive_sum_to_one_and_cancel_the_mode(make: Design, f: float, zeta: float) -> None:
     s = make(f, zeta)
     assert all(a > 0 for a in s.amplitudes) and math.fsum(s.amplitudes) == pytest.approx(1.0, abs=1e-14)
     assert s.times_s[0] == 0.0
@@ -86,7 +88,7 @@ def test_damped_oscillator_driven_by_the_shaped_profile_is_left_at_rest() -> Non
 
 
 @pytest.mark.parametrize("make", [zv, zvd])
-def test_shaped_profile_is_consistent_and_reaches_the_goal(make) -> None:  # type: ignore[no-untyped-def]
+def test_shaped_profile_is_consistent_and_reaches_the_goal(make: Design) -> None:
     base = QuinticProfile(distance_m=0.2, duration_s=3.0, direction=(0.0, 1.0, 0.0))
     p = ShapedProfile(base, make(0.8, 0.05))
     assert p.duration_s == pytest.approx(3.0 + p.shaper.duration_s)
