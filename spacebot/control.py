@@ -8,6 +8,8 @@ axes): x_e, y_e in the paper's experiment, all six for the Panda servicer, the p
 - eq. (18): :func:`simultaneous_control` (eq. 12 with the desired velocity, eq. 17 in its null space),
   with ``null_space = "authority"`` plus :func:`authority_acceleration` in that null space;
 - eq. (25): :func:`rigid_control`;
+- reaction null-space control (ref. [6]): :func:`reactionless_control`, the coupling into the appendage
+  joint prescribed (zero during the move, eq. 16's damping after it), the task in its null space;
 - the pseudo-inverses they use: :func:`damped_pinv` (J_gm⁺), :func:`suppression_pinv` (Ĥ_fm⁺).
 """
 
@@ -217,6 +219,73 @@ def simultaneous_control(
     return primary + secondary
 
 
+def reactionless_control(
+    dyn: CoupledDynamics,
+    phidot_m: np.ndarray,
+    phidot_f: np.ndarray,
+    xdot_des: np.ndarray,
+    moving: bool,
+    dt: float,
+    cfg: ControllerConfig,
+    rows: Rows = _ROWS,
+) -> np.ndarray:
+    """Reaction null-space control (Nenchev et al., the paper's ref. [6]) on the flexible model of eq. (6)-(11).
+
+    The appendage's row of eq. (7), Ĥ_f φ̈_f + Ĥ_fm φ̈_m + ĉ_f = −K_f φ_f − D_f φ̇_f, is driven by the arm
+    through the coupling momentum h = Ĥ_fm φ̇_m: ḣ = Ĥ_fm φ̈_m + (dĤ_fm/dt) φ̇_m is the reaction the arm
+    puts on the virtual joint. The law prescribes h = h_d with the arm motions the end-point task leaves
+    free (the reaction null space within the task's null space):
+
+        φ̇_m^d = J_gm⁺ r + P (Ĥ_fm P)⁺ (h_d − Ĥ_fm J_gm⁺ r),   r = ẋ_e^d − J_gf φ̇_f,   P = I − J_gm⁺ J_gm.
+
+    J_gm P = 0, so the task row of eq. (12), J_gm φ̇_m^d + J_gf φ̇_f = ẋ_e^d, holds wherever J_gm⁺ is exact
+    (as in eq. 18); Ĥ_fm φ̇_m^d = Ĥ_fm J_gm⁺ r + (Ĥ_fm P)(Ĥ_fm P)⁺ (h_d − Ĥ_fm J_gm⁺ r) = h_d wherever
+    Ĥ_fm P has full row rank and (Ĥ_fm P)⁺ is exact. With the paper's 3 arm joints, a 2-row task and one
+    virtual joint the system [J_gm; Ĥ_fm] φ̇_m^d = [r; h_d] is square and this is its unique solution:
+    the same as putting the constraint first and the task in P_f = I − Ĥ_fm⁺ Ĥ_fm. The priority only
+    decides which of the two gives way where they conflict (below).
+
+    h_d, by phase (``moving``: the desired velocity of this period is inside the move, t < t_f):
+
+    - during the move, h_d = 0: the arm's motion puts no coupling momentum into the appendage joint
+      (Ĥ_fm φ̈_m = −(dĤ_fm/dt) φ̇_m only, second order in the rates, like ĉ_f);
+    - after it, eq. (16) projected on the coupling: Ĥ_fm φ̈_m^d = D_c φ̇_f − ĉ_f − D_q Ĥ_fm φ̇_m (one joint:
+      Ĥ_fm Ĥ_fm⁺ = 1), held over the period as eq. (17) holds φ̈_m^d:
+      h_d = h_ref + Δt (D_c φ̇_f − ĉ_f − D_q h_ref), h_ref = Ĥ_fm φ̇_m with ``phidot_m`` eq. (17)'s reference
+      rate (:meth:`Controller.reference_rate`). The appendage's row then reads, to first order,
+      Ĥ_f φ̈_f = −K_f φ_f − (D_f + D_c) φ̇_f + D_q h: the damping D_c of eq. (14), all of it realised where
+      the constraint is (eq. 18 realises only its null-space share), while the task part holds the end
+      point (ẋ_e^d = 0). This is the vibration damping Nenchev pairs with the reactionless motion.
+
+    The fallback. The constraint and the task conflict where Ĥ_fm lies in the row space of J_gm: eq. (18)'s
+    algorithmic singularity, γ = |Ĥ_fm P|² / |Ĥ_fm|² → 0 (:func:`spacebot.dynamics.null_space_gamma`),
+    where the exact null-space rate grows as 1/√γ. (Ĥ_fm P)⁺ is :func:`damped_pinv` with threshold and
+    damping √γ_0 σ_max(Ĥ_fm), γ_0 = ``cfg.relaxation_gamma``: exact for γ ≥ γ_0; below it σ² + λ² =
+    γ_0 σ_max² (σ = √γ |Ĥ_fm| for one joint), so the null-space rate falls as √γ towards the conflict
+    instead of growing as 1/√γ, and is never above |h_d − Ĥ_fm J_gm⁺ r| / (√γ_0 σ_max(Ĥ_fm)). The end-point
+    task is kept there, the coupling gives way: the end point is the mission, and nothing later
+    returns a lost end point to its path (the law has no position feedback), while a coupling error
+    only excites the vibration that the damping phase then meets. (Putting the constraint first, with
+    (J_gm P_f)⁺ damped, keeps h = h_d at every step but on the paper's experiment leaves the end point
+    tens of centimetres off the goal, because this motion's reactionless path runs into the conflict
+    before t_f.) For a chain model (several virtual joints) Ĥ_fm⁺ terms are least squares: the
+    coupling cannot be held exactly with fewer free arm directions than appendage joints.
+    """
+    H_fm = dyn.H_hat_fm
+    if moving:
+        h_des = np.zeros(H_fm.shape[0])
+    else:
+        h_ref = H_fm @ phidot_m
+        h_des = h_ref + dt * (cfg.D_c * phidot_f - dyn.c_hat_f - cfg.D_q * h_ref)
+    J_gm, J_gf = dyn.J_gm[rows], dyn.J_gf[rows]
+    J_gm_pinv = damped_pinv(J_gm, cfg.singular_value_threshold, cfg.max_damping)
+    P = null_space_projector(J_gm, J_gm_pinv)
+    primary = J_gm_pinv @ (xdot_des - J_gf @ phidot_f)  # eq. (12) with the desired velocity
+    A = H_fm @ P
+    scale = math.sqrt(cfg.relaxation_gamma) * float(np.linalg.norm(H_fm, 2))
+    return primary + P @ (damped_pinv(A, scale, scale) @ (h_des - H_fm @ primary))
+
+
 class ControlInput(NamedTuple):
     """What the controller knows at a control instant: sensor readings and estimates (an immutable record).
 
@@ -225,6 +294,8 @@ class ControlInput(NamedTuple):
         phi_m, phidot_m: arm joint angles [rad] and rates [rad/s] from the encoders.
         phidot_f: virtual-joint rate used as feedback [rad/s] (estimated, eq. 19, or true).
         xdot_des: desired end-point velocity over the controlled rows (the paper: x, y) [m/s, rad/s].
+        moving: the desired velocity of this period is inside the move (t_k + Δt < t_f): the phase of
+            :func:`reactionless_control` (the other laws ignore it).
     """
 
     base_attitude: np.ndarray
@@ -232,6 +303,7 @@ class ControlInput(NamedTuple):
     phidot_m: np.ndarray
     phidot_f: np.ndarray
     xdot_des: np.ndarray
+    moving: bool = True
 
 
 class Controller:
@@ -326,7 +398,7 @@ class Controller:
         return self.law(self.dynamics(inp), inp)
 
     def law(self, dyn: CoupledDynamics, inp: ControlInput) -> np.ndarray:
-        """The configured law (eq. 25, 17 or 18) on the model ``dyn``, clipped to ``max_command_radps``; the
+        """The configured law (eq. 25, 17, 18 or :func:`reactionless_control`) on the model ``dyn``, clipped to ``max_command_radps``; the
         command is kept as :attr:`last_command` for the next call's reference rate."""
         cfg = self.cfg
         if cfg.kind == "rigid":
@@ -335,6 +407,8 @@ class Controller:
             ref = self.reference_rate(inp.phidot_m)
             if cfg.kind == "suppression":
                 cmd = suppression_control(dyn, ref, inp.phidot_f, self.dt, cfg)
+            elif cfg.kind == "reactionless":
+                cmd = reactionless_control(dyn, ref, inp.phidot_f, inp.xdot_des, inp.moving, self.dt, cfg, self._rows)
             else:
                 extra = self.held_authority(dyn, inp) if cfg.null_space == "authority" else None
                 cmd = simultaneous_control(dyn, ref, inp.phidot_f, inp.xdot_des, self.dt, cfg, self._rows, extra)

@@ -209,7 +209,7 @@ def test_controller_rate_reference(name: str, reference: str, robots, core, rng:
     previous = None
     for _ in range(3):
         inp = _random_input(rng, r, ctrl)
-        attitude, phi_m, phidot_m, phidot_f, xdot = inp
+        attitude, phi_m, phidot_m, phidot_f, xdot = inp[:5]
         dyn = ctrl.dynamics(inp)
         want = ctrl.law(dyn, inp)
         twin.model_state(attitude, phi_m, phidot_m, phidot_f)
@@ -273,7 +273,7 @@ def test_authority_law(name: str, robots, core, rng: np.random.Generator) -> Non
     twin = core.twins.Controller(engine.control_spec(s), dt)
     for _ in range(3):
         inp = _random_input(rng, r, ctrl)
-        attitude, phi_m, phidot_m, phidot_f, xdot = inp
+        attitude, phi_m, phidot_m, phidot_f, xdot = inp[:5]
         dyn = ctrl.dynamics(inp)
         ref = ctrl.reference_rate(phidot_m)
         want = ctrl.law(dyn, inp)

@@ -96,7 +96,7 @@ def test_kinds_are_literal_types() -> None:
     assert typing.get_type_hints(SensorConfig)["preset"] is SensorPreset
     assert typing.get_type_hints(ServoConfig)["model"] is ServoModel
     assert typing.get_type_hints(TrialConfig)["root"] is RootJoint
-    assert set(typing.get_args(ControllerKind)) == {"rigid", "simultaneous", "suppression"}
+    assert set(typing.get_args(ControllerKind)) == {"reactionless", "rigid", "simultaneous", "suppression"}
     # the config's preset names are the sensor module's presets, no more and no fewer
     assert sorted(typing.get_args(SensorPreset)) == sorted(SENSOR_PRESET_NAMES)
 
@@ -107,7 +107,7 @@ DIRECT = [
     (
         lambda: ControllerConfig(kind="rigd"),  # type: ignore[arg-type]
         r"^controller\.kind = 'rigd' is not allowed \(did you mean 'rigid'\?\); "
-        r"choose one of rigid, simultaneous, suppression$",
+        r"choose one of reactionless, rigid, simultaneous, suppression$",
     ),
     (lambda: ControllerConfig(D_c=-5), r"^controller\.D_c = -5\.0 is out of range; allowed: \[0, inf\) \(a finite"),
     (lambda: ControllerConfig(D_c=math.inf), r"^controller\.D_c = inf is out of range; allowed: \[0, inf\)"),

@@ -44,9 +44,12 @@ else:  # pragma: no cover
 INF = math.inf
 T = TypeVar("T")
 
-ControllerKind = Literal["rigid", "simultaneous", "suppression"]
+ControllerKind = Literal["reactionless", "rigid", "simultaneous", "suppression"]
 """``rigid``: eq. (25), the appendage-locked model; ``suppression``: eq. (17), the appendage damped with no
-end-point task; ``simultaneous``: eq. (18), the end-point task with the suppression in its null space."""
+end-point task; ``simultaneous``: eq. (18), the end-point task with the suppression in its null space;
+``reactionless``: reaction null-space control (ref. [6], :func:`spacebot.control.reactionless_control`), no
+coupling into the appendage joint during the move and eq. (16)'s damping through it after, the coupling
+giving way to the task where γ < ``relaxation_gamma``."""
 Feedback = Literal["estimated", "true"]
 EstimatorKind = Literal["eq19", "observer"]
 SensorPreset = Literal["ideal", "lab", "servicer"]

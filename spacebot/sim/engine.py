@@ -3,7 +3,7 @@
 ``run_trial(config, engine="compiled")`` runs the same trial as the Python reference loop — the
 plant (RK4 on the manifold, prescribed arm acceleration, the passive joint of eq. 5, the servo
 with its rate and torque limits), the sensors, the eq. (19) estimator or the model-based observer,
-the three control laws (eq. 17, 18, 25) on the controller's own model (model error included), and
+the control laws (eq. 17, 18, 25 and the reaction null-space law) on the controller's own model (model error included), and
 the log — in the extension ``spacebot.sim._loop._core`` (sources in ``spacebot/sim/_loop/``, built by
 ``pip install``).
 
@@ -245,6 +245,7 @@ def loop_spec(s: TrialSetup) -> Any:
         observer=observer_spec(s),
         sensors=sensor_spec(s),
         xdot_des_next=_floats(s.xdot_des_next).reshape(s.n_rows, len(s.controller.task_rows)),
+        moving=_ints(s.moving),
     )
 
 

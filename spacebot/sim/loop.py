@@ -77,7 +77,9 @@ def run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[flo
             phi_f_est, phidot_f_est = np.zeros(robot.n_app), np.zeros(robot.n_app)
             phi_f_est[measured], phidot_f_est[measured] = estimator.update(read.tau_ft)
         feedback = s.model_feedback(v, phidot_f_est)  # φ̇_f of the controller's model
-        inp = ControlInput(read.base_attitude, read.phi_m, read.phidot_m, feedback, s.xdot_des_next[k])
+        inp = ControlInput(
+            read.base_attitude, read.phi_m, read.phidot_m, feedback, s.xdot_des_next[k], moving=bool(s.moving[k])
+        )
 
         # the model (eq. 6-11) and the law (eq. 17, 18 or 25)
         dyn = controller.dynamics(inp)

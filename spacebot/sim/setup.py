@@ -179,6 +179,9 @@ class TrialSetup:
         n_rows: control instants logged, ``config.n_steps + 1``.
         log, meta: the log buffers and the trial's metadata (replaced, not mutated, when the trial
             stops early or the engine is picked).
+        moving: per control instant, whether t_k + Δt is inside the move (t_k + Δt < t_f, where
+            ``xdot_des_next`` comes from eq. 23 rather than eq. 22's rest): the phase of
+            :func:`spacebot.control.reactionless_control` (``ControlInput.moving``).
     """
 
     config: TrialConfig
@@ -197,6 +200,7 @@ class TrialSetup:
     n_rows: int
     log: TrialLog
     meta: TrialMeta
+    moving: np.ndarray
 
     def model_feedback(self, v: np.ndarray, phidot_f_est: np.ndarray) -> np.ndarray:
         """φ̇_f of the controller's model: the plant's true rates (``controller.feedback = "true"``) or the
@@ -273,6 +277,7 @@ def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: 
     # [linear; angular]: the angular rows (6-D tasks) are zero, the hand holds its initial orientation
     xdot_6 = np.hstack([profile.velocity(t + dt).reshape(n, 3), np.zeros((n, 3))])
     xdot_des_next = np.ascontiguousarray(xdot_6[:, list(task_rows)])
+    moving = t + dt < profile.duration_s  # the rows whose ẋ_e^d is eq. (23)'s, not eq. (22)'s rest
     return TrialSetup(
         config=config,
         robot=robot,
@@ -290,4 +295,5 @@ def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: 
         n_rows=n,
         log=TrialLog(n, robot, dt, profile, len(measured)),
         meta=_meta(config, robot, believed, mode_frequency_hz(robot, plant.q), engine),
+        moving=moving,
     )

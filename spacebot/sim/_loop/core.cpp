@@ -227,6 +227,13 @@ namespace
         { return Vec(self.simultaneous(J_gm, J_gf, H_fm, c_f, phidot_m, phidot_f, xdot, phiddot_a)); },
         "J_gm"_a, "J_gf"_a, "H_hat_fm"_a, "c_hat_f"_a, "phidot_m"_a, "phidot_f"_a, "xdot_des"_a,
         "phiddot_a"_a = Vec(), "Eq. (18), with the authority term phiddot_a in its null space (empty: none).")
+      .def(
+        "reactionless",
+        [](Laws & self, const Mat & J_gm, const Mat & J_gf, const Mat & H_fm, const Vec & c_f, const Vec & phidot_m,
+           const Vec & phidot_f, const Vec & xdot, bool moving)
+        { return Vec(self.reactionless(J_gm, J_gf, H_fm, c_f, phidot_m, phidot_f, xdot, moving)); },
+        "J_gm"_a, "J_gf"_a, "H_hat_fm"_a, "c_hat_f"_a, "phidot_m"_a, "phidot_f"_a, "xdot_des"_a, "moving"_a,
+        "control.reactionless_control.")
       .def("authority", [](Laws & self, double gamma, const Vec & grad) { return Vec(self.authority(gamma, grad)); },
            "gamma"_a, "grad_gamma"_a, "control.authority_acceleration.");
 
@@ -246,8 +253,9 @@ namespace
       .def("authority_at", &Controller::authority_at, "q"_a, "dynamics.null_space_authority at q (v = 0).")
       .def("authority_gradient", [](Controller & self) { return Vec(self.authority_gradient()); },
            "dynamics.null_space_gamma_gradient at the model state.")
-      .def("law", [](Controller & self, const Vec & phidot_m, const Vec & phidot_f, const Vec & xdot)
-           { return Vec(self.law(phidot_m, phidot_f, xdot)); }, "phidot_m"_a, "phidot_f"_a, "xdot_des"_a)
+      .def("law", [](Controller & self, const Vec & phidot_m, const Vec & phidot_f, const Vec & xdot, bool moving)
+           { return Vec(self.law(phidot_m, phidot_f, xdot, moving)); }, "phidot_m"_a, "phidot_f"_a, "xdot_des"_a,
+           "moving"_a = true)
       .def_prop_ro("q", [](const Controller & self) { return Vec(self.q()); })
       .def_prop_ro("v", [](const Controller & self) { return Vec(self.v()); })
       .def_prop_ro("H_hat", [](const Controller & self) { return Mat(self.H_hat_()); })

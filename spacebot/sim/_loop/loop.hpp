@@ -524,7 +524,7 @@ namespace spacebot
     }
   };
 
-  /// The laws of spacebot.control (eq. 17, 18, 25) and their pseudo-inverses, on the model's blocks.
+  /// The laws of spacebot.control (eq. 17, 18, 25, reaction null space) and their pseudo-inverses, on the model's blocks.
   class Laws
   {
   public:
@@ -532,7 +532,8 @@ namespace spacebot
     {
       RIGID,
       SUPPRESSION,
-      SIMULTANEOUS
+      SIMULTANEOUS,
+      REACTIONLESS
     };
 
     Kind kind = SIMULTANEOUS;
@@ -549,8 +550,11 @@ namespace spacebot
         kind = SUPPRESSION;
       else if (spec.kind == "simultaneous")
         kind = SIMULTANEOUS;
+      else if (spec.kind == "reactionless")
+        kind = REACTIONLESS;
       else
-        throw SpecError("control.law.kind: '" + spec.kind + "' is none of rigid, suppression, simultaneous");
+        throw SpecError(
+          "control.law.kind: '" + spec.kind + "' is none of rigid, suppression, simultaneous, reactionless");
     }
 
     /// control.damped_pinv: Jᵀ(JJᵀ + λ²I)⁻¹ with Chiaverini's variable damping (closed form for ≤ 2 rows;
@@ -711,16 +715,60 @@ namespace spacebot
       return cmd;
     }
 
-    /// Controller.law: the configured law, each rate clipped to ±max_command_radps.
+    /// control.reactionless_control: the coupling momentum Ĥ_fm φ̇_m prescribed (h_d = 0 while moving,
+    /// eq. 16 on the coupling after) in the task's null space P = I − J_gm⁺ J_gm:
+    /// φ̇_m^d = J_gm⁺ r + P (Ĥ_fm P)⁺ (h_d − Ĥ_fm J_gm⁺ r), r = ẋ_e^d − J_gf φ̇_f, (Ĥ_fm P)⁺ damped below
+    /// γ = relaxation_gamma (threshold and damping sqrt(relaxation_gamma) σ_max(Ĥ_fm)).
+    const Vec & reactionless(
+      const ConstMatRef & J_gm, const ConstMatRef & J_gf, const ConstMatRef & H_hat_fm, const ConstVecRef & c_hat_f,
+      const ConstVecRef & phidot_m, const ConstVecRef & phidot_f, const ConstVecRef & xdot_des, bool moving)
+    {
+      const Index n_arm = J_gm.cols();
+      if (moving)
+        h_des.setZero(H_hat_fm.rows());
+      else
+      {
+        h_des.noalias() = H_hat_fm * phidot_m; // h_ref
+        tmp_f = gains.D_c * phidot_f - c_hat_f - gains.D_q * h_des;
+        h_des += dt * tmp_f; // eq. (16) on the coupling, held over the period (eq. 17)
+      }
+      damped_pinv(J_gm, gains.singular_value_threshold, gains.max_damping, J_pinv);
+      P.setIdentity(n_arm, n_arm);
+      P.noalias() -= J_pinv * J_gm;
+      tmp_t = xdot_des;
+      tmp_t.noalias() -= J_gf * phidot_f;
+      cmd.noalias() = J_pinv * tmp_t; // eq. (12) with the desired velocity
+      h_des.noalias() -= H_hat_fm * cmd; // what the null space must supply
+      hP.noalias() = H_hat_fm * P;
+      double sigma_max;
+      if (H_hat_fm.rows() == 1)
+        sigma_max = H_hat_fm.norm();
+      else
+      {
+        gram.noalias() = H_hat_fm * H_hat_fm.transpose();
+        sigma_max = std::sqrt(std::max(
+          Eigen::SelfAdjointEigenSolver<Mat>(gram, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff(), 0.0));
+      }
+      const double scale = std::sqrt(gains.relaxation_gamma) * sigma_max;
+      damped_pinv(hP, scale, scale, h_pinv);
+      tmp_m.noalias() = h_pinv * h_des;
+      cmd.noalias() += P * tmp_m;
+      return cmd;
+    }
+
+    /// Controller.law: the configured law, each rate clipped to ±max_command_radps; moving: the
+    /// phase of the reactionless law (ControlInput.moving), ignored by the others.
     const Vec & command(
       const ConstMatRef & J_gm, const ConstMatRef & J_gf, const ConstMatRef & H_hat_fm, const ConstVecRef & c_hat_f,
       const ConstVecRef & phidot_m, const ConstVecRef & phidot_f, const ConstVecRef & xdot_des,
-      const ConstVecRef & phiddot_extra)
+      const ConstVecRef & phiddot_extra, bool moving = true)
     {
       if (kind == RIGID)
         rigid(J_gm, xdot_des);
       else if (kind == SUPPRESSION)
         suppression(H_hat_fm, c_hat_f, phidot_m, phidot_f);
+      else if (kind == REACTIONLESS)
+        reactionless(J_gm, J_gf, H_hat_fm, c_hat_f, phidot_m, phidot_f, xdot_des, moving);
       else
         simultaneous(J_gm, J_gf, H_hat_fm, c_hat_f, phidot_m, phidot_f, xdot_des, phiddot_extra);
       for (Index i = 0; i < cmd.size(); ++i)
@@ -731,7 +779,7 @@ namespace spacebot
   private:
     LawSpec gains;
     double dt = 0;
-    Vec cmd, secondary, tmp_t, tmp_f, tmp_m, phiddot_a;
+    Vec cmd, secondary, tmp_t, tmp_f, tmp_m, phiddot_a, h_des;
     Mat J_pinv, P, h_pinv, hP, gram, gram_inv;
     Eigen::LLT<Mat> llt_small;
 
@@ -849,8 +897,9 @@ namespace spacebot
     }
 
     /// Controller.law after dynamics(): φ̇_m^d of the configured law over the task rows, clipped; eq. (16)-(17)
-    /// on Controller.reference_rate (the previous command with rate_from_command, else the measured rate).
-    const Vec & law(const Vec & phidot_m, const Vec & phidot_f, const Vec & xdot_des)
+    /// on Controller.reference_rate (the previous command with rate_from_command, else the measured rate);
+    /// moving: ControlInput.moving, the reactionless law's phase.
+    const Vec & law(const Vec & phidot_m, const Vec & phidot_f, const Vec & xdot_des, bool moving = true)
     {
       const Index nt = Index(rows.size());
       for (Index i = 0; i < nt; ++i)
@@ -872,7 +921,7 @@ namespace spacebot
       }
       else
         extra.resize(0);
-      const Vec & cmd = laws.command(J_gm, J_gf, H_hat_fm(), c_hat_f(), ref, phidot_f, xdot_des, extra);
+      const Vec & cmd = laws.command(J_gm, J_gf, H_hat_fm(), c_hat_f(), ref, phidot_f, xdot_des, extra, moving);
       last_cmd = cmd;
       has_last_cmd = true;
       return cmd;
@@ -1453,6 +1502,7 @@ namespace spacebot
     Indices arm_q, arm_v, app_q, app_v, measured, feedback_joints;
     Vec K, D, true_feedback_scale;
     Mat xdot_des;
+    std::vector<bool> moving; // setup.TrialSetup.moving, per control instant
     double dt = 0, divergence_rate = 0;
     bool feedback_true = false, use_observer = false, has_prev_cmd = false;
     Vec prev_cmd, prev_rate, arm_accel;
@@ -1498,6 +1548,8 @@ namespace spacebot
       expect_shape(
         "xdot_des_next", spec.xdot_des_next, n_rows, Index(spec.control.task_rows.size()));
       xdot_des = spec.xdot_des_next;
+      expect_size("moving", Index(spec.moving.size()), n_rows);
+      moving.assign(spec.moving.begin(), spec.moving.end()); // nonzero: inside the move
       phi_m.resize(n_arm);
       phidot_m.resize(n_arm);
       phi_f.resize(n_app);
@@ -1598,7 +1650,7 @@ namespace spacebot
 
       controller.dynamics(attitude_read, phi_m_read, phidot_m_read, feedback);
       lap(t0, PHASE_DYNAMICS);
-      const Vec & cmd = controller.law(phidot_m_read, feedback, xdot_row);
+      const Vec & cmd = controller.law(phidot_m_read, feedback, xdot_row, moving[size_t(k)]);
       if (use_observer)
       {
         if (controller.appendage_joints() == n_app) // the rigid model has no Ĥ_fm: keep the initial one

@@ -99,7 +99,7 @@ namespace spacebot
 
   /// spacebot.sim.config.ControllerConfig's law and gains, and the constants of spacebot.control.
 #define SPACEBOT_LAW_SPEC(X)                                                                                         \
-  X(std::string, kind, "rigid (eq. 25), suppression (eq. 17) or simultaneous (eq. 18)")                              \
+  X(std::string, kind, "rigid (eq. 25), suppression (eq. 17), simultaneous (eq. 18) or reactionless (ref. [6])")    \
   X(double, D_c, "vibration-suppression gain D_c of eq. (14) [N m s/rad]")                                           \
   X(double, D_q, "manipulator joint damping D_q of eq. (16) [1/s]")                                                  \
   X(double, singular_value_threshold, "sigma_min below which the damped pseudo-inverse damps [m/rad]")               \
@@ -189,7 +189,8 @@ namespace spacebot
   X(EstimatorSpec, estimator, "the eq. (19) estimator")                                                              \
   X(ObserverSpec, observer, "the model-based observer")                                                              \
   X(SensorSpec, sensors, "the sensors and their noise")                                                              \
-  X(Mat, xdot_des_next, "n_rows x task rows: the desired end-point velocity at t_k + dt [m/s, rad/s]")
+  X(Mat, xdot_des_next, "n_rows x task rows: the desired end-point velocity at t_k + dt [m/s, rad/s]")             \
+  X(Ints, moving, "n_rows: 1 where t_k + dt is inside the move (t_k + dt < t_f), else 0 (setup.TrialSetup.moving)")
   SPACEBOT_SPEC_STRUCT(TrialSpec, SPACEBOT_TRIAL_SPEC)
 
   // ---------------------------------------------------------------------------------------------

@@ -1,0 +1,234 @@
+"""Reaction null-space control (``controller.kind = "reactionless"``, :func:`spacebot.control.reactionless_control`).
+
+Each property is the law's definition, checked on the controller's own model: the coupling momentum
+Ĥ_fm φ̇_m^d equals h_d (zero during the move, eq. 16 projected on the coupling after it) and the task row
+of eq. (12) holds, at random states and at every step of a trial; in the fallback band (γ below
+``relaxation_gamma``) the coupling error is the damped pseudo-inverse's known share and the rates stay
+bounded as the conflict is approached. Then the move-phase table, the config, the compiled twin and
+one physical consequence: while the reaction null space is available the move leaves the appendage at rest.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+
+import spacebot
+from spacebot import control
+from spacebot.dynamics import CoupledDynamics, coupled_dynamics, null_space_gamma, null_space_projector
+from spacebot.errors import ParameterError
+from spacebot.sim import engine
+from spacebot.sim.config import ControllerConfig, TrialConfig, robot_config, with_overrides
+from spacebot.sim.loop import run_python
+from spacebot.sim.run import run_trial
+from spacebot.sim.setup import prepare_trial
+from tests.conftest import assert_engines_agree, random_state, require_compiled
+
+TOL = 1e-9
+"""The defining identities hold to this, relative to the size of their terms."""
+
+ROWS = [0, 1]
+"""The paper's task rows (x_e, y_e)."""
+
+
+def coupling_target(
+    H_fm: np.ndarray, c_f: np.ndarray, ref: np.ndarray, phidot_f: np.ndarray, moving: bool, dt: float, cfg: Any
+) -> np.ndarray:
+    """h_d written out: 0 during the move; after it h_ref + Δt (D_c φ̇_f − ĉ_f − D_q h_ref), h_ref = Ĥ_fm φ̇_ref."""
+    if moving:
+        return np.zeros(H_fm.shape[0])
+    h_ref = H_fm @ ref
+    return h_ref + dt * (cfg.D_c * phidot_f - c_f - cfg.D_q * h_ref)
+
+
+def damped_gamma(H_fm: np.ndarray, J_gm: np.ndarray, cfg: Any) -> float:
+    """γ of the law's own (damped) task projector."""
+    return null_space_gamma(H_fm, null_space_projector(J_gm, control.damped_pinv(J_gm, cfg.singular_value_threshold)))
+
+
+def check_step(
+    H_fm: np.ndarray,
+    c_f: np.ndarray,
+    J_gm: np.ndarray,
+    J_gf: np.ndarray,
+    ref: np.ndarray,
+    phidot_f: np.ndarray,
+    xdot: np.ndarray,
+    moving: bool,
+    cmd: np.ndarray,
+    dt: float,
+    cfg: Any,
+) -> bool:
+    """Assert the law's identities at one step; True where the constraint is exact (γ ≥ γ_0), False in the band.
+
+    Task: J_gm φ̇_m^d + J_gf φ̇_f = ẋ_e^d. Coupling: Ĥ_fm φ̇_m^d = h_d for γ ≥ γ_0; below it the damped
+    pseudo-inverse realises the share γ/γ_0 of what the null space must supply, e = h_d − Ĥ_fm J_gm⁺ r, so
+    Ĥ_fm φ̇_m^d − h_d = −(1 − γ/γ_0) e exactly (one virtual joint).
+    """
+    assert np.linalg.svd(J_gm, compute_uv=False)[-1] >= cfg.singular_value_threshold, "J_gm⁺ would be damped"
+    task = J_gm @ cmd + J_gf @ phidot_f
+    assert np.linalg.norm(task - xdot) <= TOL * (np.linalg.norm(J_gm) * np.linalg.norm(cmd) + np.linalg.norm(xdot))
+    h_d = coupling_target(H_fm, c_f, ref, phidot_f, moving, dt, cfg)
+    scale = np.linalg.norm(H_fm) * np.linalg.norm(cmd) + np.linalg.norm(h_d)
+    gamma = damped_gamma(H_fm, J_gm, cfg)
+    if gamma >= cfg.relaxation_gamma:
+        assert np.linalg.norm(H_fm @ cmd - h_d) <= TOL * scale
+        return True
+    primary = control.damped_pinv(J_gm, cfg.singular_value_threshold) @ (xdot - J_gf @ phidot_f)
+    e = h_d - H_fm @ primary
+    want = -(1.0 - gamma / cfg.relaxation_gamma) * e
+    assert np.linalg.norm(H_fm @ cmd - h_d - want) <= TOL * (scale + np.linalg.norm(e))
+    return False
+
+
+@pytest.mark.parametrize("root", ["free-flyer", "planar"])
+@pytest.mark.parametrize("moving", [True, False])
+def test_coupling_and_task_at_random_states(root: str, moving: bool, rng: np.random.Generator) -> None:
+    """At random states of the flexible model both identities hold: Ĥ_fm φ̇_m^d = h_d (γ ≥ γ_0, else the
+    damped share) and J_gm φ̇_m^d + J_gf φ̇_f = ẋ_e^d, during the move (h_d = 0) and after it."""
+    robot = spacebot.load_robot(root=root)
+    cfg, dt = ControllerConfig(kind="reactionless"), 0.002
+    exact = 0
+    for _ in range(40):
+        q, v = random_state(robot, rng)
+        dyn = coupled_dynamics(robot, q, v, zero_momentum=True)
+        J_gm, J_gf = dyn.J_gm[ROWS], dyn.J_gf[ROWS]
+        if np.linalg.svd(J_gm, compute_uv=False)[-1] < cfg.singular_value_threshold:
+            continue  # a kinematic singularity of the task: eq. (12) itself is damped there
+        ref, phidot_f, xdot = rng.uniform(-0.3, 0.3, 3), v[robot.app_v], rng.uniform(-0.1, 0.1, 2)
+        cmd = control.reactionless_control(dyn, ref, phidot_f, xdot, moving, dt, cfg)
+        exact += check_step(dyn.H_hat_fm, dyn.c_hat_f, J_gm, J_gf, ref, phidot_f, xdot, moving, cmd, dt, cfg)
+    assert exact >= 10, f"only {exact} states had γ ≥ γ_0"
+
+
+def test_coupling_and_task_at_every_step_of_the_default_experiment() -> None:
+    """The controller held over a trial of the default experiment (beam plant, velocity-loop servo, lab
+    sensors): at every step the command meets the task and the coupling identity on the control model,
+    and before the move has brought the arm near the conflict (the first second) the coupling is exact."""
+    config = with_overrides(robot_config("paper"), {"controller.kind": "reactionless", "duration_s": 4.0})
+    s = prepare_trial(config)
+    ctrl, cfg, dt = s.controller, config.controller, config.control_period_s
+    steps: list[tuple[Any, ...]] = []
+    law = ctrl.law
+
+    def recorded(dyn: CoupledDynamics, inp: control.ControlInput) -> np.ndarray:
+        ref = ctrl.reference_rate(inp.phidot_m).copy()
+        cmd = law(dyn, inp)
+        blocks = (dyn.H_hat_fm.copy(), dyn.c_hat_f.copy(), dyn.J_gm[ROWS].copy(), dyn.J_gf[ROWS].copy())
+        steps.append((*blocks, ref, inp.phidot_f.copy(), inp.xdot_des.copy(), inp.moving, cmd.copy()))
+        return cmd
+
+    ctrl.law = recorded  # type: ignore[method-assign]
+    run_python(s, None, None)
+    assert len(steps) == s.n_rows
+    t = np.arange(s.n_rows) * dt
+    assert {m for *_, m, _ in steps} == {True, False}
+    exact = np.zeros(s.n_rows, dtype=bool)
+    for k, step in enumerate(steps):
+        cmd = step[-1]
+        assert np.abs(cmd).max() < cfg.max_command_radps, f"step {k} was clipped"
+        exact[k] = check_step(*step[:-1], cmd, dt, cfg)
+    assert exact[t < 1.0].all()
+    print(f"coupling exact at {exact.mean():.0%} of the steps, the fallback band at the others")
+
+
+def test_fallback_is_bounded_near_a_conflict(robot: spacebot.SpaceRobot) -> None:
+    """Ĥ_fm moved into the row space of J_gm (γ = ε² → 0, an algorithmic singularity): the exact solution of
+    [J_gm; Ĥ_fm] φ̇ = [r; 0] grows as 1/ε, the law's stays within its bound and keeps the task."""
+    cfg, dt = ControllerConfig(kind="reactionless"), 0.002
+    q, v = robot.initial_configuration(), np.zeros(robot.model.nv)
+    dyn = coupled_dynamics(robot, q, v, zero_momentum=True)
+    J_gm = dyn.J_gm[ROWS]
+    normal = np.linalg.svd(J_gm)[2][-1]  # the task's null direction
+    row = 0.6 * J_gm[0] + 0.8 * J_gm[1]
+    row *= np.linalg.norm(dyn.H_hat_fm) / np.linalg.norm(row)
+    xdot, phidot_f = np.array([0.1, 0.0]), np.zeros(1)
+    primary = np.linalg.pinv(J_gm) @ xdot
+    for eps in (1e-1, 1e-2, 1e-4, 1e-6, 1e-8):
+        H_fm = (row + eps * np.linalg.norm(row) * normal)[None, :]
+        H_hat = dyn.H_hat.copy()
+        H_hat[3:, :3], H_hat[:3, 3:] = H_fm, H_fm.T
+        near = dataclasses.replace(dyn, H_hat=H_hat)
+        cmd = control.reactionless_control(near, np.zeros(3), phidot_f, xdot, True, dt, cfg)
+        assert np.linalg.norm(J_gm @ cmd - xdot) <= TOL * np.linalg.norm(xdot)
+        e = float(np.linalg.norm(H_fm @ primary))
+        bound = np.linalg.norm(primary) + e / (math.sqrt(cfg.relaxation_gamma) * np.linalg.norm(H_fm))
+        assert np.linalg.norm(cmd) <= bound * (1 + 1e-12)
+        exact = np.linalg.solve(np.vstack([J_gm, H_fm]), np.append(xdot, 0.0))
+        if eps <= 1e-4:
+            assert np.linalg.norm(exact) > 100 * bound  # what the fallback keeps the arm from
+    assert np.linalg.norm(cmd - primary) < 1e-6 * np.linalg.norm(primary)  # at the conflict: eq. (12) alone
+
+
+def test_moving_is_the_rows_inside_the_move() -> None:
+    """TrialSetup.moving is t_k + Δt < t_f, and ẋ_e^d is zero on every row outside it (eq. 22)."""
+    config = TrialConfig(duration_s=4.0)
+    s = prepare_trial(config)
+    t = np.arange(s.n_rows) * config.control_period_s
+    assert s.moving.dtype == bool and s.moving.shape == (s.n_rows,)
+    np.testing.assert_array_equal(s.moving, t + config.control_period_s < config.trajectory.duration_s)
+    assert not s.xdot_des_next[~s.moving].any() and np.abs(s.xdot_des_next[s.moving]).max() > 0.0
+
+
+def test_config_accepts_reactionless_and_lists_it() -> None:
+    assert with_overrides(TrialConfig(), {"controller.kind": "reactionless"}).controller.kind == "reactionless"
+    with pytest.raises(ParameterError, match="reactionless"):
+        with_overrides(TrialConfig(), {"controller.kind": "reactionles"})
+
+
+def _tip_rms(trial: spacebot.Trial, t_end: float) -> float:
+    t = np.asarray(trial.t)
+    tip = np.asarray(trial.tip_deflection).reshape(len(t), -1)
+    return float(np.sqrt(np.mean(np.sum(tip[t <= t_end] ** 2, axis=1))))
+
+
+def test_the_move_leaves_the_appendage_at_rest_where_the_null_space_allows() -> None:
+    """Physics: the first second of the move (γ ≥ γ_0 there, the coupling exact) on the idealised plant
+    excites the appendage less than 1/50 as much as the rigid law's, which puts its reaction into it."""
+    trials = {
+        kind: run_trial(TrialConfig(duration_s=1.0, controller=ControllerConfig(kind=kind)), engine="python")
+        for kind in ("rigid", "reactionless")
+    }
+    rigid, reactionless = (_tip_rms(trials[k], 1.0) for k in ("rigid", "reactionless"))
+    assert rigid > 1e-3  # the rigid law does excite it (mm)
+    assert reactionless < rigid / 50
+
+
+# --------------------------------------------------------------------------------------------------
+# The compiled twin
+
+
+@pytest.fixture
+def core():  # type: ignore[no-untyped-def]
+    require_compiled()
+    return engine.load_core()
+
+
+@pytest.mark.parametrize("gamma_0", [0.01, 0.9])  # the second puts most states in the fallback band
+def test_compiled_law_is_the_python_one(gamma_0: float, core, robot, rng: np.random.Generator) -> None:  # type: ignore[no-untyped-def]
+    """Laws.reactionless (C++) is control.reactionless_control, in both phases, inside and outside the band."""
+    cfg, dt = ControllerConfig(kind="reactionless", relaxation_gamma=gamma_0, D_q=0.7), 0.002
+    laws = core.twins.Laws(engine.law_spec(cfg), dt)
+    for _ in range(6):
+        q, v = random_state(robot, rng)
+        dyn = coupled_dynamics(robot, q, v)
+        ref, phidot_f, xdot = rng.uniform(-0.3, 0.3, 3), rng.uniform(-0.3, 0.3, 1), rng.uniform(-0.1, 0.1, 2)
+        for moving in (True, False):
+            want = control.reactionless_control(dyn, ref, phidot_f, xdot, moving, dt, cfg)
+            got = laws.reactionless(
+                dyn.J_gm[ROWS], dyn.J_gf[ROWS], dyn.H_hat_fm, dyn.c_hat_f, ref, phidot_f, xdot, moving
+            )
+            assert np.linalg.norm(got - want) <= TOL * np.linalg.norm(want)
+
+
+@pytest.mark.parametrize("case", ["default-experiment", "idealised"])
+def test_compiled_trial_is_the_python_one(case: str, core) -> None:  # type: ignore[no-untyped-def]
+    """Whole trials, both phases, agree between the engines array by array to 1e-9."""
+    base = robot_config("paper") if case == "default-experiment" else TrialConfig()
+    config = with_overrides(base, {"controller.kind": "reactionless", "duration_s": 4.0})
+    compiled, python = run_trial(config, engine="compiled"), run_trial(config, engine="python")
+    assert_engines_agree(compiled, python, case)
