@@ -88,7 +88,7 @@ def run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[flo
             position, base_rpy = sensors.mocap_read(frame[:3], frame[3:], s.mocap.noise[k])
             x_hat = controller.end_point(position, base_rpy, read.phi_m)
             xdot_des = position_feedback(xdot_des, s.x_des_next[k], x_hat, gain, controller.task_rows)
-        inp = ControlInput(read.base_attitude, read.phi_m, read.phidot_m, feedback, xdot_des)
+        inp = ControlInput(read.base_attitude, read.phi_m, read.phidot_m, feedback, xdot_des, moving=bool(s.moving[k]))
 
         # the model (eq. 6-11) and the law (eq. 17, 18 or 25)
         dyn = controller.dynamics(inp)
