@@ -194,7 +194,7 @@ namespace spacebot
   X(ObserverSpec, observer, "the model-based observer")                                                              \
   X(SensorSpec, sensors, "the sensors and their noise")                                                              \
   X(Mat, xdot_des_next, "n_rows x task rows: the desired end-point velocity at t_k + dt [m/s, rad/s]")             \
-  X(Mat, x_des_next, "n_rows x 3: the desired end-point position at t_k + dt, world axes [m]")
+  X(Mat, x_des_next, "n_rows x 3: the desired end-point position at t_k + dt, world axes [m]")                       \
   X(Ints, moving, "n_rows: 1 where t_k + dt is inside the move (t_k + dt < t_f), else 0 (setup.TrialSetup.moving)")
   SPACEBOT_SPEC_STRUCT(TrialSpec, SPACEBOT_TRIAL_SPEC)
 
