@@ -10,6 +10,7 @@ import pytest
 
 from spacebot.analysis.metrics import (
     ARM_MOVING_RADPS,
+    BASELINE_TARGETS,
     CLAIM_RATIO_MARGIN,
     DEFAULT_TARGETS,
     IDEAL_TARGETS,
@@ -17,11 +18,15 @@ from spacebot.analysis.metrics import (
     base_attitude_oscillation,
     claim_results,
     comparison_table,
+    config_position_gain_per_s,
+    controllers_table,
     damping_ratio_log_decrement,
     ended_before_t_f,
     estimator_delay,
+    evaluate_baseline_targets,
     evaluate_targets,
     format_claim,
+    joint_travel,
     paper_claims,
     rest_trial_config,
     trial_metrics,
@@ -400,3 +405,115 @@ def test_momentum_drift_is_the_largest_departure() -> None:
     m = trial_metrics(replace(base, momentum=momentum))
     assert m.momentum_drift_linear_kgmps == pytest.approx(1e-7, rel=1e-3)
     assert m.momentum_drift_angular_kgm2ps == pytest.approx(3e-8, rel=1e-6)
+
+
+def test_tip_during_the_move_reads_0_to_t_f_plus_half_a_second() -> None:
+    """A 2 Hz sinusoid over the move (7 whole periods in 0 … t_f + 0.5 = 3.5 s): RMS A/√2, peak A; ten times
+    larger after the window, which must not count."""
+    base = rigid_trial()
+    t = base.t
+    amplitude = 0.004
+    tip = np.where(t <= T_F + 0.5, amplitude, 10 * amplitude) * np.sin(2 * math.pi * 2.0 * t)
+    m = trial_metrics(replace(base, tip_deflection=tip[:, None]))
+    assert m.tip_rms_during_move_m == pytest.approx(amplitude / math.sqrt(2), rel=1e-3)
+    assert m.tip_peak_during_move_m == pytest.approx(amplitude, rel=1e-4)
+    assert m.residual_tip_peak_m == pytest.approx(10 * amplitude, rel=1e-4)  # the last 3 s see the large part
+    # several panels: the norm over them, as for the residual figures
+    two = trial_metrics(replace(base, tip_deflection=np.column_stack([0.6 * tip, 0.8 * tip])))
+    assert two.tip_rms_during_move_m == pytest.approx(m.tip_rms_during_move_m, rel=1e-12)
+
+
+def test_joint_travel_of_a_ramp_and_of_a_sinusoid() -> None:
+    t = np.arange(N) * DT  # 10 s
+    ramp = np.tile([0.3, -0.5, 0.2], (N, 1))  # φ_m = φ_0 + r t: each joint travels |r| × 10 s
+    assert joint_travel(t, ramp) == pytest.approx(10.0, rel=1e-12)
+    w = 2 * math.pi * 0.5  # φ = A sin(ω t): 4 A of travel per period, 5 periods
+    assert joint_travel(t, 0.1 * w * np.cos(w * t)) == pytest.approx(5 * 4 * 0.1, rel=1e-5)
+    m = trial_metrics(replace(rigid_trial(), phidot_m=ramp))
+    assert m.joint_travel_rad == pytest.approx(10.0, rel=1e-12)
+    assert m.joint_rate_peak_radps == 0.5  # the largest |φ̇_m,j| over joints and time
+
+
+def test_goal_distance_over_the_last_2_s() -> None:
+    base = rigid_trial()
+    t = base.t
+    goal = base.x_e_des[-1]
+    x_e = base.x_e_des.copy()
+    after = t >= T_F
+    decay = 1e-3 * np.exp(-(t[after] - T_F))
+    x_e[after] = goal + np.column_stack([decay, np.zeros(after.sum()), np.full(after.sum(), 0.5)])  # z not controlled
+    m = trial_metrics(replace(base, x_e=x_e))
+    assert m.goal_max_distance_last_2s_m == pytest.approx(1e-3 * math.exp(-(t[-1] - 2.0 - T_F)), rel=1e-9)
+    assert m.goal_max_distance_after_m == pytest.approx(1e-3, rel=1e-12)
+
+
+def test_controllers_table_has_a_column_per_controller_and_ratios_to_rigid() -> None:
+    metrics = {
+        "rigid": trial_metrics(rigid_trial()),
+        "simultaneous": trial_metrics(simultaneous_trial()),
+        "suppression": trial_metrics(rest_trial()),
+    }
+    lines = controllers_table(metrics).splitlines()
+    assert lines[0].split() == [
+        "metric",
+        "rigid",
+        "simultaneous",
+        "suppression",
+        "simultaneous/rigid",
+        "suppression/rigid",
+    ]
+    assert len(lines) == 2 + len(fields(TrialMetrics)) and len({len(line) for line in lines}) == 1
+    row = next(line for line in lines if line.startswith("tip_rms_during_move"))
+    ratio = metrics["simultaneous"].tip_rms_during_move_m / metrics["rigid"].tip_rms_during_move_m
+    assert row.split()[-2] == f"{ratio:.4g}" and "[mm]" in row
+    # without rigid there is no ratio
+    assert controllers_table({"simultaneous": metrics["simultaneous"]}).splitlines()[0].split() == [
+        "metric",
+        "simultaneous",
+    ]
+
+
+def test_baseline_targets_pass_fail_and_are_na_without_their_controller() -> None:
+    rigid = _metrics_with(tip_rms_during_move_m=0.01, residual_tip_rms_m=0.01, final_goal_error_m=1e-3)
+    good = {
+        "rigid": rigid,
+        "reactionless": _metrics_with(tip_rms_during_move_m=0.0055, final_goal_error_m=4.9e-3),
+        "shaped": _metrics_with(residual_tip_rms_m=0.0045, final_goal_error_m=2e-3),
+        "simultaneous": _metrics_with(
+            residual_tip_rms_m=0.0025, goal_max_distance_last_2s_m=1.5e-4, final_goal_error_m=1e-4
+        ),
+    }
+    names = [t.name for t in BASELINE_TARGETS]
+    # suppression alone (eq. 17) has no end-point task: the 5 mm bar leaves it out
+    results = {
+        t.name: t
+        for t in evaluate_baseline_targets(
+            {**good, "suppression": _metrics_with(final_goal_error_m=0.3)}, position_gain_per_s=2.0
+        )
+    }
+    assert list(results) == names and all(t.holds for t in results.values()), results
+    assert results["reactionless_tip_during_move"].value == pytest.approx(0.55)
+    assert results["every_controller_ends_within_5_mm"].figure == "worst reactionless 4.9 mm ≤ 5 mm"
+    bad = {
+        **good,
+        "reactionless": _metrics_with(tip_rms_during_move_m=0.0065, final_goal_error_m=1e-3),
+        "shaped": _metrics_with(residual_tip_rms_m=0.0055, final_goal_error_m=5.1e-3),
+        "simultaneous": _metrics_with(residual_tip_rms_m=0.0035, goal_max_distance_last_2s_m=2.5e-4),
+    }
+    assert not any(t.holds for t in evaluate_baseline_targets(bad, position_gain_per_s=2.0))
+    # K_p = 0: the K_p targets are n/a; a controller not run: its target is n/a, and says which
+    only = {t.name: t for t in evaluate_baseline_targets({"rigid": rigid, "simultaneous": good["simultaneous"]})}
+    assert [only[n].holds for n in names] == [None, None, True, None, None]
+    assert only["shaped_residual_vibration"].figure == "n/a: shaped not run"
+    assert format_claim(only["simultaneous_holds_goal_with_K_p"]).startswith("  [n/a] simultaneous_holds_goal")
+
+
+def test_position_gain_is_read_from_the_config_when_it_has_one() -> None:
+    from types import SimpleNamespace
+
+    from spacebot.sim.config import TrialConfig
+
+    assert config_position_gain_per_s(None) == 0.0
+    assert config_position_gain_per_s(TrialConfig()) >= 0.0  # 0 (no position feedback) until a law sets K_p
+    with_gain = SimpleNamespace(controller=SimpleNamespace(position_gain_per_s=2.0))
+    assert config_position_gain_per_s(with_gain) == 2.0  # type: ignore[arg-type]

@@ -12,12 +12,14 @@ A NaN metric is *undefined*, not a number: :meth:`TrialMetrics.as_json_dict` wri
 
 The claims carry margins (:data:`CLAIM_RATIO_MARGIN`): "smaller" is (ii)/(i) ≤ 0.8, "halved" ≤ 0.5; "the
 arm keeps moving after t_f" is judged against a rest trial (:func:`rest_trial_config`); the targets of the
-default and the idealised experiment are :data:`DEFAULT_TARGETS` and :data:`IDEAL_TARGETS`.
+default and the idealised experiment are :data:`DEFAULT_TARGETS` and :data:`IDEAL_TARGETS`; those of the
+baselines (``spacebot compare --controllers``) are :data:`BASELINE_TARGETS`.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
@@ -40,6 +42,10 @@ ARM_MOVING_RADPS = 1e-3
 """RMS arm rate above which the arm 'keeps moving' after t_f (Sec. IV.D, Fig. 9a)."""
 GOAL_HELD_M = 1e-3
 """Distance from the goal under which the end point 'maintained its position' (Sec. IV.D)."""
+MOVE_MARGIN_S = 0.5
+"""The move's window runs past t_f by this much (0 ≤ t ≤ t_f + 0.5 s): the deflection the move leaves as it stops."""
+LAST_HOLD_S = 2.0
+"""Length of the final window of :attr:`TrialMetrics.goal_max_distance_last_2s_m` [s]."""
 
 
 @dataclass(frozen=True)
@@ -65,6 +71,13 @@ class TrialMetrics:
         momentum_drift_linear_kgmps: max over the record of |p − p(0)|, the total linear momentum
             (zero gravity, no external force: conserved; a check of the integrator).
         momentum_drift_angular_kgm2ps: the same for the angular momentum about the centre of mass.
+        tip_rms_during_move_m: RMS of the tip deflection (the norm over all panels) over the move,
+            0 ≤ t ≤ t_f + 0.5 s: what the move excites while it lasts.
+        tip_peak_during_move_m: max of the tip deflection over the same window.
+        joint_travel_rad: the arm's joint travel, ∫ Σ_j |φ̇_m,j| dt over the whole record (trapezoidal
+            rule): the sum over the arm joints of each joint's path length.
+        joint_rate_peak_radps: max over the record and the arm joints of |φ̇_m,j| (what a rate limit sees).
+        goal_max_distance_last_2s_m: max over the last 2 s of the record of |x_e − goal|.
     """
 
     velocity_rms_error_during_mps: float
@@ -82,6 +95,11 @@ class TrialMetrics:
     duration_s: float
     momentum_drift_linear_kgmps: float
     momentum_drift_angular_kgm2ps: float
+    tip_rms_during_move_m: float
+    tip_peak_during_move_m: float
+    joint_travel_rad: float
+    joint_rate_peak_radps: float
+    goal_max_distance_last_2s_m: float
 
     def as_dict(self) -> dict[str, float]:
         """The metrics as a plain ``{name: value}`` dict (e.g. for JSON)."""
@@ -139,6 +157,16 @@ def _max_norm(a: np.ndarray) -> float:
     if a.shape[0] == 0:
         return math.nan
     return float(np.max(np.linalg.norm(a, axis=1)))
+
+
+def joint_travel(t: np.ndarray, rates: np.ndarray) -> float:
+    """∫ Σ_j |rate_j| dt by the trapezoidal rule: the summed path length of the joints [rad]; NaN if empty."""
+    t = np.asarray(t, dtype=float)
+    rates = _as_2d(rates)
+    if len(t) < 2:
+        return math.nan
+    speed = np.sum(np.abs(rates), axis=1)
+    return float(np.sum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t)))
 
 
 def _centred_moving_average_residual(signal: np.ndarray, n: int) -> tuple[np.ndarray, int]:
@@ -232,6 +260,8 @@ def trial_metrics(
 
     during, during_incl, after = t < t_f, t <= t_f, t >= t_f
     last = t >= t[-1] - window_s - 1e-9
+    move = (t >= 0.0) & (t <= t_f + MOVE_MARGIN_S + 1e-9)
+    last_hold = t >= t[-1] - LAST_HOLD_S - 1e-9
     settled = t >= t[0] + ESTIMATOR_SETTLE_S
 
     rows = trial_position_rows(trial)
@@ -251,6 +281,8 @@ def trial_metrics(
     phidot_f_est = _as_2d(trial.phidot_f_est)
     momentum = np.asarray(trial.momentum, dtype=float)
     drift = np.abs(momentum - momentum[0]).max(axis=0)
+    tip = _as_2d(trial.tip_deflection)
+    phidot_m = _as_2d(trial.phidot_m)
     return TrialMetrics(
         velocity_rms_error_during_mps=_rms_norm(v_err[during]),
         velocity_rms_error_after_mps=_rms_norm(v_err[after]),
@@ -258,9 +290,9 @@ def trial_metrics(
         position_oscillation_after_m=oscillation,
         goal_max_distance_after_m=_max_norm(x_after - goal),
         final_goal_error_m=float(np.linalg.norm(x_e[-1] - goal)),
-        arm_rate_rms_after_radps=_rms_norm(_as_2d(trial.phidot_m)[after]),
-        residual_tip_rms_m=_rms_norm(_as_2d(trial.tip_deflection)[last]),
-        residual_tip_peak_m=_max_norm(_as_2d(trial.tip_deflection)[last]),
+        arm_rate_rms_after_radps=_rms_norm(phidot_m[after]),
+        residual_tip_rms_m=_rms_norm(tip[last]),
+        residual_tip_peak_m=_max_norm(tip[last]),
         base_attitude_oscillation_rad=float(np.sqrt(np.sum(np.square(attitude_osc)))),
         estimator_rms_error_radps=_rms_norm((phidot_f_est - phidot_f)[settled]),
         estimator_delay_s=estimator_delay(
@@ -269,6 +301,11 @@ def trial_metrics(
         duration_s=float(t[-1] - t[0]),
         momentum_drift_linear_kgmps=drift[:3].max(initial=0.0),
         momentum_drift_angular_kgm2ps=drift[3:].max(initial=0.0),
+        tip_rms_during_move_m=_rms_norm(tip[move]),
+        tip_peak_during_move_m=_max_norm(tip[move]),
+        joint_travel_rad=joint_travel(t, phidot_m),
+        joint_rate_peak_radps=float(np.max(np.abs(phidot_m))) if phidot_m.size else math.nan,
+        goal_max_distance_last_2s_m=_max_norm(x_e[last_hold] - goal),
     )
 
 
@@ -453,6 +490,36 @@ def comparison_table(rigid: TrialMetrics, simultaneous: TrialMetrics) -> str:
     widths = [max(len(r[i]) for r in (header, *rows)) for i in range(4)]
 
     def line(r: tuple[str, str, str, str]) -> str:
+        return "  ".join([r[0].ljust(widths[0]), *(c.rjust(w) for c, w in zip(r[1:], widths[1:], strict=True))])
+
+    return "\n".join([line(header), "  ".join("-" * w for w in widths), *(line(r) for r in rows)])
+
+
+REFERENCE_KIND = "rigid"
+"""The controller the others are measured against in :func:`controllers_table` and :data:`BASELINE_TARGETS`."""
+
+
+def controllers_table(metrics_by_kind: Mapping[str, TrialMetrics], reference: str = REFERENCE_KIND) -> str:
+    """An aligned text table of every metric (rows) for each controller (columns, in the mapping's order),
+    then each other controller's ratio to ``reference`` (``KIND/rigid``) when ``reference`` was run.
+
+    An undefined (NaN) metric, and a ratio with one, reads "n/a"."""
+    if not metrics_by_kind:
+        raise SpacebotError("controllers_table needs the metrics of at least one controller")
+    kinds = list(metrics_by_kind)
+    others = [k for k in kinds if k != reference] if reference in metrics_by_kind else []
+    header = ("metric", *kinds, *(f"{k}/{reference}" for k in others))
+    rows: list[tuple[str, ...]] = []
+    for f in fields(TrialMetrics):
+        label, unit, scale = _display(f.name)
+        values = [getattr(metrics_by_kind[k], f.name) for k in kinds]
+        ratios = [
+            _ratio(getattr(metrics_by_kind[k], f.name), getattr(metrics_by_kind[reference], f.name)) for k in others
+        ]
+        rows.append((f"{label} [{unit}]", *(_fmt(v * scale) for v in values), *(_fmt(r) for r in ratios)))
+    widths = [max(len(r[i]) for r in (header, *rows)) for i in range(len(header))]
+
+    def line(r: tuple[str, ...]) -> str:
         return "  ".join([r[0].ljust(widths[0]), *(c.rjust(w) for c, w in zip(r[1:], widths[1:], strict=True))])
 
     return "\n".join([line(header), "  ".join("-" * w for w in widths), *(line(r) for r in rows)])
@@ -685,3 +752,125 @@ def experiment_description(config: TrialConfig, robot: SpaceRobot) -> str:
     elif servo == "velocity-loop":
         servo = f"velocity-loop {config.servo.bandwidth_hz:g} Hz"
     return f"plant: {plant}, servo {servo}, sensors {config.sensors.preset}; control model: {model}"
+
+
+EVERY_CONTROLLER = "every"
+"""The :attr:`BaselineTarget.kind` of a target that every controller run must clear."""
+
+
+@dataclass(frozen=True)
+class BaselineTarget:
+    """A bar of the baseline comparison (``spacebot compare --controllers``) on the default experiment.
+
+    Attributes:
+        name: the target's name (``reactionless_tip_during_move`` …).
+        kind: the controller judged (a ``controller.kind``), or :data:`EVERY_CONTROLLER`.
+        metric: the :class:`TrialMetrics` field it reads.
+        bound: the bar: ``kind``'s metric / ``reference``'s ≤ bound, or ``kind``'s metric ≤ bound (SI units).
+        reference: the controller of the ratio's denominator; None: the bar is on the metric itself.
+        needs_position_gain: the target applies only when the end-point position gain K_p
+            (``controller.position_gain_per_s``) is > 0; otherwise it is n/a.
+        exempt: controllers a :data:`EVERY_CONTROLLER` target leaves out (suppression alone, eq. 17, has no
+            end-point task).
+    """
+
+    name: str
+    kind: str
+    metric: str
+    bound: float
+    reference: str | None = REFERENCE_KIND
+    needs_position_gain: bool = False
+    exempt: tuple[str, ...] = ()
+
+
+BASELINE_TARGETS: tuple[BaselineTarget, ...] = (
+    BaselineTarget("reactionless_tip_during_move", "reactionless", "tip_rms_during_move_m", 0.6),
+    BaselineTarget("shaped_residual_vibration", "shaped", "residual_tip_rms_m", 0.5),
+    BaselineTarget(
+        "every_controller_ends_within_5_mm",
+        EVERY_CONTROLLER,
+        "final_goal_error_m",
+        5e-3,
+        reference=None,
+        exempt=("suppression",),
+    ),
+    BaselineTarget(
+        "simultaneous_holds_goal_with_K_p",
+        "simultaneous",
+        "goal_max_distance_last_2s_m",
+        2e-4,
+        reference=None,
+        needs_position_gain=True,
+    ),
+    BaselineTarget(
+        "simultaneous_residual_with_K_p", "simultaneous", "residual_tip_rms_m", 0.3, needs_position_gain=True
+    ),
+)
+"""The baselines' targets on the default experiment (issue 16): the reactionless law keeps the RMS tip
+deflection during the move (0 to t_f + 0.5 s) ≤ 0.6× the rigid law's; shaping leaves ≤ 0.5× the rigid law's
+residual vibration; every controller with an end-point task ends within 5 mm of the goal; with an end-point position gain K_p > 0,
+(ii) stays within 0.2 mm of the goal over the last 2 s and its residual tip vibration ≤ 0.3× (i)'s (the issue's
+fourth target, judged as two lines)."""
+
+
+def config_position_gain_per_s(config: TrialConfig | None) -> float:
+    """The end-point position gain K_p of ``config`` (``controller.position_gain_per_s``) [1/s]; 0 when the
+    config has no such field (a law without position feedback) or there is no config."""
+    if config is None:
+        return 0.0
+    return float(getattr(config.controller, "position_gain_per_s", 0.0))
+
+
+def evaluate_baseline_targets(
+    metrics_by_kind: Mapping[str, TrialMetrics],
+    *,
+    position_gain_per_s: float = 0.0,
+    targets: Sequence[BaselineTarget] = BASELINE_TARGETS,
+) -> tuple[TargetResult, ...]:
+    """Each of ``targets`` judged on the controllers run (``{controller.kind: metrics}``).
+
+    A target is n/a (``holds`` None) when a controller it reads was not run, when a metric it reads is
+    undefined, when a trial it reads ended before t_f, or (``needs_position_gain``) when K_p
+    (``position_gain_per_s``, :func:`config_position_gain_per_s` of the trials' config) is not > 0.
+    """
+    results = []
+    for target in targets:
+        if target.kind == EVERY_CONTROLLER:
+            kinds = [k for k in metrics_by_kind if k not in target.exempt]
+        else:
+            kinds = [target.kind]
+        needed = [*kinds, *([target.reference] if target.reference is not None else [])]
+        missing = [k for k in needed if k not in metrics_by_kind]
+        if target.needs_position_gain and not position_gain_per_s > 0:
+            results.append(
+                TargetResult(
+                    target.name,
+                    None,
+                    f"n/a: K_p = controller.position_gain_per_s = {position_gain_per_s:g} /s (applies with K_p > 0)",
+                    math.nan,
+                    target.bound,
+                )
+            )
+            continue
+        if missing or not kinds:
+            why = f"n/a: {', '.join(missing)} not run" if missing else "n/a: no controller it judges was run"
+            results.append(TargetResult(target.name, None, why, math.nan, target.bound))
+            continue
+        short = any(ended_before_t_f(metrics_by_kind[k]) for k in needed)
+        gain = f" (K_p = {position_gain_per_s:g} /s)" if target.needs_position_gain else ""
+        if target.reference is not None:
+            ref = target.reference
+            (kind,) = kinds
+            value = _ratio(getattr(metrics_by_kind[kind], target.metric), getattr(metrics_by_kind[ref], target.metric))
+            figure = f"{kind}/{ref} = {format_metric(value, '.3g')} ≤ {target.bound:g}{gain}"
+        else:
+            values = {k: getattr(metrics_by_kind[k], target.metric) for k in kinds}
+            worst = max(kinds, key=lambda k: -math.inf if math.isnan(values[k]) else values[k])
+            value = math.nan if any(math.isnan(v) for v in values.values()) else values[worst]
+            who = f"worst {worst}" if len(kinds) > 1 else worst
+            figure = f"{who} {_mm(value)} ≤ {_mm(target.bound)}{gain}"
+        holds = None if math.isnan(value) or short else bool(value <= target.bound)
+        if short:
+            figure = f"n/a: a trial ends before t_f; {figure}"
+        results.append(TargetResult(target.name, holds, figure, float(value), target.bound))
+    return tuple(results)
