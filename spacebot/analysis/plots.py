@@ -1,4 +1,5 @@
-"""The paper's Fig. 9 with matplotlib: (i) the rigid-model control dotted, (ii) the simultaneous one solid.
+"""The paper's Fig. 9 with matplotlib: (i) the rigid-model control dotted, (ii) the simultaneous one solid;
+and the overlay of several controllers (:func:`controllers_figure`, ``spacebot compare --controllers``).
 
 Figures are built on :class:`matplotlib.figure.Figure` with an Agg canvas, without pyplot, so they
 work headless and leave no global state; show one in a notebook by leaving it as the cell's value.
@@ -7,7 +8,7 @@ work headless and leave no global state; show one in a notebook by leaving it as
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Literal
 
@@ -407,3 +408,66 @@ def time_series(
     if path is not None:
         save_figure(owner, path)
     return owner
+
+
+def controllers_figure(
+    trials: Mapping[str, Trial],
+    path: str | Path | None = None,
+    *,
+    t_f: float | None = None,
+    figsize: tuple[float, float] = (12.0, 7.5),
+    subtitle: str = "",
+) -> Figure:
+    """Several controllers on one experiment, overlaid: one line (colour) per controller.
+
+    Panels: (a) tip deflection (the signed one for a single appendage column, else the norm over the
+    columns), (b) end-point error |x_e − x_e^d| over the controlled rows (eq. 22's path), (c) base attitude
+    from t = 0 (the yaw for a planar task, else the norm of the roll-pitch-yaw change), (d) the norm of
+    the arm's joint rates |φ̇_m|. A dashed line marks t_f on every panel.
+
+    Args:
+        trials: ``{label: trial}``, e.g. ``{"rigid": ..., "simultaneous": ...}``, drawn in that order.
+        path: if given, the figure is saved there (PNG, 150 dpi), creating the folder.
+        t_f: end of the motion [s]; default: the first trial's meta, else 3 s.
+        figsize: figure size [inch].
+        subtitle: a second title line, e.g. the plant the trials ran on.
+    """
+    if not trials:
+        raise SpacebotError("controllers_figure needs at least one trial")
+    first = next(iter(trials.values()))
+    t_f = trial_t_f(first) if t_f is None else float(t_f)
+    fig = _new_figure(figsize)
+    title = f"{len(trials)} controller(s) on one experiment: {', '.join(trials)}"
+    fig.suptitle(f"{title}\n{subtitle}" if subtitle else title, fontsize="medium")
+    axes = fig.subplots(2, 2, sharex=True)
+    (ax_a, ax_b), (ax_c, ax_d) = axes
+    planar = not is_3d(first)
+    for i, (label, trial) in enumerate(trials.items()):
+        colour = f"C{i}"
+        t = np.asarray(trial.t, dtype=float)
+        tip = np.asarray(trial.tip_deflection, dtype=float).reshape(len(t), -1)
+        ax_a.plot(t, 1e3 * (tip[:, 0] if tip.shape[1] == 1 else np.linalg.norm(tip, axis=1)), color=colour, label=label)
+        rows = trial_position_rows(trial)
+        err = np.asarray(trial.x_e, dtype=float)[:, rows] - np.asarray(trial.x_e_des, dtype=float)[:, rows]
+        ax_b.plot(t, 1e3 * np.linalg.norm(err, axis=1), color=colour, label=label)
+        att = np.unwrap(np.asarray(trial.base_attitude, dtype=float), axis=0)
+        change = att - att[0]
+        ax_c.plot(t, np.degrees(change[:, 2] if planar else np.linalg.norm(change, axis=1)), color=colour, label=label)
+        rates = np.asarray(trial.phidot_m, dtype=float).reshape(len(t), -1)
+        ax_d.plot(t, np.linalg.norm(rates, axis=1), color=colour, label=label)
+    ax_a.set(title="(a) tip deflection", ylabel="tip deflection [mm]" if planar else "|tip deflection| [mm]")
+    ax_b.set(title="(b) end-point error", ylabel="|x_e − x_e^d| [mm]", yscale="log")  # laws apart by decades
+    ax_c.set(title="(c) base attitude", ylabel="base yaw from t = 0 [deg]" if planar else "attitude change [deg]")
+    ax_d.set(title="(d) joint rates", ylabel="|φ̇_m| [rad/s]")
+    t_start = min(float(tr.t[0]) for tr in trials.values())
+    t_end = max(float(tr.t[-1]) for tr in trials.values())
+    for ax in axes.flat:
+        ax.axvline(t_f, color="0.5", linestyle="--", linewidth=0.8)
+        ax.grid(True, linewidth=0.3, alpha=0.5)
+        ax.set_xlim(t_start, t_end)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    ax_a.legend(fontsize="x-small", loc="best")
+    if path is not None:
+        save_figure(fig, path)
+    return fig

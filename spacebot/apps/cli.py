@@ -429,7 +429,142 @@ def _cmd_trial(args: argparse.Namespace) -> int:
     return 0
 
 
+def parse_controllers(text: str) -> tuple[str, ...]:
+    """The controller kinds of ``--controllers KIND,KIND,...``, in the order given.
+
+    Each name must be a ``controller.kind`` (:data:`spacebot.sim.config.ControllerKind`, so a new law is
+    accepted as soon as it is added there), none twice, at least one.
+
+    Raises:
+        SpacebotError: an empty list, an unknown name (with the closest valid one) or a duplicate.
+    """
+    import difflib
+    from typing import get_args
+
+    from spacebot.sim.config import ControllerKind
+
+    valid: tuple[str, ...] = get_args(ControllerKind)
+    names = [name.strip() for name in text.split(",")]
+    if not any(names) or not all(names):
+        raise SpacebotError(
+            f"--controllers {text!r}: give one or more controllers separated by commas, e.g. rigid,simultaneous; "
+            f"choose from {', '.join(valid)}"
+        )
+    for name in names:
+        if name not in valid:
+            same = [v for v in valid if v.lower() == name.lower()]
+            close = same or difflib.get_close_matches(name, valid, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise SpacebotError(f"--controllers: unknown controller {name!r}{hint}; choose from {', '.join(valid)}")
+    twice = sorted({name for name in names if names.count(name) > 1})
+    if twice:
+        raise SpacebotError(f"--controllers names {', '.join(twice)} twice: give each controller once")
+    return tuple(names)
+
+
 def _cmd_compare(args: argparse.Namespace) -> int:
+    if args.controllers is not None:
+        return _compare_controllers(args, parse_controllers(args.controllers))
+    return _compare_pair(args)
+
+
+def _run_all(
+    args: argparse.Namespace, jobs: list[tuple[str, Any, Path, str]], robot: Any
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Run the trials ``jobs`` ((name, config, log path, label)): one after the other with the controller's
+    model ``robot``, or, with --view, side by side in the viewer and in step. Returns ({name: trial},
+    {name: the controller's model robot})."""
+    if not args.view:
+        trials = {
+            name: _run_and_save(config, path, label, args.quiet, robot=robot) for name, config, path, label in jobs
+        }
+        return trials, {name: robot for name, *_ in jobs}
+    _warn_about_host(args)
+    robots = {name: _load_robot(config) for name, config, *_ in jobs}
+    with _viewer_warnings(), _live_viewer(args, [(name, config, robots[name]) for name, config, *_ in jobs]) as viewer:
+        work = [
+            dict(config=config, path=path, label=label, quiet=args.quiet, robot=robots[name],
+                 observer=viewer.observer(name) if viewer is not None else None, position=i)
+            for i, (name, config, path, label) in enumerate(jobs)
+        ]  # fmt: skip
+        trials = dict(zip([name for name, *_ in jobs], _run_concurrently(work), strict=True))
+    return trials, robots
+
+
+def _compare_controllers(args: argparse.Namespace, kinds: tuple[str, ...]) -> int:
+    """``compare --controllers``: one trial per controller on the same experiment, one table, one overlay figure,
+    one metrics.json with the baselines' targets; with rigid and simultaneous among them, also the rest trial,
+    Fig. 9 and the claims of Sec. IV.D."""
+    from spacebot.analysis.metrics import (
+        claim_results,
+        config_position_gain_per_s,
+        controllers_table,
+        evaluate_baseline_targets,
+        experiment_description,
+        format_claim,
+        rest_trial_config,
+        trial_metrics,
+    )
+    from spacebot.analysis.plots import controllers_figure, fig9
+
+    out = args.out or DEFAULT_OUT / "compare"
+    configs = {kind: _config_from(args, **{"controller.kind": kind}) for kind in kinds}
+    paper_pair = "rigid" in kinds and "simultaneous" in kinds
+    names = [
+        *(f"{kind}.npz" for kind in kinds),
+        *(["rest.npz", "fig9.png"] if paper_pair else []),
+        "controllers.png",
+        "metrics.json",
+    ]
+    check_output_folder(out, names)
+    robot = _load_robot(configs[kinds[0]])
+    experiment = experiment_description(configs[kinds[0]], robot)  # the same plant, servo and sensors for all
+    print(experiment, flush=True)
+    trials, _ = _run_all(args, [(kind, configs[kind], out / f"{kind}.npz", kind) for kind in kinds], robot)
+    metrics = {kind: trial_metrics(trials[kind]) for kind in kinds}
+    for kind in kinds:
+        _warn_undefined(kind, trials[kind], metrics[kind])
+    claims: list[Any] = []
+    if paper_pair:
+        rest_label = "rest (ii), end point at rest"
+        rest = _run_and_save(
+            rest_trial_config(configs["simultaneous"]), out / "rest.npz", rest_label, args.quiet, robot=robot
+        )
+        rest_metrics = trial_metrics(rest)
+        _warn_undefined(rest_label, rest, rest_metrics, only=("arm_rate_rms_after_radps",))
+        claims = list(claim_results(metrics["rigid"], metrics["simultaneous"], rest_metrics))
+        fig9(trials["rigid"], trials["simultaneous"], path=out / "fig9.png", subtitle=experiment)
+    gain = config_position_gain_per_s(configs[kinds[0]])
+    targets = evaluate_baseline_targets(metrics, position_gain_per_s=gain)
+    controllers_figure(trials, path=out / "controllers.png", subtitle=experiment)
+    doc: dict[str, Any] = {"experiment": experiment}
+    doc.update({kind: metrics[kind].as_json_dict() for kind in kinds})
+    if paper_pair:
+        doc["rest"] = rest_metrics.as_json_dict()
+        doc["claims"] = {c.name: c.holds for c in claims}
+        doc["claim_figures"] = {c.name: c.figure for c in claims}
+    doc["targets"] = {
+        t.name: {"holds": t.holds, "figure": t.figure, "value": _json_number(t.value), "bound": t.bound}
+        for t in targets
+    }
+    (out / "metrics.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    if not args.quiet:
+        print()
+        print(controllers_table(metrics))
+        print()
+    if claims:
+        print("claims (Sec. IV.D)")
+        for claim in claims:
+            print(format_claim(claim))
+    print("targets (issue 16: baselines on the default experiment)")
+    for target in targets:
+        print(format_claim(target))
+    written = ", ".join(str(out / name) for name in names)
+    print(f"\nwrote {written}")
+    return 0
+
+
+def _compare_pair(args: argparse.Namespace) -> int:
     from spacebot.analysis.clearance import trial_clearance
     from spacebot.analysis.metrics import (
         DEFAULT_TARGETS,
@@ -598,6 +733,16 @@ def build_parser() -> argparse.ArgumentParser:
         "and sensors. Exit status 0 whether or not the claims hold (it is a report); 2 for a bad input.",
     )
     _add_trial_options(p, controller=False)
+    p.add_argument(
+        "--controllers",
+        default=None,
+        metavar="KIND,KIND,...",
+        help="run one trial per controller (a controller.kind each, e.g. rigid,simultaneous,suppression) on the same "
+        "experiment (plant, servo, sensors and their seed); write KIND.npz for each, controllers.png (tip deflection, "
+        "end-point error, base attitude, joint rates, overlaid), one metrics.json, and print one table (ratios to "
+        "rigid when it runs) and the baselines' targets; with rigid and simultaneous among them also rest.npz, "
+        "fig9.png and the claims (default: (i) rigid vs. (ii) simultaneous, as described above)",
+    )
     p.set_defaults(func=_cmd_compare)
 
     p = sub.add_parser(

@@ -1,0 +1,108 @@
+"""``spacebot compare --controllers``: one trial per controller on one experiment, one table, one overlay figure."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import get_args
+
+import pytest
+
+from spacebot.analysis.metrics import BASELINE_TARGETS, claim_mark, evaluate_baseline_targets, trial_metrics
+from spacebot.analysis.plots import controllers_figure
+from spacebot.apps.cli import main, parse_controllers
+from spacebot.sim.config import ControllerKind
+from spacebot.sim.trial import load_trial
+from tests.conftest import forbid_simulation, one_error_line
+from tests.test_cli import png_size
+
+# short trials: a 1 s move, 2.5 s in all (the move's window ends at 1.5 s, the last 2 s start at 0.5 s)
+SHORT = ["--duration", "2.5", "--set", "trajectory.duration_s=1.0"]
+
+
+def test_every_controller_kind_is_accepted_in_order() -> None:
+    kinds = get_args(ControllerKind)
+    assert parse_controllers(",".join(reversed(kinds))) == tuple(reversed(kinds))
+    assert parse_controllers(" rigid , suppression ") == ("rigid", "suppression")
+
+
+def test_compare_controllers_writes_one_log_each_one_table_one_figure(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    kinds = ("rigid", "simultaneous", "suppression")
+    assert main(["compare", "--controllers", ",".join(kinds), *SHORT, "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    first = out.splitlines()[0]
+    assert first.startswith("plant: beam (N = 4 virtual joints), servo velocity-loop")  # the default experiment
+    trials = {kind: load_trial(tmp_path / f"{kind}.npz") for kind in (*kinds, "rest")}
+    assert [trials[k].controller for k in kinds] == list(kinds)
+    configs = [trials[k].meta.config for k in kinds]
+    for config in configs[1:]:  # the same experiment: plant, servo, sensors and their seed
+        assert (config.plant, config.servo, config.sensors) == (configs[0].plant, configs[0].servo, configs[0].sensors)
+    # rigid and simultaneous are both run: the rest trial and Fig. 9 too, and the claims
+    assert trials["rest"].meta.config.trajectory.distance_m == 0.0
+    assert png_size(tmp_path / "fig9.png") == (1800, 1500)
+    assert png_size(tmp_path / "controllers.png") == (1800, 1125)  # 12 × 7.5 in at 150 dpi
+    doc = json.loads((tmp_path / "metrics.json").read_text())
+    assert doc.pop("experiment") == first
+    metrics = {kind: trial_metrics(trials[kind]) for kind in kinds}
+    targets = doc.pop("targets")
+    assert set(doc) == {*kinds, "rest", "claims", "claim_figures"}
+    for kind in kinds:  # the saved logs' metrics
+        assert doc[kind] == pytest.approx(metrics[kind].as_dict(), nan_ok=True)
+    expected = evaluate_baseline_targets(metrics)
+    assert list(targets) == [t.name for t in BASELINE_TARGETS]
+    assert {n: t["holds"] for n, t in targets.items()} == {t.name: t.holds for t in expected}
+    for t in expected:  # each target printed with its mark and its figures
+        assert f"{claim_mark(t.holds)} {t.name:36s} {t.figure}" in out
+    assert targets["reactionless_tip_during_move"]["figure"] == "n/a: reactionless not run"
+    # one table: a column per controller, the ratios to rigid
+    header = next(line for line in out.splitlines() if line.startswith("metric "))
+    assert header.split() == ["metric", *kinds, "simultaneous/rigid", "suppression/rigid"]
+    assert "claims (Sec. IV.D)" in out and "tip_rms_during_move [mm]" in out
+
+
+def test_compare_controllers_without_the_pair_runs_no_rest_trial(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["compare", "--controllers", "suppression", *SHORT, "--out", str(tmp_path), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["controllers.png", "metrics.json", "suppression.npz"]
+    doc = json.loads((tmp_path / "metrics.json").read_text())
+    assert set(doc) == {"experiment", "suppression", "targets"}
+    assert "claims" not in out and "[n/a] reactionless_tip_during_move" in out  # reactionless was not run
+
+
+@pytest.mark.parametrize(
+    ("value", "message"),
+    [
+        ("rigid,rigd", "unknown controller 'rigd' (did you mean 'rigid'?); choose from rigid, simultaneous"),
+        ("rigid,simultaneous,rigid", "--controllers names rigid twice"),
+        ("", "give one or more controllers"),
+        ("rigid,", "give one or more controllers"),
+    ],
+)
+def test_bad_controllers_are_refused_before_anything_runs(
+    value: str, message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    forbid_simulation(monkeypatch)
+    assert main(["compare", "--controllers", value, "--out", str(tmp_path / "out")]) == 2
+    assert message in one_error_line(capsys.readouterr().err)
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_overlay_has_one_line_per_controller_on_each_panel(tmp_path: Path) -> None:
+    from tests.test_metrics import rigid_trial, simultaneous_trial
+
+    trials = {"rigid": rigid_trial(), "simultaneous": simultaneous_trial(), "other": rigid_trial()}
+    fig = controllers_figure(trials, tmp_path / "c.png", subtitle="synthetic")
+    assert len(fig.axes) == 4
+    for ax in fig.axes:
+        drawn = [line for line in ax.get_lines() if len(line.get_xdata()) == len(trials["rigid"].t)]
+        assert len(drawn) == 3  # and the t_f line
+        assert any(list(line.get_xdata()) == [3.0, 3.0] for line in ax.get_lines())
+    # (b) is |x_e − x_e^d| in mm over the controlled rows
+    error = fig.axes[1].get_lines()[0].get_ydata()
+    rigid = trials["rigid"]
+    assert error == pytest.approx(1e3 * abs(rigid.x_e[:, 0] - rigid.x_e_des[:, 0]) * (1 + 0.25) ** 0.5)
+    assert png_size(tmp_path / "c.png") == (1800, 1125)
