@@ -19,8 +19,8 @@ NOTEBOOKS = sorted((Path(__file__).resolve().parent.parent / "notebooks").glob("
 KERNEL = "spacebot-test"
 
 
-def test_the_four_notebooks_exist() -> None:
-    assert [p.stem for p in NOTEBOOKS] == ["01_model", "02_fig9", "03_gains", "04_orbit"]
+def test_the_five_notebooks_exist() -> None:
+    assert [p.stem for p in NOTEBOOKS] == ["01_model", "02_fig9", "03_gains", "04_orbit", "05_baselines"]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
@@ -186,3 +186,27 @@ def test_04_orbit(kernel: str) -> None:
     assert [c[0] for c in cases] == ["nominal", "stiffness -20%", "stiffness +20%"]
     assert len({rigid for _, rigid, _, _ in cases}) == 1
     assert all(float(r) < 1.0 for *_, r in cases)
+
+
+def test_05_baselines(kernel: str) -> None:
+    text = run(NOTEBOOKS[4], kernel)
+    (listed,) = re.findall(r"^controllers: (.*)$", text, re.MULTILINE)
+    kinds = listed.split(", ")
+    assert kinds[:2] == ["rigid", "simultaneous"]  # the paper's pair, then the baselines this build has
+    assert "targets (issue 16: baselines on the default experiment)" in text and "controllers.png" in text
+    n_duration, n_error = numbers(r"^t_f sweep: (\d+) trials; model-error sweep: (\d+) trials$", text)
+    assert (n_duration, n_error) == (3 * len(kinds), 9 * len(kinds))  # every controller at every grid point
+    # claim (b) on the default experiment at the paper's t_f: (ii) leaves at most 0.3 of (i)'s residual vibration
+    (ratio,) = numbers(rf"^residual vibration \(ii\)/\(i\) at t_f = 3 s: {NUMBER}$", text)
+    assert 0 < ratio < 0.3
+    # a slower quintic move asks lower joint rates of the rigid law (its feedforward peaks at 1.875 x_f / t_f)
+    (rates,) = re.findall(r"^peak joint rate by t_f, rigid: (.*)$", text, re.MULTILINE)
+    peaks = [float(v) for v in rates.split(", ")]
+    assert peaks == sorted(peaks, reverse=True) and peaks[0] > 3 * peaks[-1], peaks
+    # eq. (25) reads neither K_f nor the estimator of eq. (19): the rigid law's trials do not see the K_f error
+    (spread,) = numbers(
+        rf"^rigid law: residual vibration spread over the K_f error at fixed inertia error: {NUMBER} m$", text
+    )
+    assert spread == 0.0
+    for line in re.findall(r"^least .* -> (.*)$", text, re.MULTILINE):  # each winner is one of the controllers
+        assert {w.split(" (")[0].split(": ")[-1] for w in line.split(", ")} <= set(kinds), line
