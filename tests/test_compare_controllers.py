@@ -106,3 +106,46 @@ def test_the_overlay_has_one_line_per_controller_on_each_panel(tmp_path: Path) -
     rigid = trials["rigid"]
     assert error == pytest.approx(1e3 * abs(rigid.x_e[:, 0] - rigid.x_e_des[:, 0]) * (1 + 0.25) ** 0.5)
     assert png_size(tmp_path / "c.png") == (1800, 1125)
+
+
+def test_ctrl_c_in_the_second_controller_keeps_the_first_log_and_saves_a_partial_one(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from contextlib import contextmanager
+    from typing import Any
+
+    from spacebot.apps import cli
+
+    real_bar = cli._progress_bar
+
+    @contextmanager
+    def ctrl_c_in_suppression(label: str, quiet: bool, position: int = 0) -> Any:
+        if label != "suppression":
+            with real_bar(label, quiet, position) as update:
+                yield update
+            return
+
+        def update(done: int, total: int) -> None:
+            if done > 100:
+                raise KeyboardInterrupt
+
+        yield update
+
+    monkeypatch.setattr("spacebot.apps.cli._progress_bar", ctrl_c_in_suppression)
+    assert main(["compare", "--controllers", "rigid,suppression", *SHORT, "--out", str(tmp_path)]) == 130
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "the partial log" in err and str(tmp_path / "suppression.npz") in err
+    assert load_trial(tmp_path / "rigid.npz").complete
+    assert not load_trial(tmp_path / "suppression.npz").complete
+    assert not (tmp_path / "metrics.json").exists()
+
+
+def test_with_view_the_controllers_run_side_by_side_and_without_a_viewer_still_finish(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = ["compare", "--controllers", "rigid,suppression", *SHORT, "--view", "--host", "256.1.1.1"]
+    assert main([*args, "--out", str(tmp_path), "--quiet"]) == 0
+    assert "no viewer" in capsys.readouterr().err  # one warning; the trials ran without it
+    for kind in ("rigid", "suppression"):
+        trial = load_trial(tmp_path / f"{kind}.npz")
+        assert trial.complete and trial.controller == kind
