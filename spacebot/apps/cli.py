@@ -582,7 +582,6 @@ def _compare_pair(args: argparse.Namespace) -> int:
     from spacebot.sim.setup import plant_robot
 
     out = args.out or DEFAULT_OUT / "compare"
-    trials = {}
     kinds = ("rigid", "simultaneous")
     labels = {"rigid": "(i) rigid", "simultaneous": "(ii) simultaneous", "rest": "rest (ii), end point at rest"}
     configs = {kind: _config_from(args, **{"controller.kind": kind}) for kind in kinds}
@@ -592,21 +591,8 @@ def _compare_pair(args: argparse.Namespace) -> int:
     robot = _load_robot(configs["rigid"])
     experiment = experiment_description(configs["simultaneous"], robot)
     print(experiment, flush=True)
-    if not args.view:
-        robots = dict.fromkeys(kinds, robot)  # one load serves every trial, run one after the other
-        for kind in kinds:
-            trials[kind] = _run_and_save(configs[kind], out / f"{kind}.npz", labels[kind], args.quiet, robot=robot)
-    else:
-        _warn_about_host(args)
-        # (i) and (ii) side by side in the viewer, run at the same time so that they move in step.
-        robots = {kind: _load_robot(configs[kind]) for kind in kinds}
-        with _viewer_warnings(), _live_viewer(args, [(k, configs[k], robots[k]) for k in kinds]) as viewer:
-            jobs = [
-                dict(config=configs[k], path=out / f"{k}.npz", label=labels[k], quiet=args.quiet, robot=robots[k],
-                     observer=viewer.observer(k) if viewer is not None else None, position=i)
-                for i, k in enumerate(kinds)
-            ]  # fmt: skip
-            trials = dict(zip(kinds, _run_concurrently(jobs), strict=True))
+    # one after the other; with --view (i) and (ii) side by side, run at the same time so that they move in step
+    trials, robots = _run_all(args, [(k, configs[k], out / f"{k}.npz", labels[k]) for k in kinds], robot)
     # the floor of "the arm keeps moving": (ii)'s law with the end point at rest, same plant, sensors, seed
     rest = _run_and_save(rest_config, out / "rest.npz", labels["rest"], args.quiet, robot=robot)
     metrics = {kind: trial_metrics(trial) for kind, trial in trials.items()}
