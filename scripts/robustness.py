@@ -6,7 +6,9 @@ observer use it too), the appendage links' inertia (``model_error.appendage_mass
 (``model_error.base_inertia``); the plant keeps the true values (:meth:`spacebot.SpaceRobot.perturbed`).
 Both experiments run with the same wrong model, and the table gives the residual tip vibration (RMS
 over the last 3 s) of each and the ratio (ii)/(i): below 1, the simultaneous control still
-suppresses the vibration; the end-point error says whether the task still holds. Each robot runs its
+suppresses the vibration; the end-point error (the largest distance from the goal after t_f) says whether
+the task still holds, and the smallest null-space authority γ after t_f (:mod:`spacebot.analysis.authority`)
+whether the self-motion stayed where the suppression can act. Each robot runs its
 own default trial (the paper robot: ``spacebot compare``'s experiment, the beam plant, the velocity-loop
 servo, the lab sensors), and (ii) runs with each null space of ``--null-spaces``: eq. (18) as the paper
 writes it (``paper``) and with the authority term (``authority``, :func:`spacebot.control.authority_acceleration`).
@@ -27,9 +29,11 @@ from pathlib import Path
 
 import numpy as np
 
+from spacebot.analysis.authority import controller_model, min_gamma_after_t_f
 from spacebot.analysis.metrics import trial_metrics
 from spacebot.analysis.plots import _new_figure, save_figure
 from spacebot.model.registry import get_robot
+from spacebot.model.robot import SpaceRobot
 from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.run import run_trial
 from spacebot.sim.sensors import SENSOR_PRESET_NAMES
@@ -42,7 +46,8 @@ PARAMETERS = ("stiffness", "appendage_mass", "base_inertia")
 
 @dataclass(frozen=True)
 class Case:
-    """One robot with one model error: the residual vibration of (i) and (ii) and the end-point error of (ii)."""
+    """One robot with one model error: the residual vibration of (i) and (ii), and of (ii) the largest distance
+    from the goal after t_f and the smallest null-space authority γ after t_f."""
 
     robot: str
     null_space: str
@@ -51,6 +56,7 @@ class Case:
     rigid_tip_rms_m: float
     simultaneous_tip_rms_m: float
     simultaneous_goal_error_m: float
+    simultaneous_min_gamma: float = math.nan
 
     @property
     def label(self) -> str:
@@ -74,28 +80,33 @@ def cases(error: float) -> list[tuple[str, float]]:
     return [("none", 0.0)] + [(p, s * error) for p in PARAMETERS for s in (-1.0, 1.0)]
 
 
-def _tip_rms(config: TrialConfig, robot: object) -> tuple[float, float]:
-    """(residual tip RMS, final goal error) of one trial; NaN for a diverged one."""
+def _tip_rms(config: TrialConfig, robot: SpaceRobot) -> tuple[float, float, float]:
+    """(residual tip RMS, largest goal distance after t_f, smallest γ after t_f) of one trial; NaN for a diverged one."""
     try:
-        m = trial_metrics(run_trial(config, robot=robot))  # type: ignore[arg-type]
+        trial = run_trial(config, robot=robot)
     except TrialDiverged:
-        return math.nan, math.nan
-    return m.residual_tip_rms_m, m.final_goal_error_m
+        return math.nan, math.nan, math.nan
+    m = trial_metrics(trial)
+    return (
+        m.residual_tip_rms_m,
+        m.goal_max_distance_after_m,
+        min_gamma_after_t_f(trial, controller_model(config, robot)),
+    )
 
 
 def run_case(
-    name: str, parameter: str, error: float, base: TrialConfig, robot: object, null_spaces: Sequence[str] = ()
+    name: str, parameter: str, error: float, base: TrialConfig, robot: SpaceRobot, null_spaces: Sequence[str] = ()
 ) -> list[Case]:
     """Both experiments of robot ``name`` with ``model_error.<parameter> = error``: (i) once, (ii) with each
     null space of ``null_spaces`` (none given: the one of ``base``)."""
     config = base if parameter == "none" else with_overrides(base, {f"model_error.{parameter}": error})
-    rigid, _ = _tip_rms(with_overrides(config, {"controller.kind": "rigid"}), robot)
+    rigid, _, _ = _tip_rms(with_overrides(config, {"controller.kind": "rigid"}), robot)
     out = []
     for null_space in null_spaces or (config.controller.null_space,):
-        simultaneous, goal = _tip_rms(
+        simultaneous, goal, gamma = _tip_rms(
             with_overrides(config, {"controller.kind": "simultaneous", "controller.null_space": null_space}), robot
         )
-        out.append(Case(name, null_space, parameter, error, rigid, simultaneous, goal))
+        out.append(Case(name, null_space, parameter, error, rigid, simultaneous, goal, gamma))
     return out
 
 
@@ -108,7 +119,8 @@ def table(results: Sequence[Case]) -> str:
         "(i) tip RMS [mm]",
         "(ii) tip RMS [mm]",
         "(ii)/(i)",
-        "(ii) goal err [mm]",
+        "(ii) goal after t_f [mm]",
+        "(ii) min γ after t_f",
     )
     rows = [
         (
@@ -119,6 +131,7 @@ def table(results: Sequence[Case]) -> str:
             f"{1e3 * c.simultaneous_tip_rms_m:.4g}",
             f"{c.ratio:.3g}",
             f"{1e3 * c.simultaneous_goal_error_m:.3g}",
+            f"{c.simultaneous_min_gamma:.3g}",
         )
         for c in results
     ]
@@ -190,7 +203,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     doc = [dict(robot=c.robot, null_space=c.null_space, case=c.label, parameter=c.parameter, error=c.error, ratio=c.ratio,
                 rigid_tip_rms_m=c.rigid_tip_rms_m, simultaneous_tip_rms_m=c.simultaneous_tip_rms_m,
-                simultaneous_goal_error_m=c.simultaneous_goal_error_m) for c in results]  # fmt: skip
+                simultaneous_goal_error_m=c.simultaneous_goal_error_m,
+                simultaneous_min_gamma=c.simultaneous_min_gamma) for c in results]  # fmt: skip
     (args.out / "robustness.json").write_text(json.dumps(doc, indent=2) + "\n")
     path = plot(results, args.out / "robustness.png")
     print(f"\nwrote {args.out / 'robustness.json'}, {path}")

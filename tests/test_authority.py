@@ -12,6 +12,7 @@ import pinocchio as pin
 import pytest
 
 import spacebot
+from spacebot.analysis.authority import controller_model, gamma_along, min_gamma_after_t_f
 from spacebot.control import authority_acceleration, authority_weight
 from spacebot.dynamics import (
     POSITION_ROWS,
@@ -140,7 +141,13 @@ def test_paper_is_the_old_law(engine: str, robot: spacebot.SpaceRobot) -> None:
         require_compiled()
     base = with_overrides(TrialConfig(), {"duration_s": 1.5, "sensors.preset": "lab"})
     paper = run_trial(base, engine=engine, robot=robot)
-    off = with_overrides(base, {"controller.null_space": "authority", "controller.authority_gain_radps2": 0.0})
+    off = with_overrides(
+        base,
+        {
+            "controller.null_space": "authority",
+            "controller.authority_gain_radps2": 0.0,
+        },
+    )
     _same_trials(run_trial(off, engine=engine, robot=robot), paper)
     on = with_overrides(off, {"controller.authority_gain_radps2": 2.0, "controller.authority_gamma": 1.0})
     moved = run_trial(on, engine=engine, robot=robot)
@@ -179,3 +186,44 @@ def test_authority_keeps_the_suppression_on_the_paper_experiment() -> None:
     assert settled["paper"].max() < 1e-3 and ratio["paper"] > 0.5, "seed 1 no longer settles at γ = 0"
     assert gamma["authority"].min() > gamma["paper"].min() and settled["authority"].min() > 0.02
     assert ratio["authority"] <= 0.3
+
+
+# --------------------------------------------------------------------------------------------------
+# The smallest γ after t_f (spacebot.analysis.authority)
+
+
+def test_min_gamma_after_t_f_reads_the_log(robot: spacebot.SpaceRobot) -> None:
+    """min_gamma_after_t_f is the smallest γ of the control model at the logged arm angles after t_f (the
+    reference: :func:`_gamma_after_t_f` above, every 10th sample); a trial ending before t_f gives NaN."""
+    config = with_overrides(
+        TrialConfig(), {"duration_s": 3.6, "sensors.preset": "lab", "controller.null_space": "authority"}
+    )
+    trial = run_trial(config, robot=robot)
+    t_f = config.trajectory.duration_s
+    want = _gamma_after_t_f(trial, robot, t_f)
+    assert min_gamma_after_t_f(trial, robot, stride=10) == pytest.approx(want.min(), rel=1e-12)
+    assert min_gamma_after_t_f(trial) <= want.min() + 1e-15  # every 5th sample includes every 10th
+    t, gamma = gamma_along(trial, robot, t_from=t_f, stride=10)
+    assert t[0] >= t_f and gamma.size == want.size
+    short = run_trial(with_overrides(config, {"duration_s": 0.5}), robot=robot)
+    assert np.isnan(min_gamma_after_t_f(short, robot))
+
+
+def test_controller_model_carries_the_model_error(robot: spacebot.SpaceRobot) -> None:
+    """The model γ is read on is the controller's: the config's model_error applied, the plant's robot untouched."""
+    assert controller_model(TrialConfig(), robot) is robot
+    wrong = controller_model(with_overrides(TrialConfig(), {"model_error.appendage_mass": -0.2}), robot)
+    q = robot.initial_configuration()
+    assert null_space_authority(wrong, q) != pytest.approx(null_space_authority(robot, q), rel=1e-6)
+
+
+def test_sweep_worker_measures_gamma() -> None:
+    """The sweep's task returns min_gamma_after_t_f as a metric; NaN, with the reason, when the trial ends before t_f."""
+    from spacebot.analysis.sweep._worker import STATUS_OK, STATUS_UNDEFINED, run_trial_task
+    from spacebot.sim.config import to_dict
+
+    config = with_overrides(TrialConfig(), {"duration_s": 3.3, "controller.null_space": "authority"})
+    row = run_trial_task(to_dict(config), ["residual_tip_rms_m", "min_gamma_after_t_f"])
+    assert row["status"] == STATUS_OK and 0.0 < row["min_gamma_after_t_f"] < 1.0
+    short = run_trial_task(to_dict(with_overrides(config, {"duration_s": 0.4})), ["min_gamma_after_t_f"])
+    assert short["status"] == STATUS_UNDEFINED and "t_f" in short["error"]

@@ -40,3 +40,23 @@ def test_runs_through(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Non
     assert all(len(values) == 1 for values in rigid.values())
     assert (out / "robustness.png").stat().st_size > 0
     assert "stiffness +20%" in capsys.readouterr().out
+
+
+def test_case_reads_gamma_and_goal_after_t_f() -> None:
+    """A case past t_f reports the smallest γ after t_f (a share of eq. 16's coupling, in (0, 1)) and the largest
+    distance from the goal after t_f, at least the final one; a trial ending before t_f leaves both NaN."""
+    from spacebot.analysis.metrics import trial_metrics
+    from spacebot.model.registry import get_robot
+    from spacebot.sim.config import with_overrides
+    from spacebot.sim.run import run_trial
+    from spacebot.sim.setup import default_config
+
+    script = load_script("robustness")
+    robot = get_robot("paper")
+    base = with_overrides(default_config("paper"), {"duration_s": 3.4})
+    (case,) = script.run_case("paper", "stiffness", -0.2, base, robot, ["authority"])
+    assert 0.0 < case.simultaneous_min_gamma < 1.0
+    final = trial_metrics(run_trial(with_overrides(base, {"model_error.stiffness": -0.2}), robot=robot))
+    assert case.simultaneous_goal_error_m == final.goal_max_distance_after_m >= final.final_goal_error_m
+    (short,) = script.run_case("paper", "none", 0.0, with_overrides(base, {"duration_s": 0.5}), robot, ["paper"])
+    assert math.isnan(short.simultaneous_min_gamma) and math.isnan(short.simultaneous_goal_error_m)

@@ -17,6 +17,7 @@ from typing import Any
 
 from distributed import get_worker
 
+from spacebot.analysis.authority import AUTHORITY_METRIC_NAMES, authority_metrics, controller_model
 from spacebot.analysis.metrics import trial_metrics, undefined_metric_reasons
 from spacebot.model.registry import get_robot
 from spacebot.model.robot import SpaceRobot
@@ -27,6 +28,9 @@ from spacebot.sim.trial import Trial, TrialDiverged
 STATUS_OK, STATUS_FAILED, STATUS_UNDEFINED = "ok", "failed", "undefined"
 """A row's status: the trial ran and every requested metric is a number; it raised or diverged (``error``
 says why); it ran but a requested metric is undefined, NaN (``error`` names the metrics and why)."""
+
+_UNDEFINED_GAMMA = "the trial ends before t_f (the end of the motion, eq. 22): there is no sample after t_f"
+"""Why :data:`~spacebot.analysis.authority.AUTHORITY_METRIC_NAMES` are NaN (no sample after t_f)."""
 
 _WORKER = threading.local()
 """Per worker thread: the loaded robots, so each process parses a URDF once (Pinocchio data is not shared
@@ -63,10 +67,15 @@ def run_trial_task(config_data: dict[str, Any], metrics: Sequence[str], keep_log
         config = from_dict(TrialConfig, config_data)
         trial = run_trial(config, robot=_worker_robot(config))
         measured = trial_metrics(trial)
-        values = measured.as_dict()
+        values: dict[str, float] = measured.as_dict()
+        undefined = {m: why for m, why in undefined_metric_reasons(trial, measured).items() if m in metrics}
+        if any(m in AUTHORITY_METRIC_NAMES for m in metrics):  # γ along the log, on the controller's model
+            values.update(authority_metrics(trial, controller_model(config, _worker_robot(config))))
+            undefined.update(
+                {m: _UNDEFINED_GAMMA for m in AUTHORITY_METRIC_NAMES if m in metrics and math.isnan(values[m])}
+            )
         out.update({m: values[m] for m in metrics})
         out.update(status=STATUS_OK, error=None)
-        undefined = {m: why for m, why in undefined_metric_reasons(trial, measured).items() if m in metrics}
         if undefined:
             by_reason: dict[str, list[str]] = {}
             for m, why in undefined.items():

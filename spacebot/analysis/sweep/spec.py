@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from spacebot._version import __version__
+from spacebot.analysis.authority import AUTHORITY_METRIC_NAMES
 from spacebot.analysis.metrics import TrialMetrics
 from spacebot.errors import ParameterError
 from spacebot.model.companion import companion_path
@@ -30,7 +31,8 @@ from spacebot.sim.config import TrialConfig, flatten, from_dict, read_config_dat
 from spacebot.sim.setup import LOG_COLUMNS_BOUND, MAX_LOG_VALUES, check_log_size, default_config, robot_for
 
 METRIC_NAMES: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(TrialMetrics))
-"""The metrics a spec may keep (the fields of :class:`spacebot.analysis.metrics.TrialMetrics`)."""
+"""The metrics a spec keeps by default (the fields of :class:`spacebot.analysis.metrics.TrialMetrics`); it may
+also name those of :data:`spacebot.analysis.authority.AUTHORITY_METRIC_NAMES` (γ along the log, slower)."""
 SPEC_KEYS: tuple[str, ...] = ("base", "base_config", "grid", "keep_logs", "metrics", "name", "plot", "random")
 RANDOM_OPTIONS: tuple[str, ...] = ("samples", "seed")
 """Keys of the ``[random]`` table that configure the sampler rather than name an axis."""
@@ -526,9 +528,10 @@ def _parse_metrics(value: Any) -> tuple[str, ...]:
         return METRIC_NAMES
     if not isinstance(value, list) or not value or not all(isinstance(m, str) for m in value):
         raise ParameterError(f"sweep spec metrics must be a non-empty list of metric names, got {value!r}")
+    known = (*METRIC_NAMES, *AUTHORITY_METRIC_NAMES)
     for m in value:
-        if m not in METRIC_NAMES:
-            raise ParameterError(f"sweep spec metrics: {unknown_name('metric', m, METRIC_NAMES)}")
+        if m not in known:
+            raise ParameterError(f"sweep spec metrics: {unknown_name('metric', m, known)}")
     if len(set(value)) != len(value):
         raise ParameterError("sweep spec metrics lists a metric twice")
     return tuple(value)
