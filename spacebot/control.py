@@ -5,6 +5,7 @@ end-point task is the rows ``task_rows`` of the 6-D end-point velocity (linear, 
 axes): x_e, y_e in the paper's experiment, all six for the Panda servicer, the position for the UR5.
 
 - eq. (16): :func:`suppression_acceleration`, eq. (17): :func:`suppression_control`;
+  in the authority null space its gain bounded by :func:`bandwidth_limited_gain` (eq. 15);
 - eq. (18): :func:`simultaneous_control` (eq. 12 with the desired velocity, eq. 17 in its null space),
   with ``null_space = "authority"`` plus :func:`authority_acceleration` in that null space;
 - eq. (25): :func:`rigid_control`;
@@ -124,23 +125,55 @@ def rigid_control(
 
 
 def suppression_acceleration(
-    dyn: CoupledDynamics, phidot_m: np.ndarray, phidot_f: np.ndarray, cfg: ControllerConfig
+    dyn: CoupledDynamics,
+    phidot_m: np.ndarray,
+    phidot_f: np.ndarray,
+    cfg: ControllerConfig,
+    D_c: float | None = None,
 ) -> np.ndarray:
     """Eq. (16): φ̈_m^d = Ĥ_fm⁺ (D_c φ̇_f − ĉ_f) − D_q φ̇_m.
 
     ``phidot_m`` is the reference rate of ``cfg.rate_reference`` (:meth:`Controller.reference_rate`):
-    the previous command or the measured rate."""
-    return suppression_pinv(dyn.H_hat_fm) @ (cfg.D_c * phidot_f - dyn.c_hat_f) - cfg.D_q * phidot_m
+    the previous command or the measured rate. ``D_c``: the gain to use (default ``cfg.D_c``)."""
+    gain = cfg.D_c if D_c is None else D_c
+    return suppression_pinv(dyn.H_hat_fm) @ (gain * phidot_f - dyn.c_hat_f) - cfg.D_q * phidot_m
 
 
 def suppression_control(
-    dyn: CoupledDynamics, phidot_m: np.ndarray, phidot_f: np.ndarray, dt: float, cfg: ControllerConfig
+    dyn: CoupledDynamics,
+    phidot_m: np.ndarray,
+    phidot_f: np.ndarray,
+    dt: float,
+    cfg: ControllerConfig,
+    D_c: float | None = None,
 ) -> np.ndarray:
     """Eq. (17): φ̇_m^d = φ̇_m + Δt φ̈_m^d, the acceleration of eq. (16) held over one period.
 
     ``phidot_m`` is the reference rate (:meth:`Controller.reference_rate`): with ``rate_reference =
-    "command"`` the previous command, φ̇_m^d(k−1) + Δt φ̈_m^d; with ``"measured"`` the paper's literal form."""
-    return phidot_m + dt * suppression_acceleration(dyn, phidot_m, phidot_f, cfg)
+    "command"`` the previous command, φ̇_m^d(k−1) + Δt φ̈_m^d; with ``"measured"`` the paper's literal form.
+    ``D_c``: eq. (16)'s gain (default ``cfg.D_c``)."""
+    return phidot_m + dt * suppression_acceleration(dyn, phidot_m, phidot_f, cfg, D_c)
+
+
+def bandwidth_limited_gain(H_hat_f: np.ndarray, gamma: float, cfg: ControllerConfig) -> float:
+    """D_c of eq. (16) in the authority null space: min(D_c, 2π f_s λ_min(Ĥ_f) / γ), f_s =
+    ``cfg.authority_bandwidth_hz``.
+
+    Why. With eq. (16)'s φ̈_m^d projected by eq. (18)'s P, the reaction on the appendage is
+    −Ĥ_fm P Ĥ_fm⁺ D_c φ̇_f, and for one joint Ĥ_fm P Ĥ_fm⁺ = |Ĥ_fm P|² / |Ĥ_fm|² = γ
+    (:func:`spacebot.dynamics.null_space_gamma`): eq. (15) becomes Ĥ_f φ̈_f + γ D_c φ̇_f + K_f φ_f = 0. On the
+    paper's robot (Ĥ_f ≈ 0.024 kg m², K_f = 0.56 N m/rad) this is overdamped for γ D_c above 0.23 N m s/rad,
+    and the loop's crossover is then its rate γ D_c / Ĥ_f, far above the mode: 21 rad/s at D_c = 10, γ = 0.05.
+    There the φ̇_f estimate of eq. (19) (a 5 Hz second-order low-pass) lags by 60° and the 20 Hz velocity loop by
+    15°, on top of the loop's 90°, and the loop oscillates. Holding γ D_c / Ĥ_f ≤ 2π f_s keeps the crossover below
+    the estimator's cutoff whatever γ and D_c; the damping γ D_c that remains, 2π f_s Ĥ_f, still overdamps the
+    mode. For a chain λ_min(Ĥ_f) makes the bound conservative. γ = 0 or an infinite f_s: D_c unchanged.
+    """
+    limit = 2.0 * math.pi * cfg.authority_bandwidth_hz
+    if not math.isfinite(limit) or gamma <= 0.0:
+        return cfg.D_c
+    H_f = float(H_hat_f[0, 0]) if H_hat_f.shape[0] == 1 else float(np.linalg.eigvalsh(H_hat_f)[0])
+    return min(cfg.D_c, limit * H_f / gamma)
 
 
 def authority_weight(gamma: float, gamma_0: float) -> float:
@@ -199,7 +232,8 @@ def simultaneous_control(
     ``phidot_m`` is eq. (17)'s reference rate (:meth:`Controller.reference_rate`), the previous command
     or the measured rate; the model ``dyn`` was evaluated at the measured rates. ``phiddot_a``: the
     authority term of :func:`authority_acceleration` (``null_space = "authority"``), none for the paper's law.
-    J_gm⁺ is :func:`damped_pinv`. With ``cfg.relaxation`` the null-space term is scaled by
+    J_gm⁺ is :func:`damped_pinv`. With ``null_space = "authority"`` eq. (16)'s D_c is
+    :func:`bandwidth_limited_gain` (γ of this projector). With ``cfg.relaxation`` the null-space term is scaled by
     min(1, γ / relaxation_gamma), γ of :func:`spacebot.dynamics.null_space_gamma` for this projector:
     near an algorithmic singularity (γ → 0) the lower-priority task fades out instead of pushing the
     arm through a null space that cannot reach the appendage (Sec. III.C, lower-priority relaxation).
@@ -208,12 +242,16 @@ def simultaneous_control(
     J_gm_pinv = damped_pinv(J_gm, cfg.singular_value_threshold, cfg.max_damping)
     P = null_space_projector(J_gm, J_gm_pinv)
     primary = J_gm_pinv @ (xdot_des - J_gf @ phidot_f)  # eq. (12) with the desired velocity
-    rate = suppression_control(dyn, phidot_m, phidot_f, dt, cfg)
+    limited = cfg.null_space == "authority" and math.isfinite(cfg.authority_bandwidth_hz)
+    relaxed = cfg.relaxation and cfg.relaxation_gamma > 0.0
+    gamma = null_space_gamma(dyn.H_hat_fm, P) if limited or relaxed else 0.0
+    D_c = bandwidth_limited_gain(dyn.H_hat_f, gamma, cfg) if limited else cfg.D_c
+    rate = suppression_control(dyn, phidot_m, phidot_f, dt, cfg, D_c)
     if phiddot_a is not None:
         rate = rate + dt * phiddot_a
     secondary = P @ rate
-    if cfg.relaxation and cfg.relaxation_gamma > 0.0:
-        secondary *= min(1.0, null_space_gamma(dyn.H_hat_fm, P) / cfg.relaxation_gamma)
+    if relaxed:
+        secondary *= min(1.0, gamma / cfg.relaxation_gamma)
     return primary + secondary
 
 

@@ -12,12 +12,14 @@ import pinocchio as pin
 import pytest
 
 import spacebot
+from spacebot import control
 from spacebot.analysis.authority import controller_model, gamma_along, min_gamma_after_t_f
-from spacebot.control import authority_acceleration, authority_weight
+from spacebot.control import authority_acceleration, authority_weight, bandwidth_limited_gain
 from spacebot.dynamics import (
     POSITION_ROWS,
     coupled_dynamics,
     null_space_authority,
+    null_space_gamma,
     null_space_gamma_gradient,
     null_space_projector,
 )
@@ -136,7 +138,8 @@ def _same_trials(a: Trial, b: Trial) -> None:
 
 @pytest.mark.parametrize("engine", ["python", "compiled"])
 def test_paper_is_the_old_law(engine: str, robot: spacebot.SpaceRobot) -> None:
-    """With k_a = 0 the authority null space is eq. (18) exactly; with k_a > 0 (γ_0 = 1: always on) it is not."""
+    """With k_a = 0 and no bandwidth bound the authority null space is eq. (18) exactly; with k_a > 0 (γ_0 = 1:
+    always on) it is not."""
     if engine == "compiled":
         require_compiled()
     base = with_overrides(TrialConfig(), {"duration_s": 1.5, "sensors.preset": "lab"})
@@ -146,6 +149,7 @@ def test_paper_is_the_old_law(engine: str, robot: spacebot.SpaceRobot) -> None:
         {
             "controller.null_space": "authority",
             "controller.authority_gain_radps2": 0.0,
+            "controller.authority_bandwidth_hz": float("inf"),
         },
     )
     _same_trials(run_trial(off, engine=engine, robot=robot), paper)
@@ -186,6 +190,88 @@ def test_authority_keeps_the_suppression_on_the_paper_experiment() -> None:
     assert settled["paper"].max() < 1e-3 and ratio["paper"] > 0.5, "seed 1 no longer settles at γ = 0"
     assert gamma["authority"].min() > gamma["paper"].min() and settled["authority"].min() > 0.02
     assert ratio["authority"] <= 0.3
+
+
+# --------------------------------------------------------------------------------------------------
+# The suppression loop's rate in the null space (eq. 15 with eq. 18's projector) and its bound
+
+
+def test_projected_coupling_is_gamma(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """For one appendage joint Ĥ_fm P Ĥ_fm⁺ = γ (P the exact projector): the reaction of eq. (16)'s projected
+    acceleration on the appendage is γ D_c φ̇_f, the identity :func:`bandwidth_limited_gain` rests on."""
+    for q in _states(robot, rng, 5):
+        dyn = coupled_dynamics(robot, q, np.zeros(robot.model.nv))
+        P = null_space_projector(dyn.J_gm[list(POSITION_ROWS)])
+        h = dyn.H_hat_fm
+        coupling = float((h @ P @ control.suppression_pinv(h))[0, 0])
+        assert 1e-4 < coupling < 1.0
+        assert coupling == pytest.approx(null_space_gamma(h, P), rel=1e-10)
+
+
+def test_bandwidth_limited_gain() -> None:
+    """γ D_c / Ĥ_f is held at 2π f_s where it would pass it; D_c is kept below, at γ = 0 and for f_s = inf."""
+    cfg = ControllerConfig(null_space="authority", D_c=10.0, authority_bandwidth_hz=1.0)
+    H_f = np.array([[0.024]])
+    gain = bandwidth_limited_gain(H_f, 0.1, cfg)
+    assert gain < 10.0 and 0.1 * gain / 0.024 == pytest.approx(2 * np.pi * 1.0, rel=1e-14)
+    assert bandwidth_limited_gain(H_f, 1e-3, cfg) == 10.0  # γ D_c / Ĥ_f = 0.42 rad/s, below 2π
+    assert bandwidth_limited_gain(H_f, 0.0, cfg) == 10.0
+    unbounded = ControllerConfig(null_space="authority", D_c=10.0, authority_bandwidth_hz=float("inf"))
+    assert bandwidth_limited_gain(H_f, 0.5, unbounded) == 10.0
+    chain = np.diag([0.05, 0.02])  # the smallest eigenvalue bounds a chain
+    assert bandwidth_limited_gain(chain, 0.5, cfg) == pytest.approx(2 * np.pi * 0.02 / 0.5, rel=1e-14)
+    with pytest.raises(ParameterError, match=r"controller\.authority_bandwidth_hz"):
+        ControllerConfig(authority_bandwidth_hz=0.0)
+
+
+def test_bandwidth_bound_only_in_the_authority_null_space(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """eq. (18) with null_space = authority (k_a = 0) uses the bounded D_c; with paper the configured one."""
+    q = _states(robot, rng, 1)[0]
+    dyn = coupled_dynamics(robot, q, np.zeros(robot.model.nv))
+    phidot_m, phidot_f, xdot = rng.normal(size=3), np.array([0.2]), np.array([0.01, -0.02])
+    paper = ControllerConfig(D_c=50.0)
+    bounded = ControllerConfig(D_c=50.0, null_space="authority", authority_gain_radps2=0.0)
+    lower = ControllerConfig(D_c=bandwidth_limited_gain(dyn.H_hat_f, _law_gamma(dyn, bounded), bounded))
+    assert lower.D_c < 50.0
+    dt = 0.002
+    got = control.simultaneous_control(dyn, phidot_m, phidot_f, xdot, dt, bounded, phiddot_a=np.zeros(3))
+    np.testing.assert_allclose(got, control.simultaneous_control(dyn, phidot_m, phidot_f, xdot, dt, lower), rtol=1e-12)
+    assert np.abs(got - control.simultaneous_control(dyn, phidot_m, phidot_f, xdot, dt, paper)).max() > 1e-6
+
+
+def _law_gamma(dyn: object, cfg: ControllerConfig) -> float:
+    """γ with the law's damped projector, as simultaneous_control evaluates it."""
+    J = dyn.J_gm[list(POSITION_ROWS)]  # type: ignore[attr-defined]
+    P = null_space_projector(J, control.damped_pinv(J, cfg.singular_value_threshold, cfg.max_damping))
+    return null_space_gamma(dyn.H_hat_fm, P)  # type: ignore[attr-defined]
+
+
+def test_bandwidth_bound_twin(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """Laws.bandwidth_limited_gain and Laws.simultaneous with Ĥ_f (C++) are the Python functions, bound active."""
+    require_compiled()
+    from spacebot.sim import engine
+
+    core = engine.load_core()
+    cfg = ControllerConfig(D_c=50.0, null_space="authority", authority_bandwidth_hz=0.5)
+    laws = core.twins.Laws(engine.law_spec(cfg), 0.002)
+    rows = list(POSITION_ROWS)
+    for q in _states(robot, rng, 4):
+        dyn = coupled_dynamics(robot, q, rng.normal(size=robot.model.nv) * 0.1)
+        gamma = _law_gamma(dyn, cfg)
+        want = bandwidth_limited_gain(dyn.H_hat_f, gamma, cfg)
+        assert want < cfg.D_c
+        assert laws.bandwidth_limited_gain(dyn.H_hat_f, gamma) == pytest.approx(want, rel=1e-12)
+        phidot_m, phidot_f, xdot, extra = (
+            rng.normal(size=3),
+            rng.normal(size=1) * 0.1,
+            rng.normal(size=2) * 0.01,
+            rng.normal(size=3),
+        )
+        got = laws.simultaneous(
+            dyn.J_gm[rows], dyn.J_gf[rows], dyn.H_hat_fm, dyn.c_hat_f, phidot_m, phidot_f, xdot, extra, dyn.H_hat_f
+        )
+        ref = control.simultaneous_control(dyn, phidot_m, phidot_f, xdot, 0.002, cfg, rows, extra)
+        np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12)
 
 
 # --------------------------------------------------------------------------------------------------

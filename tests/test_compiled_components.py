@@ -191,7 +191,7 @@ def test_laws(name: str, relaxation: bool, robots, core, rng: np.random.Generato
             "Laws.suppression (eq. 17)",
         )
         _close(
-            laws.simultaneous(J_gm, J_gf, dyn.H_hat_fm, dyn.c_hat_f, phidot_m, phidot_f, xdot),
+            laws.simultaneous(J_gm, J_gf, dyn.H_hat_fm, dyn.c_hat_f, phidot_m, phidot_f, xdot, H_hat_f=dyn.H_hat_f),
             control.simultaneous_control(dyn, phidot_m, phidot_f, xdot, dt, cfg, rows),
             "Laws.simultaneous (eq. 18)",
         )
@@ -263,7 +263,7 @@ def test_authority_law(name: str, robots, core, rng: np.random.Generator) -> Non
         extra = control.authority_acceleration(gamma, grad, cfg)
         _close(
             laws.simultaneous(
-                dyn.J_gm[rows], dyn.J_gf[rows], dyn.H_hat_fm, dyn.c_hat_f, phidot_m, phidot_f, xdot, extra
+                dyn.J_gm[rows], dyn.J_gf[rows], dyn.H_hat_fm, dyn.c_hat_f, phidot_m, phidot_f, xdot, extra, dyn.H_hat_f
             ),
             control.simultaneous_control(dyn, phidot_m, phidot_f, xdot, dt, cfg, rows, extra),
             "Laws.simultaneous with the authority term",

@@ -53,7 +53,7 @@ SPEC: dict[str, Any] = {
 }
 DIVERGES = {"controller.D_c": 1e5, "controller.max_command_radps": 1e9, "duration_s": 0.3, "servo.model": "ideal"}
 """A gain far too high with the rate bound lifted (and the ideal servo, which has no motor limits): the loop
-raises TrialDiverged within 0.1 s."""
+raises TrialDiverged within 0.1 s (on the paper's null space: the authority one bounds the gain)."""
 
 
 def _spec(**changes: Any) -> dict[str, Any]:
@@ -318,7 +318,8 @@ def test_resume_after_an_interrupted_run(client: Any, tmp_path: Path) -> None:
 
 def test_failed_rows_are_kept_and_retried_on_request(client: Any, tmp_path: Path) -> None:
     spec = _spec(grid={"controller": {"D_c": [1.0, DIVERGES["controller.D_c"]]}},
-                 base={"duration_s": 0.3, "controller": {"max_command_radps": 1e9}, "servo": {"model": "ideal"}},
+                 base={"duration_s": 0.3, "controller": {"max_command_radps": 1e9, "null_space": "paper"},
+                       "servo": {"model": "ideal"}},
                  random={}, keep_logs=True)  # fmt: skip
     table = run_sweep(spec, tmp_path, client=client, progress=False)
     assert list(table["status"]) == ["ok", "failed"] and table.attrs["failed"] == 1

@@ -262,8 +262,11 @@ class ControllerConfig(_Validated):
     ``authority``, eq. (16)'s φ̈_m^d plus :func:`spacebot.control.authority_acceleration`, a push along ∇γ
     weighted by how close γ is to 0, so the self-motion does not settle where the suppression vanishes."""
     authority_gain_radps2: float = _num(
-        2.0, 0.0, doc="k_a: the authority term's acceleration at γ = 0 [rad/s²] (null_space = authority)"
+        4.0, 0.0, doc="k_a: the authority term's acceleration at γ = 0 [rad/s²] (null_space = authority)"
     )
+    """4: with the bandwidth bound (``authority_bandwidth_hz``) γ after t_f stays above 0.0078 in every cell of
+    ``scripts/gain_map.toml`` (2: 0.0044 at D_c = 2.5, D_q = 0.5); 8 lifts the K_f −20 % case further but keeps
+    the arm moving faster after t_f, and a push that switches on earlier (γ_0 = 0.1) diverges at D_c = 10."""
     authority_gamma: float = _num(
         0.05,
         0.0,
@@ -281,6 +284,19 @@ class ControllerConfig(_Validated):
     against the 2 ms period, so φ̈_a is evaluated at the first step and every ``authority_update_steps``
     periods after it (25: every 50 ms, over which the self-motion, at most a few tenths of a rad/s after
     t_f, moves the arm by ~0.01 rad), and held in between."""
+    authority_bandwidth_hz: float = _num(
+        1.0,
+        0.0,
+        lo_open=True,
+        hi_open=False,
+        doc="f_s: bound on the suppression loop's rate γ D_c / Ĥ_f in eq. (18)'s null space [Hz] (null_space = "
+        "authority; inf: none)",
+    )
+    """In eq. (18)'s null space eq. (15) becomes Ĥ_f φ̈_f + γ D_c φ̇_f + K_f φ_f = 0 (one joint: Ĥ_fm P Ĥ_fm⁺ = γ):
+    the suppression is a loop of rate γ D_c / Ĥ_f, which the estimator's low-pass (eq. 19) and the servo delay.
+    Where γ D_c / Ĥ_f passes 2π f_s, D_c is lowered to 2π f_s Ĥ_f / γ (:func:`spacebot.control.bandwidth_limited_gain`).
+    1 Hz: at 2 Hz D_c = 10 diverges on the paper's experiment (estimator cutoff 5 Hz), at 1 Hz every gain-map cell
+    holds (``spacebot sweep scripts/gain_map.toml``)."""
     rate_reference: RateReference = "command"
     """The rate eq. (17) adds Δt φ̈_m^d to, and eq. (16)'s −D_q φ̇_m damps: ``command``, the previous command
     φ̇_m^d(k−1) (the measured rate at the first step, with no previous command); ``measured``, the encoders'

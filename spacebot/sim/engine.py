@@ -345,6 +345,7 @@ def law_spec(cfg: Any) -> Any:
         authority_gamma=float(cfg.authority_gamma),
         authority_gradient_floor=float(AUTHORITY_GRADIENT_FLOOR),
         authority_update_steps=int(cfg.authority_update_steps),
+        authority_bandwidth_hz=float(cfg.authority_bandwidth_hz),
         gamma_gradient_step=float(GAMMA_GRADIENT_STEP),
         row_pinv_eps=float(ROW_PINV_EPS),
         chain_damping_fraction=float(CHAIN_DAMPING_FRACTION),

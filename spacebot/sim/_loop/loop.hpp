@@ -646,7 +646,7 @@ namespace spacebot
       const ConstMatRef & H_hat_fm, const ConstVecRef & c_hat_f, const ConstVecRef & phidot_m,
       const ConstVecRef & phidot_f)
     {
-      suppression_rates(H_hat_fm, c_hat_f, phidot_m, phidot_f, cmd);
+      suppression_rates(H_hat_fm, c_hat_f, phidot_m, phidot_f, cmd, gains.D_c);
       return cmd;
     }
 
@@ -681,13 +681,26 @@ namespace spacebot
       return gains.authority_update_steps;
     }
 
+    /// control.bandwidth_limited_gain: min(D_c, 2π f_s λ_min(Ĥ_f) / γ) (D_c where γ ≤ 0 or f_s is infinite).
+    double bandwidth_limited_gain(const ConstMatRef & H_hat_f, double gamma) const
+    {
+      const double limit = 6.283185307179586 * gains.authority_bandwidth_hz; // 2π, as Python's 2.0 * math.pi
+      if (!std::isfinite(limit) || gamma <= 0.0)
+        return gains.D_c;
+      const double H_f = H_hat_f.rows() == 1
+                           ? H_hat_f(0, 0)
+                           : Eigen::SelfAdjointEigenSolver<Mat>(H_hat_f, Eigen::EigenvaluesOnly).eigenvalues()[0];
+      return std::min(gains.D_c, limit * H_f / gamma);
+    }
+
     /// control.simultaneous_control, eq. (18): the task first, eq. (17) in its null space
     /// (scaled by min(1, γ / relaxation_gamma) with the relaxation, γ = |Ĥ_fm P|² / |Ĥ_fm|²);
     /// a non-empty phiddot_a (the authority term) is added to eq. (16)'s φ̈_m^d inside the null space.
+    /// With the authority null space and a non-empty H_hat_f, eq. (16)'s D_c is bandwidth_limited_gain.
     const Vec & simultaneous(
       const ConstMatRef & J_gm, const ConstMatRef & J_gf, const ConstMatRef & H_hat_fm, const ConstVecRef & c_hat_f,
       const ConstVecRef & phidot_m, const ConstVecRef & phidot_f, const ConstVecRef & xdot_des,
-      const ConstVecRef & phiddot_extra)
+      const ConstVecRef & phiddot_extra, const ConstMatRef & H_hat_f)
     {
       const Index n_arm = J_gm.cols();
       damped_pinv(J_gm, gains.singular_value_threshold, gains.max_damping, J_pinv);
@@ -696,17 +709,22 @@ namespace spacebot
       tmp_t = xdot_des;
       tmp_t.noalias() -= J_gf * phidot_f;
       cmd.noalias() = J_pinv * tmp_t; // eq. (12) with the desired velocity
-      suppression_rates(H_hat_fm, c_hat_f, phidot_m, phidot_f, tmp_m);
-      if (phiddot_extra.size() > 0)
-        tmp_m += dt * phiddot_extra;
-      secondary.noalias() = P * tmp_m;
-      if (gains.relaxation && gains.relaxation_gamma > 0.0)
+      const bool limited = gains.authority && std::isfinite(gains.authority_bandwidth_hz) && H_hat_f.size() > 0;
+      const bool relaxed = gains.relaxation && gains.relaxation_gamma > 0.0;
+      double gamma = 0.0;
+      if (limited || relaxed)
       {
         hP.noalias() = H_hat_fm * P;
         const double h2 = H_hat_fm.squaredNorm();
-        const double gamma = h2 > 0.0 ? hP.squaredNorm() / h2 : 0.0;
-        secondary *= std::min(1.0, gamma / gains.relaxation_gamma);
+        gamma = h2 > 0.0 ? hP.squaredNorm() / h2 : 0.0;
       }
+      const double D_c = limited ? bandwidth_limited_gain(H_hat_f, gamma) : gains.D_c;
+      suppression_rates(H_hat_fm, c_hat_f, phidot_m, phidot_f, tmp_m, D_c);
+      if (phiddot_extra.size() > 0)
+        tmp_m += dt * phiddot_extra;
+      secondary.noalias() = P * tmp_m;
+      if (relaxed)
+        secondary *= std::min(1.0, gamma / gains.relaxation_gamma);
       cmd += secondary;
       return cmd;
     }
@@ -715,14 +733,14 @@ namespace spacebot
     const Vec & command(
       const ConstMatRef & J_gm, const ConstMatRef & J_gf, const ConstMatRef & H_hat_fm, const ConstVecRef & c_hat_f,
       const ConstVecRef & phidot_m, const ConstVecRef & phidot_f, const ConstVecRef & xdot_des,
-      const ConstVecRef & phiddot_extra)
+      const ConstVecRef & phiddot_extra, const ConstMatRef & H_hat_f)
     {
       if (kind == RIGID)
         rigid(J_gm, xdot_des);
       else if (kind == SUPPRESSION)
         suppression(H_hat_fm, c_hat_f, phidot_m, phidot_f);
       else
-        simultaneous(J_gm, J_gf, H_hat_fm, c_hat_f, phidot_m, phidot_f, xdot_des, phiddot_extra);
+        simultaneous(J_gm, J_gf, H_hat_fm, c_hat_f, phidot_m, phidot_f, xdot_des, phiddot_extra, H_hat_f);
       for (Index i = 0; i < cmd.size(); ++i)
         cmd[i] = clip(cmd[i], -gains.max_command_radps, gains.max_command_radps);
       return cmd;
@@ -737,10 +755,10 @@ namespace spacebot
 
     void suppression_rates(
       const ConstMatRef & H_hat_fm, const ConstVecRef & c_hat_f, const ConstVecRef & phidot_m,
-      const ConstVecRef & phidot_f, Vec & out)
+      const ConstVecRef & phidot_f, Vec & out, double D_c)
     {
       suppression_pinv(H_hat_fm, h_pinv);
-      tmp_f = gains.D_c * phidot_f - c_hat_f; // eq. (16)
+      tmp_f = D_c * phidot_f - c_hat_f; // eq. (16)
       out.noalias() = h_pinv * tmp_f;
       out = phidot_m + dt * (out - gains.D_q * phidot_m); // eq. (17)
     }
@@ -872,7 +890,7 @@ namespace spacebot
       }
       else
         extra.resize(0);
-      const Vec & cmd = laws.command(J_gm, J_gf, H_hat_fm(), c_hat_f(), ref, phidot_f, xdot_des, extra);
+      const Vec & cmd = laws.command(J_gm, J_gf, H_hat_fm(), c_hat_f(), ref, phidot_f, xdot_des, extra, H_hat_f());
       last_cmd = cmd;
       has_last_cmd = true;
       return cmd;
