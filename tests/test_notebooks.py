@@ -154,6 +154,16 @@ def test_03_gains(kernel: str) -> None:
               re.findall(r"^tip ratio over T = .* ms, (\w+) reference: (.*)$", text, re.MULTILINE)}  # fmt: skip
     assert set(ratios) == {"measured", "command"}
     assert ratios["command"][-1] < 0.5 * ratios["measured"][-1]  # eq. (17) on the command survives the lag
+    # issue 14's targets on the gain map (one noise seed under test): with the authority null space every cell
+    # keeps (ii)/(i) <= 0.3, γ after t_f >= 0.005 and the end point within 1 mm of the goal
+    tip, gamma, goal = numbers(
+        rf"^authority: worst mean tip ratio .*: {NUMBER}; smallest γ after t_f: {NUMBER}; "
+        rf"largest goal distance after t_f: {NUMBER} mm$",
+        text,
+    )
+    assert tip <= 0.3 and gamma >= 0.005 and goal <= 1.0
+    (worst_model_error,) = numbers(rf"^authority under ±20 % model error: worst tip ratio {NUMBER},", text)
+    assert worst_model_error <= 0.3
 
 
 def test_04_orbit(kernel: str) -> None:
