@@ -149,3 +149,20 @@ def test_with_view_the_controllers_run_side_by_side_and_without_a_viewer_still_f
     for kind in ("rigid", "suppression"):
         trial = load_trial(tmp_path / f"{kind}.npz")
         assert trial.complete and trial.controller == kind
+
+
+def test_the_shaped_law_prints_its_shaper_and_where_its_move_ends(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from spacebot.sim.shaping import shaper_for
+
+    assert main(["compare", "--controllers", "rigid,shaped", *SHORT, "--out", str(tmp_path), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    config = load_trial(tmp_path / "shaped.npz").meta.config
+    shaper = shaper_for(config)
+    assert shaper is not None and shaper.kind == config.controller.shaper
+    line = next(line for line in out.splitlines() if line.startswith("shaped: ") and "shaper" in line)
+    # the move ends one shaper duration (ZVD: a damped period of the model's mode) after t_f
+    assert f"t_f + {shaper.duration_s:.4f} = {1.0 + shaper.duration_s:.4f} s" in line
+    assert json.loads((tmp_path / "metrics.json").read_text())["shaped_shaper"] == line.removeprefix("shaped: ")
+    assert shaper.duration_s == pytest.approx(1 / (shaper.frequency_hz * (1 - shaper.damping_ratio**2) ** 0.5))

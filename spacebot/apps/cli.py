@@ -29,12 +29,16 @@ PLUGGED_COMMANDS: tuple[str, ...] = ("spacebot.apps.cli_sweep", "spacebot.apps.c
 
 def _add_trial_options(p: argparse.ArgumentParser, *, controller: bool) -> None:
     if controller:
+        from typing import get_args
+
+        from spacebot.sim.config import ControllerKind
+
         p.add_argument(
             "--controller",
-            choices=["rigid", "simultaneous", "suppression"],
+            choices=list(get_args(ControllerKind)),
             default=None,
-            help="control law: rigid (eq. 25), simultaneous (eq. 18), suppression alone (eq. 17) "
-            "(default: the config's, simultaneous)",
+            help="control law: rigid (eq. 25), simultaneous (eq. 18), suppression alone (eq. 17), shaped (eq. 25 on "
+            "the input-shaped profile), reactionless (reaction null-space control) (default: the config's, simultaneous)",
         )
     p.add_argument(
         "--robot",
@@ -417,6 +421,9 @@ def _cmd_trial(args: argparse.Namespace) -> int:
     robot = _load_robot(config)
     if not args.quiet:
         print(experiment_description(config, robot), flush=True)
+        shaper = _shaper_line(config, robot)
+        if shaper:
+            print(shaper, flush=True)
     with _viewer_warnings(), _live_viewer(args, [(kind, config, robot)]) as viewer:
         observer = viewer.observer(kind) if viewer is not None else None
         trial = _run_and_save(config, out / f"{kind}.npz", kind, args.quiet, robot=robot, observer=observer)
@@ -491,6 +498,14 @@ def _run_all(
     return trials, robots
 
 
+def _shaper_line(config: Any, robot: Any) -> str | None:
+    """The input shaper of a ``shaped`` trial in one line, with where its move ends; None for other laws."""
+    from spacebot.sim.shaping import shaper_for
+
+    shaper = shaper_for(config, robot)
+    return None if shaper is None else shaper.describe(config.trajectory.duration_s)
+
+
 def _compare_controllers(args: argparse.Namespace, kinds: tuple[str, ...]) -> int:
     """``compare --controllers``: one trial per controller on the same experiment, one table, one overlay figure,
     one metrics.json with the baselines' targets; with rigid and simultaneous among them, also the rest trial,
@@ -520,6 +535,10 @@ def _compare_controllers(args: argparse.Namespace, kinds: tuple[str, ...]) -> in
     robot = _load_robot(configs[kinds[0]])
     experiment = experiment_description(configs[kinds[0]], robot)  # the same plant, servo and sensors for all
     print(experiment, flush=True)
+    shapers = {kind: _shaper_line(configs[kind], robot) for kind in kinds}
+    for kind, line in shapers.items():
+        if line:
+            print(f"{kind}: {line}", flush=True)
     trials, _ = _run_all(args, [(kind, configs[kind], out / f"{kind}.npz", kind) for kind in kinds], robot)
     metrics = {kind: trial_metrics(trials[kind]) for kind in kinds}
     for kind in kinds:
@@ -539,6 +558,7 @@ def _compare_controllers(args: argparse.Namespace, kinds: tuple[str, ...]) -> in
     controllers_figure(trials, path=out / "controllers.png", subtitle=experiment)
     doc: dict[str, Any] = {"experiment": experiment}
     doc.update({kind: metrics[kind].as_json_dict() for kind in kinds})
+    doc.update({f"{kind}_shaper": line for kind, line in shapers.items() if line})
     if paper_pair:
         doc["rest"] = rest_metrics.as_json_dict()
         doc["claims"] = {c.name: c.holds for c in claims}
