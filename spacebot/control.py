@@ -286,6 +286,7 @@ def reactionless_control(
     dt: float,
     cfg: ControllerConfig,
     rows: Rows = _ROWS,
+    phiddot_a: np.ndarray | None = None,
 ) -> np.ndarray:
     """Reaction null-space control (Nenchev et al., the paper's ref. [6]) on the flexible model of eq. (6)-(11).
 
@@ -303,17 +304,23 @@ def reactionless_control(
     the same as putting the constraint first and the task in P_f = I − Ĥ_fm⁺ Ĥ_fm. The priority only
     decides which of the two gives way where they conflict (below).
 
-    h_d, by phase (``moving``: the desired velocity of this period is inside the move, t < t_f):
+    By phase (``moving``: the desired velocity of this period is inside the move, t < t_f):
 
     - during the move, h_d = 0: the arm's motion puts no coupling momentum into the appendage joint
       (Ĥ_fm φ̈_m = −(dĤ_fm/dt) φ̇_m only, second order in the rates, like ĉ_f);
-    - after it, eq. (16) projected on the coupling: Ĥ_fm φ̈_m^d = D_c φ̇_f − ĉ_f − D_q Ĥ_fm φ̇_m (one joint:
-      Ĥ_fm Ĥ_fm⁺ = 1), held over the period as eq. (17) holds φ̈_m^d:
-      h_d = h_ref + Δt (D_c φ̇_f − ĉ_f − D_q h_ref), h_ref = Ĥ_fm φ̇_m with ``phidot_m`` eq. (17)'s reference
-      rate (:meth:`Controller.reference_rate`). The appendage's row then reads, to first order,
-      Ĥ_f φ̈_f = −K_f φ_f − (D_f + D_c) φ̇_f + D_q h: the damping D_c of eq. (14), all of it realised where
-      the constraint is (eq. 18 realises only its null-space share), while the task part holds the end
-      point (ẋ_e^d = 0). This is the vibration damping Nenchev pairs with the reactionless motion.
+    - after it, the law is eq. (18), :func:`simultaneous_control` with the configured null space
+      (``phiddot_a``: the authority term, held by :meth:`Controller.held_authority`; eq. 16's D_c bounded by
+      :func:`bandwidth_limited_gain`), from the first instant after t_f. Nenchev et al. pair the reactionless
+      motion with a vibration-suppression phase that uses the redundancy once the motion is over; eq. (18) is
+      this paper's suppression that keeps the end point. The reference rate of eq. (17) is the previous
+      command (``rate_reference = "command"``), the last reactionless one at the hand-over, so the commanded
+      rate is continuous there. Why not a coupling target after the move, h_d = h_ref + Δt (D_c φ̇_f − ĉ_f
+      − D_q h_ref) with the end point first: the move ends where γ ≈ 0 (the paper's experiment: γ ≤ 0.041
+      from t = 0), inside the fallback band below, so h_d is not realised and D_c has no effect (on the
+      default experiment the residual tip RMS is the same at D_c = 0, 1 and 5, and grows to t = 10 s, fed by
+      eq. 12's −J_gm⁺ J_gf φ̇_f on the lagged estimate); a smaller band (γ_0 = 0.001) realises it with rates
+      of order 1/√γ and diverges. Eq. (18) with the authority term instead climbs γ off zero and bounds the
+      loop's rate γ D_c / Ĥ_f (:func:`bandwidth_limited_gain`).
 
     The fallback. The constraint and the task conflict where Ĥ_fm lies in the row space of J_gm: eq. (18)'s
     algorithmic singularity, γ = |Ĥ_fm P|² / |Ĥ_fm|² → 0 (:func:`spacebot.dynamics.null_space_gamma`),
@@ -329,12 +336,10 @@ def reactionless_control(
     before t_f.) For a chain model (several virtual joints) Ĥ_fm⁺ terms are least squares: the
     coupling cannot be held exactly with fewer free arm directions than appendage joints.
     """
+    if not moving:  # the suppression phase: eq. (18)
+        return simultaneous_control(dyn, phidot_m, phidot_f, xdot_des, dt, cfg, rows, phiddot_a)
     H_fm = dyn.H_hat_fm
-    if moving:
-        h_des = np.zeros(H_fm.shape[0])
-    else:
-        h_ref = H_fm @ phidot_m
-        h_des = h_ref + dt * (cfg.D_c * phidot_f - dyn.c_hat_f - cfg.D_q * h_ref)
+    h_des = np.zeros(H_fm.shape[0])
     J_gm, J_gf = dyn.J_gm[rows], dyn.J_gf[rows]
     J_gm_pinv = damped_pinv(J_gm, cfg.singular_value_threshold, cfg.max_damping)
     P = null_space_projector(J_gm, J_gm_pinv)
@@ -483,7 +488,11 @@ class Controller:
             if cfg.kind == "suppression":
                 cmd = suppression_control(dyn, ref, inp.phidot_f, self.dt, cfg)
             elif cfg.kind == "reactionless":
-                cmd = reactionless_control(dyn, ref, inp.phidot_f, inp.xdot_des, inp.moving, self.dt, cfg, self._rows)
+                after = not inp.moving and cfg.null_space == "authority"  # eq. (18)'s authority term after t_f
+                extra = self.held_authority(dyn, inp) if after else None
+                cmd = reactionless_control(
+                    dyn, ref, inp.phidot_f, inp.xdot_des, inp.moving, self.dt, cfg, self._rows, extra
+                )
             else:
                 extra = self.held_authority(dyn, inp) if cfg.null_space == "authority" else None
                 cmd = simultaneous_control(dyn, ref, inp.phidot_f, inp.xdot_des, self.dt, cfg, self._rows, extra)

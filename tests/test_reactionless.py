@@ -1,11 +1,12 @@
 """Reaction null-space control (``controller.kind = "reactionless"``, :func:`spacebot.control.reactionless_control`).
 
-Each property is the law's definition, checked on the controller's own model: the coupling momentum
-Ĥ_fm φ̇_m^d equals h_d (zero during the move, eq. 16 projected on the coupling after it) and the task row
-of eq. (12) holds, at random states and at every step of a trial; in the fallback band (γ below
-``relaxation_gamma``) the coupling error is the damped pseudo-inverse's known share and the rates stay
-bounded as the conflict is approached. Then the move-phase table, the config, the compiled twin and
-one physical consequence: while the reaction null space is available the move leaves the appendage at rest.
+Each property is the law's definition, checked on the controller's own model: during the move the coupling
+momentum Ĥ_fm φ̇_m^d is zero and the task row of eq. (12) holds, at random states and at every step of a
+trial; in the fallback band (γ below ``relaxation_gamma``) the coupling error is the damped pseudo-inverse's
+known share and the rates stay bounded as the conflict is approached; after the move the command is eq. (18)'s
+(:func:`spacebot.control.simultaneous_control` with the configured null space). Then the move-phase table, the
+config, the compiled twin and two physical consequences: while the reaction null space is available the move
+leaves the appendage at rest, and after the move the residual vibration decays.
 """
 
 from __future__ import annotations
@@ -35,16 +36,6 @@ ROWS = [0, 1]
 """The paper's task rows (x_e, y_e)."""
 
 
-def coupling_target(
-    H_fm: np.ndarray, c_f: np.ndarray, ref: np.ndarray, phidot_f: np.ndarray, moving: bool, dt: float, cfg: Any
-) -> np.ndarray:
-    """h_d written out: 0 during the move; after it h_ref + Δt (D_c φ̇_f − ĉ_f − D_q h_ref), h_ref = Ĥ_fm φ̇_ref."""
-    if moving:
-        return np.zeros(H_fm.shape[0])
-    h_ref = H_fm @ ref
-    return h_ref + dt * (cfg.D_c * phidot_f - c_f - cfg.D_q * h_ref)
-
-
 def damped_gamma(H_fm: np.ndarray, J_gm: np.ndarray, cfg: Any) -> float:
     """γ of the law's own (damped) task projector."""
     return null_space_gamma(H_fm, null_space_projector(J_gm, control.damped_pinv(J_gm, cfg.singular_value_threshold)))
@@ -55,24 +46,22 @@ def check_step(
     c_f: np.ndarray,
     J_gm: np.ndarray,
     J_gf: np.ndarray,
-    ref: np.ndarray,
     phidot_f: np.ndarray,
     xdot: np.ndarray,
-    moving: bool,
     cmd: np.ndarray,
-    dt: float,
     cfg: Any,
 ) -> bool:
-    """Assert the law's identities at one step; True where the constraint is exact (γ ≥ γ_0), False in the band.
+    """Assert the move phase's identities at one step; True where the constraint is exact (γ ≥ γ_0), False in
+    the band.
 
-    Task: J_gm φ̇_m^d + J_gf φ̇_f = ẋ_e^d. Coupling: Ĥ_fm φ̇_m^d = h_d for γ ≥ γ_0; below it the damped
+    Task: J_gm φ̇_m^d + J_gf φ̇_f = ẋ_e^d. Coupling: Ĥ_fm φ̇_m^d = h_d = 0 for γ ≥ γ_0; below it the damped
     pseudo-inverse realises the share γ/γ_0 of what the null space must supply, e = h_d − Ĥ_fm J_gm⁺ r, so
     Ĥ_fm φ̇_m^d − h_d = −(1 − γ/γ_0) e exactly (one virtual joint).
     """
     assert np.linalg.svd(J_gm, compute_uv=False)[-1] >= cfg.singular_value_threshold, "J_gm⁺ would be damped"
     task = J_gm @ cmd + J_gf @ phidot_f
     assert np.linalg.norm(task - xdot) <= TOL * (np.linalg.norm(J_gm) * np.linalg.norm(cmd) + np.linalg.norm(xdot))
-    h_d = coupling_target(H_fm, c_f, ref, phidot_f, moving, dt, cfg)
+    h_d = np.zeros(H_fm.shape[0])
     scale = np.linalg.norm(H_fm) * np.linalg.norm(cmd) + np.linalg.norm(h_d)
     gamma = damped_gamma(H_fm, J_gm, cfg)
     if gamma >= cfg.relaxation_gamma:
@@ -86,10 +75,9 @@ def check_step(
 
 
 @pytest.mark.parametrize("root", ["free-flyer", "planar"])
-@pytest.mark.parametrize("moving", [True, False])
-def test_coupling_and_task_at_random_states(root: str, moving: bool, rng: np.random.Generator) -> None:
-    """At random states of the flexible model both identities hold: Ĥ_fm φ̇_m^d = h_d (γ ≥ γ_0, else the
-    damped share) and J_gm φ̇_m^d + J_gf φ̇_f = ẋ_e^d, during the move (h_d = 0) and after it."""
+def test_coupling_and_task_at_random_states(root: str, rng: np.random.Generator) -> None:
+    """At random states of the flexible model both move-phase identities hold: Ĥ_fm φ̇_m^d = 0 (γ ≥ γ_0, else
+    the damped share) and J_gm φ̇_m^d + J_gf φ̇_f = ẋ_e^d."""
     robot = spacebot.load_robot(root=root)
     cfg, dt = ControllerConfig(kind="reactionless"), 0.002
     exact = 0
@@ -100,40 +88,67 @@ def test_coupling_and_task_at_random_states(root: str, moving: bool, rng: np.ran
         if np.linalg.svd(J_gm, compute_uv=False)[-1] < cfg.singular_value_threshold:
             continue  # a kinematic singularity of the task: eq. (12) itself is damped there
         ref, phidot_f, xdot = rng.uniform(-0.3, 0.3, 3), v[robot.app_v], rng.uniform(-0.1, 0.1, 2)
-        cmd = control.reactionless_control(dyn, ref, phidot_f, xdot, moving, dt, cfg)
-        exact += check_step(dyn.H_hat_fm, dyn.c_hat_f, J_gm, J_gf, ref, phidot_f, xdot, moving, cmd, dt, cfg)
+        cmd = control.reactionless_control(dyn, ref, phidot_f, xdot, True, dt, cfg)
+        exact += check_step(dyn.H_hat_fm, dyn.c_hat_f, J_gm, J_gf, phidot_f, xdot, cmd, cfg)
     assert exact >= 10, f"only {exact} states had γ ≥ γ_0"
+
+
+@pytest.mark.parametrize("null_space", ["paper", "authority"])
+def test_after_the_move_the_law_is_eq18(null_space: str, robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """After the move the command is simultaneous_control's on the same inputs (the configured null space, its
+    authority term and D_c bound included), to 1e-12; during the move it is not (h_d = 0 is another target)."""
+    cfg, dt = ControllerConfig(kind="reactionless", null_space=null_space), 0.002  # type: ignore[arg-type]
+    for _ in range(10):
+        q, v = random_state(robot, rng)
+        dyn = coupled_dynamics(robot, q, v, zero_momentum=True)
+        ref, phidot_f, xdot = rng.uniform(-0.3, 0.3, 3), v[robot.app_v], rng.uniform(-0.1, 0.1, 2)
+        extra = rng.uniform(-2.0, 2.0, 3) if null_space == "authority" else None
+        want = control.simultaneous_control(dyn, ref, phidot_f, xdot, dt, cfg, ROWS, extra)
+        got = control.reactionless_control(dyn, ref, phidot_f, xdot, False, dt, cfg, ROWS, extra)
+        assert np.linalg.norm(got - want) <= 1e-12 * np.linalg.norm(want)
+        moving = control.reactionless_control(dyn, ref, phidot_f, xdot, True, dt, cfg, ROWS)
+        assert np.linalg.norm(moving - want) > 1e-6 * np.linalg.norm(want)
 
 
 def test_coupling_and_task_at_every_step_of_the_default_experiment() -> None:
     """The controller held over a trial of the default experiment (beam plant, velocity-loop servo, lab
-    sensors): at every step the command meets the task and the coupling identity on the control model,
-    and before the move has brought the arm near the conflict (the first second) the coupling is exact."""
+    sensors, the authority null space): at every step of the move the command meets the task and the coupling
+    identity on the control model, exact before the move has brought the arm near the conflict (the first
+    second); at every step after it the command is simultaneous_control's with the held authority term."""
     config = with_overrides(robot_config("paper"), {"controller.kind": "reactionless", "duration_s": 4.0})
+    assert config.controller.null_space == "authority" and config.controller.rate_reference == "command"
     s = prepare_trial(config)
     ctrl, cfg, dt = s.controller, config.controller, config.control_period_s
     steps: list[tuple[Any, ...]] = []
+    after: list[float] = []  # |command − eq. (18)'s| / |eq. (18)'s| after the move
     law = ctrl.law
 
     def recorded(dyn: CoupledDynamics, inp: control.ControlInput) -> np.ndarray:
         ref = ctrl.reference_rate(inp.phidot_m).copy()
         cmd = law(dyn, inp)
-        blocks = (dyn.H_hat_fm.copy(), dyn.c_hat_f.copy(), dyn.J_gm[ROWS].copy(), dyn.J_gf[ROWS].copy())
-        steps.append((*blocks, ref, inp.phidot_f.copy(), inp.xdot_des.copy(), inp.moving, cmd.copy()))
+        if inp.moving:
+            blocks = (dyn.H_hat_fm.copy(), dyn.c_hat_f.copy(), dyn.J_gm[ROWS].copy(), dyn.J_gf[ROWS].copy())
+            steps.append((*blocks, inp.phidot_f.copy(), inp.xdot_des.copy(), cmd.copy()))
+        else:
+            extra = ctrl._held_authority
+            assert extra is not None
+            want = control.simultaneous_control(dyn, ref, inp.phidot_f, inp.xdot_des, dt, cfg, ROWS, extra)
+            assert np.abs(want).max() < cfg.max_command_radps
+            after.append(float(np.linalg.norm(cmd - want) / np.linalg.norm(want)))
         return cmd
 
     ctrl.law = recorded  # type: ignore[method-assign]
     run_python(s, None, None)
-    assert len(steps) == s.n_rows
-    t = np.arange(s.n_rows) * dt
-    assert {m for *_, m, _ in steps} == {True, False}
-    exact = np.zeros(s.n_rows, dtype=bool)
+    assert len(steps) + len(after) == s.n_rows and len(steps) > 0 and len(after) > 0
+    t = np.arange(len(steps)) * dt
+    exact = np.zeros(len(steps), dtype=bool)
     for k, step in enumerate(steps):
         cmd = step[-1]
         assert np.abs(cmd).max() < cfg.max_command_radps, f"step {k} was clipped"
-        exact[k] = check_step(*step[:-1], cmd, dt, cfg)
+        exact[k] = check_step(*step[:-1], cmd, cfg)
     assert exact[t < 1.0].all()
-    print(f"coupling exact at {exact.mean():.0%} of the steps, the fallback band at the others")
+    assert max(after) <= 1e-12
+    print(f"coupling exact at {exact.mean():.0%} of the move's steps, the fallback band at the others")
 
 
 def test_fallback_is_bounded_near_a_conflict(robot: spacebot.SpaceRobot) -> None:
@@ -198,6 +213,26 @@ def test_the_move_leaves_the_appendage_at_rest_where_the_null_space_allows() -> 
     assert reactionless < rigid / 50
 
 
+def _tip_rms_between(trial: spacebot.Trial, t_start: float, t_end: float) -> float:
+    t = np.asarray(trial.t)
+    tip = np.asarray(trial.tip_deflection).reshape(len(t), -1)
+    window = (t >= t_start) & (t <= t_end)
+    return float(np.sqrt(np.mean(np.sum(tip[window] ** 2, axis=1))))
+
+
+def test_the_residual_vibration_decays_after_the_move(core) -> None:  # type: ignore[no-untyped-def]
+    """Physics, default experiment (compiled engine, 10 s): after t_f the tip deflection of the last second is
+    below 1/20 of the first second's; with D_c = 0 (no suppression) it is not, so the decay is eq. (16)'s damping."""
+    base = with_overrides(robot_config("paper"), {"controller.kind": "reactionless", "duration_s": 10.0})
+    t_f = base.trajectory.duration_s
+    ratio = {}
+    for D_c in (base.controller.D_c, 0.0):
+        trial = run_trial(with_overrides(base, {"controller.D_c": D_c}), engine="compiled")
+        ratio[D_c] = _tip_rms_between(trial, 9.0, 10.0) / _tip_rms_between(trial, t_f, t_f + 1.0)
+    assert ratio[base.controller.D_c] < 1 / 20
+    assert ratio[0.0] > 0.5
+
+
 # --------------------------------------------------------------------------------------------------
 # The compiled twin
 
@@ -211,17 +246,21 @@ def core():  # type: ignore[no-untyped-def]
 @pytest.mark.parametrize("gamma_0", [0.01, 0.9])  # the second puts most states in the fallback band
 def test_compiled_law_is_the_python_one(gamma_0: float, core, robot, rng: np.random.Generator) -> None:  # type: ignore[no-untyped-def]
     """Laws.reactionless (C++) is control.reactionless_control, in both phases, inside and outside the band."""
-    cfg, dt = ControllerConfig(kind="reactionless", relaxation_gamma=gamma_0, D_q=0.7), 0.002
+    cfg = ControllerConfig(
+        kind="reactionless", relaxation_gamma=gamma_0, D_q=0.7, null_space="authority", authority_bandwidth_hz=1.0
+    )
+    dt = 0.002
     laws = core.twins.Laws(engine.law_spec(cfg), dt)
     for _ in range(6):
         q, v = random_state(robot, rng)
         dyn = coupled_dynamics(robot, q, v)
         ref, phidot_f, xdot = rng.uniform(-0.3, 0.3, 3), rng.uniform(-0.3, 0.3, 1), rng.uniform(-0.1, 0.1, 2)
+        extra = rng.uniform(-2.0, 2.0, 3)
         for moving in (True, False):
-            want = control.reactionless_control(dyn, ref, phidot_f, xdot, moving, dt, cfg)
-            got = laws.reactionless(
-                dyn.J_gm[ROWS], dyn.J_gf[ROWS], dyn.H_hat_fm, dyn.c_hat_f, ref, phidot_f, xdot, moving
-            )
+            a = None if moving else extra
+            want = control.reactionless_control(dyn, ref, phidot_f, xdot, moving, dt, cfg, ROWS, a)
+            blocks = (dyn.J_gm[ROWS], dyn.J_gf[ROWS], dyn.H_hat_fm, dyn.c_hat_f, ref, phidot_f, xdot, moving)
+            got = laws.reactionless(*blocks, np.zeros(0) if a is None else a, dyn.H_hat_f)
             assert np.linalg.norm(got - want) <= TOL * np.linalg.norm(want)
 
 

@@ -49,8 +49,8 @@ ControllerKind = Literal["rigid", "simultaneous", "suppression", "shaped", "reac
 end-point task; ``simultaneous``: eq. (18), the end-point task with the suppression in its null space;
 ``shaped``: eq. (25) tracking the end-point profile convolved with an input shaper (:mod:`spacebot.sim.shaping`);
 ``reactionless``: reaction null-space control (ref. [6], :func:`spacebot.control.reactionless_control`), no
-coupling into the appendage joint during the move and eq. (16)'s damping through it after, the coupling
-giving way to the task where γ < ``relaxation_gamma``."""
+coupling into the appendage joint during the move (the coupling giving way to the task where
+γ < ``relaxation_gamma``), then eq. (18) with the configured ``null_space`` to damp the residual vibration."""
 ShaperKind = Literal["zvd", "zv"]
 """The input shaper of ``controller.kind = "shaped"`` (Singer & Seering): ``zv``, zero vibration at the model's
 mode, T_d / 2 longer; ``zvd``, zero vibration and zero derivative in frequency, T_d longer."""

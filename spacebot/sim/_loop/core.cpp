@@ -245,10 +245,12 @@ namespace
       .def(
         "reactionless",
         [](Laws & self, const Mat & J_gm, const Mat & J_gf, const Mat & H_fm, const Vec & c_f, const Vec & phidot_m,
-           const Vec & phidot_f, const Vec & xdot, bool moving)
-        { return Vec(self.reactionless(J_gm, J_gf, H_fm, c_f, phidot_m, phidot_f, xdot, moving)); },
+           const Vec & phidot_f, const Vec & xdot, bool moving, const Vec & phiddot_a, const Mat & H_f)
+        { return Vec(self.reactionless(J_gm, J_gf, H_fm, c_f, phidot_m, phidot_f, xdot, moving, phiddot_a, H_f)); },
         "J_gm"_a, "J_gf"_a, "H_hat_fm"_a, "c_hat_f"_a, "phidot_m"_a, "phidot_f"_a, "xdot_des"_a, "moving"_a,
-        "control.reactionless_control.")
+        "phiddot_a"_a = Vec(), "H_hat_f"_a = Mat(),
+        "control.reactionless_control; after the move (eq. 18) with the authority term phiddot_a (empty: none) and\n"
+        "H_hat_f (empty: D_c as set).")
       .def("authority", [](Laws & self, double gamma, const Vec & grad) { return Vec(self.authority(gamma, grad)); },
            "gamma"_a, "grad_gamma"_a, "control.authority_acceleration.");
 

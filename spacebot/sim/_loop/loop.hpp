@@ -733,23 +733,20 @@ namespace spacebot
       return cmd;
     }
 
-    /// control.reactionless_control: the coupling momentum Ĥ_fm φ̇_m prescribed (h_d = 0 while moving,
-    /// eq. 16 on the coupling after) in the task's null space P = I − J_gm⁺ J_gm:
-    /// φ̇_m^d = J_gm⁺ r + P (Ĥ_fm P)⁺ (h_d − Ĥ_fm J_gm⁺ r), r = ẋ_e^d − J_gf φ̇_f, (Ĥ_fm P)⁺ damped below
-    /// γ = relaxation_gamma (threshold and damping sqrt(relaxation_gamma) σ_max(Ĥ_fm)).
+    /// control.reactionless_control: while moving, the coupling momentum Ĥ_fm φ̇_m held at h_d = 0 in the
+    /// task's null space P = I − J_gm⁺ J_gm: φ̇_m^d = J_gm⁺ r + P (Ĥ_fm P)⁺ (h_d − Ĥ_fm J_gm⁺ r),
+    /// r = ẋ_e^d − J_gf φ̇_f, (Ĥ_fm P)⁺ damped below γ = relaxation_gamma (threshold and damping
+    /// sqrt(relaxation_gamma) σ_max(Ĥ_fm)); after the move, eq. (18): simultaneous() with the authority term
+    /// phiddot_a (empty: none) and H_hat_f (empty: D_c as set).
     const Vec & reactionless(
       const ConstMatRef & J_gm, const ConstMatRef & J_gf, const ConstMatRef & H_hat_fm, const ConstVecRef & c_hat_f,
-      const ConstVecRef & phidot_m, const ConstVecRef & phidot_f, const ConstVecRef & xdot_des, bool moving)
+      const ConstVecRef & phidot_m, const ConstVecRef & phidot_f, const ConstVecRef & xdot_des, bool moving,
+      const ConstVecRef & phiddot_extra, const ConstMatRef & H_hat_f)
     {
+      if (!moving) // the suppression phase
+        return simultaneous(J_gm, J_gf, H_hat_fm, c_hat_f, phidot_m, phidot_f, xdot_des, phiddot_extra, H_hat_f);
       const Index n_arm = J_gm.cols();
-      if (moving)
-        h_des.setZero(H_hat_fm.rows());
-      else
-      {
-        h_des.noalias() = H_hat_fm * phidot_m; // h_ref
-        tmp_f = gains.D_c * phidot_f - c_hat_f - gains.D_q * h_des;
-        h_des += dt * tmp_f; // eq. (16) on the coupling, held over the period (eq. 17)
-      }
+      h_des.setZero(H_hat_fm.rows());
       damped_pinv(J_gm, gains.singular_value_threshold, gains.max_damping, J_pinv);
       P.setIdentity(n_arm, n_arm);
       P.noalias() -= J_pinv * J_gm;
@@ -786,7 +783,7 @@ namespace spacebot
       else if (kind == SUPPRESSION)
         suppression(H_hat_fm, c_hat_f, phidot_m, phidot_f);
       else if (kind == REACTIONLESS)
-        reactionless(J_gm, J_gf, H_hat_fm, c_hat_f, phidot_m, phidot_f, xdot_des, moving);
+        reactionless(J_gm, J_gf, H_hat_fm, c_hat_f, phidot_m, phidot_f, xdot_des, moving, phiddot_extra, H_hat_f);
       else
         simultaneous(J_gm, J_gf, H_hat_fm, c_hat_f, phidot_m, phidot_f, xdot_des, phiddot_extra, H_hat_f);
       for (Index i = 0; i < cmd.size(); ++i)
@@ -950,7 +947,9 @@ namespace spacebot
         J_gf.row(i) = J_g.row(rows[size_t(i)]).tail(n_app);
       }
       const Vec & ref = (rate_from_command && has_last_cmd) ? last_cmd : phidot_m;
-      if (laws.kind == Laws::SIMULTANEOUS && laws.authority_on())
+      // the authority term of eq. (18): the simultaneous law's, and the reactionless law's after the move
+      const bool eq18 = laws.kind == Laws::SIMULTANEOUS || (laws.kind == Laws::REACTIONLESS && !moving);
+      if (eq18 && laws.authority_on())
       {
         // Controller.held_authority: evaluated at the first step and every authority_update_steps after it
         if (authority_age < 0 || authority_age >= laws.authority_update_steps())
