@@ -13,7 +13,15 @@ own default trial (the paper robot: ``spacebot compare``'s experiment, the beam 
 servo, the lab sensors), and (ii) runs with each null space of ``--null-spaces``: eq. (18) as the paper
 writes it (``paper``) and with the authority term (``authority``, :func:`spacebot.control.authority_acceleration`).
 
+Eq. (18) and (25) resolve the end-point velocity through the model's generalized Jacobian, open loop: a wrong
+model moves the end point off the goal under both laws. ``--position-gain`` runs every case with the end-point
+position feedback ẋ_e^d + K_p (x_e^d − x̂_e) (``controller.position_gain_per_s``, x̂_e from the motion capture's
+base pose and the encoders), for (i) and (ii) alike; give several gains for one table per gain. Each row also
+gives (ii)'s smallest clearance between the bodies that must not touch (:func:`spacebot.analysis.clearance.trial_clearance`,
+with the plant's geometry, as ``spacebot compare`` checks it; "(collision)" marks a penetrating trial).
+
 python scripts/robustness.py                                   # paper and orbit-panda, ±20 %, both null spaces
+python scripts/robustness.py --robots paper --position-gain 0 2  # without and with end-point position feedback
 python scripts/robustness.py --robots paper --error 0.5 --sensors ideal --out runs/robustness
 """
 
@@ -30,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from spacebot.analysis.authority import controller_model, min_gamma_after_t_f
+from spacebot.analysis.clearance import trial_clearance
 from spacebot.analysis.metrics import trial_metrics
 from spacebot.analysis.plots import _new_figure, save_figure
 from spacebot.model.registry import get_robot
@@ -37,7 +46,7 @@ from spacebot.model.robot import SpaceRobot
 from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.run import run_trial
 from spacebot.sim.sensors import SENSOR_PRESET_NAMES
-from spacebot.sim.setup import default_config
+from spacebot.sim.setup import default_config, plant_robot
 from spacebot.sim.trial import TrialDiverged
 
 PARAMETERS = ("stiffness", "appendage_mass", "base_inertia")
@@ -46,8 +55,9 @@ PARAMETERS = ("stiffness", "appendage_mass", "base_inertia")
 
 @dataclass(frozen=True)
 class Case:
-    """One robot with one model error: the residual vibration of (i) and (ii), and of (ii) the largest distance
-    from the goal after t_f and the smallest null-space authority γ after t_f."""
+    """One robot with one model error: the residual vibration of (i) and (ii), the largest distance from the
+    goal after t_f of each, and of (ii) the smallest null-space authority γ after t_f and the smallest clearance
+    [m] and whether any pair penetrated; both laws with the end-point position gain ``position_gain_per_s`` [1/s]."""
 
     robot: str
     null_space: str
@@ -57,6 +67,10 @@ class Case:
     simultaneous_tip_rms_m: float
     simultaneous_goal_error_m: float
     simultaneous_min_gamma: float = math.nan
+    position_gain_per_s: float = 0.0
+    rigid_goal_error_m: float = math.nan
+    simultaneous_min_clearance_m: float = math.nan
+    simultaneous_penetrating: bool = False
 
     @property
     def label(self) -> str:
@@ -64,8 +78,9 @@ class Case:
 
     @property
     def group(self) -> str:
-        """The robot and the null space of (ii), e.g. ``paper, authority``."""
-        return f"{self.robot}, {self.null_space}"
+        """The robot, the null space of (ii) and a nonzero position gain, e.g. ``paper, authority, K_p = 2/s``."""
+        gain = f", K_p = {self.position_gain_per_s:g}/s" if self.position_gain_per_s else ""
+        return f"{self.robot}, {self.null_space}{gain}"
 
     @property
     def ratio(self) -> float:
@@ -80,33 +95,73 @@ def cases(error: float) -> list[tuple[str, float]]:
     return [("none", 0.0)] + [(p, s * error) for p in PARAMETERS for s in (-1.0, 1.0)]
 
 
-def _tip_rms(config: TrialConfig, robot: SpaceRobot) -> tuple[float, float, float]:
-    """(residual tip RMS, largest goal distance after t_f, smallest γ after t_f) of one trial; NaN for a diverged one."""
+@dataclass(frozen=True)
+class _Run:
+    """What one trial gives the table; NaN for a diverged trial (or a quantity after t_f of one ending before)."""
+
+    tip_rms_m: float = math.nan
+    goal_error_m: float = math.nan
+    min_gamma: float = math.nan
+    min_clearance_m: float = math.nan
+    penetrating: bool = False
+
+
+def _run(config: TrialConfig, robot: SpaceRobot, *, authority: bool = True) -> _Run:
+    """Residual tip RMS, largest goal distance after t_f, smallest γ after t_f (``authority``) and smallest
+    clearance of one trial of ``config`` on ``robot``."""
     try:
         trial = run_trial(config, robot=robot)
     except TrialDiverged:
-        return math.nan, math.nan, math.nan
+        return _Run()
     m = trial_metrics(trial)
-    return (
+    clearance = trial_clearance(trial, plant_robot(config, robot))
+    return _Run(
         m.residual_tip_rms_m,
         m.goal_max_distance_after_m,
-        min_gamma_after_t_f(trial, controller_model(config, robot)),
+        min_gamma_after_t_f(trial, controller_model(config, robot)) if authority else math.nan,
+        clearance.min_clearance_m,
+        clearance.penetrating,
     )
 
 
 def run_case(
-    name: str, parameter: str, error: float, base: TrialConfig, robot: SpaceRobot, null_spaces: Sequence[str] = ()
+    name: str,
+    parameter: str,
+    error: float,
+    base: TrialConfig,
+    robot: SpaceRobot,
+    null_spaces: Sequence[str] = (),
+    position_gain_per_s: float | None = None,
 ) -> list[Case]:
     """Both experiments of robot ``name`` with ``model_error.<parameter> = error``: (i) once, (ii) with each
-    null space of ``null_spaces`` (none given: the one of ``base``)."""
+    null space of ``null_spaces`` (none given: the one of ``base``), both with the end-point position gain
+    ``position_gain_per_s`` [1/s] (None: the one of ``base``)."""
     config = base if parameter == "none" else with_overrides(base, {f"model_error.{parameter}": error})
-    rigid, _, _ = _tip_rms(with_overrides(config, {"controller.kind": "rigid"}), robot)
+    if position_gain_per_s is not None:
+        config = with_overrides(config, {"controller.position_gain_per_s": position_gain_per_s})
+    gain = config.controller.position_gain_per_s
+    rigid = _run(with_overrides(config, {"controller.kind": "rigid"}), robot, authority=False)
     out = []
     for null_space in null_spaces or (config.controller.null_space,):
-        simultaneous, goal, gamma = _tip_rms(
+        ii = _run(
             with_overrides(config, {"controller.kind": "simultaneous", "controller.null_space": null_space}), robot
         )
-        out.append(Case(name, null_space, parameter, error, rigid, simultaneous, goal, gamma))
+        out.append(
+            Case(
+                name,
+                null_space,
+                parameter,
+                error,
+                rigid.tip_rms_m,
+                ii.tip_rms_m,
+                ii.goal_error_m,
+                ii.min_gamma,
+                position_gain_per_s=gain,
+                rigid_goal_error_m=rigid.goal_error_m,
+                simultaneous_min_clearance_m=ii.min_clearance_m,
+                simultaneous_penetrating=ii.penetrating,
+            )
+        )
     return out
 
 
@@ -116,22 +171,28 @@ def table(results: Sequence[Case]) -> str:
         "robot",
         "null space",
         "model error",
+        "K_p [1/s]",
         "(i) tip RMS [mm]",
         "(ii) tip RMS [mm]",
         "(ii)/(i)",
+        "(i) goal after t_f [mm]",
         "(ii) goal after t_f [mm]",
         "(ii) min γ after t_f",
+        "(ii) min clearance [mm]",
     )
     rows = [
         (
             c.robot,
             c.null_space,
             c.label,
+            f"{c.position_gain_per_s:g}",
             f"{1e3 * c.rigid_tip_rms_m:.4g}",
             f"{1e3 * c.simultaneous_tip_rms_m:.4g}",
             f"{c.ratio:.3g}",
+            f"{1e3 * c.rigid_goal_error_m:.3g}",
             f"{1e3 * c.simultaneous_goal_error_m:.3g}",
             f"{c.simultaneous_min_gamma:.3g}",
+            f"{1e3 * c.simultaneous_min_clearance_m:.3g}" + (" (collision)" if c.simultaneous_penetrating else ""),
         )
         for c in results
     ]
@@ -183,6 +244,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=["paper", "authority"],
         help="eq. (18)'s null space(s) for (ii) (default: both)",
     )
+    parser.add_argument(
+        "--position-gain",
+        nargs="+",
+        type=float,
+        default=[0.0],
+        metavar="K_P",
+        help="end-point position feedback gain(s) K_p [1/s] of both laws, controller.position_gain_per_s; "
+        "several: every case with each (default: 0, the paper's open-loop ẋ_e^d)",
+    )
     parser.add_argument("--duration", type=float, default=None, help="trial length [s] (default: the robot's)")
     parser.add_argument("--out", type=Path, default=Path("runs/robustness"), help="folder of the table and the plot")
     args = parser.parse_args(argv)
@@ -195,16 +265,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.duration is not None:
             overrides["duration_s"] = args.duration
         base = with_overrides(default_config(name), overrides)
-        for parameter, error in cases(args.error):
-            for case in run_case(name, parameter, error, base, robot, args.null_spaces):
-                results.append(case)
-                print(f"  {case.group}: {case.label}: (ii)/(i) = {case.ratio:.3f}", file=sys.stderr, flush=True)
+        for gain in args.position_gain:
+            for parameter, error in cases(args.error):
+                for case in run_case(name, parameter, error, base, robot, args.null_spaces, gain):
+                    results.append(case)
+                    print(
+                        f"  {case.group}: {case.label}: (ii)/(i) = {case.ratio:.3f}, "
+                        f"goal after t_f {1e3 * case.simultaneous_goal_error_m:.3g} mm, "
+                        f"min γ {case.simultaneous_min_gamma:.3g}",
+                        file=sys.stderr,
+                        flush=True,
+                    )
     print(table(results))
     args.out.mkdir(parents=True, exist_ok=True)
     doc = [dict(robot=c.robot, null_space=c.null_space, case=c.label, parameter=c.parameter, error=c.error, ratio=c.ratio,
                 rigid_tip_rms_m=c.rigid_tip_rms_m, simultaneous_tip_rms_m=c.simultaneous_tip_rms_m,
                 simultaneous_goal_error_m=c.simultaneous_goal_error_m,
-                simultaneous_min_gamma=c.simultaneous_min_gamma) for c in results]  # fmt: skip
+                simultaneous_min_gamma=c.simultaneous_min_gamma, position_gain_per_s=c.position_gain_per_s,
+                rigid_goal_error_m=c.rigid_goal_error_m, simultaneous_min_clearance_m=c.simultaneous_min_clearance_m,
+                simultaneous_penetrating=c.simultaneous_penetrating) for c in results]  # fmt: skip
     (args.out / "robustness.json").write_text(json.dumps(doc, indent=2) + "\n")
     path = plot(results, args.out / "robustness.png")
     print(f"\nwrote {args.out / 'robustness.json'}, {path}")

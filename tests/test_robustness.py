@@ -60,3 +60,38 @@ def test_case_reads_gamma_and_goal_after_t_f() -> None:
     assert case.simultaneous_goal_error_m == final.goal_max_distance_after_m >= final.final_goal_error_m
     (short,) = script.run_case("paper", "none", 0.0, with_overrides(base, {"duration_s": 0.5}), robot, ["paper"])
     assert math.isnan(short.simultaneous_min_gamma) and math.isnan(short.simultaneous_goal_error_m)
+
+
+def test_position_gain_runs_each_case_per_gain(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """``--position-gain 0 2``: every case once per gain, both laws with that gain, and a clearance per row."""
+    script = load_script("robustness")
+    out = tmp_path / "rob"
+    argv = ["--robots", "paper", "--null-spaces", "authority", "--position-gain", "0", "2", "--duration", "0.4"]
+    assert script.main([*argv, "--out", str(out)]) == 0
+    doc = json.loads((out / "robustness.json").read_text())
+    assert len(doc) == 14 and sorted({row["position_gain_per_s"] for row in doc}) == [0.0, 2.0]
+    assert all(
+        math.isfinite(row["simultaneous_min_clearance_m"]) and not row["simultaneous_penetrating"] for row in doc
+    )
+    by_gain = {g: {row["case"]: row for row in doc if row["position_gain_per_s"] == g} for g in (0.0, 2.0)}
+    # the gain reaches (i) as well: its trial differs from the open-loop one under a wrong model
+    assert by_gain[2.0]["base_inertia -20%"]["rigid_tip_rms_m"] != by_gain[0.0]["base_inertia -20%"]["rigid_tip_rms_m"]
+    text = capsys.readouterr().out
+    assert "K_p [1/s]" in text and "(ii) min clearance [mm]" in text
+
+
+def test_position_feedback_brings_the_end_point_to_the_goal_under_a_wrong_model() -> None:
+    """Eq. (18) resolves ẋ_e^d through the wrong model's Jacobian: open loop the end point ends off the goal; with
+    K_p (x_e^d − x̂_e), x̂_e from the motion capture and the encoders, the error decays as exp(−K_p t)."""
+    from spacebot.model.registry import get_robot
+    from spacebot.sim.config import with_overrides
+    from spacebot.sim.setup import default_config
+
+    script = load_script("robustness")
+    robot = get_robot("paper")
+    base = with_overrides(default_config("paper"), {"duration_s": 5.0})  # t_f = 3 s
+    (open_loop,) = script.run_case("paper", "base_inertia", -0.2, base, robot, ["authority"], 0.0)
+    (closed,) = script.run_case("paper", "base_inertia", -0.2, base, robot, ["authority"], 2.0)
+    assert open_loop.position_gain_per_s == 0.0 and closed.position_gain_per_s == 2.0
+    assert closed.simultaneous_goal_error_m < 0.5 * open_loop.simultaneous_goal_error_m
+    assert closed.rigid_goal_error_m < 0.5 * open_loop.rigid_goal_error_m
