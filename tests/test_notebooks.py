@@ -162,8 +162,20 @@ def test_03_gains(kernel: str) -> None:
         text,
     )
     assert tip <= 0.3 and gamma >= 0.005 and goal <= 1.0
-    (worst_model_error,) = numbers(rf"^authority under ±20 % model error: worst tip ratio {NUMBER},", text)
-    assert worst_model_error <= 0.3
+    # under ±20 % model error, without (K_p = 0) and with the end-point position feedback (K_p = 2 /s)
+    model_error = {
+        gain: numbers(
+            rf"^authority under ±20 % model error, K_p = {gain} /s: worst tip ratio {NUMBER}, largest goal distance "
+            rf"{NUMBER} mm, smallest γ after t_f {NUMBER}, smallest clearance {NUMBER} mm, collision-free$",
+            text,
+        )
+        for gain in ("0", "2")
+    }
+    assert all(tip <= 0.3 and clearance > 0.0 for tip, _, _, clearance in model_error.values())
+    # eq. (18) resolves ẋ_e^d open loop through the wrong model: 4-9 mm off the goal; fed back, the error decays as
+    # exp(-K_p t) and most of it is gone by t_f (not yet all: issue 14's 1 mm is missed under base inertia +20 %,
+    # and γ after t_f still dips below 0.005 under K_f -20 %, K_p or not)
+    assert model_error["0"][1] > 2.0 and model_error["2"][1] < 0.25 * model_error["0"][1]
 
 
 def test_04_orbit(kernel: str) -> None:
