@@ -166,33 +166,33 @@ def run_case(
 
 
 def table(results: Sequence[Case]) -> str:
-    """The results as an aligned text table."""
+    """The results as an aligned text table (the columns of the first tables first, the added ones after)."""
     header = (
         "robot",
         "null space",
         "model error",
-        "K_p [1/s]",
         "(i) tip RMS [mm]",
         "(ii) tip RMS [mm]",
         "(ii)/(i)",
-        "(i) goal after t_f [mm]",
         "(ii) goal after t_f [mm]",
         "(ii) min γ after t_f",
+        "(i) goal after t_f [mm]",
         "(ii) min clearance [mm]",
+        "K_p [1/s]",
     )
     rows = [
         (
             c.robot,
             c.null_space,
             c.label,
-            f"{c.position_gain_per_s:g}",
             f"{1e3 * c.rigid_tip_rms_m:.4g}",
             f"{1e3 * c.simultaneous_tip_rms_m:.4g}",
             f"{c.ratio:.3g}",
-            f"{1e3 * c.rigid_goal_error_m:.3g}",
             f"{1e3 * c.simultaneous_goal_error_m:.3g}",
             f"{c.simultaneous_min_gamma:.3g}",
+            f"{1e3 * c.rigid_goal_error_m:.3g}",
             f"{1e3 * c.simultaneous_min_clearance_m:.3g}" + (" (collision)" if c.simultaneous_penetrating else ""),
+            f"{c.position_gain_per_s:g}",
         )
         for c in results
     ]
