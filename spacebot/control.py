@@ -9,8 +9,9 @@ axes): x_e, y_e in the paper's experiment, all six for the Panda servicer, the p
 - eq. (18): :func:`simultaneous_control` (eq. 12 with the desired velocity, eq. 17 in its null space),
   with ``null_space = "authority"`` plus :func:`authority_acceleration` in that null space;
 - eq. (25): :func:`rigid_control` (``kind = "rigid"``, and ``"shaped"`` on the input-shaped profile);
-- reaction null-space control (ref. [6]): :func:`reactionless_control`, the coupling into the appendage
-  joint prescribed (zero during the move, eq. 16's damping after it), the task in its null space;
+- reaction null-space control (ref. [6]): :func:`reactionless_control`, no coupling momentum into the
+  appendage joint during the move (in the task's null space), eq. (18) after it;
+- end-point position feedback on any law: :func:`position_feedback`;
 - the pseudo-inverses they use: :func:`damped_pinv` (J_gm⁺), :func:`suppression_pinv` (Ĥ_fm⁺).
 """
 
@@ -329,7 +330,7 @@ def reactionless_control(
     γ_0 σ_max² (σ = √γ |Ĥ_fm| for one joint), so the null-space rate falls as √γ towards the conflict
     instead of growing as 1/√γ, and is never above |h_d − Ĥ_fm J_gm⁺ r| / (√γ_0 σ_max(Ĥ_fm)). The end-point
     task is kept there, the coupling gives way: the end point is the mission, and nothing later
-    returns a lost end point to its path (the law has no position feedback), while a coupling error
+    returns a lost end point to its path (unless ``position_gain_per_s`` > 0), while a coupling error
     only excites the vibration that the damping phase then meets. (Putting the constraint first, with
     (J_gm P_f)⁺ damped, keeps h = h_d at every step but on the paper's experiment leaves the end point
     tens of centimetres off the goal, because this motion's reactionless path runs into the conflict

@@ -188,7 +188,7 @@ def fig9(
     ax_f.set(title="(f) base attitude", ylabel="base yaw [deg]")
     _style_legend(ax_f)
 
-    return _finish_panels(fig, axes, rigid, simultaneous, t_f, path)
+    return _finish_panels(fig, axes, [rigid, simultaneous], t_f, path)
 
 
 def _six_panels(
@@ -216,11 +216,12 @@ def _plot_joint_angles(ax: Axes, pairs: tuple[tuple[Trial, LineStyleType], ...],
 
 
 def _finish_panels(
-    fig: Figure, axes: np.ndarray, rigid: Trial, simultaneous: Trial, t_f: float, path: str | Path | None
+    fig: Figure, axes: np.ndarray, trials: Sequence[Trial], t_f: float, path: str | Path | None
 ) -> Figure:
-    """Common to both Fig. 9 layouts: t_f marked, grids, a shared time axis; saved if ``path``."""
-    t_end = max(float(rigid.t[-1]), float(simultaneous.t[-1]))
-    t_start = min(float(rigid.t[0]), float(simultaneous.t[0]))
+    """Common to the Fig. 9 layouts and the controllers' overlay: t_f marked, grids, a time axis shared by
+    ``trials``; saved if ``path``."""
+    t_end = max(float(tr.t[-1]) for tr in trials)
+    t_start = min(float(tr.t[0]) for tr in trials)
     for ax in axes.flat:
         ax.axvline(t_f, color="0.5", linestyle="--", linewidth=0.8)
         ax.grid(True, linewidth=0.3, alpha=0.5)
@@ -311,7 +312,7 @@ def fig9_3d(
         ],
     )
 
-    return _finish_panels(fig, axes, rigid, simultaneous, t_f, path)
+    return _finish_panels(fig, axes, [rigid, simultaneous], t_f, path)
 
 
 def _axis_entries() -> list[Line2D]:
@@ -459,15 +460,5 @@ def controllers_figure(
     ax_b.set(title="(b) end-point error", ylabel="|x_e − x_e^d| [mm]", yscale="log")  # laws apart by decades
     ax_c.set(title="(c) base attitude", ylabel="base yaw from t = 0 [deg]" if planar else "attitude change [deg]")
     ax_d.set(title="(d) joint rates", ylabel="|φ̇_m| [rad/s]")
-    t_start = min(float(tr.t[0]) for tr in trials.values())
-    t_end = max(float(tr.t[-1]) for tr in trials.values())
-    for ax in axes.flat:
-        ax.axvline(t_f, color="0.5", linestyle="--", linewidth=0.8)
-        ax.grid(True, linewidth=0.3, alpha=0.5)
-        ax.set_xlim(t_start, t_end)
-    for ax in axes[-1]:
-        ax.set_xlabel("t [s]")
     ax_a.legend(fontsize="x-small", loc="best")
-    if path is not None:
-        save_figure(fig, path)
-    return fig
+    return _finish_panels(fig, axes, list(trials.values()), t_f, path)

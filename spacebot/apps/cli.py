@@ -561,13 +561,7 @@ def _compare_controllers(args: argparse.Namespace, kinds: tuple[str, ...]) -> in
     doc.update({f"{kind}_shaper": line for kind, line in shapers.items() if line})
     if paper_pair:
         doc["rest"] = rest_metrics.as_json_dict()
-        doc["claims"] = {c.name: c.holds for c in claims}
-        doc["claim_figures"] = {c.name: c.figure for c in claims}
-    doc["targets"] = {
-        t.name: {"holds": t.holds, "figure": t.figure, "value": _json_number(t.value), "bound": t.bound}
-        for t in targets
-    }
-    (out / "metrics.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    _write_metrics_json(out / "metrics.json", doc, claims, targets)
     if not args.quiet:
         print()
         print(controllers_table(metrics))
@@ -647,13 +641,7 @@ def _compare_pair(args: argparse.Namespace) -> int:
     doc.update({kind: m.as_json_dict() for kind, m in metrics.items()})
     for kind, c in clearances.items():
         doc[kind].update(min_clearance_m=c.min_clearance_m, min_clearance_pair=list(c.pair), min_clearance_t_s=c.t_s)
-    doc["claims"] = {c.name: c.holds for c in claims}
-    doc["claim_figures"] = {c.name: c.figure for c in claims}
-    doc["targets"] = {
-        t.name: {"holds": t.holds, "figure": t.figure, "value": _json_number(t.value), "bound": t.bound}
-        for t in targets
-    }
-    (out / "metrics.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    _write_metrics_json(out / "metrics.json", doc, claims, targets)
     if not args.quiet:
         print()
         print(comparison_table(metrics["rigid"], metrics["simultaneous"]))
@@ -674,6 +662,19 @@ def _compare_pair(args: argparse.Namespace) -> int:
     written = ", ".join(str(out / name) for name in names)
     print(f"\nwrote {written}")
     return 0
+
+
+def _write_metrics_json(path: Path, doc: dict[str, Any], claims: Sequence[Any], targets: Sequence[Any]) -> None:
+    """``doc`` (the experiment line and each trial's metrics) with the claims (when any were evaluated) and the
+    targets, each with its verdict and figure, as strict JSON (a non-finite number is null)."""
+    if claims:
+        doc["claims"] = {c.name: c.holds for c in claims}
+        doc["claim_figures"] = {c.name: c.figure for c in claims}
+    doc["targets"] = {
+        t.name: {"holds": t.holds, "figure": t.figure, "value": _json_number(t.value), "bound": t.bound}
+        for t in targets
+    }
+    path.write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
 
 
 def _json_number(value: float) -> float | None:

@@ -697,6 +697,20 @@ namespace spacebot
       return std::min(gains.D_c, limit * H_f / gamma);
     }
 
+    /// The end-point task of eq. (18) and of the reactionless law: cmd = J_gm⁺ (ẋ_e^d − J_gf φ̇_f), eq. (12)
+    /// with the desired velocity, and the task's null-space projector P = I − J_gm⁺ J_gm.
+    void task_rates(
+      const ConstMatRef & J_gm, const ConstMatRef & J_gf, const ConstVecRef & phidot_f, const ConstVecRef & xdot_des)
+    {
+      const Index n_arm = J_gm.cols();
+      damped_pinv(J_gm, gains.singular_value_threshold, gains.max_damping, J_pinv);
+      P.setIdentity(n_arm, n_arm);
+      P.noalias() -= J_pinv * J_gm;
+      tmp_t = xdot_des;
+      tmp_t.noalias() -= J_gf * phidot_f;
+      cmd.noalias() = J_pinv * tmp_t;
+    }
+
     /// control.simultaneous_control, eq. (18): the task first, eq. (17) in its null space
     /// (scaled by min(1, γ / relaxation_gamma) with the relaxation, γ = |Ĥ_fm P|² / |Ĥ_fm|²);
     /// a non-empty phiddot_a (the authority term) is added to eq. (16)'s φ̈_m^d inside the null space.
@@ -706,13 +720,7 @@ namespace spacebot
       const ConstVecRef & phidot_m, const ConstVecRef & phidot_f, const ConstVecRef & xdot_des,
       const ConstVecRef & phiddot_extra, const ConstMatRef & H_hat_f)
     {
-      const Index n_arm = J_gm.cols();
-      damped_pinv(J_gm, gains.singular_value_threshold, gains.max_damping, J_pinv);
-      P.setIdentity(n_arm, n_arm);
-      P.noalias() -= J_pinv * J_gm;
-      tmp_t = xdot_des;
-      tmp_t.noalias() -= J_gf * phidot_f;
-      cmd.noalias() = J_pinv * tmp_t; // eq. (12) with the desired velocity
+      task_rates(J_gm, J_gf, phidot_f, xdot_des); // eq. (12) with the desired velocity
       const bool limited = gains.authority && std::isfinite(gains.authority_bandwidth_hz) && H_hat_f.size() > 0;
       const bool relaxed = gains.relaxation && gains.relaxation_gamma > 0.0;
       double gamma = 0.0;
@@ -745,14 +753,8 @@ namespace spacebot
     {
       if (!moving) // the suppression phase
         return simultaneous(J_gm, J_gf, H_hat_fm, c_hat_f, phidot_m, phidot_f, xdot_des, phiddot_extra, H_hat_f);
-      const Index n_arm = J_gm.cols();
       h_des.setZero(H_hat_fm.rows());
-      damped_pinv(J_gm, gains.singular_value_threshold, gains.max_damping, J_pinv);
-      P.setIdentity(n_arm, n_arm);
-      P.noalias() -= J_pinv * J_gm;
-      tmp_t = xdot_des;
-      tmp_t.noalias() -= J_gf * phidot_f;
-      cmd.noalias() = J_pinv * tmp_t; // eq. (12) with the desired velocity
+      task_rates(J_gm, J_gf, phidot_f, xdot_des); // eq. (12) with the desired velocity
       h_des.noalias() -= H_hat_fm * cmd; // what the null space must supply
       hP.noalias() = H_hat_fm * P;
       double sigma_max;
