@@ -251,7 +251,8 @@ def null_space_gamma(H_hat_fm: np.ndarray, P: np.ndarray) -> float:
     For an exact projector (P symmetric and idempotent) this is tr(Ĥ_fm P Ĥ_fmᵀ) / tr(Ĥ_fm Ĥ_fmᵀ);
     the lower-priority relaxation of eq. (18) evaluates it with the damped projector of the law.
     """
-    return float(np.sum((H_hat_fm @ P) ** 2) / max(float(np.sum(H_hat_fm**2)), GAMMA_FLOOR))
+    hp, h = (H_hat_fm @ P).ravel(), H_hat_fm.ravel()  # squared Frobenius norms as dot products (the law calls
+    return float(hp @ hp) / max(float(h @ h), GAMMA_FLOOR)  # this every period: half the cost of np.sum)
 
 
 def null_space_authority(
