@@ -630,11 +630,18 @@ namespace spacebot
         row_pinv(A, out);
         return;
       }
-      gram.noalias() = A * A.transpose();
-      const double sigma_max = std::sqrt(
-        std::max(Eigen::SelfAdjointEigenSolver<Mat>(gram, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff(), 0.0));
-      const double scale = gains.chain_damping_fraction * sigma_max;
+      const double scale = gains.chain_damping_fraction * sigma_max(A);
       damped_pinv(A, scale, scale, out);
+    }
+
+    /// The largest singular value of A: |A| for a row, else the square root of A Aᵀ's largest eigenvalue.
+    double sigma_max(const ConstMatRef & A)
+    {
+      if (A.rows() == 1)
+        return A.norm();
+      gram.noalias() = A * A.transpose();
+      return std::sqrt(
+        std::max(Eigen::SelfAdjointEigenSolver<Mat>(gram, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff(), 0.0));
     }
 
     /// control.rigid_control, eq. (25): φ̇_m^d = J_gm⁺ ẋ_e^d.
@@ -757,16 +764,7 @@ namespace spacebot
       task_rates(J_gm, J_gf, phidot_f, xdot_des); // eq. (12) with the desired velocity
       h_des.noalias() -= H_hat_fm * cmd; // what the null space must supply
       hP.noalias() = H_hat_fm * P;
-      double sigma_max;
-      if (H_hat_fm.rows() == 1)
-        sigma_max = H_hat_fm.norm();
-      else
-      {
-        gram.noalias() = H_hat_fm * H_hat_fm.transpose();
-        sigma_max = std::sqrt(std::max(
-          Eigen::SelfAdjointEigenSolver<Mat>(gram, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff(), 0.0));
-      }
-      const double scale = std::sqrt(gains.relaxation_gamma) * sigma_max;
+      const double scale = std::sqrt(gains.relaxation_gamma) * sigma_max(H_hat_fm);
       damped_pinv(hP, scale, scale, h_pinv);
       tmp_m.noalias() = h_pinv * h_des;
       cmd.noalias() += P * tmp_m;
