@@ -511,9 +511,10 @@ def test_baseline_targets_pass_fail_and_are_na_without_their_controller() -> Non
 def test_position_gain_is_read_from_the_config_when_it_has_one() -> None:
     from types import SimpleNamespace
 
-    from spacebot.sim.config import TrialConfig
+    from spacebot.sim.config import ControllerConfig, TrialConfig
 
     assert config_position_gain_per_s(None) == 0.0
-    assert config_position_gain_per_s(TrialConfig()) >= 0.0  # 0 (no position feedback) until a law sets K_p
+    assert config_position_gain_per_s(TrialConfig()) == 0.0  # the paper: no position feedback
+    assert config_position_gain_per_s(TrialConfig(controller=ControllerConfig(position_gain_per_s=2.0))) == 2.0
     with_gain = SimpleNamespace(controller=SimpleNamespace(position_gain_per_s=2.0))
     assert config_position_gain_per_s(with_gain) == 2.0  # type: ignore[arg-type]

@@ -32,11 +32,7 @@ AUTHORITY_METRIC_NAMES: tuple[str, ...] = ("min_gamma_after_t_f",)
 def controller_model(config: TrialConfig, robot: SpaceRobot | None = None) -> SpaceRobot:
     """The model the controller of ``config`` believes: ``robot`` (default: the config's robot) with the
     config's ``model_error`` applied, as :func:`spacebot.sim.setup.prepare_trial` builds it."""
-    model = robot or robot_for(config)
-    err = config.model_error
-    if (err.stiffness, err.appendage_mass, err.base_inertia) == (0.0, 0.0, 0.0):
-        return model
-    return model.perturbed(stiffness=err.stiffness, appendage_mass=err.appendage_mass, base_inertia=err.base_inertia)
+    return config.model_error.applied_to(robot or robot_for(config))
 
 
 def gamma_along(

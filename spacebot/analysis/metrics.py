@@ -487,9 +487,14 @@ def comparison_table(rigid: TrialMetrics, simultaneous: TrialMetrics) -> str:
         label, unit, scale = _display(f.name)
         a, b = getattr(rigid, f.name), getattr(simultaneous, f.name)
         rows.append((f"{label} [{unit}]", _fmt(a * scale), _fmt(b * scale), _fmt(_ratio(b, a))))
-    widths = [max(len(r[i]) for r in (header, *rows)) for i in range(4)]
+    return _aligned_table(header, rows)
 
-    def line(r: tuple[str, str, str, str]) -> str:
+
+def _aligned_table(header: tuple[str, ...], rows: Sequence[tuple[str, ...]]) -> str:
+    """``header``, a rule and ``rows`` as text columns: the first left-aligned, the others right-aligned."""
+    widths = [max(len(r[i]) for r in (header, *rows)) for i in range(len(header))]
+
+    def line(r: tuple[str, ...]) -> str:
         return "  ".join([r[0].ljust(widths[0]), *(c.rjust(w) for c, w in zip(r[1:], widths[1:], strict=True))])
 
     return "\n".join([line(header), "  ".join("-" * w for w in widths), *(line(r) for r in rows)])
@@ -517,12 +522,7 @@ def controllers_table(metrics_by_kind: Mapping[str, TrialMetrics], reference: st
             _ratio(getattr(metrics_by_kind[k], f.name), getattr(metrics_by_kind[reference], f.name)) for k in others
         ]
         rows.append((f"{label} [{unit}]", *(_fmt(v * scale) for v in values), *(_fmt(r) for r in ratios)))
-    widths = [max(len(r[i]) for r in (header, *rows)) for i in range(len(header))]
-
-    def line(r: tuple[str, ...]) -> str:
-        return "  ".join([r[0].ljust(widths[0]), *(c.rjust(w) for c, w in zip(r[1:], widths[1:], strict=True))])
-
-    return "\n".join([line(header), "  ".join("-" * w for w in widths), *(line(r) for r in rows)])
+    return _aligned_table(header, rows)
 
 
 CLAIM_RATIO_MARGIN = 0.8
@@ -814,11 +814,9 @@ fourth target, judged as two lines)."""
 
 
 def config_position_gain_per_s(config: TrialConfig | None) -> float:
-    """The end-point position gain K_p of ``config`` (``controller.position_gain_per_s``) [1/s]; 0 when the
-    config has no such field (a law without position feedback) or there is no config."""
-    if config is None:
-        return 0.0
-    return float(getattr(config.controller, "position_gain_per_s", 0.0))
+    """The end-point position gain K_p of ``config`` (``controller.position_gain_per_s``) [1/s]; 0 when there is
+    no config (a log without one)."""
+    return 0.0 if config is None else float(config.controller.position_gain_per_s)
 
 
 def evaluate_baseline_targets(

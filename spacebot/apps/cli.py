@@ -445,10 +445,9 @@ def parse_controllers(text: str) -> tuple[str, ...]:
     Raises:
         SpacebotError: an empty list, an unknown name (with the closest valid one) or a duplicate.
     """
-    import difflib
     from typing import get_args
 
-    from spacebot.sim.config import ControllerKind
+    from spacebot.sim.config import ControllerKind, did_you_mean
 
     valid: tuple[str, ...] = get_args(ControllerKind)
     names = [name.strip() for name in text.split(",")]
@@ -459,9 +458,7 @@ def parse_controllers(text: str) -> tuple[str, ...]:
         )
     for name in names:
         if name not in valid:
-            same = [v for v in valid if v.lower() == name.lower()]
-            close = same or difflib.get_close_matches(name, valid, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            hint = did_you_mean(name, valid, "{!r}")
             raise SpacebotError(f"--controllers: unknown controller {name!r}{hint}; choose from {', '.join(valid)}")
     twice = sorted({name for name in names if names.count(name) > 1})
     if twice:

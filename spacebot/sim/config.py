@@ -35,6 +35,7 @@ import numpy as np
 
 from spacebot.errors import ParameterError, SpacebotError
 from spacebot.model.registry import BEAM_JOINTS_MAX, robot_defaults
+from spacebot.model.robot import SpaceRobot
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -113,7 +114,7 @@ def _check_range(key: str, f: dataclasses.Field[Any], value: float) -> None:
         raise ParameterError(f"{key} = {value!r} is out of range; allowed: {_interval(f)}{finite}")
 
 
-def _did_you_mean(name: str, valid: list[str] | tuple[str, ...], spell: str = "{}") -> str:
+def did_you_mean(name: str, valid: list[str] | tuple[str, ...], spell: str = "{}") -> str:
     """`` (did you mean X?)`` for the valid name closest to ``name`` (a case-only difference first), or ""."""
     same = [v for v in valid if v.lower() == name.lower()]
     close = same or difflib.get_close_matches(name, valid, n=1)
@@ -121,7 +122,7 @@ def _did_you_mean(name: str, valid: list[str] | tuple[str, ...], spell: str = "{
 
 
 def _choice_error(key: str, value: str, choices: tuple[str, ...]) -> ParameterError:
-    hint = _did_you_mean(value, choices, "{!r}")
+    hint = did_you_mean(value, choices, "{!r}")
     return ParameterError(f"{key} = {value!r} is not allowed{hint}; choose one of {', '.join(choices)}")
 
 
@@ -485,6 +486,15 @@ class ModelErrorConfig(_Validated):
     appendage_mass: float = _num(0.0, -0.9, 10.0, doc="appendage inertia of the control model, scaled by (1 + ·)")
     base_inertia: float = _num(0.0, -0.9, 10.0, doc="base mass and inertia of the control model, scaled by (1 + ·)")
 
+    def applied_to(self, robot: SpaceRobot) -> SpaceRobot:
+        """The model a controller believes: ``robot`` itself when every error is 0, else its perturbed copy
+        (:meth:`spacebot.model.robot.SpaceRobot.perturbed`)."""
+        if (self.stiffness, self.appendage_mass, self.base_inertia) == (0.0, 0.0, 0.0):
+            return robot
+        return robot.perturbed(
+            stiffness=self.stiffness, appendage_mass=self.appendage_mass, base_inertia=self.base_inertia
+        )
+
 
 @dataclass(frozen=True)
 class PlantConfig(_Validated):
@@ -592,7 +602,7 @@ def from_dict(cls: type[T], data: dict[str, Any], prefix: str = "") -> T:
     unknown = sorted(set(data) - names, key=str)
     if unknown:
         where = f" in {prefix.rstrip('.')}" if prefix else ""
-        hint = _did_you_mean(str(unknown[0]), sorted(names), prefix + "{}")
+        hint = did_you_mean(str(unknown[0]), sorted(names), prefix + "{}")
         raise ParameterError(f"unknown key {prefix}{unknown[0]}{hint}; valid keys{where}: " + ", ".join(sorted(names)))
     kwargs: dict[str, Any] = {}
     for key, value in data.items():
@@ -719,7 +729,7 @@ def _set_dotted(data: dict[str, Any], values: Mapping[str, Any], where: str | No
                 raise ParameterError(f"{prefix}unknown key {dotted}: {part!r} is not a section")
             node = node[part]
         if leaf not in node:
-            hint = _did_you_mean(leaf, sorted(node), ".".join([*parents, "{}"]))
+            hint = did_you_mean(leaf, sorted(node), ".".join([*parents, "{}"]))
             raise ParameterError(f"{prefix}unknown key {dotted}{hint}; valid keys here: {', '.join(sorted(node))}")
         node[leaf] = value
 

@@ -58,7 +58,8 @@ def run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[flo
     c_hat_f: np.ndarray | None = None
     last_cmd: np.ndarray | None = None
     gain = s.config.controller.position_gain_per_s
-    base_pose = np.zeros((s.n_rows, 6))  # the true base position and attitude at each t_k, for the motion capture
+    # the true base position and attitude at each t_k, the motion capture's frames (position feedback only)
+    base_pose = np.zeros((s.n_rows if gain > 0.0 else 0, 6))
     for k in range(s.n_rows):
         q, v = plant.q, plant.v
         # the truth at t_k: the end point, the base's attitude and rate, the moment on each F/T sensor

@@ -257,12 +257,7 @@ def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: 
     substeps = config.substeps if robot is model else max(config.substeps, stable_substeps(robot, dt))
     plant = Plant(robot, config.servo, dt, substeps, drift=config.plant)  # the velocity loop: on a copy with armature
     plant.q[robot.app_q] = config.initial_appendage_rad
-    err = config.model_error
-    believed = model
-    if (err.stiffness, err.appendage_mass, err.base_inertia) != (0.0, 0.0, 0.0):
-        believed = model.perturbed(
-            stiffness=err.stiffness, appendage_mass=err.appendage_mass, base_inertia=err.base_inertia
-        )
+    believed = config.model_error.applied_to(model)
     task_rows = model.task_rows
     controller = Controller(believed, config.controller, dt, task_rows)
     sensor_params = preset(config.sensors.preset)

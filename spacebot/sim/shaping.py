@@ -178,12 +178,7 @@ def shaper_for(config: TrialConfig, robot: SpaceRobot | None = None) -> Shaper |
         return None
     if robot is None:  # as spacebot.sim.setup.robot_for
         robot = get_robot(config.robot or "paper", root=config.root)
-    err = config.model_error
-    if (err.stiffness, err.appendage_mass, err.base_inertia) != (0.0, 0.0, 0.0):
-        robot = robot.perturbed(
-            stiffness=err.stiffness, appendage_mass=err.appendage_mass, base_inertia=err.base_inertia
-        )
-    return tuned_shaper(config.controller.shaper, robot)
+    return tuned_shaper(config.controller.shaper, config.model_error.applied_to(robot))
 
 
 @dataclass(frozen=True)
