@@ -7,7 +7,8 @@ axes): x_e, y_e in the paper's experiment, all six for the Panda servicer, the p
 - eq. (16): :func:`suppression_acceleration`, eq. (17): :func:`suppression_control`;
   in the authority null space its gain bounded by :func:`bandwidth_limited_gain` (eq. 15);
 - eq. (18): :func:`simultaneous_control` (eq. 12 with the desired velocity, eq. 17 in its null space),
-  with ``null_space = "authority"`` plus :func:`authority_acceleration` in that null space;
+  with ``null_space = "authority"`` plus :func:`authority_acceleration` and :func:`authority_damper` in that
+  null space;
 - eq. (25): :func:`rigid_control` (``kind = "rigid"``, and ``"shaped"`` on the input-shaped profile);
 - reaction null-space control (ref. [6]): :func:`reactionless_control`, no coupling momentum into the
   appendage joint during the move (in the task's null space), eq. (18) after it;
@@ -221,6 +222,50 @@ def authority_acceleration(gamma: float, grad_gamma: np.ndarray, cfg: Controller
     return (cfg.authority_gain_radps2 * authority_weight(gamma, cfg.authority_gamma) / norm) * grad_gamma
 
 
+def authority_damper(
+    rate: np.ndarray, gamma: float, grad_gamma: np.ndarray, P: np.ndarray, cfg: ControllerConfig
+) -> np.ndarray:
+    """δ: the null-space rate added to eq. (18)'s command ``rate`` so that γ falls no faster than a velocity damper allows.
+
+    The bound. Wherever γ < γ_0 (``cfg.authority_gamma``) the commanded motion must satisfy
+
+        γ̇ = ∇γᵀ φ̇_m^d ≥ −(γ − γ_s) / τ,    γ_s = ``cfg.authority_gamma_floor``, τ = ``cfg.authority_damper_time_s``.
+
+    Held, it gives γ(t) − γ_s ≥ (γ(t_0) − γ_s) exp(−(t − t_0)/τ) (comparison with the linear equation): γ
+    approaches γ_s at most exponentially and does not cross it, and from below γ_s the bound is positive and
+    lifts γ back. This is the velocity damper of collision avoidance (Faverjon and Tournassoud) with γ as the
+    distance. The authority term (:func:`authority_acceleration`) pushes γ up at the acceleration level; the
+    self-motion's momentum can still carry the arm through γ = 0 before the push has turned it (on the paper's
+    experiment under K_f −20 %, γ reached 0.0000 after t_f); the damper takes that momentum out at the rate level.
+
+    The correction. Where ∇γᵀ ``rate`` is below the bound by s > 0, δ = P ∇γ s / |P ∇γ|²: with the exact projector
+    (P symmetric, idempotent) ∇γᵀ δ = s, so the bound holds with equality; δ is the smallest such rate in the null
+    space, and J_gm δ = 0 leaves the end-point task as eq. (18) sets it.
+
+    The limit. Where |P ∇γ| is small the bound would need a large rate: δ never takes the command's rate along
+    P ∇γ / |P ∇γ| above ``cfg.authority_damper_max_radps`` (it stops there, and the bound then holds in part; a
+    command already above it is left as it is). The limit is on that rate, not on δ: with
+    ``rate_reference = "command"`` the command carries δ into the next period's eq. (17), and a limit on each
+    period's δ alone would let the corrections add up there. 0 turns the damper off. ∇γ is the held gradient of
+    the authority term; γ and P are the law's, of this period. Where γ ≥ γ_0, the bound holds, or
+    |P ∇γ| < :data:`AUTHORITY_GRADIENT_FLOOR`, δ = 0.
+    """
+    limit = cfg.authority_damper_max_radps
+    if limit <= 0.0 or gamma >= cfg.authority_gamma:
+        return np.zeros_like(rate)
+    shortfall = -(gamma - cfg.authority_gamma_floor) / cfg.authority_damper_time_s - float(grad_gamma @ rate)
+    n = P @ grad_gamma
+    n2 = float(n @ n)
+    if shortfall <= 0.0 or n2 < AUTHORITY_GRADIENT_FLOOR**2:
+        return np.zeros_like(rate)
+    norm = math.sqrt(n2)
+    along = float(n @ rate) / norm  # the rate along n / |n| now
+    target = min(along + shortfall / norm, limit)  # what meets the bound, at most the limit
+    if target <= along:
+        return np.zeros_like(rate)
+    return ((target - along) / norm) * n
+
+
 def simultaneous_control(
     dyn: CoupledDynamics,
     phidot_m: np.ndarray,
@@ -230,6 +275,7 @@ def simultaneous_control(
     cfg: ControllerConfig,
     rows: Rows = _ROWS,
     phiddot_a: np.ndarray | None = None,
+    grad_gamma: np.ndarray | None = None,
 ) -> np.ndarray:
     """Eq. (18): end-point task first, vibration suppression (eq. 17) in its null space.
 
@@ -237,8 +283,9 @@ def simultaneous_control(
 
     ``phidot_m`` is eq. (17)'s reference rate (:meth:`Controller.reference_rate`), the previous command
     or the measured rate; the model ``dyn`` was evaluated at the measured rates. ``phiddot_a``: the
-    authority term of :func:`authority_acceleration` (``null_space = "authority"``), none for the paper's law.
-    J_gm⁺ is :func:`damped_pinv`. With ``null_space = "authority"`` eq. (16)'s D_c is
+    authority term of :func:`authority_acceleration` (``null_space = "authority"``), none for the paper's law;
+    ``grad_gamma``: the ∇γ it was computed from, which adds :func:`authority_damper` to the command. J_gm⁺ is
+    :func:`damped_pinv`. With ``null_space = "authority"`` eq. (16)'s D_c is
     :func:`bandwidth_limited_gain` (γ of this projector). With ``cfg.relaxation`` the null-space term is scaled by
     min(1, γ / relaxation_gamma), γ of :func:`spacebot.dynamics.null_space_gamma` for this projector:
     near an algorithmic singularity (γ → 0) the lower-priority task fades out instead of pushing the
@@ -250,7 +297,8 @@ def simultaneous_control(
     primary = J_gm_pinv @ (xdot_des - J_gf @ phidot_f)  # eq. (12) with the desired velocity
     limited = cfg.null_space == "authority" and math.isfinite(cfg.authority_bandwidth_hz)
     relaxed = cfg.relaxation and cfg.relaxation_gamma > 0.0
-    gamma = null_space_gamma(dyn.H_hat_fm, P) if limited or relaxed else 0.0
+    damped = grad_gamma is not None and cfg.authority_damper_max_radps > 0.0
+    gamma = null_space_gamma(dyn.H_hat_fm, P) if limited or relaxed or damped else 0.0
     D_c = bandwidth_limited_gain(dyn.H_hat_f, gamma, cfg) if limited else cfg.D_c
     rate = suppression_control(dyn, phidot_m, phidot_f, dt, cfg, D_c)
     if phiddot_a is not None:
@@ -258,7 +306,10 @@ def simultaneous_control(
     secondary = P @ rate
     if relaxed:
         secondary *= min(1.0, gamma / cfg.relaxation_gamma)
-    return primary + secondary
+    cmd = primary + secondary
+    if damped and grad_gamma is not None:
+        cmd += authority_damper(cmd, gamma, grad_gamma, P, cfg)
+    return cmd
 
 
 def position_feedback(
@@ -321,7 +372,11 @@ def reactionless_control(
       default experiment the residual tip RMS is the same at D_c = 0, 1 and 5, and grows to t = 10 s, fed by
       eq. 12's −J_gm⁺ J_gf φ̇_f on the lagged estimate); a smaller band (γ_0 = 0.001) realises it with rates
       of order 1/√γ and diverges. Eq. (18) with the authority term instead climbs γ off zero and bounds the
-      loop's rate γ D_c / Ĥ_f (:func:`bandwidth_limited_gain`).
+      loop's rate γ D_c / Ĥ_f (:func:`bandwidth_limited_gain`). It runs without :func:`authority_damper`: the
+      damper guards a self-motion that is above γ_s; this move ends at γ ≈ 0, where ∇γ vanishes with γ (γ is the
+      square of the normalised coupling along the null space), so the climb it asks for, (γ_s − γ)/τ, has no
+      direction to take, and on the default experiment it doubled the residual tip vibration (0.22 against
+      0.094 mm).
 
     The fallback. The constraint and the task conflict where Ĥ_fm lies in the row space of J_gm: eq. (18)'s
     algorithmic singularity, γ = |Ĥ_fm P|² / |Ĥ_fm|² → 0 (:func:`spacebot.dynamics.null_space_gamma`),
@@ -348,6 +403,18 @@ def reactionless_control(
     A = H_fm @ P
     scale = math.sqrt(cfg.relaxation_gamma) * float(np.linalg.norm(H_fm, 2))
     return primary + P @ (damped_pinv(A, scale, scale) @ (h_des - H_fm @ primary))
+
+
+class AuthorityTerm(NamedTuple):
+    """What the authority null space holds between evaluations (``authority_update_steps``).
+
+    Attributes:
+        acceleration: φ̈_a of :func:`authority_acceleration` [rad/s²].
+        gradient: the ∇γ it was computed from [1/rad], which :func:`authority_damper` reads.
+    """
+
+    acceleration: np.ndarray
+    gradient: np.ndarray
 
 
 class ControlInput(NamedTuple):
@@ -401,7 +468,7 @@ class Controller:
         self._arm_q, self._arm_v, self._app_v = index_slice(r.arm_q), index_slice(r.arm_v), index_slice(r.app_v)
         self.last_command: np.ndarray | None = None
         """The command of the previous :meth:`law` call, None before the first."""
-        self._held_authority: np.ndarray | None = None  # φ̈_a, held for authority_update_steps periods
+        self._held_authority: AuthorityTerm | None = None  # φ̈_a and ∇γ, held for authority_update_steps periods
         self._authority_age = 0
         self._fk_data = self.model_robot.model.createData()  # end_point()'s own (the model's stays untouched)
         self._fk_q = self.model_robot.initial_configuration()
@@ -456,17 +523,18 @@ class Controller:
         q, v = self.model_state(inp)
         return evaluate(self.model_robot, self._data, q, v, zero_momentum=True)
 
-    def authority(self, dyn: CoupledDynamics, inp: ControlInput) -> np.ndarray:
-        """φ̈_a of :func:`authority_acceleration` at the model state of ``inp``: γ of the exact projector
-        from ``dyn`` (Ĥ and J_g do not depend on v), ∇γ by :func:`spacebot.dynamics.null_space_gamma_gradient`
-        into the controller's second Pinocchio data (``dyn``'s stays untouched)."""
+    def authority(self, dyn: CoupledDynamics, inp: ControlInput) -> AuthorityTerm:
+        """φ̈_a of :func:`authority_acceleration` at the model state of ``inp``, and its ∇γ: γ of the exact
+        projector from ``dyn`` (Ĥ and J_g do not depend on v), ∇γ by
+        :func:`spacebot.dynamics.null_space_gamma_gradient` into the controller's second Pinocchio data
+        (``dyn``'s stays untouched)."""
         q, _ = self.model_state(inp)
         J_gm = dyn.J_gm[self._rows]
         gamma = null_space_gamma(dyn.H_hat_fm, null_space_projector(J_gm))
         grad = null_space_gamma_gradient(self.model_robot, self._gradient_data, q, self.task_rows)
-        return authority_acceleration(gamma, grad, self.cfg)
+        return AuthorityTerm(authority_acceleration(gamma, grad, self.cfg), grad)
 
-    def held_authority(self, dyn: CoupledDynamics, inp: ControlInput) -> np.ndarray:
+    def held_authority(self, dyn: CoupledDynamics, inp: ControlInput) -> AuthorityTerm:
         """:meth:`authority` at the first call and every ``authority_update_steps`` calls after it, the last
         value in between."""
         if self._held_authority is None or self._authority_age >= self.cfg.authority_update_steps:
@@ -490,13 +558,13 @@ class Controller:
                 cmd = suppression_control(dyn, ref, inp.phidot_f, self.dt, cfg)
             elif cfg.kind == "reactionless":
                 after = not inp.moving and cfg.null_space == "authority"  # eq. (18)'s authority term after t_f
-                extra = self.held_authority(dyn, inp) if after else None
+                a = self.held_authority(dyn, inp).acceleration if after else None  # no damper: see the law
                 cmd = reactionless_control(
-                    dyn, ref, inp.phidot_f, inp.xdot_des, inp.moving, self.dt, cfg, self._rows, extra
+                    dyn, ref, inp.phidot_f, inp.xdot_des, inp.moving, self.dt, cfg, self._rows, a
                 )
             else:
-                extra = self.held_authority(dyn, inp) if cfg.null_space == "authority" else None
-                cmd = simultaneous_control(dyn, ref, inp.phidot_f, inp.xdot_des, self.dt, cfg, self._rows, extra)
+                a, grad = self.held_authority(dyn, inp) if cfg.null_space == "authority" else (None, None)
+                cmd = simultaneous_control(dyn, ref, inp.phidot_f, inp.xdot_des, self.dt, cfg, self._rows, a, grad)
         limit = cfg.max_command_radps
         cmd = np.minimum(np.maximum(cmd, -limit), limit)  # a clip (ndarray.clip's wrapper costs more)
         self.last_command = cmd

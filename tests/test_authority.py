@@ -7,6 +7,8 @@ the arm joints (:func:`spacebot.dynamics.null_space_gamma_gradient`); φ̈_a the
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -14,7 +16,7 @@ import pytest
 import spacebot
 from spacebot import control
 from spacebot.analysis.authority import controller_model, gamma_along, min_gamma_after_t_f
-from spacebot.control import authority_acceleration, authority_weight, bandwidth_limited_gain
+from spacebot.control import authority_acceleration, authority_damper, authority_weight, bandwidth_limited_gain
 from spacebot.dynamics import (
     POSITION_ROWS,
     coupled_dynamics,
@@ -138,7 +140,7 @@ def _same_trials(a: Trial, b: Trial) -> None:
 
 @pytest.mark.parametrize("engine", ["python", "compiled"])
 def test_paper_is_the_old_law(engine: str, robot: spacebot.SpaceRobot) -> None:
-    """With k_a = 0 and no bandwidth bound the authority null space is eq. (18) exactly; with k_a > 0 (γ_0 = 1:
+    """With k_a = 0, no bandwidth bound and no damper the authority null space is eq. (18) exactly; with k_a > 0 (γ_0 = 1:
     always on) it is not."""
     if engine == "compiled":
         require_compiled()
@@ -150,6 +152,7 @@ def test_paper_is_the_old_law(engine: str, robot: spacebot.SpaceRobot) -> None:
             "controller.null_space": "authority",
             "controller.authority_gain_radps2": 0.0,
             "controller.authority_bandwidth_hz": float("inf"),
+            "controller.authority_damper_max_radps": 0.0,
         },
     )
     _same_trials(run_trial(off, engine=engine, robot=robot), paper)
@@ -272,6 +275,123 @@ def test_bandwidth_bound_twin(robot: spacebot.SpaceRobot, rng: np.random.Generat
         )
         ref = control.simultaneous_control(dyn, phidot_m, phidot_f, xdot, 0.002, cfg, rows, extra)
         np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12)
+
+
+# --------------------------------------------------------------------------------------------------
+# The authority damper: γ̇ ≥ −(γ − γ_s)/τ below γ_0, by the smallest null-space rate
+
+
+def _damper_case(
+    robot: spacebot.SpaceRobot, q: np.ndarray, data: pin.Data, rows: tuple[int, ...] = POSITION_ROWS
+) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+    """(J_gm, exact P, γ, ∇γ) of the task ``rows`` at q."""
+    dyn = coupled_dynamics(robot, q, np.zeros(robot.model.nv))
+    J = dyn.J_gm[list(rows)]
+    P = null_space_projector(J)
+    return J, P, null_space_gamma(dyn.H_hat_fm, P), null_space_gamma_gradient(robot, data, q, rows)
+
+
+def test_damper_meets_the_bound_by_the_smallest_null_space_rate(
+    robot: spacebot.SpaceRobot, rng: np.random.Generator
+) -> None:
+    """Where ∇γᵀ φ̇ is below the bound b = −(γ − γ_s)/τ, φ̇ + δ meets it with equality, J_gm δ = 0 (the task is
+    untouched), and no other null-space rate P z meeting it is smaller (checked with the x row alone as the task,
+    a 2-D null space: the paper's x, y task leaves a 1-D one); where φ̇ already meets it, δ = 0."""
+    cfg = ControllerConfig(
+        null_space="authority", authority_gamma=1.0, authority_gamma_floor=0.3, authority_damper_max_radps=1e6
+    )
+    data = robot.model.createData()
+    for q, rows in itertools.product(_states(robot, rng, 4), [POSITION_ROWS, (0,)]):
+        J, P, gamma, grad = _damper_case(robot, q, data, rows)
+        bound = -(gamma - cfg.authority_gamma_floor) / cfg.authority_damper_time_s
+        base = rng.normal(size=3)
+        below = base + grad * (bound - 0.5 - grad @ base) / (grad @ grad)  # ∇γᵀ φ̇ = b − 0.5
+        delta = authority_damper(below, gamma, grad, P, cfg)
+        assert grad @ (below + delta) == pytest.approx(bound, abs=1e-12)
+        np.testing.assert_allclose(J @ delta, 0.0, atol=1e-12)
+        for z in rng.normal(size=(5, 3)):
+            other = P @ z * ((bound - grad @ below) / (grad @ P @ z))
+            assert np.linalg.norm(other) >= np.linalg.norm(delta) * (1 - 1e-9)
+        above = base + grad * (bound + 0.5 - grad @ base) / (grad @ grad)
+        assert not authority_damper(above, gamma, grad, P, cfg).any()
+
+
+def test_damper_is_bounded_and_only_below_gamma_0(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """The command's rate along n = P∇γ ends at most at authority_damper_max_radps (the bound then met in part),
+    and a command already past it is left alone, so corrections carried from period to period (eq. 17 on the
+    last command) do not add up; nothing from γ_0 on or with the limit 0 (no damper)."""
+    data = robot.model.createData()
+    q = _states(robot, rng, 1)[0]
+    _, P, gamma, grad = _damper_case(robot, q, data)
+    cfg = ControllerConfig(null_space="authority", authority_gamma=1.0, authority_gamma_floor=0.3)
+    bound = -(gamma - 0.3) / cfg.authority_damper_time_s
+    n = P @ grad / np.linalg.norm(P @ grad)
+    rate = -grad * (100.0 + abs(bound)) / (grad @ grad)  # far below the bound
+    small = ControllerConfig(**{**cfg.__dict__, "authority_damper_max_radps": 0.5})
+    delta = authority_damper(rate, gamma, grad, P, small)
+    assert n @ (rate + delta) == pytest.approx(0.5, rel=1e-12) and grad @ (rate + delta) < bound
+    again = rate + delta  # the next period, on the same state: nothing more is added
+    np.testing.assert_allclose(authority_damper(again, gamma, grad, P, small), 0.0, atol=1e-12)
+    above = ControllerConfig(null_space="authority", authority_gamma=gamma, authority_gamma_floor=0.0)
+    assert not authority_damper(rate, gamma, grad, P, above).any()
+    off = ControllerConfig(**{**cfg.__dict__, "authority_damper_max_radps": 0.0})
+    assert not authority_damper(rate, gamma, grad, P, off).any()
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "match"),
+    [
+        ("authority_gamma_floor", 1.0, r"controller\.authority_gamma_floor = 1\.0 is out of range; allowed: \[0, 1\)"),
+        ("authority_damper_time_s", 0.0, r"controller\.authority_damper_time_s = 0\.0 is out of range"),
+        ("authority_damper_max_radps", -1.0, r"controller\.authority_damper_max_radps = -1\.0 is out of range"),
+    ],
+)
+def test_damper_fields_are_validated(key: str, value: float, match: str) -> None:
+    with pytest.raises(ParameterError, match=match):
+        ControllerConfig(**{key: value})  # type: ignore[arg-type]
+
+
+def test_damper_twin(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """Laws.simultaneous with ∇γ (C++) is simultaneous_control with the damper, in the cases where it acts."""
+    require_compiled()
+    from spacebot.sim import engine
+
+    cfg = ControllerConfig(null_space="authority", authority_gamma=1.0, authority_gamma_floor=0.5)
+    laws = engine.load_core().twins.Laws(engine.law_spec(cfg), 0.002)
+    rows, data, acted = list(POSITION_ROWS), robot.model.createData(), 0
+    for q in _states(robot, rng, 6):
+        dyn = coupled_dynamics(robot, q, rng.normal(size=robot.model.nv) * 0.1)
+        grad = null_space_gamma_gradient(robot, data, q) * rng.choice([-1.0, 1.0])
+        phidot_m, phidot_f, xdot, extra = (
+            rng.normal(size=3),
+            rng.normal(size=1) * 0.1,
+            rng.normal(size=2) * 0.01,
+            rng.normal(size=3),
+        )
+        args = (dyn.J_gm[rows], dyn.J_gf[rows], dyn.H_hat_fm, dyn.c_hat_f, phidot_m, phidot_f, xdot, extra, dyn.H_hat_f)
+        got = laws.simultaneous(*args, grad)
+        want = control.simultaneous_control(dyn, phidot_m, phidot_f, xdot, 0.002, cfg, rows, extra, grad)
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+        undamped = control.simultaneous_control(dyn, phidot_m, phidot_f, xdot, 0.002, cfg, rows, extra)
+        acted += bool(np.abs(want - undamped).max() > 1e-6)
+    assert acted >= 2, "the damper acted in too few cases to compare the engines"
+
+
+def test_damper_holds_gamma_under_stiffness_error() -> None:
+    """The default experiment with the model's K_f 20 % low, sensor seed 3: without the damper the self-motion
+    carries γ through 0 after t_f (the authority term alone does not turn it in time); with it γ stays above
+    0.005 and the residual tip vibration of (ii) stays ≤ 0.3 of (i)'s."""
+    from spacebot.analysis.metrics import trial_metrics
+
+    config = with_overrides(
+        robot_config("paper"), {"sensors.seed": 3, "model_error.stiffness": -0.2, "controller.null_space": "authority"}
+    )
+    rigid = trial_metrics(run_trial(with_overrides(config, {"controller.kind": "rigid"})))
+    damped = run_trial(config)
+    undamped = run_trial(with_overrides(config, {"controller.authority_damper_max_radps": 0.0}))
+    assert min_gamma_after_t_f(undamped) < 0.002
+    assert min_gamma_after_t_f(damped) > 0.005
+    assert trial_metrics(damped).residual_tip_rms_m <= 0.3 * rigid.residual_tip_rms_m
 
 
 # --------------------------------------------------------------------------------------------------

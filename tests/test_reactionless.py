@@ -130,9 +130,9 @@ def test_coupling_and_task_at_every_step_of_the_default_experiment() -> None:
             blocks = (dyn.H_hat_fm.copy(), dyn.c_hat_f.copy(), dyn.J_gm[ROWS].copy(), dyn.J_gf[ROWS].copy())
             steps.append((*blocks, inp.phidot_f.copy(), inp.xdot_des.copy(), cmd.copy()))
         else:
-            extra = ctrl._held_authority
-            assert extra is not None
-            want = control.simultaneous_control(dyn, ref, inp.phidot_f, inp.xdot_des, dt, cfg, ROWS, extra)
+            held = ctrl._held_authority
+            assert held is not None  # eq. (18) with the held authority term, without the damper
+            want = control.simultaneous_control(dyn, ref, inp.phidot_f, inp.xdot_des, dt, cfg, ROWS, held.acceleration)
             assert np.abs(want).max() < cfg.max_command_radps
             after.append(float(np.linalg.norm(cmd - want) / np.linalg.norm(want)))
         return cmd

@@ -282,6 +282,33 @@ class ControllerConfig(_Validated):
         lo_open=True,
         doc="γ_0: the null-space authority γ above which the authority term is off (null_space = authority)",
     )
+    authority_gamma_floor: float = _num(
+        0.01,
+        0.0,
+        1.0,
+        hi_open=True,
+        doc="γ_s: the null-space authority γ the authority damper keeps the self-motion above (null_space = authority)",
+    )
+    """The damper (:func:`spacebot.control.authority_damper`) bounds γ̇ ≥ −(γ − γ_s)/τ wherever γ < γ_0
+    (``authority_gamma``): γ then approaches γ_s no faster than exp(−t/τ) and does not pass it. 0.01 is twice the
+    floor of the gain map's target (γ after t_f ≥ 0.005). At or above γ_0 the bound is a climb (γ̇ > 0) wherever
+    the damper acts, which lifts γ out of the band below γ_0."""
+    authority_damper_time_s: float = _num(
+        0.2,
+        0.0,
+        lo_open=True,
+        doc="τ: the authority damper's time constant of approach to γ_s [s] (null_space = authority)",
+    )
+    """0.2 s, about a sixth of the appendage's period: γ after t_f stays at or above 0.0116 in every cell of
+    ``scripts/gain_map.toml`` and under every ±20 % model error of ``scripts/robustness.py``, for five sensor seeds;
+    0.5 s lets one of those runs (K_f −20 %, seed 3) settle with 6× the residual vibration."""
+    authority_damper_max_radps: float = _num(
+        1.0,
+        0.0,
+        doc="bound on the size of the authority damper's null-space rate [rad/s] (0: no damper; null_space = authority)",
+    )
+    """Where the null space is nearly normal to ∇γ (|P ∇γ| small) the damper's correction, shortfall / |P ∇γ|, would
+    be large: it is scaled down to this size and the bound on γ̇ is then met only in part."""
     authority_update_steps: int = _num(
         25,
         1,

@@ -233,12 +233,13 @@ namespace
       .def(
         "simultaneous",
         [](Laws & self, const Mat & J_gm, const Mat & J_gf, const Mat & H_fm, const Vec & c_f, const Vec & phidot_m,
-           const Vec & phidot_f, const Vec & xdot, const Vec & phiddot_a, const Mat & H_f)
-        { return Vec(self.simultaneous(J_gm, J_gf, H_fm, c_f, phidot_m, phidot_f, xdot, phiddot_a, H_f)); },
+           const Vec & phidot_f, const Vec & xdot, const Vec & phiddot_a, const Mat & H_f, const Vec & grad_gamma)
+        { return Vec(self.simultaneous(J_gm, J_gf, H_fm, c_f, phidot_m, phidot_f, xdot, phiddot_a, H_f, grad_gamma)); },
         "J_gm"_a, "J_gf"_a, "H_hat_fm"_a, "c_hat_f"_a, "phidot_m"_a, "phidot_f"_a, "xdot_des"_a,
-        "phiddot_a"_a = Vec(), "H_hat_f"_a = Mat(),
+        "phiddot_a"_a = Vec(), "H_hat_f"_a = Mat(), "grad_gamma"_a = Vec(),
         "Eq. (18), with the authority term phiddot_a in its null space (empty: none); H_hat_f (empty: D_c as set)\n"
-        "bounds D_c in the authority null space (control.bandwidth_limited_gain).")
+        "bounds D_c in the authority null space (control.bandwidth_limited_gain); grad_gamma (empty: none) adds\n"
+        "control.authority_damper.")
       .def("bandwidth_limited_gain", [](Laws & self, const Mat & H_f, double gamma)
            { return self.bandwidth_limited_gain(H_f, gamma); }, "H_hat_f"_a, "gamma"_a,
            "control.bandwidth_limited_gain.")

@@ -676,6 +676,30 @@ namespace spacebot
       return phiddot_a;
     }
 
+    /// control.authority_damper, added to cmd: where γ < γ_0 and ∇γᵀ cmd is below −(γ − γ_s)/τ by s > 0,
+    /// cmd += n s / |n|², n = P ∇γ, unless that takes cmd's rate along n / |n| above authority_damper_max_radps
+    /// (0: none): then up to it; nothing where |n| < authority_gradient_floor or grad_gamma is empty.
+    /// P: task_rates()'s projector.
+    void authority_damper(double gamma, const ConstVecRef & grad_gamma)
+    {
+      const double limit = gains.authority_damper_max_radps;
+      if (grad_gamma.size() == 0 || limit <= 0.0 || gamma >= gains.authority_gamma)
+        return;
+      const double shortfall =
+        -(gamma - gains.authority_gamma_floor) / gains.authority_damper_time_s - grad_gamma.dot(cmd);
+      damper.noalias() = P * grad_gamma;
+      const double n2 = damper.squaredNorm();
+      const double floor = gains.authority_gradient_floor;
+      if (shortfall <= 0.0 || n2 < floor * floor)
+        return;
+      const double norm = std::sqrt(n2);
+      const double along = damper.dot(cmd) / norm;                       // the rate along n / |n| now
+      const double target = std::min(along + shortfall / norm, limit); // what meets the bound, at most the limit
+      if (target <= along)
+        return;
+      cmd.noalias() += ((target - along) / norm) * damper;
+    }
+
     /// The spec's null_space is authority (control.Controller.authority feeds simultaneous()).
     bool authority_on() const
     {
@@ -721,17 +745,19 @@ namespace spacebot
     /// control.simultaneous_control, eq. (18): the task first, eq. (17) in its null space
     /// (scaled by min(1, γ / relaxation_gamma) with the relaxation, γ = |Ĥ_fm P|² / |Ĥ_fm|²);
     /// a non-empty phiddot_a (the authority term) is added to eq. (16)'s φ̈_m^d inside the null space.
-    /// With the authority null space and a non-empty H_hat_f, eq. (16)'s D_c is bandwidth_limited_gain.
+    /// With the authority null space and a non-empty H_hat_f, eq. (16)'s D_c is bandwidth_limited_gain;
+    /// a non-empty grad_gamma (the authority term's ∇γ) adds authority_damper().
     const Vec & simultaneous(
       const ConstMatRef & J_gm, const ConstMatRef & J_gf, const ConstMatRef & H_hat_fm, const ConstVecRef & c_hat_f,
       const ConstVecRef & phidot_m, const ConstVecRef & phidot_f, const ConstVecRef & xdot_des,
-      const ConstVecRef & phiddot_extra, const ConstMatRef & H_hat_f)
+      const ConstVecRef & phiddot_extra, const ConstMatRef & H_hat_f, const ConstVecRef & grad_gamma)
     {
       task_rates(J_gm, J_gf, phidot_f, xdot_des); // eq. (12) with the desired velocity
       const bool limited = gains.authority && std::isfinite(gains.authority_bandwidth_hz) && H_hat_f.size() > 0;
       const bool relaxed = gains.relaxation && gains.relaxation_gamma > 0.0;
+      const bool damped = grad_gamma.size() > 0 && gains.authority_damper_max_radps > 0.0;
       double gamma = 0.0;
-      if (limited || relaxed)
+      if (limited || relaxed || damped)
       {
         hP.noalias() = H_hat_fm * P;
         const double h2 = H_hat_fm.squaredNorm();
@@ -745,6 +771,8 @@ namespace spacebot
       if (relaxed)
         secondary *= std::min(1.0, gamma / gains.relaxation_gamma);
       cmd += secondary;
+      if (damped)
+        authority_damper(gamma, grad_gamma);
       return cmd;
     }
 
@@ -758,8 +786,8 @@ namespace spacebot
       const ConstVecRef & phidot_m, const ConstVecRef & phidot_f, const ConstVecRef & xdot_des, bool moving,
       const ConstVecRef & phiddot_extra, const ConstMatRef & H_hat_f)
     {
-      if (!moving) // the suppression phase
-        return simultaneous(J_gm, J_gf, H_hat_fm, c_hat_f, phidot_m, phidot_f, xdot_des, phiddot_extra, H_hat_f);
+      if (!moving) // the suppression phase, without the damper (control.reactionless_control says why)
+        return simultaneous(J_gm, J_gf, H_hat_fm, c_hat_f, phidot_m, phidot_f, xdot_des, phiddot_extra, H_hat_f, none);
       h_des.setZero(H_hat_fm.rows());
       task_rates(J_gm, J_gf, phidot_f, xdot_des); // eq. (12) with the desired velocity
       h_des.noalias() -= H_hat_fm * cmd; // what the null space must supply
@@ -776,7 +804,8 @@ namespace spacebot
     const Vec & command(
       const ConstMatRef & J_gm, const ConstMatRef & J_gf, const ConstMatRef & H_hat_fm, const ConstVecRef & c_hat_f,
       const ConstVecRef & phidot_m, const ConstVecRef & phidot_f, const ConstVecRef & xdot_des,
-      const ConstVecRef & phiddot_extra, const ConstMatRef & H_hat_f, bool moving = true)
+      const ConstVecRef & phiddot_extra, const ConstMatRef & H_hat_f, const ConstVecRef & grad_gamma,
+      bool moving = true)
     {
       if (kind == RIGID)
         rigid(J_gm, xdot_des);
@@ -785,7 +814,7 @@ namespace spacebot
       else if (kind == REACTIONLESS)
         reactionless(J_gm, J_gf, H_hat_fm, c_hat_f, phidot_m, phidot_f, xdot_des, moving, phiddot_extra, H_hat_f);
       else
-        simultaneous(J_gm, J_gf, H_hat_fm, c_hat_f, phidot_m, phidot_f, xdot_des, phiddot_extra, H_hat_f);
+        simultaneous(J_gm, J_gf, H_hat_fm, c_hat_f, phidot_m, phidot_f, xdot_des, phiddot_extra, H_hat_f, grad_gamma);
       for (Index i = 0; i < cmd.size(); ++i)
         cmd[i] = clip(cmd[i], -gains.max_command_radps, gains.max_command_radps);
       return cmd;
@@ -794,7 +823,7 @@ namespace spacebot
   private:
     LawSpec gains;
     double dt = 0;
-    Vec cmd, secondary, tmp_t, tmp_f, tmp_m, phiddot_a, h_des;
+    Vec cmd, secondary, tmp_t, tmp_f, tmp_m, phiddot_a, h_des, damper, none; // none: stays empty
     Mat J_pinv, P, h_pinv, hP, gram, gram_inv;
     Eigen::LLT<Mat> llt_small;
 
@@ -962,8 +991,10 @@ namespace spacebot
       }
       else
         extra.resize(0);
-      const Vec & cmd =
-        laws.command(J_gm, J_gf, H_hat_fm(), c_hat_f(), ref, phidot_f, xdot_des, extra, H_hat_f(), moving);
+      const bool held = extra.size() > 0 && laws.kind == Laws::SIMULTANEOUS; // the damper reads the held ∇γ
+      const Vec & cmd = laws.command(
+        J_gm, J_gf, H_hat_fm(), c_hat_f(), ref, phidot_f, xdot_des, extra, H_hat_f(), held ? grad_gamma : no_gradient,
+        moving);
       last_cmd = cmd;
       has_last_cmd = true;
       return cmd;
@@ -1080,7 +1111,7 @@ namespace spacebot
     Data data, gdata, fdata; // fdata: end_point()'s
     pinocchio::FrameIndex fid;
     // workspace of authority_gradient() and gamma_of()
-    Vec gq, gdq, grad_gamma, sigma_inv, extra;
+    Vec gq, gdq, grad_gamma, sigma_inv, extra, no_gradient;
     Mat gH, gH_bc, gX, gH_hat, gJ_g, gJ_t, P_exact, hP_exact;
     Data::Matrix6x gJ;
     Eigen::LLT<Mat> gllt;
