@@ -31,7 +31,7 @@ import argparse
 import json
 import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -39,7 +39,8 @@ import numpy as np
 
 from spacebot.analysis.authority import controller_model, min_gamma_after_t_f
 from spacebot.analysis.clearance import trial_clearance
-from spacebot.analysis.metrics import trial_metrics
+from spacebot.analysis.gain_map import GAMMA_FLOOR, GOAL_BOUND_M, TIP_RATIO_BOUND
+from spacebot.analysis.metrics import TargetResult, format_claim, trial_metrics
 from spacebot.analysis.plots import _new_figure, save_figure
 from spacebot.model.registry import get_robot
 from spacebot.model.robot import SpaceRobot
@@ -207,6 +208,40 @@ def table(results: Sequence[Case]) -> str:
     return "\n".join([line(header), "  ".join("-" * w for w in widths), *(line(r) for r in rows)])
 
 
+def _worst(cases_: Sequence[Case], value: Callable[[Case], float], largest: bool) -> tuple[float, str]:
+    """The largest (or smallest) ``value`` over ``cases_`` and its case's label; NaN and the first such case if any is NaN."""
+    undefined = [c for c in cases_ if math.isnan(value(c))]
+    if undefined:
+        return math.nan, undefined[0].label
+    pick = (max if largest else min)(cases_, key=value)
+    return value(pick), pick.label
+
+
+def targets(results: Sequence[Case]) -> dict[str, tuple[TargetResult, ...]]:
+    """{group (:attr:`Case.group`): its targets judged over every case of the group}: the authority null space's
+    targets (those of the gain map, :mod:`spacebot.analysis.gain_map`), residual tip vibration (ii)/(i) ≤ 0.3 in
+    every case, γ after t_f ≥ 0.005, (ii) within 1 mm of the goal after t_f, no penetration; a diverged case (NaN)
+    fails the target it reads."""
+    out: dict[str, tuple[TargetResult, ...]] = {}
+    for group in dict.fromkeys(c.group for c in results):
+        cases_ = [c for c in results if c.group == group]
+        ratio, ratio_at = _worst(cases_, lambda c: c.ratio, True)
+        gamma, gamma_at = _worst(cases_, lambda c: c.simultaneous_min_gamma, False)
+        goal, goal_at = _worst(cases_, lambda c: c.simultaneous_goal_error_m, True)
+        hits = [c.label for c in cases_ if c.simultaneous_penetrating]
+        out[group] = (
+            TargetResult("tip_ratio_in_every_case", ratio <= TIP_RATIO_BOUND,
+                         f"worst {ratio:.3g} ({ratio_at}) ≤ {TIP_RATIO_BOUND:g}", ratio, TIP_RATIO_BOUND),
+            TargetResult("gamma_after_t_f_above_floor", gamma >= GAMMA_FLOOR,
+                         f"smallest {gamma:.3g} ({gamma_at}) ≥ {GAMMA_FLOOR:g}", gamma, GAMMA_FLOOR),
+            TargetResult("goal_within_1_mm_after_t_f", goal <= GOAL_BOUND_M,
+                         f"worst {1e3 * goal:.3g} mm ({goal_at}) ≤ {1e3 * GOAL_BOUND_M:g} mm", goal, GOAL_BOUND_M),
+            TargetResult("no_penetration", not hits, f"collision in {', '.join(hits)}" if hits else "collision-free",
+                         float(len(hits)), 0.0),
+        )  # fmt: skip
+    return out
+
+
 def plot(results: Sequence[Case], path: Path) -> Path:
     """Bars of (ii)/(i) per case, one series per robot and null space; the line at 1 is 'no suppression left'."""
     robots = list(dict.fromkeys(c.group for c in results))
@@ -277,6 +312,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                         flush=True,
                     )
     print(table(results))
+    print("\ntargets (the authority null space's; eq. 18's own, paper, judged alongside):")
+    for group, judged in targets(results).items():
+        print(f"{group}:")
+        for target in judged:
+            print(format_claim(target))
     args.out.mkdir(parents=True, exist_ok=True)
     doc = [dict(robot=c.robot, null_space=c.null_space, case=c.label, parameter=c.parameter, error=c.error, ratio=c.ratio,
                 rigid_tip_rms_m=c.rigid_tip_rms_m, simultaneous_tip_rms_m=c.simultaneous_tip_rms_m,

@@ -157,25 +157,26 @@ def test_03_gains(kernel: str) -> None:
     # issue 14's targets on the gain map (one noise seed under test): with the authority null space every cell
     # keeps (ii)/(i) <= 0.3, γ after t_f >= 0.005 and the end point within 1 mm of the goal
     tip, gamma, goal = numbers(
-        rf"^authority: worst mean tip ratio .*: {NUMBER}; smallest γ after t_f: {NUMBER}; "
-        rf"largest goal distance after t_f: {NUMBER} mm$",
+        rf"^authority, D_c in .*:\n.*tip_ratio_in_every_cell\s+worst {NUMBER} .*\n"
+        rf".*gamma_after_t_f_above_floor\s+smallest {NUMBER} .*\n.*goal_within_1_mm_after_t_f\s+worst {NUMBER} mm",
         text,
     )
     assert tip <= 0.3 and gamma >= 0.005 and goal <= 1.0
-    # under ±20 % model error, without (K_p = 0) and with the end-point position feedback (K_p = 2 /s)
+    # under ±20 % model error, without (K_p = 0) and with the end-point position feedback (K_p = 3 /s)
     model_error = {
         gain: numbers(
-            rf"^authority under ±20 % model error, K_p = {gain} /s: worst tip ratio {NUMBER}, largest goal distance "
-            rf"{NUMBER} mm, smallest γ after t_f {NUMBER}, smallest clearance {NUMBER} mm, collision-free$",
+            rf"^paper, authority{gain}:\n.*tip_ratio_in_every_case\s+worst {NUMBER} .*\n"
+            rf".*gamma_after_t_f_above_floor\s+smallest {NUMBER} .*\n"
+            rf".*goal_within_1_mm_after_t_f\s+worst {NUMBER} mm .*\n.*no_penetration\s+collision-free$",
             text,
         )
-        for gain in ("0", "2")
+        for gain in ("", ", K_p = 3/s")
     }
-    assert all(tip <= 0.3 and clearance > 0.0 for tip, _, _, clearance in model_error.values())
+    assert all(tip <= 0.3 and gamma >= 0.005 for tip, gamma, _ in model_error.values())
     # eq. (18) resolves ẋ_e^d open loop through the wrong model: 4-9 mm off the goal; fed back, the error decays as
-    # exp(-K_p t) and most of it is gone by t_f (not yet all: issue 14's 1 mm is missed under base inertia +20 %,
-    # and γ after t_f still dips below 0.005 under K_f -20 %, K_p or not)
-    assert model_error["0"][1] > 2.0 and model_error["2"][1] < 0.25 * model_error["0"][1]
+    # exp(-K_p t) and most of it is gone by t_f: within issue 14's 1 mm in every case
+    open_loop, fed_back = model_error[""][2], model_error[", K_p = 3/s"][2]
+    assert open_loop > 2.0 and fed_back <= 1.0 and fed_back < 0.25 * open_loop
 
 
 def test_04_orbit(kernel: str) -> None:

@@ -95,3 +95,32 @@ def test_position_feedback_brings_the_end_point_to_the_goal_under_a_wrong_model(
     assert open_loop.position_gain_per_s == 0.0 and closed.position_gain_per_s == 2.0
     assert closed.simultaneous_goal_error_m < 0.5 * open_loop.simultaneous_goal_error_m
     assert closed.rigid_goal_error_m < 0.5 * open_loop.rigid_goal_error_m
+
+
+def test_targets_judge_every_case_of_a_group() -> None:
+    """Each group (robot, null space, K_p) is judged on its worst case; a NaN (diverged) case fails what it reads."""
+    script = load_script("robustness")
+    Case = script.Case
+
+    def case(error: float, tip: float, goal_m: float, gamma: float, gain: float = 0.0) -> object:
+        return Case("paper", "authority", "stiffness", error, 2e-3, tip, goal_m, gamma, position_gain_per_s=gain)
+
+    results = [
+        case(0.0, 1e-4, 3e-4, 0.02),
+        case(-0.2, 5e-4, 4e-3, 0.006),
+        case(0.0, 1e-4, 2e-4, 0.02, gain=3.0),
+        case(-0.2, math.nan, math.nan, math.nan, gain=3.0),
+    ]
+    judged = {g: {t.name: t for t in ts} for g, ts in script.targets(results).items()}
+    open_loop = judged["paper, authority"]
+    assert open_loop["tip_ratio_in_every_case"].holds and open_loop["tip_ratio_in_every_case"].value == 0.25
+    assert (
+        open_loop["gamma_after_t_f_above_floor"].holds
+        and "stiffness -20%" in open_loop["gamma_after_t_f_above_floor"].figure
+    )
+    assert (
+        not open_loop["goal_within_1_mm_after_t_f"].holds and "4 mm" in open_loop["goal_within_1_mm_after_t_f"].figure
+    )
+    diverged = judged["paper, authority, K_p = 3/s"]
+    assert not any(diverged[n].holds for n in ("tip_ratio_in_every_case", "gamma_after_t_f_above_floor"))
+    assert diverged["no_penetration"].holds
