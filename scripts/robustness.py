@@ -16,12 +16,14 @@ writes it (``paper``) and with the authority term (``authority``, :func:`spacebo
 Eq. (18) and (25) resolve the end-point velocity through the model's generalized Jacobian, open loop: a wrong
 model moves the end point off the goal under both laws. ``--position-gain`` runs every case with the end-point
 position feedback ẋ_e^d + K_p (x_e^d − x̂_e) (``controller.position_gain_per_s``, x̂_e from the motion capture's
-base pose and the encoders), for (i) and (ii) alike; give several gains for one table per gain. Each row also
+base pose and the encoders), for (i) and (ii) alike; give several gains for one table per gain. After the table
+the targets of the authority null space (γ after t_f ≥ 0.005, (ii)/(i) ≤ 0.3, within 1 mm of the goal
+after t_f, collision-free) are judged over every case of each robot, null space and gain. Each row also
 gives (ii)'s smallest clearance between the bodies that must not touch (:func:`spacebot.analysis.clearance.trial_clearance`,
 with the plant's geometry, as ``spacebot compare`` checks it; "(collision)" marks a penetrating trial).
 
 python scripts/robustness.py                                   # paper and orbit-panda, ±20 %, both null spaces
-python scripts/robustness.py --robots paper --position-gain 0 2  # without and with end-point position feedback
+python scripts/robustness.py --robots paper --position-gain 0 4  # without and with end-point position feedback
 python scripts/robustness.py --robots paper --error 0.5 --sensors ideal --out runs/robustness
 """
 

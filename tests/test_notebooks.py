@@ -162,7 +162,7 @@ def test_03_gains(kernel: str) -> None:
         text,
     )
     assert tip <= 0.3 and gamma >= 0.005 and goal <= 1.0
-    # under ±20 % model error, without (K_p = 0) and with the end-point position feedback (K_p = 3 /s)
+    # under ±20 % model error, without (K_p = 0) and with the end-point position feedback (K_p = 4 /s)
     model_error = {
         gain: numbers(
             rf"^paper, authority{gain}:\n.*tip_ratio_in_every_case\s+worst {NUMBER} .*\n"
@@ -170,12 +170,12 @@ def test_03_gains(kernel: str) -> None:
             rf".*goal_within_1_mm_after_t_f\s+worst {NUMBER} mm .*\n.*no_penetration\s+collision-free$",
             text,
         )
-        for gain in ("", ", K_p = 3/s")
+        for gain in ("", ", K_p = 4/s")
     }
     assert all(tip <= 0.3 and gamma >= 0.005 for tip, gamma, _ in model_error.values())
     # eq. (18) resolves ẋ_e^d open loop through the wrong model: 4-9 mm off the goal; fed back, the error decays as
     # exp(-K_p t) and most of it is gone by t_f: within issue 14's 1 mm in every case
-    open_loop, fed_back = model_error[""][2], model_error[", K_p = 3/s"][2]
+    open_loop, fed_back = model_error[""][2], model_error[", K_p = 4/s"][2]
     assert open_loop > 2.0 and fed_back <= 1.0 and fed_back < 0.25 * open_loop
 
 

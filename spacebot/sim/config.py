@@ -272,9 +272,11 @@ class ControllerConfig(_Validated):
     authority_gain_radps2: float = _num(
         4.0, 0.0, doc="k_a: the authority term's acceleration at γ = 0 [rad/s²] (null_space = authority)"
     )
-    """4: with the bandwidth bound (``authority_bandwidth_hz``) γ after t_f stays above 0.0078 in every cell of
-    ``scripts/gain_map.toml`` (2: 0.0044 at D_c = 2.5, D_q = 0.5); 8 lifts the K_f −20 % case further but keeps
-    the arm moving faster after t_f, and a push that switches on earlier (γ_0 = 0.1) diverges at D_c = 10."""
+    """4: with the bandwidth bound (``authority_bandwidth_hz``) and without the damper γ after t_f stayed above
+    0.0078 in every cell of ``scripts/gain_map.toml`` (2: 0.0044 at D_c = 2.5, D_q = 0.5), but under K_f −20 % the
+    self-motion still crossed γ = 0 for some sensor seeds, which the damper (``authority_damper_max_radps``) stops;
+    8 keeps the arm moving faster after t_f (γ 0.0015 at D_q = 0.5 without the damper), and a push that switches on
+    earlier (γ_0 = 0.1) diverges at D_c = 10."""
     authority_gamma: float = _num(
         0.05,
         0.0,
