@@ -230,6 +230,9 @@ def targets(results: Sequence[Case]) -> dict[str, tuple[TargetResult, ...]]:
         ratio, ratio_at = _worst(cases_, lambda c: c.ratio, True)
         gamma, gamma_at = _worst(cases_, lambda c: c.simultaneous_min_gamma, False)
         goal, goal_at = _worst(cases_, lambda c: c.simultaneous_goal_error_m, True)
+        rigid_goal, _ = _worst(
+            cases_, lambda c: c.rigid_goal_error_m, True
+        )  # shown beside: (i) resolves it open loop too
         hits = [c.label for c in cases_ if c.simultaneous_penetrating]
         out[group] = (
             TargetResult("tip_ratio_in_every_case", ratio <= TIP_RATIO_BOUND,
@@ -237,7 +240,8 @@ def targets(results: Sequence[Case]) -> dict[str, tuple[TargetResult, ...]]:
             TargetResult("gamma_after_t_f_above_floor", gamma >= GAMMA_FLOOR,
                          f"smallest {gamma:.3g} ({gamma_at}) ≥ {GAMMA_FLOOR:g}", gamma, GAMMA_FLOOR),
             TargetResult("goal_within_1_mm_after_t_f", goal <= GOAL_BOUND_M,
-                         f"worst {1e3 * goal:.3g} mm ({goal_at}) ≤ {1e3 * GOAL_BOUND_M:g} mm", goal, GOAL_BOUND_M),
+                         f"worst {1e3 * goal:.3g} mm ({goal_at}) ≤ {1e3 * GOAL_BOUND_M:g} mm; (i) worst {1e3 * rigid_goal:.3g} mm",
+                         goal, GOAL_BOUND_M),
             TargetResult("no_penetration", not hits, f"collision in {', '.join(hits)}" if hits else "collision-free",
                          float(len(hits)), 0.0),
         )  # fmt: skip

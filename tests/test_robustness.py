@@ -103,7 +103,9 @@ def test_targets_judge_every_case_of_a_group() -> None:
     Case = script.Case
 
     def case(error: float, tip: float, goal_m: float, gamma: float, gain: float = 0.0) -> object:
-        return Case("paper", "authority", "stiffness", error, 2e-3, tip, goal_m, gamma, position_gain_per_s=gain)
+        return Case(
+            "paper", "authority", "stiffness", error, 2e-3, tip, goal_m, gamma, gain, rigid_goal_error_m=2 * goal_m
+        )
 
     results = [
         case(0.0, 1e-4, 3e-4, 0.02),
@@ -119,7 +121,8 @@ def test_targets_judge_every_case_of_a_group() -> None:
         and "stiffness -20%" in open_loop["gamma_after_t_f_above_floor"].figure
     )
     assert (
-        not open_loop["goal_within_1_mm_after_t_f"].holds and "4 mm" in open_loop["goal_within_1_mm_after_t_f"].figure
+        not open_loop["goal_within_1_mm_after_t_f"].holds
+        and "4 mm (stiffness -20%) ≤ 1 mm; (i) worst 8 mm" in open_loop["goal_within_1_mm_after_t_f"].figure
     )
     diverged = judged["paper, authority, K_p = 3/s"]
     assert not any(diverged[n].holds for n in ("tip_ratio_in_every_case", "gamma_after_t_f_above_floor"))
