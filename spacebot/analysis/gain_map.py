@@ -124,7 +124,10 @@ def gain_map_figure(maps: Mapping[str, pd.DataFrame], null_spaces: Sequence[str]
             ax.set_yticks(range(len(table.columns)), [f"{v:g}" for v in table.columns])
             for i in range(len(table.index)):
                 for j in range(len(table.columns)):
-                    ax.text(i, j, f"{table.iloc[i, j]:.3g}", ha="center", va="center", color="w", fontsize="small")
+                    value = table.iloc[i, j]
+                    r, g, b, _ = image.cmap(image.norm(max(value, floor))) if math.isfinite(value) else (0, 0, 0, 1)
+                    ink = "k" if 0.299 * r + 0.587 * g + 0.114 * b > 0.5 else "w"  # legible on light and dark cells
+                    ax.text(i, j, f"{value:.3g}", ha="center", va="center", color=ink, fontsize="small")
             ax.set(xlabel="D_c [N m s/rad]", ylabel="D_q [1/s]", title=f"{null_space}: {title}")
             fig.colorbar(image, ax=ax)
     return fig
