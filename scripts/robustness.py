@@ -230,9 +230,8 @@ def targets(results: Sequence[Case]) -> dict[str, tuple[TargetResult, ...]]:
         ratio, ratio_at = _worst(cases_, lambda c: c.ratio, True)
         gamma, gamma_at = _worst(cases_, lambda c: c.simultaneous_min_gamma, False)
         goal, goal_at = _worst(cases_, lambda c: c.simultaneous_goal_error_m, True)
-        rigid_goal, _ = _worst(
-            cases_, lambda c: c.rigid_goal_error_m, True
-        )  # shown beside: (i) resolves it open loop too
+        # shown beside the goal: (i) resolves the end point open loop too
+        rigid_goal, _ = _worst(cases_, lambda c: c.rigid_goal_error_m, True)
         hits = [c.label for c in cases_ if c.simultaneous_penetrating]
         out[group] = (
             TargetResult("tip_ratio_in_every_case", ratio <= TIP_RATIO_BOUND,

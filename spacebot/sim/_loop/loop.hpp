@@ -991,10 +991,10 @@ namespace spacebot
       }
       else
         extra.resize(0);
-      const bool held = extra.size() > 0 && laws.kind == Laws::SIMULTANEOUS; // the damper reads the held ∇γ
+      // the damper reads the held ∇γ (Laws::command gives it to eq. 18 of the simultaneous law only)
       const Vec & cmd = laws.command(
-        J_gm, J_gf, H_hat_fm(), c_hat_f(), ref, phidot_f, xdot_des, extra, H_hat_f(), held ? grad_gamma : no_gradient,
-        moving);
+        J_gm, J_gf, H_hat_fm(), c_hat_f(), ref, phidot_f, xdot_des, extra, H_hat_f(),
+        extra.size() > 0 ? grad_gamma : no_gradient, moving);
       last_cmd = cmd;
       has_last_cmd = true;
       return cmd;
