@@ -302,12 +302,12 @@ def mode_frequency_hz(robot: SpaceRobot, q: np.ndarray) -> float:
     """Lowest appendage mode with the arm held and the base free [Hz].
 
     One joint: sqrt(K_f / Ĥ_f) / 2π (eq. 15 undamped); a chain: the lowest eigenfrequency of
-    Ĥ_f φ̈_f + diag(K_f) φ_f = 0.
+    Ĥ_f φ̈_f + K φ_f = 0 (K the robot's stiffness matrix).
     """
     if not robot.n_app:
         return float("nan")
     dyn = coupled_dynamics(robot, q, np.zeros(robot.model.nv))
     if robot.n_app == 1:
-        return float(np.sqrt(robot.stiffness[0] / dyn.H_hat_f[0, 0]) / (2 * np.pi))
-    lowest = scipy.linalg.eigh(np.diag(robot.stiffness), dyn.H_hat_f, eigvals_only=True)[0]
+        return float(np.sqrt(robot.stiffness_matrix[0, 0] / dyn.H_hat_f[0, 0]) / (2 * np.pi))
+    lowest = scipy.linalg.eigh(robot.stiffness_matrix, dyn.H_hat_f, eigvals_only=True)[0]
     return float(np.sqrt(lowest) / (2 * np.pi))

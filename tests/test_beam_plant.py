@@ -8,11 +8,12 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+import scipy.linalg
 
 import spacebot
 from spacebot.errors import ParameterError
 from spacebot.model.appendage import beam_from_params
-from spacebot.model.multimode import chain_frequencies_hz
+from spacebot.model.beam import fit_beam
 from spacebot.model.params import PAPER_ROBOT
 from spacebot.model.registry import BEAM_JOINTS_MAX, beam_robot
 from spacebot.sim.config import BEAM_JOINTS_DEFAULT, TrialConfig, with_overrides
@@ -28,33 +29,90 @@ def _beam_config(n_joints: int = BEAM_JOINTS_DEFAULT, **overrides: object) -> Tr
     return with_overrides(TrialConfig(), {"plant.appendage": "beam", "plant.beam_joints": n_joints, **overrides})
 
 
-def _fixed_base_mass_matrix(robot: spacebot.SpaceRobot) -> np.ndarray:
-    """The appendage's inertia about its own joints (CRBA's appendage block: the fixed-base chain)."""
-    H = pin.crba(robot.model, robot.model.createData(), robot.initial_configuration())
-    M = H[np.ix_(robot.app_v, robot.app_v)]
-    return 0.5 * (M + M.T)
-
-
-@pytest.mark.parametrize("n_joints", [1, 2, 3, 5, BEAM_JOINTS_MAX])
-def test_chain_modes_are_the_fe_beams(n_joints: int) -> None:
-    """The fitted chain's first N fixed-base eigenfrequencies are the FE cantilever's first N."""
+@pytest.mark.parametrize("n_joints", list(range(1, BEAM_JOINTS_MAX + 1)))
+def test_chain_modes_are_the_beams(n_joints: int) -> None:
+    """The chain's first N fixed-base eigenfrequencies are the Euler-Bernoulli beam's first N, tip cube included
+    (K written to 9 digits)."""
     robot = beam_robot(n_joints)
     assert robot.n_app == n_joints and robot.ft_joints == robot.appendage_joints[:1]
-    freqs = chain_frequencies_hz(_fixed_base_mass_matrix(robot), np.asarray(robot.stiffness))
-    targets = BEAM.fe_frequencies_hz(n_joints)
-    assert freqs[0] == pytest.approx(targets[0], rel=2e-6)  # the first mode (K to 6 digits)
-    np.testing.assert_allclose(freqs, targets, rtol=0.04)  # the others as near as equal segments allow
+    M = robot.fixed_base_appendage_inertia()
+    freqs = np.sqrt(scipy.linalg.eigh(robot.stiffness_matrix, M, eigvals_only=True)) / (2 * math.pi)
+    np.testing.assert_allclose(freqs, BEAM.frequencies_hz(n_joints), rtol=1e-7)
+
+
+@pytest.mark.parametrize(("n_joints", "modes", "within"), [(4, 3, 0.05), (8, 4, 0.03)])
+def test_chain_frequencies_within_bounds_of_the_beam(n_joints: int, modes: int, within: float) -> None:
+    fit = fit_beam(n_joints)
+    np.testing.assert_allclose(fit.frequencies_hz[:modes], BEAM.frequencies_hz(modes), rtol=within)
+
+
+def test_root_moment_per_tip_deflection_follows_the_beam_mode_by_mode() -> None:
+    """What the F/T sensor reads per metre of tip deflection, chain mode against beam mode: mode 1 within 1 %
+    for every N, modes 1-4 within 20 % at N = 4 and within 5 % at N = 8 (not fitted: the chain's shapes are
+    the beam's only as far as N segments hold them)."""
+    beam = [BEAM.root_moment_per_tip_deflection(i) for i in (1, 2, 3, 4)]
+    for n in range(2, BEAM_JOINTS_MAX + 1):
+        fit = fit_beam(n)
+        assert fit.root_moment_per_tip_deflection()[0] == pytest.approx(beam[0], rel=0.01)
+    for n, within in ((4, 0.2), (8, 0.05)):
+        np.testing.assert_allclose(fit_beam(n).root_moment_per_tip_deflection()[:4], beam, rtol=within)
 
 
 def test_chain_tends_to_the_beams_static_stiffness() -> None:
-    """Not fitted: the chain's static tip stiffness 1 / Σ (l − x_i)² / k_i approaches the beam's 3 EI / l³."""
+    """Not fitted: the chain's static tip stiffness 1 / (J K⁻¹ Jᵀ) (J the tip's lateral lever arms) approaches
+    the beam's 3 EI / l³."""
     errors = []
     for n in (2, 4, BEAM_JOINTS_MAX):
-        robot = beam_robot(n)
-        arm = BEAM.length_m * (1.0 - np.arange(n) / n)  # lever of each joint to the tip
-        stiffness = 1.0 / np.sum(arm**2 / np.asarray(robot.stiffness))
+        fit = fit_beam(n)
+        arm = BEAM.length_m - fit.joint_positions_m
+        stiffness = 1.0 / float(arm @ np.linalg.solve(fit.stiffness_matrix, arm))
         errors.append(abs(stiffness / BEAM.tip_stiffness_n_per_m - 1.0))
-    assert errors[-1] < 0.02 and errors[-1] < errors[0], errors
+    assert errors[-1] < 0.01 and errors[-1] < errors[0], errors
+
+
+def _fixed_base_damping_ratios(M: np.ndarray, K: np.ndarray, D: np.ndarray) -> np.ndarray:
+    n = len(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, K), -np.linalg.solve(M, D)]])
+    lam = np.linalg.eigvals(A)
+    lam = lam[lam.imag > 0]
+    return -lam[np.argsort(np.abs(lam))].real / np.abs(lam[np.argsort(np.abs(lam))])
+
+
+@pytest.mark.parametrize("ratio", [0.002, 0.005, 0.02, (0.001, 0.003, 0.01, 0.02)])
+def test_modal_damping_gives_every_mode_its_ratio(ratio: float | tuple[float, ...]) -> None:
+    """The plant's D (plant.beam_damping_ratio, realised by modal_damping): on a fixed base, the eigenvalues of
+    M φ̈ + D φ̇ + K φ = 0 have exactly the configured damping ratio in every mode, and its modes stay K's."""
+    s = prepare_trial(_beam_config(4, duration_s=0.01, **{"plant.beam_damping_ratio": ratio}))
+    robot = s.robot
+    M = robot.fixed_base_appendage_inertia()
+    zeta = _fixed_base_damping_ratios(M, robot.stiffness_matrix, robot.damping_matrix)
+    np.testing.assert_allclose(zeta, np.broadcast_to(ratio, (4,)), rtol=1e-9)
+    assert np.allclose(robot.damping_matrix, robot.damping_matrix.T)
+    assert s.meta.appendage_damping == tuple(tuple(row) for row in robot.damping_matrix.tolist())
+    assert s.meta.appendage_stiffness == tuple(tuple(row) for row in robot.stiffness_matrix.tolist())
+
+
+def test_plant_dynamics_have_the_modal_damping() -> None:
+    """Independently of the M the damping was built on: Pinocchio's ABA derivatives of the plant with the base and
+    the arm held give the appendage the configured ζ in every mode."""
+    s = prepare_trial(_beam_config(4, duration_s=0.01, **{"plant.beam_damping_ratio": 0.003}))
+    robot, plant = s.robot, s.plant
+    q, v = plant.q.copy(), np.zeros(robot.model.nv)
+    tau = np.zeros(robot.model.nv)
+    data = robot.model.createData()
+    pin.computeABADerivatives(robot.model, data, q, v, tau)
+    # the appendage held alone: its rows of M⁻¹ on its own joints, torque −K φ − D φ̇
+    M_app = pin.crba(robot.model, data, q)[np.ix_(robot.app_v, robot.app_v)]
+    M_app = 0.5 * (M_app + M_app.T)
+    zeta = _fixed_base_damping_ratios(M_app, robot.stiffness_matrix, robot.damping_matrix)
+    np.testing.assert_allclose(zeta, 0.003, rtol=1e-9)
+    # and the plant's own passive torque is −K φ − D φ̇ of those matrices
+    q[robot.app_q], v[robot.app_v] = [0.01, -0.02, 0.005, 0.003], [0.1, 0.0, -0.2, 0.05]
+    np.testing.assert_allclose(
+        plant.passive_torque(q, v),
+        -robot.stiffness_matrix @ q[robot.app_q] - robot.damping_matrix @ v[robot.app_v],
+        rtol=1e-14,
+    )
 
 
 def test_beam_plant_is_cached_but_each_robot_is_fresh() -> None:
@@ -90,12 +148,12 @@ def test_meta_records_plant_and_model() -> None:
 
 
 def test_ft_reads_the_chain_roots_spring_damper_moment() -> None:
-    """τ_ft = k_1 φ_1 + D_1 φ̇_1 of the chain's root joint (the moment it passes to the base), and eq. (19)
-    divides it by the model's K_f."""
-    tr = run_trial(_beam_config(4, duration_s=2.0), engine="python")
-    robot = beam_robot(4)
-    k1, d1 = robot.stiffness[0], robot.damping[0]
-    moment = k1 * tr.phi_f[:, 0] + d1 * tr.phidot_f[:, 0]
+    """τ_ft = (K φ_f + D φ̇_f)₁, the moment the chain's root joint passes to the base, and eq. (19) divides it
+    by the model's K_f."""
+    s = prepare_trial(_beam_config(4, duration_s=2.0))
+    tr = run_trial(s.config, engine="python")
+    K, D = s.robot.stiffness_matrix, s.robot.damping_matrix
+    moment = tr.phi_f @ K[0] + tr.phidot_f @ D[0]
     assert np.abs(moment).max() > 1e-3  # the chain was bent
     np.testing.assert_allclose(tr.tau_ft[:, 0], moment, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(tr.phi_f_est[:, 0], tr.tau_ft[:, 0] / PAPER_ROBOT.appendage.stiffness_nm_per_rad)
@@ -129,8 +187,8 @@ def test_chain_tip_deflection_is_the_tip_normal_to_the_strip() -> None:
     q[robot.app_q] = theta
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, q)
-    s = PAPER_ROBOT.appendage.length_m / n
-    expected = sum(s * math.sin(i * theta) for i in range(1, n + 1))
+    lengths = fit_beam(n).segment_lengths_m
+    expected = sum(h * math.sin(i * theta) for i, h in enumerate(lengths, start=1))
     assert chain_tip_deflection(robot, data) == pytest.approx(expected, rel=1e-12)
     paper = spacebot.load_robot()
     q = paper.initial_configuration()

@@ -436,8 +436,8 @@ def test_spec_sizes_are_checked(core) -> None:  # type: ignore[no-untyped-def]
     """A field of the wrong size is refused when the loop is built, naming the field."""
     s = _setup(TrialConfig(duration_s=0.1), spacebot.load_robot())
     spec = engine.loop_spec(s)
-    spec.plant.stiffness = np.zeros(3)
-    with pytest.raises(ValueError, match=r"plant\.stiffness has 3 values, expected 1"):
+    spec.plant.stiffness = np.zeros((3, 3))
+    with pytest.raises(ValueError, match=r"plant\.stiffness is 3 x 3, expected 1 x 1"):
         core.Loop(spec)
     spec = engine.loop_spec(s)
     spec.control.law.kind = "pid"

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import types
 import typing
 from pathlib import Path
 from typing import Any
@@ -333,7 +334,10 @@ def _edges(f: dataclasses.Field[Any], hint: Any) -> st.SearchStrategy[Any]:
         return _ANYTHING
     lo, hi, _, _ = f.metadata["range"]
     edges = [lo, hi, math.nextafter(lo, -math.inf), math.nextafter(hi, math.inf), lo - 1, hi + 1]
-    return st.sampled_from([*edges, *(int(e) for e in edges if math.isfinite(e))])
+    scalars = [*edges, *(int(e) for e in edges if math.isfinite(e))]
+    if _is_number_or_list(hint):
+        return st.one_of(st.sampled_from(scalars), st.lists(st.sampled_from(scalars), max_size=5))
+    return st.sampled_from(scalars)
 
 
 def _field_values(cls: type) -> st.SearchStrategy[dict[str, Any]]:
@@ -359,6 +363,11 @@ def _assert_valid(config: Any) -> None:
             assert type(value) is bool
         elif hint is str:
             assert type(value) is str
+        elif _is_number_or_list(hint):  # one number, or one per item (the beam's modes), each in range
+            values = value if type(value) is tuple else (value,)
+            assert len(values) >= 1 and all(type(v) is float for v in values), (f.name, value)
+            lo, hi, lo_open, hi_open = f.metadata["range"]
+            assert all((lo < v if lo_open else lo <= v) and (v < hi if hi_open else v <= hi) for v in values)
         elif typing.get_origin(hint) is tuple:
             assert type(value) is tuple and len(value) == 3 and all(type(v) is float for v in value)
             assert all(math.isfinite(v) for v in value)
@@ -375,8 +384,14 @@ def _assert_valid(config: Any) -> None:
         assert config.n_steps >= 1 and config.estimator.cutoff_hz < 0.5 / config.control_period_s
 
 
+def _is_number_or_list(hint: Any) -> bool:
+    return typing.get_origin(hint) in (typing.Union, types.UnionType) and float in typing.get_args(hint)
+
+
 def _fits(hint: Any, value: Any) -> bool:
     """Whether an accepted input was of a kind the field takes: no bool as a number, no float as an int."""
+    if _is_number_or_list(hint):
+        return _fits(float, value) or isinstance(value, list | tuple | np.ndarray)
     if hint is bool:
         return isinstance(value, bool | np.bool_)
     if hint is int:

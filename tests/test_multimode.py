@@ -83,11 +83,11 @@ def test_one_joint_is_eq3() -> None:
     assert k == pytest.approx(joint_stiffness(PAPER_BEAM, I_f), rel=1e-14)
     assert k == pytest.approx(PAPER.stiffness_nm_per_rad, rel=1e-12)  # the paper's K_f, Table I
     assert rayleigh.bending_damping_nms_per_rad[0] == pytest.approx(PAPER.damping_nms_per_rad, rel=1e-12)
-    fe = fit_chain(PAPER_PANEL, 1)  # the default target: the FE beam's first frequency
-    f_fe = PAPER_BEAM.fe_frequencies_hz(1)[0]
+    fe = fit_chain(PAPER_PANEL, 1)  # the default target: the FE beam's first frequency (a panel's tip: a point mass)
+    f_fe = PAPER_PANEL.beam().fe_frequencies_hz(1)[0]
     assert fe.bending_stiffness_nm_per_rad[0] == pytest.approx((2 * math.pi * f_fe) ** 2 * I_f, rel=1e-14)
     # Rayleigh's eq. (1) is an upper bound of the true first frequency, and close to it with a heavy tip
-    assert f_fe < PAPER_BEAM.rayleigh_frequency_hz() < 1.001 * f_fe
+    assert f_fe < PAPER_PANEL.beam().rayleigh_frequency_hz() < 1.001 * f_fe
 
 
 @pytest.mark.parametrize("panel", [DEFAULT_PANEL, PAPER_PANEL], ids=["orbit", "paper"])

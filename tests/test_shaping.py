@@ -108,8 +108,8 @@ def test_shaped_profile_is_consistent_and_reaches_the_goal(make: Design) -> None
 
 def test_mode_damping_ratio_of_one_joint_and_of_a_chain(robot: spacebot.SpaceRobot) -> None:
     """One joint: D_f / (2 √(K_f Ĥ_f)). A chain (the beam plant's): the lowest mode's eigenvalue λ of the
-    first-order system Ĥ_f φ̈ + D φ̇ + K φ = 0 has ζ = −Re λ / |λ| (the beam's damping is stiffness-proportional
-    to rounding, so the modal ratio is that mode's decay)."""
+    first-order system Ĥ_f φ̈ + D φ̇ + K φ = 0 has ζ = −Re λ / |λ| (the beam's damping is modal on a fixed base
+    and light, so the modal ratio of the undamped mode is that mode's decay)."""
     q = robot.initial_configuration()
     H_f = coupled_dynamics(robot, q, np.zeros(robot.model.nv)).H_hat_f[0, 0]
     expected = robot.damping[0] / (2 * math.sqrt(robot.stiffness[0] * H_f))
@@ -120,7 +120,7 @@ def test_mode_damping_ratio_of_one_joint_and_of_a_chain(robot: spacebot.SpaceRob
     M = coupled_dynamics(beam, qb, np.zeros(beam.model.nv)).H_hat_f
     n = beam.n_app
     Minv = np.linalg.inv(M)
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ np.diag(beam.stiffness), -Minv @ np.diag(beam.damping)]])
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ beam.stiffness_matrix, -Minv @ beam.damping_matrix]])
     lam = np.linalg.eigvals(A)
     slowest = lam[np.argmin(np.abs(lam))]
     assert abs(slowest) / (2 * math.pi) == pytest.approx(mode_frequency_hz(beam, qb), rel=1e-6)

@@ -1,22 +1,29 @@
-"""The paper robot's appendage as the cantilever it stands for: a chain of N virtual joints fitted to the
-beam's first N modes, the plant of ``plant.appendage = "beam"`` (the controller keeps eq. 1-3's one joint).
+"""The paper robot's appendage as the cantilever it stands for: a chain of N virtual joints with the beam's
+first N modes, the plant of ``plant.appendage = "beam"`` (the controller keeps eq. 1-3's one joint).
 
-The chain is :func:`spacebot.model.urdf.build_urdf`'s: N equal segments, each carrying 1/N of the strip's
-mass, the tip mass on the last. Its mass matrix M is the appendage block of CRBA (the appendage's own
-inertia about its joints, which neither the base nor the arm changes: the fixed-base chain); the
-diagonal joint stiffness K is fitted so that K x = ω² M x has the first N eigenfrequencies of the
-Euler-Bernoulli cantilever with its tip mass (:meth:`spacebot.model.appendage.CantileverBeam.fe_frequencies_hz`
-on :func:`spacebot.model.appendage.beam_from_params`, the beam whose Rayleigh frequency, eq. 1, gives the
-paper's K_f) — the fit of the servicers' panels (:func:`spacebot.model.multimode.fit_diagonal_stiffness`:
-least squares on the logarithm of the frequencies). The paper's strip is light against its tip mass
-(35 g against 320 g), and for some N (3, 5 …) no diagonal K of equal segments reaches every mode
-exactly; the least-squares K is then scaled so that the first mode is exact (scaling K scales every ω²),
-and the higher ones stay within a few per cent (:attr:`BeamFit.frequencies_hz`).
-Damping is stiffness-proportional, D = (2ζ / ω_1) K, so mode 1 keeps the paper's damping ratio ζ.
-The F/T sensor reads the root joint.
+The reference is the Euler-Bernoulli cantilever of :func:`spacebot.model.appendage.beam_from_params`: the
+strip whose Rayleigh frequency (eq. 1) gives the paper's K_f, with the declared tip cube, its mass and its
+rotary inertia (:class:`spacebot.model.appendage.CantileverBeam`, exact modes).
+
+The chain (:func:`spacebot.model.urdf.build_urdf`): N rigid segments whose lengths fall linearly from root to
+tip (:func:`segment_lengths`, the first :data:`~spacebot.model.params.BEAM_SEGMENT_TAPER` times the last),
+each carrying the strip's mass by length, the tip cube on the last. Its mass matrix M is the appendage block
+of CRBA at φ_f = 0 (the chain on a fixed base, :meth:`~spacebot.model.robot.SpaceRobot.fixed_base_appendage_inertia`). Its stiffness is the one matrix that gives the chain the
+beam's first N frequencies *and* modes as close to the beam's as the chain can hold them:
+
+1. each beam mode W_i is projected on the chain in the kinetic-energy metric, the joint angles φ_i whose
+   motion best matches W_i mass element by mass element: M φ_i = ∫ g(x) W_i(x) dm + J_t g_tip W_i'(l_f),
+   g the chain's lever arms (this keeps the root moment of each mode's inertia forces, what the F/T reads);
+2. the φ_i are made M-orthonormal in order (Gram-Schmidt: mode 1 stays as projected), Φ;
+3. K = M Φ diag(ω_i²) Φᵀ M, whose generalized eigenproblem K x = ω² M x has exactly the ω_i and Φ.
+
+K is symmetric positive definite and couples neighbouring joints (a bent strip's curvature is shared by
+neighbouring segments). Damping is modal, D = M Φ diag(2 ζ_i ω_i) Φᵀ M
+(:func:`spacebot.model.appendage.modal_damping`, the plant's
+``plant.beam_damping_ratio``). The F/T sensor reads the root joint: its moment is (K φ_f + D φ̇_f)₁.
 
 The descriptions for N = 1 … :data:`BEAM_JOINTS_MAX` are committed in ``urdf/beam/`` (written by
-``scripts/make_urdf.py``), so that running a trial needs no URDF writer:
+``scripts/make_urdf.py``, with the default ζ), so that running a trial needs no URDF writer:
 :func:`spacebot.model.registry.beam_robot` loads them.
 """
 
@@ -26,104 +33,151 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
-import pinocchio as pin
 import scipy.linalg
-import scipy.optimize
 
 from spacebot.errors import ParameterError
-from spacebot.model.appendage import beam_from_params
+from spacebot.model.appendage import CantileverBeam, beam_from_params, modal_damping
 from spacebot.model.companion import Companion, PassiveJoint
-from spacebot.model.multimode import chain_frequencies_hz, fit_diagonal_stiffness
-from spacebot.model.params import PAPER_ROBOT, RobotParams
+from spacebot.model.params import BEAM_DAMPING_RATIO, BEAM_SEGMENT_TAPER, PAPER_ROBOT, RobotParams
 from spacebot.model.registry import BEAM_JOINTS_MAX, beam_urdf_path
 from spacebot.model.robot import SpaceRobot
 from spacebot.model.urdf import appendage_joint_names, chain_stiffness_factor, companion, urdf_text
 
-FIT_REGULARISATION = 1e-3
-"""Weight of log k − log(EI / h) beside the log-frequency errors, where no diagonal K is exact."""
+QUADRATURE_POINTS = 16
+"""Gauss-Legendre points per segment for the projection integrals (W is smooth: exact to round-off)."""
 
-__all__ = ["BEAM_JOINTS_MAX", "BeamFit", "beam_files", "fit_beam"]
+__all__ = ["BEAM_JOINTS_MAX", "BeamFit", "beam_files", "fit_beam", "segment_lengths"]
+
+
+def segment_lengths(length_m: float, n_joints: int, taper: float = BEAM_SEGMENT_TAPER) -> np.ndarray:
+    """The chain's segment lengths, root to tip [m]: falling linearly so that the first is ``taper`` times the
+    last, summing to ``length_m`` (one segment: the whole length)."""
+    chain_stiffness_factor(n_joints)  # checks the count
+    if not (math.isfinite(taper) and taper >= 1.0):
+        raise ParameterError(f"the segment taper must be >= 1 (the root segment the longest), got {taper}")
+    weights = np.linspace(taper, 1.0, n_joints) if n_joints > 1 else np.ones(1)
+    lengths = length_m * weights / weights.sum()
+    lengths[-1] = length_m - lengths[:-1].sum()  # the sum exact
+    return lengths
 
 
 @dataclass(frozen=True, eq=False)
 class BeamFit:
-    """A fitted beam chain.
+    """A chain fitted to the beam.
 
     Attributes:
         n_joints: N.
+        beam: the Euler-Bernoulli reference.
+        segment_lengths_m: the chain's segments, root to tip [m].
+        joint_positions_m: each joint's distance from the root [m].
         mass_matrix: M, the fixed-base chain's inertia about its joints [kg m²].
-        stiffness_nm_per_rad, damping_nms_per_rad: k_i and d_i of the joints, root to tip (eq. 5 per joint).
-        targets_hz: the first N eigenfrequencies of the FE cantilever with its tip mass.
-        frequencies_hz: the fitted chain's, on a fixed base.
-        urdf_text, companion: the robot's description (the companion has the fitted joints and the
-            F/T sensor on the root joint).
+        modes: Φ, the M-orthonormal joint-angle modes, one column per mode.
+        stiffness_matrix, damping_matrix: K and D of eq. (5) over the chain's joints (D for ζ = :data:`BEAM_DAMPING_RATIO`).
+        targets_hz: the beam's first N eigenfrequencies; frequencies_hz: the chain's, on a fixed base.
+        urdf_text, companion: the robot's description (the companion has the matrices and the F/T sensor on
+            the root joint).
     """
 
     n_joints: int
+    beam: CantileverBeam
+    segment_lengths_m: np.ndarray
+    joint_positions_m: np.ndarray
     mass_matrix: np.ndarray
-    stiffness_nm_per_rad: np.ndarray
-    damping_nms_per_rad: np.ndarray
+    modes: np.ndarray
+    stiffness_matrix: np.ndarray
+    damping_matrix: np.ndarray
     targets_hz: np.ndarray
     frequencies_hz: np.ndarray
     urdf_text: str
     companion: Companion
 
+    def tip_deflection(self, phi: np.ndarray) -> float:
+        """The chain's tip deflection for small joint angles ``phi`` [m]: Σ φ_j (l_f − x_j)."""
+        return float(np.asarray(phi) @ (self.beam.length_m - self.joint_positions_m))
 
-def _beam_ei(params: RobotParams) -> float:
-    return beam_from_params(params.appendage).bending_stiffness_nm2
+    def root_moment_per_tip_deflection(self) -> np.ndarray:
+        """(K φ_i)₁ / tip deflection of φ_i for each chain mode i [N m/m], to compare with the beam's
+        :meth:`~spacebot.model.appendage.CantileverBeam.root_moment_per_tip_deflection`."""
+        moments = self.stiffness_matrix[0] @ self.modes
+        return np.array([m / self.tip_deflection(self.modes[:, i]) for i, m in enumerate(moments)])
 
 
-def fit_stiffness(mass_matrix: np.ndarray, targets_hz: np.ndarray, initial: np.ndarray) -> np.ndarray:
-    """Diagonal K whose first eigenfrequency with M is ``targets_hz[0]`` exactly and whose others are the
-    targets' in the least-squares sense on log ω² (exactly, where a diagonal K reaches them).
+def _projected_modes(beam: CantileverBeam, lengths: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """The beam's first N modes on the chain (step 1 of the module docstring), one column each."""
+    n = len(lengths)
+    starts = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])
+    mu = beam.beam_mass_kg / beam.length_m
+    nodes, weights = np.polynomial.legendre.leggauss(QUADRATURE_POINTS)
+    tip_arm = beam.length_m - starts  # the lever arm of each joint at the tip
+    out = np.zeros((n, n))
+    for i in range(n):
+        shape = beam.mode_shape(i + 1)
+        load = beam.tip_mass_kg * tip_arm * float(shape.deflection(np.array([beam.length_m]))[0])
+        load += beam.tip_rotary_inertia_kg_m2 * float(shape.slope(np.array([beam.length_m]))[0])
+        for k in range(n):  # segment k moves with joints 0 … k
+            x = starts[k] + 0.5 * lengths[k] * (nodes + 1.0)
+            w = mu * 0.5 * lengths[k] * weights * shape.deflection(x)
+            load[: k + 1] += (x[None, :] - starts[: k + 1, None]) @ w
+        out[:, i] = np.linalg.solve(M, load)
+    return out
 
-    :func:`spacebot.model.multimode.fit_diagonal_stiffness` first; where no diagonal K reaches every target,
-    the least-squares K from ``initial`` scaled by (ω_1^target / ω_1)².
-    """
-    try:
-        return fit_diagonal_stiffness(mass_matrix, targets_hz, initial=initial)
-    except ParameterError:
-        pass
-    log_target = np.log((2.0 * math.pi * np.asarray(targets_hz)) ** 2)
 
-    p0 = np.log(initial)
-
-    def residual(p: np.ndarray) -> np.ndarray:
-        lam = scipy.linalg.eigh(np.diag(np.exp(p)), mass_matrix, eigvals_only=True)
-        # a faint pull towards EI / h makes the optimum unique (its valley is flat) and so reproducible
-        return np.concatenate([np.log(lam) - log_target, FIT_REGULARISATION * (p - p0)])
-
-    best = scipy.optimize.least_squares(residual, p0, xtol=1e-14, ftol=1e-14, gtol=1e-14)
-    # the valley stays flat to about 1e-5 across BLAS builds and thread counts: keep 3 digits of the
-    # shape, then make mode 1 exact (a well-conditioned scale), so the result is the same everywhere
-    k = np.array([float(f"{x:.3g}") for x in np.exp(best.x)])
-    return k * (targets_hz[0] / chain_frequencies_hz(mass_matrix, k)[0]) ** 2
+def _orthonormal(vectors: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """Gram-Schmidt in the metric M, column by column (the first keeps its direction)."""
+    out = np.zeros_like(vectors)
+    for i in range(vectors.shape[1]):
+        v = vectors[:, i].copy()
+        for j in range(i):
+            v -= (out[:, j] @ M @ v) * out[:, j]
+        out[:, i] = v / math.sqrt(v @ M @ v)
+    return out
 
 
 def fit_beam(n_joints: int, params: RobotParams = PAPER_ROBOT) -> BeamFit:
-    """Fit the N-joint chain of the robot's appendage to the cantilever's first N modes (see the module docstring)."""
-    chain_stiffness_factor(n_joints)  # checks the count
-    text = urdf_text(params, n_joints)
+    """The N-joint chain of the robot's appendage with the beam's first N modes (see the module docstring)."""
+    beam = beam_from_params(params.appendage)
+    lengths = segment_lengths(params.appendage.length_m, n_joints)
+    text = urdf_text(params, n_joints, lengths if n_joints > 1 else None)
     sketch = SpaceRobot.from_description(text, companion(params, n_joints))
-    H = pin.crba(sketch.model, sketch.model.createData(), sketch.initial_configuration())
-    M = H[np.ix_(sketch.app_v, sketch.app_v)]
-    M = 0.5 * (M + M.T)
-    targets = beam_from_params(params.appendage).fe_frequencies_hz(n_joints)
-    segment_stiffness = _beam_ei(params) * n_joints / params.appendage.length_m  # EI / h
-    k = fit_stiffness(M, targets, initial=np.full(n_joints, segment_stiffness))
-    d = 2.0 * params.appendage.damping_ratio / (2.0 * math.pi * float(targets[0])) * k
+    M = sketch.fixed_base_appendage_inertia()
+    targets = beam.frequencies_hz(n_joints)
+    modes = _orthonormal(_projected_modes(beam, lengths, M), M)
+    left = M @ modes
+    K = left @ np.diag((2.0 * math.pi * targets) ** 2) @ left.T
+    # 9 significant digits: the files are the same on every machine (the last digits of an eigen-solver's
+    # round-off differ across BLAS builds), and symmetric to the bit
+    K = _rounded(0.5 * (K + K.T))
+    D = _rounded(modal_damping(M, K, BEAM_DAMPING_RATIO))
     names = appendage_joint_names(n_joints)
-    # to 6 significant digits: where no K is exact the least-squares optimum is flat, and its last digits
-    # depend on the eigen-solver's round-off; the files stay the same everywhere
-    k, d = (np.array([float(f"{x:.6g}") for x in values]) for values in (k, d))
-    passive = {name: PassiveJoint(float(ki), float(di)) for name, ki, di in zip(names, k, d, strict=True)}
+    passive = {name: PassiveJoint(float(K[i, i]), float(D[i, i])) for i, name in enumerate(names)}
     described = replace(
         companion(params, n_joints),
         passive_joints=passive,
+        stiffness_matrix=tuple(tuple(float(x) for x in row) for row in K) if n_joints > 1 else (),
+        damping_matrix=tuple(tuple(float(x) for x in row) for row in D) if n_joints > 1 else (),
         ft_joints=names[:1],
-        description=f"the paper's robot, its appendage the cantilever as {n_joints} fitted virtual joints (the beam plant)",
+        description=f"the paper's robot, its appendage the cantilever as {n_joints} virtual joints with its first "
+        f"{n_joints} modes (the beam plant)",
     )
-    return BeamFit(n_joints, M, k, d, targets, chain_frequencies_hz(M, k), text, described)
+    lam, fitted = scipy.linalg.eigh(K, M)
+    return BeamFit(
+        n_joints=n_joints,
+        beam=beam,
+        segment_lengths_m=lengths,
+        joint_positions_m=np.concatenate([[0.0], np.cumsum(lengths)[:-1]]),
+        mass_matrix=M,
+        modes=fitted * np.sign(np.sum(modes * (M @ fitted), axis=0)),  # each the sign of its beam mode
+        stiffness_matrix=K,
+        damping_matrix=D,
+        targets_hz=targets,
+        frequencies_hz=np.sqrt(lam) / (2.0 * math.pi),
+        urdf_text=text,
+        companion=described,
+    )
+
+
+def _rounded(matrix: np.ndarray) -> np.ndarray:
+    return np.array([[float(f"{x:.9g}") for x in row] for row in matrix])
 
 
 def beam_files() -> dict[str, str]:

@@ -11,6 +11,9 @@ written here only. Keys:
 - ``arm_joints``, ``end_point_frame``, ``initial_arm_angles_deg``: the manipulator (φ_m);
 - ``passive_joints``: K_f [N m/rad] and D_f [N m s/rad] of each appendage joint (eq. 5), in the order
   of φ_f; ``appendage_tip_frames``: frames at the appendage tips;
+- ``stiffness_matrix_nm_per_rad``, ``damping_matrix_nms_per_rad`` (optional): where the appendage's springs
+  and dampers couple its joints (the beam plant's chain), eq. (5) with full matrices, τ_f = −K φ_f − D φ̇_f,
+  rows and columns in the order of ``passive_joints``, whose values are then the matrices' diagonals;
 - ``task_rows``: the end-point rows the loop controls (0-2 position, 3-5 orientation);
 - ``ft_joints``: the appendage joints whose torque the F/T sensors read (absent: every one);
 - ``panels``: the solar panels (:class:`PanelSpec`), absent for a single appendage;
@@ -21,6 +24,7 @@ written here only. Keys:
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -128,6 +132,33 @@ def _check_each_joint_once(companion: Companion) -> None:
             owner[name] = panel.name
 
 
+def _matrix_rows(rows: Any) -> tuple[tuple[float, ...], ...]:
+    """A JSON list of rows of numbers as a tuple of tuples of floats (bools and strings refused)."""
+    if not isinstance(rows, list) or not all(isinstance(row, list) for row in rows):
+        raise URDFError(f"a matrix is a list of rows (lists of numbers), got {rows!r}")
+    for row in rows:
+        for x in row:
+            if isinstance(x, bool) or not isinstance(x, int | float):
+                raise URDFError(f"a matrix entry must be a number, got {x!r}")
+    return tuple(tuple(float(x) for x in row) for row in rows)
+
+
+def _check_coupling_matrix(what: str, rows: tuple[tuple[float, ...], ...], diagonal: list[float]) -> None:
+    """An optional coupling matrix over the passive joints: n × n, finite, symmetric, positive semi-definite,
+    its diagonal the per-joint values of ``passive_joints`` (one number, written once in each place it is read)."""
+    if not rows:
+        return
+    n = len(diagonal)
+    if len(rows) != n or any(len(row) != n for row in rows):
+        raise URDFError(f"{what} must be {n} × {n} (one row and column per passive joint), got {len(rows)} rows")
+    for i, row in enumerate(rows):
+        for j, x in enumerate(row):
+            if not math.isfinite(x) or x != rows[j][i]:
+                raise URDFError(f"{what} must be finite and symmetric; entry ({i}, {j}) is {x}, ({j}, {i}) is {rows[j][i]}")
+        if not math.isclose(row[i], diagonal[i], rel_tol=1e-12, abs_tol=1e-300):
+            raise URDFError(f"{what}[{i}][{i}] = {row[i]} but passive_joints gives {diagonal[i]}; they must agree")
+
+
 def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
     """A JSON object's pairs as a dict, refusing a key given twice (``json`` would keep the last silently)."""
     out: dict[str, Any] = {}
@@ -170,6 +201,8 @@ class Companion:
         ft_joints: appendage joints the F/T sensors read; empty means every appendage joint.
         panels: the solar panels, empty for a robot without them.
         trial_defaults: dotted trial-config keys and values, for this robot's trials.
+        stiffness_matrix, damping_matrix: K and D of eq. (5) over the passive joints where they couple the
+            joints (rows of floats); empty: diagonal, from ``passive_joints``.
         notes: every other key of the file, kept as written.
     """
 
@@ -184,6 +217,8 @@ class Companion:
     ft_joints: tuple[str, ...] = ()
     panels: tuple[PanelSpec, ...] = ()
     trial_defaults: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    stiffness_matrix: tuple[tuple[float, ...], ...] = ()
+    damping_matrix: tuple[tuple[float, ...], ...] = ()
     notes: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
 
     def __post_init__(self) -> None:
@@ -207,6 +242,11 @@ class Companion:
             stray = [j for j in panel.joints if j not in appendage]
             if stray:
                 raise URDFError(f"panel {panel.name!r} names joints that are not passive joints: {stray}")
+        for what, rows, diagonal in (
+            ("stiffness_matrix_nm_per_rad", self.stiffness_matrix, [p.stiffness_nm_per_rad for p in self.passive_joints.values()]),
+            ("damping_matrix_nms_per_rad", self.damping_matrix, [p.damping_nms_per_rad for p in self.passive_joints.values()]),
+        ):
+            _check_coupling_matrix(what, rows, diagonal)
 
     @property
     def appendage_joints(self) -> tuple[str, ...]:
@@ -229,6 +269,10 @@ class Companion:
             },
             "task_rows": list(self.task_rows),
         }
+        if self.stiffness_matrix:
+            doc["stiffness_matrix_nm_per_rad"] = [list(row) for row in self.stiffness_matrix]
+        if self.damping_matrix:
+            doc["damping_matrix_nms_per_rad"] = [list(row) for row in self.damping_matrix]
         if self.ft_joints:
             doc["ft_joints"] = list(self.ft_joints)
         if self.panels:
@@ -246,6 +290,7 @@ class Companion:
             known = {
                 "description", "roots", "arm_joints", "end_point_frame", "appendage_tip_frames",
                 "initial_arm_angles_deg", "passive_joints", "task_rows", "ft_joints", "panels", "trial_defaults",
+                "stiffness_matrix_nm_per_rad", "damping_matrix_nms_per_rad",
             }  # fmt: skip
             passive = {
                 name: PassiveJoint(float(p["stiffness_nm_per_rad"]), float(p["damping_nms_per_rad"]))
@@ -275,6 +320,8 @@ class Companion:
                 ft_joints=tuple(doc.get("ft_joints", ())),
                 panels=panels,
                 trial_defaults=dict(doc.get("trial_defaults", {})),
+                stiffness_matrix=_matrix_rows(doc.get("stiffness_matrix_nm_per_rad", [])),
+                damping_matrix=_matrix_rows(doc.get("damping_matrix_nms_per_rad", [])),
                 notes={k: v for k, v in doc.items() if k not in known},
             )
         except URDFError as exc:

@@ -91,6 +91,12 @@ class AppendageParams:
         return self.beam_mass_kg * lf**2 / 3.0 + self.tip_mass_kg * lf**2
 
     @property
+    def tip_rotary_inertia_kg_m2(self) -> float:
+        """J_t of the tip cube about its centre: m_t a² / 6 for a cube of edge a (the cube sits centred on
+        the strip's end, so its centre is the beam's free end)."""
+        return self.tip_mass_kg * self.tip_size_m**2 / 6.0
+
+    @property
     def damping_nms_per_rad(self) -> float:
         """D_f of eq. (5), from the damping ratio on the fixed-base mode: 2 ζ sqrt(K_f I_f)."""
         return 2.0 * self.damping_ratio * math.sqrt(self.stiffness_nm_per_rad * self.link_inertia_kg_m2)
@@ -105,6 +111,19 @@ class RobotParams:
     arm: ArmParams = field(default_factory=ArmParams)
     appendage: AppendageParams = field(default_factory=AppendageParams)
 
+
+BEAM_DAMPING_RATIO = 0.005
+"""ζ of every mode of the beam plant (``plant.beam_damping_ratio``): a clamped spring-steel strip in air.
+Adams and Askenazi, *Building Better Products with Finite Element Analysis* (OnWord Press, 1999), give
+ζ < 0.01 for metals in their elastic range; the steel alone loses less (Cremer and Heckl,
+*Structure-Borne Sound*, Springer, 1988: a flexural loss factor of 0.2-3 × 10⁻⁴, ζ = η/2), the clamp and
+the air the rest. 0.005 is also the one-joint model's ζ (:attr:`AppendageParams.damping_ratio`)."""
+
+BEAM_SEGMENT_TAPER = 4.0
+"""The beam plant's chain: the first segment's length over the last's (lengths falling linearly from root to
+tip; :func:`spacebot.model.beam.segment_lengths`). Short segments near the tip follow the bending that the
+tip cube's rotation puts there in the higher modes, so that the chain's root moment per tip deflection follows
+the beam's mode by mode."""
 
 PAPER_ROBOT = RobotParams()
 """The robot of the paper's experiment, with our documented assumptions."""

@@ -46,6 +46,41 @@ def index_slice(idx: np.ndarray) -> np.ndarray | slice:
     return idx
 
 
+def _passive_matrix(what: str, values: np.ndarray, joints: tuple[str, ...], source: str, definite: bool) -> np.ndarray:
+    """Eq. (5)'s K or D over the appendage joints as a read-only n × n matrix, from one value per joint (a
+    diagonal) or a full matrix; refused unless finite, symmetric and positive (semi-)definite, naming the joints."""
+    values = np.asarray(values, dtype=float)
+    n = len(joints)
+    if values.shape == (n,):
+        matrix = np.diag(values)
+    elif values.shape == (n, n):
+        matrix = values
+    else:
+        raise ParameterError(f"need one {what} per appendage joint {joints} (or an {n} × {n} matrix), got {values.shape}")
+    if not np.all(np.isfinite(matrix)) or not np.array_equal(matrix, matrix.T):
+        raise ParameterError(f"passive-joint {what} must be finite and symmetric, got {matrix.tolist()} for {source}")
+    if n:
+        diagonal = np.diag(matrix)
+        lowest = float(np.linalg.eigvalsh(matrix).min())
+        bound = 1e-12 * float(np.abs(matrix).max(initial=0.0))
+        if definite and (np.any(diagonal <= 0.0) or lowest <= 0.0):
+            values_by_joint = dict(zip(joints, diagonal.tolist(), strict=True))
+            raise ParameterError(f"passive-joint stiffness must be positive, got {values_by_joint} for {source}")
+        if not definite and (np.any(diagonal < 0.0) or lowest < -bound):
+            values_by_joint = dict(zip(joints, diagonal.tolist(), strict=True))
+            raise ParameterError(f"passive-joint damping must be >= 0, got {values_by_joint} for {source}")
+    return _read_only(matrix, float)
+
+
+def _diagonal_of(what: str, matrix: np.ndarray, robot: SpaceRobot) -> np.ndarray:
+    off = matrix - np.diag(np.diag(matrix))
+    if np.any(off != 0.0):
+        raise StateError(
+            f"{robot._source}'s appendage {what} couples its joints (a full matrix); read {what}_matrix"
+        )
+    return _read_only(np.diag(matrix), float)
+
+
 def _root_joint(root: str) -> pin.JointModel:
     if root == "free-flyer":
         return pin.JointModelFreeFlyer()
@@ -68,7 +103,11 @@ class SpaceRobot:
         root: ``"free-flyer"`` (6 base DoF) or ``"planar"`` (3 base DoF: x, y, yaw; the air bed).
         arm_joints, appendage_joints: joint names, in the order used everywhere (φ_m, φ_f).
         end_point_frame: name of the end-point frame; ``end_point_frame_id`` its Pinocchio id.
-        stiffness, damping: K_f [N m/rad] and D_f [N m s/rad] over the appendage joints (eq. 5).
+        stiffness_matrix, damping_matrix: K [N m/rad] and D [N m s/rad] of eq. (5) over the appendage joints,
+            τ_f = −K φ_f − D φ̇_f (diagonal where each joint has its own spring and damper; full where the
+            springs couple the joints, the beam plant's chain).
+        stiffness, damping: the per-joint K_f and D_f (their diagonals), for appendages whose matrices are
+            diagonal; a :class:`~spacebot.errors.StateError` for a coupled chain (read the matrices).
         base_v: slice of v for the base; arm_q/arm_v, app_q/app_v: integer index arrays.
         joint_v: arm then appendage indices into v (the ordering of φ = [φ_m; φ_f]).
         appendage_tip_frames: frames at the appendage tips (for the tip deflection).
@@ -106,15 +145,8 @@ class SpaceRobot:
         self._source = source
         arm_joints, appendage_joints = tuple(arm_joints), tuple(appendage_joints)
         self._check_joints(arm_joints + appendage_joints)
-        stiffness, damping = _read_only(stiffness, float), _read_only(damping, float)
-        if stiffness.shape != (len(appendage_joints),) or damping.shape != stiffness.shape:
-            raise ParameterError(f"need one stiffness and one damping per appendage joint {appendage_joints}")
-        if np.any(stiffness <= 0.0) or not np.all(np.isfinite(stiffness)):
-            values = dict(zip(appendage_joints, stiffness.tolist(), strict=True))
-            raise ParameterError(f"passive-joint stiffness must be positive, got {values} for {source}")
-        if np.any(damping < 0.0) or not np.all(np.isfinite(damping)):
-            values = dict(zip(appendage_joints, damping.tolist(), strict=True))
-            raise ParameterError(f"passive-joint damping must be >= 0, got {values} for {source}")
+        stiffness_matrix = _passive_matrix("stiffness", stiffness, appendage_joints, source, definite=True)
+        damping_matrix = _passive_matrix("damping", damping, appendage_joints, source, definite=False)
         if not self.model.existFrame(end_point_frame):
             names = sorted({f.name for f in self.model.frames})
             raise FrameNotFound(f"end-point frame {end_point_frame!r} not in {source}; frames: {', '.join(names)}")
@@ -128,7 +160,7 @@ class SpaceRobot:
                 raise FrameNotFound(f"appendage tip frame {name!r} not in {source}")
         self.appendage_tip_frames = tuple(appendage_tip_frames)
         self.appendage_tip_frame_ids = tuple(self.model.getFrameId(name) for name in appendage_tip_frames)
-        self.stiffness, self.damping = stiffness, damping
+        self.stiffness_matrix, self.damping_matrix = stiffness_matrix, damping_matrix
         self.initial_arm_angles_rad = _read_only(initial_arm_angles_rad, float)
         jid = {name: self.model.getJointId(name) for name in arm_joints + appendage_joints}
         self.arm_joint_ids = tuple(jid[j] for j in arm_joints)
@@ -172,6 +204,8 @@ class SpaceRobot:
         except (RuntimeError, ValueError) as exc:
             raise URDFError(f"Pinocchio cannot parse {urdf_path or 'the URDF'}: {exc}") from exc
         passive = companion.passive_joints
+        diagonal_k = np.array([p.stiffness_nm_per_rad for p in passive.values()])
+        diagonal_d = np.array([p.damping_nms_per_rad for p in passive.values()])
         return cls(
             model,
             root=root,
@@ -179,8 +213,8 @@ class SpaceRobot:
             appendage_joints=companion.appendage_joints,
             end_point_frame=companion.end_point_frame,
             appendage_tip_frames=companion.appendage_tip_frames,
-            stiffness=np.array([p.stiffness_nm_per_rad for p in passive.values()]),
-            damping=np.array([p.damping_nms_per_rad for p in passive.values()]),
+            stiffness=np.array(companion.stiffness_matrix) if companion.stiffness_matrix else diagonal_k,
+            damping=np.array(companion.damping_matrix) if companion.damping_matrix else diagonal_d,
             initial_arm_angles_rad=np.radians(np.asarray(companion.initial_arm_angles_deg, dtype=float)),
             task_rows=companion.task_rows,
             ft_joints=companion.ft_joints,
@@ -210,8 +244,8 @@ class SpaceRobot:
             appendage_joints=self.appendage_joints,
             end_point_frame=self.end_point_frame,
             appendage_tip_frames=self.appendage_tip_frames,
-            stiffness=self.stiffness,
-            damping=self.damping,
+            stiffness=self.stiffness_matrix,
+            damping=self.damping_matrix,
             initial_arm_angles_rad=self.initial_arm_angles_rad,
             task_rows=self.task_rows,
             ft_joints=self.ft_joints,
@@ -245,6 +279,14 @@ class SpaceRobot:
         q = pin.neutral(self.model)
         q[self.arm_q] = self.initial_arm_angles_rad
         return q
+
+    def fixed_base_appendage_inertia(self) -> np.ndarray:
+        """M_c, the appendage's inertia about its own joints with the base and the arm held: the appendage
+        block of CRBA at the initial configuration (φ_f = 0), symmetric [kg m²]. The base's and the arm's
+        pose do not change it (the appendage hangs from the base), only the appendage's own bending does."""
+        H = pin.crba(self.model, self.model.createData(), self.initial_configuration())
+        M = H[np.ix_(self.app_v, self.app_v)]
+        return 0.5 * (M + M.T)
 
     def check_state(self, q: np.ndarray, v: np.ndarray | None = None) -> None:
         """Raise :class:`StateError` unless q (and v) have the model's sizes and are finite."""
@@ -310,7 +352,21 @@ class SpaceRobot:
         for jid, factor in scaled:
             inertia = model.inertias[jid]
             model.inertias[jid] = pin.Inertia(factor * inertia.mass, inertia.lever, factor * inertia.inertia)
-        return self._with(model, stiffness=self.stiffness * (1.0 + stiffness))
+        return self._with(model, stiffness=self.stiffness_matrix * (1.0 + stiffness))
+
+    def with_damping(self, damping: np.ndarray) -> SpaceRobot:
+        """A copy whose appendage damping matrix D of eq. (5) is ``damping`` (n_app × n_app, or per joint)."""
+        return self._with(self.model, damping=damping)
+
+    @property
+    def stiffness(self) -> np.ndarray:
+        """K_f of each appendage joint [N m/rad] (the diagonal of :attr:`stiffness_matrix`, which must be diagonal)."""
+        return _diagonal_of("stiffness", self.stiffness_matrix, self)
+
+    @property
+    def damping(self) -> np.ndarray:
+        """D_f of each appendage joint [N m s/rad] (the diagonal of :attr:`damping_matrix`, which must be diagonal)."""
+        return _diagonal_of("damping", self.damping_matrix, self)
 
     def with_arm_armature(self, armature_kg_m2: float) -> SpaceRobot:
         """A copy whose arm joints carry the rotor inertia ``armature_kg_m2`` (Pinocchio's ``armature``, n² J_rotor

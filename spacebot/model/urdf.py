@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -70,6 +71,15 @@ def appendage_joint_names(n_joints: int = 1) -> tuple[str, ...]:
 
 def _segment_end_frames(n_joints: int) -> tuple[str, ...]:
     return (*(f"appendage_seg{i}_end" for i in range(1, n_joints)), APPENDAGE_TIP_FRAME)
+
+
+def _segment_lengths(length_m: float, n_joints: int, lengths: Sequence[float] | None) -> tuple[float, ...]:
+    if lengths is None:
+        return (length_m / n_joints,) * n_joints
+    out = tuple(float(x) for x in lengths)
+    if len(out) != n_joints or not all(x > 0 for x in out) or not math.isclose(sum(out), length_m, rel_tol=1e-12):
+        raise ParameterError(f"need {n_joints} positive segment lengths summing to l_f = {length_m} m, got {list(out)}")
+    return out
 
 
 def chain_stiffness_factor(n_joints: int) -> float:
@@ -171,19 +181,24 @@ def _mount_bracket(params: RobotParams) -> tuple[yourdfpy.Geometry, np.ndarray, 
     )
 
 
-def _appendage(params: RobotParams, n_joints: int) -> tuple[list[yourdfpy.Link], list[yourdfpy.Joint]]:
-    """The appendage as ``n_joints`` equal rigid segments (one: the virtual-joint link of eq. 1-3).
+def _appendage(
+    params: RobotParams, n_joints: int, segment_lengths_m: Sequence[float] | None = None
+) -> tuple[list[yourdfpy.Link], list[yourdfpy.Joint]]:
+    """The appendage as ``n_joints`` rigid segments (one: the virtual-joint link of eq. 1-3), of equal length
+    unless ``segment_lengths_m`` (root to tip, summing to l_f) says otherwise.
 
-    The beam's mass is spread evenly over the segments, the tip mass sits at the end of the last; each
+    The beam's mass is spread along the segments by length, the tip mass sits at the end of the last; each
     segment is a rod (no inertia about its own axis) plus, on the last, the tip cube by the parallel-axis rule.
     """
     app = params.appendage
-    seg, ms, mt, tip = app.length_m / n_joints, app.beam_mass_kg / n_joints, app.tip_mass_kg, app.tip_size_m
+    lengths = _segment_lengths(app.length_m, n_joints, segment_lengths_m)
+    mt, tip = app.tip_mass_kg, app.tip_size_m
     links: list[yourdfpy.Link] = []
     joints: list[yourdfpy.Joint] = []
     names, ends = appendage_joint_names(n_joints), _segment_end_frames(n_joints)
     parent, origin = "base", _pose(*app.mount_xy_m, yaw=app.mount_yaw_rad)
-    for i, (joint_name, end) in enumerate(zip(names, ends, strict=True), start=1):
+    for i, (joint_name, end, seg) in enumerate(zip(names, ends, lengths, strict=True), start=1):
+        ms = app.beam_mass_kg / n_joints if segment_lengths_m is None else app.beam_mass_kg * seg / app.length_m
         last = i == n_joints
         link_name = "appendage_link" if n_joints == 1 else f"appendage_link{i}"
         beam = "appendage_beam" if n_joints == 1 else f"appendage_beam{i}"
@@ -231,10 +246,13 @@ def _appendage(params: RobotParams, n_joints: int) -> tuple[list[yourdfpy.Link],
     return links, joints
 
 
-def build_urdf(params: RobotParams = PAPER_ROBOT, n_appendage_joints: int = 1) -> yourdfpy.URDF:
+def build_urdf(
+    params: RobotParams = PAPER_ROBOT, n_appendage_joints: int = 1, segment_lengths_m: Sequence[float] | None = None
+) -> yourdfpy.URDF:
     """The robot of Fig. 3 as a yourdfpy model: base, 3-link arm, virtual-joint appendage.
 
-    ``n_appendage_joints`` > 1 cuts the appendage into that many equal segments (:func:`chain_robot`).
+    ``n_appendage_joints`` > 1 cuts the appendage into that many segments, of equal length (:func:`chain_robot`)
+    or of ``segment_lengths_m`` (the beam plant, :mod:`spacebot.model.beam`).
     """
     chain_stiffness_factor(n_appendage_joints)  # checks the count
     base, arm = params.base, params.arm
@@ -259,7 +277,7 @@ def build_urdf(params: RobotParams = PAPER_ROBOT, n_appendage_joints: int = 1) -
         ]
         links[0].collisions.append(_collision("shoulder_bracket", plate, plate_origin))
     # The appendage comes first in the file on purpose: index sets must come from joint names.
-    app_links, joints = _appendage(params, n_appendage_joints)
+    app_links, joints = _appendage(params, n_appendage_joints, segment_lengths_m)
     links += app_links
     parent, origin = "base", _pose(*arm.mount_xy_m, yaw=arm.mount_yaw_rad)
     for i, (jname, link) in enumerate(zip(ARM_JOINT_NAMES, arm.links, strict=True), start=1):
@@ -295,9 +313,11 @@ def build_urdf(params: RobotParams = PAPER_ROBOT, n_appendage_joints: int = 1) -
     return yourdfpy.URDF(robot=robot, build_scene_graph=False, load_meshes=False)
 
 
-def urdf_text(params: RobotParams = PAPER_ROBOT, n_appendage_joints: int = 1) -> str:
-    """The URDF file's text, validated by yourdfpy."""
-    model = build_urdf(params, n_appendage_joints)
+def urdf_text(
+    params: RobotParams = PAPER_ROBOT, n_appendage_joints: int = 1, segment_lengths_m: Sequence[float] | None = None
+) -> str:
+    """The URDF file's text (:func:`build_urdf`), validated by yourdfpy."""
+    model = build_urdf(params, n_appendage_joints, segment_lengths_m)
     if not model.validate():
         raise URDFError(f"yourdfpy rejects the generated URDF of {params.name!r}: {model.errors}")
     return urdf_xml_text(model)

@@ -25,15 +25,17 @@ import functools
 import math
 import numbers
 import sys
+import types
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, ClassVar, Literal, TypeVar, cast, get_args, get_origin, get_type_hints
+from typing import Any, ClassVar, Literal, TypeVar, Union, cast, get_args, get_origin, get_type_hints
 
 import numpy as np
 
 from spacebot.errors import ParameterError, SpacebotError
+from spacebot.model.params import BEAM_DAMPING_RATIO
 from spacebot.model.registry import BEAM_JOINTS_MAX, robot_defaults
 from spacebot.model.robot import SpaceRobot
 
@@ -74,10 +76,8 @@ PlantAppendage = Literal["virtual-joint", "beam"]
 cantilever beam as a chain of virtual joints fitted to its first modes (:func:`spacebot.model.registry.beam_robot`)."""
 
 BEAM_JOINTS_DEFAULT = 4
-"""The beam plant's default N (scripts/beam_convergence.py prints the study). On the paper's trial with
-ideal sensors every N from 1 meets the bar (first mode within 1 % of the FE beam's, the claims' figures
-within 5 % of N = 8: 1.5 % at worst); N = 4 is 0.4 % from N = 8, its four modes (up to 127 Hz) are the
-beam's exactly, and it is the largest N that one RK4 step per 2 ms keeps stable (N = 5-8 need 4-37)."""
+"""The beam plant's default N: its four modes (0.68-77 Hz) are the beam's, and ``python scripts/beam_convergence.py``
+shows the default experiment's figures against N up to 8."""
 
 SEED_MAX = 2**63 - 1
 """The largest sensor seed: a 64-bit signed integer, what TOML and the sweep store hold."""
@@ -190,6 +190,17 @@ def _validated(key: str, f: dataclasses.Field[Any], hint: Any, value: Any) -> An
         number = _as_float(key, value)
         _check_range(key, f, number)
         return number
+    if get_origin(hint) in (types.UnionType, Union) and set(get_args(hint)) == {float, tuple[float, ...]}:
+        if not isinstance(value, list | tuple | np.ndarray):
+            number = _as_float(key, value)
+            _check_range(key, f, number)
+            return number
+        if np.ndim(value) != 1 or len(value) == 0:
+            raise ParameterError(f"{key} must be a number or a non-empty list of numbers, got {value!r}")
+        items = tuple(_as_float(f"{key}[{i}]", v) for i, v in enumerate(value))
+        for i, v in enumerate(items):
+            _check_range(f"{key}[{i}]", f, v)
+        return items
     if get_origin(hint) is tuple:
         n = len(get_args(hint))
         if not isinstance(value, list | tuple | np.ndarray) or np.ndim(value) != 1 or len(value) != n:
@@ -530,8 +541,8 @@ class PlantConfig(_Validated):
     """What the simulated robot is, as against the controller's and the estimator's model of it.
 
     With ``appendage = "beam"`` the paper robot's appendage in the plant is a chain of ``beam_joints``
-    virtual joints whose fixed-base eigenfrequencies are the first ``beam_joints`` modes of the
-    cantilever with its tip mass (FE, :meth:`spacebot.model.appendage.CantileverBeam.fe_frequencies_hz`);
+    virtual joints with the first ``beam_joints`` modes of the Euler-Bernoulli cantilever with its tip cube
+    (its mass and rotary inertia; :mod:`spacebot.model.beam`), each mode damped by ``beam_damping_ratio``;
     the controller and the estimator keep the single virtual joint of eq. (1)-(3) as their model.
     """
 
@@ -544,6 +555,14 @@ class PlantConfig(_Validated):
         BEAM_JOINTS_MAX,
         doc="N, the chain's joints and the beam modes it matches (appendage = beam); "
         f"{BEAM_JOINTS_DEFAULT} by convergence against N = 8 (scripts/beam_convergence.py)",
+    )
+    beam_damping_ratio: float | tuple[float, ...] = _num(
+        BEAM_DAMPING_RATIO,
+        0.0,
+        1.0,
+        hi_open=True,
+        doc="ζ of every mode of the beam plant, or one per mode (appendage = beam), realised as the damping "
+        "matrix with exactly those modal ratios; the default is a spring-steel strip's (spacebot.model.params)",
     )
     base_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
     """A constant force on the base, world axes [N], at the base frame's origin: the air bearing's drift on
@@ -581,6 +600,12 @@ class TrialConfig(_Validated):
                 raise ParameterError(
                     f"plant.appendage = 'beam' is the paper robot's appendage as a beam, but robot = {self.robot!r}; "
                     "use robot = 'paper' or plant.appendage = 'virtual-joint'"
+                )
+            ratio = self.plant.beam_damping_ratio
+            if isinstance(ratio, tuple) and len(ratio) != self.plant.beam_joints:
+                raise ParameterError(
+                    f"plant.beam_damping_ratio lists {len(ratio)} damping ratios but the beam has "
+                    f"plant.beam_joints = {self.plant.beam_joints} modes: give one number, or one per mode"
                 )
             if self.estimator.kind == "observer":
                 raise ParameterError(

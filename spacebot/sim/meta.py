@@ -44,8 +44,12 @@ class TrialMeta:
         appendage_joints: the plant's appendage (virtual) joint names, in the order of the ``phi_f`` columns.
         model_appendage_joints: the appendage joints of the controller's model (one virtual joint, eq. 1-3, on
             the beam plant; the plant's own otherwise).
-        appendage_stiffness: K_f of each appendage joint (eq. 1) [N m/rad], as ``appendage_joints``.
-        appendage_damping: D_f of each appendage joint (eq. 1) [N m s/rad], as ``appendage_joints``.
+        appendage_stiffness: the plant's K of eq. (5) [N m/rad] over ``appendage_joints``: one value per joint
+            where each joint has its own spring, else the matrix's rows (the beam plant's coupled chain).
+        appendage_damping: the plant's D of eq. (5) [N m s/rad], the same way.
+        model_rate_map: T, the controller's model's φ̇_f from the plant's, T φ̇_f (rows: ``model_appendage_joints``,
+            columns: ``appendage_joints``): the identity where the plant is the model, the chain's root spring
+            moment over K_f on the beam plant; empty when not recorded.
         end_point_frame: the Pinocchio frame of the end point x_e (default ``"end_point"``).
         root: the base's root joint, ``"free-flyer"`` (default) or ``"planar"``.
         mode_frequency_hz: the appendage's first mode at the initial pose [Hz]; None when not recorded
@@ -70,8 +74,9 @@ class TrialMeta:
     arm_joints: tuple[str, ...] = ()
     appendage_joints: tuple[str, ...] = ()
     model_appendage_joints: tuple[str, ...] = ()
-    appendage_stiffness: tuple[float, ...] = ()
-    appendage_damping: tuple[float, ...] = ()
+    appendage_stiffness: tuple[float, ...] | tuple[tuple[float, ...], ...] = ()
+    appendage_damping: tuple[float, ...] | tuple[tuple[float, ...], ...] = ()
+    model_rate_map: tuple[tuple[float, ...], ...] = ()
     end_point_frame: str = "end_point"
     root: RootJoint = "free-flyer"
     mode_frequency_hz: float | None = None
@@ -123,8 +128,8 @@ def _from_plain(key: str, hint: Any, value: Any) -> Any:
     """JSON data as the field's type wants it: null as NaN where a float is meant, the config built."""
     if hint is float:
         return math.nan if value is None else value
-    if get_origin(hint) is tuple and get_args(hint)[0] is float and isinstance(value, list):
-        return [math.nan if v is None else v for v in value]
+    if _holds_floats(hint) and isinstance(value, list):
+        return _nan_for_null(value)
     if key == "config" and value is not None:
         if not isinstance(value, dict):
             raise MetaError(f"meta key 'config' is {_shown(value)}, not a table of the trial's config")
@@ -133,6 +138,21 @@ def _from_plain(key: str, hint: Any, value: Any) -> Any:
         except ParameterError as exc:
             raise MetaError(f"meta key 'config' does not fit this version's TrialConfig: {exc}") from exc
     return value
+
+
+def _holds_floats(hint: Any) -> bool:
+    """Whether ``hint`` is a tuple of floats, a matrix of them, or a union of such."""
+    if get_origin(hint) in (Union, types.UnionType):
+        return any(_holds_floats(h) for h in get_args(hint))
+    if get_origin(hint) is tuple:
+        item = get_args(hint)[0]
+        return item is float or _holds_floats(item)
+    return False
+
+
+def _nan_for_null(value: list[Any]) -> list[Any]:
+    """A JSON list (of lists) with every null read back as NaN."""
+    return [_nan_for_null(v) if isinstance(v, list) else (math.nan if v is None else v) for v in value]
 
 
 def _known_keys(cls: type, data: dict[str, Any]) -> dict[str, Any]:
@@ -160,9 +180,15 @@ def _checked(key: str, hint: Any, value: Any) -> Any:
     """``value`` if it is of type ``hint`` (a list stored as a tuple, an int as a float), else MetaError."""
     origin = get_origin(hint)
     if origin in (Union, types.UnionType):
-        if value is None:
+        if value is None and type(None) in get_args(hint):
             return None
-        (hint,) = (h for h in get_args(hint) if h is not type(None))
+        choices = [h for h in get_args(hint) if h is not type(None)]
+        for choice in choices[:-1]:  # the alternatives in order; the last one's error is the message
+            try:
+                return _checked(key, choice, value)
+            except MetaError:
+                pass
+        hint = choices[-1]
         origin = get_origin(hint)
     if origin is Literal:
         if isinstance(value, str) and value in get_args(hint):
@@ -170,6 +196,10 @@ def _checked(key: str, hint: Any, value: Any) -> Any:
         raise MetaError(f"meta key {key!r} is {_shown(value)}, not one of {', '.join(get_args(hint))}")
     if origin is tuple:
         item = get_args(hint)[0]
+        if get_origin(item) is tuple:  # a matrix: rows of numbers
+            if not isinstance(value, list | tuple):
+                raise MetaError(f"meta key {key!r} is {_shown(value)}, not a list of rows")
+            return tuple(_checked(f"{key}[{i}]", item, row) for i, row in enumerate(value))
         if not isinstance(value, list | tuple):
             raise MetaError(f"meta key {key!r} is {_shown(value)}, not a list of {item.__name__}")
         out = tuple(_scalar(item, v) for v in value)

@@ -7,9 +7,16 @@ is velocity-commanded. The ``ideal`` and ``lag`` servos are realised as a *presc
 acceleration*: the base and appendage accelerations follow from eq. (4), and the torque the servos
 need is computed. The ``velocity-loop`` servo drives the joints by torque, τ_m = sat(K_P e + K_I ∫e)
 with e = φ̇_m^d − φ̇_m, on a plant whose arm joints carry the motor's rotor inertia (Pinocchio's
-``armature``); the accelerations are Pinocchio's forward dynamics (ABA), and ∫e is plant state. The
-state is integrated with classical RK4 on the configuration manifold (``pin.integrate``), aligned
-with the control period so that the piecewise-constant command is smooth inside every step.
+``armature``); the accelerations are Pinocchio's forward dynamics (ABA), and ∫e is plant state.
+
+The state is integrated with classical RK4 on the configuration manifold (``pin.integrate``), aligned
+with the control period so that the piecewise-constant command is smooth inside every step, in Lawson's
+integrating-factor form (:class:`LinearFlow`). Plain RK4 damps a lightly damped mode by about (ωh)⁵/144 of
+its own (a 77 Hz mode, one step per 2 ms: 0.6 %, more than a steel strip's own damping). So the appendage's
+fast modes on a fixed base, M_c φ̈_f = −K φ_f − D φ̇_f restricted to the modes RK4 would damp wrongly, are
+integrated exactly by their matrix exponential, and RK4 integrates what remains (the slow modes, the coupling
+with the base and the arm, the nonlinear terms): each mode keeps its physical damping, with one RK4 step per
+control period.
 """
 
 from __future__ import annotations
@@ -17,8 +24,11 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+from dataclasses import dataclass
+
 import numpy as np
 import pinocchio as pin
+import scipy.linalg
 from scipy.linalg import lapack
 
 from spacebot.model.robot import SpaceRobot, index_slice
@@ -110,6 +120,74 @@ def logged_servo_integral(phi_m: np.ndarray, cmd: np.ndarray, control_period_s: 
     return held - (phi_m - phi_m[0])
 
 
+RK4_DAMPING_TOLERANCE = 0.01
+"""The largest share of a mode's damping ratio that plain RK4 may add or take away before the mode is handed to
+the exact flow (:class:`LinearFlow`)."""
+
+
+def rk4_damping_ratio(omega_radps: float, zeta: float, h: float) -> float:
+    """The damping ratio that one classical RK4 step of ``h`` gives the mode ẍ + 2ζω ẋ + ω² x = 0: from the
+    step's amplification z = R(λh), R(x) = 1 + x + x²/2 + x³/6 + x⁴/24, as −Re s / |s|, s = log(z) / h."""
+    lam = complex(-zeta * omega_radps, omega_radps * math.sqrt(max(1.0 - zeta * zeta, 0.0)))
+    x = lam * h
+    z = 1.0 + x + x * x / 2.0 + x**3 / 6.0 + x**4 / 24.0
+    if z == 0.0:
+        return 1.0
+    s = np.log(z) / h
+    return float(-s.real / abs(s))
+
+
+@dataclass(frozen=True)
+class LinearFlow:
+    """The fast part of the appendage's linear dynamics on a fixed base, integrated exactly (Lawson's RK4).
+
+    On a fixed base the appendage is M_c φ̈_f + D φ̇_f + K φ_f = 0 (M_c its fixed-base inertia, K and D of
+    eq. 5), with the modes Φ of (K, M_c). The modes that plain RK4 would damp wrongly, by more than
+    :data:`RK4_DAMPING_TOLERANCE` of their own damping ratio (:func:`rk4_damping_ratio`), are the fast set F;
+    with K_F = M_c Φ_F Λ_F Φ_Fᵀ M_c and D_F = M_c Φ_F (Φ_Fᵀ D Φ_F) Φ_Fᵀ M_c, and u = (φ_f, φ̇_f),
+
+        u' = L u,   L = [[0, I], [−M_c⁻¹ K_F, −M_c⁻¹ D_F]],
+
+    is integrated exactly by e^{L h}; RK4 integrates what remains of the plant's φ̈_f, r = φ̈_f + M_c⁻¹ (K_F φ_f +
+    D_F φ̇_f), and everything else. Without a fast mode (the paper's one virtual joint at 0.7 Hz) L is the
+    kinematics u' = (φ̇_f, 0) alone, and the step is plain RK4's to round-off.
+
+    Attributes:
+        step, half_step: e^{L h} and e^{L h/2}, 2n × 2n.
+        gain: M_c⁻¹ [K_F D_F], n × 2n.
+        fast_modes: the indices (ascending frequency) of the modes in F.
+    """
+
+    step: np.ndarray
+    half_step: np.ndarray
+    gain: np.ndarray
+    fast_modes: tuple[int, ...] = ()
+
+    @classmethod
+    def of(cls, robot: SpaceRobot, h: float) -> LinearFlow:
+        """The flow of ``robot``'s appendage over a step of ``h`` [s]."""
+        n = robot.n_app
+        M, K, D = robot.fixed_base_appendage_inertia(), robot.stiffness_matrix, robot.damping_matrix
+        lam, phi = scipy.linalg.eigh(K, M)
+        omega = np.sqrt(lam)
+        zeta = np.diag(phi.T @ D @ phi) / (2.0 * omega)
+        fast = [
+            i
+            for i in range(n)
+            if abs(rk4_damping_ratio(omega[i], min(zeta[i], 0.999), h) - zeta[i]) > RK4_DAMPING_TOLERANCE * zeta[i]
+        ]
+        left = M @ phi[:, fast]
+        K_fast = left @ np.diag(lam[fast]) @ left.T
+        D_fast = left @ (phi[:, fast].T @ D @ phi[:, fast]) @ left.T
+        gain = np.linalg.solve(M, np.hstack([K_fast, D_fast]))
+        L = np.block([[np.zeros((n, n)), np.eye(n)], [-gain]])
+        return cls(scipy.linalg.expm(L * h), scipy.linalg.expm(L * (0.5 * h)), gain, tuple(fast))
+
+    def remainder(self, a_f: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """r = φ̈_f + M_c⁻¹ (K_F φ_f + D_F φ̇_f): what the exact flow leaves to RK4."""
+        return a_f + self.gain @ u
+
+
 class Plant:
     """State (q, v) of the robot and its integrator.
 
@@ -160,12 +238,13 @@ class Plant:
         self._arm, self._free = index_slice(self._arm_idx), index_slice(self._free_idx)
         self._free_block = _block(self._free)  # H_ff of eq. (4) in H
         self._tau_free = np.zeros(len(self._free_idx))  # the base's zero wrench, then eq. (5) (set per stage)
-        self._K, self._D = robot.stiffness, robot.damping
+        self._K, self._D = robot.stiffness_matrix, robot.damping_matrix
         self._app_q, self._app_v = index_slice(robot.app_q), index_slice(robot.app_v)  # views where contiguous
+        self.flow = LinearFlow.of(robot, control_period_s / substeps)
 
     def passive_torque(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Eq. (5): τ_f = −K_f φ_f − D_f φ̇_f on the appendage joints."""
-        return -self._K * q[self._app_q] - self._D * v[self._app_v]
+        """Eq. (5): τ_f = −K φ_f − D φ̇_f on the appendage joints (K, D: the robot's matrices)."""
+        return -self._K @ q[self._app_q] - self._D @ v[self._app_v]
 
     def base_wrench(self, q: np.ndarray) -> np.ndarray:
         """The generalized force of the drift on the base joint at ``q``: the world-frame force F and torque
@@ -237,6 +316,43 @@ class Plant:
                 tau_m = pin.rnea(model, data, q, v, a)[arm]
         return a, tau_m
 
+    def _gather(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """u = (φ_f, φ̇_f) of the state (q, v)."""
+        return np.concatenate([q[self._app_q], v[self._app_v]])
+
+    def _scatter(self, u: np.ndarray, v: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(v, q) with their appendage entries replaced by u = (φ_f, φ̇_f)."""
+        n = self.robot.n_app
+        v, q = v.copy(), q.copy()
+        q[self._app_q], v[self._app_v] = u[:n], u[n:]
+        return v, q
+
+    def _stage(
+        self, stage: int, v: np.ndarray, q: np.ndarray, u: np.ndarray, h: float, r: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Lawson's RK4 stages 2-4: RK4's (v, q) everywhere but on the appendage, where u_2 = E½ (u + h/2 [0; r_1]),
+        u_3 = E½ u + h/2 [0; r_2], u_4 = E u + h E½ [0; r_3] (E = e^{L h}, E½ = e^{L h/2}, r the last stage's
+        remainder)."""
+        flow, n = self.flow, self.robot.n_app
+        lifted = np.concatenate([np.zeros(n), r])
+        if stage == 2:
+            u_stage = flow.half_step @ (u + 0.5 * h * lifted)
+        elif stage == 3:
+            u_stage = flow.half_step @ u + 0.5 * h * lifted
+        else:
+            u_stage = flow.step @ u + h * (flow.half_step @ lifted)
+        return self._scatter(u_stage, v, q)
+
+    def _end(
+        self, v: np.ndarray, q: np.ndarray, u: np.ndarray, h: float, r: tuple[np.ndarray, ...]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The step's end: RK4's (v, q), the appendage u_next = E u + h/6 (E [0; r_1] + 2 E½ [0; r_2 + r_3] + [0; r_4])."""
+        flow, zeros = self.flow, np.zeros(self.robot.n_app)
+        lifted = [np.concatenate([zeros, ri]) for ri in r]
+        u_next = flow.step @ (u + h / 6.0 * lifted[0]) + h / 3.0 * (flow.half_step @ (lifted[1] + lifted[2]))
+        u_next += h / 6.0 * lifted[3]
+        return self._scatter(u_next, v, q)
+
     def arm_acceleration(self, v: np.ndarray, cmd: np.ndarray, a_hold: np.ndarray) -> np.ndarray:
         """φ̈_m the servo gives at velocity v for the held command ``cmd``: the ideal servo's constant
         ``a_hold``, or the lag servo's first-order response (φ̇_m^d − φ̇_m) / T."""
@@ -264,15 +380,20 @@ class Plant:
         a_hold = (cmd - v[self._arm]) / self.dt
         tau_sum = np.zeros(len(self._arm_idx))
         for _ in range(self.substeps):
+            u = self._gather(q, v)
             a1, tau1 = self.accelerations(q, v, self.arm_acceleration(v, cmd, a_hold))
-            v2, q2 = v + 0.5 * h * a1, pin.integrate(model, q, 0.5 * h * v)
+            r1 = self.flow.remainder(a1[self._app_v], u)
+            v2, q2 = self._stage(2, v + 0.5 * h * a1, pin.integrate(model, q, 0.5 * h * v), u, h, r1)
             a2, tau2 = self.accelerations(q2, v2, self.arm_acceleration(v2, cmd, a_hold))
-            v3, q3 = v + 0.5 * h * a2, pin.integrate(model, q, 0.5 * h * v2)
+            r2 = self.flow.remainder(a2[self._app_v], self._gather(q2, v2))
+            v3, q3 = self._stage(3, v + 0.5 * h * a2, pin.integrate(model, q, 0.5 * h * v2), u, h, r2)
             a3, tau3 = self.accelerations(q3, v3, self.arm_acceleration(v3, cmd, a_hold))
-            v4, q4 = v + h * a3, pin.integrate(model, q, h * v3)
+            r3 = self.flow.remainder(a3[self._app_v], self._gather(q3, v3))
+            v4, q4 = self._stage(4, v + h * a3, pin.integrate(model, q, h * v3), u, h, r3)
             a4, tau4 = self.accelerations(q4, v4, self.arm_acceleration(v4, cmd, a_hold))
-            q = pin.integrate(model, q, h / 6.0 * (v + 2.0 * (v2 + v3) + v4))
-            v = v + h / 6.0 * (a1 + 2.0 * (a2 + a3) + a4)
+            r4 = self.flow.remainder(a4[self._app_v], self._gather(q4, v4))
+            q_next = pin.integrate(model, q, h / 6.0 * (v + 2.0 * (v2 + v3) + v4))
+            v, q = self._end(v + h / 6.0 * (a1 + 2.0 * (a2 + a3) + a4), q_next, u, h, (r1, r2, r3, r4))
             tau_sum += (tau1 + 2.0 * (tau2 + tau3) + tau4) / 6.0
         self.q, self.v = q, v
         return StepResult(tau_sum / self.substeps)
@@ -283,19 +404,24 @@ class Plant:
         model, q, v, z, h = self.model, self.q, self.v, self.servo_integral, self.dt / self.substeps
         tau_sum = np.zeros(len(self._arm_idx))
         for _ in range(self.substeps):
+            u = self._gather(q, v)
             tau1, z1 = self.servo_torque(v, z, cmd)
             a1 = self.forward_dynamics(q, v, tau1)
-            v2, q2, zs = v + 0.5 * h * a1, pin.integrate(model, q, 0.5 * h * v), z + 0.5 * h * z1
-            tau2, z2 = self.servo_torque(v2, zs, cmd)
+            r1 = self.flow.remainder(a1[self._app_v], u)
+            v2, q2 = self._stage(2, v + 0.5 * h * a1, pin.integrate(model, q, 0.5 * h * v), u, h, r1)
+            tau2, z2 = self.servo_torque(v2, z + 0.5 * h * z1, cmd)
             a2 = self.forward_dynamics(q2, v2, tau2)
-            v3, q3, zs = v + 0.5 * h * a2, pin.integrate(model, q, 0.5 * h * v2), z + 0.5 * h * z2
-            tau3, z3 = self.servo_torque(v3, zs, cmd)
+            r2 = self.flow.remainder(a2[self._app_v], self._gather(q2, v2))
+            v3, q3 = self._stage(3, v + 0.5 * h * a2, pin.integrate(model, q, 0.5 * h * v2), u, h, r2)
+            tau3, z3 = self.servo_torque(v3, z + 0.5 * h * z2, cmd)
             a3 = self.forward_dynamics(q3, v3, tau3)
-            v4, q4, zs = v + h * a3, pin.integrate(model, q, h * v3), z + h * z3
-            tau4, z4 = self.servo_torque(v4, zs, cmd)
+            r3 = self.flow.remainder(a3[self._app_v], self._gather(q3, v3))
+            v4, q4 = self._stage(4, v + h * a3, pin.integrate(model, q, h * v3), u, h, r3)
+            tau4, z4 = self.servo_torque(v4, z + h * z3, cmd)
             a4 = self.forward_dynamics(q4, v4, tau4)
-            q = pin.integrate(model, q, h / 6.0 * (v + 2.0 * (v2 + v3) + v4))
-            v = v + h / 6.0 * (a1 + 2.0 * (a2 + a3) + a4)
+            r4 = self.flow.remainder(a4[self._app_v], self._gather(q4, v4))
+            q_next = pin.integrate(model, q, h / 6.0 * (v + 2.0 * (v2 + v3) + v4))
+            v, q = self._end(v + h / 6.0 * (a1 + 2.0 * (a2 + a3) + a4), q_next, u, h, (r1, r2, r3, r4))
             z = z + h / 6.0 * (z1 + 2.0 * (z2 + z3) + z4)
             tau_sum += (tau1 + 2.0 * (tau2 + tau3) + tau4) / 6.0
         self.q, self.v, self.servo_integral = q, v, z

@@ -4,7 +4,6 @@ estimator, the input tables (sensor noise drawn up front, the desired end-point 
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import cast
@@ -17,6 +16,7 @@ from spacebot.control import Controller
 from spacebot.dynamics import mode_frequency_hz
 from spacebot.errors import ParameterError, SpacebotError
 from spacebot.estimator import AppendageEstimator
+from spacebot.model.appendage import modal_damping
 from spacebot.model.registry import beam_robot, get_robot
 from spacebot.model.robot import SpaceRobot
 from spacebot.observer import ModalObserver, ObserverParams
@@ -90,53 +90,35 @@ def measured_joints(robot: SpaceRobot) -> np.ndarray:
 
 def plant_robot(config: TrialConfig, model: SpaceRobot) -> SpaceRobot:
     """The robot the plant simulates: ``model`` itself, or with ``plant.appendage = "beam"`` the paper robot
-    whose appendage is the cantilever as ``plant.beam_joints`` fitted virtual joints
-    (:func:`spacebot.model.registry.beam_robot`), on ``model``'s root joint."""
+    whose appendage is the cantilever as ``plant.beam_joints`` virtual joints
+    (:func:`spacebot.model.registry.beam_robot`), on ``model``'s root joint, every mode damped by
+    ``plant.beam_damping_ratio`` (:func:`spacebot.model.appendage.modal_damping`)."""
     if config.plant.appendage == "beam":
         if model.n_app != 1 or model.panels:
             raise SpacebotError(f"the beam plant replaces the paper robot's single virtual joint; {model} is not it")
-        return beam_robot(config.plant.beam_joints, root=model.root)  # type: ignore[arg-type]
+        chain = beam_robot(config.plant.beam_joints, root=model.root)  # type: ignore[arg-type]
+        inertia = chain.fixed_base_appendage_inertia()
+        return chain.with_damping(modal_damping(inertia, chain.stiffness_matrix, config.plant.beam_damping_ratio))
     return model
 
 
-RK4_STABLE_STEP = 2.0
-"""|λ| h below which a classical RK4 step of h is stable with a margin (the region reaches 2.78 on the
-negative real axis and 2.83 on the imaginary one)."""
-
-
-def stable_substeps(robot: SpaceRobot, control_period_s: float) -> int:
-    """The fewest RK4 substeps per period that keep the appendage's fastest mode stable.
-
-    The appendage on a fixed base, M φ̈ + D φ̇ + K φ = 0 (M the appendage block of CRBA at the initial
-    configuration, K and D of eq. 5): its largest eigenvalue |λ| of the first-order system, and
-    ⌈|λ| Δt / :data:`RK4_STABLE_STEP`⌉. The beam plant's stiff higher modes (the FE beam's modes 5-8
-    are 0.2-0.6 kHz, their stiffness-proportional damping ratios above 1) need more than one step per 2 ms.
-    """
-    H = pin.crba(robot.model, robot.model.createData(), robot.initial_configuration())
-    M = H[np.ix_(robot.app_v, robot.app_v)]
-    n = robot.n_app
-    Minv = np.linalg.inv(0.5 * (M + M.T))
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ np.diag(robot.stiffness), -Minv @ np.diag(robot.damping)]])
-    fastest = float(np.abs(np.linalg.eigvals(A)).max())
-    return max(1, math.ceil(fastest * control_period_s / RK4_STABLE_STEP))
-
-
 def model_joints(robot: SpaceRobot, model: SpaceRobot) -> tuple[np.ndarray, np.ndarray]:
-    """Where the model's appendage joints are read in the plant's φ_f, and the scale of the true rate.
+    """Where the model's appendage joints are read in the plant's φ_f, and the plant's rates in the model's
+    coordinates.
 
-    Returns ``(joints, scale)``, one entry per appendage joint of ``model`` (the controller's model
-    before model error): the index into the plant's φ_f whose estimate (eq. 19, in the model's
-    coordinates already) is fed back for it, and the factor that turns that joint's true rate into
-    the model's (``controller.feedback = "true"``). The same robot: every joint itself, factor 1. The
-    beam plant: the root joint, whose F/T moment the model reads as K_f φ_f, so its spring moment
-    k_1 φ_1 is the model's φ_f = (k_1 / K_f) φ_1.
+    Returns ``(joints, rate_map)``: for each appendage joint of ``model`` (the controller's model before model
+    error), the index into the plant's φ_f whose estimate (eq. 19, in the model's coordinates already) is fed
+    back for it; and the matrix T (n_model × n_plant) that turns the plant's true φ̇_f into the model's
+    (``controller.feedback = "true"``, Fig. 9(d), the estimator's error). The same robot: every joint itself,
+    T = I. The beam plant: the root joint, whose F/T moment the model reads as K_f φ_f, so the chain's root
+    spring moment (K φ_f)₁ is the model's K_f φ_f: T = K[root, :] / K_f, the plant's equivalent one-joint rate.
     """
     if robot is model:
-        return np.arange(model.n_app), np.ones(model.n_app)
+        return np.arange(model.n_app), np.eye(model.n_app)
     root = measured_joints(robot)
     if len(root) != model.n_app:
         raise SpacebotError(f"the plant's F/T sensors read {len(root)} joints, the model has {model.n_app}")
-    return root, robot.stiffness[root] / model.stiffness
+    return root, robot.stiffness_matrix[root] / model.stiffness[:, None]
 
 
 def initial_end_point(robot: SpaceRobot, q: np.ndarray) -> np.ndarray:
@@ -146,15 +128,30 @@ def initial_end_point(robot: SpaceRobot, q: np.ndarray) -> np.ndarray:
     return data.oMf[robot.end_point_frame_id].translation.copy()
 
 
-def _meta(config: TrialConfig, robot: SpaceRobot, model: SpaceRobot, mode_hz: float, engine: EngineName) -> TrialMeta:
+def _matrix_or_diagonal(matrix: np.ndarray) -> tuple[float, ...] | tuple[tuple[float, ...], ...]:
+    """A matrix of eq. (5) for the log: per joint where it is diagonal, else its rows."""
+    if np.array_equal(matrix, np.diag(np.diag(matrix))):
+        return tuple(np.diag(matrix).tolist())
+    return tuple(tuple(row) for row in matrix.tolist())
+
+
+def _meta(
+    config: TrialConfig,
+    robot: SpaceRobot,
+    model: SpaceRobot,
+    rate_map: np.ndarray,
+    mode_hz: float,
+    engine: EngineName,
+) -> TrialMeta:
     return TrialMeta(
         config=config,
         urdf=robot.urdf_text,
         arm_joints=tuple(robot.arm_joints),
         appendage_joints=tuple(robot.appendage_joints),
         model_appendage_joints=tuple(model.appendage_joints),
-        appendage_stiffness=tuple(robot.stiffness.tolist()),
-        appendage_damping=tuple(robot.damping.tolist()),
+        appendage_stiffness=_matrix_or_diagonal(robot.stiffness_matrix),
+        appendage_damping=_matrix_or_diagonal(robot.damping_matrix),
+        model_rate_map=tuple(tuple(row) for row in rate_map.tolist()),
         end_point_frame=robot.end_point_frame,
         root=cast(RootJoint, robot.root),  # checked by TrialMeta
         mode_frequency_hz=mode_hz,
@@ -180,8 +177,8 @@ class TrialSetup:
         observer: the model-based observer when ``config.estimator.kind == "observer"`` (it then
             replaces ``estimator``), else None.
         measured: indices into φ_f of the joints the F/T sensors read (one reading each).
-        feedback_joints, true_feedback_scale: for each of the model's appendage joints, the plant's
-            joint whose estimate is fed back, and the factor of its true rate (:func:`model_joints`).
+        feedback_joints, true_feedback: for each of the model's appendage joints, the plant's joint whose
+            estimate is fed back; and the map of the plant's true φ̇_f to the model's (:func:`model_joints`).
         noise: the sensor noise of every read, drawn up front from the seed (``SensorSuite.noise_table``).
         xdot_des_next: ẋ_e^d(t_k + Δt) over the controlled rows, one row per control instant [m/s, rad/s].
         x_des_next: x_e^d(t_k + Δt), the desired end-point position from the plant's initial end point,
@@ -205,7 +202,7 @@ class TrialSetup:
     observer: ModalObserver | None
     measured: np.ndarray
     feedback_joints: np.ndarray
-    true_feedback_scale: np.ndarray
+    true_feedback: np.ndarray
     noise: np.ndarray
     xdot_des_next: np.ndarray
     x_des_next: np.ndarray
@@ -219,7 +216,7 @@ class TrialSetup:
         """φ̇_f of the controller's model: the plant's true rates (``controller.feedback = "true"``) or the
         estimates over the plant's φ_f, read at :attr:`feedback_joints`."""
         if self.config.controller.feedback == "true":
-            return v[self.robot.app_v][self.feedback_joints] * self.true_feedback_scale
+            return self.true_feedback @ v[self.robot.app_v]
         return phidot_f_est[self.feedback_joints]
 
     def trial(self) -> Trial:
@@ -254,8 +251,7 @@ def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: 
     if robot.n_app < 1:
         raise SpacebotError(f"the loop needs at least one appendage joint, {robot} has none")
     dt = config.control_period_s
-    substeps = config.substeps if robot is model else max(config.substeps, stable_substeps(robot, dt))
-    plant = Plant(robot, config.servo, dt, substeps, drift=config.plant)  # the velocity loop: on a copy with armature
+    plant = Plant(robot, config.servo, dt, config.substeps, drift=config.plant)  # the velocity loop: on a copy with armature
     plant.q[robot.app_q] = config.initial_appendage_rad
     believed = config.model_error.applied_to(model)
     task_rows = model.task_rows
@@ -263,7 +259,7 @@ def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: 
     sensor_params = preset(config.sensors.preset)
     sensors = SensorSuite(sensor_params, seed=config.sensors.seed, control_period_s=dt)
     measured = measured_joints(robot)
-    feedback_joints, true_feedback_scale = model_joints(robot, model)
+    feedback_joints, true_feedback = model_joints(robot, model)
     # eq. (19) divides each reading by the model's K_f of the joint it stands for
     model_of_measured = [int(np.flatnonzero(feedback_joints == j)[0]) for j in measured]
     estimator = AppendageEstimator(
@@ -301,13 +297,13 @@ def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: 
         observer=observer,
         measured=measured,
         feedback_joints=feedback_joints,
-        true_feedback_scale=true_feedback_scale,
+        true_feedback=true_feedback,
         noise=sensors.noise_table(n, robot.n_arm, len(measured)),
         xdot_des_next=xdot_des_next,
         x_des_next=x_des_next,
         mocap=sensors.mocap_table(n),
         n_rows=n,
         log=TrialLog(n, robot, dt, profile, len(measured)),
-        meta=_meta(config, robot, believed, mode_frequency_hz(robot, plant.q), engine),
+        meta=_meta(config, robot, believed, true_feedback, mode_frequency_hz(robot, plant.q), engine),
         moving=moving,
     )

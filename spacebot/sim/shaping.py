@@ -151,15 +151,15 @@ def mode_damping_ratio(robot: SpaceRobot, q: np.ndarray) -> float:
     :func:`spacebot.dynamics.mode_frequency_hz`).
 
     One joint: ζ = D_f / (2 √(K_f Ĥ_f)) (eq. 15 with the damping of eq. 5); a chain: the modal ratio
-    vᵀ D v / (2 ω vᵀ Ĥ_f v) of the lowest undamped mode v of Ĥ_f φ̈_f + diag(K_f) φ_f = 0.
+    vᵀ D v / (2 ω vᵀ Ĥ_f v) of the lowest undamped mode v of Ĥ_f φ̈_f + K φ_f = 0 (K, D the robot's matrices).
     """
     if not robot.n_app:
         raise ParameterError(f"{robot} has no appendage joint: no mode to shape")
     H_f = coupled_dynamics(robot, q, np.zeros(robot.model.nv)).H_hat_f
-    lam, modes = scipy.linalg.eigh(np.diag(robot.stiffness), H_f)
+    lam, modes = scipy.linalg.eigh(robot.stiffness_matrix, H_f)
     v = modes[:, 0]
     omega = math.sqrt(lam[0])
-    return float(v @ (robot.damping * v) / (2.0 * omega * (v @ H_f @ v)))
+    return float(v @ robot.damping_matrix @ v / (2.0 * omega * (v @ H_f @ v)))
 
 
 def tuned_shaper(kind: ShaperKind, believed: SpaceRobot) -> Shaper:

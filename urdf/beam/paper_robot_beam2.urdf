@@ -48,24 +48,24 @@
   </link>
   <link name="appendage_link1">
     <inertial>
-      <origin xyz="0.075 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.0175"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="3.28125e-05" iyz="0.0" izz="3.28125e-05"/>
+      <origin xyz="0.12000000000000001 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.028000000000000004"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="0.00013440000000000001" iyz="0.0" izz="0.00013440000000000001"/>
     </inertial>
     <visual name="appendage_beam1">
       <geometry>
-        <box size="0.15 0.006 0.03"/>
+        <box size="0.24 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.075 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.12 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam1">
       <geometry>
-        <box size="0.15 0.006 0.03"/>
+        <box size="0.24 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.075 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.12 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg1_end">
@@ -81,24 +81,24 @@
   </link>
   <link name="appendage_link2">
     <inertial>
-      <origin xyz="0.1461111111111111 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.3375"/>
-      <inertia ixx="8.533333333333335e-05" ixy="0.0" ixz="0.0" iyy="0.00021147916666666667" iyz="0.0" izz="0.00021147916666666667"/>
+      <origin xyz="0.0593577981651376 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.327"/>
+      <inertia ixx="8.533333333333335e-05" ixy="0.0" ixz="0.0" iyy="9.359847094801224e-05" iyz="0.0" izz="9.359847094801224e-05"/>
     </inertial>
     <visual name="appendage_beam2">
       <geometry>
-        <box size="0.15 0.006 0.03"/>
+        <box size="0.06 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.075 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.03 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam2">
       <geometry>
-        <box size="0.15 0.006 0.03"/>
+        <box size="0.06 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.075 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.03 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_tip">
@@ -232,19 +232,19 @@
   <joint name="appendage_seg1_end_joint" type="fixed">
     <parent link="appendage_link1"/>
     <child link="appendage_seg1_end"/>
-    <origin xyz="0.15 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.24 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint2" type="revolute">
     <parent link="appendage_link1"/>
     <child link="appendage_link2"/>
-    <origin xyz="0.15 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.24 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_tip_joint" type="fixed">
     <parent link="appendage_link2"/>
     <child link="appendage_tip"/>
-    <origin xyz="0.15 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.06 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="arm_joint1" type="revolute">
     <parent link="base"/>

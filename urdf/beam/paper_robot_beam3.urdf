@@ -48,24 +48,24 @@
   </link>
   <link name="appendage_link1">
     <inertial>
-      <origin xyz="0.049999999999999996 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.011666666666666667"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="9.722222222222221e-06" iyz="0.0" izz="9.722222222222221e-06"/>
+      <origin xyz="0.08 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.01866666666666667"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="3.982222222222224e-05" iyz="0.0" izz="3.982222222222224e-05"/>
     </inertial>
     <visual name="appendage_beam1">
       <geometry>
-        <box size="0.09999999999999999 0.006 0.03"/>
+        <box size="0.16 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.049999999999999996 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.08 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam1">
       <geometry>
-        <box size="0.09999999999999999 0.006 0.03"/>
+        <box size="0.16 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.049999999999999996 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.08 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg1_end">
@@ -81,24 +81,24 @@
   </link>
   <link name="appendage_link2">
     <inertial>
-      <origin xyz="0.049999999999999996 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.011666666666666667"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="9.722222222222221e-06" iyz="0.0" izz="9.722222222222221e-06"/>
+      <origin xyz="0.05 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.011666666666666669"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="9.722222222222226e-06" iyz="0.0" izz="9.722222222222226e-06"/>
     </inertial>
     <visual name="appendage_beam2">
       <geometry>
-        <box size="0.09999999999999999 0.006 0.03"/>
+        <box size="0.1 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.049999999999999996 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.05 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam2">
       <geometry>
-        <box size="0.09999999999999999 0.006 0.03"/>
+        <box size="0.1 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.049999999999999996 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.05 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg2_end">
@@ -114,24 +114,24 @@
   </link>
   <link name="appendage_link3">
     <inertial>
-      <origin xyz="0.09824120603015075 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.33166666666666667"/>
-      <inertia ixx="8.533333333333335e-05" ixy="0.0" ixz="0.0" iyy="0.00012319625907314353" iyz="0.0" izz="0.00012319625907314353"/>
+      <origin xyz="0.03971252566735111 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.32466666666666666"/>
+      <inertia ixx="8.533333333333335e-05" ixy="0.0" ixz="0.0" iyy="8.779539128450834e-05" iyz="0.0" izz="8.779539128450834e-05"/>
     </inertial>
     <visual name="appendage_beam3">
       <geometry>
-        <box size="0.09999999999999999 0.006 0.03"/>
+        <box size="0.03999999999999998 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.049999999999999996 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.01999999999999999 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam3">
       <geometry>
-        <box size="0.09999999999999999 0.006 0.03"/>
+        <box size="0.03999999999999998 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.049999999999999996 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.01999999999999999 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_tip">
@@ -265,31 +265,31 @@
   <joint name="appendage_seg1_end_joint" type="fixed">
     <parent link="appendage_link1"/>
     <child link="appendage_seg1_end"/>
-    <origin xyz="0.09999999999999999 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.16 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint2" type="revolute">
     <parent link="appendage_link1"/>
     <child link="appendage_link2"/>
-    <origin xyz="0.09999999999999999 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.16 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_seg2_end_joint" type="fixed">
     <parent link="appendage_link2"/>
     <child link="appendage_seg2_end"/>
-    <origin xyz="0.09999999999999999 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.1 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint3" type="revolute">
     <parent link="appendage_link2"/>
     <child link="appendage_link3"/>
-    <origin xyz="0.09999999999999999 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.1 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_tip_joint" type="fixed">
     <parent link="appendage_link3"/>
     <child link="appendage_tip"/>
-    <origin xyz="0.09999999999999999 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.03999999999999998 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="arm_joint1" type="revolute">
     <parent link="base"/>

@@ -48,24 +48,24 @@
   </link>
   <link name="appendage_link1">
     <inertial>
-      <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.00875"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="4.1015625e-06" iyz="0.0" izz="4.1015625e-06"/>
+      <origin xyz="0.060000000000000005 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.014000000000000002"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="1.6800000000000002e-05" iyz="0.0" izz="1.6800000000000002e-05"/>
     </inertial>
     <visual name="appendage_beam1">
       <geometry>
-        <box size="0.075 0.006 0.03"/>
+        <box size="0.12 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.06 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam1">
       <geometry>
-        <box size="0.075 0.006 0.03"/>
+        <box size="0.12 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.06 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg1_end">
@@ -81,24 +81,24 @@
   </link>
   <link name="appendage_link2">
     <inertial>
-      <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.00875"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="4.1015625e-06" iyz="0.0" izz="4.1015625e-06"/>
+      <origin xyz="0.045 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.0105"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="7.0875e-06" iyz="0.0" izz="7.0875e-06"/>
     </inertial>
     <visual name="appendage_beam2">
       <geometry>
-        <box size="0.075 0.006 0.03"/>
+        <box size="0.09 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.045 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam2">
       <geometry>
-        <box size="0.075 0.006 0.03"/>
+        <box size="0.09 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.045 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg2_end">
@@ -114,24 +114,24 @@
   </link>
   <link name="appendage_link3">
     <inertial>
-      <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.00875"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="4.1015625e-06" iyz="0.0" izz="4.1015625e-06"/>
+      <origin xyz="0.030000000000000002 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.007000000000000001"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="2.1000000000000002e-06" iyz="0.0" izz="2.1000000000000002e-06"/>
     </inertial>
     <visual name="appendage_beam3">
       <geometry>
-        <box size="0.075 0.006 0.03"/>
+        <box size="0.06 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.03 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam3">
       <geometry>
-        <box size="0.075 0.006 0.03"/>
+        <box size="0.06 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.03 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg3_end">
@@ -147,24 +147,24 @@
   </link>
   <link name="appendage_link4">
     <inertial>
-      <origin xyz="0.07400190114068442 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.32875"/>
-      <inertia ixx="8.533333333333335e-05" ixy="0.0" ixz="0.0" iyy="0.00010141208214512043" iyz="0.0" izz="0.00010141208214512043"/>
+      <origin xyz="0.02983771251931991 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.3235"/>
+      <inertia ixx="8.533333333333335e-05" ixy="0.0" ixz="0.0" iyy="8.637481324059765e-05" iyz="0.0" izz="8.637481324059765e-05"/>
     </inertial>
     <visual name="appendage_beam4">
       <geometry>
-        <box size="0.075 0.006 0.03"/>
+        <box size="0.02999999999999997 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.014999999999999986 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam4">
       <geometry>
-        <box size="0.075 0.006 0.03"/>
+        <box size="0.02999999999999997 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.014999999999999986 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_tip">
@@ -298,43 +298,43 @@
   <joint name="appendage_seg1_end_joint" type="fixed">
     <parent link="appendage_link1"/>
     <child link="appendage_seg1_end"/>
-    <origin xyz="0.075 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.12 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint2" type="revolute">
     <parent link="appendage_link1"/>
     <child link="appendage_link2"/>
-    <origin xyz="0.075 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.12 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_seg2_end_joint" type="fixed">
     <parent link="appendage_link2"/>
     <child link="appendage_seg2_end"/>
-    <origin xyz="0.075 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.09 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint3" type="revolute">
     <parent link="appendage_link2"/>
     <child link="appendage_link3"/>
-    <origin xyz="0.075 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.09 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_seg3_end_joint" type="fixed">
     <parent link="appendage_link3"/>
     <child link="appendage_seg3_end"/>
-    <origin xyz="0.075 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.06 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint4" type="revolute">
     <parent link="appendage_link3"/>
     <child link="appendage_link4"/>
-    <origin xyz="0.075 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.06 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_tip_joint" type="fixed">
     <parent link="appendage_link4"/>
     <child link="appendage_tip"/>
-    <origin xyz="0.075 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.02999999999999997 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="arm_joint1" type="revolute">
     <parent link="base"/>

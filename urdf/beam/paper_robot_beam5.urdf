@@ -48,24 +48,24 @@
   </link>
   <link name="appendage_link1">
     <inertial>
-      <origin xyz="0.030000000000000002 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.007000000000000001"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="2.1000000000000002e-06" iyz="0.0" izz="2.1000000000000002e-06"/>
+      <origin xyz="0.048 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.011200000000000002"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="8.6016e-06" iyz="0.0" izz="8.6016e-06"/>
     </inertial>
     <visual name="appendage_beam1">
       <geometry>
-        <box size="0.06 0.006 0.03"/>
+        <box size="0.096 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.03 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.048 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam1">
       <geometry>
-        <box size="0.06 0.006 0.03"/>
+        <box size="0.096 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.03 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.048 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg1_end">
@@ -81,24 +81,24 @@
   </link>
   <link name="appendage_link2">
     <inertial>
-      <origin xyz="0.030000000000000002 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.007000000000000001"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="2.1000000000000002e-06" iyz="0.0" izz="2.1000000000000002e-06"/>
+      <origin xyz="0.039 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.0091"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="4.6137e-06" iyz="0.0" izz="4.6137e-06"/>
     </inertial>
     <visual name="appendage_beam2">
       <geometry>
-        <box size="0.06 0.006 0.03"/>
+        <box size="0.078 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.03 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.039 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam2">
       <geometry>
-        <box size="0.06 0.006 0.03"/>
+        <box size="0.078 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.03 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.039 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg2_end">
@@ -147,24 +147,24 @@
   </link>
   <link name="appendage_link4">
     <inertial>
-      <origin xyz="0.030000000000000002 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.007000000000000001"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="2.1000000000000002e-06" iyz="0.0" izz="2.1000000000000002e-06"/>
+      <origin xyz="0.021 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.004900000000000001"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="7.203000000000001e-07" iyz="0.0" izz="7.203000000000001e-07"/>
     </inertial>
     <visual name="appendage_beam4">
       <geometry>
-        <box size="0.06 0.006 0.03"/>
+        <box size="0.042 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.03 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.021 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam4">
       <geometry>
-        <box size="0.06 0.006 0.03"/>
+        <box size="0.042 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.03 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.021 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg4_end">
@@ -180,24 +180,24 @@
   </link>
   <link name="appendage_link5">
     <inertial>
-      <origin xyz="0.0593577981651376 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.327"/>
-      <inertia ixx="8.533333333333335e-05" ixy="0.0" ixz="0.0" iyy="9.359847094801224e-05" iyz="0.0" izz="9.359847094801224e-05"/>
+      <origin xyz="0.023895910780669164 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.32280000000000003"/>
+      <inertia ixx="8.533333333333335e-05" ixy="0.0" ixz="0.0" iyy="8.586743593556385e-05" iyz="0.0" izz="8.586743593556385e-05"/>
     </inertial>
     <visual name="appendage_beam5">
       <geometry>
-        <box size="0.06 0.006 0.03"/>
+        <box size="0.02400000000000002 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.03 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.01200000000000001 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam5">
       <geometry>
-        <box size="0.06 0.006 0.03"/>
+        <box size="0.02400000000000002 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.03 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.01200000000000001 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_tip">
@@ -331,24 +331,24 @@
   <joint name="appendage_seg1_end_joint" type="fixed">
     <parent link="appendage_link1"/>
     <child link="appendage_seg1_end"/>
-    <origin xyz="0.06 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.096 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint2" type="revolute">
     <parent link="appendage_link1"/>
     <child link="appendage_link2"/>
-    <origin xyz="0.06 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.096 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_seg2_end_joint" type="fixed">
     <parent link="appendage_link2"/>
     <child link="appendage_seg2_end"/>
-    <origin xyz="0.06 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.078 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint3" type="revolute">
     <parent link="appendage_link2"/>
     <child link="appendage_link3"/>
-    <origin xyz="0.06 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.078 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
@@ -367,19 +367,19 @@
   <joint name="appendage_seg4_end_joint" type="fixed">
     <parent link="appendage_link4"/>
     <child link="appendage_seg4_end"/>
-    <origin xyz="0.06 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.042 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint5" type="revolute">
     <parent link="appendage_link4"/>
     <child link="appendage_link5"/>
-    <origin xyz="0.06 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.042 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_tip_joint" type="fixed">
     <parent link="appendage_link5"/>
     <child link="appendage_tip"/>
-    <origin xyz="0.06 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.02400000000000002 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="arm_joint1" type="revolute">
     <parent link="base"/>

@@ -48,24 +48,24 @@
   </link>
   <link name="appendage_link1">
     <inertial>
-      <origin xyz="0.024999999999999998 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.005833333333333334"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="1.2152777777777776e-06" iyz="0.0" izz="1.2152777777777776e-06"/>
+      <origin xyz="0.04 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.009333333333333336"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="4.97777777777778e-06" iyz="0.0" izz="4.97777777777778e-06"/>
     </inertial>
     <visual name="appendage_beam1">
       <geometry>
-        <box size="0.049999999999999996 0.006 0.03"/>
+        <box size="0.08 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.024999999999999998 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.04 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam1">
       <geometry>
-        <box size="0.049999999999999996 0.006 0.03"/>
+        <box size="0.08 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.024999999999999998 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.04 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg1_end">
@@ -81,24 +81,24 @@
   </link>
   <link name="appendage_link2">
     <inertial>
-      <origin xyz="0.024999999999999998 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.005833333333333334"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="1.2152777777777776e-06" iyz="0.0" izz="1.2152777777777776e-06"/>
+      <origin xyz="0.034 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.007933333333333336"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="3.056977777777779e-06" iyz="0.0" izz="3.056977777777779e-06"/>
     </inertial>
     <visual name="appendage_beam2">
       <geometry>
-        <box size="0.049999999999999996 0.006 0.03"/>
+        <box size="0.068 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.024999999999999998 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.034 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam2">
       <geometry>
-        <box size="0.049999999999999996 0.006 0.03"/>
+        <box size="0.068 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.024999999999999998 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.034 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg2_end">
@@ -114,24 +114,24 @@
   </link>
   <link name="appendage_link3">
     <inertial>
-      <origin xyz="0.024999999999999998 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.005833333333333334"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="1.2152777777777776e-06" iyz="0.0" izz="1.2152777777777776e-06"/>
+      <origin xyz="0.028 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.006533333333333335"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="1.7073777777777782e-06" iyz="0.0" izz="1.7073777777777782e-06"/>
     </inertial>
     <visual name="appendage_beam3">
       <geometry>
-        <box size="0.049999999999999996 0.006 0.03"/>
+        <box size="0.056 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.024999999999999998 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.028 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam3">
       <geometry>
-        <box size="0.049999999999999996 0.006 0.03"/>
+        <box size="0.056 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.024999999999999998 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.028 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg3_end">
@@ -147,24 +147,24 @@
   </link>
   <link name="appendage_link4">
     <inertial>
-      <origin xyz="0.024999999999999998 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.005833333333333334"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="1.2152777777777776e-06" iyz="0.0" izz="1.2152777777777776e-06"/>
+      <origin xyz="0.022000000000000002 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.005133333333333334"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="8.281777777777781e-07" iyz="0.0" izz="8.281777777777781e-07"/>
     </inertial>
     <visual name="appendage_beam4">
       <geometry>
-        <box size="0.049999999999999996 0.006 0.03"/>
+        <box size="0.044000000000000004 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.024999999999999998 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.022000000000000002 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam4">
       <geometry>
-        <box size="0.049999999999999996 0.006 0.03"/>
+        <box size="0.044000000000000004 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.024999999999999998 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.022000000000000002 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg4_end">
@@ -180,24 +180,24 @@
   </link>
   <link name="appendage_link5">
     <inertial>
-      <origin xyz="0.024999999999999998 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.005833333333333334"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="1.2152777777777776e-06" iyz="0.0" izz="1.2152777777777776e-06"/>
+      <origin xyz="0.016 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.0037333333333333337"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="3.185777777777778e-07" iyz="0.0" izz="3.185777777777778e-07"/>
     </inertial>
     <visual name="appendage_beam5">
       <geometry>
-        <box size="0.049999999999999996 0.006 0.03"/>
+        <box size="0.032 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.024999999999999998 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.016 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam5">
       <geometry>
-        <box size="0.049999999999999996 0.006 0.03"/>
+        <box size="0.032 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.024999999999999998 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.016 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg5_end">
@@ -213,24 +213,24 @@
   </link>
   <link name="appendage_link6">
     <inertial>
-      <origin xyz="0.04955242966751918 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.32583333333333336"/>
-      <inertia ixx="8.533333333333335e-05" ixy="0.0" ixz="0.0" iyy="9.012917377095768e-05" iyz="0.0" izz="9.012917377095768e-05"/>
+      <origin xyz="0.019927611168562526 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.32233333333333336"/>
+      <inertia ixx="8.533333333333335e-05" ixy="0.0" ixz="0.0" iyy="8.564275537171093e-05" iyz="0.0" izz="8.564275537171093e-05"/>
     </inertial>
     <visual name="appendage_beam6">
       <geometry>
-        <box size="0.049999999999999996 0.006 0.03"/>
+        <box size="0.019999999999999962 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.024999999999999998 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.009999999999999981 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam6">
       <geometry>
-        <box size="0.049999999999999996 0.006 0.03"/>
+        <box size="0.019999999999999962 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.024999999999999998 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.009999999999999981 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_tip">
@@ -364,67 +364,67 @@
   <joint name="appendage_seg1_end_joint" type="fixed">
     <parent link="appendage_link1"/>
     <child link="appendage_seg1_end"/>
-    <origin xyz="0.049999999999999996 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.08 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint2" type="revolute">
     <parent link="appendage_link1"/>
     <child link="appendage_link2"/>
-    <origin xyz="0.049999999999999996 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.08 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_seg2_end_joint" type="fixed">
     <parent link="appendage_link2"/>
     <child link="appendage_seg2_end"/>
-    <origin xyz="0.049999999999999996 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.068 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint3" type="revolute">
     <parent link="appendage_link2"/>
     <child link="appendage_link3"/>
-    <origin xyz="0.049999999999999996 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.068 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_seg3_end_joint" type="fixed">
     <parent link="appendage_link3"/>
     <child link="appendage_seg3_end"/>
-    <origin xyz="0.049999999999999996 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.056 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint4" type="revolute">
     <parent link="appendage_link3"/>
     <child link="appendage_link4"/>
-    <origin xyz="0.049999999999999996 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.056 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_seg4_end_joint" type="fixed">
     <parent link="appendage_link4"/>
     <child link="appendage_seg4_end"/>
-    <origin xyz="0.049999999999999996 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.044000000000000004 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint5" type="revolute">
     <parent link="appendage_link4"/>
     <child link="appendage_link5"/>
-    <origin xyz="0.049999999999999996 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.044000000000000004 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_seg5_end_joint" type="fixed">
     <parent link="appendage_link5"/>
     <child link="appendage_seg5_end"/>
-    <origin xyz="0.049999999999999996 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.032 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint6" type="revolute">
     <parent link="appendage_link5"/>
     <child link="appendage_link6"/>
-    <origin xyz="0.049999999999999996 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.032 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_tip_joint" type="fixed">
     <parent link="appendage_link6"/>
     <child link="appendage_tip"/>
-    <origin xyz="0.049999999999999996 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.019999999999999962 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="arm_joint1" type="revolute">
     <parent link="base"/>

@@ -48,24 +48,24 @@
   </link>
   <link name="appendage_link1">
     <inertial>
-      <origin xyz="0.02142857142857143 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.005"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="7.653061224489796e-07" iyz="0.0" izz="7.653061224489796e-07"/>
+      <origin xyz="0.03428571428571429 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.008000000000000002"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="3.134693877551021e-06" iyz="0.0" izz="3.134693877551021e-06"/>
     </inertial>
     <visual name="appendage_beam1">
       <geometry>
-        <box size="0.04285714285714286 0.006 0.03"/>
+        <box size="0.06857142857142857 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.02142857142857143 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.03428571428571429 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam1">
       <geometry>
-        <box size="0.04285714285714286 0.006 0.03"/>
+        <box size="0.06857142857142857 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.02142857142857143 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.03428571428571429 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg1_end">
@@ -81,24 +81,24 @@
   </link>
   <link name="appendage_link2">
     <inertial>
-      <origin xyz="0.02142857142857143 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.005"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="7.653061224489796e-07" iyz="0.0" izz="7.653061224489796e-07"/>
+      <origin xyz="0.030000000000000002 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.007000000000000001"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="2.1000000000000006e-06" iyz="0.0" izz="2.1000000000000006e-06"/>
     </inertial>
     <visual name="appendage_beam2">
       <geometry>
-        <box size="0.04285714285714286 0.006 0.03"/>
+        <box size="0.060000000000000005 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.02142857142857143 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.030000000000000002 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam2">
       <geometry>
-        <box size="0.04285714285714286 0.006 0.03"/>
+        <box size="0.060000000000000005 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.02142857142857143 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.030000000000000002 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg2_end">
@@ -114,24 +114,24 @@
   </link>
   <link name="appendage_link3">
     <inertial>
-      <origin xyz="0.02142857142857143 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.005"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="7.653061224489796e-07" iyz="0.0" izz="7.653061224489796e-07"/>
+      <origin xyz="0.025714285714285707 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.006"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="1.3224489795918365e-06" iyz="0.0" izz="1.3224489795918365e-06"/>
     </inertial>
     <visual name="appendage_beam3">
       <geometry>
-        <box size="0.04285714285714286 0.006 0.03"/>
+        <box size="0.05142857142857142 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.02142857142857143 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.02571428571428571 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam3">
       <geometry>
-        <box size="0.04285714285714286 0.006 0.03"/>
+        <box size="0.05142857142857142 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.02142857142857143 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.02571428571428571 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg3_end">
@@ -148,8 +148,8 @@
   <link name="appendage_link4">
     <inertial>
       <origin xyz="0.02142857142857143 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.005"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="7.653061224489796e-07" iyz="0.0" izz="7.653061224489796e-07"/>
+      <mass value="0.005000000000000001"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="7.653061224489797e-07" iyz="0.0" izz="7.653061224489797e-07"/>
     </inertial>
     <visual name="appendage_beam4">
       <geometry>
@@ -180,24 +180,24 @@
   </link>
   <link name="appendage_link5">
     <inertial>
-      <origin xyz="0.02142857142857143 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.005"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="7.653061224489796e-07" iyz="0.0" izz="7.653061224489796e-07"/>
+      <origin xyz="0.017142857142857144 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.004000000000000001"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="3.9183673469387764e-07" iyz="0.0" izz="3.9183673469387764e-07"/>
     </inertial>
     <visual name="appendage_beam5">
       <geometry>
-        <box size="0.04285714285714286 0.006 0.03"/>
+        <box size="0.03428571428571429 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.02142857142857143 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.017142857142857144 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam5">
       <geometry>
-        <box size="0.04285714285714286 0.006 0.03"/>
+        <box size="0.03428571428571429 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.02142857142857143 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.017142857142857144 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg5_end">
@@ -213,24 +213,24 @@
   </link>
   <link name="appendage_link6">
     <inertial>
-      <origin xyz="0.02142857142857143 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.005"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="7.653061224489796e-07" iyz="0.0" izz="7.653061224489796e-07"/>
+      <origin xyz="0.012857142857142853 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.003"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="1.6530612244897956e-07" iyz="0.0" izz="1.6530612244897956e-07"/>
     </inertial>
     <visual name="appendage_beam6">
       <geometry>
-        <box size="0.04285714285714286 0.006 0.03"/>
+        <box size="0.02571428571428571 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.02142857142857143 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.012857142857142855 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam6">
       <geometry>
-        <box size="0.04285714285714286 0.006 0.03"/>
+        <box size="0.02571428571428571 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.02142857142857143 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.012857142857142855 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg6_end">
@@ -246,24 +246,24 @@
   </link>
   <link name="appendage_link7">
     <inertial>
-      <origin xyz="0.04252747252747253 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.325"/>
-      <inertia ixx="8.533333333333335e-05" ixy="0.0" ixz="0.0" iyy="8.835923600209317e-05" iyz="0.0" izz="8.835923600209317e-05"/>
+      <origin xyz="0.017089618456078065 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.322"/>
+      <inertia ixx="8.533333333333335e-05" ixy="0.0" ixz="0.0" iyy="8.552833903747837e-05" iyz="0.0" izz="8.552833903747837e-05"/>
     </inertial>
     <visual name="appendage_beam7">
       <geometry>
-        <box size="0.04285714285714286 0.006 0.03"/>
+        <box size="0.017142857142857126 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.02142857142857143 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.008571428571428563 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam7">
       <geometry>
-        <box size="0.04285714285714286 0.006 0.03"/>
+        <box size="0.017142857142857126 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.02142857142857143 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.008571428571428563 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_tip">
@@ -397,36 +397,36 @@
   <joint name="appendage_seg1_end_joint" type="fixed">
     <parent link="appendage_link1"/>
     <child link="appendage_seg1_end"/>
-    <origin xyz="0.04285714285714286 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.06857142857142857 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint2" type="revolute">
     <parent link="appendage_link1"/>
     <child link="appendage_link2"/>
-    <origin xyz="0.04285714285714286 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.06857142857142857 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_seg2_end_joint" type="fixed">
     <parent link="appendage_link2"/>
     <child link="appendage_seg2_end"/>
-    <origin xyz="0.04285714285714286 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.060000000000000005 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint3" type="revolute">
     <parent link="appendage_link2"/>
     <child link="appendage_link3"/>
-    <origin xyz="0.04285714285714286 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.060000000000000005 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_seg3_end_joint" type="fixed">
     <parent link="appendage_link3"/>
     <child link="appendage_seg3_end"/>
-    <origin xyz="0.04285714285714286 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.05142857142857142 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint4" type="revolute">
     <parent link="appendage_link3"/>
     <child link="appendage_link4"/>
-    <origin xyz="0.04285714285714286 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.05142857142857142 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
@@ -445,31 +445,31 @@
   <joint name="appendage_seg5_end_joint" type="fixed">
     <parent link="appendage_link5"/>
     <child link="appendage_seg5_end"/>
-    <origin xyz="0.04285714285714286 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.03428571428571429 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint6" type="revolute">
     <parent link="appendage_link5"/>
     <child link="appendage_link6"/>
-    <origin xyz="0.04285714285714286 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.03428571428571429 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_seg6_end_joint" type="fixed">
     <parent link="appendage_link6"/>
     <child link="appendage_seg6_end"/>
-    <origin xyz="0.04285714285714286 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.02571428571428571 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint7" type="revolute">
     <parent link="appendage_link6"/>
     <child link="appendage_link7"/>
-    <origin xyz="0.04285714285714286 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.02571428571428571 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_tip_joint" type="fixed">
     <parent link="appendage_link7"/>
     <child link="appendage_tip"/>
-    <origin xyz="0.04285714285714286 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.017142857142857126 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="arm_joint1" type="revolute">
     <parent link="base"/>

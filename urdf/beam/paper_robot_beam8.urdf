@@ -48,24 +48,24 @@
   </link>
   <link name="appendage_link1">
     <inertial>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.004375"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="5.126953125e-07" iyz="0.0" izz="5.126953125e-07"/>
+      <origin xyz="0.030000000000000002 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.007000000000000001"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="2.1000000000000002e-06" iyz="0.0" izz="2.1000000000000002e-06"/>
     </inertial>
     <visual name="appendage_beam1">
       <geometry>
-        <box size="0.0375 0.006 0.03"/>
+        <box size="0.06 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.03 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam1">
       <geometry>
-        <box size="0.0375 0.006 0.03"/>
+        <box size="0.06 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.03 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg1_end">
@@ -81,24 +81,24 @@
   </link>
   <link name="appendage_link2">
     <inertial>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.004375"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="5.126953125e-07" iyz="0.0" izz="5.126953125e-07"/>
+      <origin xyz="0.026785714285714284 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.00625"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="1.4947385204081632e-06" iyz="0.0" izz="1.4947385204081632e-06"/>
     </inertial>
     <visual name="appendage_beam2">
       <geometry>
-        <box size="0.0375 0.006 0.03"/>
+        <box size="0.05357142857142857 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.026785714285714284 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam2">
       <geometry>
-        <box size="0.0375 0.006 0.03"/>
+        <box size="0.05357142857142857 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.026785714285714284 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg2_end">
@@ -114,24 +114,24 @@
   </link>
   <link name="appendage_link3">
     <inertial>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.004375"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="5.126953125e-07" iyz="0.0" izz="5.126953125e-07"/>
+      <origin xyz="0.02357142857142857 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.0055000000000000005"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="1.0186224489795919e-06" iyz="0.0" izz="1.0186224489795919e-06"/>
     </inertial>
     <visual name="appendage_beam3">
       <geometry>
-        <box size="0.0375 0.006 0.03"/>
+        <box size="0.04714285714285714 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.02357142857142857 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam3">
       <geometry>
-        <box size="0.0375 0.006 0.03"/>
+        <box size="0.04714285714285714 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.02357142857142857 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg3_end">
@@ -147,24 +147,24 @@
   </link>
   <link name="appendage_link4">
     <inertial>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.004375"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="5.126953125e-07" iyz="0.0" izz="5.126953125e-07"/>
+      <origin xyz="0.02035714285714286 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.004750000000000001"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="6.56154336734694e-07" iyz="0.0" izz="6.56154336734694e-07"/>
     </inertial>
     <visual name="appendage_beam4">
       <geometry>
-        <box size="0.0375 0.006 0.03"/>
+        <box size="0.04071428571428572 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.02035714285714286 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam4">
       <geometry>
-        <box size="0.0375 0.006 0.03"/>
+        <box size="0.04071428571428572 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.02035714285714286 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg4_end">
@@ -180,24 +180,24 @@
   </link>
   <link name="appendage_link5">
     <inertial>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.004375"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="5.126953125e-07" iyz="0.0" izz="5.126953125e-07"/>
+      <origin xyz="0.01714285714285714 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.004"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="3.9183673469387743e-07" iyz="0.0" izz="3.9183673469387743e-07"/>
     </inertial>
     <visual name="appendage_beam5">
       <geometry>
-        <box size="0.0375 0.006 0.03"/>
+        <box size="0.03428571428571428 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.01714285714285714 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam5">
       <geometry>
-        <box size="0.0375 0.006 0.03"/>
+        <box size="0.03428571428571428 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.01714285714285714 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg5_end">
@@ -213,24 +213,24 @@
   </link>
   <link name="appendage_link6">
     <inertial>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.004375"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="5.126953125e-07" iyz="0.0" izz="5.126953125e-07"/>
+      <origin xyz="0.013928571428571427 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.0032500000000000007"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="2.1017219387755106e-07" iyz="0.0" izz="2.1017219387755106e-07"/>
     </inertial>
     <visual name="appendage_beam6">
       <geometry>
-        <box size="0.0375 0.006 0.03"/>
+        <box size="0.027857142857142858 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.013928571428571429 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam6">
       <geometry>
-        <box size="0.0375 0.006 0.03"/>
+        <box size="0.027857142857142858 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.013928571428571429 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg6_end">
@@ -246,24 +246,24 @@
   </link>
   <link name="appendage_link7">
     <inertial>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.004375"/>
-      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="5.126953125e-07" iyz="0.0" izz="5.126953125e-07"/>
+      <origin xyz="0.010714285714285716 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.002500000000000001"/>
+      <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="9.566326530612251e-08" iyz="0.0" izz="9.566326530612251e-08"/>
     </inertial>
     <visual name="appendage_beam7">
       <geometry>
-        <box size="0.0375 0.006 0.03"/>
+        <box size="0.021428571428571432 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.010714285714285716 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam7">
       <geometry>
-        <box size="0.0375 0.006 0.03"/>
+        <box size="0.021428571428571432 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.010714285714285716 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_seg7_end">
@@ -279,24 +279,24 @@
   </link>
   <link name="appendage_link8">
     <inertial>
-      <origin xyz="0.03724710982658959 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="0.324375"/>
-      <inertia ixx="8.533333333333335e-05" ixy="0.0" ixz="0.0" iyy="8.736336968629579e-05" iyz="0.0" izz="8.736336968629579e-05"/>
+      <origin xyz="0.014959207459207473 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="0.32175000000000004"/>
+      <inertia ixx="8.533333333333335e-05" ixy="0.0" ixz="0.0" iyy="8.546404793123546e-05" iyz="0.0" izz="8.546404793123546e-05"/>
     </inertial>
     <visual name="appendage_beam8">
       <geometry>
-        <box size="0.0375 0.006 0.03"/>
+        <box size="0.015000000000000013 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.007500000000000007 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel">
         <color rgba="0.2 0.35 0.8 1.0"/>
       </material>
     </visual>
     <collision name="appendage_beam8">
       <geometry>
-        <box size="0.0375 0.006 0.03"/>
+        <box size="0.015000000000000013 0.006 0.03"/>
       </geometry>
-      <origin xyz="0.01875 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="0.007500000000000007 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="appendage_tip">
@@ -430,91 +430,91 @@
   <joint name="appendage_seg1_end_joint" type="fixed">
     <parent link="appendage_link1"/>
     <child link="appendage_seg1_end"/>
-    <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.06 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint2" type="revolute">
     <parent link="appendage_link1"/>
     <child link="appendage_link2"/>
-    <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.06 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_seg2_end_joint" type="fixed">
     <parent link="appendage_link2"/>
     <child link="appendage_seg2_end"/>
-    <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.05357142857142857 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint3" type="revolute">
     <parent link="appendage_link2"/>
     <child link="appendage_link3"/>
-    <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.05357142857142857 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_seg3_end_joint" type="fixed">
     <parent link="appendage_link3"/>
     <child link="appendage_seg3_end"/>
-    <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.04714285714285714 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint4" type="revolute">
     <parent link="appendage_link3"/>
     <child link="appendage_link4"/>
-    <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.04714285714285714 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_seg4_end_joint" type="fixed">
     <parent link="appendage_link4"/>
     <child link="appendage_seg4_end"/>
-    <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.04071428571428572 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint5" type="revolute">
     <parent link="appendage_link4"/>
     <child link="appendage_link5"/>
-    <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.04071428571428572 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_seg5_end_joint" type="fixed">
     <parent link="appendage_link5"/>
     <child link="appendage_seg5_end"/>
-    <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.03428571428571428 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint6" type="revolute">
     <parent link="appendage_link5"/>
     <child link="appendage_link6"/>
-    <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.03428571428571428 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_seg6_end_joint" type="fixed">
     <parent link="appendage_link6"/>
     <child link="appendage_seg6_end"/>
-    <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.027857142857142858 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint7" type="revolute">
     <parent link="appendage_link6"/>
     <child link="appendage_link7"/>
-    <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.027857142857142858 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_seg7_end_joint" type="fixed">
     <parent link="appendage_link7"/>
     <child link="appendage_seg7_end"/>
-    <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.021428571428571432 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="appendage_joint8" type="revolute">
     <parent link="appendage_link7"/>
     <child link="appendage_link8"/>
-    <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.021428571428571432 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="10.0" velocity="10.0" lower="-1.0" upper="1.0"/>
   </joint>
   <joint name="appendage_tip_joint" type="fixed">
     <parent link="appendage_link8"/>
     <child link="appendage_tip"/>
-    <origin xyz="0.0375 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="0.015000000000000013 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="arm_joint1" type="revolute">
     <parent link="base"/>

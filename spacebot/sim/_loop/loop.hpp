@@ -211,10 +211,26 @@ namespace spacebot
       app_q = indices("plant.app_q", spec.app_q, model.nq);
       app_v = indices("plant.app_v", spec.app_v, nv);
       expect_size("plant.app_q", Index(app_q.size()), Index(app_v.size()));
-      expect_size("plant.stiffness", spec.stiffness.size(), Index(app_v.size()));
-      expect_size("plant.damping", spec.damping.size(), Index(app_v.size()));
+      const Index n_app = Index(app_v.size());
+      expect_shape("plant.stiffness", spec.stiffness, n_app, n_app);
+      expect_shape("plant.damping", spec.damping, n_app, n_app);
+      expect_shape("plant.flow_step", spec.flow_step, 2 * n_app, 2 * n_app);
+      expect_shape("plant.flow_half_step", spec.flow_half_step, 2 * n_app, 2 * n_app);
+      expect_shape("plant.flow_gain", spec.flow_gain, n_app, 2 * n_app);
       K = spec.stiffness;
       D = spec.damping;
+      flow_step = spec.flow_step;
+      flow_half_step = spec.flow_half_step;
+      flow_step_v = flow_step.rightCols(n_app);
+      flow_half_step_v = flow_half_step.rightCols(n_app);
+      flow_gain = spec.flow_gain;
+      for (int i = 0; i < 5; ++i)
+        uk[i].resize(2 * n_app);
+      for (int i = 0; i < 4; ++i)
+        nk[i].resize(n_app);
+      phi_s.resize(n_app);
+      phidot_s.resize(n_app);
+      tau_app.resize(n_app);
       n_base = Index(spec.n_base);
       if (n_base < 0 || n_base + Index(arm_v.size() + app_v.size()) != nv)
         throw SpecError("plant.n_base: the base, arm and appendage do not make up nv = " + std::to_string(nv));
@@ -316,6 +332,18 @@ namespace spacebot
       }
     }
 
+    /// Plant.passive_torque: eq. (5), τ_f = −K φ_f − D φ̇_f, into tau_app.
+    void passive_torque(const Vec & qs, const Vec & vs)
+    {
+      for (size_t i = 0; i < app_v.size(); ++i)
+      {
+        phi_s[Index(i)] = qs[app_q[i]];
+        phidot_s[Index(i)] = vs[app_v[i]];
+      }
+      tau_app.noalias() = -K * phi_s;
+      tau_app.noalias() -= D * phidot_s;
+    }
+
     /// Plant.forward_dynamics: ABA (armature included) with the base's wrench and eq. (5) on the appendage.
     void forward_dynamics(const Vec & qs, const Vec & vs, const Vec & tau_m_, Vec & acc)
     {
@@ -323,8 +351,9 @@ namespace spacebot
       tau_full.head(n_base) = wrench;
       for (size_t i = 0; i < arm_v.size(); ++i)
         tau_full[arm_v[i]] = tau_m_[Index(i)];
+      passive_torque(qs, vs);
       for (size_t i = 0; i < app_v.size(); ++i)
-        tau_full[app_v[i]] = -K[Index(i)] * qs[app_q[i]] - D[Index(i)] * vs[app_v[i]]; // eq. (5)
+        tau_full[app_v[i]] = tau_app[Index(i)];
       acc = pinocchio::aba(model, data, qs, vs, tau_full);
     }
 
@@ -372,27 +401,36 @@ namespace spacebot
       tau_sum.setZero();
       for (int s = 0; s < substeps; ++s)
       {
+        gather(q, v, uk[0]);
         arm_acceleration(v);
         accelerations(q, v, a_m, ak[0], tk[0]);
+        remainder(ak[0], uk[0], nk[0]);
         v2 = v + 0.5 * h * ak[0];
         dq = 0.5 * h * v;
         pinocchio::integrate(model, q, dq, q2);
+        stage_two(h, q2, v2);
         arm_acceleration(v2);
         accelerations(q2, v2, a_m, ak[1], tk[1]);
+        remainder(ak[1], uk[1], nk[1]);
         v3 = v + 0.5 * h * ak[1];
         dq = 0.5 * h * v2;
         pinocchio::integrate(model, q, dq, q3);
+        stage_three(h, q3, v3);
         arm_acceleration(v3);
         accelerations(q3, v3, a_m, ak[2], tk[2]);
+        remainder(ak[2], uk[2], nk[2]);
         v4 = v + h * ak[2];
         dq = h * v3;
         pinocchio::integrate(model, q, dq, q4);
+        stage_four(h, q4, v4);
         arm_acceleration(v4);
         accelerations(q4, v4, a_m, ak[3], tk[3]);
+        remainder(ak[3], uk[3], nk[3]);
         dq = h / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4);
         pinocchio::integrate(model, q, dq, q2);
         q = q2;
         v = v + h / 6.0 * (ak[0] + 2.0 * ak[1] + 2.0 * ak[2] + ak[3]);
+        stage_end(h, q, v);
         tau_sum += (tk[0] + 2.0 * tk[1] + 2.0 * tk[2] + tk[3]) / 6.0;
       }
       tau_m = tau_sum / double(substeps);
@@ -411,30 +449,39 @@ namespace spacebot
       tau_sum.setZero();
       for (int s = 0; s < substeps; ++s)
       {
+        gather(q, v, uk[0]);
         servo_torque(v, integral, tk[0], zk[0]);
         forward_dynamics(q, v, tk[0], ak[0]);
+        remainder(ak[0], uk[0], nk[0]);
         v2 = v + 0.5 * h * ak[0];
         dq = 0.5 * h * v;
         pinocchio::integrate(model, q, dq, q2);
+        stage_two(h, q2, v2);
         zs = integral + 0.5 * h * zk[0];
         servo_torque(v2, zs, tk[1], zk[1]);
         forward_dynamics(q2, v2, tk[1], ak[1]);
+        remainder(ak[1], uk[1], nk[1]);
         v3 = v + 0.5 * h * ak[1];
         dq = 0.5 * h * v2;
         pinocchio::integrate(model, q, dq, q3);
+        stage_three(h, q3, v3);
         zs = integral + 0.5 * h * zk[1];
         servo_torque(v3, zs, tk[2], zk[2]);
         forward_dynamics(q3, v3, tk[2], ak[2]);
+        remainder(ak[2], uk[2], nk[2]);
         v4 = v + h * ak[2];
         dq = h * v3;
         pinocchio::integrate(model, q, dq, q4);
+        stage_four(h, q4, v4);
         zs = integral + h * zk[2];
         servo_torque(v4, zs, tk[3], zk[3]);
         forward_dynamics(q4, v4, tk[3], ak[3]);
+        remainder(ak[3], uk[3], nk[3]);
         dq = h / 6.0 * (v + 2.0 * (v2 + v3) + v4);
         pinocchio::integrate(model, q, dq, q2);
         q = q2;
         v = v + h / 6.0 * (ak[0] + 2.0 * (ak[1] + ak[2]) + ak[3]);
+        stage_end(h, q, v);
         integral = integral + h / 6.0 * (zk[0] + 2.0 * (zk[1] + zk[2]) + zk[3]);
         tau_sum += (tk[0] + 2.0 * (tk[1] + tk[2]) + tk[3]) / 6.0;
       }
@@ -443,7 +490,77 @@ namespace spacebot
     }
 
   private:
-    Vec q0, v0, K, D;
+    Vec q0, v0;
+    Mat K, D;
+    // plant.LinearFlow: the chain's linear part, integrated exactly (Lawson's RK4); uk: the stage states
+    // (φ_f, φ̇_f) u_1 … u_4 and u_n's copy, nk: the stages' remainders a_f + M_c⁻¹ (K φ_f + D φ̇_f)
+    Mat flow_step, flow_half_step, flow_step_v, flow_half_step_v, flow_gain;
+    Vec uk[5], nk[4], phi_s, phidot_s, tau_app;
+
+    /// Plant._gather: u = (φ_f, φ̇_f) of (qs, vs).
+    void gather(const Vec & qs, const Vec & vs, Vec & u) const
+    {
+      const Index n = Index(app_v.size());
+      for (Index i = 0; i < n; ++i)
+      {
+        u[i] = qs[app_q[size_t(i)]];
+        u[n + i] = vs[app_v[size_t(i)]];
+      }
+    }
+
+    /// Plant._scatter: write u = (φ_f, φ̇_f) into (qs, vs).
+    void scatter(const Vec & u, Vec & qs, Vec & vs) const
+    {
+      const Index n = Index(app_v.size());
+      for (Index i = 0; i < n; ++i)
+      {
+        qs[app_q[size_t(i)]] = u[i];
+        vs[app_v[size_t(i)]] = u[n + i];
+      }
+    }
+
+    /// LinearFlow.remainder: the part of φ̈_f that the linear flow leaves, a_f + M_c⁻¹ (K φ_f + D φ̇_f).
+    void remainder(const Vec & acc, const Vec & u, Vec & out) const
+    {
+      out.noalias() = flow_gain * u;
+      for (Index i = 0; i < out.size(); ++i)
+        out[i] += acc[app_v[size_t(i)]];
+    }
+
+    /// The stages of Plant._lawson_stage: u_2 = E½ (u_n + h/2 [0; n_1]), u_3 = E½ u_n + h/2 [0; n_2],
+    /// u_4 = E u_n + h E½ [0; n_3], u_n+1 = E u_n + h/6 (E [0; n_1] + 2 E½ [0; n_2 + n_3] + [0; n_4]).
+    void stage_two(double h, Vec & qs, Vec & vs)
+    {
+      uk[1].noalias() = flow_half_step * uk[0];
+      uk[1].noalias() += (0.5 * h) * (flow_half_step_v * nk[0]);
+      scatter(uk[1], qs, vs);
+    }
+
+    void stage_three(double h, Vec & qs, Vec & vs)
+    {
+      const Index n = Index(app_v.size());
+      uk[2].noalias() = flow_half_step * uk[0];
+      uk[2].tail(n) += (0.5 * h) * nk[1];
+      scatter(uk[2], qs, vs);
+    }
+
+    void stage_four(double h, Vec & qs, Vec & vs)
+    {
+      uk[3].noalias() = flow_step * uk[0];
+      uk[3].noalias() += h * (flow_half_step_v * nk[2]);
+      scatter(uk[3], qs, vs);
+    }
+
+    void stage_end(double h, Vec & qs, Vec & vs)
+    {
+      const Index n = Index(app_v.size());
+      uk[4].noalias() = flow_step * uk[0];
+      uk[4].noalias() += (h / 6.0) * (flow_step_v * nk[0]);
+      nk[1] += nk[2];
+      uk[4].noalias() += (h / 3.0) * (flow_half_step_v * nk[1]);
+      uk[4].tail(n) += (h / 6.0) * nk[3];
+      scatter(uk[4], qs, vs);
+    }
     Indices arm_v, app_q, app_v;
     Index n_base = 0;
     double dt = 0, time_constant = 0, rate_limit = 0, torque_limit = 0;
@@ -491,8 +608,9 @@ namespace spacebot
         base_wrench(qs, wrench);
         rhs.head(n_base) = wrench;
       }
+      passive_torque(qs, vs); // eq. (5)
       for (size_t i = 0; i < app_v.size(); ++i)
-        rhs[Index(n_base + Index(i))] = -K[Index(i)] * qs[app_q[i]] - D[Index(i)] * vs[app_v[i]]; // eq. (5)
+        rhs[Index(n_base + Index(i))] = tau_app[Index(i)];
       for (size_t i = 0, s = n_u; i < arm_v.size(); ++i)
         if (sat[i])
           rhs[Index(s++)] = tau_sat[Index(i)];
@@ -1600,7 +1718,7 @@ namespace spacebot
     Data data;
     pinocchio::FrameIndex fid;
     Indices arm_q, arm_v, app_q, app_v, measured, feedback_joints;
-    Vec K, D, true_feedback_scale;
+    Mat K, D, true_feedback;
     Mat xdot_des, x_des, base_pose; // base_pose: the true base position and rpy at each t_k (the motion capture's)
     Indices task_rows;
     double dt = 0, divergence_rate = 0, position_gain = 0;
@@ -1641,8 +1759,8 @@ namespace spacebot
         throw SpecError("control.arm_v: the controller's model has another number of arm joints than the plant");
       feedback_true = spec.control.feedback_true;
       feedback_joints = indices("control.feedback_joints", spec.control.feedback_joints, n_app);
-      true_feedback_scale = spec.control.true_feedback_scale;
-      expect_size("control.true_feedback_scale", true_feedback_scale.size(), Index(feedback_joints.size()));
+      true_feedback = spec.control.true_feedback;
+      expect_shape("control.true_feedback", true_feedback, Index(feedback_joints.size()), n_app);
       if (controller.appendage_joints() != 0 && Index(feedback_joints.size()) != controller.appendage_joints())
         throw SpecError("control.feedback_joints: need one plant joint per appendage joint of the controller's model");
       sensors = Sensors(spec.sensors, n_rows, n_arm, n_ft, dt);
@@ -1716,7 +1834,7 @@ namespace spacebot
       for (Index i = 0; i < n_ft; ++i) // the reaction on the base, −τ_f, about each measured joint
       {
         const Index j = measured[size_t(i)];
-        tau_true[i] = K[j] * phi_f[j] + D[j] * phidot_f[j];
+        tau_true[i] = K.row(j).dot(phi_f) + D.row(j).dot(phidot_f);
       }
       // the sensors, with the noise drawn for this row (the gyro rate is drawn but not used here)
       sensors.read(k, phi_m, phidot_m, attitude, tau_true);
@@ -1741,11 +1859,11 @@ namespace spacebot
           phidot_est[measured[size_t(i)]] = estimator.phidot[i];
         }
       }
-      for (size_t i = 0; i < feedback_joints.size(); ++i) // setup.TrialSetup.model_feedback
-      {
-        const Index j = feedback_joints[i];
-        feedback[Index(i)] = feedback_true ? phidot_f[j] * true_feedback_scale[Index(i)] : phidot_est[j];
-      }
+      if (feedback_true) // setup.TrialSetup.model_feedback
+        feedback.noalias() = true_feedback * phidot_f;
+      else
+        for (size_t i = 0; i < feedback_joints.size(); ++i)
+          feedback[Index(i)] = phidot_est[feedback_joints[i]];
       xdot_row = xdot_des.row(k).transpose();
       if (position_gain > 0.0) // end-point position feedback: x̂_e at the motion capture's pose and the encoders' φ_m
       {

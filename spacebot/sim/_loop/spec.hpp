@@ -88,10 +88,13 @@ namespace spacebot
   X(Ints, arm_v, "the arm joints' indices in v")                                                                     \
   X(Ints, app_q, "the appendage joints' indices in q")                                                               \
   X(Ints, app_v, "the appendage joints' indices in v")                                                               \
-  X(Vec, stiffness, "K_f of each appendage joint, eq. (5) [N m/rad]")                                                \
-  X(Vec, damping, "D_f of each appendage joint, eq. (5) [N m s/rad]")                                                \
+  X(Mat, stiffness, "K of eq. (5) over the appendage joints, n_app x n_app [N m/rad]")                               \
+  X(Mat, damping, "D of eq. (5) over the appendage joints, n_app x n_app [N m s/rad]")                               \
   X(long, n_base, "the base's velocity dimension (6 free-flyer, 3 planar)")                                          \
   X(long, substeps, "RK4 steps per control period")                                                                  \
+  X(Mat, flow_step, "exp(L h) of the chain's linear part L on (phi_f, phidot_f), 2 n_app square (plant.LinearFlow)")  \
+  X(Mat, flow_half_step, "exp(L h / 2), 2 n_app square")                                                             \
+  X(Mat, flow_gain, "M_c^-1 [K D], n_app x 2 n_app: minus L's acceleration rows")                                   \
   X(ServoSpec, servo, "the servo")                                                                                   \
   X(Vec, base_force_n, "3: the constant force on the base, world axes [N] (air-bearing drift)")                      \
   X(Vec, base_torque_nm, "3: the constant torque on the base, world axes [N m]")
@@ -133,7 +136,7 @@ namespace spacebot
   X(Ints, task_rows, "the rows of the 6-D end-point velocity the task controls")                                     \
   X(bool, feedback_true, "feed back the plant's true phidot_f (else the estimate)")                                  \
   X(Ints, feedback_joints, "per model appendage joint: the plant's phi_f index whose estimate it is fed")           \
-  X(Vec, true_feedback_scale, "per model appendage joint: the factor of that plant joint's true rate")              \
+  X(Mat, true_feedback, "the model's phidot_f from the plant's true phidot_f, n_model_app x n_app")               \
   X(bool, rate_from_command, "eq. (16)-(17) build on the previous command (rate_reference)")                         \
   X(LawSpec, law, "the law and its gains")                                                                           \
   X(double, position_gain_per_s, "K_p: the law is given xdot_des + K_p (x_des - x_hat) on the linear rows [1/s]")
