@@ -222,6 +222,20 @@ def authority_acceleration(gamma: float, grad_gamma: np.ndarray, cfg: Controller
     return (cfg.authority_gain_radps2 * authority_weight(gamma, cfg.authority_gamma) / norm) * grad_gamma
 
 
+def authority_gate(vibration_rms_radps: float, cfg: ControllerConfig) -> float:
+    """g ∈ [0, 1], the share of the authority term that acts: clamp(r / r_0 − 1, 0, 1)², r the RMS of the model's
+    estimated φ̇_f (:meth:`Controller.vibration_rms`), r_0 = ``cfg.authority_gate_radps``.
+
+    Zero up to r_0 (the estimate's noise at rest stays below it) with a zero slope there, full from 2 r_0 on:
+    the self-motion that keeps γ off zero runs while there is vibration to suppress and stops with it. r_0 = 0
+    leaves the term always on."""
+    r0 = cfg.authority_gate_radps
+    if r0 <= 0.0:
+        return 1.0
+    x = min(max(vibration_rms_radps / r0 - 1.0, 0.0), 1.0)
+    return x * x
+
+
 def authority_damper(
     rate: np.ndarray, gamma: float, grad_gamma: np.ndarray, P: np.ndarray, cfg: ControllerConfig
 ) -> np.ndarray:
@@ -470,6 +484,7 @@ class Controller:
         """The command of the previous :meth:`law` call, None before the first."""
         self._held_authority: AuthorityTerm | None = None  # φ̈_a and ∇γ, held for authority_update_steps periods
         self._authority_age = 0
+        self.vibration_ms = 0.0  # the authority gate's running mean square of φ̇_f [rad²/s²]
         self._fk_data = self.model_robot.model.createData()  # end_point()'s own (the model's stays untouched)
         self._fk_q = self.model_robot.initial_configuration()
 
@@ -477,6 +492,14 @@ class Controller:
         """Forget the previous command and the held authority term (a new trial)."""
         self.last_command = None
         self._held_authority, self._authority_age = None, 0
+        self.vibration_ms = 0.0
+
+    def vibration_rms(self, phidot_f: np.ndarray) -> float:
+        """The RMS of the model's estimated φ̇_f that :func:`authority_gate` reads [rad/s]: the running mean square
+        m ← m + α (|φ̇_f|² − m), α = min(1, Δt / ``authority_gate_time_s``), updated with this period's φ̇_f."""
+        alpha = min(1.0, self.dt / self.cfg.authority_gate_time_s)
+        self.vibration_ms += alpha * (float(np.dot(phidot_f, phidot_f)) - self.vibration_ms)
+        return math.sqrt(max(self.vibration_ms, 0.0))
 
     def reference_rate(self, phidot_m: np.ndarray) -> np.ndarray:
         """The φ̇_m of eq. (16)-(17): the previous command φ̇_m^d(k−1) with ``rate_reference = "command"``
@@ -554,16 +577,20 @@ class Controller:
             cmd = rigid_control(dyn, inp.xdot_des, cfg, self._rows)
         else:
             ref = self.reference_rate(inp.phidot_m)
+            n_app = self.model_robot.n_app
+            gate = authority_gate(self.vibration_rms(inp.phidot_f[:n_app]), cfg) if cfg.null_space == "authority" else 0.0
             if cfg.kind == "suppression":
                 cmd = suppression_control(dyn, ref, inp.phidot_f, self.dt, cfg)
             elif cfg.kind == "reactionless":
                 after = not inp.moving and cfg.null_space == "authority"  # eq. (18)'s authority term after t_f
-                a = self.held_authority(dyn, inp).acceleration if after else None  # no damper: see the law
+                a = gate * self.held_authority(dyn, inp).acceleration if after else None  # no damper: see the law
                 cmd = reactionless_control(
                     dyn, ref, inp.phidot_f, inp.xdot_des, inp.moving, self.dt, cfg, self._rows, a
                 )
             else:
                 a, grad = self.held_authority(dyn, inp) if cfg.null_space == "authority" else (None, None)
+                if a is not None:
+                    a = gate * a
                 cmd = simultaneous_control(dyn, ref, inp.phidot_f, inp.xdot_des, self.dt, cfg, self._rows, a, grad)
         limit = cfg.max_command_radps
         cmd = np.minimum(np.maximum(cmd, -limit), limit)  # a clip (ndarray.clip's wrapper costs more)

@@ -111,6 +111,20 @@ class AppendageEstimator:
         self._phi_prev, self._started = phi, True
         return phi.copy(), low_pass_step(self._b_col, self._a_col, self._z, rate)
 
+    def state(self) -> np.ndarray:
+        """What the next update builds on, flat: the last φ_f (n), then the filter's delay line (order × n)."""
+        return np.concatenate([self._phi_prev, self._z[:-1].ravel()])
+
+    def set_state(self, state: np.ndarray) -> None:
+        """Set :meth:`state` (as if updates had run before: the next one differences against it)."""
+        n = self.stiffness_nm_per_rad.size
+        state = np.asarray(state, dtype=float)
+        if state.shape != (n * (self.order + 1),):
+            raise StateError(f"the estimator's state has {n * (self.order + 1)} values, got {state.shape}")
+        self._phi_prev = state[:n].copy()
+        self._z[:-1] = state[n:].reshape(self.order, n)
+        self._started = True
+
     def group_delay_s(self, frequency_hz: float) -> float:
         """Group delay [s] of the whole φ̇_f path at ``frequency_hz``: filter plus backward difference.
 

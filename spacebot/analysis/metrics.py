@@ -65,7 +65,9 @@ class TrialMetrics:
         base_attitude_oscillation_rad: RMS over the last window of the base yaw (roll, pitch, yaw in 3-D:
             the norm) minus its centred moving average one appendage period long (which removes the
             drift), Fig. 9(f).
-        estimator_rms_error_radps: RMS of φ̇_f_est − φ̇_f (eq. 19) after the first 0.1 s, Fig. 9(d).
+        estimator_rms_error_radps: RMS of φ̇_f_est − φ̇_f (eq. 19) after the first 0.1 s, Fig. 9(d), in the
+            controller's model's coordinates (:attr:`~spacebot.sim.trial.Trial.phidot_f_model`: on the beam
+            plant the chain's root spring moment's rate over K_f).
         estimator_delay_s: lag in [0, 0.2] s maximising the correlation of φ̇_f_est with φ̇_f.
         duration_s: length of the record, t[-1] − t[0].
         momentum_drift_linear_kgmps: max over the record of |p − p(0)|, the total linear momentum
@@ -76,6 +78,8 @@ class TrialMetrics:
         tip_peak_during_move_m: max of the tip deflection over the same window.
         joint_travel_rad: the arm's joint travel, ∫ Σ_j |φ̇_m,j| dt over the whole record (trapezoidal
             rule): the sum over the arm joints of each joint's path length.
+        joint_travel_after_rad: the same from t_f on: what the arm travels once the end point holds.
+        mechanical_work_j: ∫ Σ_j |τ_m,j φ̇_m,j| dt over the whole record: the work the servos did.
         joint_rate_peak_radps: max over the record and the arm joints of |φ̇_m,j| (what a rate limit sees).
         goal_max_distance_last_2s_m: max over the last 2 s of the record of |x_e − goal|.
     """
@@ -98,6 +102,8 @@ class TrialMetrics:
     tip_rms_during_move_m: float
     tip_peak_during_move_m: float
     joint_travel_rad: float
+    joint_travel_after_rad: float
+    mechanical_work_j: float
     joint_rate_peak_radps: float
     goal_max_distance_last_2s_m: float
 
@@ -167,6 +173,16 @@ def joint_travel(t: np.ndarray, rates: np.ndarray) -> float:
         return math.nan
     speed = np.sum(np.abs(rates), axis=1)
     return float(np.sum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t)))
+
+
+def mechanical_work(t: np.ndarray, rates: np.ndarray, torques: np.ndarray) -> float:
+    """∫ Σ_j |τ_j φ̇_j| dt by the trapezoidal rule: the work the arm's servos did, whichever way it flowed [J];
+    NaN if empty."""
+    t = np.asarray(t, dtype=float)
+    if len(t) < 2:
+        return math.nan
+    power = np.sum(np.abs(_as_2d(rates) * _as_2d(torques)), axis=1)
+    return float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(t)))
 
 
 def _centred_moving_average_residual(signal: np.ndarray, n: int) -> tuple[np.ndarray, int]:
@@ -277,8 +293,8 @@ def trial_metrics(
     x_after = x_e[after]
     oscillation = _rms_norm(x_after - x_after.mean(axis=0)) if len(x_after) else math.nan
 
-    phidot_f = _as_2d(trial.phidot_f)
-    phidot_f_est = _as_2d(trial.phidot_f_est)
+    phidot_f = _as_2d(trial.phidot_f_model)  # in the model's coordinates, as the estimate is
+    phidot_f_est = _as_2d(trial.phidot_f_est_model)
     momentum = np.asarray(trial.momentum, dtype=float)
     drift = np.abs(momentum - momentum[0]).max(axis=0)
     tip = _as_2d(trial.tip_deflection)
@@ -304,6 +320,8 @@ def trial_metrics(
         tip_rms_during_move_m=_rms_norm(tip[move]),
         tip_peak_during_move_m=_max_norm(tip[move]),
         joint_travel_rad=joint_travel(t, phidot_m),
+        joint_travel_after_rad=joint_travel(t[after], phidot_m[after]),
+        mechanical_work_j=mechanical_work(t, phidot_m, _as_2d(trial.tau_m)),
         joint_rate_peak_radps=float(np.max(np.abs(phidot_m))) if phidot_m.size else math.nan,
         goal_max_distance_last_2s_m=_max_norm(x_e[last_hold] - goal),
     )
@@ -435,6 +453,7 @@ _DISPLAY_UNITS: tuple[tuple[str, str, float], ...] = (
     ("_radps", "rad/s", 1.0),
     ("_rad", "deg", 180.0 / math.pi),
     ("_m", "mm", 1e3),
+    ("_j", "J", 1.0),
 )
 _DISPLAY_OVERRIDES: dict[str, tuple[str, float]] = {
     "estimator_delay_s": ("ms", 1e3),
@@ -737,13 +756,48 @@ def _joints(n: int) -> str:
     return f"{n} virtual joint{'s' if n != 1 else ''}"
 
 
-def experiment_description(config: TrialConfig, robot: SpaceRobot) -> str:
-    """On which plant a trial runs, in one line: the plant's appendage, the servo, the sensors, and the
-    controller's model (``robot``: the robot the controller and the estimator use), e.g. ``plant: beam
-    (N = 4 virtual joints), servo velocity-loop 20 Hz, sensors lab; control model: 1 virtual joint``."""
+def law_description(config: TrialConfig) -> str:
+    """The control law of a trial in words, e.g. ``eq. (18), authority null space (gated), eq. (17) on the
+    previous command, φ̇_f from eq. (19) at 2 Hz``."""
+    c = config.controller
+    if c.kind in ("rigid", "shaped"):
+        law = "eq. (25) on the rigid model" + (f", the quintic {c.shaper.upper()}-shaped" if c.kind == "shaped" else "")
+    else:
+        if c.kind == "suppression":
+            law = "eq. (17) alone"
+        elif c.kind == "reactionless":
+            law = "reaction null space (ref. [6]) during the move, then eq. (18)"
+        else:
+            law = "eq. (18)"
+        if c.kind != "suppression":
+            if c.null_space == "authority":
+                gate = ", gated" if c.authority_gate_radps > 0.0 else ""
+                law += f", authority null space (k_a = {c.authority_gain_radps2:g}{gate})"
+            else:
+                law += ", the paper's null space"
+        reference = "the previous command" if c.rate_reference == "command" else "the measured rate"
+        law += f", eq. (17) on {reference}, D_c = {c.D_c:g}, D_q = {c.D_q:g}"
+        if c.feedback == "true":
+            law += ", the true φ̇_f"
+        elif config.estimator.kind == "observer":
+            law += ", φ̇_f from the modal observer"
+        else:
+            law += f", φ̇_f from eq. (19) at {config.estimator.cutoff_hz:g} Hz"
+    if c.position_gain_per_s > 0.0:
+        law += f", end-point position feedback K_p = {c.position_gain_per_s:g} /s"
+    return law
+
+
+def experiment_description(config: TrialConfig, robot: SpaceRobot, law: str = "law") -> str:
+    """On which plant a trial runs and under which law, in one line: the plant's appendage, the servo, the
+    sensors, the controller's model (``robot``: the robot the controller and the estimator use) and, after
+    ``law``, :func:`law_description`, e.g. ``plant: beam (N = 4 virtual joints, ζ = 0.5 %), servo velocity-loop
+    20 Hz, sensors lab; control model: 1 virtual joint; law: eq. (18), ...``."""
     model = _joints(robot.n_app)
     if config.plant.appendage == "beam":
-        plant = f"beam (N = {config.plant.beam_joints} virtual joints)"
+        ratio = config.plant.beam_damping_ratio
+        zeta = f"{100 * ratio:g} %" if isinstance(ratio, float) else "/".join(f"{100 * z:g}" for z in ratio) + " %"
+        plant = f"beam (N = {config.plant.beam_joints} virtual joints, ζ = {zeta})"
     else:
         plant = f"the control model ({model})"
     servo: str = config.servo.model
@@ -751,7 +805,10 @@ def experiment_description(config: TrialConfig, robot: SpaceRobot) -> str:
         servo = f"lag {config.servo.time_constant_s * 1e3:g} ms"
     elif servo == "velocity-loop":
         servo = f"velocity-loop {config.servo.bandwidth_hz:g} Hz"
-    return f"plant: {plant}, servo {servo}, sensors {config.sensors.preset}; control model: {model}"
+    return (
+        f"plant: {plant}, servo {servo}, sensors {config.sensors.preset}; control model: {model}; "
+        f"{law}: {law_description(config)}"
+    )
 
 
 EVERY_CONTROLLER = "every"

@@ -8,6 +8,7 @@ work headless and leave no global state; show one in a notebook by leaving it as
 from __future__ import annotations
 
 import math
+import textwrap
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Literal
@@ -153,18 +154,20 @@ def fig9(
     ax_c.set(title="(c) end-point velocities", ylabel="ẋ_e [m/s]")
     _style_legend(ax_c, _axis_entries())
 
-    # (d) virtual-joint rate: true (i), true (ii), estimate of (ii).
+    # (d) virtual-joint rate: true (i), true (ii), estimate of (ii), in the model's coordinates (on the beam plant
+    # the chain's equivalent one-joint rate, its root spring moment's rate over K_f, which eq. 19 estimates)
     for (trial, style), colour in zip(pairs, SINGLE_COLOURS, strict=True):
-        ax_d.plot(trial.t, np.asarray(trial.phidot_f, dtype=float)[:, 0], color=colour, linestyle=style)
+        ax_d.plot(trial.t, trial.phidot_f_model[:, 0], color=colour, linestyle=style)
     ax_d.plot(
         simultaneous.t,
-        np.asarray(simultaneous.phidot_f_est, dtype=float)[:, 0],
+        simultaneous.phidot_f_est_model[:, 0],
         color=ESTIMATE_COLOUR,
         linewidth=0.7,
         alpha=0.8,
         zorder=1.5,  # under the true rates, which stay readable through the noise
     )
-    ax_d.set(title="(d) virtual-joint rate", ylabel="φ̇_f [rad/s]")
+    chain = len(simultaneous.meta.appendage_joints) > len(simultaneous.meta.model_appendage_joints) > 0
+    ax_d.set(title="(d) virtual-joint rate" + (" (the beam's root moment / K_f)" if chain else ""), ylabel="φ̇_f [rad/s]")
     _style_legend(ax_d, [_colour_entry(ESTIMATE_COLOUR, "(ii) estimate, eq. (19)", linewidth=0.8)])
 
     # (e) end-point position from the start of the desired path, with the desired path.
@@ -191,6 +194,15 @@ def fig9(
     return _finish_panels(fig, axes, [rigid, simultaneous], t_f, path)
 
 
+SUBTITLE_WIDTH = 150
+"""Characters per line of a figure's subtitle (the experiment: plant, servo, sensors, model, law)."""
+
+
+def _wrapped(text: str) -> str:
+    """``text`` broken into lines of at most :data:`SUBTITLE_WIDTH` characters, at spaces."""
+    return textwrap.fill(text, SUBTITLE_WIDTH)
+
+
 def _six_panels(
     rigid: Trial, simultaneous: Trial, title: str, figsize: tuple[float, float], subtitle: str = ""
 ) -> tuple[Figure, np.ndarray, tuple[tuple[Trial, LineStyleType], ...]]:
@@ -198,7 +210,7 @@ def _six_panels(
     (trial, line style) pairs (i), (ii)."""
     fig = _new_figure(figsize)
     text = f"{title}: (i) end-point control on the rigid model, (ii) simultaneous control"
-    fig.suptitle(f"{text}\n{subtitle}" if subtitle else text, fontsize="medium")
+    fig.suptitle(f"{text}\n{_wrapped(subtitle)}" if subtitle else text, fontsize="medium")
     axes = fig.subplots(3, 2, sharex=True)
     return fig, axes, ((rigid, RIGID_STYLE), (simultaneous, SIMULTANEOUS_STYLE))
 
@@ -439,7 +451,7 @@ def controllers_figure(
     t_f = trial_t_f(first) if t_f is None else float(t_f)
     fig = _new_figure(figsize)
     title = f"{len(trials)} controller(s) on one experiment: {', '.join(trials)}"
-    fig.suptitle(f"{title}\n{subtitle}" if subtitle else title, fontsize="medium")
+    fig.suptitle(f"{title}\n{_wrapped(subtitle)}" if subtitle else title, fontsize="medium")
     axes = fig.subplots(2, 2, sharex=True)
     (ax_a, ax_b), (ax_c, ax_d) = axes
     planar = not is_3d(first)

@@ -23,7 +23,12 @@ from spacebot.errors import OutputPathError, SpacebotError
 from spacebot.sim.sensors import SENSOR_PRESET_NAMES
 
 DEFAULT_OUT = Path("runs")
-PLUGGED_COMMANDS: tuple[str, ...] = ("spacebot.apps.cli_sweep", "spacebot.apps.cli_robots", "spacebot.apps.cli_bench")
+PLUGGED_COMMANDS: tuple[str, ...] = (
+    "spacebot.apps.cli_sweep",
+    "spacebot.apps.cli_robots",
+    "spacebot.apps.cli_bench",
+    "spacebot.apps.cli_stability",
+)
 """Modules whose ``add_commands(subparsers)`` adds more commands (one module per command group)."""
 
 
@@ -40,6 +45,17 @@ def _add_trial_options(p: argparse.ArgumentParser, *, controller: bool) -> None:
             help="control law: rigid (eq. 25), simultaneous (eq. 18), suppression alone (eq. 17), shaped (eq. 25 on "
             "the input-shaped profile), reactionless (reaction null-space control) (default: the config's, simultaneous)",
         )
+    _add_config_options(p)
+    p.add_argument("--out", type=Path, default=None, metavar="DIR", help="output folder (default: runs/<command>)")
+    p.add_argument(
+        "--quiet", action="store_true", help="no progress bar and no metrics table (warnings and errors still show)"
+    )
+    _add_view_options(p, live=True)
+
+
+def _add_config_options(p: argparse.ArgumentParser) -> None:
+    """The options that make a trial's config (:func:`_config_from`): --robot, --ideal, --config, --duration,
+    --sensors, --set."""
     p.add_argument(
         "--robot",
         default=None,
@@ -53,7 +69,7 @@ def _add_trial_options(p: argparse.ArgumentParser, *, controller: bool) -> None:
         action="store_true",
         help="the idealised case: plant = the controller's model (one virtual joint), ideal servo, ideal sensors; "
         "applied over the robot's defaults, under --config and --set (default: the experiment as the paper ran it: "
-        "beam plant, servo that lags, lab sensors)",
+        "beam plant, a geared servo's velocity loop, lab sensors)",
     )
     p.add_argument("--config", type=Path, default=None, help="TOML file with a trial config (see scripts/*.toml)")
     p.add_argument(
@@ -73,11 +89,6 @@ def _add_trial_options(p: argparse.ArgumentParser, *, controller: bool) -> None:
         metavar="KEY=VALUE",
         help="override any config value, e.g. --set controller.D_c=2.0 --set estimator.cutoff_hz=8 (repeatable)",
     )
-    p.add_argument("--out", type=Path, default=None, metavar="DIR", help="output folder (default: runs/<command>)")
-    p.add_argument(
-        "--quiet", action="store_true", help="no progress bar and no metrics table (warnings and errors still show)"
-    )
-    _add_view_options(p, live=True)
 
 
 def _add_view_options(p: argparse.ArgumentParser, *, live: bool) -> None:
@@ -514,6 +525,7 @@ def _compare_controllers(args: argparse.Namespace, kinds: tuple[str, ...]) -> in
         evaluate_baseline_targets,
         experiment_description,
         format_claim,
+        law_description,
         rest_trial_config,
         trial_metrics,
     )
@@ -530,8 +542,10 @@ def _compare_controllers(args: argparse.Namespace, kinds: tuple[str, ...]) -> in
     ]
     check_output_folder(out, names)
     robot = _load_robot(configs[kinds[0]])
-    experiment = experiment_description(configs[kinds[0]], robot)  # the same plant, servo and sensors for all
+    experiment = experiment_description(configs[kinds[0]], robot, law=f"{kinds[0]}'s law")  # one plant for all
     print(experiment, flush=True)
+    for kind in kinds[1:]:
+        print(f"{kind}'s law: {law_description(configs[kind])}", flush=True)
     shapers = {kind: _shaper_line(configs[kind], robot) for kind in kinds}
     for kind, line in shapers.items():
         if line:
@@ -576,20 +590,16 @@ def _compare_controllers(args: argparse.Namespace, kinds: tuple[str, ...]) -> in
 
 
 def _compare_pair(args: argparse.Namespace) -> int:
-    from spacebot.analysis.clearance import trial_clearance
     from spacebot.analysis.metrics import (
         DEFAULT_TARGETS,
         IDEAL_TARGETS,
-        ClaimResult,
-        claim_results,
         comparison_table,
-        evaluate_targets,
         experiment_description,
         format_claim,
         rest_trial_config,
-        trial_metrics,
     )
     from spacebot.analysis.plots import fig9
+    from spacebot.analysis.verdict import experiment_verdict
     from spacebot.sim.setup import plant_robot
 
     out = args.out or DEFAULT_OUT / "compare"
@@ -600,38 +610,19 @@ def _compare_pair(args: argparse.Namespace) -> int:
     names = [*(f"{kind}.npz" for kind in (*kinds, "rest")), "fig9.png", "metrics.json"]
     check_output_folder(out, names)
     robot = _load_robot(configs["rigid"])
-    experiment = experiment_description(configs["simultaneous"], robot)
+    experiment = experiment_description(configs["simultaneous"], robot, law="law of (ii)")
     print(experiment, flush=True)
     # one after the other; with --view (i) and (ii) side by side, run at the same time so that they move in step
     trials, robots = _run_all(args, [(k, configs[k], out / f"{k}.npz", labels[k]) for k in kinds], robot)
     # the floor of "the arm keeps moving": (ii)'s law with the end point at rest, same plant, sensors, seed
     rest = _run_and_save(rest_config, out / "rest.npz", labels["rest"], args.quiet, robot=robot)
-    metrics = {kind: trial_metrics(trial) for kind, trial in trials.items()}
-    metrics["rest"] = trial_metrics(rest)
+    plants = {kind: plant_robot(configs[kind], robots[kind]) for kind in kinds}
+    verdict = experiment_verdict(trials, rest, plants, IDEAL_TARGETS if args.ideal else DEFAULT_TARGETS)
+    metrics, clearances, claims, targets = verdict.metrics, verdict.clearances, verdict.claims, verdict.targets
     for kind in kinds:
         _warn_undefined(labels[kind], trials[kind], metrics[kind])
     # of the rest trial only the arm's rate is read (its appendage is still: an estimator delay is undefined)
     _warn_undefined(labels["rest"], rest, metrics["rest"], only=("arm_rate_rms_after_radps",))
-    claims = list(claim_results(metrics["rigid"], metrics["simultaneous"], metrics["rest"]))
-    # the bodies that must not touch, with the plant's geometry: a penetrating trial fails this claim
-    clearances = {kind: trial_clearance(trials[kind], plant_robot(configs[kind], robots[kind])) for kind in kinds}
-    penetrating = any(c.penetrating for c in clearances.values())
-    min_clearance_m = min(c.min_clearance_m for c in clearances.values())
-    claims.append(
-        ClaimResult(
-            "no_body_penetrates_another",
-            not penetrating,
-            f"min clearance {min_clearance_m * 1e3:.2f} mm ((i) {clearances['rigid'].min_clearance_m * 1e3:.2f}, "
-            f"(ii) {clearances['simultaneous'].min_clearance_m * 1e3:.2f})",
-        )
-    )
-    targets = evaluate_targets(
-        IDEAL_TARGETS if args.ideal else DEFAULT_TARGETS,
-        metrics["rigid"],
-        metrics["simultaneous"],
-        penetrating=penetrating,
-        min_clearance_m=min_clearance_m,
-    )
     target_title = f"targets (issue: {'idealised' if args.ideal else 'default'} experiment)"
     fig9(trials["rigid"], trials["simultaneous"], path=out / "fig9.png", subtitle=experiment)
     doc: dict[str, Any] = {"experiment": experiment}
@@ -729,12 +720,15 @@ def build_parser() -> argparse.ArgumentParser:
         "compare",
         help="run the paper's experiment: (i) rigid-model vs. (ii) simultaneous control, Fig. 9 and metrics",
         description="Run experiments (i) end-point control on the fully rigid model (eq. 25) and (ii) "
-        "simultaneous end-point and vibration-suppression control (eq. 18), and the rest trial ((ii) with the end "
-        "point at rest: the floor of 'the arm keeps moving'); write rigid.npz, simultaneous.npz, rest.npz, "
-        "fig9.png and metrics.json, and print the plant, the comparison, the claims with their margins and the "
-        "targets. By default the experiment as the paper ran it (the paper robot's defaults: beam plant, servo "
-        "that lags, lab sensors; the controller's model one virtual joint); --ideal: plant = model, ideal servo "
-        "and sensors. Exit status 0 whether or not the claims hold (it is a report); 2 for a bad input.",
+        "simultaneous end-point and vibration-suppression control (eq. 18 with the configured null space: the "
+        "experiment's default adds the authority term, gated on the vibration, and builds eq. 17 on the previous "
+        "command), and the rest trial ((ii) with the end point at rest: the floor of 'the arm keeps moving'); write "
+        "rigid.npz, simultaneous.npz, rest.npz, fig9.png and metrics.json, and print the plant and the law, the "
+        "comparison, the claims with their margins and the targets. By default the experiment as the paper ran it "
+        "(the paper robot's defaults: the beam plant with its four modes, a geared servo's velocity loop, lab "
+        "sensors; the controller's model one virtual joint); --ideal: plant = model, ideal servo and sensors. "
+        "`spacebot stability` tells whether the loop is stable and by how much. Exit status 0 whether or not the "
+        "claims hold (it is a report); 2 for a bad input.",
     )
     _add_trial_options(p, controller=False)
     p.add_argument(

@@ -142,6 +142,13 @@ PAPER_TRIAL_DEFAULTS: Mapping[str, Any] = MappingProxyType(
         # singularity where γ = 0 and the suppression vanishes: the authority term keeps γ away from zero
         # (spacebot.control.authority_acceleration); controller.null_space = "paper" is the literal eq. (18)
         "controller.null_space": "authority",
+        # the beam's second mode (12 Hz) reaches the F/T sensor too: eq. (19)'s filter at 2 Hz passes 3 % of it
+        # (5 Hz: 17 %), whose feedback with its phase otherwise undamps that mode (`spacebot stability`); the paper
+        # "experimentally regulated the filtering level" (Sec. IV.D)
+        "estimator.cutoff_hz": 2.0,
+        # the suppression loop's rate γ D_c / Ĥ_f held to 0.3 Hz, well inside that filter's band, so that its lag
+        # leaves the first mode well damped and the self-motion it commands stays small
+        "controller.authority_bandwidth_hz": 0.3,
     }
 )
 """The paper's experiment as the paper ran it (Sec. IV): dotted trial-config keys that differ from

@@ -322,6 +322,19 @@ class ControllerConfig(_Validated):
     )
     """Where the null space is nearly normal to ∇γ (|P ∇γ| small) the damper's correction, shortfall / |P ∇γ|, would
     be large: it is scaled down to this size and the bound on γ̇ is then met only in part."""
+    authority_gate_radps: float = _num(
+        0.01,
+        0.0,
+        doc="the RMS of the estimated φ̇_f below which the authority term is off, fully on at twice it [rad/s] "
+        "(0: always on; null_space = authority)",
+    )
+    """The authority term keeps the null space able to suppress: where there is nothing to suppress it only moves
+    the arm. Gated on the vibration the estimator sees (:func:`spacebot.control.authority_gate`), it stops with
+    the vibration. 0.01 rad/s is 2.5 times the estimate's RMS at rest with the lab sensors and a 2 Hz cutoff
+    (0.004 rad/s) and 0.4 times its RMS while the paper's move shakes the appendage (0.026 rad/s)."""
+    authority_gate_time_s: float = _num(
+        0.5, 0.0, lo_open=True, doc="time constant of the gate's running mean square of φ̇_f [s] (null_space = authority)"
+    )
     authority_update_steps: int = _num(
         25,
         1,

@@ -363,6 +363,8 @@ def law_spec(cfg: Any) -> Any:
         authority_gamma_floor=float(cfg.authority_gamma_floor),
         authority_damper_time_s=float(cfg.authority_damper_time_s),
         authority_damper_max_radps=float(cfg.authority_damper_max_radps),
+        authority_gate_radps=float(cfg.authority_gate_radps),
+        authority_gate_time_s=float(cfg.authority_gate_time_s),
         authority_bandwidth_hz=float(cfg.authority_bandwidth_hz),
         gamma_gradient_step=float(GAMMA_GRADIENT_STEP),
         row_pinv_eps=float(ROW_PINV_EPS),

@@ -35,79 +35,100 @@ equation (:mod:`spacebot.dynamics`, :mod:`spacebot.control`, :mod:`spacebot.esti
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
 
 from spacebot.control import ControlInput, position_feedback
-from spacebot.model.robot import index_slice
 from spacebot.sim.setup import DIVERGENCE_RATE, Progress, TrialSetup
 
 
-def run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[float, np.ndarray], None] | None) -> None:
-    """The reference loop: at each t_k sense, estimate, evaluate the model, apply the law, step the plant; log."""
-    robot, plant, controller, estimator, sensors = s.robot, s.plant, s.controller, s.estimator, s.sensors
-    kalman, measured = s.observer, s.measured
-    model, data, fid = robot.model, robot.model.createData(), robot.end_point_frame_id
-    dt, log = s.config.control_period_s, s.log.arrays
-    arm_q, arm_v = index_slice(robot.arm_q), index_slice(robot.arm_v)  # views
-    sensors.reset()  # the encoders' rate window and the offsets' walks start with this trial
-    # the observer's inputs over the last period: the ideal servo's φ̈_m, and Ĥ_fm, ĉ_f of the last model
+@dataclass
+class LoopMemory:
+    """What the reference loop itself carries from one control instant to the next (the parts carry their own
+    state): the observer's inputs over the last period, the ideal servo's φ̈_m and Ĥ_fm, ĉ_f of the last model,
+    and the true base poses the motion capture's frames are taken from (position feedback only)."""
+
     arm_accel: np.ndarray | None = None
     coupling: np.ndarray | None = None
     c_hat_f: np.ndarray | None = None
     last_cmd: np.ndarray | None = None
+    base_pose: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
+
+    @classmethod
+    def of(cls, s: TrialSetup) -> LoopMemory:
+        gain = s.config.controller.position_gain_per_s
+        return cls(base_pose=np.zeros((s.n_rows if gain > 0.0 else 0, 6)))
+
+
+def control_instant(s: TrialSetup, k: int, memory: LoopMemory, data: pin.Data) -> np.ndarray:
+    """Control instant t_k: sense, estimate, evaluate the model, apply the law; log row k; the command φ̇_m^d.
+
+    ``data`` is the plant model's scratch data (the truth's kinematics)."""
+    robot, plant, controller, estimator, sensors = s.robot, s.plant, s.controller, s.estimator, s.sensors
+    kalman, measured, log, dt = s.observer, s.measured, s.log.arrays, s.config.control_period_s
+    model, fid = robot.model, robot.end_point_frame_id
+    q, v = plant.q, plant.v
+    # the truth at t_k: the end point, the base's attitude and rate, the moment on each F/T sensor
+    momentum = pin.computeCentroidalMomentum(model, data, q, v).vector  # with the kinematics of (q, v)
+    x_e = pin.updateFramePlacement(model, data, fid).translation
+    xdot_e = pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED).linear
+    attitude = pin.rpy.matrixToRpy(data.oMi[1].rotation)
+    omega_world = pin.getVelocity(model, data, 1, pin.LOCAL_WORLD_ALIGNED).angular  # the gyroscope's rate
+    tau_ft = -plant.passive_torque(q, v)[measured]  # the reaction on the base, −τ_f of eq. (5)
+
+    # sense (the encoders, the gyroscope, the F/T sensors)
+    read = sensors.read(q[robot.arm_q], v[robot.arm_v], attitude, omega_world, tau_ft, noise=s.noise[k])
+
+    # estimate φ_f, φ̇_f: eq. (19) for the measured joints (the others fed back as zero), or the observer
+    if kalman is not None:
+        phi_f_est, phidot_f_est = kalman.update(
+            read.tau_ft, arm_accel=memory.arm_accel, coupling=memory.coupling, c_hat_f=memory.c_hat_f
+        )
+    else:
+        phi_f_est, phidot_f_est = np.zeros(robot.n_app), np.zeros(robot.n_app)
+        phi_f_est[measured], phidot_f_est[measured] = estimator.update(read.tau_ft)
+    feedback = s.model_feedback(v, phidot_f_est)  # φ̇_f of the controller's model
+    xdot_des = s.xdot_des_next[k]
     gain = s.config.controller.position_gain_per_s
-    # the true base position and attitude at each t_k, the motion capture's frames (position feedback only)
-    base_pose = np.zeros((s.n_rows if gain > 0.0 else 0, 6))
+    if gain > 0.0:  # end-point position feedback: x̂_e at the motion capture's base pose and the encoders' φ_m
+        memory.base_pose[k, :3], memory.base_pose[k, 3:] = data.oMi[1].translation, attitude
+        frame = memory.base_pose[s.mocap.source[k]]
+        position, base_rpy = sensors.mocap_read(frame[:3], frame[3:], s.mocap.noise[k])
+        x_hat = controller.end_point(position, base_rpy, read.phi_m)
+        xdot_des = position_feedback(xdot_des, s.x_des_next[k], x_hat, gain, controller.task_rows)
+    inp = ControlInput(read.base_attitude, read.phi_m, read.phidot_m, feedback, xdot_des, moving=bool(s.moving[k]))
+
+    # the model (eq. 6-11) and the law (eq. 17, 18 or 25)
+    dyn = controller.dynamics(inp)
+    cmd = controller.law(dyn, inp)
+    if kalman is not None:
+        if dyn.H_hat_fm.shape[0] == robot.n_app:  # the rigid model has no Ĥ_fm: keep the initial one
+            memory.coupling, memory.c_hat_f = dyn.H_hat_fm, dyn.c_hat_f
+            kalman.set_inertia(dyn.H_hat_f)  # Ĥ_f follows the arm: the modes' frequencies move
+        # φ̇_m at the start of the period: the ideal servo reached the previous command, so the
+        # command itself, not the encoders' noisy rate (whose noise / Δt would swamp φ̈_m)
+        memory.arm_accel = (cmd - (read.phidot_m if memory.last_cmd is None else memory.last_cmd)) / dt
+        memory.last_cmd = cmd
+
+    log["q"][k], log["v"][k], log["x_e"][k], log["xdot_e"][k] = q, v, x_e, xdot_e
+    log["phi_f_est"][k], log["phidot_f_est"][k], log["tau_ft"][k] = phi_f_est, phidot_f_est, read.tau_ft
+    log["base_attitude"][k], log["qdot_m_cmd"][k], log["momentum"][k] = attitude, cmd, momentum
+    return cmd
+
+
+def run_python(s: TrialSetup, progress: Progress | None, observer: Callable[[float, np.ndarray], None] | None) -> None:
+    """The reference loop: at each t_k sense, estimate, evaluate the model, apply the law (:func:`control_instant`),
+    step the plant; log."""
+    plant, log, dt = s.plant, s.log.arrays, s.config.control_period_s
+    data = s.robot.model.createData()
+    s.sensors.reset()  # the encoders' rate window and the offsets' walks start with this trial
+    memory = LoopMemory.of(s)
     for k in range(s.n_rows):
-        q, v = plant.q, plant.v
-        # the truth at t_k: the end point, the base's attitude and rate, the moment on each F/T sensor
-        momentum = pin.computeCentroidalMomentum(model, data, q, v).vector  # with the kinematics of (q, v)
-        x_e = pin.updateFramePlacement(model, data, fid).translation
-        xdot_e = pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED).linear
-        attitude = pin.rpy.matrixToRpy(data.oMi[1].rotation)
-        omega_world = pin.getVelocity(model, data, 1, pin.LOCAL_WORLD_ALIGNED).angular  # the gyroscope's rate
-        tau_ft = -plant.passive_torque(q, v)[measured]  # the reaction on the base, −τ_f of eq. (5)
-
-        # sense (the encoders, the gyroscope, the F/T sensors)
-        read = sensors.read(q[arm_q], v[arm_v], attitude, omega_world, tau_ft, noise=s.noise[k])
-
-        # estimate φ_f, φ̇_f: eq. (19) for the measured joints (the others fed back as zero), or the observer
-        if kalman is not None:
-            phi_f_est, phidot_f_est = kalman.update(
-                read.tau_ft, arm_accel=arm_accel, coupling=coupling, c_hat_f=c_hat_f
-            )
-        else:
-            phi_f_est, phidot_f_est = np.zeros(robot.n_app), np.zeros(robot.n_app)
-            phi_f_est[measured], phidot_f_est[measured] = estimator.update(read.tau_ft)
-        feedback = s.model_feedback(v, phidot_f_est)  # φ̇_f of the controller's model
-        xdot_des = s.xdot_des_next[k]
-        if gain > 0.0:  # end-point position feedback: x̂_e at the motion capture's base pose and the encoders' φ_m
-            base_pose[k, :3], base_pose[k, 3:] = data.oMi[1].translation, attitude
-            frame = base_pose[s.mocap.source[k]]
-            position, base_rpy = sensors.mocap_read(frame[:3], frame[3:], s.mocap.noise[k])
-            x_hat = controller.end_point(position, base_rpy, read.phi_m)
-            xdot_des = position_feedback(xdot_des, s.x_des_next[k], x_hat, gain, controller.task_rows)
-        inp = ControlInput(read.base_attitude, read.phi_m, read.phidot_m, feedback, xdot_des, moving=bool(s.moving[k]))
-
-        # the model (eq. 6-11) and the law (eq. 17, 18 or 25)
-        dyn = controller.dynamics(inp)
-        cmd = controller.law(dyn, inp)
-        if kalman is not None:
-            if dyn.H_hat_fm.shape[0] == robot.n_app:  # the rigid model has no Ĥ_fm: keep the initial one
-                coupling, c_hat_f = dyn.H_hat_fm, dyn.c_hat_f
-                kalman.set_inertia(dyn.H_hat_f)  # Ĥ_f follows the arm: the modes' frequencies move
-            # φ̇_m at the start of the period: the ideal servo reached the previous command, so the
-            # command itself, not the encoders' noisy rate (whose noise / Δt would swamp φ̈_m)
-            arm_accel = (cmd - (read.phidot_m if last_cmd is None else last_cmd)) / dt
-            last_cmd = cmd
-
-        log["q"][k], log["v"][k], log["x_e"][k], log["xdot_e"][k] = q, v, x_e, xdot_e
-        log["phi_f_est"][k], log["phidot_f_est"][k], log["tau_ft"][k] = phi_f_est, phidot_f_est, read.tau_ft
-        log["base_attitude"][k], log["qdot_m_cmd"][k], log["momentum"][k] = attitude, cmd, momentum
+        cmd = control_instant(s, k, memory, data)
         s.log.n = k + 1
-        if diverged(v, cmd):
+        if diverged(plant.v, cmd):
             raise s.diverged(k)
         if k == s.n_rows - 1:  # the last instant is logged, not stepped
             log["tau_m"][k] = log["tau_m"][k - 1] if k else 0.0

@@ -300,6 +300,12 @@ SENSOR_PRESET_NAMES: tuple[str, ...] = tuple(SENSOR_PRESETS)
 """The names of :data:`SENSOR_PRESETS`, for the config's and the CLI's choices."""
 
 
+def noise_free(params: SensorParams) -> SensorParams:
+    """``params`` with every channel exact (no noise, offset, quantum or drift) and an exact motion capture at
+    every instant, keeping what shapes the signals' dynamics: the encoders' differencing window."""
+    return SensorParams(encoder_rate_window=params.encoder_rate_window)
+
+
 def preset(name: str) -> SensorParams:
     """The sensor set called ``name`` in :data:`SENSOR_PRESETS`."""
     try:
@@ -501,6 +507,17 @@ class SensorSuite:
             values[rate] = imperfect_channel(differenced, self.params.encoder_rate, disturbance[rate])
         return SensorReadings(values[:n], values[n : 2 * n], values[2 * n : 2 * n + 3],
                               values[2 * n + 3 : 2 * n + 6], values[2 * n + 6 :])  # fmt: skip
+
+    def encoder_window(self) -> np.ndarray:
+        """The encoders' last N angle readings, oldest first (N × n_arm; empty before the first read or without
+        a differenced rate): the state the differenced rate carries from one read to the next."""
+        return np.roll(self._window, -self._oldest, axis=0) if len(self._window) else self._window.copy()
+
+    def set_encoder_window(self, angles: np.ndarray) -> None:
+        """Replace the window of :meth:`encoder_window` (oldest first), after a first read has set the shapes."""
+        if self._shape is None or angles.shape != (self.params.encoder_rate_window, self._shape[0]):
+            raise ParameterError(f"the encoder window is N × n_arm, read once first; got {np.shape(angles)}")
+        self._window, self._oldest = np.array(angles, dtype=float), 0
 
     def _start(self, n_arm: int, n_app: int) -> None:
         """The state before the first read of ``n_arm`` arm joints and ``n_app`` F/T values."""

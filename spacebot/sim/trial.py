@@ -89,6 +89,27 @@ class Trial:
         return float(self.t[1] - self.t[0]) if len(self.t) > 1 else float("nan")
 
     @property
+    def phidot_f_model(self) -> np.ndarray:
+        """The plant's true φ̇_f in the coordinates of the controller's model, T φ̇_f (``meta.model_rate_map``),
+        N × the model's appendage joints: on the beam plant the equivalent one-joint rate, the chain's root spring
+        moment's rate over K_f (what eq. 19 estimates); the plant's own rates where the plant is the model."""
+        rates = np.asarray(self.phidot_f, dtype=float).reshape(len(self.t), -1)
+        if not self.meta.model_rate_map:
+            return rates
+        return rates @ np.asarray(self.meta.model_rate_map, dtype=float).T
+
+    @property
+    def phidot_f_est_model(self) -> np.ndarray:
+        """The estimates fed back for the model's appendage joints, N × the model's appendage joints: the measured
+        joints' (in ``meta.measured_appendage_joints`` order) where the plant's joints are not the model's, every
+        joint's (zero where no sensor reads) where they are."""
+        estimate = np.asarray(self.phidot_f_est, dtype=float).reshape(len(self.t), -1)
+        model, plant = self.meta.model_appendage_joints, self.meta.appendage_joints
+        if not model or tuple(model) == tuple(plant):
+            return estimate
+        return estimate[:, [plant.index(name) for name in self.meta.measured_appendage_joints]]
+
+    @property
     def controller(self) -> str:
         """The control law's kind (``config.controller.kind``), ``"?"`` when the log has no config."""
         return "?" if self.meta.config is None else self.meta.config.controller.kind

@@ -834,6 +834,22 @@ namespace spacebot
       return gains.authority_update_steps;
     }
 
+    /// control.authority_gate: clamp(r / r_0 − 1, 0, 1)², 1 for r_0 = 0.
+    double authority_gate(double rms) const
+    {
+      const double r0 = gains.authority_gate_radps;
+      if (r0 <= 0.0)
+        return 1.0;
+      const double x = std::min(std::max(rms / r0 - 1.0, 0.0), 1.0);
+      return x * x;
+    }
+
+    /// Controller.vibration_rms's α = min(1, Δt / authority_gate_time_s).
+    double authority_gate_alpha() const
+    {
+      return std::min(1.0, dt / gains.authority_gate_time_s);
+    }
+
     /// control.bandwidth_limited_gain: min(D_c, 2π f_s λ_min(Ĥ_f) / γ) (D_c where γ ≤ 0 or f_s is infinite).
     double bandwidth_limited_gain(const ConstMatRef & H_hat_f, double gamma) const
     {
@@ -1094,6 +1110,12 @@ namespace spacebot
         J_gf.row(i) = J_g.row(rows[size_t(i)]).tail(n_app);
       }
       const Vec & ref = (rate_from_command && has_last_cmd) ? last_cmd : phidot_m;
+      double gate = 0.0;
+      if (laws.kind != Laws::RIGID && laws.authority_on()) // Controller.vibration_rms, then control.authority_gate
+      {
+        vibration_ms += laws.authority_gate_alpha() * (phidot_f.head(n_app).squaredNorm() - vibration_ms);
+        gate = laws.authority_gate(std::sqrt(std::max(vibration_ms, 0.0)));
+      }
       // the authority term of eq. (18): the simultaneous law's, and the reactionless law's after the move
       const bool eq18 = laws.kind == Laws::SIMULTANEOUS || (laws.kind == Laws::REACTIONLESS && !moving);
       if (eq18 && laws.authority_on())
@@ -1102,10 +1124,11 @@ namespace spacebot
         if (authority_age < 0 || authority_age >= laws.authority_update_steps())
         {
           authority_gradient();
-          extra = laws.authority(gamma_of(H_hat_fm(), J_gm), grad_gamma);
+          held = laws.authority(gamma_of(H_hat_fm(), J_gm), grad_gamma);
           authority_age = 0;
         }
         ++authority_age;
+        extra = gate * held;
       }
       else
         extra.resize(0);
@@ -1188,6 +1211,7 @@ namespace spacebot
     {
       has_last_cmd = false;
       authority_age = -1;
+      vibration_ms = 0.0;
     }
 
     /// Blocks of the last coupled_dynamics() (CoupledDynamics): Ĥ, ĉ, J_g and Ĥ_fm, Ĥ_f, ĉ_f of eq. (13).
@@ -1229,7 +1253,8 @@ namespace spacebot
     Data data, gdata, fdata; // fdata: end_point()'s
     pinocchio::FrameIndex fid;
     // workspace of authority_gradient() and gamma_of()
-    Vec gq, gdq, grad_gamma, sigma_inv, extra, no_gradient;
+    Vec gq, gdq, grad_gamma, sigma_inv, extra, held, no_gradient;
+    double vibration_ms = 0.0; // Controller.vibration_ms: the authority gate's running mean square of φ̇_f
     Mat gH, gH_bc, gX, gH_hat, gJ_g, gJ_t, P_exact, hP_exact;
     Data::Matrix6x gJ;
     Eigen::LLT<Mat> gllt;

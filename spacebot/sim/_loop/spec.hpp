@@ -118,6 +118,8 @@ namespace spacebot
   X(double, authority_gamma_floor, "gamma_s: the authority damper keeps gamma above it where gamma < gamma_0")    \
   X(double, authority_damper_time_s, "tau: the authority damper's time constant of approach to gamma_s [s]")        \
   X(double, authority_damper_max_radps, "bound on the authority damper's null-space rate [rad/s] (0: none)")       \
+  X(double, authority_gate_radps, "r_0: the authority term is off below this RMS of phidot_f, full at 2 r_0 [rad/s]")  \
+  X(double, authority_gate_time_s, "the time constant of the gate's running mean square of phidot_f [s]")         \
   X(double, authority_bandwidth_hz, "f_s: the bound on gamma D_c / H_hat_f in the authority null space [Hz] (inf)")  \
   X(double, gamma_gradient_step, "spacebot.dynamics.GAMMA_GRADIENT_STEP: the central differences' step [rad]")      \
   X(double, row_pinv_eps, "spacebot.control.ROW_PINV_EPS: the regulariser of row_pinv")                              \

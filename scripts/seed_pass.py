@@ -1,0 +1,123 @@
+"""How often the paper's experiment meets every claim and target, over sensor seeds, for each null space of (ii).
+
+Each seed is one ``spacebot compare``: (i) rigid, (ii) simultaneous and the rest trial on the default experiment
+(the beam plant, the velocity-loop servo, the lab sensors drawn from that seed), judged as ``compare`` judges it
+(the claims of Sec. IV.D, the clearance, the default experiment's targets: :mod:`spacebot.analysis.verdict`).
+(ii) runs with each null space of ``--null-spaces``: eq. (18) as the paper writes it (``paper``) and with the
+authority term (``authority``, the experiment's default). The table gives the passes, the pass fraction with
+its 95 % Wilson interval (``scipy.stats.binomtest``), and how often each claim or target failed.
+
+python scripts/seed_pass.py                                    # 100 seeds, both null spaces, on every core
+python scripts/seed_pass.py --seeds 20 --set plant.beam_joints=8 --set plant.beam_damping_ratio=0.002
+python scripts/seed_pass.py --seeds 20 --set duration_s=30 --csv runs/seed_pass.csv
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import sys
+from collections import Counter
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+from scipy.stats import binomtest
+from tqdm import tqdm
+
+from spacebot.analysis.metrics import rest_trial_config
+from spacebot.analysis.verdict import KINDS, experiment_verdict
+from spacebot.errors import SpacebotError
+from spacebot.model.registry import get_robot
+from spacebot.sim.config import parse_override, robot_config, with_overrides
+from spacebot.sim.run import run_trial
+from spacebot.sim.setup import plant_robot
+from spacebot.sim.trial import TrialDiverged
+
+NULL_SPACES = ("authority", "paper")
+
+
+def one_seed(overrides: dict[str, Any], null_space: str, seed: int) -> dict[str, Any]:
+    """The verdict of the experiment with ``overrides`` for (ii)'s ``null_space`` and the sensor ``seed``."""
+    base = with_overrides(robot_config("paper"), {**overrides, "controller.null_space": null_space, "sensors.seed": seed})
+    robot = get_robot("paper")
+    configs = {kind: with_overrides(base, {"controller.kind": kind}) for kind in KINDS}
+    row: dict[str, Any] = {"null_space": null_space, "seed": seed}
+    try:
+        trials = {kind: run_trial(configs[kind], robot=robot) for kind in KINDS}
+        rest = run_trial(rest_trial_config(configs["simultaneous"]), robot=robot)
+    except TrialDiverged as exc:
+        return {**row, "passed": False, "failed": f"diverged: {exc}", "tip_ratio": float("nan")}
+    plants = {kind: plant_robot(configs[kind], robot) for kind in KINDS}
+    verdict = experiment_verdict(trials, rest, plants)
+    m = verdict.metrics
+    return {
+        **row,
+        "passed": verdict.passed,
+        "failed": " ".join(verdict.failed()),
+        "tip_ratio": m["simultaneous"].residual_tip_rms_m / m["rigid"].residual_tip_rms_m,
+        "goal_mm": 1e3 * m["simultaneous"].goal_max_distance_after_m,
+        "travel_ratio": m["simultaneous"].joint_travel_rad / m["rigid"].joint_travel_rad,
+        "rest_travel_after_deg": m["rest"].joint_travel_after_rad * 57.29577951308232,
+    }
+
+
+def _run(args: tuple[dict[str, Any], str, int]) -> dict[str, Any]:
+    return one_seed(*args)
+
+
+def summary(rows: Sequence[dict[str, Any]], null_space: str) -> str:
+    """One null space's line: passes, the fraction and its 95 % Wilson interval, the failures by name."""
+    mine = [r for r in rows if r["null_space"] == null_space]
+    passes = sum(bool(r["passed"]) for r in mine)
+    interval = binomtest(passes, len(mine)).proportion_ci(confidence_level=0.95, method="wilson")
+    failures = Counter(name for r in mine for name in (r["failed"].split() if not r["failed"].startswith("diverged") else ["diverged"]))
+    worst = ", ".join(f"{name} {n}" for name, n in failures.most_common()) or "none"
+    return (
+        f"{null_space:10s} {passes:4d} of {len(mine):<4d} {passes / len(mine):6.1%}  "
+        f"[{interval.low:6.1%}, {interval.high:6.1%}]  failed: {worst}"
+    )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seeds", type=int, default=100, metavar="N", help="sensor seeds 0 … N−1 (default: 100)")
+    parser.add_argument(
+        "--null-spaces", nargs="+", default=list(NULL_SPACES), choices=NULL_SPACES, help="(ii)'s null spaces (default: both)"
+    )
+    parser.add_argument(
+        "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config value"
+    )
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes (default: one per core)")
+    parser.add_argument("--csv", type=Path, default=None, metavar="FILE", help="also write every seed's row to FILE")
+    args = parser.parse_args(argv)
+    try:
+        if args.seeds < 1 or args.workers < 1:
+            raise SpacebotError(f"--seeds and --workers must be >= 1, got {args.seeds} and {args.workers}")
+        overrides = dict(parse_override(text) for text in args.overrides)
+        with_overrides(robot_config("paper"), overrides)  # a bad key or value is refused before anything runs
+    except SpacebotError as exc:
+        print(f"seed_pass: error: {exc}", file=sys.stderr)
+        return 2
+    jobs = [(overrides, ns, seed) for ns in args.null_spaces for seed in range(args.seeds)]
+    with ProcessPoolExecutor(max_workers=args.workers) as pool:
+        rows = list(tqdm(pool.map(_run, jobs), total=len(jobs), desc="experiments", unit="seed", file=sys.stderr))
+    setting = ", ".join(f"{k} = {v}" for k, v in overrides.items()) or "the default experiment"
+    print(f"every claim and target of `spacebot compare` over sensor seeds 0-{args.seeds - 1}, {setting}:")
+    print(f"{'null space':10s} {'passes':>12s} {'fraction':>7s}  95 % Wilson interval")
+    for ns in args.null_spaces:
+        print(summary(rows, ns))
+    if args.csv is not None:
+        args.csv.parent.mkdir(parents=True, exist_ok=True)
+        with args.csv.open("w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+            writer.writeheader()
+            writer.writerows(rows)
+        print(f"wrote {args.csv}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
