@@ -1,15 +1,21 @@
-"""How many joints the beam plant needs: the paper's experiment on chains of N = 1 … 8 fitted joints.
+"""How many joints the beam plant needs: the default experiment on chains of N = 1 … 8 joints.
 
-For each N the paper robot's appendage in the plant is the cantilever as N virtual joints fitted to its
-first N modes (``plant.appendage = "beam"``), the controller keeping its single virtual joint; the script
-runs (i) rigid and (ii) simultaneous and prints, against N = 8 (the reference):
+For each N the paper robot's appendage in the plant is the cantilever as N virtual joints with the beam's first
+N modes (``plant.appendage = "beam"``, :mod:`spacebot.model.beam`), the controller keeping its single virtual
+joint; everything else is the default experiment (``spacebot compare``'s: the velocity-loop servo, the lab
+sensors, the authority null space). The script runs (i) rigid and (ii) simultaneous and prints, against the
+largest N (the reference):
 
-- f1 fit: the chain's first fixed-base eigenfrequency against the FE beam's (the fit's own error);
-- f1 robot: the plant's first appendage mode with the base free and the arm held (``mode_frequency_hz``);
-- the claims' figures of :func:`spacebot.analysis.metrics.trial_metrics` for (i) and (ii): residual tip
-  vibration RMS, base-attitude oscillation, velocity error after t_f, goal distance after t_f.
+- the beam's highest mode the chain carries [Hz] and the plant's first appendage mode with the base free and the
+  arm held (``mode_frequency_hz``);
+- the claims' figures of :func:`spacebot.analysis.metrics.trial_metrics` for (i) and (ii): residual tip vibration
+  RMS, base-attitude oscillation, velocity error after t_f, goal distance after t_f;
+- the closed loop's least damping ratio at rest after the move (``spacebot stability``, its ``at rest`` point):
+  one joint cannot show the spillover into the beam's higher modes that the F/T sensor feeds back.
 
-The chosen N is the smallest whose first modes are within 1 % and whose figures are within 5 % of N = 8.
+The smallest N whose figures are within 5 % of the reference's and whose loop's least damping ratio is within
+10 % of the reference's is the one the experiment needs; the last line compares it with the experiment's
+``plant.beam_joints``, which keeps a margin over it (:data:`spacebot.sim.config.BEAM_JOINTS_DEFAULT`).
 
     python scripts/beam_convergence.py
     python scripts/beam_convergence.py --max-joints 6 --engine python
@@ -20,17 +26,15 @@ from __future__ import annotations
 import argparse
 from dataclasses import dataclass
 
-import numpy as np
-import pinocchio as pin
 from tqdm import tqdm
 
 from spacebot.analysis.metrics import TrialMetrics, trial_metrics
+from spacebot.analysis.stability import Mode, operating_point
 from spacebot.dynamics import mode_frequency_hz
 from spacebot.model.appendage import beam_from_params
-from spacebot.model.multimode import chain_frequencies_hz
 from spacebot.model.params import PAPER_ROBOT
 from spacebot.model.registry import BEAM_JOINTS_MAX, beam_robot
-from spacebot.sim.config import TrialConfig, with_overrides
+from spacebot.sim.config import TrialConfig, robot_config, with_overrides
 from spacebot.sim.run import run_trial
 
 FIGURES: tuple[tuple[str, str, float], ...] = (
@@ -40,44 +44,39 @@ FIGURES: tuple[tuple[str, str, float], ...] = (
     ("goal_max_distance_after_m", "goal mm", 1e3),
 )
 """The claims' figures: metric, column title, display scale."""
-MODE_TOLERANCE = 0.01
 FIGURE_TOLERANCE = 0.05
+DAMPING_TOLERANCE = 0.10
 
 
 @dataclass(frozen=True)
 class Row:
-    """One N of the study: the first mode's fit error, the plant's first mode [Hz], each law's metrics."""
+    """One N of the study: the beam's highest mode it carries [Hz], the plant's first mode [Hz], each law's
+    metrics, and the loop's least damped mode at rest."""
 
     n_joints: int
-    fit_error: float
+    highest_mode_hz: float
     robot_mode_hz: float
     rigid: TrialMetrics
     simultaneous: TrialMetrics
+    least_damped: Mode
 
     def figures(self) -> list[float]:
         """The claims' figures, (i) then (ii), in :data:`FIGURES` order."""
         return [getattr(m, name) for m in (self.rigid, self.simultaneous) for name, _, _ in FIGURES]
 
 
-def first_mode_fit_error(n_joints: int) -> float:
-    """The chain's first fixed-base eigenfrequency against the FE cantilever's, relative."""
-    robot = beam_robot(n_joints)
-    H = pin.crba(robot.model, robot.model.createData(), robot.initial_configuration())
-    M = H[np.ix_(robot.app_v, robot.app_v)]
-    f_chain = chain_frequencies_hz(0.5 * (M + M.T), np.asarray(robot.stiffness))[0]
-    f_beam = beam_from_params(PAPER_ROBOT.appendage).fe_frequencies_hz(1)[0]
-    return float(f_chain / f_beam - 1.0)
-
-
 def study_row(n_joints: int, base: TrialConfig, engine: str | None) -> Row:
-    """Run (i) and (ii) on the N-joint beam plant."""
+    """Run (i) and (ii) on the N-joint beam plant, and linearise (ii)'s loop at rest after the move."""
     robot = beam_robot(n_joints)
     laws = {}
     for kind in ("rigid", "simultaneous"):
         config = with_overrides(base, {"plant.beam_joints": n_joints, "controller.kind": kind})
         laws[kind] = trial_metrics(run_trial(config, engine=engine))
+    simultaneous = with_overrides(base, {"plant.beam_joints": n_joints})
+    rest = operating_point(simultaneous, simultaneous.duration_s, "at rest")
     mode_hz = mode_frequency_hz(robot, robot.initial_configuration())
-    return Row(n_joints, first_mode_fit_error(n_joints), mode_hz, laws["rigid"], laws["simultaneous"])
+    highest = float(beam_from_params(PAPER_ROBOT.appendage).frequencies_hz(n_joints)[-1])
+    return Row(n_joints, highest, mode_hz, laws["rigid"], laws["simultaneous"], rest.least_damped)
 
 
 def relative(value: float, reference: float) -> float:
@@ -85,25 +84,26 @@ def relative(value: float, reference: float) -> float:
 
 
 def table(rows: list[Row]) -> tuple[str, int | None]:
-    """The study as text, and the smallest N within the tolerances of the last row (the reference)."""
+    """The study as text, and the smallest N within the tolerance of the last row (the reference)."""
     ref = rows[-1]
     titles = [f"{law} {title}" for law in ("(i)", "(ii)") for _, title, _ in FIGURES]
     scales = [scale for _ in range(2) for _, _, scale in FIGURES]
-    header = ["N", "f1 fit", "f1 robot Hz", "vs ref", *titles, "worst vs ref", "ok"]
+    header = ["N", "beam to Hz", "f1 robot Hz", *titles, "least damped at rest", "worst vs ref", "ok"]
     lines = []
     chosen: int | None = None
     for row in rows:
-        mode_off = relative(row.robot_mode_hz, ref.robot_mode_hz)
         offs = [relative(v, r) for v, r in zip(row.figures(), ref.figures(), strict=True)]
-        ok = abs(row.fit_error) <= MODE_TOLERANCE and mode_off <= MODE_TOLERANCE and max(offs) <= FIGURE_TOLERANCE
+        damping_off = relative(row.least_damped.damping_ratio, ref.least_damped.damping_ratio)
+        ok = max(offs) <= FIGURE_TOLERANCE and damping_off <= DAMPING_TOLERANCE
         if ok and chosen is None:
             chosen = row.n_joints
+        least = row.least_damped
         cells = [
             str(row.n_joints),
-            f"{row.fit_error:+.1e}",
+            f"{row.highest_mode_hz:.1f}",
             f"{row.robot_mode_hz:.4f}",
-            f"{mode_off:.2%}",
             *(f"{v * s:.4g}" for v, s in zip(row.figures(), scales, strict=True)),
+            f"{least.damping_ratio:.4f} {least.name} {least.frequency_hz:.1f} Hz",
             f"{max(offs):.1%}",
             "yes" if ok else "no",
         ]
@@ -128,13 +128,17 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if not 1 <= args.max_joints <= BEAM_JOINTS_MAX:
         parser.error(f"--max-joints must be in 1 … {BEAM_JOINTS_MAX}")
-    base = with_overrides(TrialConfig(), {"plant.appendage": "beam", "duration_s": args.duration})
+    if not args.duration > 3.0:
+        parser.error("--duration must be longer than the move (3 s)")
+    default = robot_config("paper")
+    base = with_overrides(default, {"plant.appendage": "beam", "duration_s": args.duration})
     rows = [study_row(n, base, args.engine) for n in tqdm(range(1, args.max_joints + 1), desc="N", unit="plant")]
     text, chosen = table(rows)
     print(text)
     print(
-        f"smallest N within {MODE_TOLERANCE:.0%} (first mode) and {FIGURE_TOLERANCE:.0%} (figures) of N = "
-        f"{args.max_joints}: {chosen}"
+        f"smallest N within {FIGURE_TOLERANCE:.0%} of N = {args.max_joints} (figures) and {DAMPING_TOLERANCE:.0%} "
+        f"(the loop's least damping ratio): {chosen}; the default experiment's plant.beam_joints: "
+        f"{default.plant.beam_joints}"
     )
     return 0
 

@@ -24,6 +24,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from scipy.stats import binomtest
 from tqdm import tqdm
 
@@ -41,7 +42,9 @@ NULL_SPACES = ("authority", "paper")
 
 def one_seed(overrides: dict[str, Any], null_space: str, seed: int) -> dict[str, Any]:
     """The verdict of the experiment with ``overrides`` for (ii)'s ``null_space`` and the sensor ``seed``."""
-    base = with_overrides(robot_config("paper"), {**overrides, "controller.null_space": null_space, "sensors.seed": seed})
+    base = with_overrides(
+        robot_config("paper"), {**overrides, "controller.null_space": null_space, "sensors.seed": seed}
+    )
     robot = get_robot("paper")
     configs = {kind: with_overrides(base, {"controller.kind": kind}) for kind in KINDS}
     row: dict[str, Any] = {"null_space": null_space, "seed": seed}
@@ -73,11 +76,20 @@ def summary(rows: Sequence[dict[str, Any]], null_space: str) -> str:
     mine = [r for r in rows if r["null_space"] == null_space]
     passes = sum(bool(r["passed"]) for r in mine)
     interval = binomtest(passes, len(mine)).proportion_ci(confidence_level=0.95, method="wilson")
-    failures = Counter(name for r in mine for name in (r["failed"].split() if not r["failed"].startswith("diverged") else ["diverged"]))
+    failures = Counter(
+        name for r in mine for name in (r["failed"].split() if not r["failed"].startswith("diverged") else ["diverged"])
+    )
     worst = ", ".join(f"{name} {n}" for name, n in failures.most_common()) or "none"
+
+    def spread(key: str, fmt: str) -> str:
+        values = np.array([r[key] for r in mine if key in r and np.isfinite(r[key])])
+        return "n/a" if not values.size else f"{np.median(values):{fmt}} ({values.max():{fmt}})"
+
     return (
         f"{null_space:10s} {passes:4d} of {len(mine):<4d} {passes / len(mine):6.1%}  "
-        f"[{interval.low:6.1%}, {interval.high:6.1%}]  failed: {worst}"
+        f"[{interval.low:6.1%}, {interval.high:6.1%}]  {spread('tip_ratio', '.3f'):>15s}  "
+        f"{spread('goal_mm', '.2f'):>13s}  {spread('travel_ratio', '.2f'):>11s}  "
+        f"{spread('rest_travel_after_deg', '.1f'):>11s}   failed: {worst}"
     )
 
 
@@ -85,7 +97,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seeds", type=int, default=100, metavar="N", help="sensor seeds 0 … N−1 (default: 100)")
     parser.add_argument(
-        "--null-spaces", nargs="+", default=list(NULL_SPACES), choices=NULL_SPACES, help="(ii)'s null spaces (default: both)"
+        "--null-spaces",
+        nargs="+",
+        default=list(NULL_SPACES),
+        choices=NULL_SPACES,
+        help="(ii)'s null spaces (default: both)",
     )
     parser.add_argument(
         "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config value"
@@ -106,7 +122,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         rows = list(tqdm(pool.map(_run, jobs), total=len(jobs), desc="experiments", unit="seed", file=sys.stderr))
     setting = ", ".join(f"{k} = {v}" for k, v in overrides.items()) or "the default experiment"
     print(f"every claim and target of `spacebot compare` over sensor seeds 0-{args.seeds - 1}, {setting}:")
-    print(f"{'null space':10s} {'passes':>12s} {'fraction':>7s}  95 % Wilson interval")
+    print(
+        f"{'null space':10s} {'passes':>12s} {'fraction':>7s}  {'95 % Wilson':>16s}  {'tip (ii)/(i)':>15s}  "
+        f"{'goal [mm]':>13s}  {'travel ×(i)':>11s}  {'rest [deg]':>11s}"
+    )
+    print(
+        f"{'':10s} {'':12s} {'':7s}  {'interval':>16s}  {'median (max)':>15s}  {'after t_f':>13s}  {'':>11s}  {'after t_f':>11s}"
+    )
     for ns in args.null_spaces:
         print(summary(rows, ns))
     if args.csv is not None:

@@ -578,7 +578,9 @@ class Controller:
         else:
             ref = self.reference_rate(inp.phidot_m)
             n_app = self.model_robot.n_app
-            gate = authority_gate(self.vibration_rms(inp.phidot_f[:n_app]), cfg) if cfg.null_space == "authority" else 0.0
+            gate = (
+                authority_gate(self.vibration_rms(inp.phidot_f[:n_app]), cfg) if cfg.null_space == "authority" else 0.0
+            )
             if cfg.kind == "suppression":
                 cmd = suppression_control(dyn, ref, inp.phidot_f, self.dt, cfg)
             elif cfg.kind == "reactionless":

@@ -81,7 +81,9 @@ PAPER_BEAM = beam_from_params(PAPER_ROBOT.appendage)
 def test_characteristic_equation_without_tip_body_is_the_textbook_cantilevers() -> None:
     """No tip body: the roots are 1 + cos β cosh β = 0's, β = 1.875104, 4.694091, 7.854757, 10.995541."""
     bare = CantileverBeam(0.7, 0.45, 0.2, 0.0)
-    np.testing.assert_allclose(bare.eigenvalues_beta(4), [1.875104069, 4.694091133, 7.854757438, 10.99554073], rtol=1e-9)
+    np.testing.assert_allclose(
+        bare.eigenvalues_beta(4), [1.875104069, 4.694091133, 7.854757438, 10.99554073], rtol=1e-9
+    )
 
 
 def test_characteristic_equation_with_a_point_tip_mass(rng: np.random.Generator) -> None:

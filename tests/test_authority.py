@@ -378,13 +378,21 @@ def test_damper_twin(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> No
 
 
 def test_damper_holds_gamma_under_stiffness_error() -> None:
-    """The default experiment with the model's K_f 20 % low, sensor seed 3: without the damper the self-motion
-    carries γ through 0 after t_f (the authority term alone does not turn it in time); with it γ stays above
-    0.005 and the residual tip vibration of (ii) stays ≤ 0.3 of (i)'s."""
+    """The default experiment with the model's K_f 20 % low, sensor seed 3, and a faster suppression loop that
+    keeps the authority term on (the bound at 1 Hz, no gate): without the damper the self-motion carries γ through
+    0 after t_f (the authority term alone does not turn it in time); with it γ stays above 0.005 and the residual
+    tip vibration of (ii) stays ≤ 0.3 of (i)'s."""
     from spacebot.analysis.metrics import trial_metrics
 
     config = with_overrides(
-        robot_config("paper"), {"sensors.seed": 3, "model_error.stiffness": -0.2, "controller.null_space": "authority"}
+        robot_config("paper"),
+        {
+            "sensors.seed": 3,
+            "model_error.stiffness": -0.2,
+            "controller.null_space": "authority",
+            "controller.authority_bandwidth_hz": 1.0,
+            "controller.authority_gate_radps": 0.0,
+        },
     )
     rigid = trial_metrics(run_trial(with_overrides(config, {"controller.kind": "rigid"})))
     damped = run_trial(config)

@@ -160,11 +160,10 @@ def test_ft_reads_the_chain_roots_spring_damper_moment() -> None:
     assert np.all(tr.phi_f_est[:, 1:] == 0.0)  # the joints no sensor reads
 
 
-@pytest.mark.parametrize("n_joints", [2, 4])
-def test_beam_plant_conserves_momentum(n_joints: int) -> None:
-    """Zero gravity, no external wrench: the centroidal momentum of the free-floating beam plant stays
-    at its initial value to 1e-10 of the momentum its bodies carry."""
-    tr = run_trial(_beam_config(n_joints, duration_s=3.0), engine="python")  # the arm swings the chain
+def _momentum_drift_and_scale(n_joints: int, substeps: int) -> tuple[np.ndarray, float]:
+    """The largest drift of the centroidal momentum over a 3 s trial in which the arm swings the chain, and the
+    momentum its bodies carry."""
+    tr = run_trial(_beam_config(n_joints, duration_s=3.0, substeps=substeps), engine="python")
     robot = beam_robot(n_joints)
     model, data = robot.model, robot.model.createData()
     scale = 0.0
@@ -174,9 +173,21 @@ def test_beam_plant_conserves_momentum(n_joints: int) -> None:
         scale = max(
             scale, sum(np.linalg.norm(h.linear) for h in bodies), sum(np.linalg.norm(h.angular) for h in bodies)
         )
-    drift = np.abs(tr.momentum - tr.momentum[0]).max(axis=0)
+    return np.abs(tr.momentum - tr.momentum[0]).max(axis=0), scale
+
+
+def test_beam_plant_conserves_momentum() -> None:
+    """Zero gravity, no external wrench: the centroidal momentum of the free-floating beam plant stays at its
+    initial value. Two joints (modes at 0.68 and 12 Hz, both RK4's): to 1e-10 of the momentum its bodies carry.
+    Four joints, whose modes at 32 and 77 Hz the plant integrates exactly on a fixed base (plant.LinearFlow): the
+    base's reaction to them is RK4's, so the momentum drifts by RK4's truncation, under 1e-6 of the scale, and a
+    step half as long divides the drift by more than 10 (4th order)."""
+    drift, scale = _momentum_drift_and_scale(2, 1)
     assert scale > 1e-2, scale
-    assert drift[:3].max() <= 1e-10 * scale and drift[3:].max() <= 1e-10 * scale, (drift, scale)
+    assert drift.max() <= 1e-10 * scale, (drift, scale)
+    coarse, scale = _momentum_drift_and_scale(4, 1)
+    fine, _ = _momentum_drift_and_scale(4, 2)
+    assert coarse.max() <= 1e-6 * scale and fine.max() < coarse.max() / 10.0, (coarse, fine, scale)
 
 
 def test_chain_tip_deflection_is_the_tip_normal_to_the_strip() -> None:
@@ -224,6 +235,7 @@ def test_convergence_script_runs(capsys: pytest.CaptureFixture[str]) -> None:
     script = load_script("beam_convergence")
     assert script.main(["--max-joints", "2", "--duration", "4.0"]) == 0
     out = capsys.readouterr().out
-    assert "smallest N within 1% (first mode) and 5% (figures) of N = 2:" in out
+    assert "smallest N within 5% of N = 2 (figures) and 10% (the loop's least damping ratio):" in out
+    assert out.rstrip().endswith(f"the default experiment's plant.beam_joints: {BEAM_JOINTS_DEFAULT}")
     rows = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit()]
     assert [row[0] for row in rows] == ["1", "2"] and rows[1][-2:] == ["0.0%", "yes"]  # the reference itself

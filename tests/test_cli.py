@@ -50,7 +50,9 @@ def test_compare_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixture
     first = out.splitlines()[0]
     assert (
         first
-        == "plant: beam (N = 4 virtual joints), servo velocity-loop 20 Hz, sensors lab; control model: 1 virtual joint"
+        == "plant: beam (N = 4 virtual joints, ζ = 0.5 %), servo velocity-loop 20 Hz, sensors lab; control model: "
+        "1 virtual joint; law of (ii): eq. (18), authority null space (k_a = 4, gated), eq. (17) on the previous "
+        "command, D_c = 5, D_q = 1, φ̇_f from eq. (19) at 2 Hz"
     )
     assert "(ii)/(i)" in out and "residual_tip_rms" in out
     assert "targets (issue: default experiment)" in out and "≤ 0.3" in out
@@ -117,7 +119,9 @@ def test_compare_ideal_names_the_idealised_plant(tmp_path: Path, capsys: pytest.
     first = out.splitlines()[0]
     assert (
         first
-        == "plant: the control model (1 virtual joint), servo ideal, sensors ideal; control model: 1 virtual joint"
+        == "plant: the control model (1 virtual joint), servo ideal, sensors ideal; control model: 1 virtual joint; "
+        "law of (ii): eq. (18), authority null space (k_a = 4, gated), eq. (17) on the previous command, D_c = 5, "
+        "D_q = 1, φ̇_f from eq. (19) at 2 Hz"
     )
     assert "targets (issue: idealised experiment)" in out and "≤ 0.05" in out
     doc = json.loads((tmp_path / "metrics.json").read_text())

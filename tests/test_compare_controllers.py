@@ -33,7 +33,10 @@ def test_compare_controllers_writes_one_log_each_one_table_one_figure(
     assert main(["compare", "--controllers", ",".join(kinds), *SHORT, "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     first = out.splitlines()[0]
-    assert first.startswith("plant: beam (N = 4 virtual joints), servo velocity-loop")  # the default experiment
+    assert first.startswith(
+        "plant: beam (N = 4 virtual joints, ζ = 0.5 %), servo velocity-loop"
+    )  # the default experiment
+    assert first.endswith("; rigid's law: eq. (25) on the rigid model")  # the first controller's law, the others' below
     trials = {kind: load_trial(tmp_path / f"{kind}.npz") for kind in (*kinds, "rest")}
     assert [trials[k].controller for k in kinds] == list(kinds)
     configs = [trials[k].meta.config for k in kinds]

@@ -102,6 +102,15 @@ CASES: dict[str, TrialConfig] = {
     "beam-velocity-loop-lab": _config(
         duration_s=2.0, **{"plant.appendage": "beam", "servo.model": "velocity-loop", "sensors.preset": "lab"}
     ),
+    # the default experiment on eight joints with a damping ratio per mode: full K and D, six modes exact (Lawson)
+    "beam8-modal-damping-default": _config(
+        duration_s=3.5,
+        **{
+            "robot": "paper",
+            "plant.beam_joints": 8,
+            "plant.beam_damping_ratio": [0.002, 0.003, 0.004, 0.005, 0.006, 0.008, 0.01, 0.02],
+        },
+    ),
     "lag-measured-reference": _config(
         duration_s=2.0, **{"servo.model": "lag", "controller.rate_reference": "measured", "sensors.preset": "lab"}
     ),

@@ -74,11 +74,16 @@ def test_the_paper_robots_defaults_are_the_experiment_as_the_paper_ran_it() -> N
     assert paper == with_overrides(TrialConfig(), {**PAPER_TRIAL_DEFAULTS, "robot": "paper"})
     ideal = TrialConfig()
     assert (ideal.plant.appendage, ideal.servo.model, ideal.sensors.preset) == ("virtual-joint", "ideal", "ideal")
-    # --ideal idealises the plant, the servo and the sensors; the experiment's controller stays
+    # --ideal idealises the plant, the servo and the sensors; the experiment's controller and estimator stay
     assert paper.controller.null_space == "authority"
-    controller = dataclasses.replace(ideal.controller, null_space="authority")
+    controller = dataclasses.replace(
+        ideal.controller,
+        null_space="authority",
+        authority_bandwidth_hz=PAPER_TRIAL_DEFAULTS["controller.authority_bandwidth_hz"],
+    )
+    estimator = dataclasses.replace(ideal.estimator, cutoff_hz=PAPER_TRIAL_DEFAULTS["estimator.cutoff_hz"])
     assert with_overrides(paper, dict(IDEAL_OVERRIDES)) == dataclasses.replace(
-        ideal, robot="paper", controller=controller
+        ideal, robot="paper", controller=controller, estimator=estimator
     )
 
 

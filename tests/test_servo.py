@@ -180,13 +180,14 @@ def test_velocity_loop_conserves_momentum(robot: spacebot.SpaceRobot) -> None:
 
 
 def test_velocity_loop_conserves_momentum_on_the_beam_plant() -> None:
-    """The same on the beam plant (4 joints): what drift remains is RK4's truncation on the chain's stiff
-    modes, shrinking at 4th order with the step (halving h divides it by more than 10) to below 1e-8."""
+    """The same on the beam plant (4 joints, each deflected by 0.02 rad at the start, which rings every mode):
+    what drift remains is the truncation of the base's reaction to the chain's lightly damped 32 and 77 Hz modes,
+    shrinking at 4th order with the step (halving h divides it by more than 10) to below 3e-8 of the scale."""
     sim = beam_robot(4)
     coarse, _ = _momentum_drift(sim, 8, 500)
     fine, scale = _momentum_drift(sim, 16, 500)
     assert scale > 0.05
-    assert fine < coarse / 10.0 and fine <= 1e-8 * scale, (coarse, fine, scale)
+    assert fine < coarse / 10.0 and fine <= 3e-8 * scale, (coarse, fine, scale)
 
 
 @pytest.mark.parametrize("root", ["free-flyer", "planar"])

@@ -114,7 +114,11 @@ def _plant_period_modes(plant: Plant) -> list[tuple[float, float]]:
     nv, n_arm = model.nv, plant.robot.n_arm
 
     def step(x: np.ndarray) -> np.ndarray:
-        plant.q, plant.v, plant.servo_integral = pin.integrate(model, q0, x[:nv]), x[nv : 2 * nv].copy(), x[2 * nv :].copy()
+        plant.q, plant.v, plant.servo_integral = (
+            pin.integrate(model, q0, x[:nv]),
+            x[nv : 2 * nv].copy(),
+            x[2 * nv :].copy(),
+        )
         plant.step(np.zeros(n_arm))
         return np.concatenate([pin.difference(model, q0, plant.q), plant.v, plant.servo_integral])
 
@@ -145,7 +149,9 @@ def test_plant_integration_keeps_every_modes_damping(n_joints: int, ratio: float
     n = s.robot.n_app
     h = config.control_period_s / 1000
     kinematic = np.block([[np.eye(n), h * np.eye(n)], [np.zeros((n, n)), np.eye(n)]])  # u' = (φ̇, 0) alone: RK4
-    plain.flow = LinearFlow(kinematic, np.block([[np.eye(n), 0.5 * h * np.eye(n)], [np.zeros((n, n)), np.eye(n)]]), np.zeros((n, 2 * n)))
+    plain.flow = LinearFlow(
+        kinematic, np.block([[np.eye(n), 0.5 * h * np.eye(n)], [np.zeros((n, n)), np.eye(n)]]), np.zeros((n, 2 * n))
+    )
     fine = _plant_period_modes(plain)
     assert len(coarse) == len(fine)
     below = [(c, f) for c, f in zip(coarse, fine, strict=True) if f[0] < 250.0]
@@ -164,7 +170,9 @@ def test_plant_integration_keeps_every_modes_damping(n_joints: int, ratio: float
     assert worst > (1.0 if ratio < 0.005 else 0.1)
 
 
-def test_stability_command_prints_every_mode_and_writes_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_stability_command_prints_every_mode_and_writes_json(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     """`spacebot stability` on a short trial: the table at both operating points, the verdict, and the JSON's keys."""
     out = tmp_path / "stability.json"
     assert main(["stability", "--duration", "4", "--set", "estimator.cutoff_hz=2", "--json", str(out)]) == 0

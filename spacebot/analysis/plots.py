@@ -167,7 +167,9 @@ def fig9(
         zorder=1.5,  # under the true rates, which stay readable through the noise
     )
     chain = len(simultaneous.meta.appendage_joints) > len(simultaneous.meta.model_appendage_joints) > 0
-    ax_d.set(title="(d) virtual-joint rate" + (" (the beam's root moment / K_f)" if chain else ""), ylabel="φ̇_f [rad/s]")
+    ax_d.set(
+        title="(d) virtual-joint rate" + (" (the beam's root moment / K_f)" if chain else ""), ylabel="φ̇_f [rad/s]"
+    )
     _style_legend(ax_d, [_colour_entry(ESTIMATE_COLOUR, "(ii) estimate, eq. (19)", linewidth=0.8)])
 
     # (e) end-point position from the start of the desired path, with the desired path.

@@ -41,6 +41,7 @@ import scipy.linalg
 from spacebot.errors import ParameterError
 from spacebot.model.robot import SpaceRobot
 from spacebot.sim.config import TrialConfig, with_overrides
+from spacebot.sim.engine import compiled_available, compiled_unsupported, run_compiled
 from spacebot.sim.loop import LoopMemory, control_instant, run_python
 from spacebot.sim.sensors import SensorSuite, noise_free
 from spacebot.sim.setup import TrialSetup, prepare_trial
@@ -351,30 +352,48 @@ def modes_at_rest(
     s = noise_free_setup(config, robot)
     k = s.n_rows - 1  # a row after the move: ẋ_e^d = 0
     if s.moving[k]:
-        raise ParameterError(f"duration_s = {config.duration_s:g} s ends inside the move: no instant at rest to linearise")
+        raise ParameterError(
+            f"duration_s = {config.duration_s:g} s ends inside the move: no instant at rest to linearise"
+        )
     at_rest(s, q)
     A, loop = linearise(s, k)
     modes, neutral = _modes(A, config.control_period_s, loop)
     return OperatingPoint(label, t_s, modes, neutral, tuple(q[s.robot.arm_q].tolist()))
 
 
+def noise_free_poses(
+    config: TrialConfig, times_s: tuple[float, ...], robot: SpaceRobot | None = None
+) -> list[np.ndarray]:
+    """The plant's configuration at each of ``times_s`` on the noise-free trial of ``config`` (the compiled engine
+    where it runs the trial, else the Python one)."""
+    end = max(max(times_s), config.control_period_s)
+    run = noise_free_setup(with_overrides(config, {"duration_s": end}), robot)
+    if compiled_available() and not compiled_unsupported(run):
+        run_compiled(run, None, None)
+    else:
+        run_python(run, None, None)
+    q = run.trial().q
+    dt = config.control_period_s
+    return [q[min(round(t / dt), len(q) - 1)].copy() for t in times_s]
+
+
 def operating_point(config: TrialConfig, t_s: float, label: str, robot: SpaceRobot | None = None) -> OperatingPoint:
     """The loop's modes at rest at the arm pose the noise-free trial of ``config`` reaches at ``t_s``."""
-    run = noise_free_setup(with_overrides(config, {"duration_s": max(t_s, config.control_period_s)}), robot)
-    run_python(run, None, None)
-    return modes_at_rest(config, run.plant.q.copy(), label, t_s, robot)
+    (q,) = noise_free_poses(config, (t_s,), robot)
+    return modes_at_rest(config, q, label, t_s, robot)
 
 
 def closed_loop_stability(
     config: TrialConfig, robot: SpaceRobot | None = None, progress: Callable[[str], None] | None = None
 ) -> Stability:
     """The loop's modes at the end of the move (t_f) and at rest at the trial's end (module docstring)."""
-    t_f = config.trajectory.duration_s
+    times = (config.trajectory.duration_s, config.duration_s)
+    poses = noise_free_poses(config, times, robot)
     points = []
-    for t, label in ((t_f, "end of the move"), (config.duration_s, "at rest")):
+    for q, t, label in zip(poses, times, ("end of the move", "at rest"), strict=True):
         if progress is not None:
             progress(f"linearising the loop {label} (t = {t:g} s)")
-        points.append(operating_point(config, t, label, robot))
+        points.append(modes_at_rest(config, q, label, t, robot))
     return Stability(tuple(points))
 
 
@@ -388,6 +407,7 @@ __all__ = [
     "closed_loop_stability",
     "linearise",
     "modes_at_rest",
+    "noise_free_poses",
     "noise_free_setup",
     "operating_point",
 ]

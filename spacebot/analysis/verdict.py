@@ -47,7 +47,8 @@ class Verdict:
 
     def failed(self) -> tuple[str, ...]:
         """The names of the claims and targets that do not hold (or cannot be judged)."""
-        return tuple(x.name for x in (*self.claims, *self.targets) if x.holds is not True)
+        claims = [c.name for c in self.claims if c.holds is not True]
+        return (*claims, *(t.name for t in self.targets if t.holds is not True))
 
 
 def experiment_verdict(

@@ -29,16 +29,21 @@ def _cmd_stability(args: argparse.Namespace) -> int:
     for point in result.points:
         least = point.least_damped
         delays = sum(1 for m in point.modes if m.magnitude < DELAY_MAGNITUDE)
-        print(f"\n{point.label} (t = {point.t_s:g} s, arm at "
-              + ", ".join(f"{a * 57.29577951308232:.1f}" for a in point.phi_m_rad) + " deg):")
+        print(
+            f"\n{point.label} (t = {point.t_s:g} s, arm at "
+            + ", ".join(f"{a * 57.29577951308232:.1f}" for a in point.phi_m_rad)
+            + " deg):"
+        )
         print(MODE_TABLE_HEADER)
         for mode in point.modes:
             if mode.magnitude < DELAY_MAGNITUDE:
                 continue
             mark = "  <- least damped" if mode is least else ""
             print(f"  {mode.frequency_hz:14.3f}  {mode.damping_ratio:13.5f}  {mode.magnitude:14.6f}  {mode.name}{mark}")
-        print(f"  and {delays} pure delays (|z| < {DELAY_MAGNITUDE:g}), {point.neutral} neutral (the base's drift, the arm's self-motion "
-              "and the end point's open-loop position, slower than 0.01 rad/s)")
+        print(
+            f"  and {delays} pure delays (|z| < {DELAY_MAGNITUDE:g}), {point.neutral} neutral (the base's drift, the arm's self-motion "
+            "and the end point's open-loop position, slower than 0.01 rad/s)"
+        )
     verdict = "stable" if result.least_damping_ratio > 0.0 else "UNSTABLE"
     worst = result.worst
     print(

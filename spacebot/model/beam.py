@@ -137,7 +137,7 @@ def fit_beam(n_joints: int, params: RobotParams = PAPER_ROBOT) -> BeamFit:
     """The N-joint chain of the robot's appendage with the beam's first N modes (see the module docstring)."""
     beam = beam_from_params(params.appendage)
     lengths = segment_lengths(params.appendage.length_m, n_joints)
-    text = urdf_text(params, n_joints, lengths if n_joints > 1 else None)
+    text = urdf_text(params, n_joints, lengths.tolist() if n_joints > 1 else None)
     sketch = SpaceRobot.from_description(text, companion(params, n_joints))
     M = sketch.fixed_base_appendage_inertia()
     targets = beam.frequencies_hz(n_joints)

@@ -154,7 +154,9 @@ def _check_coupling_matrix(what: str, rows: tuple[tuple[float, ...], ...], diago
     for i, row in enumerate(rows):
         for j, x in enumerate(row):
             if not math.isfinite(x) or x != rows[j][i]:
-                raise URDFError(f"{what} must be finite and symmetric; entry ({i}, {j}) is {x}, ({j}, {i}) is {rows[j][i]}")
+                raise URDFError(
+                    f"{what} must be finite and symmetric; entry ({i}, {j}) is {x}, ({j}, {i}) is {rows[j][i]}"
+                )
         if not math.isclose(row[i], diagonal[i], rel_tol=1e-12, abs_tol=1e-300):
             raise URDFError(f"{what}[{i}][{i}] = {row[i]} but passive_joints gives {diagonal[i]}; they must agree")
 
@@ -243,8 +245,16 @@ class Companion:
             if stray:
                 raise URDFError(f"panel {panel.name!r} names joints that are not passive joints: {stray}")
         for what, rows, diagonal in (
-            ("stiffness_matrix_nm_per_rad", self.stiffness_matrix, [p.stiffness_nm_per_rad for p in self.passive_joints.values()]),
-            ("damping_matrix_nms_per_rad", self.damping_matrix, [p.damping_nms_per_rad for p in self.passive_joints.values()]),
+            (
+                "stiffness_matrix_nm_per_rad",
+                self.stiffness_matrix,
+                [p.stiffness_nm_per_rad for p in self.passive_joints.values()],
+            ),
+            (
+                "damping_matrix_nms_per_rad",
+                self.damping_matrix,
+                [p.damping_nms_per_rad for p in self.passive_joints.values()],
+            ),
         ):
             _check_coupling_matrix(what, rows, diagonal)
 

@@ -56,7 +56,9 @@ def _passive_matrix(what: str, values: np.ndarray, joints: tuple[str, ...], sour
     elif values.shape == (n, n):
         matrix = values
     else:
-        raise ParameterError(f"need one {what} per appendage joint {joints} (or an {n} × {n} matrix), got {values.shape}")
+        raise ParameterError(
+            f"need one {what} per appendage joint {joints} (or an {n} × {n} matrix), got {values.shape}"
+        )
     if not np.all(np.isfinite(matrix)) or not np.array_equal(matrix, matrix.T):
         raise ParameterError(f"passive-joint {what} must be finite and symmetric, got {matrix.tolist()} for {source}")
     if n:
@@ -75,9 +77,7 @@ def _passive_matrix(what: str, values: np.ndarray, joints: tuple[str, ...], sour
 def _diagonal_of(what: str, matrix: np.ndarray, robot: SpaceRobot) -> np.ndarray:
     off = matrix - np.diag(np.diag(matrix))
     if np.any(off != 0.0):
-        raise StateError(
-            f"{robot._source}'s appendage {what} couples its joints (a full matrix); read {what}_matrix"
-        )
+        raise StateError(f"{robot._source}'s appendage {what} couples its joints (a full matrix); read {what}_matrix")
     return _read_only(np.diag(matrix), float)
 
 

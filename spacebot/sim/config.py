@@ -76,8 +76,10 @@ PlantAppendage = Literal["virtual-joint", "beam"]
 cantilever beam as a chain of virtual joints fitted to its first modes (:func:`spacebot.model.registry.beam_robot`)."""
 
 BEAM_JOINTS_DEFAULT = 4
-"""The beam plant's default N: its four modes (0.68-77 Hz) are the beam's, and ``python scripts/beam_convergence.py``
-shows the default experiment's figures against N up to 8."""
+"""The beam plant's default N: the beam's first four modes, 0.68-77 Hz. ``python scripts/beam_convergence.py`` runs
+the default experiment on N = 1 … 8: from N = 2 (modes to 12 Hz) its figures are within 5 % of N = 8's and its loop's
+least damping ratio within 10 % (one joint cannot show the spillover into the second mode at all); 4 keeps twice
+that, so that a faster loop (a higher cutoff, larger gains) still finds the modes it could reach in the plant."""
 
 SEED_MAX = 2**63 - 1
 """The largest sensor seed: a 64-bit signed integer, what TOML and the sweep store hold."""
@@ -197,10 +199,10 @@ def _validated(key: str, f: dataclasses.Field[Any], hint: Any, value: Any) -> An
             return number
         if np.ndim(value) != 1 or len(value) == 0:
             raise ParameterError(f"{key} must be a number or a non-empty list of numbers, got {value!r}")
-        items = tuple(_as_float(f"{key}[{i}]", v) for i, v in enumerate(value))
-        for i, v in enumerate(items):
+        ratios = tuple(_as_float(f"{key}[{i}]", v) for i, v in enumerate(value))
+        for i, v in enumerate(ratios):
             _check_range(f"{key}[{i}]", f, v)
-        return items
+        return ratios
     if get_origin(hint) is tuple:
         n = len(get_args(hint))
         if not isinstance(value, list | tuple | np.ndarray) or np.ndim(value) != 1 or len(value) != n:
@@ -333,7 +335,10 @@ class ControllerConfig(_Validated):
     the vibration. 0.01 rad/s is 2.5 times the estimate's RMS at rest with the lab sensors and a 2 Hz cutoff
     (0.004 rad/s) and 0.4 times its RMS while the paper's move shakes the appendage (0.026 rad/s)."""
     authority_gate_time_s: float = _num(
-        0.5, 0.0, lo_open=True, doc="time constant of the gate's running mean square of φ̇_f [s] (null_space = authority)"
+        0.5,
+        0.0,
+        lo_open=True,
+        doc="time constant of the gate's running mean square of φ̇_f [s] (null_space = authority)",
     )
     authority_update_steps: int = _num(
         25,
@@ -566,8 +571,8 @@ class PlantConfig(_Validated):
         BEAM_JOINTS_DEFAULT,
         1,
         BEAM_JOINTS_MAX,
-        doc="N, the chain's joints and the beam modes it matches (appendage = beam); "
-        f"{BEAM_JOINTS_DEFAULT} by convergence against N = 8 (scripts/beam_convergence.py)",
+        doc="N, the chain's joints and the beam modes it carries (appendage = beam); "
+        f"{BEAM_JOINTS_DEFAULT}: twice the N that converges against N = 8 (scripts/beam_convergence.py)",
     )
     beam_damping_ratio: float | tuple[float, ...] = _num(
         BEAM_DAMPING_RATIO,

@@ -22,9 +22,8 @@ control period.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
-
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin

@@ -251,7 +251,9 @@ def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: 
     if robot.n_app < 1:
         raise SpacebotError(f"the loop needs at least one appendage joint, {robot} has none")
     dt = config.control_period_s
-    plant = Plant(robot, config.servo, dt, config.substeps, drift=config.plant)  # the velocity loop: on a copy with armature
+    plant = Plant(
+        robot, config.servo, dt, config.substeps, drift=config.plant
+    )  # the velocity loop: on a copy with armature
     plant.q[robot.app_q] = config.initial_appendage_rad
     believed = config.model_error.applied_to(model)
     task_rows = model.task_rows
