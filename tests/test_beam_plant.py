@@ -239,3 +239,23 @@ def test_convergence_script_runs(capsys: pytest.CaptureFixture[str]) -> None:
     assert out.rstrip().endswith(f"the default experiment's plant.beam_joints: {BEAM_JOINTS_DEFAULT}")
     rows = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit()]
     assert [row[0] for row in rows] == ["1", "2"] and rows[1][-2:] == ["0.0%", "yes"]  # the reference itself
+
+
+def test_estimate_is_compared_in_the_models_coordinates() -> None:
+    """Eq. (19) on the beam plant estimates the model's one joint from the chain's root moment: φ̂_f = (K φ_f)₁ / K_f
+    (damping neglected). Fig. 9(d) and the estimator's error compare it with the plant's equivalent one-joint rate
+    T φ̇_f = (K φ̇_f)₁ / K_f (Trial.phidot_f_model): with exact sensors and a 20 Hz filter they agree to 15 % of the
+    rate's RMS, where the chain's root joint's own rate is a factor k_11 / K_f away. (The rigid law: the estimate
+    is logged, not fed back, so no feedback of the beam's higher modes through a fast filter can run away.)"""
+    config = _beam_config(4, duration_s=4.0, **{"estimator.cutoff_hz": 20.0, "controller.kind": "rigid"})
+    tr = run_trial(config)
+    K = prepare_trial(config).robot.stiffness_matrix
+    K_f = PAPER_ROBOT.appendage.stiffness_nm_per_rad
+    np.testing.assert_allclose(tr.phidot_f_model[:, 0], tr.phidot_f @ K[0] / K_f, rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(tr.phidot_f_est_model[:, 0], tr.phidot_f_est[:, 0])  # the root's estimate
+    settled = tr.t > 0.1
+    scale = np.sqrt(np.mean(tr.phidot_f_model[settled, 0] ** 2))
+    error = spacebot.trial_metrics(tr).estimator_rms_error_radps
+    raw = np.sqrt(np.mean((tr.phidot_f_est[settled, 0] - tr.phidot_f[settled, 0]) ** 2))
+    assert error < 0.15 * scale and raw > 0.5 * scale, (error, raw, scale)
+    assert K[0, 0] / K_f > 2.0

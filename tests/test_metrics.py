@@ -27,6 +27,7 @@ from spacebot.analysis.metrics import (
     evaluate_targets,
     format_claim,
     joint_travel,
+    mechanical_work,
     paper_claims,
     rest_trial_config,
     trial_metrics,
@@ -432,6 +433,20 @@ def test_joint_travel_of_a_ramp_and_of_a_sinusoid() -> None:
     m = trial_metrics(replace(rigid_trial(), phidot_m=ramp))
     assert m.joint_travel_rad == pytest.approx(10.0, rel=1e-12)
     assert m.joint_rate_peak_radps == 0.5  # the largest |φ̇_m,j| over joints and time
+    assert m.joint_travel_after_rad == pytest.approx(7.0, rel=1e-12)  # from t_f = 3 s on: |r| × 7 s
+
+
+def test_mechanical_work_of_a_constant_power_and_of_a_spring() -> None:
+    """∫ Σ |τ φ̇| dt: a joint at a constant rate against a constant torque does τ φ̇ T; a joint swinging on a
+    spring, τ = −k φ, puts in and takes back k A² ω |sin cos| each instant: 2 k A² per period, whichever way."""
+    t = np.arange(N) * DT  # 10 s
+    rate, torque = np.tile([0.2, 0.0, -0.1], (N, 1)), np.tile([1.5, 3.0, 2.0], (N, 1))
+    assert mechanical_work(t, rate, torque) == pytest.approx((0.3 + 0.2) * 10.0, rel=1e-12)
+    w, A, k = 2 * math.pi * 0.5, 0.1, 4.0
+    phi = A * np.sin(w * t)
+    assert mechanical_work(t, A * w * np.cos(w * t), -k * phi) == pytest.approx(5 * 2 * k * A**2, rel=1e-4)
+    m = trial_metrics(replace(rigid_trial(), phidot_m=rate, tau_m=torque))
+    assert m.mechanical_work_j == pytest.approx(5.0, rel=1e-12)
 
 
 def test_goal_distance_over_the_last_2_s() -> None:
@@ -518,3 +533,24 @@ def test_position_gain_is_read_from_the_config_when_it_has_one() -> None:
     assert config_position_gain_per_s(TrialConfig(controller=ControllerConfig(position_gain_per_s=2.0))) == 2.0
     with_gain = SimpleNamespace(controller=SimpleNamespace(position_gain_per_s=2.0))
     assert config_position_gain_per_s(with_gain) == 2.0  # type: ignore[arg-type]
+
+
+def test_the_law_is_named_beside_the_plant() -> None:
+    """The line `compare`, `trial`, Fig. 9 and metrics.json carry names the law with what decides it."""
+    from spacebot.analysis.metrics import law_description
+    from spacebot.sim.config import robot_config, with_overrides
+
+    experiment = robot_config("paper")
+    assert law_description(experiment) == (
+        "eq. (18), authority null space (k_a = 4, gated), eq. (17) on the previous command, D_c = 5, D_q = 1, "
+        "φ̇_f from eq. (19) at 2 Hz"
+    )
+    paper = with_overrides(
+        experiment,
+        {"controller.null_space": "paper", "controller.rate_reference": "measured", "controller.position_gain_per_s": 2},
+    )
+    assert law_description(paper) == (
+        "eq. (18), the paper's null space, eq. (17) on the measured rate, D_c = 5, D_q = 1, φ̇_f from eq. (19) at "
+        "2 Hz, end-point position feedback K_p = 2 /s"
+    )
+    assert law_description(with_overrides(experiment, {"controller.kind": "rigid"})) == "eq. (25) on the rigid model"
