@@ -547,7 +547,11 @@ def test_the_law_is_named_beside_the_plant() -> None:
     )
     paper = with_overrides(
         experiment,
-        {"controller.null_space": "paper", "controller.rate_reference": "measured", "controller.position_gain_per_s": 2},
+        {
+            "controller.null_space": "paper",
+            "controller.rate_reference": "measured",
+            "controller.position_gain_per_s": 2,
+        },
     )
     assert law_description(paper) == (
         "eq. (18), the paper's null space, eq. (17) on the measured rate, D_c = 5, D_q = 1, φ̇_f from eq. (19) at "
