@@ -211,10 +211,26 @@ namespace spacebot
       app_q = indices("plant.app_q", spec.app_q, model.nq);
       app_v = indices("plant.app_v", spec.app_v, nv);
       expect_size("plant.app_q", Index(app_q.size()), Index(app_v.size()));
-      expect_size("plant.stiffness", spec.stiffness.size(), Index(app_v.size()));
-      expect_size("plant.damping", spec.damping.size(), Index(app_v.size()));
+      const Index n_app = Index(app_v.size());
+      expect_shape("plant.stiffness", spec.stiffness, n_app, n_app);
+      expect_shape("plant.damping", spec.damping, n_app, n_app);
+      expect_shape("plant.flow_step", spec.flow_step, 2 * n_app, 2 * n_app);
+      expect_shape("plant.flow_half_step", spec.flow_half_step, 2 * n_app, 2 * n_app);
+      expect_shape("plant.flow_gain", spec.flow_gain, n_app, 2 * n_app);
       K = spec.stiffness;
       D = spec.damping;
+      flow_step = spec.flow_step;
+      flow_half_step = spec.flow_half_step;
+      flow_step_v = flow_step.rightCols(n_app);
+      flow_half_step_v = flow_half_step.rightCols(n_app);
+      flow_gain = spec.flow_gain;
+      for (int i = 0; i < 5; ++i)
+        uk[i].resize(2 * n_app);
+      for (int i = 0; i < 4; ++i)
+        nk[i].resize(n_app);
+      phi_s.resize(n_app);
+      phidot_s.resize(n_app);
+      tau_app.resize(n_app);
       n_base = Index(spec.n_base);
       if (n_base < 0 || n_base + Index(arm_v.size() + app_v.size()) != nv)
         throw SpecError("plant.n_base: the base, arm and appendage do not make up nv = " + std::to_string(nv));
@@ -316,6 +332,18 @@ namespace spacebot
       }
     }
 
+    /// Plant.passive_torque: eq. (5), τ_f = −K φ_f − D φ̇_f, into tau_app.
+    void passive_torque(const Vec & qs, const Vec & vs)
+    {
+      for (size_t i = 0; i < app_v.size(); ++i)
+      {
+        phi_s[Index(i)] = qs[app_q[i]];
+        phidot_s[Index(i)] = vs[app_v[i]];
+      }
+      tau_app.noalias() = -K * phi_s;
+      tau_app.noalias() -= D * phidot_s;
+    }
+
     /// Plant.forward_dynamics: ABA (armature included) with the base's wrench and eq. (5) on the appendage.
     void forward_dynamics(const Vec & qs, const Vec & vs, const Vec & tau_m_, Vec & acc)
     {
@@ -323,8 +351,9 @@ namespace spacebot
       tau_full.head(n_base) = wrench;
       for (size_t i = 0; i < arm_v.size(); ++i)
         tau_full[arm_v[i]] = tau_m_[Index(i)];
+      passive_torque(qs, vs);
       for (size_t i = 0; i < app_v.size(); ++i)
-        tau_full[app_v[i]] = -K[Index(i)] * qs[app_q[i]] - D[Index(i)] * vs[app_v[i]]; // eq. (5)
+        tau_full[app_v[i]] = tau_app[Index(i)];
       acc = pinocchio::aba(model, data, qs, vs, tau_full);
     }
 
@@ -372,27 +401,36 @@ namespace spacebot
       tau_sum.setZero();
       for (int s = 0; s < substeps; ++s)
       {
+        gather(q, v, uk[0]);
         arm_acceleration(v);
         accelerations(q, v, a_m, ak[0], tk[0]);
+        remainder(ak[0], uk[0], nk[0]);
         v2 = v + 0.5 * h * ak[0];
         dq = 0.5 * h * v;
         pinocchio::integrate(model, q, dq, q2);
+        stage_two(h, q2, v2);
         arm_acceleration(v2);
         accelerations(q2, v2, a_m, ak[1], tk[1]);
+        remainder(ak[1], uk[1], nk[1]);
         v3 = v + 0.5 * h * ak[1];
         dq = 0.5 * h * v2;
         pinocchio::integrate(model, q, dq, q3);
+        stage_three(h, q3, v3);
         arm_acceleration(v3);
         accelerations(q3, v3, a_m, ak[2], tk[2]);
+        remainder(ak[2], uk[2], nk[2]);
         v4 = v + h * ak[2];
         dq = h * v3;
         pinocchio::integrate(model, q, dq, q4);
+        stage_four(h, q4, v4);
         arm_acceleration(v4);
         accelerations(q4, v4, a_m, ak[3], tk[3]);
+        remainder(ak[3], uk[3], nk[3]);
         dq = h / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4);
         pinocchio::integrate(model, q, dq, q2);
         q = q2;
         v = v + h / 6.0 * (ak[0] + 2.0 * ak[1] + 2.0 * ak[2] + ak[3]);
+        stage_end(h, q, v);
         tau_sum += (tk[0] + 2.0 * tk[1] + 2.0 * tk[2] + tk[3]) / 6.0;
       }
       tau_m = tau_sum / double(substeps);
@@ -411,30 +449,39 @@ namespace spacebot
       tau_sum.setZero();
       for (int s = 0; s < substeps; ++s)
       {
+        gather(q, v, uk[0]);
         servo_torque(v, integral, tk[0], zk[0]);
         forward_dynamics(q, v, tk[0], ak[0]);
+        remainder(ak[0], uk[0], nk[0]);
         v2 = v + 0.5 * h * ak[0];
         dq = 0.5 * h * v;
         pinocchio::integrate(model, q, dq, q2);
+        stage_two(h, q2, v2);
         zs = integral + 0.5 * h * zk[0];
         servo_torque(v2, zs, tk[1], zk[1]);
         forward_dynamics(q2, v2, tk[1], ak[1]);
+        remainder(ak[1], uk[1], nk[1]);
         v3 = v + 0.5 * h * ak[1];
         dq = 0.5 * h * v2;
         pinocchio::integrate(model, q, dq, q3);
+        stage_three(h, q3, v3);
         zs = integral + 0.5 * h * zk[1];
         servo_torque(v3, zs, tk[2], zk[2]);
         forward_dynamics(q3, v3, tk[2], ak[2]);
+        remainder(ak[2], uk[2], nk[2]);
         v4 = v + h * ak[2];
         dq = h * v3;
         pinocchio::integrate(model, q, dq, q4);
+        stage_four(h, q4, v4);
         zs = integral + h * zk[2];
         servo_torque(v4, zs, tk[3], zk[3]);
         forward_dynamics(q4, v4, tk[3], ak[3]);
+        remainder(ak[3], uk[3], nk[3]);
         dq = h / 6.0 * (v + 2.0 * (v2 + v3) + v4);
         pinocchio::integrate(model, q, dq, q2);
         q = q2;
         v = v + h / 6.0 * (ak[0] + 2.0 * (ak[1] + ak[2]) + ak[3]);
+        stage_end(h, q, v);
         integral = integral + h / 6.0 * (zk[0] + 2.0 * (zk[1] + zk[2]) + zk[3]);
         tau_sum += (tk[0] + 2.0 * (tk[1] + tk[2]) + tk[3]) / 6.0;
       }
@@ -443,7 +490,77 @@ namespace spacebot
     }
 
   private:
-    Vec q0, v0, K, D;
+    Vec q0, v0;
+    Mat K, D;
+    // plant.LinearFlow: the chain's linear part, integrated exactly (Lawson's RK4); uk: the stage states
+    // (φ_f, φ̇_f) u_1 … u_4 and u_n's copy, nk: the stages' remainders a_f + M_c⁻¹ (K φ_f + D φ̇_f)
+    Mat flow_step, flow_half_step, flow_step_v, flow_half_step_v, flow_gain;
+    Vec uk[5], nk[4], phi_s, phidot_s, tau_app;
+
+    /// Plant._gather: u = (φ_f, φ̇_f) of (qs, vs).
+    void gather(const Vec & qs, const Vec & vs, Vec & u) const
+    {
+      const Index n = Index(app_v.size());
+      for (Index i = 0; i < n; ++i)
+      {
+        u[i] = qs[app_q[size_t(i)]];
+        u[n + i] = vs[app_v[size_t(i)]];
+      }
+    }
+
+    /// Plant._scatter: write u = (φ_f, φ̇_f) into (qs, vs).
+    void scatter(const Vec & u, Vec & qs, Vec & vs) const
+    {
+      const Index n = Index(app_v.size());
+      for (Index i = 0; i < n; ++i)
+      {
+        qs[app_q[size_t(i)]] = u[i];
+        vs[app_v[size_t(i)]] = u[n + i];
+      }
+    }
+
+    /// LinearFlow.remainder: the part of φ̈_f that the linear flow leaves, a_f + M_c⁻¹ (K φ_f + D φ̇_f).
+    void remainder(const Vec & acc, const Vec & u, Vec & out) const
+    {
+      out.noalias() = flow_gain * u;
+      for (Index i = 0; i < out.size(); ++i)
+        out[i] += acc[app_v[size_t(i)]];
+    }
+
+    /// The stages of Plant._lawson_stage: u_2 = E½ (u_n + h/2 [0; n_1]), u_3 = E½ u_n + h/2 [0; n_2],
+    /// u_4 = E u_n + h E½ [0; n_3], u_n+1 = E u_n + h/6 (E [0; n_1] + 2 E½ [0; n_2 + n_3] + [0; n_4]).
+    void stage_two(double h, Vec & qs, Vec & vs)
+    {
+      uk[1].noalias() = flow_half_step * uk[0];
+      uk[1].noalias() += (0.5 * h) * (flow_half_step_v * nk[0]);
+      scatter(uk[1], qs, vs);
+    }
+
+    void stage_three(double h, Vec & qs, Vec & vs)
+    {
+      const Index n = Index(app_v.size());
+      uk[2].noalias() = flow_half_step * uk[0];
+      uk[2].tail(n) += (0.5 * h) * nk[1];
+      scatter(uk[2], qs, vs);
+    }
+
+    void stage_four(double h, Vec & qs, Vec & vs)
+    {
+      uk[3].noalias() = flow_step * uk[0];
+      uk[3].noalias() += h * (flow_half_step_v * nk[2]);
+      scatter(uk[3], qs, vs);
+    }
+
+    void stage_end(double h, Vec & qs, Vec & vs)
+    {
+      const Index n = Index(app_v.size());
+      uk[4].noalias() = flow_step * uk[0];
+      uk[4].noalias() += (h / 6.0) * (flow_step_v * nk[0]);
+      nk[1] += nk[2];
+      uk[4].noalias() += (h / 3.0) * (flow_half_step_v * nk[1]);
+      uk[4].tail(n) += (h / 6.0) * nk[3];
+      scatter(uk[4], qs, vs);
+    }
     Indices arm_v, app_q, app_v;
     Index n_base = 0;
     double dt = 0, time_constant = 0, rate_limit = 0, torque_limit = 0;
@@ -491,8 +608,9 @@ namespace spacebot
         base_wrench(qs, wrench);
         rhs.head(n_base) = wrench;
       }
+      passive_torque(qs, vs); // eq. (5)
       for (size_t i = 0; i < app_v.size(); ++i)
-        rhs[Index(n_base + Index(i))] = -K[Index(i)] * qs[app_q[i]] - D[Index(i)] * vs[app_v[i]]; // eq. (5)
+        rhs[Index(n_base + Index(i))] = tau_app[Index(i)];
       for (size_t i = 0, s = n_u; i < arm_v.size(); ++i)
         if (sat[i])
           rhs[Index(s++)] = tau_sat[Index(i)];
@@ -714,6 +832,22 @@ namespace spacebot
     long authority_update_steps() const
     {
       return gains.authority_update_steps;
+    }
+
+    /// control.authority_gate: clamp(r / r_0 − 1, 0, 1)², 1 for r_0 = 0.
+    double authority_gate(double rms) const
+    {
+      const double r0 = gains.authority_gate_radps;
+      if (r0 <= 0.0)
+        return 1.0;
+      const double x = std::min(std::max(rms / r0 - 1.0, 0.0), 1.0);
+      return x * x;
+    }
+
+    /// Controller.vibration_rms's α = min(1, Δt / authority_gate_time_s).
+    double authority_gate_alpha() const
+    {
+      return std::min(1.0, dt / gains.authority_gate_time_s);
     }
 
     /// control.bandwidth_limited_gain: min(D_c, 2π f_s λ_min(Ĥ_f) / γ) (D_c where γ ≤ 0 or f_s is infinite).
@@ -976,6 +1110,12 @@ namespace spacebot
         J_gf.row(i) = J_g.row(rows[size_t(i)]).tail(n_app);
       }
       const Vec & ref = (rate_from_command && has_last_cmd) ? last_cmd : phidot_m;
+      double gate = 0.0;
+      if (laws.kind != Laws::RIGID && laws.authority_on()) // Controller.vibration_rms, then control.authority_gate
+      {
+        vibration_ms += laws.authority_gate_alpha() * (phidot_f.head(n_app).squaredNorm() - vibration_ms);
+        gate = laws.authority_gate(std::sqrt(std::max(vibration_ms, 0.0)));
+      }
       // the authority term of eq. (18): the simultaneous law's, and the reactionless law's after the move
       const bool eq18 = laws.kind == Laws::SIMULTANEOUS || (laws.kind == Laws::REACTIONLESS && !moving);
       if (eq18 && laws.authority_on())
@@ -984,10 +1124,11 @@ namespace spacebot
         if (authority_age < 0 || authority_age >= laws.authority_update_steps())
         {
           authority_gradient();
-          extra = laws.authority(gamma_of(H_hat_fm(), J_gm), grad_gamma);
+          held = laws.authority(gamma_of(H_hat_fm(), J_gm), grad_gamma);
           authority_age = 0;
         }
         ++authority_age;
+        extra = gate * held;
       }
       else
         extra.resize(0);
@@ -1070,6 +1211,7 @@ namespace spacebot
     {
       has_last_cmd = false;
       authority_age = -1;
+      vibration_ms = 0.0;
     }
 
     /// Blocks of the last coupled_dynamics() (CoupledDynamics): Ĥ, ĉ, J_g and Ĥ_fm, Ĥ_f, ĉ_f of eq. (13).
@@ -1111,7 +1253,8 @@ namespace spacebot
     Data data, gdata, fdata; // fdata: end_point()'s
     pinocchio::FrameIndex fid;
     // workspace of authority_gradient() and gamma_of()
-    Vec gq, gdq, grad_gamma, sigma_inv, extra, no_gradient;
+    Vec gq, gdq, grad_gamma, sigma_inv, extra, held, no_gradient;
+    double vibration_ms = 0.0; // Controller.vibration_ms: the authority gate's running mean square of φ̇_f
     Mat gH, gH_bc, gX, gH_hat, gJ_g, gJ_t, P_exact, hP_exact;
     Data::Matrix6x gJ;
     Eigen::LLT<Mat> gllt;
@@ -1600,7 +1743,7 @@ namespace spacebot
     Data data;
     pinocchio::FrameIndex fid;
     Indices arm_q, arm_v, app_q, app_v, measured, feedback_joints;
-    Vec K, D, true_feedback_scale;
+    Mat K, D, true_feedback;
     Mat xdot_des, x_des, base_pose; // base_pose: the true base position and rpy at each t_k (the motion capture's)
     Indices task_rows;
     double dt = 0, divergence_rate = 0, position_gain = 0;
@@ -1641,8 +1784,8 @@ namespace spacebot
         throw SpecError("control.arm_v: the controller's model has another number of arm joints than the plant");
       feedback_true = spec.control.feedback_true;
       feedback_joints = indices("control.feedback_joints", spec.control.feedback_joints, n_app);
-      true_feedback_scale = spec.control.true_feedback_scale;
-      expect_size("control.true_feedback_scale", true_feedback_scale.size(), Index(feedback_joints.size()));
+      true_feedback = spec.control.true_feedback;
+      expect_shape("control.true_feedback", true_feedback, Index(feedback_joints.size()), n_app);
       if (controller.appendage_joints() != 0 && Index(feedback_joints.size()) != controller.appendage_joints())
         throw SpecError("control.feedback_joints: need one plant joint per appendage joint of the controller's model");
       sensors = Sensors(spec.sensors, n_rows, n_arm, n_ft, dt);
@@ -1716,7 +1859,7 @@ namespace spacebot
       for (Index i = 0; i < n_ft; ++i) // the reaction on the base, −τ_f, about each measured joint
       {
         const Index j = measured[size_t(i)];
-        tau_true[i] = K[j] * phi_f[j] + D[j] * phidot_f[j];
+        tau_true[i] = K.row(j).dot(phi_f) + D.row(j).dot(phidot_f);
       }
       // the sensors, with the noise drawn for this row (the gyro rate is drawn but not used here)
       sensors.read(k, phi_m, phidot_m, attitude, tau_true);
@@ -1741,11 +1884,11 @@ namespace spacebot
           phidot_est[measured[size_t(i)]] = estimator.phidot[i];
         }
       }
-      for (size_t i = 0; i < feedback_joints.size(); ++i) // setup.TrialSetup.model_feedback
-      {
-        const Index j = feedback_joints[i];
-        feedback[Index(i)] = feedback_true ? phidot_f[j] * true_feedback_scale[Index(i)] : phidot_est[j];
-      }
+      if (feedback_true) // setup.TrialSetup.model_feedback
+        feedback.noalias() = true_feedback * phidot_f;
+      else
+        for (size_t i = 0; i < feedback_joints.size(); ++i)
+          feedback[Index(i)] = phidot_est[feedback_joints[i]];
       xdot_row = xdot_des.row(k).transpose();
       if (position_gain > 0.0) // end-point position feedback: x̂_e at the motion capture's pose and the encoders' φ_m
       {
