@@ -1,4 +1,8 @@
-"""Write urdf/orbit_panda.urdf, urdf/orbit_ur5.urdf and their companions (never edit them by hand).
+"""Write urdf/orbit_panda.urdf, urdf/orbit_ur5.urdf, their beam plants in urdf/beam/ and the companions
+(never edit them by hand).
+
+The committed servicers are the controllers' models, each panel one virtual joint with the panel beam's first
+mode; urdf/beam/orbit_*_beamN.urdf are the plants, each panel N joints with its first N modes (N = 2, 3, 4).
 
 The servicers are composed from the installed example-robot-data (spacebot.model.orbit); the files keep the
 arms' package://example-robot-data/... mesh URIs, so they hold no path of this machine. Resolve them
@@ -19,7 +23,8 @@ import sys
 from pathlib import Path
 
 from spacebot.model.companion import COMPANION_SUFFIX
-from spacebot.model.orbit import COMPOSED, MeshPaths, compose
+from spacebot.model.orbit import COMPOSED, MeshPaths, beam_plant_params, compose
+from spacebot.model.registry import SERVICER_BEAM_JOINTS
 
 URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
 
@@ -27,10 +32,12 @@ URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
 def generated_files(directory: Path = URDF_DIR, mesh_paths: MeshPaths = "package") -> dict[Path, str]:
     """The files the generator writes, with their text."""
     files = {}
-    for params in COMPOSED.values():
-        composition = compose(params, mesh_paths)
-        files[directory / f"{params.name}.urdf"] = composition.urdf_text
-        files[directory / f"{params.name}{COMPANION_SUFFIX}"] = composition.companion_text
+    for model in COMPOSED.values():
+        plants = [(directory / "beam", beam_plant_params(model, n)) for n in SERVICER_BEAM_JOINTS]
+        for folder, params in [(directory, model), *plants]:
+            composition = compose(params, mesh_paths)
+            files[folder / f"{params.name}.urdf"] = composition.urdf_text
+            files[folder / f"{params.name}{COMPANION_SUFFIX}"] = composition.companion_text
     return files
 
 

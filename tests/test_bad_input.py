@@ -236,7 +236,7 @@ def test_set_robot_runs_the_same_trial_as_the_robot_option(
     assert by_set[0] == by_option[0] == by_file[0]
     defaults = _companion_defaults("orbit-ur5")
     config = by_set[0]
-    assert config.controller.D_c == defaults["controller.D_c"] == 100.0  # not the paper's 5
+    assert config.controller.D_c == defaults["controller.D_c"] == 150.0  # not the paper's 5
     assert config.trajectory.duration_s == defaults["trajectory.duration_s"]
     assert config != TrialConfig(robot="orbit-ur5")  # the paper's gains on the servicer: what --set ran before
 
@@ -290,7 +290,7 @@ def test_a_sweep_over_robots_gives_each_robot_its_own_trial() -> None:
             default_config(robot), {"robot": robot, "duration_s": 0.5, "controller.D_q": 1.5, "sensors.seed": seed}
         )
         assert config == same_as_cli
-    assert by_robot[("orbit-ur5", 0)].controller.D_c == 100.0 and by_robot[("paper", 0)].controller.D_c == 5.0
+    assert by_robot[("orbit-ur5", 0)].controller.D_c == 150.0 and by_robot[("paper", 0)].controller.D_c == 5.0
     # a key the spec sets itself wins on every robot, even when it equals the first robot's default
     pinned = parse_spec({"base": {"controller": {"D_c": 5.0}}, "grid": {"robot": ["paper", "orbit-ur5"]}})
     assert {p.config.controller.D_c for p in pinned.points()} == {5.0}

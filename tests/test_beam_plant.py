@@ -222,7 +222,10 @@ def test_beam_trial_suppresses_the_beams_vibration() -> None:
         ({"plant.beam_joints": BEAM_JOINTS_MAX + 1}, "plant.beam_joints"),
         ({"plant.beam_joints": 2.0}, "integer"),
         ({"plant.appendage": "beams"}, "did you mean 'beam'"),
-        ({"robot": "orbit-panda"}, "paper robot's appendage"),
+        (
+            {"robot": "orbit-panda", "plant.beam_joints": 5},
+            "no beam plant for robot 'orbit-panda'; choose one of 2, 3, 4",
+        ),
         ({"estimator.kind": "observer"}, "observer"),
     ],
 )

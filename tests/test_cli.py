@@ -55,7 +55,7 @@ def test_compare_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixture
         "command, D_c = 5, D_q = 1, φ̇_f from eq. (19) at 2 Hz"
     )
     assert "(ii)/(i)" in out and "residual_tip_rms" in out
-    assert "targets (issue: default experiment)" in out and "≤ 0.3" in out
+    assert "targets of the default experiment" in out and "≤ 0.3" in out
     for name in ("rigid.npz", "simultaneous.npz", "rest.npz", "fig9.png", "metrics.json"):
         assert (tmp_path / name).stat().st_size > 1000
     doc = json.loads((tmp_path / "metrics.json").read_text())
@@ -123,7 +123,7 @@ def test_compare_ideal_names_the_idealised_plant(tmp_path: Path, capsys: pytest.
         "law of (ii): eq. (18), authority null space (k_a = 4, gated), eq. (17) on the previous command, D_c = 5, "
         "D_q = 1, φ̇_f from eq. (19) at 2 Hz"
     )
-    assert "targets (issue: idealised experiment)" in out and "≤ 0.05" in out
+    assert "targets of the idealised experiment" in out and "≤ 0.05" in out
     doc = json.loads((tmp_path / "metrics.json").read_text())
     assert doc["experiment"] == first and set(doc["targets"]) == {t.name for t in IDEAL_TARGETS}
     assert load_trial(tmp_path / "rigid.npz").meta.config.plant.appendage == "virtual-joint"

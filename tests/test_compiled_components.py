@@ -330,7 +330,8 @@ def test_observer_update(name: str, core, rng: np.random.Generator) -> None:  # 
     """Observer.update and .set_inertia are ModalObserver's: the state, the covariance, the discretisation."""
     robot = spacebot.load_robot() if name == "paper" else get_robot(name)
     config = TrialConfig() if name == "paper" else default_config(name)
-    s = _setup(with_overrides(config, {"estimator.kind": "observer", "sensors.preset": "lab"}), robot)
+    overrides = {"estimator.kind": "observer", "sensors.preset": "lab", "plant.appendage": "virtual-joint"}
+    s = _setup(with_overrides(config, overrides), robot)
     obs = s.observer
     assert obs is not None
     cpp = core.twins.Observer(engine.observer_spec(s), robot.n_app, obs.m, robot.n_arm, config.control_period_s)
@@ -373,8 +374,9 @@ PLANT_CASES = {
 @pytest.mark.parametrize("name", ["paper", "paper-planar", "chain4", "orbit-panda"])
 def test_plant_step(case: str, name: str, robots, core, rng: np.random.Generator) -> None:  # type: ignore[no-untyped-def]
     """Plant.step (C++) is Plant.step: one control period of RK4 on the manifold, with the servo and its limits."""
-    robot, config = robots[name]
-    s = _setup(with_overrides(config, PLANT_CASES[case]), robot)
+    model, config = robots[name]
+    s = _setup(with_overrides(config, PLANT_CASES[case]), model)
+    robot = s.robot  # the plant's (the servicer's: its panels as beams)
     cpp = core.twins.Plant(engine.plant_spec(s), config.control_period_s)
     for _ in range(3):
         q, v = random_state(robot, rng)
@@ -397,7 +399,7 @@ def test_plant_step(case: str, name: str, robots, core, rng: np.random.Generator
             _close(got, want, f"Plant.accelerations: {what} ({case})")
     if case == "torque-limit":  # the saturated branch ran: without the limit the step is another
         spec = engine.plant_spec(s)
-        spec.servo.torque_limit_nm = np.inf
+        spec.servo.torque_limit_nm = np.full(robot.n_arm, np.inf)
         free = core.twins.Plant(spec, config.control_period_s)
         free.q, free.v = q, v
         tau_free = free.step(cmd)
@@ -413,8 +415,8 @@ def test_spec_fields_are_typed(core) -> None:  # type: ignore[no-untyped-def]
     good = {
         "lag": True,
         "time_constant_s": 0.01,
-        "rate_limit_radps": np.inf,
-        "torque_limit_nm": np.inf,
+        "rate_limit_radps": np.full(3, np.inf),
+        "torque_limit_nm": np.full(3, np.inf),
         "velocity_loop": False,
         "k_p": np.zeros(0),
         "k_i": np.zeros(0),

@@ -1,5 +1,6 @@
 """The compiled engine on the 3-D servicers (the Panda's 6-D task, the UR5's 3-D task, one F/T reading per
-panel) and with the model-based observer.
+panel), on their beam plants with the arms' drives and on the controller's model, and with the model-based
+observer.
 
 Each trial runs in both engines and the logs agree array by array to 1e-9 (``engine.log_differences``),
 as tests/test_compiled.py holds the paper's robot. Short trials: a 0.1 m move in 0.5 s, 1 s in all.
@@ -16,7 +17,7 @@ from spacebot.model.registry import get_robot
 from spacebot.sim import engine
 from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.run import run_trial
-from spacebot.sim.setup import default_config, prepare_trial
+from spacebot.sim.setup import default_config, plant_robot, prepare_trial
 from tests.conftest import assert_engines_agree, require_compiled
 
 ROBOTS = ("orbit-panda", "orbit-ur5")
@@ -39,13 +40,15 @@ def _short(name: str, **overrides: object) -> TrialConfig:
     return with_overrides(default_config(name), {**base, **overrides})
 
 
+MODEL_PLANT = {"plant.appendage": "virtual-joint"}
+"""The plant is the controller's model (one joint per panel), as the observer needs."""
+
 CASES: dict[str, tuple[str, dict[str, object]]] = {
     f"{name}-{kind}-{sensors}": (name, {"controller.kind": kind, "sensors.preset": sensors})
     for name in ROBOTS
     for kind in ("rigid", "simultaneous")
-    for sensors in ("ideal", "lab")
+    for sensors in ("ideal", "lab", "servicer")
 }
-CASES["orbit-panda-simultaneous-servicer"] = ("orbit-panda", {"sensors.preset": "servicer"})  # rate differenced
 CASES["orbit-panda-model-error"] = (
     "orbit-panda",
     {
@@ -59,34 +62,51 @@ CASES["orbit-ur5-suppression"] = (
     "orbit-ur5",
     {"duration_s": 0.5, "initial_appendage_rad": 0.01, "controller.kind": "suppression"},
 )
+# the position task alone: a 7-joint arm with four free joints, the reaction null space well posed
+for kind in ("rigid", "simultaneous", "reactionless", "shaped"):
+    CASES[f"orbit-panda-{kind}-position-task"] = (
+        "orbit-panda",
+        {"controller.kind": kind, "controller.task_rows": [0, 1, 2]},
+    )
+CASES["orbit-ur5-reactionless"] = ("orbit-ur5", {"controller.kind": "reactionless"})
+# two modes per panel, one damping ratio each; the ideal and lag servos
+CASES["orbit-ur5-beam2-lag"] = (
+    "orbit-ur5",
+    {"plant.beam_joints": 2, "plant.beam_damping_ratio": [0.01, 0.02], "servo.model": "lag"},
+)
+CASES["orbit-panda-beam3-ideal-servo"] = ("orbit-panda", {"plant.beam_joints": 3, "servo.model": "ideal"})
 CASES["orbit-panda-observer-simultaneous-lab"] = (
     "orbit-panda",
-    {"estimator.kind": "observer", "sensors.preset": "lab"},
+    {"estimator.kind": "observer", "sensors.preset": "lab", **MODEL_PLANT},
 )
 CASES["orbit-ur5-observer-rigid-lab"] = (
     "orbit-ur5",
-    {"estimator.kind": "observer", "controller.kind": "rigid", "sensors.preset": "lab"},
+    {"estimator.kind": "observer", "controller.kind": "rigid", "sensors.preset": "lab", **MODEL_PLANT},
 )
-CASES["orbit-ur5-observer-simultaneous-ideal-model-error"] = (
+CASES["orbit-ur5-observer-simultaneous-lab-model-error"] = (
     "orbit-ur5",
-    {"estimator.kind": "observer", "model_error.appendage_mass": -0.2, "model_error.stiffness": 0.1},
+    {
+        "estimator.kind": "observer",
+        "sensors.preset": "lab",
+        "model_error.appendage_mass": -0.2,
+        "model_error.stiffness": 0.1,
+        **MODEL_PLANT,
+    },
 )
 
-# the velocity-loop servo (a motor sized for these arms' torques), the base's drift, eq. (17)'s literal reference
-CASES["orbit-panda-velocity-loop-drift-lab"] = (
+# the velocity-loop servo of the config's motor on the controller's model, the base's drift, eq. (17)'s
+# literal reference on the arm's drives
+CASES["orbit-panda-model-plant-motor-drift-lab"] = (
     "orbit-panda",
     {
-        "servo.model": "velocity-loop",
         "servo.motor_torque_nm": 1.0,
         "plant.base_force_n": [0.05, 0.0, 0.02],
         "plant.base_torque_nm": [0.0, 0.01, 0.01],
         "sensors.preset": "lab",
+        **MODEL_PLANT,
     },
 )
-CASES["orbit-ur5-velocity-loop-measured"] = (
-    "orbit-ur5",
-    {"servo.model": "velocity-loop", "servo.motor_torque_nm": 1.0, "controller.rate_reference": "measured"},
-)
+CASES["orbit-ur5-velocity-loop-measured"] = ("orbit-ur5", {"controller.rate_reference": "measured"})
 
 
 @pytest.mark.parametrize("case", list(CASES))
@@ -97,37 +117,54 @@ def test_compiled_equals_python_3d(case: str, robots: dict[str, spacebot.SpaceRo
     compiled = run_trial(config, engine="compiled", robot=robot)
     assert compiled.meta.engine == "compiled" and python.meta.engine == "python"
     assert len(compiled) == len(python) == config.n_steps + 1
-    panels = len(panel_layouts(robot))
-    assert compiled.tau_ft.shape == (config.n_steps + 1, panels) and compiled.phi_f_est.shape[1] == robot.n_app
+    panels, plant = len(panel_layouts(robot)), plant_robot(config, robot)
+    assert compiled.tau_ft.shape == (config.n_steps + 1, panels) and compiled.phi_f_est.shape[1] == plant.n_app
     assert_engines_agree(compiled, python, case)
-    # the trial did something: the arm moved and the panels bent
-    assert np.ptp(python.phi_m, axis=0).max() > 1e-2 and np.abs(python.phi_f).max() > 1e-5
+    # the trial did something: the arm moved and the panels bent (hardly, under the reaction null space)
+    bent = 1e-7 if config.controller.kind == "reactionless" else 1e-5
+    assert np.ptp(python.phi_m, axis=0).max() > 1e-2 and np.abs(python.phi_f).max() > bent
 
 
 def test_compiled_feeds_back_only_the_measured_roots(robots: dict[str, spacebot.SpaceRobot]) -> None:
-    """Eq. (19) on each panel's root joint from its one F/T reading; the other joints' estimates stay zero."""
+    """Eq. (19) on each panel's root joint from its one F/T reading, the root row of the beam plant's coupled
+    K φ + D φ̇ (ideal sensors); the other joints' estimates stay zero."""
     panda = robots["orbit-panda"]
-    tr = run_trial(_short("orbit-panda"), engine="compiled", robot=panda)
-    roots = [panda.appendage_joints.index(p.joints[0]) for p in panel_layouts(panda)]
-    others = [i for i in range(panda.n_app) if i not in roots]
+    config = _short("orbit-panda", **{"sensors.preset": "ideal", "servo.model": "ideal"})
+    tr = run_trial(config, engine="compiled", robot=panda)
+    plant = plant_robot(config, panda)
+    roots = [plant.appendage_joints.index(p.joints[0]) for p in panel_layouts(plant)]
+    others = [i for i in range(plant.n_app) if i not in roots]
     assert others and np.all(tr.phi_f_est[:, others] == 0.0) and np.all(tr.phidot_f_est[:, others] == 0.0)
-    np.testing.assert_allclose(tr.phi_f_est[:, roots], tr.tau_ft / panda.stiffness[roots], rtol=1e-15)
-    np.testing.assert_allclose(
-        tr.tau_ft, panda.stiffness[roots] * tr.phi_f[:, roots] + panda.damping[roots] * tr.phidot_f[:, roots]
-    )
+    np.testing.assert_allclose(tr.phi_f_est[:, roots], tr.tau_ft / panda.stiffness, rtol=1e-15)
+    K, D = plant.stiffness_matrix[roots], plant.damping_matrix[roots]
+    np.testing.assert_allclose(tr.tau_ft, tr.phi_f @ K.T + tr.phidot_f @ D.T, rtol=1e-9, atol=1e-12)
     assert np.abs(tr.phidot_f_est[:, roots]).max() > 0.0
 
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_compiled_3d_trial_conserves_momentum(name: str, robots: dict[str, spacebot.SpaceRobot]) -> None:
-    """Zero gravity, no external wrench: linear and angular momentum stay at their initial zero."""
+    """Zero gravity, no external wrench: linear and angular momentum stay at their initial zero. On the controller's
+    model and on the beam plant to 1e-9 of the arm's momentum; on the beam plant, whose fast modes the plant
+    integrates exactly on a fixed base while the base's reaction to them is RK4's, a step half as long divides the
+    drift by more than 10 (RK4's fourth order). The ideal servo: the velocity loop's rotor inertia is Pinocchio's armature, whose
+    spin the bodies' momentum does not count."""
     robot = robots[name]
-    tr = run_trial(_short(name, **{"sensors.preset": "lab"}), engine="compiled", robot=robot)
-    arm_mass = sum(robot.model.inertias[j].mass for j in robot.arm_joint_ids)
-    scale = arm_mass * float(np.linalg.norm(tr.xdot_e, axis=1).max())  # the arm's momentum scale [kg m/s]
-    drift = float(np.abs(tr.momentum - tr.momentum[0]).max())
-    print(f"{name}: momentum drift {drift:.2e} against the arm's {scale:.2f} kg m/s ({drift / scale:.1e})")
-    assert scale > 1.0 and drift <= 1e-9 * scale
+
+    def drift_and_scale(**overrides: object) -> tuple[float, float]:
+        over = {"sensors.preset": "lab", "servo.model": "ideal", **overrides}
+        tr = run_trial(_short(name, **over), engine="compiled", robot=robot)
+        arm_mass = sum(robot.model.inertias[j].mass for j in robot.arm_joint_ids)
+        scale = arm_mass * float(np.linalg.norm(tr.xdot_e, axis=1).max())  # the arm's momentum scale [kg m/s]
+        return float(np.abs(tr.momentum - tr.momentum[0]).max()), scale
+
+    model, scale = drift_and_scale(**MODEL_PLANT)
+    beam, _ = drift_and_scale()
+    fine, _ = drift_and_scale(substeps=2)
+    print(
+        f"{name}: momentum drift {model:.1e} (model), {beam:.1e} / {fine:.1e} (beam, 1 / 2 substeps), scale {scale:.2f}"
+    )
+    assert scale > 1.0 and model <= 1e-9 * scale
+    assert beam <= 1e-9 * scale and fine < beam / 10.0
 
 
 def test_compiled_is_the_default_for_3d(robots: dict[str, spacebot.SpaceRobot]) -> None:
@@ -156,7 +193,9 @@ def test_compiled_observer_on_the_paper_robot() -> None:
 
 def test_reset_restores_the_observer(robots: dict[str, spacebot.SpaceRobot]) -> None:
     """CompiledLoop.reset puts the observer back to its prior and its initial discretisation."""
-    config = _short("orbit-ur5", duration_s=0.3, **{"estimator.kind": "observer", "sensors.preset": "lab"})
+    config = _short(
+        "orbit-ur5", duration_s=0.3, **{"estimator.kind": "observer", "sensors.preset": "lab", **MODEL_PLANT}
+    )
     s = prepare_trial(config, robots["orbit-ur5"], "compiled")
     loop = engine.CompiledLoop(s)
     assert loop.run(s.n_rows) == s.n_rows

@@ -333,6 +333,10 @@ def _edges(f: dataclasses.Field[Any], hint: Any) -> st.SearchStrategy[Any]:
     if typing.get_origin(hint) is typing.Literal:
         choices = typing.get_args(hint)
         return st.sampled_from([*choices, *(c.upper() for c in choices), *(c[:-1] for c in choices)])
+    if hint == tuple[int, ...]:  # rows of the end-point twist
+        return st.sampled_from(
+            [(), [0, 1, 2], (3, 4, 5), [2, 1], [0, 0], [6], [-1], [0.0], [True], [0, 1, 2, 3, 4, 5, 6]]
+        )
     if typing.get_origin(hint) is tuple:
         return st.sampled_from([(0, 0, 0), [0.0, -0.0, 0.0], (5e-324, 0.0, 0.0), (1e308, -1e308, 1e308), (1, 2)])
     if "range" not in f.metadata:
@@ -373,6 +377,9 @@ def _assert_valid(config: Any) -> None:
             assert len(values) >= 1 and all(type(v) is float for v in values), (f.name, value)
             lo, hi, lo_open, hi_open = f.metadata["range"]
             assert all((lo < v if lo_open else lo <= v) and (v < hi if hi_open else v <= hi) for v in values)
+        elif hint == tuple[int, ...]:  # distinct rows 0-5 of the end-point twist, increasing
+            assert type(value) is tuple and all(type(v) is int and 0 <= v <= 5 for v in value), (f.name, value)
+            assert list(value) == sorted(set(value)), (f.name, value)
         elif typing.get_origin(hint) is tuple:
             assert type(value) is tuple and len(value) == 3 and all(type(v) is float for v in value)
             assert all(math.isfinite(v) for v in value)
@@ -466,6 +473,8 @@ def _valid_value(f: dataclasses.Field[Any], hint: Any) -> st.SearchStrategy[Any]
         return st.booleans()
     if hint is str:
         return st.just("")
+    if hint == tuple[int, ...]:
+        return st.sets(st.integers(0, 5)).map(lambda rows: tuple(sorted(rows)))
     if typing.get_origin(hint) is tuple:
         c = st.floats(-1e6, 1e6)
         return st.tuples(c, c, c).filter(lambda v: any(x != 0.0 for x in v))

@@ -182,12 +182,20 @@ def test_03_gains(kernel: str) -> None:
 def test_04_orbit(kernel: str) -> None:
     text = run(NOTEBOOKS[3], kernel)
     assert "residual_tip_rms" in text and "(ii)/(i)" in text
+    assert re.search(
+        r"^plant: 22 coordinates \(free-flyer 7, arm 7, panel joints 8\); model: panel joints 2", text, re.M
+    )
     (ratio,) = numbers(rf"residual vibration \(ii\)/\(i\) in 3-D: {NUMBER}", text)
-    assert ratio < 0.5  # claim (b) in 3-D: the Panda's one redundant DoF damps the panels
+    assert ratio < 0.3  # claim (b) in 3-D on the truth plant: the Panda's one redundant DoF damps the panels
+    (least,) = numbers(rf"^least damping ratio over the trial: {NUMBER} ", text)
+    assert least > 0.0  # every closed-loop mode decays
     fits = re.findall(r"^\s*(\d)\s+(\d)\s+([\d.]+)\s+([\d.]+)\s+([+-][\d.e+-]+)$", text, re.MULTILINE)
-    assert [(int(n), int(k)) for n, k, *_ in fits] == [(1, 1), (2, 1), (2, 2), (3, 1), (3, 2), (3, 3)]
+    assert [(int(n), int(k)) for n, k, *_ in fits] == [(n, k) for n in range(1, 5) for k in range(1, n + 1)]
     assert all(abs(float(err)) < 1e-6 for *_, err in fits)  # each chain has the beam's first N modes
     assert len({target for _, k, target, *_ in fits if k == "1"}) == 1  # the same beam for every N
+    # the position task: the reaction null space leaves the panels nearly still during the move
+    (during,) = numbers(rf"^reactionless/rigid, tip RMS during the move: {NUMBER}$", text)
+    assert during < 0.3
     # eq. (19)'s filter lags the true rate, the model-based observer does not; delays within the 200 ms searched
     rows = re.findall(rf"^\s*(lab|servicer)\s+(eq19|observer)\s+{NUMBER}\s+{NUMBER}\s+{NUMBER}$", text, re.MULTILINE)
     delay = {(sensors, kind): float(d) for sensors, kind, _, d, _ in rows}
@@ -216,7 +224,7 @@ def test_05_baselines(kernel: str) -> None:
     (listed,) = re.findall(r"^controllers: (.*)$", text, re.MULTILINE)
     kinds = listed.split(", ")
     assert kinds[:2] == ["rigid", "simultaneous"]  # the paper's pair, then the baselines this build has
-    assert "targets (issue 16: baselines on the default experiment)" in text and "controllers.png" in text
+    assert "targets of the baselines on the default experiment" in text and "controllers.png" in text
     n_duration, n_error = numbers(r"^t_f sweep: (\d+) trials; model-error sweep: (\d+) trials$", text)
     assert (n_duration, n_error) == (3 * len(kinds), 9 * len(kinds))  # every controller at every grid point
     # claim (b) on the default experiment at the paper's t_f: (ii) leaves at most 0.3 of (i)'s residual vibration

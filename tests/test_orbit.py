@@ -265,7 +265,7 @@ def test_registry() -> None:
     np.testing.assert_allclose(panda.stiffness, composed.stiffness, rtol=1e-12)
     assert panda.total_mass_kg == pytest.approx(composed.total_mass_kg, rel=1e-12)
     assert get_robot("orbit-ur5").arm_joints == UR5.arm_joints
-    assert get_robot(str(ROOT / "urdf" / "orbit_ur5.urdf")).n_app == 4
+    assert get_robot(str(ROOT / "urdf" / "orbit_ur5.urdf")).n_app == 2  # the controller's model: a joint per panel
     with pytest.raises(ParameterError, match="paper, orbit-panda, orbit-ur5"):
         get_robot("orbit-kuka")
     with pytest.raises(ParameterError, match="free-flyer"):
@@ -278,7 +278,10 @@ def test_servicers_carry_their_panels_and_defaults() -> None:
         robot = get_robot(name)
         assert [p.name for p in robot.panels] == ["panel_left", "panel_right"]
         assert robot.ft_joints == tuple(p.joints[0] for p in robot.panels) == ("panel_left_bend1", "panel_right_bend1")
-        assert robot.task_rows == params.arm.task_rows and robot.trial_defaults["controller.D_c"] == 100.0
+        assert robot.task_rows == params.arm.task_rows and robot.trial_defaults["controller.D_c"] == 150.0
+        assert (
+            robot.trial_defaults["plant.appendage"] == "beam" and robot.trial_defaults["servo.model"] == "velocity-loop"
+        )
         layouts = panel_layouts(robot)
         assert [robot.appendage_joints[i] for i in robot.ft_index] == [p.joints[0] for p in layouts]
     assert get_robot("orbit-panda").task_rows == (0, 1, 2, 3, 4, 5) and get_robot("orbit-ur5").task_rows == (0, 1, 2)

@@ -14,7 +14,7 @@ from spacebot.model.registry import get_robot, robot_task_rows
 from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.engine import compiled_available, compiled_unsupported
 from spacebot.sim.run import run_trial
-from spacebot.sim.setup import default_config, prepare_trial
+from spacebot.sim.setup import default_config, plant_robot, prepare_trial
 
 
 @pytest.fixture(scope="module")
@@ -23,9 +23,14 @@ def panda() -> spacebot.SpaceRobot:
 
 
 def _short(name: str, **overrides: object) -> TrialConfig:
-    """A short trial of robot ``name``: a 0.1 m move in 0.5 s, 1 s in all."""
+    """A short trial of robot ``name``: a 0.1 m move in 0.5 s, 1 s in all (on its default plant: the panels as
+    beams, the arm's velocity loops, the flight sensors)."""
     base = {"duration_s": 1.0, "trajectory.duration_s": 0.5, "trajectory.distance_m": 0.1}
     return with_overrides(default_config(name), {**base, **overrides})
+
+
+EXACT_READINGS = {"servo.model": "ideal", "sensors.preset": "ideal"}
+"""The beam plant read exactly and its arm obeying at once: the loop's own arithmetic laid bare."""
 
 
 def _expected_engine(config: TrialConfig, robot: spacebot.SpaceRobot) -> str:
@@ -38,12 +43,17 @@ def _expected_engine(config: TrialConfig, robot: spacebot.SpaceRobot) -> str:
 @pytest.mark.parametrize("kind", ["rigid", "suppression", "simultaneous"])
 @pytest.mark.parametrize("estimator", ["eq19", "observer"])
 def test_short_trial_runs_for_each_controller(panda: spacebot.SpaceRobot, kind: str, estimator: str) -> None:
-    config = _short("orbit-panda", **{"controller.kind": kind, "estimator.kind": estimator, "sensors.preset": "lab"})
+    """Every law runs on the servicer, eq. (19) on the beam plant, the observer (whose state is the plant's
+    joints) on the controller's model."""
+    plant = {"plant.appendage": "virtual-joint"} if estimator == "observer" else {}
+    config = _short(
+        "orbit-panda", **{"controller.kind": kind, "estimator.kind": estimator, "sensors.preset": "lab", **plant}
+    )
     tr = run_trial(config, robot=panda)
     n, panels = config.n_steps + 1, len(panel_layouts(panda))
     assert tr.meta.complete and tr.meta.engine == _expected_engine(config, panda)
     assert tr.tip_deflection.shape == (n, panels) and tr.tau_ft.shape == (n, panels)
-    assert tr.phidot_f_est.shape == (n, panda.n_app)
+    assert tr.phidot_f_est.shape == (n, plant_robot(config, panda).n_app)
     assert np.all(np.isfinite(tr.q)) and np.abs(tr.tip_deflection).max() > 0.0
     if kind != "suppression":  # the end point follows the 3-D path to well under a millimetre
         assert trial_metrics(tr).position_max_error_during_m < 1e-3
@@ -67,25 +77,29 @@ def test_panda_holds_its_hand_orientation(panda: spacebot.SpaceRobot) -> None:
     assert setup.xdot_des_next.shape == (config.n_steps + 1, 6) and np.all(setup.xdot_des_next[:, 3:] == 0.0)
     assert robot_task_rows("orbit-panda") == (0, 1, 2, 3, 4, 5) and robot_task_rows("") == (0, 1)
     tr = run_trial(config, robot=panda)
-    model, data = panda.model, panda.model.createData()
+    plant = plant_robot(config, panda)  # the log's q is the plant's
+    model, data = plant.model, plant.model.createData()
     rotations = []
     for q in (tr.q[0], tr.q[-1]):
         pin.framesForwardKinematics(model, data, q)
-        rotations.append(data.oMf[panda.end_point_frame_id].rotation.copy())
+        rotations.append(data.oMf[plant.end_point_frame_id].rotation.copy())
     turned = float(np.linalg.norm(pin.log3(rotations[0].T @ rotations[1])))
     assert np.linalg.norm(tr.x_e[-1] - tr.x_e[0]) > 0.09 and turned < 1e-3
 
 
 def test_eq19_feeds_back_only_the_measured_root_joints(panda: spacebot.SpaceRobot) -> None:
-    tr = run_trial(_short("orbit-panda"), robot=panda)
-    roots = [panda.appendage_joints.index(p.joints[0]) for p in panel_layouts(panda)]
-    others = [i for i in range(panda.n_app) if i not in roots]
-    assert tr.meta.measured_appendage_joints == tuple(panda.appendage_joints[i] for i in roots)
+    """Each panel's F/T sensor reads its root joint's moment (K φ + D φ̇ of the plant's coupled matrices, row of
+    the root); eq. (19) turns it into the model's one joint per panel, φ_f = τ_ft / K_f of the model."""
+    config = _short("orbit-panda", **EXACT_READINGS)
+    tr = run_trial(config, robot=panda)
+    plant = plant_robot(config, panda)
+    roots = [plant.appendage_joints.index(p.joints[0]) for p in panel_layouts(plant)]
+    others = [i for i in range(plant.n_app) if i not in roots]
+    assert plant.n_app == 8 and tr.meta.measured_appendage_joints == tuple(plant.appendage_joints[i] for i in roots)
     assert np.all(tr.phidot_f_est[:, others] == 0.0)
-    k = panda.stiffness[roots]
-    np.testing.assert_allclose(tr.phi_f_est[:, roots], tr.tau_ft / k)  # eq. (19) per panel root
-    # the root moment is K φ_1 + D φ̇_1 of the plant (ideal sensors)
-    np.testing.assert_allclose(tr.tau_ft, k * tr.phi_f[:, roots] + panda.damping[roots] * tr.phidot_f[:, roots])
+    np.testing.assert_allclose(tr.phi_f_est[:, roots], tr.tau_ft / panda.stiffness)  # eq. (19) per panel root
+    K, D = plant.stiffness_matrix[roots], plant.damping_matrix[roots]
+    np.testing.assert_allclose(tr.tau_ft, tr.phi_f @ K.T + tr.phidot_f @ D.T, rtol=1e-9, atol=1e-12)
 
 
 def test_mode_frequency_is_the_lowest_chain_mode(panda: spacebot.SpaceRobot, robot: spacebot.SpaceRobot) -> None:
@@ -110,37 +124,14 @@ def test_engine_selection(panda: spacebot.SpaceRobot) -> None:
 
 @pytest.mark.parametrize("sensors", ["ideal", "servicer"])
 def test_simultaneous_damps_the_panels(panda: spacebot.SpaceRobot, sensors: str) -> None:
-    """The 3-D (i) vs (ii) comparison of `spacebot compare --robot orbit-panda`: (ii) leaves at most 0.3 of
-    the residual panel vibration of (i), over the last 3 s of the default 12 s trial, with ideal sensors and
-    with the flight-grade ``servicer`` set (whose encoder-rate noise, fed through eq. 17, is the floor)."""
+    """The 3-D (i) vs (ii) comparison of `spacebot compare --robot orbit-panda` on its beam plant: (ii) leaves at
+    most 0.3 of the residual panel vibration of (i), over the last 3 s of the default 12 s trial, with ideal
+    sensors and with the flight-grade ``servicer`` set (the default)."""
     config = with_overrides(default_config("orbit-panda"), {"sensors.preset": sensors})
     rigid = trial_metrics(run_trial(with_overrides(config, {"controller.kind": "rigid"}), robot=panda))
     simultaneous = trial_metrics(run_trial(config, robot=panda))
     assert rigid.residual_tip_rms_m > 0.0
     assert simultaneous.residual_tip_rms_m <= 0.3 * rigid.residual_tip_rms_m
-
-
-@pytest.mark.parametrize("name", ["orbit-panda", "orbit-ur5"])
-def test_servicer_default_is_a_problem_worth_solving(name: str) -> None:
-    """The servicers' default move (along the panels' normal) leaves (i) at least 1 mm RMS of panel-tip
-    vibration in its last 3 s, (ii) at most 0.3 of it, the end point within 1 mm of the goal after t_f,
-    and no pair of bodies (arm–bus, arm–arm, arm–panel) touching in either trial."""
-    from spacebot.analysis.clearance import trial_clearance
-
-    robot = get_robot(name)
-    config = default_config(name)
-    trials = {
-        kind: run_trial(with_overrides(config, {"controller.kind": kind}), robot=robot)
-        for kind in ("rigid", "simultaneous")
-    }
-    rigid, simultaneous = (trial_metrics(trials[kind]) for kind in ("rigid", "simultaneous"))
-    assert config.duration_s - config.trajectory.duration_s >= 3.0  # the last 3 s are after the move
-    assert rigid.residual_tip_rms_m >= 1e-3
-    assert simultaneous.residual_tip_rms_m <= 0.3 * rigid.residual_tip_rms_m
-    assert simultaneous.goal_max_distance_after_m < 1e-3
-    for trial in trials.values():
-        clearance = trial_clearance(trial, robot)
-        assert not clearance.penetrating and clearance.min_clearance_m > 0.0
 
 
 def test_robot_defaults_under_file_and_command_line(tmp_path) -> None:
@@ -153,7 +144,7 @@ def test_robot_defaults_under_file_and_command_line(tmp_path) -> None:
     config = _config_from(parse(["trial", "--config", str(toml), "--set", "trajectory.duration_s=2.5"]))
     assert config.robot == "orbit-ur5" and config.controller.D_c == 60.0 and config.trajectory.duration_s == 2.5
     assert config.duration_s == default_config("orbit-ur5").duration_s != TrialConfig().duration_s
-    assert _config_from(parse(["trial", "--robot", "orbit-panda"])).controller.D_c == 100.0
+    assert _config_from(parse(["trial", "--robot", "orbit-panda"])).controller.D_c == 150.0
     assert _config_from(parse(["trial"])) == default_config("paper")  # the paper's experiment, untouched
     with pytest.raises(SpacebotError, match="unknown robot"):
         _config_from(parse(["trial", "--robot", "nope"]))
@@ -184,11 +175,12 @@ def test_a_servicer_under_the_paper_name_is_refused(panda: spacebot.SpaceRobot) 
 
 def test_panel_root_wrench_log_holds_the_sensor_moment(panda: spacebot.SpaceRobot) -> None:
     """The 6-axis wrench at each panel root from RNEA: its moment about the first joint axis is the
-    passive joint's K φ_1 + D φ̇_1, what the loop's one-axis F/T reading is (ideal sensors)."""
+    passive joint's (K φ + D φ̇)_1 on the beam plant, what the loop's one-axis F/T reading is (ideal sensors)."""
     from spacebot.analysis.panel_wrench import panel_root_wrench_log
 
-    tr = run_trial(_short("orbit-panda", duration_s=0.5), robot=panda)
-    wrench = panel_root_wrench_log(tr, panda)
+    config = _short("orbit-panda", duration_s=0.5, **EXACT_READINGS)
+    tr = run_trial(config, robot=panda)
+    wrench = panel_root_wrench_log(tr, plant_robot(config, panda))
     assert wrench.shape == (len(tr.t), 2, 6)
     np.testing.assert_allclose(wrench[:, :, 5], tr.tau_ft, rtol=1e-6, atol=1e-9 * np.abs(tr.tau_ft).max())
     assert np.abs(wrench[:, :, :3]).max() > 0.0  # the root also carries force

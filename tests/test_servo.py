@@ -291,13 +291,13 @@ def test_panel_wrench_of_a_velocity_loop_trial() -> None:
     from the log): its moment about the first joint axis is the F/T reading."""
     from spacebot.analysis.panel_wrench import panel_root_wrench_log
     from spacebot.model.registry import get_robot
-    from spacebot.sim.setup import default_config
+    from spacebot.sim.setup import default_config, plant_robot
 
-    panda = get_robot("orbit-panda")
+    panda = get_robot("orbit-panda")  # the Panda's drives, the panels as beams
     config = with_overrides(
-        default_config("orbit-panda"), {"duration_s": 0.2, "servo.model": "velocity-loop", "servo.motor_torque_nm": 1.0}
+        default_config("orbit-panda"), {"duration_s": 0.2, "servo.model": "velocity-loop", "sensors.preset": "ideal"}
     )
     tr = spacebot.run_trial(config, robot=panda)
-    wrench = panel_root_wrench_log(tr, panda)
+    wrench = panel_root_wrench_log(tr, plant_robot(config, panda))
     np.testing.assert_allclose(wrench[:, :, 5], tr.tau_ft, rtol=1e-6, atol=1e-9 * np.abs(tr.tau_ft).max())
     assert np.abs(wrench[:, :, :3]).max() > 0.0

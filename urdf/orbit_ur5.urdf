@@ -171,46 +171,24 @@
   <link name="panel_left_root"/>
   <link name="panel_left_seg1">
     <inertial>
-      <origin xyz="0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="4.0"/>
-      <inertia ixx="0.27020833333333333" ixy="0.0" ixz="0.0" iyy="0.6033333333333334" iyz="0.0" izz="0.3335416666666667"/>
+      <origin xyz="1.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="8.0"/>
+      <inertia ixx="0.5404166666666667" ixy="0.0" ixz="0.0" iyy="3.206666666666667" iyz="0.0" izz="2.6670833333333337"/>
     </inertial>
     <visual name="panel_left_seg1_plate">
       <geometry>
-        <box size="0.98 0.025 0.9"/>
+        <box size="1.96 0.025 0.9"/>
       </geometry>
-      <origin xyz="0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="1.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel_left_cells">
         <color rgba="0.15 0.25 0.65 1.0"/>
       </material>
     </visual>
     <collision name="panel_left_seg1_plate">
       <geometry>
-        <box size="0.98 0.025 0.9"/>
+        <box size="1.96 0.025 0.9"/>
       </geometry>
-      <origin xyz="0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-    </collision>
-  </link>
-  <link name="panel_left_seg2">
-    <inertial>
-      <origin xyz="0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="4.0"/>
-      <inertia ixx="0.27020833333333333" ixy="0.0" ixz="0.0" iyy="0.6033333333333334" iyz="0.0" izz="0.3335416666666667"/>
-    </inertial>
-    <visual name="panel_left_seg2_plate">
-      <geometry>
-        <box size="0.98 0.025 0.9"/>
-      </geometry>
-      <origin xyz="0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <material name="panel_left_cells">
-        <color rgba="0.15 0.25 0.65 1.0"/>
-      </material>
-    </visual>
-    <collision name="panel_left_seg2_plate">
-      <geometry>
-        <box size="0.98 0.025 0.9"/>
-      </geometry>
-      <origin xyz="0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="1.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="panel_left_tip">
@@ -238,46 +216,24 @@
   <link name="panel_right_root"/>
   <link name="panel_right_seg1">
     <inertial>
-      <origin xyz="0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="4.0"/>
-      <inertia ixx="0.27020833333333333" ixy="0.0" ixz="0.0" iyy="0.6033333333333334" iyz="0.0" izz="0.3335416666666667"/>
+      <origin xyz="1.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <mass value="8.0"/>
+      <inertia ixx="0.5404166666666667" ixy="0.0" ixz="0.0" iyy="3.206666666666667" iyz="0.0" izz="2.6670833333333337"/>
     </inertial>
     <visual name="panel_right_seg1_plate">
       <geometry>
-        <box size="0.98 0.025 0.9"/>
+        <box size="1.96 0.025 0.9"/>
       </geometry>
-      <origin xyz="0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="1.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="panel_right_cells">
         <color rgba="0.15 0.25 0.65 1.0"/>
       </material>
     </visual>
     <collision name="panel_right_seg1_plate">
       <geometry>
-        <box size="0.98 0.025 0.9"/>
+        <box size="1.96 0.025 0.9"/>
       </geometry>
-      <origin xyz="0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-    </collision>
-  </link>
-  <link name="panel_right_seg2">
-    <inertial>
-      <origin xyz="0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <mass value="4.0"/>
-      <inertia ixx="0.27020833333333333" ixy="0.0" ixz="0.0" iyy="0.6033333333333334" iyz="0.0" izz="0.3335416666666667"/>
-    </inertial>
-    <visual name="panel_right_seg2_plate">
-      <geometry>
-        <box size="0.98 0.025 0.9"/>
-      </geometry>
-      <origin xyz="0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-      <material name="panel_right_cells">
-        <color rgba="0.15 0.25 0.65 1.0"/>
-      </material>
-    </visual>
-    <collision name="panel_right_seg2_plate">
-      <geometry>
-        <box size="0.98 0.025 0.9"/>
-      </geometry>
-      <origin xyz="0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <origin xyz="1.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     </collision>
   </link>
   <link name="panel_right_tip">
@@ -384,20 +340,12 @@
     <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="1000.0" velocity="10.0" lower="-0.5" upper="0.5"/>
-    <dynamics damping="0.8297570205390539" friction="0.0"/>
-  </joint>
-  <joint name="panel_left_bend2" type="revolute">
-    <parent link="panel_left_seg1"/>
-    <child link="panel_left_seg2"/>
-    <origin xyz="1.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-    <axis xyz="0.0 0.0 1.0"/>
-    <limit effort="1000.0" velocity="10.0" lower="-0.5" upper="0.5"/>
-    <dynamics damping="0.760324464087316" friction="0.0"/>
+    <dynamics damping="0.7077898217767215" friction="0.0"/>
   </joint>
   <joint name="panel_left_tip_joint" type="fixed">
-    <parent link="panel_left_seg2"/>
+    <parent link="panel_left_seg1"/>
     <child link="panel_left_tip"/>
-    <origin xyz="1.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="2.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
   <joint name="bus_to_panel_right" type="fixed">
     <parent link="bus"/>
@@ -410,19 +358,11 @@
     <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
     <axis xyz="0.0 0.0 1.0"/>
     <limit effort="1000.0" velocity="10.0" lower="-0.5" upper="0.5"/>
-    <dynamics damping="0.8297570205390539" friction="0.0"/>
-  </joint>
-  <joint name="panel_right_bend2" type="revolute">
-    <parent link="panel_right_seg1"/>
-    <child link="panel_right_seg2"/>
-    <origin xyz="1.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
-    <axis xyz="0.0 0.0 1.0"/>
-    <limit effort="1000.0" velocity="10.0" lower="-0.5" upper="0.5"/>
-    <dynamics damping="0.760324464087316" friction="0.0"/>
+    <dynamics damping="0.7077898217767215" friction="0.0"/>
   </joint>
   <joint name="panel_right_tip_joint" type="fixed">
-    <parent link="panel_right_seg2"/>
+    <parent link="panel_right_seg1"/>
     <child link="panel_right_tip"/>
-    <origin xyz="1.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+    <origin xyz="2.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
   </joint>
 </robot>

@@ -678,7 +678,7 @@ def format_claim(claim: ClaimResult | TargetResult) -> str:
 
 @dataclass(frozen=True)
 class Target:
-    """A bar the default experiment must clear (issue: targets on the default experiment).
+    """A bar the default experiment must clear (a design target, beside the paper's claims).
 
     Attributes:
         name: the target's name (``residual_tip_vibration`` …).
@@ -863,11 +863,11 @@ BASELINE_TARGETS: tuple[BaselineTarget, ...] = (
         "simultaneous_residual_with_K_p", "simultaneous", "residual_tip_rms_m", 0.3, needs_position_gain=True
     ),
 )
-"""The baselines' targets on the default experiment (issue 16): the reactionless law keeps the RMS tip
+"""The baselines' targets on the default experiment: the reactionless law keeps the RMS tip
 deflection during the move (0 to t_f + 0.5 s) ≤ 0.6× the rigid law's; shaping leaves ≤ 0.5× the rigid law's
 residual vibration; every controller with an end-point task ends within 5 mm of the goal; with an end-point position gain K_p > 0,
-(ii) stays within 0.2 mm of the goal over the last 2 s and its residual tip vibration ≤ 0.3× (i)'s (the issue's
-fourth target, judged as two lines)."""
+(ii) stays within 0.2 mm of the goal over the last 2 s and its residual tip vibration ≤ 0.3× (i)'s (one target
+judged as two lines)."""
 
 
 def config_position_gain_per_s(config: TrialConfig | None) -> float:

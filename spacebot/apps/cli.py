@@ -581,7 +581,7 @@ def _compare_controllers(args: argparse.Namespace, kinds: tuple[str, ...]) -> in
         print("claims (Sec. IV.D)")
         for claim in claims:
             print(format_claim(claim))
-    print("targets (issue 16: baselines on the default experiment)")
+    print("targets of the baselines on the default experiment")
     for target in targets:
         print(format_claim(target))
     written = ", ".join(str(out / name) for name in names)
@@ -623,7 +623,7 @@ def _compare_pair(args: argparse.Namespace) -> int:
         _warn_undefined(labels[kind], trials[kind], metrics[kind])
     # of the rest trial only the arm's rate is read (its appendage is still: an estimator delay is undefined)
     _warn_undefined(labels["rest"], rest, metrics["rest"], only=("arm_rate_rms_after_radps",))
-    target_title = f"targets (issue: {'idealised' if args.ideal else 'default'} experiment)"
+    target_title = f"targets of the {'idealised' if args.ideal else 'default'} experiment"
     fig9(trials["rigid"], trials["simultaneous"], path=out / "fig9.png", subtitle=experiment)
     doc: dict[str, Any] = {"experiment": experiment}
     doc.update({kind: m.as_json_dict() for kind, m in metrics.items()})

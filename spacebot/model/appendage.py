@@ -23,7 +23,7 @@ import scipy.linalg
 import scipy.optimize
 
 from spacebot.errors import ParameterError
-from spacebot.model.params import AppendageParams
+from spacebot.model.params import BEAM_SEGMENT_TAPER, AppendageParams
 
 RAYLEIGH_MASS_FACTOR = 33.0 / 140.0
 """Share of the beam's mass that Rayleigh's method puts at the tip (eq. 1)."""
@@ -187,6 +187,69 @@ class CantileverBeam:
         K, M = K[2:, 2:], M[2:, 2:]  # clamp the root: no deflection, no slope
         inv_omega2 = scipy.linalg.eigh(M, K, eigvals_only=True)[::-1]
         return np.sqrt(1.0 / inv_omega2[:n_modes]) / (2.0 * math.pi)
+
+
+def segment_lengths(length_m: float, n_joints: int, taper: float = BEAM_SEGMENT_TAPER) -> np.ndarray:
+    """The chain's segment lengths, root to tip [m]: falling linearly so that the first is ``taper`` times the
+    last, summing to ``length_m`` (one segment: the whole length)."""
+    if isinstance(n_joints, bool) or not isinstance(n_joints, int) or n_joints < 1:
+        raise ParameterError(f"a chain needs at least one joint, got {n_joints!r}")
+    if not (math.isfinite(taper) and taper >= 1.0):
+        raise ParameterError(f"the segment taper must be >= 1 (the root segment the longest), got {taper}")
+    weights = np.linspace(taper, 1.0, n_joints) if n_joints > 1 else np.ones(1)
+    lengths = length_m * weights / weights.sum()
+    lengths[-1] = length_m - lengths[:-1].sum()  # the sum exact
+    return lengths
+
+
+QUADRATURE_POINTS = 16
+"""Gauss-Legendre points per segment for the projection integrals of :func:`modal_chain_stiffness` (W is smooth)."""
+
+
+def modal_chain_stiffness(
+    beam: CantileverBeam, segment_lengths_m: np.ndarray, mass_matrix: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(K, Φ): the stiffness that gives a chain of rigid segments the beam's first N frequencies exactly and its
+    modes as closely as N segments hold them, and those modes (M-orthonormal, one column each).
+
+    The chain: N rigid segments of ``segment_lengths_m`` (root to tip, joint i at the start of segment i), its
+    fixed-base inertia about its joints ``mass_matrix`` (M), the beam's mass spread along it and the tip body at
+    its end. Three steps:
+
+    1. each beam mode W_i is projected on the chain in the kinetic-energy metric: the joint angles φ_i whose
+       motion best matches W_i mass element by mass element, M φ_i = ∫ g(x) W_i(x) dm + J_t W_i'(l) 1, g the
+       chain's lever arms (this keeps the moment of each mode's inertia forces about the root, what a root
+       F/T sensor reads);
+    2. the φ_i are made M-orthonormal in order (Gram-Schmidt: the first keeps its direction), Φ;
+    3. K = M Φ diag(ω_i²) Φᵀ M: the generalized eigenproblem K x = ω² M x then has exactly the ω_i and Φ.
+    """
+    lengths = np.asarray(segment_lengths_m, dtype=float)
+    n = len(lengths)
+    starts = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])
+    mu = beam.beam_mass_kg / beam.length_m
+    nodes, weights = np.polynomial.legendre.leggauss(QUADRATURE_POINTS)
+    tip_arm = beam.length_m - starts  # each joint's lever arm at the tip
+    end = np.array([beam.length_m])
+    projected = np.zeros((n, n))
+    for i in range(n):
+        shape = beam.mode_shape(i + 1)
+        load = beam.tip_mass_kg * tip_arm * float(shape.deflection(end)[0])
+        load += beam.tip_rotary_inertia_kg_m2 * float(shape.slope(end)[0])
+        for k in range(n):  # segment k moves with joints 0 … k
+            x = starts[k] + 0.5 * lengths[k] * (nodes + 1.0)
+            w = mu * 0.5 * lengths[k] * weights * shape.deflection(x)
+            load[: k + 1] += (x[None, :] - starts[: k + 1, None]) @ w
+        projected[:, i] = np.linalg.solve(mass_matrix, load)
+    modes = np.zeros_like(projected)
+    for i in range(n):
+        v = projected[:, i].copy()
+        for j in range(i):
+            v -= (modes[:, j] @ mass_matrix @ v) * modes[:, j]
+        modes[:, i] = v / math.sqrt(v @ mass_matrix @ v)
+    omega = 2.0 * math.pi * beam.frequencies_hz(n)
+    left = mass_matrix @ modes
+    K = left @ np.diag(omega**2) @ left.T
+    return 0.5 * (K + K.T), modes
 
 
 def modal_damping(mass_matrix: np.ndarray, stiffness: np.ndarray, damping_ratio: float | Sequence[float]) -> np.ndarray:

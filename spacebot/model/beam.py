@@ -35,30 +35,20 @@ from dataclasses import dataclass, replace
 import numpy as np
 import scipy.linalg
 
-from spacebot.errors import ParameterError
-from spacebot.model.appendage import CantileverBeam, beam_from_params, modal_damping
+from spacebot.model.appendage import (
+    CantileverBeam,
+    beam_from_params,
+    modal_chain_stiffness,
+    modal_damping,
+    segment_lengths,
+)
 from spacebot.model.companion import Companion, PassiveJoint
-from spacebot.model.params import BEAM_DAMPING_RATIO, BEAM_SEGMENT_TAPER, PAPER_ROBOT, RobotParams
+from spacebot.model.params import BEAM_DAMPING_RATIO, PAPER_ROBOT, RobotParams
 from spacebot.model.registry import BEAM_JOINTS_MAX, beam_urdf_path
 from spacebot.model.robot import SpaceRobot
-from spacebot.model.urdf import appendage_joint_names, chain_stiffness_factor, companion, urdf_text
-
-QUADRATURE_POINTS = 16
-"""Gauss-Legendre points per segment for the projection integrals (W is smooth: exact to round-off)."""
+from spacebot.model.urdf import appendage_joint_names, companion, urdf_text
 
 __all__ = ["BEAM_JOINTS_MAX", "BeamFit", "beam_files", "fit_beam", "segment_lengths"]
-
-
-def segment_lengths(length_m: float, n_joints: int, taper: float = BEAM_SEGMENT_TAPER) -> np.ndarray:
-    """The chain's segment lengths, root to tip [m]: falling linearly so that the first is ``taper`` times the
-    last, summing to ``length_m`` (one segment: the whole length)."""
-    chain_stiffness_factor(n_joints)  # checks the count
-    if not (math.isfinite(taper) and taper >= 1.0):
-        raise ParameterError(f"the segment taper must be >= 1 (the root segment the longest), got {taper}")
-    weights = np.linspace(taper, 1.0, n_joints) if n_joints > 1 else np.ones(1)
-    lengths = length_m * weights / weights.sum()
-    lengths[-1] = length_m - lengths[:-1].sum()  # the sum exact
-    return lengths
 
 
 @dataclass(frozen=True, eq=False)
@@ -102,37 +92,6 @@ class BeamFit:
         return np.array([m / self.tip_deflection(self.modes[:, i]) for i, m in enumerate(moments)])
 
 
-def _projected_modes(beam: CantileverBeam, lengths: np.ndarray, M: np.ndarray) -> np.ndarray:
-    """The beam's first N modes on the chain (step 1 of the module docstring), one column each."""
-    n = len(lengths)
-    starts = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])
-    mu = beam.beam_mass_kg / beam.length_m
-    nodes, weights = np.polynomial.legendre.leggauss(QUADRATURE_POINTS)
-    tip_arm = beam.length_m - starts  # the lever arm of each joint at the tip
-    out = np.zeros((n, n))
-    for i in range(n):
-        shape = beam.mode_shape(i + 1)
-        load = beam.tip_mass_kg * tip_arm * float(shape.deflection(np.array([beam.length_m]))[0])
-        load += beam.tip_rotary_inertia_kg_m2 * float(shape.slope(np.array([beam.length_m]))[0])
-        for k in range(n):  # segment k moves with joints 0 … k
-            x = starts[k] + 0.5 * lengths[k] * (nodes + 1.0)
-            w = mu * 0.5 * lengths[k] * weights * shape.deflection(x)
-            load[: k + 1] += (x[None, :] - starts[: k + 1, None]) @ w
-        out[:, i] = np.linalg.solve(M, load)
-    return out
-
-
-def _orthonormal(vectors: np.ndarray, M: np.ndarray) -> np.ndarray:
-    """Gram-Schmidt in the metric M, column by column (the first keeps its direction)."""
-    out = np.zeros_like(vectors)
-    for i in range(vectors.shape[1]):
-        v = vectors[:, i].copy()
-        for j in range(i):
-            v -= (out[:, j] @ M @ v) * out[:, j]
-        out[:, i] = v / math.sqrt(v @ M @ v)
-    return out
-
-
 def fit_beam(n_joints: int, params: RobotParams = PAPER_ROBOT) -> BeamFit:
     """The N-joint chain of the robot's appendage with the beam's first N modes (see the module docstring)."""
     beam = beam_from_params(params.appendage)
@@ -141,9 +100,7 @@ def fit_beam(n_joints: int, params: RobotParams = PAPER_ROBOT) -> BeamFit:
     sketch = SpaceRobot.from_description(text, companion(params, n_joints))
     M = sketch.fixed_base_appendage_inertia()
     targets = beam.frequencies_hz(n_joints)
-    modes = _orthonormal(_projected_modes(beam, lengths, M), M)
-    left = M @ modes
-    K = left @ np.diag((2.0 * math.pi * targets) ** 2) @ left.T
+    K, modes = modal_chain_stiffness(beam, lengths, M)
     # 9 significant digits: the files are the same on every machine (the last digits of an eigen-solver's
     # round-off differ across BLAS builds), and symmetric to the bit
     K = _rounded(0.5 * (K + K.T))

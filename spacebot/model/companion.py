@@ -16,6 +16,8 @@ written here only. Keys:
   rows and columns in the order of ``passive_joints``, whose values are then the matrices' diagonals;
 - ``task_rows``: the end-point rows the loop controls (0-2 position, 3-5 orientation);
 - ``ft_joints``: the appendage joints whose torque the F/T sensors read (absent: every one);
+- ``arm_drives`` (optional): each arm joint's drive (:class:`ArmDrive`: gear ratio, the rotor's inertia at the
+  joint, torque and rate limits), which the velocity-loop servo then uses in place of the config's motor;
 - ``panels``: the solar panels (:class:`PanelSpec`), absent for a single appendage;
 - ``trial_defaults``: dotted trial-config keys whose default differs for this robot (gains, path);
 - any other key (``comment``, ``panel_model``, ``bus``, ...) is kept as documentation in ``notes``.
@@ -61,6 +63,41 @@ class PassiveJoint:
 
     stiffness_nm_per_rad: float
     damping_nms_per_rad: float
+
+
+@dataclass(frozen=True)
+class ArmDrive:
+    """One arm joint's drive, the hardware behind the velocity-loop servo (``servo.model = "velocity-loop"``).
+
+    Attributes:
+        gear_ratio: n, motor turns per joint turn (the drive's record: the loop reads the armature, n² J_rotor,
+            and the joint's limits, which already hold it).
+        armature_kg_m2: the motor's rotor and gear inertia seen at the joint, n² J_rotor [kg m²].
+        torque_limit_nm: the joint's torque limit [N m].
+        rate_limit_radps: the joint's rate limit [rad/s].
+    """
+
+    gear_ratio: float
+    armature_kg_m2: float
+    torque_limit_nm: float
+    rate_limit_radps: float
+
+    def __post_init__(self) -> None:
+        for name in ("gear_ratio", "torque_limit_nm", "rate_limit_radps"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise URDFError(f"an arm drive's {name} must be a finite number > 0, got {value!r}")
+        value = self.armature_kg_m2
+        if isinstance(value, bool) or not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+            raise URDFError(f"an arm drive's armature_kg_m2 must be a finite number >= 0, got {value!r}")
+
+    def to_json(self) -> dict[str, float]:
+        return {
+            "gear_ratio": self.gear_ratio,
+            "armature_kg_m2": self.armature_kg_m2,
+            "torque_limit_nm": self.torque_limit_nm,
+            "rate_limit_radps": self.rate_limit_radps,
+        }
 
 
 @dataclass(frozen=True)
@@ -205,6 +242,7 @@ class Companion:
         trial_defaults: dotted trial-config keys and values, for this robot's trials.
         stiffness_matrix, damping_matrix: K and D of eq. (5) over the passive joints where they couple the
             joints (rows of floats); empty: diagonal, from ``passive_joints``.
+        arm_drives: each arm joint's drive, by joint name (all of them or none).
         notes: every other key of the file, kept as written.
     """
 
@@ -221,10 +259,12 @@ class Companion:
     trial_defaults: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
     stiffness_matrix: tuple[tuple[float, ...], ...] = ()
     damping_matrix: tuple[tuple[float, ...], ...] = ()
+    arm_drives: Mapping[str, ArmDrive] = field(default_factory=lambda: MappingProxyType({}))
     notes: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "passive_joints", _frozen(self.passive_joints))
+        object.__setattr__(self, "arm_drives", _frozen(self.arm_drives))
         object.__setattr__(self, "trial_defaults", _frozen(self.trial_defaults))
         object.__setattr__(self, "notes", _frozen(self.notes))
         if not self.initial_arm_angles_deg:
@@ -244,6 +284,10 @@ class Companion:
             stray = [j for j in panel.joints if j not in appendage]
             if stray:
                 raise URDFError(f"panel {panel.name!r} names joints that are not passive joints: {stray}")
+        if self.arm_drives and set(self.arm_drives) != set(self.arm_joints):
+            raise URDFError(
+                f"arm_drives names {sorted(self.arm_drives)}; give one drive for each arm joint {list(self.arm_joints)}"
+            )
         for what, rows, diagonal in (
             (
                 "stiffness_matrix_nm_per_rad",
@@ -285,6 +329,8 @@ class Companion:
             doc["damping_matrix_nms_per_rad"] = [list(row) for row in self.damping_matrix]
         if self.ft_joints:
             doc["ft_joints"] = list(self.ft_joints)
+        if self.arm_drives:
+            doc["arm_drives"] = {name: self.arm_drives[name].to_json() for name in self.arm_joints}
         if self.panels:
             doc["panels"] = {panel.name: panel.to_json() for panel in self.panels}
         if self.trial_defaults:
@@ -300,7 +346,7 @@ class Companion:
             known = {
                 "description", "roots", "arm_joints", "end_point_frame", "appendage_tip_frames",
                 "initial_arm_angles_deg", "passive_joints", "task_rows", "ft_joints", "panels", "trial_defaults",
-                "stiffness_matrix_nm_per_rad", "damping_matrix_nms_per_rad",
+                "stiffness_matrix_nm_per_rad", "damping_matrix_nms_per_rad", "arm_drives",
             }  # fmt: skip
             passive = {
                 name: PassiveJoint(float(p["stiffness_nm_per_rad"]), float(p["damping_nms_per_rad"]))
@@ -332,6 +378,7 @@ class Companion:
                 trial_defaults=dict(doc.get("trial_defaults", {})),
                 stiffness_matrix=_matrix_rows(doc.get("stiffness_matrix_nm_per_rad", [])),
                 damping_matrix=_matrix_rows(doc.get("damping_matrix_nms_per_rad", [])),
+                arm_drives={name: ArmDrive(**d) for name, d in doc.get("arm_drives", {}).items()},
                 notes={k: v for k, v in doc.items() if k not in known},
             )
         except URDFError as exc:

@@ -30,6 +30,7 @@ get ζ ω_i / ω_1, as structural damping tends to.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,7 +40,7 @@ import scipy.optimize
 import yourdfpy
 
 from spacebot.errors import ParameterError
-from spacebot.model.appendage import CantileverBeam
+from spacebot.model.appendage import CantileverBeam, modal_chain_stiffness, modal_damping, segment_lengths
 from spacebot.model.urdf import urdf_xml_text
 
 PANEL_COLOR = (0.15, 0.25, 0.65, 1.0)
@@ -203,16 +204,30 @@ def chain_elements(
     origin: np.ndarray | None = None,
     stiffness: dict[str, float] | None = None,
     damping: dict[str, float] | None = None,
+    segment_lengths_m: Sequence[float] | None = None,
 ) -> ChainElements:
-    """The links and joints of a panel as N segments of length l/N (see the module docstring).
+    """The links and joints of a panel as N segments of length l/N, or of ``segment_lengths_m`` (root to tip,
+    summing to l; each then carries the plate's mass by its length), see the module docstring.
 
     ``origin`` places the panel frame in ``parent``'s frame. ``stiffness``/``damping`` by joint name
     only go into each joint's URDF ``<dynamics>`` element as documentation (URDF has no spring; the
     companion file is what spacebot reads).
     """
     _check_layout(n_joints, torsion)
-    h = panel.length_m / n_joints
-    m = panel.beam_mass_kg / n_joints
+    if segment_lengths_m is None:
+        lengths = [panel.length_m / n_joints] * n_joints
+        masses = [panel.beam_mass_kg / n_joints] * n_joints
+    else:
+        lengths = [float(x) for x in segment_lengths_m]
+        if (
+            len(lengths) != n_joints
+            or not all(x > 0 for x in lengths)
+            or not math.isclose(sum(lengths), panel.length_m)
+        ):
+            raise ParameterError(
+                f"need {n_joints} positive segment lengths summing to {panel.length_m} m, got {lengths}"
+            )
+        masses = [panel.beam_mass_kg * x / panel.length_m for x in lengths]
     w, t = panel.width_m, panel.thickness_m
     links: list[yourdfpy.Link] = []
     joints: list[yourdfpy.Joint] = []
@@ -226,7 +241,7 @@ def chain_elements(
             return None
         return yourdfpy.Dynamics(damping=(damping or {}).get(name, 0.0), friction=0.0)
 
-    for i in range(1, n_joints + 1):
+    for i, (h, m) in enumerate(zip(lengths, masses, strict=True), start=1):
         seg = f"{prefix}_seg{i}"
         if torsion:
             twist_link, twist_joint = f"{seg}_twist", f"{prefix}_twist{i}"
@@ -307,14 +322,23 @@ def chain_elements(
         torsion_joints=tuple(twisting),
         joints_in_chain_order=tuple(order),
         tip_link=tip,
-        joint_positions_m=np.arange(n_joints) * h,
+        joint_positions_m=np.concatenate([[0.0], np.cumsum(lengths)[:-1]]),
     )
 
 
-def chain_urdf_text(panel: PanelParams, n_joints: int, *, torsion: bool = False, prefix: str = "panel") -> str:
+def chain_urdf_text(
+    panel: PanelParams,
+    n_joints: int,
+    *,
+    torsion: bool = False,
+    prefix: str = "panel",
+    segment_lengths_m: Sequence[float] | None = None,
+) -> str:
     """A URDF of the chain alone, its root link ``<prefix>_root`` fixed (the clamped root)."""
     root = f"{prefix}_root"
-    elements = chain_elements(panel, n_joints, torsion=torsion, prefix=prefix, parent=root)
+    elements = chain_elements(
+        panel, n_joints, torsion=torsion, prefix=prefix, parent=root, segment_lengths_m=segment_lengths_m
+    )
     robot = yourdfpy.Robot(
         name=f"{prefix}_chain",
         links=[yourdfpy.Link(name=root), *elements.links],
@@ -325,10 +349,14 @@ def chain_urdf_text(panel: PanelParams, n_joints: int, *, torsion: bool = False,
     return urdf_xml_text(urdf)
 
 
-def chain_model(panel: PanelParams, n_joints: int, *, torsion: bool = False) -> tuple[pin.Model, ChainElements]:
+def chain_model(
+    panel: PanelParams, n_joints: int, *, torsion: bool = False, segment_lengths_m: Sequence[float] | None = None
+) -> tuple[pin.Model, ChainElements]:
     """The fixed-base Pinocchio model of the chain (root clamped), and its elements."""
-    elements = chain_elements(panel, n_joints, torsion=torsion)
-    model = pin.buildModelFromXML(chain_urdf_text(panel, n_joints, torsion=torsion))
+    elements = chain_elements(panel, n_joints, torsion=torsion, segment_lengths_m=segment_lengths_m)
+    model = pin.buildModelFromXML(
+        chain_urdf_text(panel, n_joints, torsion=torsion, segment_lengths_m=segment_lengths_m)
+    )
     model.gravity.setZero()
     return model, elements
 
@@ -420,6 +448,10 @@ class FittedChain:
         mass_matrix: CRBA M at the straight configuration, bending joints then torsion joints.
         total_mass_kg: the chain model's mass (Pinocchio).
         elements: the URDF elements of the standalone chain (joint names with prefix ``panel``).
+        bending_stiffness_matrix, bending_damping_matrix: K and D over the bending joints: diagonal for the
+            frequency fit, coupled for the modal one (``modal``), whose diagonals the per-joint fields hold.
+        modal: the bending family fitted mode by mode (:func:`spacebot.model.appendage.modal_chain_stiffness`, on
+            tapered segments, every mode damped by the panel's ζ) rather than by a diagonal K.
     """
 
     panel: PanelParams
@@ -436,6 +468,15 @@ class FittedChain:
     mass_matrix: np.ndarray
     total_mass_kg: float
     elements: ChainElements
+    bending_stiffness_matrix: np.ndarray | None = None
+    bending_damping_matrix: np.ndarray | None = None
+    modal: bool = False
+
+    def __post_init__(self) -> None:
+        if self.bending_stiffness_matrix is None:
+            object.__setattr__(self, "bending_stiffness_matrix", np.diag(self.bending_stiffness_nm_per_rad))
+        if self.bending_damping_matrix is None:
+            object.__setattr__(self, "bending_damping_matrix", np.diag(self.bending_damping_nms_per_rad))
 
     @property
     def static_tip_stiffness_n_per_m(self) -> float:
@@ -468,15 +509,24 @@ def fit_chain(
     bending_targets_hz: np.ndarray | None = None,
     torsion_targets_hz: np.ndarray | None = None,
     n_elements: int = 100,
+    modal: bool = False,
 ) -> FittedChain:
     """Fit the chain's joint stiffnesses to the panel's first N bending (and torsion) modes.
 
     Default targets: the beam's FE frequencies (``n_elements`` Hermite elements) and the torsion bar's
     exact ones. The straight chain's bending and torsion are decoupled (M has no cross terms: every
     segment's centre of mass is on the panel axis), so each family is fitted on its own block of M.
+
+    ``modal``: the bending family as the paper robot's beam plant is fitted (:mod:`spacebot.model.beam`): tapered
+    segments (:func:`spacebot.model.appendage.segment_lengths`), the coupled K that gives the chain the beam's first
+    N exact frequencies and modes (:func:`~spacebot.model.appendage.modal_chain_stiffness`), every mode damped by
+    the panel's ζ (:func:`~spacebot.model.appendage.modal_damping`); bending only.
     """
     _check_layout(n_joints, torsion)
-    model, elements = chain_model(panel, n_joints, torsion=torsion)
+    if modal and (torsion or bending_targets_hz is not None):
+        raise ParameterError("the modal fit covers the bending joints at the beam's own modes: no torsion, no targets")
+    lengths = segment_lengths(panel.length_m, n_joints).tolist() if modal and n_joints > 1 else None
+    model, elements = chain_model(panel, n_joints, torsion=torsion, segment_lengths_m=lengths)
     names = elements.bending_joints + elements.torsion_joints
     M = chain_mass_matrix(model, names)
     nb = len(elements.bending_joints)
@@ -489,9 +539,17 @@ def fit_chain(
         else np.atleast_1d(np.asarray(bending_targets_hz, dtype=float))
     )
     h = panel.length_m / n_joints
-    kb = fit_diagonal_stiffness(Mb, fb, initial=np.full(nb, panel.bending_stiffness_nm2 / h))
     zeta = panel.damping_ratio
-    db = 2.0 * zeta / (2.0 * math.pi * float(fb[0])) * kb
+    Kb = Db = None
+    if modal:
+        beam = panel.beam()
+        fb = beam.frequencies_hz(n_joints)
+        Kb, _ = modal_chain_stiffness(beam, segment_lengths(panel.length_m, n_joints), Mb)
+        Db = modal_damping(Mb, Kb, zeta)
+        kb, db = np.diag(Kb).copy(), np.diag(Db).copy()
+    else:
+        kb = fit_diagonal_stiffness(Mb, fb, initial=np.full(nb, panel.bending_stiffness_nm2 / h))
+        db = 2.0 * zeta / (2.0 * math.pi * float(fb[0])) * kb
     ft = np.zeros(0)
     kt = dt = np.zeros(0)
     if torsion:
@@ -511,10 +569,17 @@ def fit_chain(
         torsion_stiffness_nm_per_rad=kt,
         torsion_damping_nms_per_rad=dt,
         bending_targets_hz=fb,
-        bending_frequencies_hz=chain_frequencies_hz(Mb, kb),
+        bending_frequencies_hz=(
+            np.sqrt(scipy.linalg.eigh(Kb, Mb, eigvals_only=True)) / (2.0 * math.pi)
+            if Kb is not None
+            else chain_frequencies_hz(Mb, kb)
+        ),
         torsion_targets_hz=ft,
         torsion_frequencies_hz=chain_frequencies_hz(Mt, kt) if torsion else np.zeros(0),
         mass_matrix=M,
         total_mass_kg=float(sum(inertia.mass for inertia in model.inertias)),
         elements=elements,
+        bending_stiffness_matrix=Kb,
+        bending_damping_matrix=Db,
+        modal=modal,
     )

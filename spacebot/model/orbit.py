@@ -35,13 +35,15 @@ from typing import Any, Literal
 
 import numpy as np
 import pinocchio as pin
+import scipy.linalg
 import yourdfpy
 from lxml import etree
 
 from spacebot.errors import ParameterError, URDFError
-from spacebot.model.companion import Companion, PanelSpec, PassiveJoint
+from spacebot.model.companion import ArmDrive, Companion, PanelSpec, PassiveJoint
 from spacebot.model.meshes import example_robot_data_share, resolve_mesh_path
 from spacebot.model.multimode import FittedChain, PanelParams, chain_elements, fit_chain
+from spacebot.model.registry import SERVICER_BEAM_JOINTS
 from spacebot.model.robot import SpaceRobot
 from spacebot.model.urdf import urdf_xml_text
 
@@ -94,6 +96,9 @@ class ArmSpec:
         description: the arm in a few words, for ``spacebot robots``.
         locked_joints: joints made fixed at the given position [m or rad] (the Panda's fingers).
         dropped_links: links removed with the joints that reach them (the UR5's ``world``).
+        drive_gear_ratio, drive_armature_kg_m2: every arm joint's gear ratio and its rotor's inertia seen at the
+            joint, for the velocity-loop servo (the torque and rate limits are the arm URDF's own, the maker's
+            published figures); see :data:`PANDA` and :data:`UR5` for the sources.
     """
 
     name: str
@@ -106,6 +111,8 @@ class ArmSpec:
     description: str = ""
     locked_joints: tuple[tuple[str, float], ...] = ()
     dropped_links: tuple[str, ...] = ()
+    drive_gear_ratio: float = 100.0
+    drive_armature_kg_m2: float = 0.1
 
 
 PANDA = ArmSpec(
@@ -122,6 +129,11 @@ PANDA = ArmSpec(
     task_rows=(0, 1, 2, 3, 4, 5),  # 7 DoF: redundant for the 6-D task
     description="Franka Panda (7 DoF, fingers locked)",
     locked_joints=(("panda_finger_joint1", 0.02), ("panda_finger_joint2", 0.02)),  # half open, 4 cm gap
+    # the limits in the URDF are Franka's datasheet figures (87 N m and 2.175 rad/s on joints 1-4, 12 N m and
+    # 2.61 rad/s on joints 5-7); Franka publishes no rotor data: 0.1 kg m² at each joint is MuJoCo Menagerie's
+    # Panda model's armature, 100:1 the strain-wave gears' order (assumed)
+    drive_gear_ratio=100.0,
+    drive_armature_kg_m2=0.1,
 )
 UR5 = ArmSpec(
     name="ur5",
@@ -142,6 +154,11 @@ UR5 = ArmSpec(
     task_rows=(0, 1, 2),  # 6 DoF: redundant for the 3-D position task
     description="UR5 (6 DoF)",
     dropped_links=("world",),
+    # the URDF's limits are Universal Robots' figures (150 N m, 3.15 rad/s on the base, shoulder and elbow;
+    # 28 N m, 3.2 rad/s on the wrists); the rotor's 0.1 kg m² at each joint is MuJoCo Menagerie's UR5e model's
+    # armature, the 101:1 strain-wave gear the ratio usually quoted for UR joints (assumed)
+    drive_gear_ratio=101.0,
+    drive_armature_kg_m2=0.1,
 )
 
 DEFAULT_PANEL = PanelParams(
@@ -161,25 +178,38 @@ values of the deployed wing, hinge and yoke compliance included: first bending 0
 
 ORBIT_TRIAL_DEFAULTS: Mapping[str, Any] = MappingProxyType(
     {
-        # D_c acts through the null space: the damping eq. (18) adds to a mode is γ_mode D_c, and at the
-        # initial poses γ_mode ≈ 1e-3 to 3e-3 per unit D_c for the two low panel modes (0.62 and 0.92 Hz),
-        # so D_c = 100 N m s/rad gives them ζ ≈ 0.1 to 0.3, against critical damping 2 √(K Ĥ_f) ≈ 127 at
-        # a root joint; the arm's rates stay under 1 rad/s.
-        "controller.D_c": 100.0,
+        # the servicer as flown: each panel in the plant is the panel beam with its edge frame as four virtual
+        # joints carrying its first four modes (0.60, 4.35, 12.9 and 26.2 Hz), damped 0.5 % each, while the
+        # controller and the estimator keep one virtual joint per panel (eq. 3's fit of the first mode)
+        "plant.appendage": "beam",
+        # each arm joint's velocity loop with its drive's rotor inertia and limits (the companion's arm_drives)
+        "servo.model": "velocity-loop",
+        # the flight sensors: joint encoders, the gyro and star tracker, strain gauges at each panel root (the
+        # F/T of eq. 19) and relative navigation for the pose (spacebot.sim.sensors)
+        "sensors.preset": "servicer",
+        # the panel's second and third modes reach the root moment too: eq. (19)'s derivative filtered by a first
+        # order low-pass at 1 Hz keeps them damped (`spacebot stability`: least ζ 0.0044 on the Panda, 0.0021 on
+        # the UR5, the third mode's); the Butterworth's extra lag at the second mode (4.4 Hz) undamps it
+        "estimator.order": 1,
+        "estimator.cutoff_hz": 1.0,
+        # D_c acts through the null space: the damping eq. (18) adds to the panels' two low modes (0.6 Hz, both
+        # panels in phase; 0.9 Hz, against the bus's roll) grows with it; 150 N m s/rad leaves (ii) 0.6 % (Panda) and
+        # 2 % (UR5) of (i)'s residual vibration, the arms' rates under 0.8 rad/s (their limits: 2.2-3.2 rad/s)
+        "controller.D_c": 150.0,
         "controller.D_q": 1.0,
         # 0.15 m along the panels' normal (world +z at t = 0) in 1.2 s: the hand lifts toward a client above
         # the bus's arm face (peak 0.23 m/s). The bus recoils along -z, which drives the panels' symmetric
         # first bending mode (0.6 Hz) head on: (i) leaves about 3 mm (Panda) and 2 mm (UR5) RMS of panel-tip
-        # vibration after the move, where the former 0.2 m out of the face (+x) in 2 s left 0.011 mm on the
-        # Panda, nothing for eq. (18) to do. The hand stays well inside the arms' reach (about 0.85 m).
+        # vibration after the move. The hand stays well inside the arms' reach (about 0.85 m).
         "trajectory.direction": (0.0, 0.0, 1.0),
         "trajectory.distance_m": 0.15,
         "trajectory.duration_s": 1.2,
         "duration_s": 12.0,
     }
 )
-"""Trial defaults of the orbital servicers (dotted config keys; assumed, tuned on the nominal model: see
-``scripts/robustness.py``). They go into the companion file's ``trial_defaults``."""
+"""Trial defaults of the orbital servicers (dotted config keys; assumed, tuned on the beam plant with
+``spacebot stability`` and ``spacebot compare``; ``scripts/robustness.py`` varies them). They go into the
+companion file's ``trial_defaults``."""
 
 
 @dataclass(frozen=True)
@@ -195,6 +225,9 @@ class OrbitParams:
         panel_joints: N, bending joints per panel.
         panel_torsion: whether every panel segment also twists.
         panel_standoff_m: gap between a ±y face and its panel's root (the yoke) [m].
+        panel_modal: the panels fitted mode by mode, as the paper robot's beam plant (``fit_chain(modal=True)``:
+            tapered segments, a coupled stiffness with the beam's first N modes, modal damping): the servicers'
+            beam plants; else the diagonal fit of the first N frequencies (the controller's model, N = 1).
         trial_defaults: dotted trial-config keys whose default differs for this robot.
     """
 
@@ -203,9 +236,10 @@ class OrbitParams:
     arm: ArmSpec = PANDA
     arm_mount_m: tuple[float, float, float] = (0.6, 0.0, 0.0)
     panel: PanelParams = DEFAULT_PANEL
-    panel_joints: int = 2
+    panel_joints: int = 1
     panel_torsion: bool = False
     panel_standoff_m: float = 0.1
+    panel_modal: bool = False
     trial_defaults: Mapping[str, Any] = field(default_factory=lambda: ORBIT_TRIAL_DEFAULTS)
 
     def __post_init__(self) -> None:
@@ -217,17 +251,28 @@ class OrbitParams:
         """One line for ``spacebot robots``."""
         torsion = " and torsion" if self.panel_torsion else ""
         task = "6-D" if len(self.arm.task_rows) == 6 else "3-D position"
+        joints = f"{self.panel_joints} bending{torsion} joint{'s' if self.panel_joints > 1 or torsion else ''}"
+        fit = f" (the first {self.panel_joints} modes)" if self.panel_modal else ""
         return (
             f"orbital servicer: {self.bus.mass_kg:g} kg bus, {self.arm.description or self.arm.name}, two "
-            f"{self.panel.length_m:g} m solar panels of {self.panel_joints} bending{torsion} joints each; "
-            f"redundant for a {task} end-point task"
+            f"{self.panel.length_m:g} m solar panels of {joints} each{fit}; redundant for a {task} end-point task"
         )
 
 
 ORBIT_PANDA = OrbitParams()
 ORBIT_UR5 = OrbitParams(name="orbit_ur5", arm=UR5)
 COMPOSED: dict[str, OrbitParams] = {params.name: params for params in (ORBIT_PANDA, ORBIT_UR5)}
-"""The servicers composed here, by URDF file name (``urdf/<name>.urdf``)."""
+"""The servicers composed here, by URDF file name (``urdf/<name>.urdf``): the controllers' models, each panel one
+virtual joint with its first mode (eq. 3's fit)."""
+
+
+def beam_plant_params(params: OrbitParams, n_joints: int) -> OrbitParams:
+    """The beam plant of a servicer: each panel as N virtual joints with the panel beam's first N modes
+    (``panel_modal``), written as ``urdf/beam/<name>_beam<N>.urdf``."""
+    if n_joints not in SERVICER_BEAM_JOINTS:
+        raise ParameterError(f"the servicers' beam plants have {SERVICER_BEAM_JOINTS} joints per panel, not {n_joints}")
+    return replace(params, name=f"{params.name}_beam{n_joints}", panel_joints=n_joints, panel_modal=True)
+
 
 # Arm base: its z along the bus's +x (out of the face), its x along the bus's +z.
 _R_BUS_ARM = np.array([[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])
@@ -330,7 +375,9 @@ def compose(params: OrbitParams = ORBIT_PANDA, mesh_paths: MeshPaths = "package"
     if mesh_paths not in ("package", "absolute"):
         raise ParameterError(f"mesh_paths must be 'package' or 'absolute', got {mesh_paths!r}")
     bus = params.bus
-    chain = fit_chain(params.panel, params.panel_joints, torsion=params.panel_torsion)
+    chain = fit_chain(params.panel, params.panel_joints, torsion=params.panel_torsion, modal=params.panel_modal)
+    lengths = chain.elements.joint_positions_m
+    segments = np.diff(np.append(lengths, params.panel.length_m)).tolist() if params.panel_modal else None
     arm = load_arm(params.arm)
     bus_box = yourdfpy.Geometry(box=yourdfpy.Box(size=np.array([bus.size_x_m, bus.size_y_m, bus.size_z_m])))
     bus_link = yourdfpy.Link(
@@ -387,6 +434,7 @@ def compose(params: OrbitParams = ORBIT_PANDA, mesh_paths: MeshPaths = "package"
             parent=root,
             stiffness=stiffness,
             damping=damping,
+            segment_lengths_m=segments,
         )
         links += [_with_box_collisions(link) for link in elements.links]
         joints += elements.joints
@@ -430,6 +478,24 @@ def compose(params: OrbitParams = ORBIT_PANDA, mesh_paths: MeshPaths = "package"
         "bus": {"mass_kg": bus.mass_kg, "size_m": [bus.size_x_m, bus.size_y_m, bus.size_z_m]},
         "mesh_package_root": "example-robot-data (the pip package's share folder)",
     }
+    arm_limits = {j.name: j.limit for j in arm.joints if j.name in params.arm.arm_joints}
+    drives = {
+        name: ArmDrive(
+            gear_ratio=params.arm.drive_gear_ratio,
+            armature_kg_m2=params.arm.drive_armature_kg_m2,
+            torque_limit_nm=float(arm_limits[name].effort),
+            rate_limit_radps=float(arm_limits[name].velocity),
+        )
+        for name in params.arm.arm_joints
+    }
+    matrices: dict[str, Any] = {}
+    if params.panel_modal:  # both panels' K and D, block-diagonal in the order of the passive joints
+        blocks = [chain.bending_stiffness_matrix, chain.bending_stiffness_matrix]
+        matrices["stiffness_matrix"] = _rows(scipy.linalg.block_diag(*blocks))
+        blocks = [chain.bending_damping_matrix, chain.bending_damping_matrix]
+        matrices["damping_matrix"] = _rows(scipy.linalg.block_diag(*blocks))
+        K, D = matrices["stiffness_matrix"], matrices["damping_matrix"]  # the per-joint values: their diagonals
+        passive = {name: PassiveJoint(K[i][i], D[i][i]) for i, name in enumerate(passive)}
     companion = Companion(
         arm_joints=params.arm.arm_joints,
         end_point_frame=params.arm.end_point_frame,
@@ -443,9 +509,18 @@ def compose(params: OrbitParams = ORBIT_PANDA, mesh_paths: MeshPaths = "package"
         ft_joints=tuple(p.joints[0] for p in panels),
         panels=tuple(panels),
         trial_defaults=params.trial_defaults,
+        arm_drives=drives,
         notes=notes,
+        **matrices,
     )
     return OrbitComposition(params=params, urdf_text=text, companion=companion, chain=chain)
+
+
+def _rows(matrix: np.ndarray) -> tuple[tuple[float, ...], ...]:
+    """A matrix as rows of floats to 9 significant digits, symmetric to the bit (the file is the same on every
+    machine: the eigen-solvers' last digits differ across BLAS builds)."""
+    rounded = np.array([[float(f"{x:.9g}") for x in row] for row in 0.5 * (matrix + matrix.T)])
+    return tuple(tuple(float(x) for x in row) for row in rounded)
 
 
 def build_orbit_robot(params: OrbitParams = ORBIT_PANDA) -> SpaceRobot:
@@ -489,6 +564,7 @@ __all__ = [
     "OrbitComposition",
     "OrbitParams",
     "arm_mass_kg",
+    "beam_plant_params",
     "build_orbit_robot",
     "compose",
     "export_orbit",

@@ -23,7 +23,10 @@ from spacebot.model.companion import Companion
 from spacebot.model.robot import URDF_DIR, Root, SpaceRobot, load_robot
 
 BEAM_JOINTS_MAX = 8
-"""The beam plants committed in ``urdf/beam/``: N = 1 … 8 joints (:mod:`spacebot.model.beam`)."""
+"""The paper robot's beam plants committed in ``urdf/beam/``: N = 1 … 8 joints (:mod:`spacebot.model.beam`)."""
+SERVICER_BEAM_JOINTS = (2, 3, 4)
+"""The servicers' beam plants committed in ``urdf/beam/``: each panel as N = 2, 3 or 4 joints
+(:func:`spacebot.model.orbit.beam_plant_params`)."""
 
 
 @dataclass(frozen=True)
@@ -134,25 +137,36 @@ def robot_defaults(name: str) -> Mapping[str, Any]:
     return robot_companion(name).trial_defaults
 
 
-def beam_urdf_path(n_joints: int) -> Path:
-    """The committed URDF of the paper robot's beam plant with N joints (its companion beside it)."""
-    if isinstance(n_joints, bool) or not isinstance(n_joints, int) or not 1 <= n_joints <= BEAM_JOINTS_MAX:
-        raise ParameterError(f"a beam plant has 1 to {BEAM_JOINTS_MAX} joints, got {n_joints!r}")
-    return URDF_DIR / "beam" / f"paper_robot_beam{n_joints}.urdf"
+def beam_joints_for(robot: str) -> tuple[int, ...]:
+    """The N that robot ``robot``'s beam plants are committed for (``plant.beam_joints``)."""
+    return tuple(range(1, BEAM_JOINTS_MAX + 1)) if robot in ("", "paper") else SERVICER_BEAM_JOINTS
 
 
-@lru_cache(maxsize=BEAM_JOINTS_MAX)
-def _beam_description(n_joints: int) -> tuple[str, Companion]:
-    path = beam_urdf_path(n_joints)
+def beam_urdf_path(n_joints: int, robot: str = "paper") -> Path:
+    """The committed URDF of robot ``robot``'s beam plant with N joints per appendage (its companion beside it):
+    the paper robot's strip, or each of a servicer's panels, as a chain with the beam's first N modes."""
+    allowed = beam_joints_for(robot)
+    if isinstance(n_joints, bool) or not isinstance(n_joints, int) or n_joints not in allowed:
+        what = f"1 to {BEAM_JOINTS_MAX}" if robot in ("", "paper") else ", ".join(map(str, allowed))
+        raise ParameterError(f"{robot or 'paper'}'s beam plant has {what} joints, got {n_joints!r}")
+    if robot not in ("", "paper") and robot not in ROBOTS:
+        raise ParameterError(f"only the named robots have beam plants ({', '.join(ROBOTS)}), not {robot!r}")
+    return URDF_DIR / "beam" / f"{robot_path(robot).stem}_beam{n_joints}.urdf"
+
+
+@lru_cache(maxsize=3 * BEAM_JOINTS_MAX)
+def _beam_description(n_joints: int, robot: str) -> tuple[str, Companion]:
+    path = beam_urdf_path(n_joints, robot)
     return path.read_text(), Companion.read(path)
 
 
-def beam_robot(n_joints: int, root: Root | None = None) -> SpaceRobot:
-    """The paper robot whose appendage is the cantilever as a chain of N fitted virtual joints: the beam
-    plant (:mod:`spacebot.model.beam` fits and writes it). Each call builds a fresh robot (its own
-    Pinocchio model and data) from the description, read once per N."""
-    text, companion = _beam_description(n_joints)
+def beam_robot(n_joints: int, root: Root | None = None, robot: str = "paper") -> SpaceRobot:
+    """Robot ``robot`` (the paper's by default) whose appendages are the beams they stand for, each a chain of
+    N virtual joints with the beam's first N modes: the beam plant (:mod:`spacebot.model.beam` and
+    :mod:`spacebot.model.orbit` write them). Each call builds a fresh robot (its own Pinocchio model and data)
+    from the description, read once per robot and N."""
+    text, companion = _beam_description(n_joints, robot or "paper")
     chosen = root or companion.roots[0]
     if chosen not in companion.roots:
         raise ParameterError(f"the beam plant has no {chosen!r} root; choose one of {', '.join(companion.roots)}")
-    return SpaceRobot.from_description(text, companion, chosen, urdf_path=beam_urdf_path(n_joints))
+    return SpaceRobot.from_description(text, companion, chosen, urdf_path=beam_urdf_path(n_joints, robot or "paper"))

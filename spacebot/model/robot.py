@@ -12,7 +12,7 @@ import numpy as np
 import pinocchio as pin
 
 from spacebot.errors import FrameNotFound, JointNotFound, ParameterError, StateError, URDFError
-from spacebot.model.companion import PAPER_TASK_ROWS, ROOTS, Companion, PanelSpec, read_text_file
+from spacebot.model.companion import PAPER_TASK_ROWS, ROOTS, ArmDrive, Companion, PanelSpec, read_text_file
 
 Root = Literal["free-flyer", "planar"]
 
@@ -116,6 +116,8 @@ class SpaceRobot:
             positions in φ_f.
         panels: the solar panels (:class:`~spacebot.model.companion.PanelSpec`), empty for the paper's robot.
         trial_defaults: dotted trial-config keys whose default differs for this robot (read-only mapping).
+        arm_drives: each arm joint's drive (:class:`~spacebot.model.companion.ArmDrive`), in ``arm_joints`` order;
+            empty where the companion names none (the velocity-loop servo then takes the config's motor).
     """
 
     def __init__(
@@ -134,6 +136,7 @@ class SpaceRobot:
         ft_joints: Sequence[str] = (),
         panels: Sequence[PanelSpec] = (),
         trial_defaults: Mapping[str, Any] | None = None,
+        arm_drives: Sequence[ArmDrive] = (),
         urdf_path: Path | None = None,
         urdf_text: str = "",
     ) -> None:
@@ -188,6 +191,9 @@ class SpaceRobot:
         self.ft_joints: tuple[str, ...] = tuple(ft_joints) or appendage_joints
         self.ft_index = _read_only([appendage_joints.index(j) for j in self.ft_joints], np.int64)
         self.trial_defaults: Mapping[str, Any] = MappingProxyType(dict(trial_defaults or {}))
+        self.arm_drives: tuple[ArmDrive, ...] = tuple(arm_drives)
+        if self.arm_drives and len(self.arm_drives) != self.n_arm:
+            raise ParameterError(f"need one arm drive per arm joint {arm_joints}, got {len(self.arm_drives)}")
 
     @classmethod
     def from_description(
@@ -220,6 +226,7 @@ class SpaceRobot:
             ft_joints=companion.ft_joints,
             panels=companion.panels,
             trial_defaults=companion.trial_defaults,
+            arm_drives=tuple(companion.arm_drives[j] for j in companion.arm_joints) if companion.arm_drives else (),
             urdf_path=urdf_path,
             urdf_text=urdf_text,
         )
@@ -251,6 +258,7 @@ class SpaceRobot:
             ft_joints=self.ft_joints,
             panels=self.panels,
             trial_defaults=self.trial_defaults,
+            arm_drives=self.arm_drives,
             urdf_path=self.urdf_path,
             urdf_text=self.urdf_text,
         )
@@ -354,6 +362,10 @@ class SpaceRobot:
             model.inertias[jid] = pin.Inertia(factor * inertia.mass, inertia.lever, factor * inertia.inertia)
         return self._with(model, stiffness=self.stiffness_matrix * (1.0 + stiffness))
 
+    def with_task_rows(self, task_rows: Sequence[int]) -> SpaceRobot:
+        """A copy whose end-point task is the rows ``task_rows`` of the 6-D twist (0-2 position, 3-5 orientation)."""
+        return self._with(self.model, task_rows=tuple(int(r) for r in task_rows))
+
     def with_damping(self, damping: np.ndarray) -> SpaceRobot:
         """A copy whose appendage damping matrix D of eq. (5) is ``damping`` (n_app × n_app, or per joint)."""
         return self._with(self.model, damping=damping)
@@ -368,9 +380,10 @@ class SpaceRobot:
         """D_f of each appendage joint [N m s/rad] (the diagonal of :attr:`damping_matrix`, which must be diagonal)."""
         return _diagonal_of("damping", self.damping_matrix, self)
 
-    def with_arm_armature(self, armature_kg_m2: float) -> SpaceRobot:
+    def with_arm_armature(self, armature_kg_m2: float | np.ndarray) -> SpaceRobot:
         """A copy whose arm joints carry the rotor inertia ``armature_kg_m2`` (Pinocchio's ``armature``, n² J_rotor
-        of a geared motor): the plant of a velocity-loop servo. The base rows of H do not contain it."""
+        of a geared motor; one for all or one per arm joint): the plant of a velocity-loop servo. The base rows of
+        H do not contain it."""
         model = pin.Model(self.model)
         model.armature[self.arm_v] = armature_kg_m2
         return self._with(model)

@@ -22,6 +22,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import functools
+import itertools
 import math
 import numbers
 import sys
@@ -36,7 +37,7 @@ import numpy as np
 
 from spacebot.errors import ParameterError, SpacebotError
 from spacebot.model.params import BEAM_DAMPING_RATIO
-from spacebot.model.registry import BEAM_JOINTS_MAX, robot_defaults
+from spacebot.model.registry import BEAM_JOINTS_MAX, beam_joints_for, robot_defaults
 from spacebot.model.robot import SpaceRobot
 
 if sys.version_info >= (3, 11):
@@ -203,6 +204,18 @@ def _validated(key: str, f: dataclasses.Field[Any], hint: Any, value: Any) -> An
         for i, v in enumerate(ratios):
             _check_range(f"{key}[{i}]", f, v)
         return ratios
+    if hint == tuple[int, ...]:
+        if not isinstance(value, list | tuple | np.ndarray) or np.ndim(value) != 1:
+            raise ParameterError(f"{key} must be a list of integers, got {value!r}")
+        if not all(isinstance(v, numbers.Integral) and not _is_bool(v) for v in value):
+            raise ParameterError(f"{key} must be a list of integers, got {value!r}")
+        rows = tuple(int(v) for v in value)
+        if any(r not in range(6) for r in rows) or any(b <= a for a, b in itertools.pairwise(rows)):
+            raise ParameterError(
+                f"{key} = {list(rows)} must be distinct rows of the end-point twist, 0-5 (x y z, then the rotations), "
+                "in increasing order; [] keeps the robot's"
+            )
+        return rows
     if get_origin(hint) is tuple:
         n = len(get_args(hint))
         if not isinstance(value, list | tuple | np.ndarray) or np.ndim(value) != 1 or len(value) != n:
@@ -388,6 +401,12 @@ class ControllerConfig(_Validated):
     as exp(−K_p t) where the law realises the commanded task velocity (eq. 18 with φ̇_f fed back). Eq. (25)
     does not: its model is the locked robot, so the end point carries the vibration, and the correction,
     chasing that motion with the arm, excites the appendage further."""
+    task_rows: tuple[int, ...] = ()
+    """The rows of the 6-D end-point twist every law controls (0-2 the position, 3-5 the orientation, in increasing
+    order), in place of the robot's own (its companion's ``task_rows``); empty: the robot's. ``[0, 1, 2]`` gives a
+    7-joint arm four free joints instead of one. Checked against the robot when the trial is set up: the rows
+    must be reachable (the arm's generalized Jacobian over them of full row rank at the initial pose) and no more
+    than the arm's joints."""
 
 
 @dataclass(frozen=True)
@@ -561,7 +580,9 @@ class PlantConfig(_Validated):
     With ``appendage = "beam"`` the paper robot's appendage in the plant is a chain of ``beam_joints``
     virtual joints with the first ``beam_joints`` modes of the Euler-Bernoulli cantilever with its tip cube
     (its mass and rotary inertia; :mod:`spacebot.model.beam`), each mode damped by ``beam_damping_ratio``;
-    the controller and the estimator keep the single virtual joint of eq. (1)-(3) as their model.
+    the controller and the estimator keep the single virtual joint of eq. (1)-(3) as their model. On a
+    servicer each solar panel is such a chain, the panel beam with its edge frame
+    (:func:`spacebot.model.orbit.beam_plant_params`), and the model keeps one joint per panel.
     """
 
     SECTION: ClassVar[str] = "plant"
@@ -571,8 +592,9 @@ class PlantConfig(_Validated):
         BEAM_JOINTS_DEFAULT,
         1,
         BEAM_JOINTS_MAX,
-        doc="N, the chain's joints and the beam modes it carries (appendage = beam); "
-        f"{BEAM_JOINTS_DEFAULT}: twice the N that converges against N = 8 (scripts/beam_convergence.py)",
+        doc="N, the chain's joints and the beam modes it carries, per appendage (appendage = beam): 1-8 on the "
+        f"paper robot, 2-4 per panel on a servicer; {BEAM_JOINTS_DEFAULT}: twice the N that converges against "
+        "N = 8 (scripts/beam_convergence.py)",
     )
     beam_damping_ratio: float | tuple[float, ...] = _num(
         BEAM_DAMPING_RATIO,
@@ -614,10 +636,14 @@ class TrialConfig(_Validated):
         if self.plant.appendage == "beam":
             # a .urdf file may be a copy of the paper robot (its companion carries the paper's trial defaults):
             # the plant then refuses it at the start unless its appendage is one virtual joint (setup.plant_robot)
-            if self.robot not in ("", "paper") and not self.robot.endswith(".urdf"):
+            # a .urdf file may be a copy of the paper robot (its companion carries the paper's trial defaults):
+            # it gets the paper robot's beam plant, refused at the start unless its appendage is one virtual
+            # joint (setup.plant_robot)
+            allowed = beam_joints_for("paper" if self.robot.endswith(".urdf") else self.robot)
+            if self.plant.beam_joints not in allowed:
                 raise ParameterError(
-                    f"plant.appendage = 'beam' is the paper robot's appendage as a beam, but robot = {self.robot!r}; "
-                    "use robot = 'paper' or plant.appendage = 'virtual-joint'"
+                    f"plant.beam_joints = {self.plant.beam_joints} has no beam plant for robot "
+                    f"{self.robot or 'paper'!r}; choose one of {', '.join(map(str, allowed))}"
                 )
             ratio = self.plant.beam_damping_ratio
             if isinstance(ratio, tuple) and len(ratio) != self.plant.beam_joints:

@@ -255,7 +255,8 @@ def plant_spec(s: TrialSetup) -> Any:
     """The plant of trial ``s`` (its robot, initial state and servo) as a ``PlantSpec``.
 
     The model is the plant's own (with the velocity-loop servo, the copy whose arm joints carry the
-    armature); the servo's limits are the effective ones (:attr:`~spacebot.sim.config.ServoConfig.joint_torque_limit_nm`).
+    armature); the servo's limits are the effective ones, per arm joint (the robot's drives, else
+    :attr:`~spacebot.sim.config.ServoConfig.joint_torque_limit_nm`).
     """
     core = load_core()
     plant, servo = s.plant, s.config.servo
@@ -279,8 +280,8 @@ def plant_spec(s: TrialSetup) -> Any:
         servo=core.ServoSpec(
             lag=servo.model == "lag",
             time_constant_s=float(servo.time_constant_s),
-            rate_limit_radps=float(plant.rate_limit_radps),
-            torque_limit_nm=float(plant.torque_limit_nm),
+            rate_limit_radps=_floats(plant.rate_limit_radps),
+            torque_limit_nm=_floats(plant.torque_limit_nm),
             velocity_loop=plant.velocity_loop,
             k_p=_floats(gains[0]),
             k_i=_floats(gains[1]),

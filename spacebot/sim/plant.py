@@ -216,8 +216,10 @@ class Plant:
         drift: PlantConfig | None = None,
     ) -> None:
         self.velocity_loop = servo.model == "velocity-loop"
+        drives = robot.arm_drives if self.velocity_loop else ()
         if self.velocity_loop:
-            robot = robot.with_arm_armature(servo.armature_kg_m2)
+            armature = np.array([d.armature_kg_m2 for d in drives]) if drives else servo.armature_kg_m2
+            robot = robot.with_arm_armature(armature)
         self.robot, self.servo = robot, servo
         self.model, self.data = robot.model, robot.model.createData()
         self.dt, self.substeps = control_period_s, substeps
@@ -225,7 +227,15 @@ class Plant:
         self.v = np.zeros(self.model.nv)
         self.servo_integral = np.zeros(robot.n_arm)
         self.gains = velocity_loop_gains(servo, nominal_arm_inertia(robot)) if self.velocity_loop else None
-        self.torque_limit_nm, self.rate_limit_radps = servo.joint_torque_limit_nm, servo.joint_rate_limit_radps
+        # per arm joint: the robot's drives where it names them (the velocity loop), else the config's motor
+        torque, rate = (
+            np.full(robot.n_arm, servo.joint_torque_limit_nm),
+            np.full(robot.n_arm, servo.joint_rate_limit_radps),
+        )
+        if drives:
+            torque = np.minimum(servo.torque_limit_nm, [d.torque_limit_nm for d in drives])
+            rate = np.minimum(servo.rate_limit_radps, [d.rate_limit_radps for d in drives])
+        self.torque_limit_nm, self.rate_limit_radps = torque, rate
         self.base_force_n = np.array(drift.base_force_n if drift is not None else (0.0, 0.0, 0.0))
         self.base_torque_nm = np.array(drift.base_torque_nm if drift is not None else (0.0, 0.0, 0.0))
         self._drift = bool(np.any(self.base_force_n) or np.any(self.base_torque_nm))
@@ -298,14 +308,14 @@ class Plant:
         a = free_accelerations(model, data, q, v, H[self._free_block], free, tau_free, arm, a_m)
         tau_m = pin.rnea(model, data, q, v, a)[arm]
         limit = self.torque_limit_nm
-        if math.isfinite(limit) and np.any(np.abs(tau_m) > limit):
+        if np.any(np.abs(tau_m) > limit):
             arm_idx = self._arm_idx
             saturated, tau_sat = np.zeros(len(arm_idx), dtype=bool), np.zeros(len(arm_idx))
             while True:  # a joint held at its limit can push another past it: until none is new
                 new = ~saturated & (np.abs(tau_m) > limit)
                 if not new.any():
                     break
-                tau_sat[new] = np.clip(tau_m[new], -limit, limit)
+                tau_sat[new] = np.clip(tau_m[new], -limit[new], limit[new])
                 saturated |= new
                 driven = np.concatenate([self._free_idx, arm_idx[saturated]])
                 tau_driven = np.concatenate([tau_free, tau_sat[saturated]])

@@ -13,7 +13,7 @@ import pinocchio as pin
 
 from spacebot._version import __version__
 from spacebot.control import Controller
-from spacebot.dynamics import mode_frequency_hz
+from spacebot.dynamics import coupled_dynamics, mode_frequency_hz
 from spacebot.errors import ParameterError, SpacebotError
 from spacebot.estimator import AppendageEstimator
 from spacebot.model.appendage import modal_damping
@@ -89,17 +89,39 @@ def measured_joints(robot: SpaceRobot) -> np.ndarray:
 
 
 def plant_robot(config: TrialConfig, model: SpaceRobot) -> SpaceRobot:
-    """The robot the plant simulates: ``model`` itself, or with ``plant.appendage = "beam"`` the paper robot
-    whose appendage is the cantilever as ``plant.beam_joints`` virtual joints
-    (:func:`spacebot.model.registry.beam_robot`), on ``model``'s root joint, every mode damped by
-    ``plant.beam_damping_ratio`` (:func:`spacebot.model.appendage.modal_damping`)."""
-    if config.plant.appendage == "beam":
-        if model.n_app != 1 or model.panels:
-            raise SpacebotError(f"the beam plant replaces the paper robot's single virtual joint; {model} is not it")
-        chain = beam_robot(config.plant.beam_joints, root=model.root)  # type: ignore[arg-type]
-        inertia = chain.fixed_base_appendage_inertia()
-        return chain.with_damping(modal_damping(inertia, chain.stiffness_matrix, config.plant.beam_damping_ratio))
-    return model
+    """The robot the plant simulates: ``model`` itself, or with ``plant.appendage = "beam"`` the beam plant of the
+    config's robot (:func:`spacebot.model.registry.beam_robot`): the paper robot's cantilever, or each of a
+    servicer's panels, as ``plant.beam_joints`` virtual joints with the beam's first modes, on ``model``'s root
+    joint, every mode of every appendage damped by ``plant.beam_damping_ratio``
+    (:func:`spacebot.model.appendage.modal_damping`, applied appendage by appendage)."""
+    if config.plant.appendage != "beam":
+        return model
+    name = "paper" if not config.robot or config.robot.endswith(".urdf") else config.robot
+    if name == "paper" and (model.n_app != 1 or model.panels):
+        raise SpacebotError(
+            f"the beam plant replaces the paper robot's single virtual joint; {model} is not it: "
+            "use plant.appendage = 'virtual-joint'"
+        )
+    if name != "paper" and (len(model.panels) != model.n_app or not model.panels):
+        raise SpacebotError(
+            f"the beam plant replaces each panel's single virtual joint; {model} is not it: "
+            "use plant.appendage = 'virtual-joint'"
+        )
+    chain = beam_robot(config.plant.beam_joints, root=model.root, robot=name)  # type: ignore[arg-type]
+    inertia, stiffness = chain.fixed_base_appendage_inertia(), chain.stiffness_matrix
+    damping = np.zeros_like(stiffness)
+    for block in appendage_blocks(chain):
+        cell = np.ix_(block, block)
+        damping[cell] = modal_damping(inertia[cell], stiffness[cell], config.plant.beam_damping_ratio)
+    return chain.with_damping(damping)
+
+
+def appendage_blocks(robot: SpaceRobot) -> list[np.ndarray]:
+    """Indices into φ_f of each appendage (each panel's joints; the paper robot's one appendage: all of them)."""
+    if not robot.panels:
+        return [np.arange(robot.n_app)]
+    index = {name: i for i, name in enumerate(robot.appendage_joints)}
+    return [np.array([index[j] for j in panel.joints]) for panel in robot.panels]
 
 
 def model_joints(robot: SpaceRobot, model: SpaceRobot) -> tuple[np.ndarray, np.ndarray]:
@@ -234,14 +256,46 @@ class TrialSetup:
         )
 
 
+TASK_ROW_RANK = 1e-6
+"""σ_min / σ_max of the arm's generalized Jacobian over the task rows, at the initial pose, below which the rows
+are out of the arm's reach (:func:`task_robot`)."""
+
+
+def task_robot(config: TrialConfig, model: SpaceRobot) -> SpaceRobot:
+    """``model`` with the task rows the trial controls: ``controller.task_rows`` where given (checked: no more rows
+    than arm joints, and the arm able to move the end point along each, the generalized Jacobian J_gm over them of
+    full row rank at the initial pose), else the robot's own."""
+    rows = config.controller.task_rows
+    if not rows or tuple(rows) == tuple(model.task_rows):
+        return model
+    if len(rows) > model.n_arm:
+        raise ParameterError(
+            f"controller.task_rows = {list(rows)} asks for {len(rows)} end-point rows of an arm of {model.n_arm} "
+            f"joints; give at most {model.n_arm} (the robot's own: {list(model.task_rows)})"
+        )
+    J_gm = coupled_dynamics(model, model.initial_configuration(), np.zeros(model.model.nv)).J_gm
+    sigma = np.linalg.svd(J_gm[list(rows)], compute_uv=False)
+    if not sigma[-1] > TASK_ROW_RANK * max(float(sigma[0]), 1e-300):
+        names = "x y z roll pitch yaw".split()
+        reachable = [r for r in range(6) if np.linalg.norm(J_gm[r]) > TASK_ROW_RANK * float(np.abs(J_gm).max())]
+        raise ParameterError(
+            f"controller.task_rows = {list(rows)}: the arm of robot {config.robot or 'paper'!r} cannot move the end point along all of "
+            f"{', '.join(names[r] for r in rows)} at its initial pose (its generalized Jacobian over them is "
+            f"singular); the rows it reaches: {reachable} (the robot's own: {list(model.task_rows)})"
+        )
+    return model.with_task_rows(rows)
+
+
 def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: EngineName = "python") -> TrialSetup:
     """Build the loop's parts and input tables for ``config`` (``robot`` saves re-parsing the URDF).
 
     ``robot`` (or the config's) is the controller's model; the plant simulates it too, or with
     ``plant.appendage = "beam"`` the beam chain that the model's single virtual joint stands for.
     """
-    model = robot or robot_for(config)
+    model = task_robot(config, robot or robot_for(config))
     robot = plant_robot(config, model)
+    if robot is not model:
+        robot = robot.with_task_rows(model.task_rows)
     check_log_size(config, robot)
     if config.robot in ("", "paper") and model.panels:
         raise SpacebotError(

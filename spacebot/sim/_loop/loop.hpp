@@ -239,9 +239,12 @@ namespace spacebot
       substeps = int(spec.substeps);
       lag = spec.servo.lag;
       time_constant = spec.servo.time_constant_s;
+      const Index nm = Index(arm_v.size());
+      expect_size("plant.servo.rate_limit_radps", spec.servo.rate_limit_radps.size(), nm);
+      expect_size("plant.servo.torque_limit_nm", spec.servo.torque_limit_nm.size(), nm);
       rate_limit = spec.servo.rate_limit_radps;
       torque_limit = spec.servo.torque_limit_nm;
-      const Index nm = Index(arm_v.size());
+      torque_limited = torque_limit.array().isFinite().any();
       velocity_loop = spec.servo.velocity_loop;
       if (velocity_loop)
       {
@@ -327,7 +330,7 @@ namespace spacebot
       {
         const double e = cmd[i] - vs[arm_v[size_t(i)]];
         u[i] = k_p[i] * e + k_i[i] * z[i];
-        tau[i] = clip(u[i], -torque_limit, torque_limit);
+        tau[i] = clip(u[i], -torque_limit[i], torque_limit[i]);
         zdot[i] = e + (tau[i] - u[i]) / k_p[i];
       }
     }
@@ -366,17 +369,17 @@ namespace spacebot
       pinocchio::nonLinearEffects(model, data, qs, vs);
       c = data.nle;
       solve(qs, vs, am, none_saturated, acc, tau);
-      if (std::isfinite(torque_limit))
+      if (torque_limited)
       {
         std::fill(saturated.begin(), saturated.end(), false);
         while (true) // a joint held at its limit can push another past it: until none is new
         {
           bool any = false;
           for (Index i = 0; i < tau.size(); ++i)
-            if (!saturated[size_t(i)] && std::abs(tau[i]) > torque_limit)
+            if (!saturated[size_t(i)] && std::abs(tau[i]) > torque_limit[i])
             {
               saturated[size_t(i)] = true;
-              tau_sat[i] = clip(tau[i], -torque_limit, torque_limit);
+              tau_sat[i] = clip(tau[i], -torque_limit[i], torque_limit[i]);
               any = true;
             }
           if (!any)
@@ -392,7 +395,7 @@ namespace spacebot
       const Index nm = cmd.size();
       for (Index i = 0; i < nm; ++i)
       {
-        cmd[i] = clip(qdot_m_cmd[i], -rate_limit, rate_limit);
+        cmd[i] = clip(qdot_m_cmd[i], -rate_limit[i], rate_limit[i]);
         a_hold[i] = (cmd[i] - v[arm_v[size_t(i)]]) / dt;
       }
       if (velocity_loop)
@@ -563,7 +566,9 @@ namespace spacebot
     }
     Indices arm_v, app_q, app_v;
     Index n_base = 0;
-    double dt = 0, time_constant = 0, rate_limit = 0, torque_limit = 0;
+    double dt = 0, time_constant = 0;
+    Vec rate_limit, torque_limit; // per arm joint
+    bool torque_limited = false;
     int substeps = 1;
     bool lag = false, velocity_loop = false, drift = false;
     Vec k_p, k_i, base_force, base_torque, wrench, zk[4], zs, u, tau_full;

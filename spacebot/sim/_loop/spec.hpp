@@ -72,8 +72,8 @@ namespace spacebot
 #define SPACEBOT_SERVO_SPEC(X)                                                                                       \
   X(bool, lag, "the first-order lag servo (else the ideal one)")                                                     \
   X(double, time_constant_s, "the lag servo's time constant [s]")                                                    \
-  X(double, rate_limit_radps, "bound on the commanded joint rates [rad/s] (inf: none)")                              \
-  X(double, torque_limit_nm, "bound on the arm joint torques [N m] (inf: none)")                                     \
+  X(Vec, rate_limit_radps, "bound on the commanded rate of each arm joint [rad/s] (inf: none)")                      \
+  X(Vec, torque_limit_nm, "bound on the torque of each arm joint [N m] (inf: none)")                                 \
   X(bool, velocity_loop, "the PI velocity-loop servo: torque-driven arm joints")                                     \
   X(Vec, k_p, "the velocity loop's proportional gain per arm joint [N m s/rad]")                                     \
   X(Vec, k_i, "the velocity loop's integral gain per arm joint [N m/rad]")
