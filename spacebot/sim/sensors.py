@@ -274,8 +274,8 @@ no parts). Δt = 2 ms.
   controller (exposure, the cameras' processing and the network: 3-5 ms quoted).
 
 ``"servicer"``: plausible flight-grade values for the orbital servicers of :mod:`spacebot.model.orbit`
-(assumed). The ``lab`` F/T sensor does not suit them: the arm's motion loads a 300 kg bus's panel
-roots with moments of ~1e-3 N m, as small as that sensor's noise.
+(assumed), the servicers' default. The ``lab`` F/T sensor does not suit them: the panels' residual vibration
+that (ii) leaves loads their roots with moments of ~1e-3 N m, as small as that sensor's noise.
 
 - encoders: 20-bit absolute encoders on the joints' output side (space arms use them: no
   homing after a power cycle), quantum 2π/2²⁰ = 6.0e-6 rad; the rate differenced over N = 4
@@ -289,8 +289,8 @@ roots with moments of ~1e-3 N m, as small as that sensor's noise.
 - panel-root moment: strain-gauge bridges on each panel's yoke read by a 24-bit ADC at 500 Hz,
   range ±1 N m: noise std 2e-5 N m (2e-5 of the range), quantum 1e-6 N m, offset 2e-4 N m at the
   tare, and the bridge's thermal zero drift as a walk of 2e-6 N m/√s (6e-6 N m over a 10 s trial,
-  1.3e-4 N m over a 75-minute orbit). With the root joints' K ≈ 315 N m/rad that is 6e-8 rad of
-  noise against deflections of ~4e-6 rad.
+  1.3e-4 N m over a 75-minute orbit). With the panel model's K_f = 268 N m/rad that is 7.5e-8 rad of
+  noise against deflections up to 1.5e-3 rad (0.4 N m at the root) in the servicers' default move.
 - base pose (the ``mocap`` channel): no motion capture in orbit; the relative navigation to the client
   (a lidar or camera pose estimate) gives the position, 5 mm std at 10 Hz with 0.1 s latency; the star
   tracker's attitude, 2e-5 rad std as the gyro's attitude channel.
