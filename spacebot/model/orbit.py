@@ -252,7 +252,11 @@ class OrbitParams:
         torsion = " and torsion" if self.panel_torsion else ""
         task = "6-D" if len(self.arm.task_rows) == 6 else "3-D position"
         joints = f"{self.panel_joints} bending{torsion} joint{'s' if self.panel_joints > 1 or torsion else ''}"
-        fit = f" (the first {self.panel_joints} modes)" if self.panel_modal else ""
+        fit = (
+            f" (the first {self.panel_joints} modes: a beam plant)"
+            if self.panel_modal
+            else f" (the controllers' model; in the beam plant {min(SERVICER_BEAM_JOINTS)}-{max(SERVICER_BEAM_JOINTS)} modes each)"
+        )
         return (
             f"orbital servicer: {self.bus.mass_kg:g} kg bus, {self.arm.description or self.arm.name}, two "
             f"{self.panel.length_m:g} m solar panels of {joints} each{fit}; redundant for a {task} end-point task"
