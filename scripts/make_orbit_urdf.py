@@ -22,6 +22,7 @@ import re
 import sys
 from pathlib import Path
 
+from spacebot.files import write_text_atomic
 from spacebot.model.companion import COMPANION_SUFFIX
 from spacebot.model.orbit import COMPOSED, MeshPaths, beam_plant_params, compose
 from spacebot.model.registry import SERVICER_BEAM_JOINTS
@@ -71,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
                 stale.append(path.name)
         else:
             path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(text)
+            write_text_atomic(path, text)
             print(f"wrote {path}")
     if stale:
         print(f"stale: {', '.join(stale)}; run `python scripts/make_orbit_urdf.py`", file=sys.stderr)

@@ -11,6 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from spacebot.files import write_text_atomic
 from spacebot.model.beam import beam_files
 from spacebot.model.companion import COMPANION_SUFFIX
 from spacebot.model.urdf import companion_text, urdf_text
@@ -38,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
                 stale.append(path.name)
         else:
             path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(text)
+            write_text_atomic(path, text)
             print(f"wrote {path}")
     if stale:
         print(f"stale: {', '.join(stale)}; run `python scripts/make_urdf.py`", file=sys.stderr)

@@ -44,6 +44,7 @@ from spacebot.analysis.clearance import trial_clearance
 from spacebot.analysis.gain_map import GAMMA_FLOOR, GOAL_BOUND_M, TIP_RATIO_BOUND
 from spacebot.analysis.metrics import TargetResult, format_claim, trial_metrics
 from spacebot.analysis.plots import _new_figure, save_figure
+from spacebot.files import write_text_atomic
 from spacebot.model.registry import get_robot
 from spacebot.model.robot import SpaceRobot
 from spacebot.sim.config import TrialConfig, with_overrides
@@ -329,7 +330,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 simultaneous_min_gamma=c.simultaneous_min_gamma, position_gain_per_s=c.position_gain_per_s,
                 rigid_goal_error_m=c.rigid_goal_error_m, simultaneous_min_clearance_m=c.simultaneous_min_clearance_m,
                 simultaneous_penetrating=c.simultaneous_penetrating) for c in results]  # fmt: skip
-    (args.out / "robustness.json").write_text(json.dumps(doc, indent=2) + "\n")
+    write_text_atomic(args.out / "robustness.json", json.dumps(doc, indent=2) + "\n")
     path = plot(results, args.out / "robustness.png")
     print(f"\nwrote {args.out / 'robustness.json'}, {path}")
     return 0

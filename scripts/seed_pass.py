@@ -31,6 +31,7 @@ from tqdm import tqdm
 from spacebot.analysis.metrics import rest_trial_config
 from spacebot.analysis.verdict import KINDS, experiment_verdict
 from spacebot.errors import SpacebotError
+from spacebot.files import write_atomic
 from spacebot.model.registry import get_robot
 from spacebot.sim.config import parse_override, robot_config, with_overrides
 from spacebot.sim.run import run_trial
@@ -132,11 +133,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     for ns in args.null_spaces:
         print(summary(rows, ns))
     if args.csv is not None:
-        args.csv.parent.mkdir(parents=True, exist_ok=True)
-        with args.csv.open("w", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-            writer.writeheader()
-            writer.writerows(rows)
+
+        def write_csv(path: Path) -> None:
+            with path.open("w", newline="") as f:
+                writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+                writer.writeheader()
+                writer.writerows(rows)
+
+        write_atomic(args.csv, write_csv)
         print(f"wrote {args.csv}")
     return 0
 

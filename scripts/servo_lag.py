@@ -20,6 +20,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from spacebot.analysis.metrics import TrialMetrics, trial_metrics
+from spacebot.files import write_atomic
 from spacebot.sim.config import RateReference, TrialConfig, robot_config, with_overrides
 from spacebot.sim.run import run_trial
 
@@ -111,7 +112,7 @@ def plot(rows: list[LagRow], path: Path) -> Path:
     ax.legend()
     ax.set_title("Eq. (17) on a lagging servo (beam plant, lab sensors)")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=120))
     plt.close(fig)
     return path
 

@@ -22,6 +22,7 @@ from matplotlib.typing import LineStyleType
 
 from spacebot.analysis.metrics import trial_position_rows, trial_t_f
 from spacebot.errors import SpacebotError
+from spacebot.files import write_atomic
 from spacebot.sim.trial import ARRAY_FIELDS, Trial
 
 _LegendLoc = Literal["best", "upper right", "upper left", "lower right", "lower left", "center right", "center left"]
@@ -52,11 +53,9 @@ def _new_figure(figsize: tuple[float, float]) -> Figure:
 
 
 def save_figure(fig: Figure, path: str | Path, *, dpi: int = DPI) -> Path:
-    """Save ``fig`` to ``path`` (format from the suffix, PNG by default), creating the folder."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
-    return path
+    """Save ``fig`` to ``path`` (format from the suffix, PNG by default), creating the folder; written whole or not
+    at all (:func:`spacebot.files.write_atomic`)."""
+    return write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=dpi))
 
 
 def _style_legend(

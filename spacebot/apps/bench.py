@@ -41,6 +41,7 @@ import numpy as np
 
 from spacebot.analysis.metrics import experiment_description
 from spacebot.errors import SpacebotError
+from spacebot.files import write_text_atomic
 from spacebot.model.robot import SpaceRobot, load_robot
 from spacebot.model.urdf import chain_robot
 from spacebot.model.urdf import chain_stiffness_factor as chain_stiffness_factor  # re-exported
@@ -213,7 +214,7 @@ def build_standalone(build_dir: Path, log: Callable[[str], None] = print) -> Pat
 
 def write_spec(spec: Any, path: Path) -> Path:
     """A ``TrialSpec`` in the text form the executable reads (``spec.hpp``: one field a line, round-trip exact)."""
-    path.write_text(spec.to_text())
+    write_text_atomic(path, spec.to_text())
     return path
 
 

@@ -20,6 +20,7 @@ from typing import Any
 
 from spacebot.apps._warnings import warnings_as_lines
 from spacebot.errors import OutputPathError, SpacebotError
+from spacebot.files import write_text_atomic
 from spacebot.sim.sensors import SENSOR_PRESET_NAMES
 
 DEFAULT_OUT = Path("runs")
@@ -662,7 +663,7 @@ def _write_metrics_json(path: Path, doc: dict[str, Any], claims: Sequence[Any], 
         t.name: {"holds": t.holds, "figure": t.figure, "value": _json_number(t.value), "bound": t.bound}
         for t in targets
     }
-    path.write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    write_text_atomic(path, json.dumps(doc, indent=2, allow_nan=False) + "\n")
 
 
 def _json_number(value: float) -> float | None:

@@ -13,6 +13,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from spacebot.files import write_text_atomic
+
 TARGETS: tuple[tuple[str, str, str, float], ...] = (
     ("compiled engine vs the standalone C++ loop", "compiled/cpp", "<=", 1.2),
     ("compiled engine, real time", "realtime", ">=", 150.0),
@@ -85,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
     print(format_targets(judged))
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(doc | {"targets": judged}, indent=2) + "\n")
+        write_text_atomic(args.json, json.dumps(doc | {"targets": judged}, indent=2) + "\n")
         print(f"\nwrote {args.json}")
     return 0
 

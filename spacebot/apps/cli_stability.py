@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from spacebot.apps.cli import _add_config_options, _config_from, _load_robot
+from spacebot.files import write_text_atomic
 
 DELAY_MAGNITUDE = 1e-9
 """|z| below which a mode is a pure delay (the encoders' window, shifting its readings along), counted, not listed."""
@@ -53,7 +54,7 @@ def _cmd_stability(args: argparse.Namespace) -> int:
     )
     if args.json is not None:
         doc = {"experiment": experiment_description(config, robot), **result.as_dict()}
-        args.json.write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+        write_text_atomic(args.json, json.dumps(doc, indent=2, allow_nan=False) + "\n")
         print(f"wrote {args.json}")
     return 0
 

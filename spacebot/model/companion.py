@@ -34,6 +34,7 @@ from types import MappingProxyType
 from typing import Any
 
 from spacebot.errors import URDFError
+from spacebot.files import write_text_atomic
 
 COMPANION_SUFFIX = ".spacebot.json"
 """The companion of ``<name>.urdf`` is ``<name>.spacebot.json`` in the same folder."""
@@ -399,6 +400,4 @@ class Companion:
 
     def write(self, urdf_path: Path) -> Path:
         """Write the companion of ``urdf_path``; return its path."""
-        path = companion_path(urdf_path)
-        path.write_text(self.to_json())
-        return path
+        return write_text_atomic(companion_path(urdf_path), self.to_json())

@@ -40,6 +40,7 @@ import yourdfpy
 from lxml import etree
 
 from spacebot.errors import ParameterError, URDFError
+from spacebot.files import write_text_atomic
 from spacebot.model.companion import ArmDrive, Companion, PanelSpec, PassiveJoint
 from spacebot.model.meshes import example_robot_data_share, resolve_mesh_path
 from spacebot.model.multimode import FittedChain, PanelParams, chain_elements, fit_chain
@@ -547,7 +548,7 @@ def export_orbit(params: OrbitParams, directory: str | Path, mesh_paths: MeshPat
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     urdf_path = directory / f"{params.name}.urdf"
-    urdf_path.write_text(composition.urdf_text)
+    write_text_atomic(urdf_path, composition.urdf_text)
     return urdf_path, composition.companion.write(urdf_path)
 
 

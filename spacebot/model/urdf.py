@@ -30,6 +30,7 @@ import yourdfpy
 from lxml import etree
 
 from spacebot.errors import ParameterError, URDFError
+from spacebot.files import write_text_atomic
 from spacebot.model.companion import COMPANION_SUFFIX, Companion, PassiveJoint
 from spacebot.model.params import PAPER_ROBOT, PAPER_TRIAL_DEFAULTS, LinkParams, RobotParams
 from spacebot.model.robot import ROOTS, Root, SpaceRobot, load_robot
@@ -361,6 +362,6 @@ def chain_robot(n_joints: int, folder: Path, root: Root = "free-flyer") -> Space
     """
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"paper_robot_chain{n_joints}.urdf"
-    path.write_text(urdf_text(PAPER_ROBOT, n_joints))
+    write_text_atomic(path, urdf_text(PAPER_ROBOT, n_joints))
     companion(PAPER_ROBOT, n_joints).write(path)
     return load_robot(path, root=root)

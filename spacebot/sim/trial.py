@@ -16,10 +16,12 @@ import zipfile
 import zlib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from spacebot.errors import OutputPathError, SpacebotError, TrialFileError
+from spacebot.files import write_atomic
 from spacebot.sim.meta import MetaError, TrialMeta
 
 
@@ -117,24 +119,20 @@ class Trial:
     def save(self, path: str | Path) -> Path:
         """Write the trial to ``path`` (``.npz``), creating the folder; returns the path.
 
-        The log is written under a temporary name and renamed, so an interrupted save never leaves a
-        half-written log under the real name. ``meta`` is strict JSON: a non-finite float in it is
-        written as ``null``.
+        The log is written whole or not at all (:func:`spacebot.files.write_atomic`: a unique temporary
+        beside it, renamed into place), so an interrupted save never leaves a half-written log under the real
+        name, nor touches an earlier one. ``meta`` is strict JSON: a non-finite float in it is written as
+        ``null``.
 
         Raises:
             OutputPathError: the folder cannot be created or written (the message names it).
         """
         path = Path(path)
-        arrays = {name: getattr(self, name) for name in ARRAY_FIELDS}
-        tmp = path.with_name(path.name + ".part.npz")
+        members: dict[str, Any] = {name: getattr(self, name) for name in ARRAY_FIELDS}
+        members |= {"joint_names": np.array(self.joint_names), "meta": np.array(meta_json(self.meta))}
         try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            np.savez_compressed(
-                tmp, **arrays, joint_names=np.array(self.joint_names), meta=np.array(meta_json(self.meta))
-            )
-            tmp.replace(path)
+            write_atomic(path, lambda tmp: np.savez_compressed(tmp, **members))
         except OSError as exc:
-            tmp.unlink(missing_ok=True)
             raise OutputPathError(
                 f"cannot write the trial log {path}: {exc.strerror or exc}; choose a folder you can write to"
             ) from exc

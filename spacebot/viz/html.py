@@ -14,6 +14,7 @@ with warnings.catch_warnings():  # meshcat 0.3.2's server module warns with pyzm
     warnings.simplefilter("ignore", DeprecationWarning)
     import meshcat.animation
 
+from spacebot.files import write_text_atomic
 from spacebot.sim.trial import Trial
 from spacebot.viz.errors import ViewerError
 from spacebot.viz.replay import frame_indices, node_names, replay_viewer, trial_style
@@ -117,6 +118,4 @@ def export_html(
     if "</body>" not in html:
         raise ViewerError("MeshCat's static HTML has no </body>; cannot add the controls")
     html = html.replace("</body>", hook + "</body>", 1)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(html, encoding="utf-8")
-    return path
+    return write_text_atomic(path, html)

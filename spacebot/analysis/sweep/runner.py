@@ -36,9 +36,9 @@ from spacebot.analysis.sweep.store import (
     check_writable,
     consolidate,
     read_results,
-    write_atomic,
 )
 from spacebot.errors import OutputPathError, ParameterError
+from spacebot.files import write_atomic
 
 SPEC_FILE = "spec.json"
 POLL_S = 0.05

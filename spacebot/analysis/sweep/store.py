@@ -10,13 +10,13 @@ import os
 import tempfile
 import time
 import warnings
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
 from spacebot.errors import OutputPathError
+from spacebot.files import write_atomic
 
 RESULTS_PARTS = "results"
 """Sub-folder of DIR with one small Parquet file per batch of finished trials."""
@@ -101,13 +101,6 @@ def check_writable(out: Path, folders: tuple[str, ...] = (RESULTS_PARTS,)) -> No
                 f"sweep results folder {folder}: cannot write in it ({exc.strerror or exc}); give another "
                 "--out folder or make it writable"
             ) from None
-
-
-def write_atomic(path: Path, write: Callable[[Path], Any]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    write(tmp)
-    tmp.replace(path)
 
 
 class PartWriter:
