@@ -1,0 +1,5 @@
+"""``python -m spacebot``: the ``spacebot`` command."""
+
+from spacebot.apps.cli import main
+
+raise SystemExit(main())
