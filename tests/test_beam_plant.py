@@ -16,10 +16,10 @@ from spacebot.model.appendage import beam_from_params
 from spacebot.model.beam import fit_beam
 from spacebot.model.params import PAPER_ROBOT
 from spacebot.model.registry import BEAM_JOINTS_MAX, beam_robot
+from spacebot.sim.build import build_trial
 from spacebot.sim.config import BEAM_JOINTS_DEFAULT, TrialConfig, with_overrides
 from spacebot.sim.log import chain_tip_deflection
 from spacebot.sim.run import run_trial
-from spacebot.sim.setup import prepare_trial
 from tests.conftest import load_script
 
 BEAM = beam_from_params(PAPER_ROBOT.appendage)
@@ -82,7 +82,7 @@ def _fixed_base_damping_ratios(M: np.ndarray, K: np.ndarray, D: np.ndarray) -> n
 def test_modal_damping_gives_every_mode_its_ratio(ratio: float | tuple[float, ...]) -> None:
     """The plant's D (plant.beam_damping_ratio, realised by modal_damping): on a fixed base, the eigenvalues of
     M φ̈ + D φ̇ + K φ = 0 have exactly the configured damping ratio in every mode, and its modes stay K's."""
-    s = prepare_trial(_beam_config(4, duration_s=0.01, **{"plant.beam_damping_ratio": ratio}))
+    s = build_trial(_beam_config(4, duration_s=0.01, **{"plant.beam_damping_ratio": ratio}))
     robot = s.robot
     M = robot.fixed_base_appendage_inertia()
     zeta = _fixed_base_damping_ratios(M, robot.stiffness_matrix, robot.damping_matrix)
@@ -95,7 +95,7 @@ def test_modal_damping_gives_every_mode_its_ratio(ratio: float | tuple[float, ..
 def test_plant_dynamics_have_the_modal_damping() -> None:
     """Independently of the M the damping was built on: Pinocchio's ABA derivatives of the plant with the base and
     the arm held give the appendage the configured ζ in every mode."""
-    s = prepare_trial(_beam_config(4, duration_s=0.01, **{"plant.beam_damping_ratio": 0.003}))
+    s = build_trial(_beam_config(4, duration_s=0.01, **{"plant.beam_damping_ratio": 0.003}))
     robot, plant = s.robot, s.plant
     q, v = plant.q.copy(), np.zeros(robot.model.nv)
     tau = np.zeros(robot.model.nv)
@@ -124,12 +124,12 @@ def test_beam_plant_is_cached_but_each_robot_is_fresh() -> None:
 
 
 def test_plant_is_the_beam_and_the_model_the_virtual_joint() -> None:
-    s = prepare_trial(_beam_config(4, duration_s=0.01))
+    s = build_trial(_beam_config(4, duration_s=0.01))
     assert s.robot.n_app == 4 and s.believed.n_app == 1 and s.controller.model_robot.n_app == 1
     assert s.plant.robot is s.robot and list(s.measured) == [0]
     # eq. (19) divides by the model's K_f, not the chain root's stiffness
     np.testing.assert_array_equal(s.estimator.stiffness_nm_per_rad, [PAPER_ROBOT.appendage.stiffness_nm_per_rad])
-    off = prepare_trial(_beam_config(4, duration_s=0.01, **{"model_error.stiffness": 0.2}))
+    off = build_trial(_beam_config(4, duration_s=0.01, **{"model_error.stiffness": 0.2}))
     np.testing.assert_allclose(off.estimator.stiffness_nm_per_rad, [1.2 * PAPER_ROBOT.appendage.stiffness_nm_per_rad])
 
 
@@ -150,7 +150,7 @@ def test_meta_records_plant_and_model() -> None:
 def test_ft_reads_the_chain_roots_spring_damper_moment() -> None:
     """τ_ft = (K φ_f + D φ̇_f)₁, the moment the chain's root joint passes to the base, and eq. (19) divides it
     by the model's K_f."""
-    s = prepare_trial(_beam_config(4, duration_s=2.0))
+    s = build_trial(_beam_config(4, duration_s=2.0))
     tr = run_trial(s.config, engine="python")
     K, D = s.robot.stiffness_matrix, s.robot.damping_matrix
     moment = tr.phi_f @ K[0] + tr.phidot_f @ D[0]
@@ -252,7 +252,7 @@ def test_estimate_is_compared_in_the_models_coordinates() -> None:
     is logged, not fed back, so no feedback of the beam's higher modes through a fast filter can run away.)"""
     config = _beam_config(4, duration_s=4.0, **{"estimator.cutoff_hz": 20.0, "controller.kind": "rigid"})
     tr = run_trial(config)
-    K = prepare_trial(config).robot.stiffness_matrix
+    K = build_trial(config).robot.stiffness_matrix
     K_f = PAPER_ROBOT.appendage.stiffness_nm_per_rad
     np.testing.assert_allclose(tr.phidot_f_model[:, 0], tr.phidot_f @ K[0] / K_f, rtol=1e-12, atol=1e-15)
     np.testing.assert_array_equal(tr.phidot_f_est_model[:, 0], tr.phidot_f_est[:, 0])  # the root's estimate

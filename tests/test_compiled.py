@@ -12,10 +12,10 @@ import pytest
 import spacebot
 from spacebot.errors import SpacebotError
 from spacebot.sim import engine
+from spacebot.sim.build import build_trial
 from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.engine import CompiledLoop, run_compiled
 from spacebot.sim.run import run_trial
-from spacebot.sim.setup import prepare_trial
 from spacebot.sim.trial import ARRAY_FIELDS, TrialInterrupted
 from tests.conftest import assert_engines_agree, require_compiled
 
@@ -183,7 +183,7 @@ def test_chunk_size_does_not_change_the_trial(robots: dict[str, spacebot.SpaceRo
     config = _config(duration_s=1.0, **{"sensors.preset": "lab"})
     logs = []
     for chunk in (1, 7, 5000):
-        s = prepare_trial(config, robots["free-flyer"], "compiled")
+        s = build_trial(config, robots["free-flyer"], "compiled")
         run_compiled(s, None, None, chunk_steps=chunk)
         logs.append(s.trial())
     for other in logs[1:]:
@@ -218,7 +218,7 @@ def test_interrupt_and_reset(robots: dict[str, spacebot.SpaceRobot]) -> None:
         run_trial(_config(duration_s=1.0), engine="compiled", robot=robots["free-flyer"], observer=stop)
     assert not info.value.trial.complete and len(info.value.trial) == 150
 
-    s = prepare_trial(_config(duration_s=0.5), robots["free-flyer"], "compiled")
+    s = build_trial(_config(duration_s=0.5), robots["free-flyer"], "compiled")
     loop = CompiledLoop(s)
     assert loop.run(s.n_rows) == s.n_rows
     first = s.trial()

@@ -23,10 +23,11 @@ from spacebot.dynamics import coupled_dynamics, null_space_authority, null_space
 from spacebot.estimator import AppendageEstimator
 from spacebot.model.registry import get_robot
 from spacebot.sim import engine
+from spacebot.sim.build import build_trial
 from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.log import ENGINE_FIELDS, engine_widths
 from spacebot.sim.run import run_trial
-from spacebot.sim.setup import TrialSetup, default_config, prepare_trial
+from spacebot.sim.setup import TrialSetup, default_config
 from tests.conftest import random_state, require_compiled
 
 RTOL = 1e-11
@@ -63,7 +64,7 @@ def _close(cpp: np.ndarray, py: np.ndarray, function: str, rtol: float = RTOL) -
 
 
 def _setup(config: TrialConfig, robot: spacebot.SpaceRobot) -> TrialSetup:
-    return prepare_trial(config, robot, "compiled")
+    return build_trial(config, robot, "compiled")
 
 
 @pytest.fixture(scope="module")
@@ -173,7 +174,7 @@ def test_laws(name: str, relaxation: bool, robots, core, rng: np.random.Generato
         config, {"controller.relaxation": relaxation, "controller.relaxation_gamma": 0.5, "controller.D_q": 0.7}
     ).controller
     dt = config.control_period_s
-    rows = list(prepare_trial(config, robot).controller.task_rows)
+    rows = list(build_trial(config, robot).controller.task_rows)
     laws = core.twins.Laws(engine.law_spec(cfg), dt)
     for _ in range(4):
         dyn, phidot_m, phidot_f, xdot = _law_inputs(robot, rng, len(rows))
@@ -255,7 +256,7 @@ def test_authority_law(name: str, robots, core, rng: np.random.Generator) -> Non
     )
     cfg, dt = config.controller, config.control_period_s
     laws = core.twins.Laws(engine.law_spec(cfg), dt)
-    rows = list(prepare_trial(config, robot).controller.task_rows)
+    rows = list(build_trial(config, robot).controller.task_rows)
     for gamma in (0.0, 0.3, 0.99):
         grad = rng.normal(size=robot.n_arm)
         _close(laws.authority(gamma, grad), control.authority_acceleration(gamma, grad, cfg), "Laws.authority")

@@ -15,9 +15,10 @@ import spacebot
 from spacebot.model.panels import panel_layouts
 from spacebot.model.registry import get_robot
 from spacebot.sim import engine
+from spacebot.sim.build import build_trial
 from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.run import run_trial
-from spacebot.sim.setup import default_config, plant_robot, prepare_trial
+from spacebot.sim.setup import default_config, plant_robot
 from tests.conftest import assert_engines_agree, require_compiled
 
 ROBOTS = ("orbit-panda", "orbit-ur5")
@@ -170,7 +171,7 @@ def test_compiled_3d_trial_conserves_momentum(name: str, robots: dict[str, space
 def test_compiled_is_the_default_for_3d(robots: dict[str, spacebot.SpaceRobot]) -> None:
     panda = robots["orbit-panda"]
     config = _short("orbit-panda", duration_s=0.05)
-    assert engine.compiled_unsupported(prepare_trial(config, panda)) is None
+    assert engine.compiled_unsupported(build_trial(config, panda)) is None
     assert run_trial(config, robot=panda).meta.engine == "compiled"
     assert run_trial(_short("orbit-ur5", duration_s=0.05), robot=robots["orbit-ur5"]).meta.engine == "compiled"
 
@@ -196,7 +197,7 @@ def test_reset_restores_the_observer(robots: dict[str, spacebot.SpaceRobot]) -> 
     config = _short(
         "orbit-ur5", duration_s=0.3, **{"estimator.kind": "observer", "sensors.preset": "lab", **MODEL_PLANT}
     )
-    s = prepare_trial(config, robots["orbit-ur5"], "compiled")
+    s = build_trial(config, robots["orbit-ur5"], "compiled")
     loop = engine.CompiledLoop(s)
     assert loop.run(s.n_rows) == s.n_rows
     first = s.trial()

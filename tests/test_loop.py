@@ -171,10 +171,10 @@ def test_model_error_changes_only_the_controller(robot: spacebot.SpaceRobot) -> 
 def test_a_failed_plant_solve_is_a_divergence(monkeypatch: pytest.MonkeyPatch) -> None:
     """A plant step whose inertia is not positive definite (a state gone non-finite inside the
     period) stops the trial as TrialDiverged at that step, with the log so far."""
+    from spacebot.sim.build import build_trial
     from spacebot.sim.loop import run_python
-    from spacebot.sim.setup import prepare_trial
 
-    s = prepare_trial(TrialConfig(duration_s=0.1))
+    s = build_trial(TrialConfig(duration_s=0.1))
     steps = {"n": 0}
     original = s.plant.step
 

@@ -16,9 +16,9 @@ import pytest
 import spacebot
 from spacebot.analysis.metrics import trial_mode_frequency_hz, trial_position_rows, trial_t_f
 from spacebot.errors import TrialFileError
+from spacebot.sim.build import build_trial
 from spacebot.sim.config import ControllerConfig, ServoConfig, TrialConfig
 from spacebot.sim.meta import MetaError, TrialMeta
-from spacebot.sim.setup import prepare_trial
 from spacebot.sim.trial import ARRAY_FIELDS, Trial, load_trial, meta_json, read_trial_meta
 
 
@@ -167,7 +167,7 @@ def test_a_trial_refuses_a_meta_that_is_not_a_trial_meta(trial: Trial) -> None:
 
 
 def test_divergence_marks_a_new_meta_and_keeps_the_old() -> None:
-    setup = prepare_trial(TrialConfig(duration_s=0.02))
+    setup = build_trial(TrialConfig(duration_s=0.02))
     before = setup.meta
     error = setup.diverged(3)
     assert before.complete and before.error is None  # the meta handed out before is unchanged

@@ -11,10 +11,11 @@ from spacebot.dynamics import mode_frequency_hz
 from spacebot.errors import SpacebotError
 from spacebot.model.panels import panel_layouts
 from spacebot.model.registry import get_robot, robot_task_rows
+from spacebot.sim.build import build_trial
 from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.engine import compiled_available, compiled_unsupported
 from spacebot.sim.run import run_trial
-from spacebot.sim.setup import default_config, plant_robot, prepare_trial
+from spacebot.sim.setup import default_config, plant_robot
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +36,7 @@ EXACT_READINGS = {"servo.model": "ideal", "sensors.preset": "ideal"}
 
 def _expected_engine(config: TrialConfig, robot: spacebot.SpaceRobot) -> str:
     """The engine ``run_trial`` picks: compiled where the built extension supports the trial."""
-    if compiled_available() and compiled_unsupported(prepare_trial(config, robot)) is None:
+    if compiled_available() and compiled_unsupported(build_trial(config, robot)) is None:
         return "compiled"
     return "python"
 
@@ -73,7 +74,7 @@ def test_panda_holds_its_hand_orientation(panda: spacebot.SpaceRobot) -> None:
     import pinocchio as pin
 
     config = _short("orbit-panda")
-    setup = prepare_trial(config, panda)
+    setup = build_trial(config, panda)
     assert setup.xdot_des_next.shape == (config.n_steps + 1, 6) and np.all(setup.xdot_des_next[:, 3:] == 0.0)
     assert robot_task_rows("orbit-panda") == (0, 1, 2, 3, 4, 5) and robot_task_rows("") == (0, 1)
     tr = run_trial(config, robot=panda)
@@ -170,7 +171,7 @@ def test_compare_command_on_the_servicer(tmp_path, capsys: pytest.CaptureFixture
 
 def test_a_servicer_under_the_paper_name_is_refused(panda: spacebot.SpaceRobot) -> None:
     with pytest.raises(SpacebotError, match=r"set config\.robot"):
-        prepare_trial(TrialConfig(duration_s=0.02), panda)
+        build_trial(TrialConfig(duration_s=0.02), panda)
 
 
 def test_panel_root_wrench_log_holds_the_sensor_moment(panda: spacebot.SpaceRobot) -> None:

@@ -16,11 +16,12 @@ import pytest
 from spacebot.control import position_feedback
 from spacebot.errors import ParameterError
 from spacebot.sim import engine
+from spacebot.sim.build import build_trial
 from spacebot.sim.config import TrialConfig, robot_config, with_overrides
 from spacebot.sim.engine import run_compiled
 from spacebot.sim.loop import run_python
 from spacebot.sim.sensors import ChannelNoise, MocapParams, SensorParams, SensorSuite, preset
-from spacebot.sim.setup import TrialSetup, prepare_trial
+from spacebot.sim.setup import TrialSetup
 from tests.conftest import assert_engines_agree, random_state, require_compiled
 
 GAIN = "controller.position_gain_per_s"
@@ -34,7 +35,7 @@ def _regulation(
     config = with_overrides(
         TrialConfig(), {"duration_s": 2.0, "trajectory.distance_m": 0.0, GAIN: gain_per_s, **overrides}
     )
-    s = prepare_trial(config)
+    s = build_trial(config)
     s.x_des_next = s.x_des_next + offset_m
     run(s, None, None)  # type: ignore[operator]
     error = s.x_des_next[:, :2] - s.log.arrays["x_e"][:, :2]
@@ -97,7 +98,7 @@ def test_end_point_is_the_plants_at_the_true_pose(robot, rng) -> None:  # type: 
 
     config = TrialConfig()
     for root in ("free-flyer", "planar"):
-        s = prepare_trial(with_overrides(config, {"root": root}))
+        s = build_trial(with_overrides(config, {"root": root}))
         r = s.robot
         q, _ = random_state(r, rng)
         q[r.app_q] = 0.0
@@ -177,9 +178,9 @@ def test_mocap_leaves_the_other_channels_stream() -> None:
 def test_zero_gain_trial_ignores_the_mocap() -> None:
     """K_p = 0: a lab trial is the same, bit for bit, whatever the motion capture (its draws and FK skipped)."""
     base = with_overrides(TrialConfig(), {"duration_s": 0.3, "sensors.preset": "lab"})
-    s1 = prepare_trial(base)
+    s1 = build_trial(base)
     run_python(s1, None, None)
-    s2 = prepare_trial(base)
+    s2 = build_trial(base)
     s2.mocap = s2.mocap._replace(noise=s2.mocap.noise + 1.0, source=np.zeros_like(s2.mocap.source))
     s2.x_des_next = s2.x_des_next + 1.0
     run_python(s2, None, None)
@@ -216,9 +217,9 @@ def test_compiled_default_experiment_agrees() -> None:
     """The default experiment (beam plant, velocity loop, lab sensors with the motion capture) with K_p > 0."""
     require_compiled()
     config = with_overrides(robot_config("paper"), {"duration_s": 1.0, GAIN: 3.0, "sensors.seed": 4})
-    python = prepare_trial(config)
+    python = build_trial(config)
     run_python(python, None, None)
-    compiled = prepare_trial(config)
+    compiled = build_trial(config)
     run_compiled(compiled, None, None)
     assert_engines_agree(compiled.trial(), python.trial(), "default experiment, K_p = 3")
 
@@ -234,9 +235,9 @@ def test_compiled_agrees_on_other_robots(robot: str, overrides: dict[str, object
     """K_p > 0 on the 6-D Panda servicer with its sensors and on the planar root, both engines to 1e-9."""
     require_compiled()
     config = with_overrides(robot_config(robot), {"duration_s": 0.5, GAIN: 2.0, **overrides})
-    python = prepare_trial(config)
+    python = build_trial(config)
     run_python(python, None, None)
-    compiled = prepare_trial(config)
+    compiled = build_trial(config)
     run_compiled(compiled, None, None)
     assert_engines_agree(compiled.trial(), python.trial(), f"{robot} {overrides}")
 
@@ -247,7 +248,7 @@ def test_compiled_twins(rng) -> None:  # type: ignore[no-untyped-def]
     core = engine.load_core()
     config = with_overrides(robot_config("paper"), {GAIN: 2.0, "duration_s": 0.1})
     for kind in ("simultaneous", "rigid"):
-        s = prepare_trial(with_overrides(config, {"controller.kind": kind}))
+        s = build_trial(with_overrides(config, {"controller.kind": kind}))
         twin = core.twins.Controller(engine.control_spec(s), s.config.control_period_s)
         r = s.controller.model_robot
         for _ in range(5):

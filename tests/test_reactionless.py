@@ -23,10 +23,10 @@ from spacebot import control
 from spacebot.dynamics import CoupledDynamics, coupled_dynamics, null_space_gamma, null_space_projector
 from spacebot.errors import ParameterError
 from spacebot.sim import engine
+from spacebot.sim.build import build_trial
 from spacebot.sim.config import ControllerConfig, TrialConfig, robot_config, with_overrides
 from spacebot.sim.loop import run_python
 from spacebot.sim.run import run_trial
-from spacebot.sim.setup import prepare_trial
 from tests.conftest import assert_engines_agree, random_state, require_compiled
 
 TOL = 1e-9
@@ -117,7 +117,7 @@ def test_coupling_and_task_at_every_step_of_the_default_experiment() -> None:
     second); at every step after it the command is simultaneous_control's with the held authority term."""
     config = with_overrides(robot_config("paper"), {"controller.kind": "reactionless", "duration_s": 4.0})
     assert config.controller.null_space == "authority" and config.controller.rate_reference == "command"
-    s = prepare_trial(config)
+    s = build_trial(config)
     ctrl, cfg, dt = s.controller, config.controller, config.control_period_s
     steps: list[tuple[Any, ...]] = []
     after: list[float] = []  # |command − eq. (18)'s| / |eq. (18)'s| after the move
@@ -182,7 +182,7 @@ def test_fallback_is_bounded_near_a_conflict(robot: spacebot.SpaceRobot) -> None
 def test_moving_is_the_rows_inside_the_move() -> None:
     """TrialSetup.moving is t_k + Δt < t_f, and ẋ_e^d is zero on every row outside it (eq. 22)."""
     config = TrialConfig(duration_s=4.0)
-    s = prepare_trial(config)
+    s = build_trial(config)
     t = np.arange(s.n_rows) * config.control_period_s
     assert s.moving.dtype == bool and s.moving.shape == (s.n_rows,)
     np.testing.assert_array_equal(s.moving, t + config.control_period_s < config.trajectory.duration_s)

@@ -13,9 +13,10 @@ from spacebot.model.companion import ArmDrive, Companion
 from spacebot.model.multimode import fit_chain
 from spacebot.model.orbit import ORBIT_PANDA, ORBIT_UR5, PANDA, UR5, ArmSpec, OrbitParams, load_arm
 from spacebot.model.registry import SERVICER_BEAM_JOINTS, beam_robot, get_robot
+from spacebot.sim.build import build_trial
 from spacebot.sim.config import TrialConfig, robot_config, with_overrides
 from spacebot.sim.run import run_trial
-from spacebot.sim.setup import appendage_blocks, plant_robot, prepare_trial
+from spacebot.sim.setup import appendage_blocks, plant_robot
 from tests.conftest import assert_engines_agree, require_compiled
 
 SERVICERS = {"orbit-panda": ORBIT_PANDA, "orbit-ur5": ORBIT_UR5}
@@ -87,13 +88,13 @@ def test_arm_drives_are_the_makers_figures(name: str, spec: ArmSpec) -> None:
         assert drive.gear_ratio == spec.drive_gear_ratio and drive.armature_kg_m2 == spec.drive_armature_kg_m2
     torque = [d.torque_limit_nm for d in robot.arm_drives]
     assert torque == ([87.0] * 4 + [12.0] * 3 if name == "orbit-panda" else [150.0] * 3 + [28.0] * 3)
-    setup = prepare_trial(robot_config(name), robot)
+    setup = build_trial(robot_config(name), robot)
     assert setup.config.servo.model == "velocity-loop"
     np.testing.assert_array_equal(setup.plant.torque_limit_nm, torque)
     np.testing.assert_array_equal(setup.plant.rate_limit_radps, [d.rate_limit_radps for d in robot.arm_drives])
     np.testing.assert_array_equal(setup.plant.model.armature[setup.plant.robot.arm_v], spec.drive_armature_kg_m2)
     # a config limit below a drive's takes over, joint by joint
-    tight = prepare_trial(with_overrides(robot_config(name), {"servo.torque_limit_nm": 20.0}), robot)
+    tight = build_trial(with_overrides(robot_config(name), {"servo.torque_limit_nm": 20.0}), robot)
     np.testing.assert_array_equal(tight.plant.torque_limit_nm, np.minimum(torque, 20.0))
 
 
@@ -139,12 +140,12 @@ def test_task_rows_are_validated() -> None:
             with_overrides(TrialConfig(), {"controller.task_rows": rows})
     paper = spacebot.load_robot()
     with pytest.raises(ParameterError, match="asks for 4 end-point rows of an arm of 3 joints"):
-        prepare_trial(with_overrides(TrialConfig(), {"controller.task_rows": [0, 1, 2, 5]}), paper)
+        build_trial(with_overrides(TrialConfig(), {"controller.task_rows": [0, 1, 2, 5]}), paper)
     # the planar arm cannot lift its end point off the table: z is out of its reach
     with pytest.raises(
         ParameterError, match=r"cannot move the end point along all of x, z .* the rows it reaches: \[0, 1, 5\]"
     ):
-        prepare_trial(with_overrides(TrialConfig(), {"controller.task_rows": [0, 2]}), paper)
+        build_trial(with_overrides(TrialConfig(), {"controller.task_rows": [0, 2]}), paper)
 
 
 def test_the_robots_own_rows_give_the_same_trial() -> None:
@@ -170,7 +171,7 @@ def test_every_law_controls_the_chosen_rows_in_both_engines(kind: str) -> None:
             "trajectory.direction": [1.0, 1.0, 0.0],
         },
     )
-    setup = prepare_trial(config)
+    setup = build_trial(config)
     assert setup.xdot_des_next.shape == (config.n_steps + 1, 1)
     python = run_trial(config, engine="python")
     compiled = run_trial(config, engine="compiled")
@@ -184,7 +185,7 @@ def test_every_law_controls_the_chosen_rows_in_both_engines(kind: str) -> None:
 def test_panda_position_task_frees_four_joints() -> None:
     """With ``[0, 1, 2]`` the Panda's generalized Jacobian over the task is 3 × 7: a four-dimensional null space."""
     robot = get_robot("orbit-panda")
-    setup = prepare_trial(with_overrides(robot_config("orbit-panda"), {"controller.task_rows": [0, 1, 2]}), robot)
+    setup = build_trial(with_overrides(robot_config("orbit-panda"), {"controller.task_rows": [0, 1, 2]}), robot)
     model = setup.believed
     assert model.task_rows == setup.robot.task_rows == (0, 1, 2) and setup.xdot_des_next.shape[1] == 3
     J = spacebot.coupled_dynamics(model, model.initial_configuration(), np.zeros(model.model.nv)).J_gm

@@ -13,9 +13,9 @@ import spacebot
 from spacebot.dynamics import coupled_dynamics, mode_frequency_hz
 from spacebot.errors import ParameterError
 from spacebot.model.registry import beam_robot
+from spacebot.sim.build import build_trial
 from spacebot.sim.config import TrialConfig, robot_config, with_overrides
 from spacebot.sim.run import run_trial
-from spacebot.sim.setup import prepare_trial
 from spacebot.sim.shaping import ShapedProfile, Shaper, mode_damping_ratio, shaper_for, zv, zvd
 from spacebot.sim.trajectory import QuinticProfile
 from tests.conftest import assert_engines_agree, require_compiled
@@ -128,13 +128,13 @@ def test_mode_damping_ratio_of_one_joint_and_of_a_chain(robot: spacebot.SpaceRob
 
 
 def test_trial_uses_the_shaper_of_the_believed_model(robot: spacebot.SpaceRobot) -> None:
-    """prepare_trial's profile is the quintic convolved with shaper_for's shaper, tuned on the model with
+    """build_trial's profile is the quintic convolved with shaper_for's shaper, tuned on the model with
     model error; the desired-velocity table is that profile's; the controller's model is the locked one."""
     config = with_overrides(
         robot_config("paper"),
         {"duration_s": 1.0, "controller.kind": "shaped", "model_error.appendage_mass": 0.2},
     )
-    s = prepare_trial(config, robot)
+    s = build_trial(config, robot)
     shaper = shaper_for(config, robot)
     assert isinstance(s.log.profile, ShapedProfile) and s.log.profile.shaper == shaper
     assert shaper is not None and shaper.kind == "zvd"

@@ -18,7 +18,7 @@ from spacebot.analysis.metrics import trial_t_f
 from spacebot.dynamics import null_space_authority
 from spacebot.model.robot import SpaceRobot
 from spacebot.sim.config import TrialConfig
-from spacebot.sim.setup import robot_for
+from spacebot.sim.robots import trial_robots
 from spacebot.sim.trial import Trial
 
 GAMMA_STRIDE = 5
@@ -30,9 +30,9 @@ AUTHORITY_METRIC_NAMES: tuple[str, ...] = ("min_gamma_after_t_f",)
 
 
 def controller_model(config: TrialConfig, robot: SpaceRobot | None = None) -> SpaceRobot:
-    """The model the controller of ``config`` believes: ``robot`` (default: the config's robot) with the
-    config's ``model_error`` applied, as :func:`spacebot.sim.setup.prepare_trial` builds it."""
-    return config.model_error.applied_to(robot or robot_for(config))
+    """The model the controller of ``config`` believes (:attr:`spacebot.sim.robots.TrialRobots.believed`): the
+    config's robot (``robot``: already loaded) with the config's ``model_error`` applied."""
+    return trial_robots(config, robot).believed
 
 
 def gamma_along(

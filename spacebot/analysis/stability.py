@@ -40,11 +40,12 @@ import scipy.linalg
 
 from spacebot.errors import ParameterError
 from spacebot.model.robot import SpaceRobot
+from spacebot.sim.build import build_trial
 from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.engine import compiled_available, compiled_unsupported, run_compiled
 from spacebot.sim.loop import LoopMemory, control_instant, run_python
 from spacebot.sim.sensors import SensorSuite, noise_free
-from spacebot.sim.setup import TrialSetup, prepare_trial
+from spacebot.sim.setup import TrialSetup
 
 NEUTRAL_RATE = 0.01
 """|s| [rad/s] below which a mode is neutral (a time constant above 100 s: the drift of a free body or of the
@@ -338,7 +339,7 @@ def linearise(s: TrialSetup, k: int) -> tuple[np.ndarray, PeriodMap]:
 
 def noise_free_setup(config: TrialConfig, robot: SpaceRobot | None = None) -> TrialSetup:
     """The trial of ``config`` on the Python engine with its sensors' noise off (:func:`noise_free`)."""
-    s = prepare_trial(config, robot, "python")
+    s = build_trial(config, robot, "python")
     s.sensors = SensorSuite(noise_free(s.sensors.params), seed=0, control_period_s=config.control_period_s)
     s.noise = np.zeros_like(s.noise)
     return s

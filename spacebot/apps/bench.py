@@ -66,12 +66,12 @@ def _median(values: list[float]) -> float:
 
 def time_python(config: TrialConfig, robot: SpaceRobot, repeats: int) -> list[float]:
     """µs per control step of the Python engine, one value per repeat of the whole trial."""
+    from spacebot.sim.build import build_trial
     from spacebot.sim.loop import run_python
-    from spacebot.sim.setup import prepare_trial
 
     out = []
     for _ in range(repeats):
-        s = prepare_trial(config, robot, "python")
+        s = build_trial(config, robot, "python")
         start = time.perf_counter()
         run_python(s, None, None)
         out.append((time.perf_counter() - start) * 1e6 / config.n_steps)
@@ -80,10 +80,10 @@ def time_python(config: TrialConfig, robot: SpaceRobot, repeats: int) -> list[fl
 
 def time_compiled(config: TrialConfig, robot: SpaceRobot, repeats: int, steps_per_call: int) -> list[float]:
     """µs per control step of the compiled engine called from Python, ``steps_per_call`` steps per call."""
+    from spacebot.sim.build import build_trial
     from spacebot.sim.engine import CompiledLoop
-    from spacebot.sim.setup import prepare_trial
 
-    s = prepare_trial(config, robot, "compiled")
+    s = build_trial(config, robot, "compiled")
     loop = CompiledLoop(s)
     n = s.n_rows
     out = []
@@ -106,10 +106,10 @@ def time_compiled(config: TrialConfig, robot: SpaceRobot, repeats: int, steps_pe
 
 def compiled_phases(config: TrialConfig, robot: SpaceRobot) -> dict[str, float]:
     """µs per control step of each phase of the compiled loop (one profiled trial)."""
+    from spacebot.sim.build import build_trial
     from spacebot.sim.engine import CompiledLoop
-    from spacebot.sim.setup import prepare_trial
 
-    s = prepare_trial(config, robot, "compiled")
+    s = build_trial(config, robot, "compiled")
     loop = CompiledLoop(s)
     loop.profile = True
     loop.run(s.n_rows)
@@ -145,10 +145,10 @@ def python_phases(config: TrialConfig, robot: SpaceRobot) -> dict[str, float]:
     ``sense`` is the remainder: the loop's own work (kinematics for the log, sensors, estimator,
     logging) — the trial's time minus the three timed calls.
     """
+    from spacebot.sim.build import build_trial
     from spacebot.sim.loop import run_python
-    from spacebot.sim.setup import prepare_trial
 
-    s = prepare_trial(config, robot, "python")
+    s = build_trial(config, robot, "python")
     totals = dict.fromkeys(PHASES, 0.0)
     targets = {
         "dynamics": (s.controller, "dynamics"),
@@ -220,10 +220,10 @@ def write_spec(spec: Any, path: Path) -> Path:
 
 def standalone_spec(config: TrialConfig, robot: SpaceRobot, folder: Path) -> Path:
     """Write the trial's spec (the same :func:`spacebot.sim.engine.loop_spec` as the compiled engine's) for the executable."""
+    from spacebot.sim.build import build_trial
     from spacebot.sim.engine import loop_spec
-    from spacebot.sim.setup import prepare_trial
 
-    return write_spec(loop_spec(prepare_trial(config, robot, "compiled")), folder / "spec.txt")
+    return write_spec(loop_spec(build_trial(config, robot, "compiled")), folder / "spec.txt")
 
 
 def run_standalone(exe: Path, spec: Path, repeats: int, profile: bool = False) -> dict[str, Any]:

@@ -10,11 +10,12 @@ import numpy as np
 from spacebot.errors import SpacebotError
 from spacebot.model.robot import SpaceRobot
 from spacebot.signals import signals_deferred
+from spacebot.sim.build import build_trial
 from spacebot.sim.config import TrialConfig
 from spacebot.sim.engine import compiled_unsupported, default_engine, resolve_engine, run_compiled
 from spacebot.sim.loop import run_python
 from spacebot.sim.meta import EngineName
-from spacebot.sim.setup import Progress, prepare_trial
+from spacebot.sim.setup import Progress
 from spacebot.sim.trial import Trial, TrialInterrupted
 
 
@@ -60,7 +61,7 @@ def run_trial(
             "or with_overrides(TrialConfig(), {...})"
         )
     requested = None if engine is None else resolve_engine(engine)
-    setup = prepare_trial(config, robot, requested or "python")
+    setup = build_trial(config, robot, requested or "python")
     unsupported = compiled_unsupported(setup)
     chosen: EngineName
     if requested is None:

@@ -1,5 +1,6 @@
-"""One trial set up for either engine: the plant, the controller on its own model, the sensors and the
-estimator, the input tables (sensor noise drawn up front, the desired end-point velocities) and the log.
+"""One trial set up for either engine (:class:`TrialSetup`): the plant, the controller on its own model, the
+sensors and the estimator, the input tables (sensor noise drawn up front, the desired end-point velocities) and
+the log. :func:`spacebot.sim.build.build_trial` builds it from a config.
 """
 
 from __future__ import annotations
@@ -13,20 +14,24 @@ import pinocchio as pin
 
 from spacebot._version import __version__
 from spacebot.control import Controller
-from spacebot.dynamics import coupled_dynamics, mode_frequency_hz
-from spacebot.errors import ParameterError, SpacebotError
+from spacebot.errors import ParameterError
 from spacebot.estimator import AppendageEstimator
-from spacebot.model.appendage import modal_damping
-from spacebot.model.registry import beam_robot, get_robot
 from spacebot.model.robot import SpaceRobot
-from spacebot.observer import ModalObserver, ObserverParams
+from spacebot.observer import ModalObserver
 from spacebot.sim.config import RootJoint, TrialConfig, robot_config
 from spacebot.sim.log import TrialLog, engine_widths
 from spacebot.sim.meta import EngineName, TrialMeta
 from spacebot.sim.plant import Plant
-from spacebot.sim.sensors import MocapTable, SensorSuite, preset
-from spacebot.sim.shaping import ShapedProfile, tuned_shaper
-from spacebot.sim.trajectory import Profile, QuinticProfile
+from spacebot.sim.robots import (  # noqa: F401  (the names these had here before the builder)
+    TASK_ROW_RANK,
+    appendage_blocks,
+    measured_joints,
+    model_joints,
+    plant_robot,
+    robot_for,
+    task_robot,
+)
+from spacebot.sim.sensors import MocapTable, SensorSuite
 from spacebot.sim.trial import Trial, TrialDiverged
 
 Progress = Callable[[int, int], None]
@@ -35,10 +40,6 @@ Progress = Callable[[int, int], None]
 
 DIVERGENCE_RATE = 1e3
 """A velocity component above this [m/s or rad/s] means the simulation diverged."""
-
-
-def robot_for(config: TrialConfig) -> SpaceRobot:
-    return get_robot(config.robot or "paper", root=config.root)
 
 
 def default_config(name: str = "") -> TrialConfig:
@@ -82,67 +83,6 @@ def check_log_size(config: TrialConfig, robot: SpaceRobot) -> None:
         )
 
 
-def measured_joints(robot: SpaceRobot) -> np.ndarray:
-    """Indices into φ_f of the joints the F/T sensors read (the companion's ``ft_joints``: each panel's
-    first joint, else every joint)."""
-    return np.array(robot.ft_index, dtype=int)
-
-
-def plant_robot(config: TrialConfig, model: SpaceRobot) -> SpaceRobot:
-    """The robot the plant simulates: ``model`` itself, or with ``plant.appendage = "beam"`` the beam plant of the
-    config's robot (:func:`spacebot.model.registry.beam_robot`): the paper robot's cantilever, or each of a
-    servicer's panels, as ``plant.beam_joints`` virtual joints with the beam's first modes, on ``model``'s root
-    joint, every mode of every appendage damped by ``plant.beam_damping_ratio``
-    (:func:`spacebot.model.appendage.modal_damping`, applied appendage by appendage)."""
-    if config.plant.appendage != "beam":
-        return model
-    name = "paper" if not config.robot or config.robot.endswith(".urdf") else config.robot
-    if name == "paper" and (model.n_app != 1 or model.panels):
-        raise SpacebotError(
-            f"the beam plant replaces the paper robot's single virtual joint; {model} is not it: "
-            "use plant.appendage = 'virtual-joint'"
-        )
-    if name != "paper" and (len(model.panels) != model.n_app or not model.panels):
-        raise SpacebotError(
-            f"the beam plant replaces each panel's single virtual joint; {model} is not it: "
-            "use plant.appendage = 'virtual-joint'"
-        )
-    chain = beam_robot(config.plant.beam_joints, root=model.root, robot=name)  # type: ignore[arg-type]
-    inertia, stiffness = chain.fixed_base_appendage_inertia(), chain.stiffness_matrix
-    damping = np.zeros_like(stiffness)
-    for block in appendage_blocks(chain):
-        cell = np.ix_(block, block)
-        damping[cell] = modal_damping(inertia[cell], stiffness[cell], config.plant.beam_damping_ratio)
-    return chain.with_damping(damping)
-
-
-def appendage_blocks(robot: SpaceRobot) -> list[np.ndarray]:
-    """Indices into φ_f of each appendage (each panel's joints; the paper robot's one appendage: all of them)."""
-    if not robot.panels:
-        return [np.arange(robot.n_app)]
-    index = {name: i for i, name in enumerate(robot.appendage_joints)}
-    return [np.array([index[j] for j in panel.joints]) for panel in robot.panels]
-
-
-def model_joints(robot: SpaceRobot, model: SpaceRobot) -> tuple[np.ndarray, np.ndarray]:
-    """Where the model's appendage joints are read in the plant's φ_f, and the plant's rates in the model's
-    coordinates.
-
-    Returns ``(joints, rate_map)``: for each appendage joint of ``model`` (the controller's model before model
-    error), the index into the plant's φ_f whose estimate (eq. 19, in the model's coordinates already) is fed
-    back for it; and the matrix T (n_model × n_plant) that turns the plant's true φ̇_f into the model's
-    (``controller.feedback = "true"``, Fig. 9(d), the estimator's error). The same robot: every joint itself,
-    T = I. The beam plant: the root joint, whose F/T moment the model reads as K_f φ_f, so the chain's root
-    spring moment (K φ_f)₁ is the model's K_f φ_f: T = K[root, :] / K_f, the plant's equivalent one-joint rate.
-    """
-    if robot is model:
-        return np.arange(model.n_app), np.eye(model.n_app)
-    root = measured_joints(robot)
-    if len(root) != model.n_app:
-        raise SpacebotError(f"the plant's F/T sensors read {len(root)} joints, the model has {model.n_app}")
-    return root, robot.stiffness_matrix[root] / model.stiffness[:, None]
-
-
 def initial_end_point(robot: SpaceRobot, q: np.ndarray) -> np.ndarray:
     """The end point of ``robot`` at configuration ``q``, world axes (3,) [m] (Pinocchio's forward kinematics)."""
     data = robot.model.createData()
@@ -157,7 +97,7 @@ def _matrix_or_diagonal(matrix: np.ndarray) -> tuple[float, ...] | tuple[tuple[f
     return tuple(tuple(row) for row in matrix.tolist())
 
 
-def _meta(
+def trial_meta(
     config: TrialConfig,
     robot: SpaceRobot,
     model: SpaceRobot,
@@ -165,6 +105,8 @@ def _meta(
     mode_hz: float,
     engine: EngineName,
 ) -> TrialMeta:
+    """The trial's metadata: its config, the plant's robot and matrices, the model's joints and ``rate_map``
+    (:func:`~spacebot.sim.robots.model_joints`), the mode frequency, the engine and the version."""
     return TrialMeta(
         config=config,
         urdf=robot.urdf_text,
@@ -255,111 +197,3 @@ class TrialSetup:
             self.trial(),
         )
 
-
-TASK_ROW_RANK = 1e-6
-"""σ_min / σ_max of the arm's generalized Jacobian over the task rows, at the initial pose, below which the rows
-are out of the arm's reach (:func:`task_robot`)."""
-
-
-def task_robot(config: TrialConfig, model: SpaceRobot) -> SpaceRobot:
-    """``model`` with the task rows the trial controls: ``controller.task_rows`` where given (checked: no more rows
-    than arm joints, and the arm able to move the end point along each, the generalized Jacobian J_gm over them of
-    full row rank at the initial pose), else the robot's own."""
-    rows = config.controller.task_rows
-    if not rows or tuple(rows) == tuple(model.task_rows):
-        return model
-    if len(rows) > model.n_arm:
-        raise ParameterError(
-            f"controller.task_rows = {list(rows)} asks for {len(rows)} end-point rows of an arm of {model.n_arm} "
-            f"joints; give at most {model.n_arm} (the robot's own: {list(model.task_rows)})"
-        )
-    J_gm = coupled_dynamics(model, model.initial_configuration(), np.zeros(model.model.nv)).J_gm
-    sigma = np.linalg.svd(J_gm[list(rows)], compute_uv=False)
-    if not sigma[-1] > TASK_ROW_RANK * max(float(sigma[0]), 1e-300):
-        names = "x y z roll pitch yaw".split()
-        reachable = [r for r in range(6) if np.linalg.norm(J_gm[r]) > TASK_ROW_RANK * float(np.abs(J_gm).max())]
-        raise ParameterError(
-            f"controller.task_rows = {list(rows)}: the arm of robot {config.robot or 'paper'!r} cannot move the end point along all of "
-            f"{', '.join(names[r] for r in rows)} at its initial pose (its generalized Jacobian over them is "
-            f"singular); the rows it reaches: {reachable} (the robot's own: {list(model.task_rows)})"
-        )
-    return model.with_task_rows(rows)
-
-
-def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: EngineName = "python") -> TrialSetup:
-    """Build the loop's parts and input tables for ``config`` (``robot`` saves re-parsing the URDF).
-
-    ``robot`` (or the config's) is the controller's model; the plant simulates it too, or with
-    ``plant.appendage = "beam"`` the beam chain that the model's single virtual joint stands for.
-    """
-    model = task_robot(config, robot or robot_for(config))
-    robot = plant_robot(config, model)
-    if robot is not model:
-        robot = robot.with_task_rows(model.task_rows)
-    check_log_size(config, robot)
-    if config.robot in ("", "paper") and model.panels:
-        raise SpacebotError(
-            f"config.robot is {config.robot or 'the paper'!r} but the robot given has solar panels: set "
-            "config.robot to its name (e.g. 'orbit-panda'), which selects its task rows and sensors"
-        )
-    if robot.n_app < 1:
-        raise SpacebotError(f"the loop needs at least one appendage joint, {robot} has none")
-    dt = config.control_period_s
-    plant = Plant(
-        robot, config.servo, dt, config.substeps, drift=config.plant
-    )  # the velocity loop: on a copy with armature
-    plant.q[robot.app_q] = config.initial_appendage_rad
-    believed = config.model_error.applied_to(model)
-    task_rows = model.task_rows
-    controller = Controller(believed, config.controller, dt, task_rows)
-    sensor_params = preset(config.sensors.preset)
-    sensors = SensorSuite(sensor_params, seed=config.sensors.seed, control_period_s=dt)
-    measured = measured_joints(robot)
-    feedback_joints, true_feedback = model_joints(robot, model)
-    # eq. (19) divides each reading by the model's K_f of the joint it stands for
-    model_of_measured = [int(np.flatnonzero(feedback_joints == j)[0]) for j in measured]
-    estimator = AppendageEstimator(
-        believed.stiffness[model_of_measured], dt, config.estimator.cutoff_hz, order=config.estimator.order
-    )
-    observer = None
-    if config.estimator.kind == "observer":
-        ft = sensor_params.ft_torque
-        q_w = config.estimator.observer_disturbance_nm_per_sqrt_hz
-        if ft.std > 0.0 or ft.quantum > 0.0:
-            params = ObserverParams.for_sensor(ft, disturbance_nm_per_sqrt_hz=q_w)
-        else:  # ideal sensors: the default sensor noise keeps R > 0
-            params = ObserverParams(disturbance_nm_per_sqrt_hz=q_w)
-        observer = ModalObserver.from_robot(believed, dt, params, measured=measured.tolist())
-    traj = config.trajectory
-    quintic = QuinticProfile(traj.distance_m, traj.duration_s, traj.direction)
-    profile: Profile = quintic
-    if config.controller.kind == "shaped":  # eq. (25) on the quintic convolved with the model's shaper
-        profile = ShapedProfile(quintic, tuned_shaper(config.controller.shaper, believed))
-    n = config.n_steps + 1
-    t = np.arange(n) * dt
-    # [linear; angular]: the angular rows (6-D tasks) are zero, the hand holds its initial orientation
-    xdot_6 = np.hstack([profile.velocity(t + dt).reshape(n, 3), np.zeros((n, 3))])
-    xdot_des_next = np.ascontiguousarray(xdot_6[:, list(task_rows)])
-    x_des_next = np.ascontiguousarray(profile.position(t + dt, initial_end_point(robot, plant.q)).reshape(n, 3))
-    moving = t + dt < profile.duration_s  # the rows whose ẋ_e^d is eq. (23)'s, not eq. (22)'s rest
-    return TrialSetup(
-        config=config,
-        robot=robot,
-        believed=believed,
-        plant=plant,
-        controller=controller,
-        estimator=estimator,
-        sensors=sensors,
-        observer=observer,
-        measured=measured,
-        feedback_joints=feedback_joints,
-        true_feedback=true_feedback,
-        noise=sensors.noise_table(n, robot.n_arm, len(measured)),
-        xdot_des_next=xdot_des_next,
-        x_des_next=x_des_next,
-        mocap=sensors.mocap_table(n),
-        n_rows=n,
-        log=TrialLog(n, robot, dt, profile, len(measured)),
-        meta=_meta(config, robot, believed, true_feedback, mode_frequency_hz(robot, plant.q), engine),
-        moving=moving,
-    )

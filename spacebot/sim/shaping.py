@@ -40,9 +40,9 @@ import scipy.linalg
 
 from spacebot.dynamics import coupled_dynamics, mode_frequency_hz
 from spacebot.errors import ParameterError
-from spacebot.model.registry import get_robot
 from spacebot.model.robot import SpaceRobot
 from spacebot.sim.config import ShaperKind, TrialConfig
+from spacebot.sim.robots import trial_robots
 from spacebot.sim.trajectory import QuinticProfile
 
 AMPLITUDE_SUM_TOLERANCE = 1e-12
@@ -169,16 +169,12 @@ def tuned_shaper(kind: ShaperKind, believed: SpaceRobot) -> Shaper:
 
 
 def shaper_for(config: TrialConfig, robot: SpaceRobot | None = None) -> Shaper | None:
-    """The shaper a trial of ``config`` uses (``controller.kind = "shaped"``), else None.
-
-    ``robot`` is the controller's model before model error (the config's robot by default), as
-    :func:`spacebot.sim.setup.prepare_trial` takes it; ``config.model_error`` is applied here as there.
-    """
+    """The shaper a trial of ``config`` uses (``controller.kind = "shaped"``), else None: tuned on the model the
+    controller believes (:attr:`spacebot.sim.robots.TrialRobots.believed`); ``robot`` is the config's robot
+    already loaded."""
     if config.controller.kind != "shaped":
         return None
-    if robot is None:  # as spacebot.sim.setup.robot_for
-        robot = get_robot(config.robot or "paper", root=config.root)
-    return tuned_shaper(config.controller.shaper, config.model_error.applied_to(robot))
+    return tuned_shaper(config.controller.shaper, trial_robots(config, robot).believed)
 
 
 @dataclass(frozen=True)
