@@ -6,21 +6,18 @@ Velocity convention is Pinocchio's: for the free-flyer root v = [v_base_local, �
 Each equation is one function: eq. (7) :func:`generalized_inertia`, eq. (8)
 :func:`generalized_velocity_terms`, eq. (10)-(11) :func:`generalized_jacobian`, the upper row of
 eq. (4) from rest :func:`zero_momentum_base_velocity`; :func:`coupled_dynamics` evaluates them at one
-state. The base block H_b is factored once per configuration, together with the one solve H_b⁻¹ H_bc
-that eq. (7), (8) and (10) share (:func:`base_factor`, LAPACK's Cholesky; eq. 9's H_bc); any other
-H_b⁻¹ is a :func:`cho_solve` with that factor.
+state. The base block H_b is factored once per configuration by Cholesky (``scipy.linalg.cho_factor``),
+together with the one solve H_b⁻¹ H_bc that eq. (7), (8) and (10) share (:func:`base_factor`; eq. 9's H_bc).
 """
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
 import scipy.linalg
-from scipy.linalg import lapack
 
 from spacebot.model.robot import SpaceRobot
 
@@ -33,31 +30,6 @@ GAMMA_FLOOR = 1e-300
 GAMMA_GRADIENT_STEP = 1e-4
 """The step h [rad] of :func:`null_space_gamma_gradient`'s central differences over the arm joints: the
 truncation error is O(h²), the rounding error O(1e-16 / h); both engines use this one value."""
-
-
-def cho_factor(A: np.ndarray) -> np.ndarray:
-    """The Cholesky factor (upper triangle) of a symmetric positive-definite A: LAPACK's ``dpotrf``, which
-    ``scipy.linalg.cho_factor`` calls, without its argument checks (they cost more than factoring these
-    6 × 6 blocks, every control step). LinAlgError when A is not positive definite."""
-    factor, info = lapack.dpotrf(A)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"the matrix is not positive definite (LAPACK dpotrf info {info})")
-    return factor
-
-
-def cho_solve(factor: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """A⁻¹ B from :func:`cho_factor`'s factor of A (LAPACK's ``dpotrs``, as ``scipy.linalg.cho_solve``)."""
-    x, _ = lapack.dpotrs(factor, B)
-    return x
-
-
-def cho_factor_solve(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`cho_factor` of A and A⁻¹ B (:func:`cho_solve`) in one call of LAPACK's ``dposv``, which
-    factors A by Cholesky and solves with that factor. LinAlgError when A is not positive definite."""
-    factor, x, info = lapack.dposv(A, B)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"the matrix is not positive definite (LAPACK dposv info {info})")
-    return factor, x
 
 
 @dataclass(frozen=True)
@@ -95,7 +67,8 @@ class CoupledDynamics:
     def drift(self) -> np.ndarray:
         """End-point velocity due to the momentum, J_b H_b⁻¹ (H_b v_b + H_bc φ̇), so that ẋ_e = J_g φ̇ + drift."""
         nb = self.n_base
-        return self.J[:, :nb] @ cho_solve(cho_factor(self.H[:nb, :nb]), self.momentum)
+        H_b = scipy.linalg.cho_factor(self.H[:nb, :nb])
+        return self.J[:, :nb] @ scipy.linalg.cho_solve(H_b, self.momentum)
 
     @property
     def J_gm(self) -> np.ndarray:
@@ -137,21 +110,22 @@ class BaseFactor(NamedTuple):
     """What eq. (7), (8) and (10) share at one configuration: H_b factored, H_bc of eq. (9), H_b⁻¹ H_bc.
 
     Attributes:
-        H_b: the Cholesky factor of the base's block of H, in the upper triangle (for :func:`cho_solve`).
+        H_b: the Cholesky factor of the base's block of H, as ``scipy.linalg.cho_factor`` returns it
+            (for ``scipy.linalg.cho_solve``).
         H_bc: eq. (9), [H_bm H_bf]: the base rows of H over the joints φ = [φ_m; φ_f].
-        Hb_inv_Hbc: ``cho_solve(H_b, H_bc)``.
+        Hb_inv_Hbc: H_b⁻¹ H_bc.
     """
 
-    H_b: np.ndarray
+    H_b: tuple[np.ndarray, bool]
     H_bc: np.ndarray
     Hb_inv_Hbc: np.ndarray
 
 
 def base_factor(H_base: np.ndarray, H_bc: np.ndarray) -> BaseFactor:
-    """H_b (the base's block ``H_base`` of H) factored by Cholesky, H_bc of eq. (9) and H_b⁻¹ H_bc: the
-    factor and the solve of :func:`cho_factor` and :func:`cho_solve`, in one LAPACK call (:func:`cho_factor_solve`)."""
-    H_b, Hb_inv_Hbc = cho_factor_solve(H_base, H_bc)
-    return BaseFactor(H_b, H_bc, Hb_inv_Hbc)
+    """H_b (the base's block ``H_base`` of H, symmetric positive definite) factored by Cholesky, H_bc of
+    eq. (9) and H_b⁻¹ H_bc solved with that factor. LinAlgError when H_b is not positive definite."""
+    H_b = scipy.linalg.cho_factor(H_base)
+    return BaseFactor(H_b, H_bc, scipy.linalg.cho_solve(H_b, H_bc))
 
 
 def zero_momentum_base_velocity(base: BaseFactor, phidot: np.ndarray) -> np.ndarray:
@@ -162,7 +136,7 @@ def zero_momentum_base_velocity(base: BaseFactor, phidot: np.ndarray) -> np.ndar
 def generalized_inertia(H_rr: np.ndarray, base: BaseFactor) -> np.ndarray:
     """Eq. (7): Ĥ = H_rr − H_bcᵀ H_b⁻¹ H_bc, the Schur complement of H_b in H (symmetrized).
 
-    ``H_rr``: the joints' block of H, [[H_m, H_mf], [H_mfᵀ, H_f]]; H_b⁻¹ H_bc = cho_solve(H_b, H_bc).
+    ``H_rr``: the joints' block of H, [[H_m, H_mf], [H_mfᵀ, H_f]]; H_b⁻¹ H_bc from :func:`base_factor`.
     """
     H_hat = H_rr - base.H_bc.T @ base.Hb_inv_Hbc
     return 0.5 * (H_hat + H_hat.T)
@@ -230,18 +204,10 @@ def evaluate(
     )
 
 
-@functools.lru_cache(maxsize=8)
-def identity(n: int) -> np.ndarray:
-    """The n × n identity, made once per size and read-only (every control step subtracts from one)."""
-    eye = np.eye(n)
-    eye.setflags(write=False)
-    return eye
-
-
 def null_space_projector(J: np.ndarray, J_pinv: np.ndarray | None = None) -> np.ndarray:
     """I − J⁺J, the projector onto the null space of J (eq. 12); ``J_pinv``: a J⁺ to use (default: numpy's)."""
     J_pinv = np.linalg.pinv(J) if J_pinv is None else J_pinv
-    return identity(J.shape[1]) - J_pinv @ J
+    return np.eye(J.shape[1]) - J_pinv @ J
 
 
 def null_space_gamma(H_hat_fm: np.ndarray, P: np.ndarray) -> float:
@@ -251,8 +217,8 @@ def null_space_gamma(H_hat_fm: np.ndarray, P: np.ndarray) -> float:
     For an exact projector (P symmetric and idempotent) this is tr(Ĥ_fm P Ĥ_fmᵀ) / tr(Ĥ_fm Ĥ_fmᵀ);
     the lower-priority relaxation of eq. (18) evaluates it with the damped projector of the law.
     """
-    hp, h = (H_hat_fm @ P).ravel(), H_hat_fm.ravel()  # squared Frobenius norms as dot products (the law calls
-    return float(hp @ hp) / max(float(h @ h), GAMMA_FLOOR)  # this every period: half the cost of np.sum)
+    hp, h = (H_hat_fm @ P).ravel(), H_hat_fm.ravel()  # the squared Frobenius norms are these dot products
+    return float(hp @ hp) / max(float(h @ h), GAMMA_FLOOR)
 
 
 def null_space_authority(

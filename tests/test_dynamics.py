@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 import spacebot
-from spacebot.dynamics import coupled_dynamics, null_space_authority
+from spacebot.dynamics import base_factor, coupled_dynamics, null_space_authority
 from tests.conftest import random_state
 
 N_CASES = 25
@@ -22,6 +22,21 @@ def test_generalized_inertia_is_spd(robot: spacebot.SpaceRobot, rng: np.random.G
         assert np.linalg.eigvalsh(dyn.H_hat).min() > 0
         # The Schur complement is "softer" than the fixed-base joint inertia (base free to recoil).
         assert np.linalg.eigvalsh(dyn.H[np.ix_(robot.joint_v, robot.joint_v)] - dyn.H_hat).min() > -1e-12
+
+
+def test_base_factor_solves_with_the_base_block(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """H_b X = H_bc for the X = H_b⁻¹ H_bc solved with the Cholesky factor (H_b, H_bc: the base rows of CRBA's H,
+    eq. 9); a base block that is not positive definite raises LinAlgError."""
+    for _ in range(N_CASES):
+        q, _ = random_state(robot, rng)
+        H = pin.crba(robot.model, robot.data, q)
+        H = np.triu(H) + np.triu(H, 1).T
+        b, joints = robot.base_v, robot.joint_v
+        H_b, H_bc = H[b][:, b], H[b][:, joints]
+        factor = base_factor(H_b, H_bc)
+        np.testing.assert_allclose(H_b @ factor.Hb_inv_Hbc, H_bc, rtol=0, atol=1e-12 * np.abs(H_bc).max())
+    with pytest.raises(np.linalg.LinAlgError, match="not positive definite"):
+        base_factor(np.diag([1.0, -1.0, 1.0]), np.ones((3, 2)))
 
 
 def test_base_block_is_total_mass(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
