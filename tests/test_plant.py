@@ -21,7 +21,7 @@ def _plant(robot: spacebot.SpaceRobot, **servo: float | str) -> Plant:
 
 def test_solve_spd_solves_and_refuses_indefinite_matrices(rng: np.random.Generator) -> None:
     """The plant's SPD solve: A x = b to round-off, the caller's arrays kept; a matrix that is not
-    positive definite raises LinAlgError (the loop reports it as a divergence)."""
+    positive definite, or a non-finite system, raises LinAlgError (the loop reports it as a divergence)."""
     for n in (1, 6, 7):
         M = rng.standard_normal((n, n))
         A, b = M @ M.T + n * np.eye(n), rng.standard_normal(n)
@@ -32,6 +32,9 @@ def test_solve_spd_solves_and_refuses_indefinite_matrices(rng: np.random.Generat
     for bad in (np.diag([1.0, -1.0, 2.0]), np.array([[1.0, 2.0], [2.0, 1.0]])):
         with pytest.raises(np.linalg.LinAlgError, match="not positive definite"):
             solve_spd(bad, np.ones(bad.shape[0]))
+    for A, b in ((np.diag([1.0, np.nan]), np.ones(2)), (np.eye(2), np.array([1.0, np.inf]))):
+        with pytest.raises(np.linalg.LinAlgError, match="not positive definite"):
+            solve_spd(A, b)
 
 
 def test_accelerations_satisfy_eq4(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:

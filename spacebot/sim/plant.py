@@ -28,7 +28,6 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 import scipy.linalg
-from scipy.linalg import lapack
 
 from spacebot.model.robot import SpaceRobot, index_slice
 from spacebot.sim.config import PlantConfig, ServoConfig
@@ -41,14 +40,14 @@ class StepResult(NamedTuple):
 
 
 def solve_spd(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """A⁻¹ b for a symmetric positive-definite A, by Cholesky: LAPACK's ``dposv``, which is what
-    ``scipy.linalg.solve(A, b, assume_a="pos")`` calls, without its argument checks (they cost more
-    than the solve of these 7 × 7 systems, four times a step). LinAlgError when A is not positive definite.
+    """A⁻¹ b for a symmetric positive-definite A, by Cholesky (``scipy.linalg.cho_factor``, ``cho_solve``).
+
+    LinAlgError when A is not positive definite, or A or b holds a non-finite value (a state gone
+    non-finite inside the period, which the loop reports as a divergence).
     """
-    _, x, info = lapack.dposv(A, b)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"the matrix is not positive definite (LAPACK dposv info {info})")
-    return x
+    if not (np.isfinite(A).all() and np.isfinite(b).all()):
+        raise np.linalg.LinAlgError("the system is not finite, so the matrix is not positive definite")
+    return scipy.linalg.cho_solve(scipy.linalg.cho_factor(A), b)
 
 
 def free_accelerations(
@@ -281,7 +280,7 @@ class Plant:
         e = cmd - v[self._arm]
         u = K_P * e + K_I * integral
         limit = self.torque_limit_nm
-        tau = np.minimum(np.maximum(u, -limit), limit)
+        tau = np.clip(u, -limit, limit)
         return tau, e + (tau - u) / K_P
 
     def forward_dynamics(self, q: np.ndarray, v: np.ndarray, tau_m: np.ndarray) -> np.ndarray:
@@ -383,7 +382,7 @@ class Plant:
             )
         model, q, v, h = self.model, self.q, self.v, self.dt / self.substeps
         limit = self.rate_limit_radps
-        cmd = np.minimum(np.maximum(qdot_m_cmd, -limit), limit)  # a clip (ndarray.clip's wrapper costs more)
+        cmd = np.clip(qdot_m_cmd, -limit, limit)
         if self.velocity_loop:
             return self._step_velocity_loop(cmd)
         a_hold = (cmd - v[self._arm]) / self.dt
