@@ -196,4 +196,3 @@ class TrialSetup:
             "try a smaller gain, a longer control period's substeps, or the relaxation option",
             self.trial(),
         )
-

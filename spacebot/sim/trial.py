@@ -11,9 +11,10 @@ from __future__ import annotations
 import json
 import math
 import struct
+import tokenize
 import zipfile
 import zlib
-from collections.abc import Callable, Collection
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from functools import partial
 from pathlib import Path
@@ -24,8 +25,33 @@ import numpy as np
 from spacebot.errors import OutputPathError, SpacebotError, TrialFileError
 from spacebot.files import write_atomic
 from spacebot.signals import signals_deferred
-from spacebot.sim.config import TrialConfig
+from spacebot.sim.log_checks import (
+    RERUN,
+    ROOT_NORM_TOLERANCE,
+    TIME_TOLERANCE,
+    array_widths,
+    bad_log,
+    check_layout,
+    check_t_layout,
+    check_time,
+    check_values,
+)
 from spacebot.sim.meta import MetaError, TrialMeta
+
+__all__ = [
+    "ARRAY_FIELDS",
+    "MAX_ARRAY_BYTES",
+    "MAX_LOG_BYTES",
+    "MAX_TEXT_BYTES",
+    "ROOT_NORM_TOLERANCE",
+    "TIME_TOLERANCE",
+    "Trial",
+    "TrialDiverged",
+    "TrialInterrupted",
+    "load_trial",
+    "meta_json",
+    "read_trial_meta",
+]
 
 
 @dataclass(frozen=True)
@@ -168,11 +194,14 @@ _READ_ERRORS: tuple[type[BaseException], ...] = (
     OverflowError,
     RuntimeError,
     NotImplementedError,
+    SyntaxError,
+    tokenize.TokenError,
     struct.error,
     zipfile.BadZipFile,
     zlib.error,
 )
-"""What the zip and .npy readers raise on damaged bytes (RuntimeError: a member flagged as encrypted)."""
+"""What the zip and .npy readers raise on damaged bytes (RuntimeError: a member flagged as encrypted;
+SyntaxError, TokenError: a damaged .npy header, which numpy parses as a Python literal)."""
 
 _LOG_VALUES = 500_000_000
 """The most values a trial's log holds: :data:`spacebot.sim.setup.MAX_LOG_VALUES`, repeated here because setup
@@ -189,30 +218,7 @@ MAX_LOG_BYTES = 2 * 8 * _LOG_VALUES + len(ARRAY_FIELDS) * _NPY_HEADER_BYTES + 2 
 """The most bytes a log's members may inflate to together (8 GB): twice the values a trial's log may hold (the
 engines' arrays, and those that follow from them, each no wider than one of theirs), the headers, meta and joint
 names."""
-TIME_TOLERANCE = 1e-6
-"""How far a sample's time may be from k Δt, relative to the control period Δt."""
-ROOT_NORM_TOLERANCE = 1e-6
-"""How far from 1 the norm of the base's orientation in ``q`` may be: the free-flyer's quaternion ``q[3:7]``, the
-planar root's (cos θ, sin θ) ``q[2:4]``."""
-
-_ROOTS: dict[str, tuple[int, int, slice, str]] = {
-    "free-flyer": (7, 6, slice(3, 7), "quaternion q[3:7]"),
-    "planar": (4, 3, slice(2, 4), "(cos θ, sin θ) q[2:4]"),
-}
-"""For each root joint: its nq, nv, where its orientation sits in q, and its name there."""
-_JOINT_NQ, _JOINT_NV = 7, 6
-"""The most coordinates and velocities one Pinocchio joint has (a free flyer)."""
-_RANGES = {f.name: f.metadata["range"] for f in fields(TrialConfig) if "range" in f.metadata}
-_PERIOD_S: tuple[float, float] = _RANGES["control_period_s"][:2]
-"""The control periods a trial can have [s] (``TrialConfig.control_period_s``)."""
-_MAX_DURATION_S: float = _RANGES["duration_s"][1]
-"""The longest trial [s] (``TrialConfig.duration_s``)."""
 _CHUNK_BYTES = 1 << 20
-_RERUN = "rerun the trial that wrote it"
-
-
-def _bad(path: Path, what: str) -> TrialFileError:
-    return TrialFileError(f"{path} is not a readable spacebot trial log: {what}")
 
 
 def _gb(size: int) -> str:
@@ -226,20 +232,20 @@ def _open_log(path: Path) -> zipfile.ZipFile:
     with path.open("rb") as f:
         head = f.read(64)
     if not head:
-        raise _bad(path, "the file is empty (0 bytes); the run that wrote it probably stopped before saving")
+        raise bad_log(path, "the file is empty (0 bytes); the run that wrote it probably stopped before saving")
     if head.startswith(_NPY_MAGIC):
-        raise _bad(path, "it holds a single NumPy array (.npy), not the arrays and meta of a trial (.npz)")
+        raise bad_log(path, "it holds a single NumPy array (.npy), not the arrays and meta of a trial (.npz)")
     if not head.startswith(_ZIP_MAGIC):
         try:
             head.decode("utf-8")
             kind = "a text file"
         except UnicodeDecodeError:
             kind = f"not a zip archive (it starts with {head[:8]!r})"
-        raise _bad(path, f"it is {kind}, not an .npz archive")
+        raise bad_log(path, f"it is {kind}, not an .npz archive")
     try:
         return zipfile.ZipFile(path)
     except _READ_ERRORS as exc:
-        raise _bad(path, f"the archive is truncated or corrupt ({exc}); {_RERUN}") from exc
+        raise bad_log(path, f"the archive is truncated or corrupt ({exc}); {RERUN}") from exc
 
 
 def _members(path: Path, archive: zipfile.ZipFile, names: tuple[str, ...]) -> dict[str, zipfile.ZipInfo]:
@@ -249,25 +255,25 @@ def _members(path: Path, archive: zipfile.ZipFile, names: tuple[str, ...]) -> di
     try:
         entries = {info.filename: info for info in archive.infolist()}
     except _READ_ERRORS as exc:
-        raise _bad(path, f"the archive is corrupt ({exc})") from exc
+        raise bad_log(path, f"the archive is corrupt ({exc})") from exc
     missing = [name for name in names if name + ".npy" not in entries]
     if missing:
-        raise _bad(path, "it has no meta" if names == ("meta",) else f"missing {', '.join(missing)}")
+        raise bad_log(path, "it has no meta" if names == ("meta",) else f"missing {', '.join(missing)}")
     infos = {name: entries[name + ".npy"] for name in names}
     for name, info in infos.items():
         cap = MAX_TEXT_BYTES if name in ("meta", "joint_names") else MAX_ARRAY_BYTES
         if info.file_size > cap:
-            raise _bad(
+            raise bad_log(
                 path,
                 f"its {'array ' if cap == MAX_ARRAY_BYTES else ''}{name!r} would inflate to {_gb(info.file_size)}, "
-                f"more than a trial log holds ({_gb(cap)} at most); it is damaged or not a spacebot log: {_RERUN}",
+                f"more than a trial log holds ({_gb(cap)} at most); it is damaged or not a spacebot log: {RERUN}",
             )
     total = sum(info.file_size for info in infos.values())
     if total > MAX_LOG_BYTES:
-        raise _bad(
+        raise bad_log(
             path,
             f"its arrays and meta would inflate to {_gb(total)} together, more than a trial log holds ({_gb(MAX_LOG_BYTES)} "
-            f"at most); it is damaged or not a spacebot log: {_RERUN}",
+            f"at most); it is damaged or not a spacebot log: {RERUN}",
         )
     return infos
 
@@ -292,10 +298,10 @@ def _read_member(
             count = math.prod(shape)
             size = count * dtype.itemsize
             if size > MAX_ARRAY_BYTES:
-                raise _bad(
+                raise bad_log(
                     path,
                     f"its array {name!r} declares {shape} of {dtype}, {_gb(size)}, more than a trial log holds "
-                    f"({_gb(MAX_ARRAY_BYTES)} at most); it is damaged or not a spacebot log: {_RERUN}",
+                    f"({_gb(MAX_ARRAY_BYTES)} at most); it is damaged or not a spacebot log: {RERUN}",
                 )
             if check is not None:
                 check(shape, dtype)
@@ -315,25 +321,25 @@ def _read_member(
         array = np.frombuffer(data, dtype=dtype, count=count)
         return array.reshape(shape, order="F" if fortran_order else "C")
     except _READ_ERRORS as exc:
-        raise _bad(path, f"its array {name!r} is corrupt ({exc}); {_RERUN}") from exc
+        raise bad_log(path, f"its array {name!r} is corrupt ({exc}); {RERUN}") from exc
 
 
 def _read_meta(path: Path, archive: zipfile.ZipFile, info: zipfile.ZipInfo) -> TrialMeta:
     def one_string(shape: tuple[int, ...], dtype: np.dtype[Any]) -> None:
         if shape != () or dtype.kind != "U":
-            raise _bad(path, f"its meta is not one JSON string (got {dtype} of shape {shape})")
+            raise bad_log(path, f"its meta is not one JSON string (got {dtype} of shape {shape})")
 
     text = _read_member(path, archive, info, "meta", one_string)
     try:
         meta = json.loads(str(text))
     except ValueError as exc:
-        raise _bad(path, f"its meta is not valid JSON ({exc})") from exc
+        raise bad_log(path, f"its meta is not valid JSON ({exc})") from exc
     if not isinstance(meta, dict):
-        raise _bad(path, f"its meta is JSON {type(meta).__name__}, not an object of named fields")
+        raise bad_log(path, f"its meta is JSON {type(meta).__name__}, not an object of named fields")
     try:
         return TrialMeta.from_json_dict(meta)
     except MetaError as exc:
-        raise _bad(path, f"its {exc}") from exc
+        raise bad_log(path, f"its {exc}") from exc
 
 
 def _read_joint_names(path: Path, archive: zipfile.ZipFile, info: zipfile.ZipInfo, meta: TrialMeta) -> tuple[str, ...]:
@@ -341,7 +347,7 @@ def _read_joint_names(path: Path, archive: zipfile.ZipFile, info: zipfile.ZipInf
 
     def names_list(shape: tuple[int, ...], dtype: np.dtype[Any]) -> None:
         if len(shape) != 1 or dtype.kind != "U":
-            raise _bad(path, f"its joint_names are {dtype} of shape {shape}, not a list of names")
+            raise bad_log(path, f"its joint_names are {dtype} of shape {shape}, not a list of names")
 
     names = tuple(str(n) for n in _read_member(path, archive, info, "joint_names", names_list))
     if names:
@@ -353,185 +359,12 @@ def _read_joint_names(path: Path, archive: zipfile.ZipFile, info: zipfile.ZipInf
         for role, listed in roles:
             stray = [n for n in listed if n not in names]
             if stray:
-                raise _bad(
+                raise bad_log(
                     path,
                     f"its meta lists the {role} joint {stray[0]!r}, which is not one of its joints "
-                    f"({', '.join(names)}): its meta and arrays are not of one robot; {_RERUN}",
+                    f"({', '.join(names)}): its meta and arrays are not of one robot; {RERUN}",
                 )
     return names
-
-
-def _samples(meta: TrialMeta) -> tuple[int, str] | None:
-    """How many samples the trial of the meta's config has (n_steps + 1), and why; None without a config."""
-    config = meta.config
-    if config is None:
-        return None
-    why = f"duration_s = {config.duration_s:g} s at control_period_s = {config.control_period_s:g} s"
-    return config.n_steps + 1, why
-
-
-def _check_t_layout(path: Path, meta: TrialMeta, shape: tuple[int, ...], dtype: np.dtype[Any]) -> None:
-    """t numeric, one-dimensional, at least one sample, and no more than its config's trial has (as many for a
-    complete log)."""
-    if dtype.kind not in "fiub":
-        raise _bad(path, f"its array 't' is {dtype}, not numbers")
-    if len(shape) != 1:
-        raise _bad(path, f"its time array t has shape {shape}, not (N,)")
-    n = shape[0]
-    if n == 0:
-        raise _bad(path, "it has zero samples (t is empty): the trial stopped before its first step")
-    expected = _samples(meta)
-    if expected is None:
-        return
-    rows, why = expected
-    if meta.complete and n != rows:
-        raise _bad(
-            path,
-            f"it holds {n:,} samples but is marked complete and its config's trial has {rows:,} ({why}); {_RERUN}",
-        )
-    if n > rows:
-        raise _bad(path, f"it holds {n:,} samples, more than its config's trial has ({rows:,}: {why}); {_RERUN}")
-
-
-def _check_time(path: Path, t: np.ndarray, meta: TrialMeta) -> None:
-    """t finite, from 0, strictly increasing, at the control instants k Δt (Δt the config's; without a config the
-    first step, within the periods a trial can have), and no longer than the longest trial."""
-    t = np.asarray(t, dtype=float)
-    bad = np.flatnonzero(~np.isfinite(t))
-    if len(bad):
-        k = int(bad[0])
-        raise _bad(path, f"its time t is {t[k]} at sample {k}, not a finite number; the log is damaged: {_RERUN}")
-    if t[0] != 0.0:
-        raise _bad(path, f"its time t starts at {t[0]:g} s, not 0; the log is damaged: {_RERUN}")
-    bad = np.flatnonzero(np.diff(t) <= 0.0)
-    if len(bad):
-        k = int(bad[0]) + 1
-        raise _bad(
-            path,
-            f"its time t does not increase at sample {k} (t[{k - 1}] = {t[k - 1]:g} s, t[{k}] = {t[k]:g} s); "
-            f"the log is damaged: {_RERUN}",
-        )
-    if len(t) < 2:
-        return
-    if meta.config is not None:
-        dt, source = meta.config.control_period_s, "the control_period_s of its config"
-    else:
-        dt, source = float(t[1]), "its first step"
-        lo, hi = _PERIOD_S
-        if not lo <= dt <= hi:
-            raise _bad(
-                path,
-                f"its time step t[1] - t[0] = {dt:g} s is not a control period a trial can have ({lo:g} to {hi:g} s); "
-                f"the log is damaged: {_RERUN}",
-            )
-    instants = np.arange(len(t)) * dt
-    bad = np.flatnonzero(np.abs(t - instants) > TIME_TOLERANCE * dt)
-    if len(bad):
-        k = int(bad[0])
-        raise _bad(
-            path,
-            f"its time t is {t[k]:g} s at sample {k}, not {k} × {dt:g} s = {instants[k]:g} s (Δt = {dt:g} s, "
-            f"{source}); the log is damaged: {_RERUN}",
-        )
-    if t[-1] > _MAX_DURATION_S + dt:
-        raise _bad(
-            path, f"its time t ends at {t[-1]:g} s, longer than a trial can be ({_MAX_DURATION_S:g} s); {_RERUN}"
-        )
-
-
-_Columns = tuple[Collection[int], str]
-"""The columns an array may have, and the same in words with why (``"3 (x, y, z)"``)."""
-
-
-def _exactly(n: int, why: str) -> _Columns:
-    return (n,), f"{n} ({why})"
-
-
-def _widths(meta: TrialMeta, joint_names: tuple[str, ...]) -> dict[str, _Columns]:
-    """The columns of each array, as far as the meta and the joint names determine them (an older log's meta may
-    not list the joints: their arrays are then not checked)."""
-    nq, nv, _, _ = _ROOTS[meta.root]
-    out = dict.fromkeys(("x_e", "x_e_des", "xdot_e", "xdot_e_des"), _exactly(3, "x, y, z"))
-    out |= {"base_attitude": _exactly(3, "roll, pitch, yaw"), "momentum": _exactly(6, "linear and angular")}
-    if joint_names:
-        others = len(joint_names) - 1
-        why = (
-            f"a {meta.root} root and {others} more joints of 1 to {_JOINT_NQ} coordinates, 1 to {_JOINT_NV} rates each"
-        )
-        out["q"] = (
-            range(nq + others, nq + _JOINT_NQ * others + 1),
-            f"{nq + others} to {nq + _JOINT_NQ * others} ({why})",
-        )
-        out["v"] = (
-            range(nv + others, nv + _JOINT_NV * others + 1),
-            f"{nv + others} to {nv + _JOINT_NV * others} ({why})",
-        )
-    else:
-        out["q"] = range(nq, MAX_ARRAY_BYTES), f"at least {nq} (a {meta.root} root)"
-        out["v"] = range(nv, MAX_ARRAY_BYTES), f"at least {nv} (a {meta.root} root)"
-    if meta.arm_joints:
-        arm = _exactly(len(meta.arm_joints), "one per arm joint its meta lists")
-        out |= dict.fromkeys(("phi_m", "phidot_m", "qdot_m_cmd", "tau_m"), arm)
-    if meta.appendage_joints:
-        n, why = len(meta.appendage_joints), "one per appendage joint its meta lists"
-        out |= dict.fromkeys(("phi_f", "phidot_f", "phi_f_est", "phidot_f_est"), _exactly(n, why))
-        out["tip_deflection"] = (1, n), f"1 or {n} (one, or {why})" if n > 1 else f"1 ({why})"
-    if meta.measured_appendage_joints:
-        out["tau_ft"] = _exactly(len(meta.measured_appendage_joints), "one per joint its meta lists as measured")
-    if meta.panels:
-        out["tip_deflection"] = _exactly(len(meta.panels), "one per panel its meta lists")
-    return out
-
-
-def _check_layout(
-    path: Path, name: str, rows: int, columns: _Columns | None, shape: tuple[int, ...], dtype: np.dtype[Any]
-) -> None:
-    """An array numeric, N × something (N the samples of t), with the columns its meta allows."""
-    if dtype.kind not in "fiub":
-        raise _bad(path, f"its array {name!r} is {dtype}, not numbers")
-    if len(shape) != 2 or shape[0] != rows:
-        raise _bad(path, f"its array {name!r} has shape {shape}, not ({rows}, n) like t")
-    if columns is not None and shape[1] not in columns[0]:
-        raise _bad(
-            path,
-            f"its array {name!r} has {shape[1]} columns, not {columns[1]}: its arrays do not fit its meta; {_RERUN}",
-        )
-
-
-def _check_values(path: Path, arrays: dict[str, np.ndarray], meta: TrialMeta) -> None:
-    """Finite values where the log must have them (see :func:`load_trial`), and the base's orientation of unit norm."""
-    t, n = arrays["t"], len(arrays["t"])
-    for name, a in arrays.items():
-        if name == "t" or a.dtype.kind != "f":
-            continue
-        checked = n if meta.complete else max(n - (2 if name == "tau_m" else 1), 0)
-        bad = ~np.isfinite(a[:checked])
-        if name == "tip_deflection":
-            bad &= ~np.isnan(a).all(axis=0)
-        if bad.any():
-            k, column = (int(i) for i in np.argwhere(bad)[0])
-            rule = (
-                "a complete log holds finite values only"
-                if meta.complete
-                else "an interrupted or diverged log may hold them only in its last sample (and tau_m in the one "
-                "before)"
-            )
-            raise _bad(
-                path,
-                f"its array {name!r} holds {a[k, column]} at sample {k} (t = {t[k]:g} s), column {column}: {rule}; "
-                f"the log is damaged: {_RERUN}",
-            )
-    _, _, orientation, what = _ROOTS[meta.root]
-    q = arrays["q"][: n if meta.complete else n - 1, orientation]
-    norm = np.sqrt(np.sum(np.square(q, dtype=float), axis=1))
-    bad = np.flatnonzero(np.abs(norm - 1.0) > ROOT_NORM_TOLERANCE)
-    if len(bad):
-        k = int(bad[0])
-        raise _bad(
-            path,
-            f"its base orientation (the {meta.root} root's {what}) has norm {norm[k]:.6g} at sample {k} "
-            f"(t = {t[k]:g} s), not 1; the log is damaged: {_RERUN}",
-        )
 
 
 def read_trial_meta(path: str | Path) -> TrialMeta:
@@ -582,15 +415,15 @@ def load_trial(path: str | Path) -> Trial:
         infos = _members(path, archive, (*ARRAY_FIELDS, "joint_names", "meta"))
         meta = _read_meta(path, archive, infos["meta"])
         joint_names = _read_joint_names(path, archive, infos["joint_names"], meta)
-        t = _read_member(path, archive, infos["t"], "t", partial(_check_t_layout, path, meta))
-        _check_time(path, t, meta)
-        widths = _widths(meta, joint_names)
+        t = _read_member(path, archive, infos["t"], "t", partial(check_t_layout, path, meta))
+        check_time(path, t, meta)
+        widths = array_widths(meta, joint_names)
         arrays = {"t": t}
         for name in ARRAY_FIELDS:
             if name != "t":
-                layout = partial(_check_layout, path, name, len(t), widths.get(name))
+                layout = partial(check_layout, path, name, len(t), widths.get(name))
                 arrays[name] = _read_member(path, archive, infos[name], name, layout)
-    _check_values(path, arrays, meta)
+    check_values(path, arrays, meta)
     return Trial(**arrays, joint_names=joint_names, meta=meta)
 
 
