@@ -20,8 +20,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from spacebot.analysis.claims import format_claim
 from spacebot.analysis.gain_map import gain_map_figure, gain_map_targets, gain_maps, rigid_tip_by_seed
-from spacebot.analysis.metrics import format_claim
 from spacebot.analysis.plots import save_figure
 from spacebot.analysis.sweep import default_out, load_spec, run_sweep
 from spacebot.apps.arg_types import whole_number

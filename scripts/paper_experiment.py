@@ -12,7 +12,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from spacebot.analysis.metrics import claim_mark, comparison_table, paper_claims, rest_trial_config, trial_metrics
+from spacebot.analysis.claims import claim_mark, paper_claims, rest_trial_config
+from spacebot.analysis.formatting import comparison_table
+from spacebot.analysis.metrics import trial_metrics
 from spacebot.analysis.plots import fig9
 from spacebot.apps.command import run_command
 from spacebot.run_folder import run_folder

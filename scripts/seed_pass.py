@@ -28,7 +28,7 @@ import numpy as np
 from scipy.stats import binomtest
 from tqdm import tqdm
 
-from spacebot.analysis.metrics import rest_trial_config
+from spacebot.analysis.claims import rest_trial_config
 from spacebot.analysis.verdict import KINDS, experiment_verdict
 from spacebot.apps.arg_types import whole_number
 from spacebot.apps.command import run_command

@@ -10,16 +10,10 @@ from pathlib import Path
 import pytest
 
 import spacebot
+from spacebot.analysis.claims import claim_mark, paper_claims, rest_trial_config
 from spacebot.analysis.clearance import trial_clearance
-from spacebot.analysis.metrics import (
-    DEFAULT_TARGETS,
-    IDEAL_TARGETS,
-    claim_mark,
-    evaluate_targets,
-    paper_claims,
-    rest_trial_config,
-    trial_metrics,
-)
+from spacebot.analysis.metrics import trial_metrics
+from spacebot.analysis.verdict import DEFAULT_TARGETS, IDEAL_TARGETS, evaluate_targets
 from spacebot.apps.cli import _config_from, build_parser, main
 from spacebot.sim.config import IDEAL_OVERRIDES, TrialConfig, robot_config, with_overrides
 from spacebot.sim.run import run_trial

@@ -8,8 +8,10 @@ from typing import get_args
 
 import pytest
 
-from spacebot.analysis.metrics import BASELINE_TARGETS, claim_mark, evaluate_baseline_targets, trial_metrics
+from spacebot.analysis.claims import claim_mark
+from spacebot.analysis.metrics import trial_metrics
 from spacebot.analysis.plots import controllers_figure
+from spacebot.analysis.verdict import BASELINE_TARGETS, evaluate_baseline_targets
 from spacebot.apps.cli import main, parse_controllers
 from spacebot.sim.config import ControllerKind
 from spacebot.sim.trial import load_trial

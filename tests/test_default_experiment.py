@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from spacebot.analysis.metrics import rest_trial_config
+from spacebot.analysis.claims import rest_trial_config
 from spacebot.analysis.stability import closed_loop_stability
 from spacebot.analysis.verdict import KINDS, experiment_verdict
 from spacebot.model.registry import get_robot

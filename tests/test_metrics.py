@@ -8,29 +8,31 @@ from dataclasses import fields, replace
 import numpy as np
 import pytest
 
-from spacebot.analysis.metrics import (
+from spacebot.analysis.claims import (
     ARM_MOVING_RADPS,
-    BASELINE_TARGETS,
     CLAIM_RATIO_MARGIN,
-    DEFAULT_TARGETS,
-    IDEAL_TARGETS,
-    TrialMetrics,
-    base_attitude_oscillation,
     claim_results,
-    comparison_table,
-    config_position_gain_per_s,
-    controllers_table,
-    damping_ratio_log_decrement,
-    ended_before_t_f,
-    estimator_delay,
-    evaluate_baseline_targets,
-    evaluate_targets,
     format_claim,
-    joint_travel,
-    mechanical_work,
     paper_claims,
     rest_trial_config,
+)
+from spacebot.analysis.formatting import comparison_table, controllers_table
+from spacebot.analysis.identification import damping_ratio_log_decrement, estimator_delay
+from spacebot.analysis.metrics import (
+    TrialMetrics,
+    base_attitude_oscillation,
+    ended_before_t_f,
+    joint_travel,
+    mechanical_work,
     trial_metrics,
+)
+from spacebot.analysis.verdict import (
+    BASELINE_TARGETS,
+    DEFAULT_TARGETS,
+    IDEAL_TARGETS,
+    config_position_gain_per_s,
+    evaluate_baseline_targets,
+    evaluate_targets,
 )
 from spacebot.errors import SpacebotError
 from spacebot.sim.meta import TrialMeta
@@ -537,7 +539,7 @@ def test_position_gain_is_read_from_the_config_when_it_has_one() -> None:
 
 def test_the_law_is_named_beside_the_plant() -> None:
     """The line `compare`, `trial`, Fig. 9 and metrics.json carry names the law with what decides it."""
-    from spacebot.analysis.metrics import law_description
+    from spacebot.analysis.formatting import law_description
     from spacebot.sim.config import robot_config, with_overrides
 
     experiment = robot_config("paper")
@@ -558,3 +560,15 @@ def test_the_law_is_named_beside_the_plant() -> None:
         "2 Hz, end-point position feedback K_p = 2 /s"
     )
     assert law_description(with_overrides(experiment, {"controller.kind": "rigid"})) == "eq. (25) on the rigid model"
+
+
+def test_the_names_that_moved_out_of_metrics_are_still_importable_from_it() -> None:
+    """Scripts and notebooks of earlier releases import the claims, the identification and the formatting from
+    ``spacebot.analysis.metrics``: each name is the one of its new module."""
+    from spacebot.analysis import claims, formatting, identification, metrics
+
+    assert metrics.paper_claims is claims.paper_claims and metrics.rest_trial_config is claims.rest_trial_config
+    assert metrics.damping_ratio_log_decrement is identification.damping_ratio_log_decrement
+    assert metrics.experiment_description is formatting.experiment_description
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        _ = metrics.nope  # type: ignore[attr-defined]

@@ -436,7 +436,8 @@ def _warn_undefined(label: str, trial: Any, metrics: Any, only: Sequence[str] | 
 
 
 def _cmd_trial(args: argparse.Namespace) -> int:
-    from spacebot.analysis.metrics import experiment_description, format_metric, trial_metrics
+    from spacebot.analysis.formatting import experiment_description, format_metric
+    from spacebot.analysis.metrics import trial_metrics
 
     config = _config_from(args)
     out = args.out or DEFAULT_OUT / "trial"
@@ -536,18 +537,11 @@ def _compare_controllers(args: argparse.Namespace, kinds: tuple[str, ...]) -> in
     """``compare --controllers``: one trial per controller on the same experiment, one table, one overlay figure,
     one metrics.json with the baselines' targets; with rigid and simultaneous among them, also the rest trial,
     Fig. 9 and the claims of Sec. IV.D."""
-    from spacebot.analysis.metrics import (
-        claim_results,
-        config_position_gain_per_s,
-        controllers_table,
-        evaluate_baseline_targets,
-        experiment_description,
-        format_claim,
-        law_description,
-        rest_trial_config,
-        trial_metrics,
-    )
+    from spacebot.analysis.claims import claim_results, format_claim, rest_trial_config
+    from spacebot.analysis.formatting import controllers_table, experiment_description, law_description
+    from spacebot.analysis.metrics import trial_metrics
     from spacebot.analysis.plots import controllers_figure, fig9
+    from spacebot.analysis.verdict import config_position_gain_per_s, evaluate_baseline_targets
 
     out = args.out or DEFAULT_OUT / "compare"
     configs = {kind: _config_from(args, **{"controller.kind": kind}) for kind in kinds}
@@ -613,16 +607,10 @@ def _compare_controllers(args: argparse.Namespace, kinds: tuple[str, ...]) -> in
 
 
 def _compare_pair(args: argparse.Namespace) -> int:
-    from spacebot.analysis.metrics import (
-        DEFAULT_TARGETS,
-        IDEAL_TARGETS,
-        comparison_table,
-        experiment_description,
-        format_claim,
-        rest_trial_config,
-    )
+    from spacebot.analysis.claims import format_claim, rest_trial_config
+    from spacebot.analysis.formatting import comparison_table, experiment_description
     from spacebot.analysis.plots import fig9
-    from spacebot.analysis.verdict import experiment_verdict
+    from spacebot.analysis.verdict import DEFAULT_TARGETS, IDEAL_TARGETS, experiment_verdict
     from spacebot.sim.setup import plant_robot
 
     out = args.out or DEFAULT_OUT / "compare"

@@ -16,7 +16,7 @@ MODE_TABLE_HEADER = f"  {'frequency [Hz]':>14}  {'damping ratio':>13}  {'|z| per
 
 
 def _cmd_stability(args: argparse.Namespace) -> int:
-    from spacebot.analysis.metrics import experiment_description
+    from spacebot.analysis.formatting import experiment_description
     from spacebot.analysis.stability import closed_loop_stability
 
     config = _config_from(args)
