@@ -1,52 +1,59 @@
-"""Trial configuration: frozen dataclasses that are valid by construction, loadable from TOML.
+"""Trial configuration: the sections of a trial (:class:`TrialConfig` and its parts), frozen dataclasses valid by
+construction (:mod:`spacebot.config_fields`), loadable from TOML, and the robots' own defaults.
 
-Every config validates itself when it is built (``__post_init__``), however it is built: directly
-(``ControllerConfig(D_c=-5)``), from a TOML file (:func:`load_config`), from plain data
-(:func:`from_dict`) or with dotted overrides (:func:`with_overrides`, the CLI's ``--set``). A bad value
-raises :class:`~spacebot.errors.ParameterError` naming the dotted key (``controller.D_c``), the value
-and what is accepted. The rules:
-
-- kinds are ``Literal`` types; a near miss is answered with "did you mean ...?";
-- numbers carry their interval in the field's metadata, written as in mathematics: ``[0, inf)`` is a
-  finite number ≥ 0, ``(0, inf]`` also accepts inf (used where inf means "no limit", the servo's limits);
-  NaN is never accepted;
-- booleans are not numbers, ints are ints (``substeps = 2.0`` is refused), a vector is a sequence of the
-  right length; ints are accepted where floats are meant and stored as floats.
-
-:func:`from_dict` also rejects unknown keys (listing the valid ones) and reads the strings ``"inf"``
-and ``"-inf"`` that :func:`to_dict` writes for infinite floats (JSON has no inf).
+Every config validates itself when it is built, however it is built: directly (``ControllerConfig(D_c=-5)``),
+from a TOML file (:func:`load_config`), from plain data (:func:`from_dict`) or with dotted overrides
+(:func:`with_overrides`, the CLI's ``--set``); a bad value raises :class:`~spacebot.errors.ParameterError`
+naming the dotted key (``controller.D_c``), the value and what is accepted.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import difflib
-import functools
-import itertools
 import math
-import numbers
-import sys
-import types
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, ClassVar, Literal, TypeVar, Union, cast, get_args, get_origin, get_type_hints
+from typing import Any, ClassVar, Literal
 
-import numpy as np
-
+from spacebot.config_fields import (
+    INF,
+    Validated,
+    did_you_mean,
+    flatten,
+    from_dict,
+    num,
+    read_config_data,
+    set_dotted,
+    to_dict,
+    tomllib,
+)
 from spacebot.errors import ParameterError, SpacebotError
 from spacebot.model.params import BEAM_DAMPING_RATIO
 from spacebot.model.registry import BEAM_JOINTS_MAX, beam_joints_for, robot_defaults
 from spacebot.model.robot import SpaceRobot
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
-
-INF = math.inf
-T = TypeVar("T")
+__all__ = [
+    "IDEAL_OVERRIDES",
+    "ControllerConfig",
+    "EstimatorConfig",
+    "ModelErrorConfig",
+    "PlantConfig",
+    "SensorConfig",
+    "ServoConfig",
+    "TrajectoryConfig",
+    "TrialConfig",
+    "did_you_mean",
+    "flatten",
+    "for_robot",
+    "from_dict",
+    "load_config",
+    "parse_override",
+    "read_config_data",
+    "robot_config",
+    "to_dict",
+    "with_overrides",
+]
 
 ControllerKind = Literal["rigid", "simultaneous", "suppression", "shaped", "reactionless"]
 """``rigid``: eq. (25), the appendage-locked model; ``suppression``: eq. (17), the appendage damped with no
@@ -86,216 +93,38 @@ SEED_MAX = 2**63 - 1
 """The largest sensor seed: a 64-bit signed integer, what TOML and the sweep store hold."""
 
 
-def _num(
-    default: float,
-    lo: float,
-    hi: float = INF,
-    *,
-    lo_open: bool = False,
-    hi_open: bool | None = None,
-    doc: str = "",
-) -> Any:
-    """A numeric field in [lo, hi] (``lo_open``/``hi_open``: the bound excluded); hi = inf is open unless
-    ``hi_open=False`` says that inf itself is accepted ("no limit")."""
-    if hi_open is None:
-        hi_open = math.isinf(hi)
-    return field(default=default, metadata={"range": (lo, hi, lo_open, hi_open), "doc": doc})
-
-
-def _interval(f: dataclasses.Field[Any]) -> str:
-    lo, hi, lo_open, hi_open = f.metadata["range"]
-    text = [str(x) if isinstance(x, int) else f"{x:g}" for x in (lo, hi)]
-    return f"{'(' if lo_open else '['}{text[0]}, {text[1]}{')' if hi_open else ']'}"
-
-
-def _check_range(key: str, f: dataclasses.Field[Any], value: float) -> None:
-    lo, hi, lo_open, hi_open = f.metadata["range"]
-    below = value < lo or (lo_open and value == lo)
-    above = value > hi or (hi_open and value == hi)
-    if math.isnan(value) or below or above:
-        finite = " (a finite number)" if math.isinf(hi) and hi_open else ""
-        raise ParameterError(f"{key} = {value!r} is out of range; allowed: {_interval(f)}{finite}")
-
-
-def did_you_mean(name: str, valid: list[str] | tuple[str, ...], spell: str = "{}") -> str:
-    """`` (did you mean X?)`` for the valid name closest to ``name`` (a case-only difference first), or ""."""
-    same = [v for v in valid if v.lower() == name.lower()]
-    close = same or difflib.get_close_matches(name, valid, n=1)
-    return f" (did you mean {spell.format(close[0])}?)" if close else ""
-
-
-def _choice_error(key: str, value: str, choices: tuple[str, ...]) -> ParameterError:
-    hint = did_you_mean(value, choices, "{!r}")
-    return ParameterError(f"{key} = {value!r} is not allowed{hint}; choose one of {', '.join(choices)}")
-
-
-def _toml_spelling(value: Any) -> str | None:
-    """How ``value`` (a boolean or a number) is written in TOML, or None for other values."""
-    if _is_bool(value):
-        return "true" if value else "false"
-    if isinstance(value, numbers.Real):
-        return repr(value)
-    return None
-
-
-def _quote_hint(key: str, value: Any, choices: tuple[str, ...] | None = None) -> str:
-    """For a bare word that TOML read as a boolean or a number where a string is meant (``true``, ``1``):
-    the hint to quote it, in a file and on the command line."""
-    word = _toml_spelling(value)
-    if word is None or (choices is not None and word not in choices):
-        return ""
-    return (
-        f" ({word} unquoted is read as a {'boolean' if _is_bool(value) else 'number'}): write it in quotes, "
-        f'{key.rsplit(".", 1)[-1]} = "{word}" in a file, --set \'{key}="{word}"\' on the command line'
-    )
-
-
-def _is_bool(value: Any) -> bool:
-    return isinstance(value, bool | np.bool_)
-
-
-def _as_float(key: str, value: Any) -> float:
-    """``value`` as a float if it is a real number (not a boolean), else a ParameterError naming ``key``."""
-    if not isinstance(value, numbers.Real) or _is_bool(value):
-        raise ParameterError(f"{key} must be a number, got {value!r}")
-    try:
-        return float(value)
-    except (OverflowError, ValueError, TypeError):  # an int beyond the float range
-        raise ParameterError(f"{key} must be a number that fits a float, got {value!r}") from None
-
-
-def _validated(key: str, f: dataclasses.Field[Any], hint: Any, value: Any) -> Any:
-    """``value`` checked against the field's type and metadata and normalised (int → float, list → tuple)."""
-    if get_origin(hint) is Literal:
-        choices = cast(tuple[str, ...], get_args(hint))
-        if not isinstance(value, str):
-            raise ParameterError(
-                f"{key} must be a string, one of {', '.join(choices)}; got {value!r}{_quote_hint(key, value, choices)}"
-            )
-        if value not in choices:
-            raise _choice_error(key, value, choices)
-        return value
-    if hint is str:
-        if not isinstance(value, str):
-            raise ParameterError(f"{key} must be a string, got {value!r}{_quote_hint(key, value)}")
-        return value
-    if hint is bool:
-        if not _is_bool(value):
-            raise ParameterError(f"{key} must be true or false, got {value!r}")
-        return bool(value)
-    if hint is int:
-        if not isinstance(value, numbers.Integral) or _is_bool(value):
-            raise ParameterError(f"{key} must be an integer, got {value!r}")
-        value = int(value)
-        _check_range(key, f, value)
-        return value
-    if hint is float:
-        number = _as_float(key, value)
-        _check_range(key, f, number)
-        return number
-    if get_origin(hint) in (types.UnionType, Union) and set(get_args(hint)) == {float, tuple[float, ...]}:
-        if not isinstance(value, list | tuple | np.ndarray):
-            number = _as_float(key, value)
-            _check_range(key, f, number)
-            return number
-        if np.ndim(value) != 1 or len(value) == 0:
-            raise ParameterError(f"{key} must be a number or a non-empty list of numbers, got {value!r}")
-        ratios = tuple(_as_float(f"{key}[{i}]", v) for i, v in enumerate(value))
-        for i, v in enumerate(ratios):
-            _check_range(f"{key}[{i}]", f, v)
-        return ratios
-    if hint == tuple[int, ...]:
-        if not isinstance(value, list | tuple | np.ndarray) or np.ndim(value) != 1:
-            raise ParameterError(f"{key} must be a list of integers, got {value!r}")
-        if not all(isinstance(v, numbers.Integral) and not _is_bool(v) for v in value):
-            raise ParameterError(f"{key} must be a list of integers, got {value!r}")
-        rows = tuple(int(v) for v in value)
-        if any(r not in range(6) for r in rows) or any(b <= a for a, b in itertools.pairwise(rows)):
-            raise ParameterError(
-                f"{key} = {list(rows)} must be distinct rows of the end-point twist, 0-5 (x y z, then the rotations), "
-                "in increasing order; [] keeps the robot's"
-            )
-        return rows
-    if get_origin(hint) is tuple:
-        n = len(get_args(hint))
-        if not isinstance(value, list | tuple | np.ndarray) or np.ndim(value) != 1 or len(value) != n:
-            raise ParameterError(f"{key} must be a list of {n} numbers, got {value!r}")
-        try:
-            items = [_as_float(key, v) for v in value]
-        except ParameterError:
-            items = []
-        if len(items) != n or not all(math.isfinite(v) for v in items):
-            raise ParameterError(f"{key} must be a list of {n} finite numbers, got {value!r}")
-        return tuple(items)
-    raise TypeError(f"no validation rule for {key}: {hint!r}")  # pragma: no cover (a new field's type)
-
-
-@functools.cache
-def _type_hints(cls: type) -> dict[str, Any]:
-    return get_type_hints(cls)
-
-
-class _Validated:
-    """Validate and normalise every field of a frozen config dataclass when it is built.
-
-    ``SECTION`` is the config's key in :class:`TrialConfig` (``controller``…): errors name
-    ``controller.D_c`` whether the config was built alone or from a file.
-    """
-
-    SECTION: ClassVar[str] = ""
-
-    def __post_init__(self) -> None:
-        hints = _type_hints(cast(type, type(self)))
-        prefix = f"{self.SECTION}." if self.SECTION else ""
-        for f in dataclasses.fields(cast(Any, self)):
-            hint, value = hints[f.name], getattr(self, f.name)
-            if dataclasses.is_dataclass(hint):
-                if type(value) is not hint:
-                    raise ParameterError(
-                        f"{prefix}{f.name} must be a {cast(type, hint).__name__}, got {type(value).__name__}: {value!r}"
-                    )
-                continue
-            normalised = _validated(prefix + f.name, f, hint, value)
-            if normalised is not value:
-                object.__setattr__(self, f.name, normalised)
-        self._check()
-
-    def _check(self) -> None:
-        """Rules between fields (after each field is valid on its own)."""
-
-
 @dataclass(frozen=True)
-class ControllerConfig(_Validated):
+class ControllerConfig(Validated):
     """The control law and its gains (Sec. III, IV.C)."""
 
     SECTION: ClassVar[str] = "controller"
 
     kind: ControllerKind = "simultaneous"
-    D_c: float = _num(5.0, 0.0, doc="vibration-suppression gain D_c of eq. (14) [N m s/rad]")
-    D_q: float = _num(1.0, 0.0, doc="manipulator joint damping D_q of eq. (16) [1/s]")
+    D_c: float = num(5.0, 0.0, doc="vibration-suppression gain D_c of eq. (14) [N m s/rad]")
+    D_q: float = num(1.0, 0.0, doc="manipulator joint damping D_q of eq. (16) [1/s]")
     feedback: Feedback = "estimated"
     """Source of φ̇_f in eq. (18): the F/T estimator of eq. (19), or the plant's true value."""
-    singular_value_threshold: float = _num(
+    singular_value_threshold: float = num(
         0.02, 0.0, doc="σ_min of the task Jacobian below which DLS damping starts [m/rad]"
     )
-    max_damping: float = _num(0.02, 0.0, doc="largest damped-least-squares factor λ, reached at σ_min = 0 [m/rad]")
+    max_damping: float = num(0.02, 0.0, doc="largest damped-least-squares factor λ, reached at σ_min = 0 [m/rad]")
     relaxation: bool = False
     """Lower-priority relaxation (Sec. III.C): shrink the null-space term near algorithmic singularities."""
-    relaxation_gamma: float = _num(
+    relaxation_gamma: float = num(
         0.01,
         0.0,
         1.0,
         lo_open=True,
         doc="null-space authority γ below which relaxation scales the term by γ / relaxation_gamma",
     )
-    max_command_radps: float = _num(
+    max_command_radps: float = num(
         10.0, 0.0, lo_open=True, hi_open=False, doc="bound on every commanded joint rate [rad/s] (inf: none)"
     )
     null_space: NullSpace = "paper"
     """The null-space term of eq. (18) (``simultaneous`` only): ``paper``, the suppression of eq. (17) alone;
     ``authority``, eq. (16)'s φ̈_m^d plus :func:`spacebot.control.authority_acceleration`, a push along ∇γ
     weighted by how close γ is to 0, so the self-motion does not settle where the suppression vanishes."""
-    authority_gain_radps2: float = _num(
+    authority_gain_radps2: float = num(
         4.0, 0.0, doc="k_a: the authority term's acceleration at γ = 0 [rad/s²] (null_space = authority)"
     )
     """4: with the bandwidth bound (``authority_bandwidth_hz``) and without the damper γ after t_f stayed above
@@ -303,14 +132,14 @@ class ControllerConfig(_Validated):
     self-motion still crossed γ = 0 for some sensor seeds, which the damper (``authority_damper_max_radps``) stops;
     8 keeps the arm moving faster after t_f (γ 0.0015 at D_q = 0.5 without the damper), and a push that switches on
     earlier (γ_0 = 0.1) diverges at D_c = 10."""
-    authority_gamma: float = _num(
+    authority_gamma: float = num(
         0.05,
         0.0,
         1.0,
         lo_open=True,
         doc="γ_0: the null-space authority γ above which the authority term is off (null_space = authority)",
     )
-    authority_gamma_floor: float = _num(
+    authority_gamma_floor: float = num(
         0.01,
         0.0,
         1.0,
@@ -321,7 +150,7 @@ class ControllerConfig(_Validated):
     (``authority_gamma``): γ then approaches γ_s no faster than exp(−t/τ) and does not pass it. 0.01 is twice the
     floor of the gain map's target (γ after t_f ≥ 0.005). At or above γ_0 the bound is a climb (γ̇ > 0) wherever
     the damper acts, which lifts γ out of the band below γ_0."""
-    authority_damper_time_s: float = _num(
+    authority_damper_time_s: float = num(
         0.2,
         0.0,
         lo_open=True,
@@ -330,14 +159,14 @@ class ControllerConfig(_Validated):
     """0.2 s, about a sixth of the appendage's period: γ after t_f stays at or above 0.0116 in every cell of
     ``spacebot/examples/gain_map.toml`` and under every ±20 % model error of ``scripts/robustness.py``, for five sensor seeds;
     0.5 s lets one of those runs (K_f −20 %, seed 3) settle with 6× the residual vibration."""
-    authority_damper_max_radps: float = _num(
+    authority_damper_max_radps: float = num(
         1.0,
         0.0,
         doc="bound on the size of the authority damper's null-space rate [rad/s] (0: no damper; null_space = authority)",
     )
     """Where the null space is nearly normal to ∇γ (|P ∇γ| small) the damper's correction, shortfall / |P ∇γ|, would
     be large: it is scaled down to this size and the bound on γ̇ is then met only in part."""
-    authority_gate_radps: float = _num(
+    authority_gate_radps: float = num(
         0.01,
         0.0,
         doc="the RMS of the estimated φ̇_f below which the authority term is off, fully on at twice it [rad/s] "
@@ -347,13 +176,13 @@ class ControllerConfig(_Validated):
     the arm. Gated on the vibration the estimator sees (:func:`spacebot.control.authority_gate`), it stops with
     the vibration. 0.01 rad/s is 2.5 times the estimate's RMS at rest with the lab sensors and a 2 Hz cutoff
     (0.004 rad/s) and 0.4 times its RMS while the paper's move shakes the appendage (0.026 rad/s)."""
-    authority_gate_time_s: float = _num(
+    authority_gate_time_s: float = num(
         0.5,
         0.0,
         lo_open=True,
         doc="time constant of the gate's running mean square of φ̇_f [s] (null_space = authority)",
     )
-    authority_update_steps: int = _num(
+    authority_update_steps: int = num(
         25,
         1,
         100_000,
@@ -363,7 +192,7 @@ class ControllerConfig(_Validated):
     against the 2 ms period, so φ̈_a is evaluated at the first step and every ``authority_update_steps``
     periods after it (25: every 50 ms, over which the self-motion, at most a few tenths of a rad/s after
     t_f, moves the arm by ~0.01 rad), and held in between."""
-    authority_bandwidth_hz: float = _num(
+    authority_bandwidth_hz: float = num(
         1.0,
         0.0,
         lo_open=True,
@@ -389,7 +218,7 @@ class ControllerConfig(_Validated):
     """The shaper of ``kind = "shaped"``, tuned on the model's mode at the initial configuration. ZVD by default:
     on the paper's move it leaves 0.44 of the rigid law's residual vibration, ZV 0.69 (no better than a slower
     quintic), and its residual grows with the square of a frequency error, ZV's linearly (:mod:`spacebot.sim.shaping`)."""
-    position_gain_per_s: float = _num(
+    position_gain_per_s: float = num(
         0.0,
         0.0,
         1000.0,
@@ -410,7 +239,7 @@ class ControllerConfig(_Validated):
 
 
 @dataclass(frozen=True)
-class EstimatorConfig(_Validated):
+class EstimatorConfig(Validated):
     """The appendage state estimator: eq. (19) or the model-based observer (:mod:`spacebot.observer`)."""
 
     SECTION: ClassVar[str] = "estimator"
@@ -420,13 +249,13 @@ class EstimatorConfig(_Validated):
     joint of the paper's appendage; the root joint of each panel chain, the others fed back as zero);
     ``observer``: a Kalman filter on all appendage joints from the same readings, with the F/T offset
     as a bias state."""
-    cutoff_hz: float = _num(
+    cutoff_hz: float = num(
         5.0,
         0.0,
         lo_open=True,
         doc="low-pass cutoff of the φ̇_f differentiator [Hz], below the Nyquist frequency 1 / (2 control_period_s)",
     )
-    observer_disturbance_nm_per_sqrt_hz: float = _num(
+    observer_disturbance_nm_per_sqrt_hz: float = num(
         2e-3,
         0.0,
         doc="the observer's √q_w, white generalized torque covering model error [N m/√Hz] "
@@ -434,21 +263,21 @@ class EstimatorConfig(_Validated):
     )
     """2e-3 in the closed loop of the paper's robot: below 1e-3 a 20 % lighter appendage model makes
     the loop oscillate, above 5e-3 the lab F/T noise passes (φ̇_f error above eq. 19's)."""
-    order: int = _num(2, 1, 2, doc="order of the low-pass filter (1 or 2)")
+    order: int = num(2, 1, 2, doc="order of the low-pass filter (1 or 2)")
 
 
 @dataclass(frozen=True)
-class SensorConfig(_Validated):
+class SensorConfig(Validated):
     """Which sensor preset (see :mod:`spacebot.sim.sensors`) and the seed of its noise."""
 
     SECTION: ClassVar[str] = "sensors"
 
     preset: SensorPreset = "ideal"
-    seed: int = _num(0, 0, SEED_MAX, doc="seed of the sensor noise generator (a 64-bit signed integer ≥ 0)")
+    seed: int = num(0, 0, SEED_MAX, doc="seed of the sensor noise generator (a 64-bit signed integer ≥ 0)")
 
 
 @dataclass(frozen=True)
-class ServoConfig(_Validated):
+class ServoConfig(Validated):
     """How the joint servos realise the commanded rates (the plant side).
 
     The ``velocity-loop`` servo is that of a small geared arm like the paper's air-bed arm: a DC motor
@@ -475,37 +304,37 @@ class ServoConfig(_Validated):
     ``lag``: a first-order velocity loop, φ̈_m = (φ̇_m^d − φ̇_m) / time_constant_s; ``velocity-loop``:
     the joints are torque-driven by τ_m = sat(K_P e + K_I ∫e), e = φ̇_m^d − φ̇_m, with the rotor inertia
     n² J_rotor on each joint (:func:`spacebot.sim.plant.velocity_loop_gains`)."""
-    time_constant_s: float = _num(0.01, 0.0, lo_open=True, doc="time constant of the lag servo [s]")
-    rate_limit_radps: float = _num(
+    time_constant_s: float = num(0.01, 0.0, lo_open=True, doc="time constant of the lag servo [s]")
+    rate_limit_radps: float = num(
         INF, 0.0, lo_open=True, hi_open=False, doc="joint-rate limit applied to commands [rad/s] (inf: none)"
     )
-    torque_limit_nm: float = _num(
+    torque_limit_nm: float = num(
         INF, 0.0, lo_open=True, hi_open=False, doc="joint-torque limit of the servos [N m] (inf: none)"
     )
-    gear_ratio: float = _num(
+    gear_ratio: float = num(
         100.0, 1.0, doc="gear ratio n of the velocity-loop servo's gearhead (motor turns per joint turn)"
     )
-    rotor_inertia_kg_m2: float = _num(
+    rotor_inertia_kg_m2: float = num(
         1.2e-6, 0.0, doc="motor rotor and gearhead inertia at the motor shaft [kg m²]; the joint sees n² times it"
     )
-    motor_torque_nm: float = _num(
+    motor_torque_nm: float = num(
         0.028,
         0.0,
         lo_open=True,
         hi_open=False,
         doc="the motor's continuous torque [N m]; the joint's limit is n times it",
     )
-    motor_speed_radps: float = _num(
+    motor_speed_radps: float = num(
         1050.0,
         0.0,
         lo_open=True,
         hi_open=False,
         doc="the motor's no-load speed [rad/s]; the joint's rate limit is it / n",
     )
-    bandwidth_hz: float = _num(
+    bandwidth_hz: float = num(
         20.0, 0.0, lo_open=True, doc="natural frequency of the velocity loop's closed-loop poles [Hz]"
     )
-    loop_damping_ratio: float = _num(
+    loop_damping_ratio: float = num(
         0.7, 0.0, lo_open=True, doc="damping ratio of the velocity loop's closed-loop poles"
     )
 
@@ -530,13 +359,13 @@ class ServoConfig(_Validated):
 
 
 @dataclass(frozen=True)
-class TrajectoryConfig(_Validated):
+class TrajectoryConfig(Validated):
     """The desired end-point motion of eq. (22)-(24)."""
 
     SECTION: ClassVar[str] = "trajectory"
 
-    distance_m: float = _num(0.2, -1.0, 1.0, doc="x_f [m]")
-    duration_s: float = _num(3.0, 0.0, lo_open=True, doc="t_f [s]")
+    distance_m: float = num(0.2, -1.0, 1.0, doc="x_f [m]")
+    duration_s: float = num(3.0, 0.0, lo_open=True, doc="t_f [s]")
     direction: tuple[float, float, float] = (1.0, 0.0, 0.0)
     """The unit vector u of the motion in world coordinates (the paper: +x): 3 finite numbers, not all
     zero, scaled to unit length when the config is built (a vector within 1e-12 of unit length is kept)."""
@@ -554,14 +383,14 @@ class TrajectoryConfig(_Validated):
 
 
 @dataclass(frozen=True)
-class ModelErrorConfig(_Validated):
+class ModelErrorConfig(Validated):
     """Relative errors of the controller's and estimator's model against the plant (0: exact model)."""
 
     SECTION: ClassVar[str] = "model_error"
 
-    stiffness: float = _num(0.0, -0.9, 10.0, doc="K_f of the estimator (eq. 19) is K_f (1 + stiffness)")
-    appendage_mass: float = _num(0.0, -0.9, 10.0, doc="appendage inertia of the control model, scaled by (1 + ·)")
-    base_inertia: float = _num(0.0, -0.9, 10.0, doc="base mass and inertia of the control model, scaled by (1 + ·)")
+    stiffness: float = num(0.0, -0.9, 10.0, doc="K_f of the estimator (eq. 19) is K_f (1 + stiffness)")
+    appendage_mass: float = num(0.0, -0.9, 10.0, doc="appendage inertia of the control model, scaled by (1 + ·)")
+    base_inertia: float = num(0.0, -0.9, 10.0, doc="base mass and inertia of the control model, scaled by (1 + ·)")
 
     def applied_to(self, robot: SpaceRobot) -> SpaceRobot:
         """The model a controller believes: ``robot`` itself when every error is 0, else its perturbed copy
@@ -574,7 +403,7 @@ class ModelErrorConfig(_Validated):
 
 
 @dataclass(frozen=True)
-class PlantConfig(_Validated):
+class PlantConfig(Validated):
     """What the simulated robot is, as against the controller's and the estimator's model of it.
 
     With ``appendage = "beam"`` the paper robot's appendage in the plant is a chain of ``beam_joints``
@@ -588,7 +417,7 @@ class PlantConfig(_Validated):
     SECTION: ClassVar[str] = "plant"
 
     appendage: PlantAppendage = "virtual-joint"
-    beam_joints: int = _num(
+    beam_joints: int = num(
         BEAM_JOINTS_DEFAULT,
         1,
         BEAM_JOINTS_MAX,
@@ -596,7 +425,7 @@ class PlantConfig(_Validated):
         f"paper robot, 2-4 per panel on a servicer; {BEAM_JOINTS_DEFAULT}: twice the N that converges against "
         "N = 8 (scripts/beam_convergence.py)",
     )
-    beam_damping_ratio: float | tuple[float, ...] = _num(
+    beam_damping_ratio: float | tuple[float, ...] = num(
         BEAM_DAMPING_RATIO,
         0.0,
         1.0,
@@ -613,17 +442,17 @@ class PlantConfig(_Validated):
 
 
 @dataclass(frozen=True)
-class TrialConfig(_Validated):
+class TrialConfig(Validated):
     """One trial of the paper's experiment (Sec. IV.C)."""
 
     robot: str = ""
     """A robot name of :mod:`spacebot.model.registry` (``paper``, ``orbit-panda``, ``orbit-ur5``) or a ``.urdf``
     file (with its companion file); empty: the paper's robot from ``urdf/``."""
     root: RootJoint = "free-flyer"
-    duration_s: float = _num(10.0, 0.0, 3600.0, lo_open=True, doc="length of the trial [s], at least one period")
-    control_period_s: float = _num(0.002, 1e-5, 0.1, doc="Δt of the control loop [s] (the paper: 2 ms)")
-    substeps: int = _num(1, 1, 100, doc="RK4 steps of the plant per control period")
-    initial_appendage_rad: float = _num(0.0, -0.5, 0.5, doc="initial virtual-joint angle φ_f(0) [rad] (the paper: 0)")
+    duration_s: float = num(10.0, 0.0, 3600.0, lo_open=True, doc="length of the trial [s], at least one period")
+    control_period_s: float = num(0.002, 1e-5, 0.1, doc="Δt of the control loop [s] (the paper: 2 ms)")
+    substeps: int = num(1, 1, 100, doc="RK4 steps of the plant per control period")
+    initial_appendage_rad: float = num(0.0, -0.5, 0.5, doc="initial virtual-joint angle φ_f(0) [rad] (the paper: 0)")
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
     sensors: SensorConfig = field(default_factory=SensorConfig)
@@ -674,79 +503,9 @@ class TrialConfig(_Validated):
         return round(self.duration_s / self.control_period_s)
 
 
-def to_dict(config: Any) -> dict[str, Any]:
-    """The config as plain data (for TOML-like files and the trial's ``meta``); inf is written ``"inf"``."""
-    out = dataclasses.asdict(config)
-    return cast(dict[str, Any], _plain(out))
-
-
-def _plain(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, tuple):
-        return [_plain(v) for v in value]
-    if isinstance(value, float) and math.isinf(value):
-        return "inf" if value > 0 else "-inf"
-    return value
-
-
-def from_dict(cls: type[T], data: dict[str, Any], prefix: str = "") -> T:
-    """Build (and so validate) the config dataclass ``cls`` from nested plain data; missing keys keep their
-    defaults, unknown keys are refused with the list of valid ones."""
-    if not isinstance(data, dict):
-        raise ParameterError(f"{prefix.rstrip('.') or 'config'} must be a table, got {data!r}")
-    hints = _type_hints(cast(type, cls))
-    names = {f.name for f in dataclasses.fields(cast(Any, cls))}
-    unknown = sorted(set(data) - names, key=str)
-    if unknown:
-        where = f" in {prefix.rstrip('.')}" if prefix else ""
-        hint = did_you_mean(str(unknown[0]), sorted(names), prefix + "{}")
-        raise ParameterError(f"unknown key {prefix}{unknown[0]}{hint}; valid keys{where}: " + ", ".join(sorted(names)))
-    kwargs: dict[str, Any] = {}
-    for key, value in data.items():
-        hint = hints[key]
-        if dataclasses.is_dataclass(hint):
-            kwargs[key] = from_dict(cast(type, hint), value, prefix=f"{prefix}{key}.")
-        elif hint is float and isinstance(value, str) and value in ("inf", "-inf"):
-            kwargs[key] = INF if value == "inf" else -INF
-        else:
-            kwargs[key] = value
-    return cls(**kwargs)
-
-
-def read_config_data(path: str | Path, what: str = "config file") -> dict[str, Any]:
-    """The plain data of a TOML file, not yet validated (see :func:`load_config`); ``what`` names it in errors."""
-    path = Path(path)
-    if not path.is_file():
-        raise ParameterError(f"{what} not found: {path}")
-    data = path.read_bytes()
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ParameterError(
-            f"{what} {path} is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start}); "
-            "TOML files are UTF-8: save it as UTF-8"
-        ) from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{path} is not valid TOML: {exc}") from exc
-
-
 def load_config(path: str | Path) -> TrialConfig:
     """Read a :class:`TrialConfig` from a TOML file (missing keys keep their defaults)."""
     return from_dict(TrialConfig, read_config_data(path))
-
-
-def flatten(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Nested plain data as dotted keys, ``{"controller": {"D_c": 2}}`` → ``{"controller.D_c": 2}``."""
-    out: dict[str, Any] = {}
-    for key, value in data.items():
-        if isinstance(value, dict):
-            out.update(flatten(value, f"{prefix}{key}."))
-        else:
-            out[f"{prefix}{key}"] = value
-    return out
 
 
 def with_overrides(config: TrialConfig, overrides: dict[str, Any]) -> TrialConfig:
@@ -761,7 +520,7 @@ def with_overrides(config: TrialConfig, overrides: dict[str, Any]) -> TrialConfi
     robot = overrides.get("robot", config.robot)
     if isinstance(robot, str) and robot != config.robot:
         data = to_dict(for_robot(config, robot))
-    _set_dotted(data, overrides)
+    set_dotted(data, overrides)
     return from_dict(TrialConfig, data)
 
 
@@ -789,7 +548,7 @@ def robot_config(name: str) -> TrialConfig:
     except SpacebotError as exc:  # an unknown name, a .urdf file without (or with a bad) companion
         raise ParameterError(f"robot = {name!r}: {exc}") from None
     data = to_dict(config)
-    _set_dotted(data, {**defaults, "robot": name}, where=f"robot = {name!r}: its trial_defaults")
+    set_dotted(data, {**defaults, "robot": name}, where=f"robot = {name!r}: its trial_defaults")
     try:
         return from_dict(TrialConfig, data)
     except ParameterError as exc:
@@ -811,25 +570,8 @@ def for_robot(config: TrialConfig, name: str) -> TrialConfig:
         own = flatten(to_dict(TrialConfig(robot=config.robot)))
     chosen = {k: v for k, v in flatten(to_dict(config)).items() if k != "robot" and own.get(k) != v}
     data = to_dict(robot_config(name))
-    _set_dotted(data, chosen, where="config")
+    set_dotted(data, chosen, where="config")
     return from_dict(TrialConfig, data)
-
-
-def _set_dotted(data: dict[str, Any], values: Mapping[str, Any], where: str | None = None) -> None:
-    """Write each ``dotted.key: value`` of ``values`` into the nested ``data`` (a config's :func:`to_dict`);
-    an unknown key is a ParameterError naming it (after ``where``, if given) with the valid keys there."""
-    prefix = f"{where}: " if where else ""
-    for dotted, value in values.items():
-        node = data
-        *parents, leaf = dotted.split(".")
-        for part in parents:
-            if not isinstance(node.get(part), dict):
-                raise ParameterError(f"{prefix}unknown key {dotted}: {part!r} is not a section")
-            node = node[part]
-        if leaf not in node:
-            hint = did_you_mean(leaf, sorted(node), ".".join([*parents, "{}"]))
-            raise ParameterError(f"{prefix}unknown key {dotted}{hint}; valid keys here: {', '.join(sorted(node))}")
-        node[leaf] = value
 
 
 def parse_override(text: str) -> tuple[str, Any]:
