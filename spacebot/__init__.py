@@ -38,6 +38,7 @@ from spacebot.model.registry import get_robot, list_robots
 from spacebot.model.robot import SpaceRobot, load_robot
 from spacebot.observer import ModalObserver, ObserverParams
 from spacebot.sim.config import TrialConfig, load_config, with_overrides
+from spacebot.sim.experiments import experiment, idealised, paper_experiment
 from spacebot.sim.meta import TrialMeta
 from spacebot.sim.run import run_trial
 from spacebot.sim.trajectory import QuinticProfile
@@ -98,8 +99,10 @@ __all__ = [
     "__version__",
     "beam_from_params",
     "coupled_dynamics",
+    "experiment",
     "fit_chain",
     "get_robot",
+    "idealised",
     "joint_stiffness",
     "list_robots",
     "load_config",
@@ -110,6 +113,7 @@ __all__ = [
     "null_space_gamma_gradient",
     "null_space_projector",
     "paper_claims",
+    "paper_experiment",
     "read_results",
     "run_sweep",
     "run_trial",
