@@ -62,7 +62,8 @@ nav:
   - API reference:
       - The public API: api/index.md
       - Model: api/model.md
-      - Dynamics, control, estimation: api/core.md
+      - Dynamics and estimation: api/core.md
+      - Control: api/control.md
       - Simulation: api/sim.md
       - Analysis: api/analysis.md
       - Viewer: api/viz.md
