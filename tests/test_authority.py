@@ -2,7 +2,8 @@
 
 γ(φ_m) is the null-space authority of :func:`spacebot.dynamics.null_space_authority`; ∇γ its gradient over
 the arm joints (:func:`spacebot.dynamics.null_space_gamma_gradient`); φ̈_a the term of
-:func:`spacebot.control.authority_acceleration` that ``controller.null_space = "authority"`` adds to eq. (18).
+:func:`spacebot.control.authority.authority_acceleration` that ``controller.null_space = "authority"`` adds to eq. (18)
+(:func:`spacebot.control.null_space.simultaneous_control`).
 """
 
 from __future__ import annotations
@@ -14,9 +15,16 @@ import pinocchio as pin
 import pytest
 
 import spacebot
-from spacebot import control
 from spacebot.analysis.authority import controller_model, gamma_along, min_gamma_after_t_f
-from spacebot.control import authority_acceleration, authority_damper, authority_weight, bandwidth_limited_gain
+from spacebot.control.authority import (
+    authority_acceleration,
+    authority_damper,
+    authority_gate,
+    authority_weight,
+    bandwidth_limited_gain,
+)
+from spacebot.control.null_space import simultaneous_control
+from spacebot.control.pinv import damped_pinv
 from spacebot.dynamics import (
     POSITION_ROWS,
     coupled_dynamics,
@@ -119,6 +127,36 @@ def test_authority_acceleration() -> None:
     assert authority_weight(0.0, 0.04) == 1.0 and authority_weight(-1.0, 0.04) == 1.0
 
 
+def test_authority_gate() -> None:
+    """g = clamp(r / r_0 − 1, 0, 1)²: off up to r_0, (r / r_0 − 1)² between, full from 2 r_0 on; r_0 = 0: always on."""
+    cfg = ControllerConfig(null_space="authority", authority_gate_radps=0.01)
+    assert authority_gate(0.0, cfg) == 0.0 and authority_gate(0.01, cfg) == 0.0
+    assert authority_gate(0.015, cfg) == pytest.approx(0.25, rel=1e-12)
+    assert authority_gate(0.02, cfg) == 1.0 and authority_gate(1.0, cfg) == 1.0
+    assert authority_gate(0.0, ControllerConfig(authority_gate_radps=0.0)) == 1.0
+
+
+def test_authority_null_space_keeps_the_end_point_task(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """Eq. (18)'s priority survives every extension at once (the authority term, the bound on D_c, the damper and the
+    relaxation): J_gm φ̇_m^d + J_gf φ̇_f = ẋ_e^d, i.e. what the extensions add lies in the null space of J_gm."""
+    cfg = ControllerConfig(
+        null_space="authority",
+        singular_value_threshold=0.0,
+        relaxation=True,
+        relaxation_gamma=0.5,
+        authority_gamma=1.0,
+        authority_gamma_floor=0.5,
+        authority_bandwidth_hz=0.5,
+    )
+    data, rows = robot.model.createData(), list(POSITION_ROWS)
+    for q in _states(robot, rng, 4):
+        dyn = coupled_dynamics(robot, q, rng.normal(size=robot.model.nv) * 0.1)
+        grad = null_space_gamma_gradient(robot, data, q)
+        phidot_m, phidot_f, xdot = rng.normal(size=3), rng.normal(size=1) * 0.1, rng.normal(size=2) * 0.01
+        cmd = simultaneous_control(dyn, phidot_m, phidot_f, xdot, 0.002, cfg, rows, rng.normal(size=3), grad)
+        np.testing.assert_allclose(dyn.J_gm[rows] @ cmd + dyn.J_gf[rows] @ phidot_f, xdot, atol=1e-12)
+
+
 @pytest.mark.parametrize(
     ("key", "value", "match"),
     [
@@ -200,13 +238,13 @@ def test_authority_keeps_the_suppression_on_the_paper_experiment() -> None:
 
 
 def test_projected_coupling_is_gamma(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
-    """For one appendage joint Ĥ_fm P Ĥ_fm⁺ = γ (P the exact projector): the reaction of eq. (16)'s projected
-    acceleration on the appendage is γ D_c φ̇_f, the identity :func:`bandwidth_limited_gain` rests on."""
+    """For one appendage joint Ĥ_fm P Ĥ_fm⁺ = γ (P the exact projector, Ĥ_fm⁺ numpy's): the reaction of eq. (16)'s
+    projected acceleration on the appendage is γ D_c φ̇_f, the identity :func:`bandwidth_limited_gain` rests on."""
     for q in _states(robot, rng, 5):
         dyn = coupled_dynamics(robot, q, np.zeros(robot.model.nv))
         P = null_space_projector(dyn.J_gm[list(POSITION_ROWS)])
         h = dyn.H_hat_fm
-        coupling = float((h @ P @ control.suppression_pinv(h))[0, 0])
+        coupling = float((h @ P @ np.linalg.pinv(h))[0, 0])
         assert 1e-4 < coupling < 1.0
         assert coupling == pytest.approx(null_space_gamma(h, P), rel=1e-10)
 
@@ -227,25 +265,42 @@ def test_bandwidth_limited_gain() -> None:
         ControllerConfig(authority_bandwidth_hz=0.0)
 
 
+def _null_space_loop_rate(dyn: object, cfg: ControllerConfig, rng: np.random.Generator) -> tuple[float, float]:
+    """(γ, the suppression loop's rate in eq. (18)'s null space) read off the configured law's command: the reaction
+    of its null-space part on the appendage per unit φ̇_f, Ĥ_fm N Nᵀ ∂φ̇_m^d/∂φ̇_f / Δt = γ D_c (N the null-space
+    basis of J_gm from the SVD, the command affine in φ̇_f), over Ĥ_f [1/s]; γ of N."""
+    J = dyn.J_gm[list(POSITION_ROWS)]  # type: ignore[attr-defined]
+    h, H_f = dyn.H_hat_fm, float(dyn.H_hat_f[0, 0])  # type: ignore[attr-defined]
+    N = np.linalg.svd(J)[2][2:].T
+    phidot_m, xdot, dt = rng.normal(size=3), np.array([0.01, -0.02]), 0.002
+
+    def command(phidot_f: float) -> np.ndarray:
+        return simultaneous_control(dyn, phidot_m, np.array([phidot_f]), xdot, dt, cfg, phiddot_a=np.zeros(3))  # type: ignore[arg-type]
+
+    reaction = float((h @ N @ N.T @ (command(0.2) - command(0.0)))[0]) / (0.2 * dt)
+    return float(np.trace(h @ N @ N.T @ h.T) / np.trace(h @ h.T)), reaction / H_f
+
+
 def test_bandwidth_bound_only_in_the_authority_null_space(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
-    """eq. (18) with null_space = authority (k_a = 0) uses the bounded D_c; with paper the configured one."""
-    q = _states(robot, rng, 1)[0]
-    dyn = coupled_dynamics(robot, q, np.zeros(robot.model.nv))
-    phidot_m, phidot_f, xdot = rng.normal(size=3), np.array([0.2]), np.array([0.01, -0.02])
-    paper = ControllerConfig(D_c=50.0)
-    bounded = ControllerConfig(D_c=50.0, null_space="authority", authority_gain_radps2=0.0)
-    lower = ControllerConfig(D_c=bandwidth_limited_gain(dyn.H_hat_f, _law_gamma(dyn, bounded), bounded))
-    assert lower.D_c < 50.0
-    dt = 0.002
-    got = control.simultaneous_control(dyn, phidot_m, phidot_f, xdot, dt, bounded, phiddot_a=np.zeros(3))
-    np.testing.assert_allclose(got, control.simultaneous_control(dyn, phidot_m, phidot_f, xdot, dt, lower), rtol=1e-12)
-    assert np.abs(got - control.simultaneous_control(dyn, phidot_m, phidot_f, xdot, dt, paper)).max() > 1e-6
+    """The suppression loop's rate in eq. (18)'s null space, γ D_c / Ĥ_f read off the command: with null_space =
+    authority (k_a = 0) 2π f_s where γ D_c / Ĥ_f would pass it; with the paper's null space γ D_c / Ĥ_f unbounded."""
+    common = {"D_c": 50.0, "singular_value_threshold": 0.0, "authority_gain_radps2": 0.0}
+    bounded = ControllerConfig(**common, null_space="authority", authority_bandwidth_hz=1.0)  # type: ignore[arg-type]
+    paper = ControllerConfig(**common)  # type: ignore[arg-type]
+    for q in _states(robot, rng, 4):
+        dyn = coupled_dynamics(robot, q, np.zeros(robot.model.nv))
+        gamma, rate = _null_space_loop_rate(dyn, bounded, rng)
+        H_f = float(dyn.H_hat_f[0, 0])
+        assert gamma * 50.0 / H_f > 2 * np.pi, "the bound would not act"
+        assert rate == pytest.approx(2 * np.pi * 1.0, rel=1e-9)
+        _, free = _null_space_loop_rate(dyn, paper, rng)
+        assert free == pytest.approx(gamma * 50.0 / H_f, rel=1e-9)
 
 
 def _law_gamma(dyn: object, cfg: ControllerConfig) -> float:
     """γ with the law's damped projector, as simultaneous_control evaluates it."""
     J = dyn.J_gm[list(POSITION_ROWS)]  # type: ignore[attr-defined]
-    P = null_space_projector(J, control.damped_pinv(J, cfg.singular_value_threshold, cfg.max_damping))
+    P = null_space_projector(J, damped_pinv(J, cfg.singular_value_threshold, cfg.max_damping))
     return null_space_gamma(dyn.H_hat_fm, P)  # type: ignore[attr-defined]
 
 
@@ -273,7 +328,7 @@ def test_bandwidth_bound_twin(robot: spacebot.SpaceRobot, rng: np.random.Generat
         got = laws.simultaneous(
             dyn.J_gm[rows], dyn.J_gf[rows], dyn.H_hat_fm, dyn.c_hat_f, phidot_m, phidot_f, xdot, extra, dyn.H_hat_f
         )
-        ref = control.simultaneous_control(dyn, phidot_m, phidot_f, xdot, 0.002, cfg, rows, extra)
+        ref = simultaneous_control(dyn, phidot_m, phidot_f, xdot, 0.002, cfg, rows, extra)
         np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12)
 
 
@@ -370,9 +425,9 @@ def test_damper_twin(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> No
         )
         args = (dyn.J_gm[rows], dyn.J_gf[rows], dyn.H_hat_fm, dyn.c_hat_f, phidot_m, phidot_f, xdot, extra, dyn.H_hat_f)
         got = laws.simultaneous(*args, grad)
-        want = control.simultaneous_control(dyn, phidot_m, phidot_f, xdot, 0.002, cfg, rows, extra, grad)
+        want = simultaneous_control(dyn, phidot_m, phidot_f, xdot, 0.002, cfg, rows, extra, grad)
         np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
-        undamped = control.simultaneous_control(dyn, phidot_m, phidot_f, xdot, 0.002, cfg, rows, extra)
+        undamped = simultaneous_control(dyn, phidot_m, phidot_f, xdot, 0.002, cfg, rows, extra)
         acted += bool(np.abs(want - undamped).max() > 1e-6)
     assert acted >= 2, "the damper acted in too few cases to compare the engines"
 

@@ -1,4 +1,5 @@
-"""The control laws against their equations' defining properties (eq. 12-18, 25), and the bounded pseudo-inverses."""
+"""The paper's laws against their equations' defining properties (eq. 12-18, 25), the bounded pseudo-inverses,
+and the controller's model state."""
 
 from __future__ import annotations
 
@@ -7,37 +8,30 @@ import pinocchio as pin
 import pytest
 
 import spacebot
-from spacebot.control import (
-    ControlInput,
-    Controller,
-    damped_pinv,
+from spacebot.control import null_space
+from spacebot.control.controller import ControlInput, Controller
+from spacebot.control.laws import (
+    end_point_task,
     rigid_control,
-    row_pinv,
     simultaneous_control,
+    suppression_acceleration,
     suppression_control,
+    task_index,
 )
+from spacebot.control.pinv import damped_pinv, row_pinv
 from spacebot.dynamics import coupled_dynamics, null_space_authority, null_space_gamma, null_space_projector
-from spacebot.sim.config import ControllerConfig
+from spacebot.sim.config import ControllerConfig, ServoConfig
+from spacebot.sim.plant import Plant
 from tests.conftest import random_state
 
 DT = 0.002
 ROWS = [0, 1]
 
 
-def _case(robot: spacebot.SpaceRobot, rng: np.random.Generator):
+def _case(robot: spacebot.SpaceRobot, rng: np.random.Generator):  # type: ignore[no-untyped-def]
     q, v = random_state(robot, rng)
     dyn = coupled_dynamics(robot, q, v, zero_momentum=True)
     return dyn, v[robot.arm_v], v[robot.app_v]
-
-
-def test_simultaneous_tracks_end_point_velocity(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
-    """Eq. (18): J_gm φ̇_m^d + J_gf φ̇_f = ẋ_e^d, whatever the null-space term does."""
-    cfg = ControllerConfig(singular_value_threshold=0.0)
-    for _ in range(20):
-        dyn, phidot_m, phidot_f = _case(robot, rng)
-        xdot = rng.uniform(-0.1, 0.1, 2)
-        cmd = simultaneous_control(dyn, phidot_m, phidot_f, xdot, DT, cfg)
-        np.testing.assert_allclose(dyn.J_gm[ROWS] @ cmd + dyn.J_gf[ROWS] @ phidot_f, xdot, atol=1e-12)
 
 
 def _null_space_basis(J: np.ndarray) -> np.ndarray:
@@ -47,11 +41,37 @@ def _null_space_basis(J: np.ndarray) -> np.ndarray:
     return Vt[rank:].T
 
 
-def _eq17_one_joint(dyn, phidot_m: np.ndarray, phidot_f: np.ndarray, cfg: ControllerConfig) -> np.ndarray:
+def _eq17_one_joint(dyn, phidot_m: np.ndarray, phidot_f: np.ndarray, cfg: ControllerConfig) -> np.ndarray:  # type: ignore[no-untyped-def]
     """Eq. (16)-(17) written out for one appendage joint: Ĥ_fm⁺ = Ĥ_fmᵀ / |Ĥ_fm|²."""
     h = dyn.H_hat_fm[0]
     accel = h / (h @ h) * (cfg.D_c * phidot_f[0] - dyn.c_hat_f[0]) - cfg.D_q * phidot_m
     return phidot_m + DT * accel
+
+
+def test_end_point_task_is_eq12(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """Eq. (12)'s parts: the task's rate realises J_gm φ̇_m = ẋ_e^d − J_gf φ̇_f with the least norm (no component
+    in the null space of J_gm, from the SVD), and J_gm P = 0 (any ζ through P leaves the end point alone)."""
+    cfg = ControllerConfig(singular_value_threshold=0.0)
+    for _ in range(10):
+        dyn, _, phidot_f = _case(robot, rng)
+        xdot = rng.uniform(-0.1, 0.1, 2)
+        task = end_point_task(dyn, phidot_f, xdot, cfg)
+        J_gm = dyn.J_gm[ROWS]
+        np.testing.assert_allclose(J_gm @ task.rate, xdot - dyn.J_gf[ROWS] @ phidot_f, atol=1e-12)
+        N = _null_space_basis(J_gm)
+        np.testing.assert_allclose(N.T @ task.rate, 0.0, atol=1e-12)
+        np.testing.assert_allclose(J_gm @ task.projector, 0.0, atol=1e-12)
+        np.testing.assert_allclose(task.projector, N @ N.T, atol=1e-12)
+
+
+def test_simultaneous_tracks_end_point_velocity(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """Eq. (18), primary task: J_gm φ̇_m^d + J_gf φ̇_f = ẋ_e^d, whatever the null-space term does."""
+    cfg = ControllerConfig(singular_value_threshold=0.0)
+    for _ in range(20):
+        dyn, phidot_m, phidot_f = _case(robot, rng)
+        xdot = rng.uniform(-0.1, 0.1, 2)
+        cmd = simultaneous_control(dyn, phidot_m, phidot_f, xdot, DT, cfg)
+        np.testing.assert_allclose(dyn.J_gm[ROWS] @ cmd + dyn.J_gf[ROWS] @ phidot_f, xdot, atol=1e-12)
 
 
 def test_simultaneous_null_space_term_is_eq17_projected(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
@@ -93,15 +113,44 @@ def test_suppression_realises_eq14(robot: spacebot.SpaceRobot, rng: np.random.Ge
         assert np.linalg.matrix_rank(np.vstack([dyn.H_hat_fm, accel])) == 1
 
 
+def test_suppression_damps_the_appendage(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """Eq. (16)'s acceleration (D_q = 0) prescribed on the full free-floating robot (the plant's eq. 4: RNEA and
+    CRBA, the base free, eq. 5 on the appendage) gives eq. (15): Ĥ_f φ̈_f + (D_c + D_f) φ̇_f + K_f φ_f = 0, so the
+    appendage's energy ½ Ĥ_f φ̇_f² + ½ K_f φ_f² changes at the rate −(D_c + D_f) φ̇_f², faster than with D_c = 0."""
+    plant = Plant(robot, ServoConfig(), DT)
+    K_f, D_f = robot.stiffness[0], robot.damping[0]
+    for _ in range(10):
+        q, v = random_state(robot, rng)
+        dyn = coupled_dynamics(robot, q, v, zero_momentum=True)  # the state: its base rate from zero momentum
+        phi_f, phidot_f = q[robot.app_q], dyn.v[robot.app_v]
+        power = {}
+        for D_c in (0.0, 5.0):
+            a_m = suppression_acceleration(dyn, dyn.v[robot.arm_v], phidot_f, ControllerConfig(D_c=D_c, D_q=0.0))
+            a, _ = plant.accelerations(q, dyn.v, a_m)
+            np.testing.assert_array_equal(a[robot.arm_v], a_m)  # no torque limit changed the prescribed motion
+            residual = dyn.H_hat_f @ a[robot.app_v] + (D_c + D_f) * phidot_f + K_f * phi_f
+            np.testing.assert_allclose(residual, 0.0, atol=1e-10)
+            power[D_c] = float(phidot_f @ (dyn.H_hat_f @ a[robot.app_v] + K_f * phi_f))
+            assert power[D_c] == pytest.approx(-(D_c + D_f) * float(phidot_f @ phidot_f), rel=1e-8, abs=1e-14)
+        assert power[5.0] < power[0.0] <= 0.0
+
+
 def test_joint_damping_slows_the_arm(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
-    dyn, phidot_m, _ = _case(robot, rng)
+    """Eq. (16)'s −D_q φ̇_m: the arm rates that do not reach the appendage (the null space of Ĥ_fm, from the SVD)
+    are scaled by 1 − Δt D_q over one period of eq. (17); along Ĥ_fm eq. (14) holds with the damping added."""
     cfg = ControllerConfig(D_c=0.0, D_q=1.0)
-    no_damping = suppression_control(dyn, phidot_m, np.zeros(1), DT, ControllerConfig(D_c=0.0, D_q=0.0))
-    cmd = suppression_control(dyn, phidot_m, np.zeros(1), DT, cfg)
-    np.testing.assert_allclose(cmd, no_damping - DT * cfg.D_q * phidot_m, atol=1e-14)
+    for _ in range(10):
+        dyn, phidot_m, _ = _case(robot, rng)
+        cmd = suppression_control(dyn, phidot_m, np.zeros(1), DT, cfg)
+        N = _null_space_basis(dyn.H_hat_fm)
+        assert N.shape == (3, 2)
+        np.testing.assert_allclose(N.T @ cmd, (1.0 - DT * cfg.D_q) * (N.T @ phidot_m), rtol=1e-12, atol=1e-15)
+        assert np.linalg.norm(N.T @ cmd) < np.linalg.norm(N.T @ phidot_m)
+        accel = (cmd - phidot_m) / DT
+        np.testing.assert_allclose(dyn.H_hat_fm @ accel, -dyn.c_hat_f - cfg.D_q * dyn.H_hat_fm @ phidot_m, rtol=1e-9)
 
 
-def test_rigid_control_eq25(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+def test_rigid_control_eq25(robot: spacebot.SpaceRobot) -> None:
     rigid = robot.locked()
     q = rigid.initial_configuration()
     dyn = coupled_dynamics(rigid, q, np.zeros(rigid.model.nv))
@@ -149,20 +198,34 @@ def test_damped_pinv_is_damped_least_squares(rng: np.random.Generator) -> None:
 
 
 def test_relaxation_fades_the_null_space_term(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
-    """Lower-priority relaxation: with relaxation_gamma = 1 the null-space term is scaled by γ, the
-    trace form tr(Ĥ_fm N Nᵀ Ĥ_fmᵀ) / tr(Ĥ_fm Ĥ_fmᵀ) with N the SVD's null-space basis; the task is kept."""
+    """Lower-priority relaxation: with relaxation_gamma = 1 the null-space component of the command is eq. (17)'s
+    (written out) scaled by γ, the trace form tr(Ĥ_fm N Nᵀ Ĥ_fmᵀ) / tr(Ĥ_fm Ĥ_fmᵀ) with N the SVD's null-space
+    basis; the end-point task is kept."""
+    cfg = ControllerConfig(D_c=5.0, singular_value_threshold=0.0, relaxation=True, relaxation_gamma=1.0)
+    for _ in range(5):
+        dyn, phidot_m, phidot_f = _case(robot, rng)
+        xdot = rng.uniform(-0.1, 0.1, 2)
+        relaxed = null_space.simultaneous_control(dyn, phidot_m, phidot_f, xdot, DT, cfg)
+        J = dyn.J_gm[ROWS]
+        N = _null_space_basis(J)
+        h = dyn.H_hat_fm
+        gamma = np.trace(h @ N @ N.T @ h.T) / np.trace(h @ h.T)
+        assert 0.0 < gamma < 1.0
+        zeta = _eq17_one_joint(dyn, phidot_m, phidot_f, cfg)
+        np.testing.assert_allclose(N.T @ relaxed, gamma * (N.T @ zeta), rtol=1e-10, atol=1e-14)
+        np.testing.assert_allclose(J @ relaxed + dyn.J_gf[ROWS] @ phidot_f, xdot, atol=1e-12)
+
+
+def test_paper_null_space_is_the_paper_law(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
+    """With the paper's null space and no relaxation, eq. (18) as configured is eq. (18) as the paper writes it."""
+    cfg = ControllerConfig()
+    assert cfg.null_space == "paper" and not cfg.relaxation
     dyn, phidot_m, phidot_f = _case(robot, rng)
-    base = ControllerConfig(D_c=5.0, singular_value_threshold=0.0)
-    full = simultaneous_control(dyn, phidot_m, phidot_f, np.zeros(2), DT, base)
-    relaxed = simultaneous_control(dyn, phidot_m, phidot_f, np.zeros(2), DT, ControllerConfig(
-        D_c=5.0, singular_value_threshold=0.0, relaxation=True, relaxation_gamma=1.0))  # fmt: skip
-    J = dyn.J_gm[ROWS]
-    N = _null_space_basis(J)
-    h = dyn.H_hat_fm
-    gamma = np.trace(h @ N @ N.T @ h.T) / np.trace(h @ h.T)
-    assert 0.0 < gamma < 1.0
-    np.testing.assert_allclose(N.T @ relaxed, gamma * (N.T @ full), rtol=1e-10, atol=1e-14)
-    np.testing.assert_allclose(J @ relaxed, J @ full, atol=1e-12)  # the primary task is untouched
+    xdot = rng.uniform(-0.1, 0.1, 2)
+    np.testing.assert_array_equal(
+        null_space.simultaneous_control(dyn, phidot_m, phidot_f, xdot, DT, cfg),
+        simultaneous_control(dyn, phidot_m, phidot_f, xdot, DT, cfg),
+    )
 
 
 def test_null_space_gamma_is_the_trace_form(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
@@ -195,9 +258,19 @@ def test_controller_uses_the_equilibrium_model(robot: spacebot.SpaceRobot) -> No
         ctrl.model_state(short)
 
 
+def test_controller_clips_the_command(robot: spacebot.SpaceRobot) -> None:
+    """Every commanded rate is bounded by max_command_radps; a NaN passes through (the loop stops on it)."""
+    cfg = ControllerConfig(max_command_radps=0.05)
+    ctrl = Controller(robot, cfg, DT)
+    inp = ControlInput(np.zeros(3), robot.initial_arm_angles_rad, np.zeros(3), np.zeros(1), np.array([5.0, -5.0]))
+    cmd = ctrl.command(inp)
+    assert np.abs(cmd).max() == pytest.approx(0.05) and ctrl.last_command is cmd
+    dyn = ctrl.dynamics(inp)
+    assert np.isnan(ctrl.law(dyn, inp._replace(xdot_des=np.array([np.nan, 0.0])))).any()
+
+
 def test_task_rows_select_the_controlled_rows(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> None:
     """A contiguous task is a slice (a view), any other a list; bad rows are refused with the rule."""
-    from spacebot.control import task_index
     from spacebot.errors import ParameterError
 
     assert task_index((0, 1)) == slice(0, 2) and task_index((0, 1, 2, 3, 4, 5)) == slice(0, 6)

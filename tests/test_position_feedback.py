@@ -1,6 +1,6 @@
 """End-point position feedback (``controller.position_gain_per_s``) and the motion capture it reads.
 
-The law is given ẋ_e^d + K_p (x_e^d − x̂_e) (:func:`spacebot.control.position_feedback`), x̂_e the control
+The law is given ẋ_e^d + K_p (x_e^d − x̂_e) (:func:`spacebot.control.end_point_feedback.position_feedback`), x̂_e the control
 model's end point at the motion capture's base pose and the encoders' φ_m (:meth:`Controller.end_point`).
 """
 
@@ -13,7 +13,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from spacebot.control import position_feedback
+from spacebot.control.controller import Controller
+from spacebot.control.end_point_feedback import position_feedback
 from spacebot.errors import ParameterError
 from spacebot.sim import engine
 from spacebot.sim.build import build_trial
@@ -94,8 +95,6 @@ def test_position_feedback_rows() -> None:
 def test_end_point_is_the_plants_at_the_true_pose(robot, rng) -> None:  # type: ignore[no-untyped-def]
     """At the true base pose and φ_m (φ_f = 0) the control model's x̂_e is the plant's end point, for a
     random configuration (the model's kinematics are the robot's), on both roots."""
-    from spacebot.control import Controller
-
     config = TrialConfig()
     for root in ("free-flyer", "planar"):
         s = build_trial(with_overrides(config, {"root": root}))

@@ -19,7 +19,10 @@ import numpy as np
 import pytest
 
 import spacebot
-from spacebot import control
+from spacebot.control.authority import authority_gate
+from spacebot.control.controller import ControlInput
+from spacebot.control.null_space import simultaneous_control
+from spacebot.control.reactionless import reactionless_control
 from spacebot.dynamics import CoupledDynamics, coupled_dynamics, null_space_gamma, null_space_projector
 from spacebot.errors import ParameterError
 from spacebot.sim import engine
@@ -36,9 +39,9 @@ ROWS = [0, 1]
 """The paper's task rows (x_e, y_e)."""
 
 
-def damped_gamma(H_fm: np.ndarray, J_gm: np.ndarray, cfg: Any) -> float:
-    """γ of the law's own (damped) task projector."""
-    return null_space_gamma(H_fm, null_space_projector(J_gm, control.damped_pinv(J_gm, cfg.singular_value_threshold)))
+def task_gamma(H_fm: np.ndarray, J_gm: np.ndarray) -> float:
+    """γ of the task's exact projector (J_gm⁺ numpy's: the law's own where J_gm is away from its singularities)."""
+    return null_space_gamma(H_fm, null_space_projector(J_gm))
 
 
 def check_step(
@@ -63,11 +66,11 @@ def check_step(
     assert np.linalg.norm(task - xdot) <= TOL * (np.linalg.norm(J_gm) * np.linalg.norm(cmd) + np.linalg.norm(xdot))
     h_d = np.zeros(H_fm.shape[0])
     scale = np.linalg.norm(H_fm) * np.linalg.norm(cmd) + np.linalg.norm(h_d)
-    gamma = damped_gamma(H_fm, J_gm, cfg)
+    gamma = task_gamma(H_fm, J_gm)
     if gamma >= cfg.relaxation_gamma:
         assert np.linalg.norm(H_fm @ cmd - h_d) <= TOL * scale
         return True
-    primary = control.damped_pinv(J_gm, cfg.singular_value_threshold) @ (xdot - J_gf @ phidot_f)
+    primary = np.linalg.pinv(J_gm) @ (xdot - J_gf @ phidot_f)
     e = h_d - H_fm @ primary
     want = -(1.0 - gamma / cfg.relaxation_gamma) * e
     assert np.linalg.norm(H_fm @ cmd - h_d - want) <= TOL * (scale + np.linalg.norm(e))
@@ -88,7 +91,7 @@ def test_coupling_and_task_at_random_states(root: str, rng: np.random.Generator)
         if np.linalg.svd(J_gm, compute_uv=False)[-1] < cfg.singular_value_threshold:
             continue  # a kinematic singularity of the task: eq. (12) itself is damped there
         ref, phidot_f, xdot = rng.uniform(-0.3, 0.3, 3), v[robot.app_v], rng.uniform(-0.1, 0.1, 2)
-        cmd = control.reactionless_control(dyn, ref, phidot_f, xdot, True, dt, cfg)
+        cmd = reactionless_control(dyn, ref, phidot_f, xdot, True, dt, cfg)
         exact += check_step(dyn.H_hat_fm, dyn.c_hat_f, J_gm, J_gf, phidot_f, xdot, cmd, cfg)
     assert exact >= 10, f"only {exact} states had γ ≥ γ_0"
 
@@ -103,10 +106,10 @@ def test_after_the_move_the_law_is_eq18(null_space: str, robot: spacebot.SpaceRo
         dyn = coupled_dynamics(robot, q, v, zero_momentum=True)
         ref, phidot_f, xdot = rng.uniform(-0.3, 0.3, 3), v[robot.app_v], rng.uniform(-0.1, 0.1, 2)
         extra = rng.uniform(-2.0, 2.0, 3) if null_space == "authority" else None
-        want = control.simultaneous_control(dyn, ref, phidot_f, xdot, dt, cfg, ROWS, extra)
-        got = control.reactionless_control(dyn, ref, phidot_f, xdot, False, dt, cfg, ROWS, extra)
+        want = simultaneous_control(dyn, ref, phidot_f, xdot, dt, cfg, ROWS, extra)
+        got = reactionless_control(dyn, ref, phidot_f, xdot, False, dt, cfg, ROWS, extra)
         assert np.linalg.norm(got - want) <= 1e-12 * np.linalg.norm(want)
-        moving = control.reactionless_control(dyn, ref, phidot_f, xdot, True, dt, cfg, ROWS)
+        moving = reactionless_control(dyn, ref, phidot_f, xdot, True, dt, cfg, ROWS)
         assert np.linalg.norm(moving - want) > 1e-6 * np.linalg.norm(want)
 
 
@@ -114,7 +117,7 @@ def test_coupling_and_task_at_every_step_of_the_default_experiment() -> None:
     """The controller held over a trial of the default experiment (beam plant, velocity-loop servo, lab
     sensors, the authority null space): at every step of the move the command meets the task and the coupling
     identity on the control model, exact before the move has brought the arm near the conflict (the first
-    second); at every step after it the command is simultaneous_control's with the held authority term."""
+    second); at every step after it the command is simultaneous_control's with the held authority term, gated."""
     config = with_overrides(robot_config("paper"), {"controller.kind": "reactionless", "duration_s": 4.0})
     assert config.controller.null_space == "authority" and config.controller.rate_reference == "command"
     s = build_trial(config)
@@ -123,7 +126,7 @@ def test_coupling_and_task_at_every_step_of_the_default_experiment() -> None:
     after: list[float] = []  # |command − eq. (18)'s| / |eq. (18)'s| after the move
     law = ctrl.law
 
-    def recorded(dyn: CoupledDynamics, inp: control.ControlInput) -> np.ndarray:
+    def recorded(dyn: CoupledDynamics, inp: ControlInput) -> np.ndarray:
         ref = ctrl.reference_rate(inp.phidot_m).copy()
         cmd = law(dyn, inp)
         if inp.moving:
@@ -131,8 +134,9 @@ def test_coupling_and_task_at_every_step_of_the_default_experiment() -> None:
             steps.append((*blocks, inp.phidot_f.copy(), inp.xdot_des.copy(), cmd.copy()))
         else:
             held = ctrl._held_authority
-            assert held is not None  # eq. (18) with the held authority term, without the damper
-            want = control.simultaneous_control(dyn, ref, inp.phidot_f, inp.xdot_des, dt, cfg, ROWS, held.acceleration)
+            assert held is not None  # eq. (18) with the held authority term, gated, without the damper
+            a = authority_gate(math.sqrt(ctrl.vibration_ms), cfg) * held.acceleration
+            want = simultaneous_control(dyn, ref, inp.phidot_f, inp.xdot_des, dt, cfg, ROWS, a)
             assert np.abs(want).max() < cfg.max_command_radps
             after.append(float(np.linalg.norm(cmd - want) / np.linalg.norm(want)))
         return cmd
@@ -168,7 +172,7 @@ def test_fallback_is_bounded_near_a_conflict(robot: spacebot.SpaceRobot) -> None
         H_hat = dyn.H_hat.copy()
         H_hat[3:, :3], H_hat[:3, 3:] = H_fm, H_fm.T
         near = dataclasses.replace(dyn, H_hat=H_hat)
-        cmd = control.reactionless_control(near, np.zeros(3), phidot_f, xdot, True, dt, cfg)
+        cmd = reactionless_control(near, np.zeros(3), phidot_f, xdot, True, dt, cfg)
         assert np.linalg.norm(J_gm @ cmd - xdot) <= TOL * np.linalg.norm(xdot)
         e = float(np.linalg.norm(H_fm @ primary))
         bound = np.linalg.norm(primary) + e / (math.sqrt(cfg.relaxation_gamma) * np.linalg.norm(H_fm))
@@ -245,7 +249,7 @@ def core():  # type: ignore[no-untyped-def]
 
 @pytest.mark.parametrize("gamma_0", [0.01, 0.9])  # the second puts most states in the fallback band
 def test_compiled_law_is_the_python_one(gamma_0: float, core, robot, rng: np.random.Generator) -> None:  # type: ignore[no-untyped-def]
-    """Laws.reactionless (C++) is control.reactionless_control, in both phases, inside and outside the band."""
+    """Laws.reactionless (C++) is reactionless_control, in both phases, inside and outside the band."""
     cfg = ControllerConfig(
         kind="reactionless", relaxation_gamma=gamma_0, D_q=0.7, null_space="authority", authority_bandwidth_hz=1.0
     )
@@ -258,7 +262,7 @@ def test_compiled_law_is_the_python_one(gamma_0: float, core, robot, rng: np.ran
         extra = rng.uniform(-2.0, 2.0, 3)
         for moving in (True, False):
             a = None if moving else extra
-            want = control.reactionless_control(dyn, ref, phidot_f, xdot, moving, dt, cfg, ROWS, a)
+            want = reactionless_control(dyn, ref, phidot_f, xdot, moving, dt, cfg, ROWS, a)
             blocks = (dyn.J_gm[ROWS], dyn.J_gf[ROWS], dyn.H_hat_fm, dyn.c_hat_f, ref, phidot_f, xdot, moving)
             got = laws.reactionless(*blocks, np.zeros(0) if a is None else a, dyn.H_hat_f)
             assert np.linalg.norm(got - want) <= TOL * np.linalg.norm(want)
