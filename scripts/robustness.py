@@ -42,10 +42,9 @@ import numpy as np
 from spacebot.analysis.authority import controller_model, min_gamma_after_t_f
 from spacebot.analysis.claims import format_claim
 from spacebot.analysis.clearance import trial_clearance
-from spacebot.analysis.gain_map import GAMMA_FLOOR, GOAL_BOUND_M, TIP_RATIO_BOUND
+from spacebot.analysis.gain_map import GAMMA_FLOOR, GOAL_BOUND_M, TIP_RATIO_BOUND, TargetResult
 from spacebot.analysis.metrics import trial_metrics
 from spacebot.analysis.plots import _new_figure, save_figure
-from spacebot.analysis.verdict import TargetResult
 from spacebot.apps.arg_types import finite_number
 from spacebot.apps.command import run_command
 from spacebot.files import write_text_atomic

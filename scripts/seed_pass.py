@@ -1,8 +1,9 @@
 """How often the paper's experiment meets every claim and target, over sensor seeds, for each null space of (ii).
 
 Each seed is one ``spacebot compare``: (i) rigid, (ii) simultaneous and the rest trial on the default experiment
-(the beam plant, the velocity-loop servo, the lab sensors drawn from that seed), judged as ``compare`` judges it
-(the claims of Sec. IV.D, the clearance, the default experiment's targets: :mod:`spacebot.analysis.verdict`).
+(the beam plant, the velocity-loop servo, the lab sensors drawn from that seed), judged by the verdict of the
+acceptance tests (``tests/acceptance/targets.py``: the claims of Sec. IV.D, the default experiment's targets and the
+bodies' clearance).
 (ii) runs with each null space of ``--null-spaces``: eq. (18) as the paper writes it (``paper``) and with the
 authority term (``authority``, the experiment's default). The table gives the passes, the pass fraction with
 its 95 % Wilson interval (``scipy.stats.binomtest``), and how often each claim or target failed.
@@ -16,12 +17,14 @@ from __future__ import annotations
 
 import argparse
 import csv
+import importlib.util
 import os
 import sys
 from collections import Counter
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -29,7 +32,6 @@ from scipy.stats import binomtest
 from tqdm import tqdm
 
 from spacebot.analysis.claims import rest_trial_config
-from spacebot.analysis.verdict import KINDS, experiment_verdict
 from spacebot.apps.arg_types import whole_number
 from spacebot.apps.command import run_command
 from spacebot.files import write_atomic
@@ -43,6 +45,24 @@ from spacebot.sim.trial import TrialDiverged
 PROG = "seed_pass"
 """The script's name in its error lines."""
 NULL_SPACES = ("authority", "paper")
+ACCEPTANCE = Path(__file__).resolve().parent.parent / "tests" / "acceptance" / "targets.py"
+"""The acceptance bars and the verdict of one experiment, which the acceptance tests hold the experiment to."""
+
+
+def _acceptance() -> ModuleType:
+    """``tests/acceptance/targets.py`` as a module (registered in ``sys.modules``: its dataclasses look it up)."""
+    name = "spacebot_acceptance_targets"
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(name, ACCEPTANCE)
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+    return sys.modules[name]
+
+
+KINDS: tuple[str, ...] = _acceptance().KINDS
+"""The two experiments of the paper, (i) and (ii), by ``controller.kind``."""
 
 
 def seed_configs(overrides: dict[str, Any], null_space: str, seed: int) -> dict[str, TrialConfig]:
@@ -70,7 +90,7 @@ def judge_seed(null_space: str, seed: int, configs: dict[str, TrialConfig]) -> d
     except TrialDiverged as exc:
         return {**row, "passed": False, "failed": f"diverged: {exc}", "tip_ratio": float("nan")}
     plants = {kind: plant_robot(configs[kind], robot) for kind in KINDS}
-    verdict = experiment_verdict(trials, rest, plants)
+    verdict = _acceptance().experiment_verdict(trials, rest, plants)
     m = verdict.metrics
     return {
         **row,

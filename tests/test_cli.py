@@ -13,7 +13,6 @@ import spacebot
 from spacebot.analysis.claims import claim_mark, paper_claims, rest_trial_config
 from spacebot.analysis.clearance import trial_clearance
 from spacebot.analysis.metrics import trial_metrics
-from spacebot.analysis.verdict import DEFAULT_TARGETS, IDEAL_TARGETS, evaluate_targets
 from spacebot.apps.cli import _config_from, build_parser, main
 from spacebot.sim.config import IDEAL_OVERRIDES, TrialConfig, robot_config, with_overrides
 from spacebot.sim.run import run_trial
@@ -37,8 +36,8 @@ def test_report(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_compare_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """The default ``compare`` is the experiment as the paper ran it: beam plant, a servo that lags, lab sensors;
-    its first line says so, and the report is the saved logs' metrics, claims and targets."""
+    """The default ``compare`` is the experiment as the paper ran it: beam plant, a geared servo's velocity loop, lab
+    sensors; its first line says so, and the report is the saved logs' metrics and claims, and no target."""
     assert main(["compare", "--duration", "4", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     first = out.splitlines()[0]
@@ -49,7 +48,7 @@ def test_compare_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixture
         "command, D_c = 5, D_q = 1, φ̇_f from eq. (19) at 2 Hz"
     )
     assert "(ii)/(i)" in out and "residual_tip_rms" in out
-    assert "targets of the default experiment" in out and "≤ 0.3" in out
+    assert "target" not in out
     for name in ("rigid.npz", "simultaneous.npz", "rest.npz", "fig9.png", "metrics.json"):
         assert (tmp_path / name).stat().st_size > 1000
     doc = json.loads((tmp_path / "metrics.json").read_text())
@@ -72,19 +71,12 @@ def test_compare_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixture
         assert doc[kind].pop("min_clearance_pair") == list(c.pair)
         assert doc[kind].pop("min_clearance_m") == pytest.approx(c.min_clearance_m)
         assert doc[kind].pop("min_clearance_t_s") == pytest.approx(c.t_s)
-    figures, targets = doc.pop("claim_figures"), doc.pop("targets")
-    claims = {
-        **paper_claims(metrics["rigid"], metrics["simultaneous"], metrics["rest"]),
-        "no_body_penetrates_another": not any(c.penetrating for c in clearance.values()),
-    }
+    figures, margins = doc.pop("claim_figures"), doc.pop("claim_margins")
+    claims = paper_claims(metrics["rigid"], metrics["simultaneous"], metrics["rest"])
     assert doc == {**{kind: pytest.approx(m.as_dict(), nan_ok=True) for kind, m in metrics.items()}, "claims": claims}
-    assert set(figures) == set(claims)
+    assert set(figures) == set(claims) == set(margins)
     for name, holds in claims.items():  # each claim printed with its mark and its figures
         assert f"{claim_mark(holds)} {name:36s} {figures[name]}" in out
-    expected = evaluate_targets(
-        DEFAULT_TARGETS, metrics["rigid"], metrics["simultaneous"], penetrating=not claims["no_body_penetrates_another"]
-    )
-    assert {name: t["holds"] for name, t in targets.items()} == {t.name: t.holds for t in expected}
     assert doc["claims"]["velocity_error_during_smaller"] and doc["claims"]["position_error_during_smaller"]
     assert png_size(tmp_path / "fig9.png") == (1800, 1500)
 
@@ -117,9 +109,9 @@ def test_compare_ideal_names_the_idealised_plant(tmp_path: Path, capsys: pytest.
         "law of (ii): eq. (18), authority null space (k_a = 4, gated), eq. (17) on the previous command, D_c = 5, "
         "D_q = 1, φ̇_f from eq. (19) at 2 Hz"
     )
-    assert "targets of the idealised experiment" in out and "≤ 0.05" in out
+    assert "target" not in out
     doc = json.loads((tmp_path / "metrics.json").read_text())
-    assert doc["experiment"] == first and set(doc["targets"]) == {t.name for t in IDEAL_TARGETS}
+    assert doc["experiment"] == first and "targets" not in doc
     assert load_trial(tmp_path / "rigid.npz").meta.config.plant.appendage == "virtual-joint"
 
 

@@ -8,10 +8,8 @@ from typing import get_args
 
 import pytest
 
-from spacebot.analysis.claims import claim_mark
 from spacebot.analysis.metrics import trial_metrics
 from spacebot.analysis.plots import controllers_figure
-from spacebot.analysis.verdict import BASELINE_TARGETS, evaluate_baseline_targets
 from spacebot.apps.cli import main, parse_controllers
 from spacebot.sim.config import ControllerKind
 from spacebot.sim.trial import load_trial
@@ -51,20 +49,23 @@ def test_compare_controllers_writes_one_log_each_one_table_one_figure(
     doc = json.loads((tmp_path / "metrics.json").read_text())
     assert doc.pop("experiment") == first
     metrics = {kind: trial_metrics(trials[kind]) for kind in kinds}
-    targets = doc.pop("targets")
-    assert set(doc) == {*kinds, "rest", "claims", "claim_figures"}
+    assert set(doc) == {*kinds, "rest", "claims", "claim_figures", "claim_margins"}
     for kind in kinds:  # the saved logs' metrics
         assert doc[kind] == pytest.approx(metrics[kind].as_dict(), nan_ok=True)
-    expected = evaluate_baseline_targets(metrics)
-    assert list(targets) == [t.name for t in BASELINE_TARGETS]
-    assert {n: t["holds"] for n, t in targets.items()} == {t.name: t.holds for t in expected}
-    for t in expected:  # each target printed with its mark and its figures
-        assert f"{claim_mark(t.holds)} {t.name:36s} {t.figure}" in out
-    assert targets["reactionless_tip_during_move"]["figure"] == "n/a: reactionless not run"
+    assert "target" not in out
     # one table: a column per controller, the ratios to rigid
     header = next(line for line in out.splitlines() if line.startswith("metric "))
-    assert header.split() == ["metric", *kinds, "simultaneous/rigid", "suppression/rigid"]
-    assert "claims (Sec. IV.D)" in out and "tip_rms_during_move [mm]" in out
+    assert header.split() == [
+        "metric",
+        "(i)",
+        "rigid",
+        "(ii)",
+        "simultaneous",
+        "suppression",
+        "(ii)/(i)",
+        "suppression/(i)",
+    ]
+    assert "claims of Sec. IV.D" in out and "tip_rms_during_move [mm]" in out
 
 
 def test_compare_controllers_without_the_pair_runs_no_rest_trial(
@@ -75,8 +76,8 @@ def test_compare_controllers_without_the_pair_runs_no_rest_trial(
     written = sorted(p.name for p in tmp_path.iterdir() if not p.name.startswith("."))
     assert written == ["controllers.png", "metrics.json", "run.json", "suppression.npz"]
     doc = json.loads((tmp_path / "metrics.json").read_text())
-    assert set(doc) == {"experiment", "suppression", "targets"}
-    assert "claims" not in out and "[n/a] reactionless_tip_during_move" in out  # reactionless was not run
+    assert set(doc) == {"experiment", "suppression"}
+    assert "claims" not in out and "target" not in out
 
 
 @pytest.mark.parametrize(

@@ -298,7 +298,7 @@ def test_compare_shorter_than_t_f(tmp_path: Path, capsys: pytest.CaptureFixture[
         assert isinstance(doc[kind]["velocity_rms_error_during_mps"], float)
     claims = doc["claims"]
     # a trial that ends before t_f leaves every claim about the motion n/a, those on figures it has too
-    assert all(claims[claim] is None for claim in claims if claim != "no_body_penetrates_another"), claims
+    assert all(claims[claim] is None for claim in claims), claims
     row = next(line for line in captured.out.splitlines() if line.startswith("velocity_rms_error_after"))
     assert row.split()[-3:] == ["n/a", "n/a", "n/a"]
     assert "[n/a] arm_keeps_moving_after_t_f" in captured.out
@@ -402,8 +402,8 @@ def test_quiet_prints_no_metrics_table_and_the_table_shows_n_a(
     assert "spacebot: warning:" not in capsys.readouterr().err  # nothing shown is undefined
     assert main(["trial", "--duration", "0.2", "--out", str(tmp_path)]) == 0
     captured = capsys.readouterr()
-    assert "residual_tip_rms_m" in captured.out
-    row = next(line for line in captured.out.splitlines() if "velocity_rms_error_after_mps" in line)
+    assert "residual_tip_rms [mm]" in captured.out
+    row = next(line for line in captured.out.splitlines() if "velocity_rms_error_after" in line)
     assert row.split()[-1] == "n/a" and "before t_f = 3 s" in captured.err
 
 

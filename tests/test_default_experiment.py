@@ -1,6 +1,6 @@
-"""The default experiment on the physical beam, judged against the bars it was designed to (printed here, not by
-`spacebot compare`): every claim and target, a stable loop, and an arm that stops when there is nothing to
-suppress."""
+"""The default experiment on the physical beam, judged against the bars it was designed to (the targets of
+``tests/acceptance/targets.py``, printed here, not by `spacebot compare`): every claim and target, a stable loop, and
+an arm that stops when there is nothing to suppress."""
 
 from __future__ import annotations
 
@@ -10,16 +10,18 @@ import pytest
 
 from spacebot.analysis.claims import rest_trial_config
 from spacebot.analysis.stability import closed_loop_stability
-from spacebot.analysis.verdict import KINDS, experiment_verdict
 from spacebot.model.registry import get_robot
 from spacebot.sim.config import robot_config, with_overrides
 from spacebot.sim.run import run_trial
 from spacebot.sim.setup import plant_robot
+from tests.acceptance.targets import KINDS, experiment_verdict
 
 TRAVEL_RATIO_BOUND = 2.0
 """(ii)'s joint travel over (i)'s."""
 REST_TRAVEL_AFTER_BOUND_DEG = 10.0
 """The rest trial's joint travel after t_f."""
+
+pytestmark = pytest.mark.slow
 
 
 @pytest.mark.parametrize("seed", [0, 7])

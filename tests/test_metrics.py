@@ -16,7 +16,7 @@ from spacebot.analysis.claims import (
     paper_claims,
     rest_trial_config,
 )
-from spacebot.analysis.formatting import comparison_table, controllers_table
+from spacebot.analysis.formatting import comparison_table, metrics_table
 from spacebot.analysis.identification import damping_ratio_log_decrement, estimator_delay
 from spacebot.analysis.metrics import (
     TrialMetrics,
@@ -25,14 +25,6 @@ from spacebot.analysis.metrics import (
     joint_travel,
     mechanical_work,
     trial_metrics,
-)
-from spacebot.analysis.verdict import (
-    BASELINE_TARGETS,
-    DEFAULT_TARGETS,
-    IDEAL_TARGETS,
-    config_position_gain_per_s,
-    evaluate_baseline_targets,
-    evaluate_targets,
 )
 from spacebot.errors import SpacebotError
 from spacebot.sim.meta import TrialMeta
@@ -275,8 +267,6 @@ def test_every_claim_is_na_when_a_trial_ends_before_t_f() -> None:
         assert [c.holds for c in results] == [None] * len(results), results
         assert all("before t_f" in c.figure for c in results)
         assert all(format_claim(c).startswith("  [n/a] ") for c in results)
-    targets = evaluate_targets(DEFAULT_TARGETS, short, full["s"], penetrating=False, min_clearance_m=0.01)
-    assert [t.holds for t in targets if t.name != "no_penetration"] == [None] * (len(targets) - 1)
 
 
 def _metrics_with(**values: float) -> TrialMetrics:
@@ -345,29 +335,6 @@ def test_holds_the_goal_shows_i_beside_ii() -> None:
     assert claim.holds is True and claim.figure == "(ii) 0.4 mm < 1 mm; (i) 2.2 mm"
 
 
-def test_targets_pass_and_fail_at_their_bars() -> None:
-    rigid = _metrics_with(
-        residual_tip_rms_m=0.01, base_attitude_oscillation_rad=0.01, velocity_rms_error_after_mps=1e-3
-    )
-    good = _metrics_with(
-        residual_tip_rms_m=0.002, base_attitude_oscillation_rad=0.004, velocity_rms_error_after_mps=7e-4,
-        goal_max_distance_after_m=9e-4,
-    )  # fmt: skip
-    results = {
-        t.name: t for t in evaluate_targets(DEFAULT_TARGETS, rigid, good, penetrating=False, min_clearance_m=0.02)
-    }
-    assert all(t.holds for t in results.values()), results
-    assert results["residual_tip_vibration"].value == pytest.approx(0.2)
-    # the idealised experiment's tip bar is 0.05; a penetration fails its target; n/a when not checked
-    ideal = {t.name: t for t in evaluate_targets(IDEAL_TARGETS, rigid, good, penetrating=True)}
-    assert ideal["residual_tip_vibration"].holds is False and ideal["no_penetration"].holds is False
-    unchecked = {t.name: t.holds for t in evaluate_targets(DEFAULT_TARGETS, rigid, good)}
-    assert unchecked["no_penetration"] is None
-    far = replace(good, goal_max_distance_after_m=1.1e-3, velocity_rms_error_after_mps=9e-4)
-    failed = {t.name: t.holds for t in evaluate_targets(DEFAULT_TARGETS, rigid, far, penetrating=False)}
-    assert not failed["goal_within_1_mm_after_t_f"] and not failed["velocity_error_after_t_f"]
-
-
 def test_paper_claims_hold_and_flip_when_swapped() -> None:
     rigid, simultaneous = trial_metrics(rigid_trial()), trial_metrics(simultaneous_trial())
     rest = trial_metrics(rest_trial())
@@ -378,26 +345,38 @@ def test_paper_claims_hold_and_flip_when_swapped() -> None:
     assert not any(swapped.values()), swapped
 
 
-def test_as_dict_and_table_list_every_metric_with_ratios() -> None:
-    rigid, simultaneous = trial_metrics(rigid_trial()), trial_metrics(simultaneous_trial())
-    d = rigid.as_dict()
+def test_as_dict_lists_every_metric_as_a_float() -> None:
+    d = trial_metrics(rigid_trial()).as_dict()
     assert list(d) == [f.name for f in fields(TrialMetrics)]
     assert all(isinstance(v, float) for v in d.values())
+
+
+def _rows(table: str) -> dict[str, list[str]]:
+    """A table's rows by their label (``residual_tip_rms [mm]``), the cells after it."""
+    rows = {}
+    for line in table.splitlines()[2:]:
+        label, _, rest = line.partition("]")
+        rows[label + "]"] = rest.split()
+    return rows
+
+
+def test_the_comparison_table_shows_mm_degrees_and_ratios_where_they_mean_something() -> None:
+    """Known values: 3 and 1.5 mm of residual tip vibration (ratio 0.5), 0.01 rad of base attitude (0.573°), and the
+    metrics whose ratio means nothing (the arm after t_f, the estimator, the momentum round-off) without one."""
+    rigid = _metrics_with(residual_tip_rms_m=3e-3, base_attitude_oscillation_rad=0.01, arm_rate_rms_after_radps=1e-5)
+    simultaneous = _metrics_with(
+        residual_tip_rms_m=1.5e-3, base_attitude_oscillation_rad=0.01, arm_rate_rms_after_radps=0.2
+    )
     table = comparison_table(rigid, simultaneous)
-    lines = table.splitlines()
-    assert "(i) rigid" in lines[0] and "(ii) simultaneous" in lines[0] and "(ii)/(i)" in lines[0]
-    assert len(lines) == 2 + len(d)
-    assert len({len(line) for line in lines}) == 1  # aligned
-    for name, line in zip(d, lines[2:], strict=True):
-        stem = name.rsplit("_", 1)[0]
-        assert line.startswith(stem), (stem, line)
-        a, b = getattr(rigid, name), getattr(simultaneous, name)
-        ratio = b / a if a != 0 else (math.inf if b > 0 else math.nan)
-        assert line.split()[-1] == ("n/a" if math.isnan(ratio) else f"{ratio:.4g}")
-    row = next(line for line in lines if line.startswith("position_max_error_during"))
-    assert "[mm]" in row and f"{rigid.position_max_error_during_m * 1e3:.4g}" in row
-    assert "[deg]" in next(line for line in lines if line.startswith("base_attitude_oscillation"))
-    assert "[mm/s]" in next(line for line in lines if line.startswith("velocity_rms_error_during"))
+    assert table.splitlines()[0].split() == ["metric", "(i)", "rigid", "(ii)", "simultaneous", "(ii)/(i)"]
+    rows = _rows(table)
+    assert rows["residual_tip_rms [mm]"] == ["3", "1.5", "0.5"]
+    assert rows["base_attitude_oscillation [deg]"] == ["0.573", "0.573", "1"]
+    assert rows["arm_rate_rms_after [rad/s]"] == ["1e-05", "0.2"]  # no ratio of (ii)'s motion to (i)'s noise
+    for name in ("estimator_delay [ms]", "momentum_drift_linear [kg m/s]", "joint_travel_after [deg]"):
+        assert len(rows[name]) == 2, name
+    assert not any(label.startswith("duration") for label in rows)  # each trial's own line says how long it ran
+    assert len(rows) == len(fields(TrialMetrics)) - 1
 
 
 def test_momentum_drift_is_the_largest_departure() -> None:
@@ -464,77 +443,20 @@ def test_goal_distance_over_the_last_2_s() -> None:
     assert m.goal_max_distance_after_m == pytest.approx(1e-3, rel=1e-12)
 
 
-def test_controllers_table_has_a_column_per_controller_and_ratios_to_rigid() -> None:
+def test_the_metrics_table_has_a_column_per_trial_and_ratios_to_the_reference() -> None:
     metrics = {
-        "rigid": trial_metrics(rigid_trial()),
-        "simultaneous": trial_metrics(simultaneous_trial()),
-        "suppression": trial_metrics(rest_trial()),
+        "(i) rigid": _metrics_with(tip_rms_during_move_m=4e-3),
+        "(ii) simultaneous": _metrics_with(tip_rms_during_move_m=2e-3),
+        "suppression": _metrics_with(tip_rms_during_move_m=1e-3),
     }
-    lines = controllers_table(metrics).splitlines()
-    assert lines[0].split() == [
-        "metric",
-        "rigid",
-        "simultaneous",
-        "suppression",
-        "simultaneous/rigid",
-        "suppression/rigid",
-    ]
-    assert len(lines) == 2 + len(fields(TrialMetrics)) and len({len(line) for line in lines}) == 1
-    row = next(line for line in lines if line.startswith("tip_rms_during_move"))
-    ratio = metrics["simultaneous"].tip_rms_during_move_m / metrics["rigid"].tip_rms_during_move_m
-    assert row.split()[-2] == f"{ratio:.4g}" and "[mm]" in row
-    # without rigid there is no ratio
-    assert controllers_table({"simultaneous": metrics["simultaneous"]}).splitlines()[0].split() == [
-        "metric",
-        "simultaneous",
-    ]
-
-
-def test_baseline_targets_pass_fail_and_are_na_without_their_controller() -> None:
-    rigid = _metrics_with(tip_rms_during_move_m=0.01, residual_tip_rms_m=0.01, final_goal_error_m=1e-3)
-    good = {
-        "rigid": rigid,
-        "reactionless": _metrics_with(tip_rms_during_move_m=0.0055, final_goal_error_m=4.9e-3),
-        "shaped": _metrics_with(residual_tip_rms_m=0.0045, final_goal_error_m=2e-3),
-        "simultaneous": _metrics_with(
-            residual_tip_rms_m=0.0025, goal_max_distance_last_2s_m=1.5e-4, final_goal_error_m=1e-4
-        ),
-    }
-    names = [t.name for t in BASELINE_TARGETS]
-    # suppression alone (eq. 17) has no end-point task: the 5 mm bar leaves it out
-    results = {
-        t.name: t
-        for t in evaluate_baseline_targets(
-            {**good, "suppression": _metrics_with(final_goal_error_m=0.3)}, position_gain_per_s=2.0
-        )
-    }
-    assert list(results) == names and all(t.holds for t in results.values()), results
-    assert results["reactionless_tip_during_move"].value == pytest.approx(0.55)
-    assert results["every_controller_ends_within_5_mm"].figure == "worst reactionless 4.9 mm ≤ 5 mm"
-    bad = {
-        **good,
-        "reactionless": _metrics_with(tip_rms_during_move_m=0.0065, final_goal_error_m=1e-3),
-        "shaped": _metrics_with(residual_tip_rms_m=0.0055, final_goal_error_m=5.1e-3),
-        "simultaneous": _metrics_with(residual_tip_rms_m=0.0035, goal_max_distance_last_2s_m=2.5e-4),
-    }
-    assert not any(t.holds for t in evaluate_baseline_targets(bad, position_gain_per_s=2.0))
-    # K_p = 0: the K_p targets are n/a; a controller not run: its target is n/a, and says which
-    only = {t.name: t for t in evaluate_baseline_targets({"rigid": rigid, "simultaneous": good["simultaneous"]})}
-    assert [only[n].holds for n in names] == [None, None, True, None, None]
-    assert only["shaped_residual_vibration"].figure == "n/a: shaped not run"
-    assert format_claim(only["simultaneous_holds_goal_with_K_p"]).startswith("  [n/a] simultaneous_holds_goal")
-
-
-def test_position_gain_is_read_from_the_config_when_it_has_one() -> None:
-    from types import SimpleNamespace
-
-    from spacebot.sim.config import ControllerConfig, TrialConfig
-
-    assert config_position_gain_per_s(None) == 0.0
-    assert config_position_gain_per_s(TrialConfig()) == 0.0  # the paper: no position feedback
-    assert config_position_gain_per_s(TrialConfig(controller=ControllerConfig(position_gain_per_s=2.0))) == 2.0
-    with_gain = SimpleNamespace(controller=SimpleNamespace(position_gain_per_s=2.0))
-    assert config_position_gain_per_s(with_gain) == 2.0  # type: ignore[arg-type]
+    table = metrics_table(metrics, "(i) rigid")
+    header = table.splitlines()[0].split()
+    assert header == ["metric", "(i)", "rigid", "(ii)", "simultaneous", "suppression", "(ii)/(i)", "suppression/(i)"]
+    assert _rows(table)["tip_rms_during_move [mm]"] == ["4", "2", "1", "0.5", "0.25"]
+    # without the reference there is no ratio
+    assert metrics_table({"suppression": metrics["suppression"]}).splitlines()[0].split() == ["metric", "suppression"]
+    with pytest.raises(SpacebotError, match="at least one trial"):
+        metrics_table({})
 
 
 def test_the_law_is_named_beside_the_plant() -> None:

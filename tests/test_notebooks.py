@@ -277,7 +277,7 @@ def test_05_baselines(kernel: str) -> None:
     (listed,) = re.findall(r"^controllers: (.*)$", text, re.MULTILINE)
     kinds = listed.split(", ")
     assert kinds[:2] == ["rigid", "simultaneous"]  # the paper's pair, then the baselines this build has
-    assert "targets of the baselines on the default experiment" in text and "controllers.png" in text
+    assert "claims of Sec. IV.D" in text and "controllers.png" in text
     n_duration, n_error = numbers(r"^t_f sweep: (\d+) trials; model-error sweep: (\d+) trials$", text)
     assert (n_duration, n_error) == (3 * len(kinds), 9 * len(kinds))  # every controller at every grid point
     # claim (b) on the default experiment at the paper's t_f: (ii) leaves at most 0.3 of (i)'s residual vibration

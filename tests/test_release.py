@@ -46,8 +46,11 @@ def test_the_metadata_names_the_licence_the_authors_and_the_project_urls() -> No
     project = _pyproject()["project"]
     assert project["license"] == "BSD-2-Clause" and project["license-files"] == ["LICENSE"]
     assert project["authors"] == [{"name": "the spacebot developers"}]
-    assert {"Homepage", "Source", "Issues", "Documentation"} <= set(project["urls"])
-    assert all(url.startswith("https://") for url in project["urls"].values())
+    urls = project["urls"]
+    assert {"Homepage", "Source", "Documentation", "Changelog"} <= set(urls) and len(urls) == 5  # and the tracker
+    assert all(
+        url.startswith(("https://github.com/spacebot-dev/", "https://spacebot-dev.github.io/")) for url in urls.values()
+    )
     classifiers = set(project["classifiers"])
     assert {
         "Development Status :: 3 - Alpha",

@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
-from spacebot.analysis.formatting import UNDEFINED, format_metric, format_mm
+from spacebot.analysis.formatting import UNDEFINED, format_metric, format_value
 from spacebot.analysis.metrics import TrialMetrics, ended_before_t_f, metric_ratio
 from spacebot.sim.config import TrialConfig, with_overrides
 
@@ -53,40 +53,59 @@ class ClaimResult:
         holds: True (holds), False (fails), None (n/a: a metric it reads is undefined, e.g. a trial that
             ended before t_f, or the rest trial it needs was not run).
         figure: the figures it is judged on and the bar, e.g. ``(ii)/(i) = 0.022 ≤ 0.5``.
+        margin: how many times over the figure clears its bar: bar / figure for a bar from above (≤, <), figure /
+            bar for one from below (>), the smaller of the two for the arm's claim; ≥ 1 (> 1 for a strict bar)
+            where the claim holds, below 1 where it fails, NaN where it cannot be judged.
     """
 
     name: str
     holds: bool | None
     figure: str
+    margin: float = math.nan
+
+
+def _over(larger: float, smaller: float) -> float:
+    """larger / smaller, the margin of a bar: inf when ``smaller`` is 0 and ``larger`` is not."""
+    if smaller == 0.0:
+        return math.inf if larger > 0.0 else math.nan
+    return larger / smaller
 
 
 def _ratio_claim(name: str, metric: str, bar: float, rigid: TrialMetrics, simultaneous: TrialMetrics) -> ClaimResult:
     a, b = getattr(rigid, metric), getattr(simultaneous, metric)
     ratio = metric_ratio(b, a)
     figure = f"(ii)/(i) = {format_metric(ratio, '.3g')} ≤ {bar:g}"
-    return ClaimResult(name, None if math.isnan(a) or math.isnan(b) else bool(ratio <= bar), figure)
+    if math.isnan(ratio):
+        return ClaimResult(name, None, figure)
+    return ClaimResult(name, bool(ratio <= bar), figure, _over(bar, ratio))
 
 
 def _arm_claim(simultaneous: TrialMetrics, rest: TrialMetrics | None) -> ClaimResult:
     name = "arm_keeps_moving_after_t_f"
     s = simultaneous.arm_rate_rms_after_radps
+    metric = "arm_rate_rms_after_radps"
     if rest is None:
-        return ClaimResult(name, None, f"(ii) {format_metric(s, '.3g')} rad/s; no rest trial to judge it against")
+        return ClaimResult(name, None, f"(ii) {format_value(metric, s)}; no rest trial to judge it against")
     r = rest.arm_rate_rms_after_radps
     ratio = metric_ratio(r, s)
     figure = (
-        f"(ii) {format_metric(s, '.3g')} rad/s > {ARM_MOVING_RADPS:g}, "
+        f"(ii) {format_value(metric, s)} > {format_value(metric, ARM_MOVING_RADPS)}, "
         f"rest/(ii) = {format_metric(ratio, '.3g')} ≤ {CLAIM_RATIO_MARGIN:g}"
     )
     if math.isnan(s) or math.isnan(r):
         return ClaimResult(name, None, figure)
-    return ClaimResult(name, bool(s > ARM_MOVING_RADPS and r <= CLAIM_RATIO_MARGIN * s), figure)
+    margin = min(_over(s, ARM_MOVING_RADPS), _over(CLAIM_RATIO_MARGIN, ratio))
+    return ClaimResult(name, bool(s > ARM_MOVING_RADPS and r <= CLAIM_RATIO_MARGIN * s), figure, margin)
 
 
 def _goal_claim(rigid: TrialMetrics, simultaneous: TrialMetrics) -> ClaimResult:
     s, r = simultaneous.goal_max_distance_after_m, rigid.goal_max_distance_after_m
-    figure = f"(ii) {format_mm(s)} < {format_mm(GOAL_HELD_M)}; (i) {format_mm(r)}"
-    return ClaimResult("end_point_holds_goal_after_t_f", None if math.isnan(s) else bool(s < GOAL_HELD_M), figure)
+    metric = "goal_max_distance_after_m"
+    figure = f"(ii) {format_value(metric, s)} < {format_value(metric, GOAL_HELD_M)}; (i) {format_value(metric, r)}"
+    name = "end_point_holds_goal_after_t_f"
+    if math.isnan(s):
+        return ClaimResult(name, None, figure)
+    return ClaimResult(name, bool(s < GOAL_HELD_M), figure, _over(GOAL_HELD_M, s))
 
 
 def claim_results(
@@ -127,7 +146,9 @@ def claim_results(
     short = [m for m in (rigid, simultaneous, rest) if m is not None and ended_before_t_f(m)]
     if short:
         ends = ", ".join(f"{m.duration_s:g} s" for m in short)
-        results = [replace(c, holds=None, figure=f"n/a: a trial ends before t_f ({ends})") for c in results]
+        results = [
+            replace(c, holds=None, figure=f"n/a: a trial ends before t_f ({ends})", margin=math.nan) for c in results
+        ]
     return tuple(results)
 
 
@@ -146,6 +167,19 @@ def claim_mark(holds: bool | None) -> str:
     return f"[{UNDEFINED}]" if holds is None else f"[{'x' if holds else ' '}]  "
 
 
+_FIGURE_END = 2 + 5 + 1 + 36 + 1 + 56
+"""Where the margins start in :func:`format_claim`'s lines: past the widest figure of :func:`claim_results`."""
+
+
+def format_margin(margin: float) -> str:
+    """A claim's margin as printed: ``"margin ×1.41"`` (the figure clears its bar 1.41 times over), ``""`` when
+    there is none (NaN)."""
+    return "" if math.isnan(margin) else f"margin ×{margin:.3g}"
+
+
 def format_claim(claim: Judged) -> str:
-    """One printed line: the check box, the name, the figures and the bar (``[x]   tip_vibration_halved ...``)."""
-    return f"  {claim_mark(claim.holds)} {claim.name:36s} {claim.figure}"
+    """One printed line: the check box, the name, the figures with the bar, and the margin when the claim has one
+    (``[x]   tip_vibration_halved   (ii)/(i) = 0.0356 ≤ 0.5   margin ×14``)."""
+    margin = format_margin(getattr(claim, "margin", math.nan))
+    line = f"  {claim_mark(claim.holds)} {claim.name:36s} {claim.figure}"
+    return f"{line:{_FIGURE_END}s}   {margin}" if margin else line

@@ -1,5 +1,5 @@
-"""What the commands print: the metrics in one set of units (mm, degrees, rad/s), their tables, and the plant
-and the law of a trial in words."""
+"""What the commands print: the metrics in one set of units (mm, degrees, rad/s), their tables, the clearance,
+and the plant and the law of a trial in words."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ from dataclasses import fields
 
 from tabulate import tabulate
 
+from spacebot.analysis.clearance import Clearance
 from spacebot.analysis.metrics import TrialMetrics, metric_ratio
 from spacebot.errors import SpacebotError
 from spacebot.model.robot import SpaceRobot
@@ -29,9 +30,34 @@ _DISPLAY_OVERRIDES: dict[str, tuple[str, float]] = {
     "momentum_drift_angular_kgm2ps": ("kg m²/s", 1.0),
 }
 
+NOT_TABULATED: frozenset[str] = frozenset({"duration_s"})
+"""Metrics the tables leave out: the record's length (each trial's line says how long it ran)."""
+NO_RATIO: frozenset[str] = frozenset(
+    {
+        "arm_rate_rms_after_radps",
+        "joint_travel_after_rad",
+        "estimator_rms_error_radps",
+        "estimator_delay_s",
+        "momentum_drift_linear_kgmps",
+        "momentum_drift_angular_kgm2ps",
+    }
+)
+"""Metrics whose ratio between two trials means nothing, left blank in the ratio columns: the arm's motion after
+t_f (eq. 25 stops the arm there, so the ratio divides by sensor noise; the claims compare it with the rest trial
+instead), the estimator's error and lag (eq. 19 runs the same in every trial, whether the law reads it or not)
+and the momentum drift (the integrator's round-off)."""
 
-def _display(name: str) -> tuple[str, str, float]:
-    """(row label, unit, scale) of a metric in the comparison table."""
+UNDEFINED = "n/a"
+"""How an undefined (NaN) metric, ratio or claim is shown in text."""
+PAPER_LABELS: dict[str, str] = {"rigid": "(i) rigid", "simultaneous": "(ii) simultaneous"}
+"""The paper's names of its two experiments (Sec. IV.C), by ``controller.kind``."""
+REFERENCE_KIND = "rigid"
+"""The controller the others are measured against: the ratio columns of :func:`metrics_table` divide by it."""
+
+
+def display_unit(name: str) -> tuple[str, str, float]:
+    """(label, unit, scale from SI) of the metric ``name`` as the commands print it: ``residual_tip_rms_m`` is
+    ``("residual_tip_rms", "mm", 1000.0)``; lengths in mm, rates in mm/s and rad/s, angles in degrees."""
     if name in _DISPLAY_OVERRIDES:
         unit, scale = _DISPLAY_OVERRIDES[name]
         return name.rsplit("_", 1)[0], unit, scale
@@ -41,30 +67,64 @@ def _display(name: str) -> tuple[str, str, float]:
     return name, "", 1.0
 
 
-UNDEFINED = "n/a"
-"""How an undefined (NaN) metric, ratio or claim is shown in text."""
-
-
 def format_metric(value: float, spec: str = ".4g") -> str:
     """``value`` formatted with ``spec``, or "n/a" when it is undefined (NaN)."""
     return UNDEFINED if math.isnan(value) else format(value, spec)
 
 
-def _fmt(value: float) -> str:
-    return format_metric(value)
+def format_value(name: str, value_si: float, spec: str = ".3g") -> str:
+    """The value (in SI) of the metric ``name`` in its printed unit (:func:`display_unit`): ``"0.262 mm"``."""
+    _, unit, scale = display_unit(name)
+    return f"{format_metric(value_si * scale, spec)} {unit}".rstrip()
+
+
+def format_mm(value_m: float) -> str:
+    """A length in SI as the commands print it: ``"0.262 mm"``, or ``"n/a mm"`` when undefined."""
+    return f"{format_metric(value_m * 1e3, '.3g')} mm"
+
+
+def trial_label(kind: str) -> str:
+    """How a trial of ``controller.kind`` ``kind`` is named in tables: the paper's (i) and (ii), else the kind."""
+    return PAPER_LABELS.get(kind, kind)
+
+
+def _short(label: str) -> str:
+    """The ratio columns' name of a trial: ``(ii)`` for ``(ii) simultaneous``, the label itself otherwise."""
+    return label.split(" ", 1)[0] if label.startswith("(") else label
+
+
+def metrics_table(metrics: Mapping[str, TrialMetrics], reference: str | None = None) -> str:
+    """An aligned text table: a row per metric (but :data:`NOT_TABULATED`) in :func:`display_unit`'s units, a column
+    per trial (the mapping's keys as headers, in its order), then, when ``reference`` is one of the keys, each other
+    trial's ratio to it (``(ii)/(i)``), blank for the metrics of :data:`NO_RATIO`.
+
+    An undefined (NaN) metric, and a ratio with one, reads "n/a"."""
+    if not metrics:
+        raise SpacebotError("metrics_table needs the metrics of at least one trial")
+    labels = list(metrics)
+    others = [k for k in labels if k != reference] if reference in metrics else []
+    header = ("metric", *labels, *(f"{_short(k)}/{_short(str(reference))}" for k in others))
+    rows: list[tuple[str, ...]] = []
+    for f in fields(TrialMetrics):
+        if f.name in NOT_TABULATED:
+            continue
+        label, unit, scale = display_unit(f.name)
+        values = [getattr(metrics[k], f.name) for k in labels]
+        ratios = [
+            ""
+            if f.name in NO_RATIO
+            else format_metric(metric_ratio(getattr(metrics[k], f.name), getattr(metrics[str(reference)], f.name)))
+            for k in others
+        ]
+        rows.append((f"{label} [{unit}]", *(format_metric(v * scale) for v in values), *ratios))
+    return _aligned_table(header, rows)
 
 
 def comparison_table(rigid: TrialMetrics, simultaneous: TrialMetrics) -> str:
-    """An aligned text table of every metric: (i) rigid, (ii) simultaneous, and (ii)/(i) (Sec. IV.D).
-
-    An undefined (NaN) metric, and a ratio with one, reads "n/a"."""
-    header = ("metric", "(i) rigid", "(ii) simultaneous", "(ii)/(i)")
-    rows = []
-    for f in fields(TrialMetrics):
-        label, unit, scale = _display(f.name)
-        a, b = getattr(rigid, f.name), getattr(simultaneous, f.name)
-        rows.append((f"{label} [{unit}]", _fmt(a * scale), _fmt(b * scale), _fmt(metric_ratio(b, a))))
-    return _aligned_table(header, rows)
+    """:func:`metrics_table` of the paper's two experiments: (i) rigid, (ii) simultaneous and (ii)/(i) (Sec. IV.D)."""
+    return metrics_table(
+        {PAPER_LABELS["rigid"]: rigid, PAPER_LABELS["simultaneous"]: simultaneous}, PAPER_LABELS["rigid"]
+    )
 
 
 def _aligned_table(header: tuple[str, ...], rows: Sequence[tuple[str, ...]]) -> str:
@@ -73,30 +133,21 @@ def _aligned_table(header: tuple[str, ...], rows: Sequence[tuple[str, ...]]) -> 
     return str(tabulate(rows, headers=header, colalign=align, disable_numparse=True, tablefmt="simple"))
 
 
-REFERENCE_KIND = "rigid"
-"""The controller the others are measured against in :func:`controllers_table`."""
-
-
-def controllers_table(metrics_by_kind: Mapping[str, TrialMetrics], reference: str = REFERENCE_KIND) -> str:
-    """An aligned text table of every metric (rows) for each controller (columns, in the mapping's order),
-    then each other controller's ratio to ``reference`` (``KIND/rigid``) when ``reference`` was run.
-
-    An undefined (NaN) metric, and a ratio with one, reads "n/a"."""
-    if not metrics_by_kind:
-        raise SpacebotError("controllers_table needs the metrics of at least one controller")
-    kinds = list(metrics_by_kind)
-    others = [k for k in kinds if k != reference] if reference in metrics_by_kind else []
-    header = ("metric", *kinds, *(f"{k}/{reference}" for k in others))
-    rows: list[tuple[str, ...]] = []
-    for f in fields(TrialMetrics):
-        label, unit, scale = _display(f.name)
-        values = [getattr(metrics_by_kind[k], f.name) for k in kinds]
-        ratios = [
-            metric_ratio(getattr(metrics_by_kind[k], f.name), getattr(metrics_by_kind[reference], f.name))
-            for k in others
-        ]
-        rows.append((f"{label} [{unit}]", *(_fmt(v * scale) for v in values), *(_fmt(r) for r in ratios)))
-    return _aligned_table(header, rows)
+def clearance_line(clearances: Mapping[str, Clearance]) -> str:
+    """The smallest clearance between the bodies that must not touch over the trials ``{label: clearance}``, in one
+    line: where, when and in which trial, then the other trials' smallest, and whether any body penetrates another."""
+    if not clearances:
+        raise SpacebotError("clearance_line needs the clearance of at least one trial")
+    worst = min(clearances, key=lambda k: clearances[k].min_clearance_m)
+    c = clearances[worst]
+    line = f"min clearance {c.min_clearance_m * 1e3:.2f} mm: {' - '.join(c.pair)} in {worst} at t = {c.t_s:.2f} s"
+    others = [f"{k} {clearances[k].min_clearance_m * 1e3:.2f}" for k in clearances if k != worst]
+    if others:
+        line += f" ({', '.join(others)} mm)"
+    penetrating = [k for k, v in clearances.items() if v.penetrating]
+    return line + (
+        f"; a body penetrates another in {', '.join(penetrating)}" if penetrating else "; no body penetrates another"
+    )
 
 
 def _joints(n: int) -> str:
@@ -156,8 +207,3 @@ def experiment_description(config: TrialConfig, robot: SpaceRobot, law: str = "l
         f"plant: {plant}, servo {servo}, sensors {config.sensors.preset}; control model: {model}; "
         f"{law}: {law_description(config)}"
     )
-
-
-def format_mm(value_m: float) -> str:
-    """A length in SI as the commands print it: ``"0.262 mm"``, or ``"n/a mm"`` when undefined."""
-    return f"{format_metric(value_m * 1e3, '.3g')} mm"

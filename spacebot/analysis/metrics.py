@@ -291,7 +291,7 @@ def undefined_metric_reasons(
     n_settled = int(np.count_nonzero(t >= t0 + ESTIMATOR_SETTLE_S))
     reasons: dict[str, str] = {}
     for name in metrics.undefined():
-        if name in _AFTER_T_F and t_end < t_f:
+        if name in (*_AFTER_T_F, "joint_travel_after_rad") and t_end < t_f:
             why = (
                 f"the trial ends at t = {t_end:g} s, before t_f = {t_f:g} s (the end of the motion, eq. 22): "
                 "there is no sample after t_f; run it longer than t_f"
@@ -354,33 +354,17 @@ _MOVED: dict[str, str] = {
             "REFERENCE_KIND",
             "UNDEFINED",
             "comparison_table",
-            "controllers_table",
             "experiment_description",
             "format_metric",
             "law_description",
         ),
         "formatting",
     ),
-    **dict.fromkeys(
-        (
-            "BASELINE_TARGETS",
-            "DEFAULT_TARGETS",
-            "EVERY_CONTROLLER",
-            "IDEAL_TARGETS",
-            "PENETRATION",
-            "BaselineTarget",
-            "Target",
-            "TargetResult",
-            "config_position_gain_per_s",
-            "evaluate_baseline_targets",
-            "evaluate_targets",
-        ),
-        "verdict",
-    ),
+    "TargetResult": "_target",
 }
 """Names this module held before the claims, the identification and the formatting had modules of their own, by
 the module of :mod:`spacebot.analysis` that holds each now: still importable from here (scripts and notebooks of
-earlier releases import them so)."""
+earlier releases import them so, and :mod:`spacebot.analysis.gain_map` its ``TargetResult``)."""
 
 
 def __getattr__(name: str) -> Any:

@@ -436,7 +436,7 @@ def _warn_undefined(label: str, trial: Any, metrics: Any, only: Sequence[str] | 
 
 
 def _cmd_trial(args: argparse.Namespace) -> int:
-    from spacebot.analysis.formatting import experiment_description, format_metric
+    from spacebot.analysis.formatting import experiment_description, metrics_table
     from spacebot.analysis.metrics import trial_metrics
 
     config = _config_from(args)
@@ -460,8 +460,8 @@ def _cmd_trial(args: argparse.Namespace) -> int:
             return 0  # the metrics are neither printed nor written: nothing to measure or warn about
         metrics = trial_metrics(trial)
         _warn_undefined(kind, trial, metrics)
-        for name, value in metrics.as_dict().items():
-            print(f"  {name:34s} {format_metric(value, '.6g')}")
+        print()
+        print(metrics_table({kind: metrics}))
         return 0
 
 
@@ -535,13 +535,18 @@ def _shaper_line(config: Any, robot: Any) -> str | None:
 
 def _compare_controllers(args: argparse.Namespace, kinds: tuple[str, ...]) -> int:
     """``compare --controllers``: one trial per controller on the same experiment, one table, one overlay figure,
-    one metrics.json with the baselines' targets; with rigid and simultaneous among them, also the rest trial,
-    Fig. 9 and the claims of Sec. IV.D."""
+    one metrics.json; with rigid and simultaneous among them, also the rest trial, Fig. 9 and the claims of
+    Sec. IV.D."""
     from spacebot.analysis.claims import claim_results, format_claim, rest_trial_config
-    from spacebot.analysis.formatting import controllers_table, experiment_description, law_description
+    from spacebot.analysis.formatting import (
+        REFERENCE_KIND,
+        experiment_description,
+        law_description,
+        metrics_table,
+        trial_label,
+    )
     from spacebot.analysis.metrics import trial_metrics
     from spacebot.analysis.plots import controllers_figure, fig9
-    from spacebot.analysis.verdict import config_position_gain_per_s, evaluate_baseline_targets
 
     out = args.out or DEFAULT_OUT / "compare"
     configs = {kind: _config_from(args, **{"controller.kind": kind}) for kind in kinds}
@@ -581,36 +586,32 @@ def _compare_controllers(args: argparse.Namespace, kinds: tuple[str, ...]) -> in
             _warn_undefined(rest_label, rest, rest_metrics, only=("arm_rate_rms_after_radps",))
             claims = list(claim_results(metrics["rigid"], metrics["simultaneous"], rest_metrics))
             fig9(trials["rigid"], trials["simultaneous"], path=out / "fig9.png", subtitle=experiment)
-        gain = config_position_gain_per_s(configs[kinds[0]])
-        targets = evaluate_baseline_targets(metrics, position_gain_per_s=gain)
         controllers_figure(trials, path=out / "controllers.png", subtitle=experiment)
         doc: dict[str, Any] = {"experiment": experiment}
         doc.update({kind: metrics[kind].as_json_dict() for kind in kinds})
         doc.update({f"{kind}_shaper": line for kind, line in shapers.items() if line})
         if paper_pair:
             doc["rest"] = rest_metrics.as_json_dict()
-        _write_metrics_json(out / "metrics.json", doc, claims, targets)
+        _write_metrics_json(out / "metrics.json", doc, claims)
         if not args.quiet:
             print()
-            print(controllers_table(metrics))
+            print(metrics_table({trial_label(k): metrics[k] for k in kinds}, trial_label(REFERENCE_KIND)))
             print()
         if claims:
-            print("claims (Sec. IV.D)")
+            print("claims of Sec. IV.D")
             for claim in claims:
                 print(format_claim(claim))
-        print("targets of the baselines on the default experiment")
-        for target in targets:
-            print(format_claim(target))
         written = ", ".join(str(out / name) for name in names)
         print(f"\nwrote {written}")
         return 0
 
 
 def _compare_pair(args: argparse.Namespace) -> int:
-    from spacebot.analysis.claims import format_claim, rest_trial_config
-    from spacebot.analysis.formatting import comparison_table, experiment_description
+    from spacebot.analysis.claims import claim_results, format_claim, rest_trial_config
+    from spacebot.analysis.clearance import trial_clearance
+    from spacebot.analysis.formatting import clearance_line, comparison_table, experiment_description
+    from spacebot.analysis.metrics import trial_metrics
     from spacebot.analysis.plots import fig9
-    from spacebot.analysis.verdict import DEFAULT_TARGETS, IDEAL_TARGETS, experiment_verdict
     from spacebot.sim.setup import plant_robot
 
     out = args.out or DEFAULT_OUT / "compare"
@@ -628,13 +629,13 @@ def _compare_pair(args: argparse.Namespace) -> int:
         # the floor of "the arm keeps moving": (ii)'s law with the end point at rest, same plant, sensors, seed
         rest = _run_and_save(rest_config, out / "rest.npz", labels["rest"], args.quiet, robot=robot, engine=args.engine)
         plants = {kind: plant_robot(configs[kind], robots[kind]) for kind in kinds}
-        verdict = experiment_verdict(trials, rest, plants, IDEAL_TARGETS if args.ideal else DEFAULT_TARGETS)
-        metrics, clearances, claims, targets = verdict.metrics, verdict.clearances, verdict.claims, verdict.targets
+        metrics = {kind: trial_metrics(trial) for kind, trial in {**trials, "rest": rest}.items()}
+        claims = claim_results(metrics["rigid"], metrics["simultaneous"], metrics["rest"])
+        clearances = {kind: trial_clearance(trials[kind], plants[kind]) for kind in kinds}
         for kind in kinds:
             _warn_undefined(labels[kind], trials[kind], metrics[kind])
         # of the rest trial only the arm's rate is read (its appendage is still: an estimator delay is undefined)
         _warn_undefined(labels["rest"], rest, metrics["rest"], only=("arm_rate_rms_after_radps",))
-        target_title = f"targets of the {'idealised' if args.ideal else 'default'} experiment"
         fig9(trials["rigid"], trials["simultaneous"], path=out / "fig9.png", subtitle=experiment)
         doc: dict[str, Any] = {"experiment": experiment}
         doc.update({kind: m.as_json_dict() for kind, m in metrics.items()})
@@ -642,21 +643,17 @@ def _compare_pair(args: argparse.Namespace) -> int:
             doc[kind].update(
                 min_clearance_m=c.min_clearance_m, min_clearance_pair=list(c.pair), min_clearance_t_s=c.t_s
             )
-        _write_metrics_json(out / "metrics.json", doc, claims, targets)
+        _write_metrics_json(out / "metrics.json", doc, claims)
         if not args.quiet:
             print()
             print(comparison_table(metrics["rigid"], metrics["simultaneous"]))
-            for kind, c in clearances.items():
-                print(
-                    f"min clearance {labels[kind]:20s} {c.min_clearance_m * 1e3:8.2f} mm  {' - '.join(c.pair)} at t = {c.t_s:.2f} s"
-                )
             print()
-        print("claims (Sec. IV.D)")
+        print(clearance_line({labels[kind]: c for kind, c in clearances.items()}))
+        if any(c.penetrating for c in clearances.values()):
+            warn("a body penetrates another: the trial's motion is not physical (see the clearance line)")
+        print("claims of Sec. IV.D")
         for claim in claims:
             print(format_claim(claim))
-        print(target_title)
-        for target in targets:
-            print(format_claim(target))
         n_undefined = sum(c.holds is None for c in claims)
         if n_undefined:
             warn(f"{n_undefined} of {len(claims)} claims cannot be evaluated (n/a): they read undefined metrics")
@@ -665,16 +662,13 @@ def _compare_pair(args: argparse.Namespace) -> int:
         return 0
 
 
-def _write_metrics_json(path: Path, doc: dict[str, Any], claims: Sequence[Any], targets: Sequence[Any]) -> None:
-    """``doc`` (the experiment line and each trial's metrics) with the claims (when any were evaluated) and the
-    targets, each with its verdict and figure, as strict JSON (a non-finite number is null)."""
+def _write_metrics_json(path: Path, doc: dict[str, Any], claims: Sequence[Any]) -> None:
+    """``doc`` (the experiment line and each trial's metrics) with the claims when any were evaluated, each with
+    its verdict, its figure and its margin, as strict JSON (a non-finite number is null)."""
     if claims:
         doc["claims"] = {c.name: c.holds for c in claims}
         doc["claim_figures"] = {c.name: c.figure for c in claims}
-    doc["targets"] = {
-        t.name: {"holds": t.holds, "figure": t.figure, "value": _json_number(t.value), "bound": t.bound}
-        for t in targets
-    }
+        doc["claim_margins"] = {c.name: _json_number(c.margin) for c in claims}
     write_text_atomic(path, json.dumps(doc, indent=2, allow_nan=False) + "\n")
 
 
@@ -740,7 +734,7 @@ def build_parser() -> argparse.ArgumentParser:
         "experiment's default adds the authority term, gated on the vibration, and builds eq. 17 on the previous "
         "command), and the rest trial ((ii) with the end point at rest: the floor of 'the arm keeps moving'); write "
         "rigid.npz, simultaneous.npz, rest.npz, fig9.png and metrics.json, and print the plant and the law, the "
-        "comparison, the claims with their margins and the targets. By default the experiment as the paper ran it "
+        "comparison, the bodies' clearance and the claims with their margins. By default the experiment as the paper ran it "
         "(the paper robot's defaults: the beam plant with its four modes, a geared servo's velocity loop, lab "
         "sensors; the controller's model one virtual joint); --ideal: plant = model, ideal servo and sensors. "
         "`spacebot stability` tells whether the loop is stable and by how much. Exit status 0 whether or not the "
@@ -754,7 +748,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="run one trial per controller (a controller.kind each, e.g. rigid,simultaneous,suppression) on the same "
         "experiment (plant, servo, sensors and their seed); write KIND.npz for each, controllers.png (tip deflection, "
         "end-point error, base attitude, joint rates, overlaid), one metrics.json, and print one table (ratios to "
-        "rigid when it runs) and the baselines' targets; with rigid and simultaneous among them also rest.npz, "
+        "rigid when it runs); with rigid and simultaneous among them also rest.npz, "
         "fig9.png and the claims (default: (i) rigid vs. (ii) simultaneous, as described above)",
     )
     p.set_defaults(func=_cmd_compare)

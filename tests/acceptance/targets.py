@@ -1,6 +1,8 @@
-"""The verdict of one paper experiment: (i), (ii) and the rest trial measured, the claims of Sec. IV.D judged
-(the bodies' clearance among them) and the targets of the default and the idealised experiment and of the
-baselines (``spacebot compare --controllers``)."""
+"""The project's acceptance bars (beside the paper's claims, which the package judges): the targets of the default and
+the idealised experiment and of the baselines (``spacebot compare --controllers``), and the verdict of one paper
+experiment, every claim and target judged. The acceptance tests hold the experiments to them, and
+``scripts/seed_pass.py`` counts how often they hold over sensor seeds.
+"""
 
 from __future__ import annotations
 
@@ -226,7 +228,7 @@ class Verdict:
     Attributes:
         metrics: of ``rigid``, ``simultaneous`` and ``rest``.
         clearances: of ``rigid`` and ``simultaneous``, with their plants' geometry.
-        claims: the claims of Sec. IV.D, ``no_body_penetrates_another`` last.
+        claims: the claims of Sec. IV.D.
         targets: the targets judged.
     """
 
@@ -252,23 +254,15 @@ def experiment_verdict(
     plants: Mapping[str, SpaceRobot],
     targets: tuple[Target, ...] = DEFAULT_TARGETS,
 ) -> Verdict:
-    """The verdict of (i) and (ii) (``trials`` by kind, run on ``plants``, the plants' robots) and the rest trial."""
+    """The verdict of (i) and (ii) (``trials`` by kind, run on ``plants``, the plants' robots) and the rest trial:
+    the paper's claims, and ``targets`` with the bodies' clearance (a penetrating trial fails ``no_penetration``)."""
     metrics = {kind: trial_metrics(trials[kind]) for kind in KINDS}
     metrics["rest"] = trial_metrics(rest)
-    claims = list(claim_results(metrics["rigid"], metrics["simultaneous"], metrics["rest"]))
-    # the bodies that must not touch, with the plant's geometry: a penetrating trial fails this claim
+    claims = claim_results(metrics["rigid"], metrics["simultaneous"], metrics["rest"])
     clearances = {kind: trial_clearance(trials[kind], plants[kind]) for kind in KINDS}
     penetrating = any(c.penetrating for c in clearances.values())
     min_clearance_m = min(c.min_clearance_m for c in clearances.values())
-    claims.append(
-        ClaimResult(
-            "no_body_penetrates_another",
-            not penetrating,
-            f"min clearance {min_clearance_m * 1e3:.2f} mm ((i) {clearances['rigid'].min_clearance_m * 1e3:.2f}, "
-            f"(ii) {clearances['simultaneous'].min_clearance_m * 1e3:.2f})",
-        )
-    )
     judged = evaluate_targets(
         targets, metrics["rigid"], metrics["simultaneous"], penetrating=penetrating, min_clearance_m=min_clearance_m
     )
-    return Verdict(metrics, clearances, tuple(claims), judged)
+    return Verdict(metrics, clearances, claims, judged)
