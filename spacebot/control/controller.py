@@ -180,9 +180,9 @@ class Controller:
         ``kind``: ``rigid`` and ``shaped``, eq. (25) (``shaped``: the shaping is in ``xdot_des``,
         :mod:`spacebot.sim.shaping`); ``suppression``, eq. (17); ``reactionless``, reaction null-space control
         during the move; ``simultaneous`` and ``reactionless`` after the move, eq. (18) with the configured null
-        space. With ``null_space = "authority"`` eq. (18) is given the held authority term scaled by the gate (the
-        gate's mean square updated every period but under eq. 25), and its ∇γ for the damper (not after a
-        reactionless move: :func:`~spacebot.control.reactionless.reactionless_control` says why).
+        space. With ``null_space = "authority"`` eq. (18) is given the held authority term scaled by the gate, and
+        its ∇γ for the damper (not after a reactionless move: :func:`~spacebot.control.reactionless.reactionless_control`
+        says why); the gate's running mean square is updated every period of every law but eq. (25).
         """
         cfg, rows, dt = self.cfg, self._rows, self.dt
         if cfg.kind in RIGID_MODEL_KINDS:
@@ -195,10 +195,10 @@ class Controller:
                 cmd = suppression_control(dyn, ref, inp.phidot_f, dt, cfg)
             elif cfg.kind == "reactionless" and inp.moving:
                 cmd = reactionless_control(dyn, ref, inp.phidot_f, inp.xdot_des, True, dt, cfg, rows)
-            else:
+            else:  # eq. (18); after a reactionless move, without the damper
                 held = self.held_authority(dyn, inp) if authority else None
-                a = gate * held.acceleration if held is not None else None
-                grad = held.gradient if held is not None and cfg.kind != "reactionless" else None
+                a = None if held is None else gate * held.acceleration
+                grad = None if held is None or cfg.kind == "reactionless" else held.gradient
                 cmd = simultaneous_control(dyn, ref, inp.phidot_f, inp.xdot_des, dt, cfg, rows, a, grad)
         cmd = np.clip(cmd, -cfg.max_command_radps, cfg.max_command_radps)
         self.last_command = cmd

@@ -13,8 +13,6 @@ With neither, :func:`simultaneous_control` is the paper's law itself.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 import spacebot.control.laws as laws
@@ -52,24 +50,22 @@ def simultaneous_control(
     "authority"``, γ of this P), s = :func:`relaxation_factor` (``cfg.relaxation``), ``phiddot_a`` the authority
     term (:func:`~spacebot.control.authority.authority_acceleration`) and δ =
     :func:`~spacebot.control.authority.authority_damper` from ``grad_gamma``, the ∇γ the term was computed from.
-    Each part left out is s = 1, φ̈_a = 0, δ = 0, D_c = ``cfg.D_c``; with all of them left out this is
-    :func:`spacebot.control.laws.simultaneous_control`. ``phidot_m`` is eq. (17)'s reference rate.
+    Each part left out is s = 1, φ̈_a = 0, δ = 0, D_c = ``cfg.D_c``; with all of them left out (the paper's null
+    space, no relaxation) this is :func:`spacebot.control.laws.simultaneous_control`. ``phidot_m`` is eq. (17)'s
+    reference rate.
     """
-    limited = cfg.null_space == "authority" and math.isfinite(cfg.authority_bandwidth_hz)
-    relaxed = cfg.relaxation and cfg.relaxation_gamma > 0.0
-    damped = grad_gamma is not None and cfg.authority_damper_max_radps > 0.0
-    if not (limited or relaxed or damped or phiddot_a is not None):
+    if cfg.null_space == "paper" and not cfg.relaxation and phiddot_a is None and grad_gamma is None:
         return laws.simultaneous_control(dyn, phidot_m, phidot_f, xdot_des, dt, cfg, rows)
-    task = end_point_task(dyn, phidot_f, xdot_des, cfg, rows)
+    task = end_point_task(dyn, phidot_f, xdot_des, cfg, rows)  # eq. (12)'s two parts
     gamma = null_space_gamma(dyn.H_hat_fm, task.projector)
-    D_c = bandwidth_limited_gain(dyn.H_hat_f, gamma, cfg) if limited else cfg.D_c
+    D_c = bandwidth_limited_gain(dyn.H_hat_f, gamma, cfg) if cfg.null_space == "authority" else cfg.D_c
     zeta = suppression_control(dyn, phidot_m, phidot_f, dt, cfg, D_c)  # eq. (17)
     if phiddot_a is not None:
         zeta = zeta + dt * phiddot_a
     secondary = task.projector @ zeta
-    if relaxed:
+    if cfg.relaxation:
         secondary *= relaxation_factor(gamma, cfg)
     cmd = task.rate + secondary
-    if damped and grad_gamma is not None:
+    if grad_gamma is not None:
         cmd += authority_damper(cmd, gamma, grad_gamma, task.projector, cfg)
     return cmd
