@@ -156,13 +156,13 @@ def test_the_source_hash_changes_with_any_source_file(tmp_path: Path) -> None:
         finally:
             edit.write_bytes(old)
 
-    assert changed(tree / "control.py", b"\n") != before
+    assert changed(tree / "control" / "laws.py", b"\n") != before
     assert changed(tree / "sim" / "_loop" / "loop.hpp", b" ") != before
     assert changed(tree / "sim" / "_loop" / "CMakeLists.txt", b"#") != before
     assert _provenance.source_tree_hash(tree) == before
-    (tree / "control.py").rename(tree / "control2.py")
+    (tree / "control" / "laws.py").rename(tree / "control" / "laws2.py")
     assert _provenance.source_tree_hash(tree) != before  # a renamed module
-    (tree / "control2.py").rename(tree / "control.py")
+    (tree / "control" / "laws2.py").rename(tree / "control" / "laws.py")
     (tree / "new.py").write_text("")
     assert _provenance.source_tree_hash(tree) != before  # even an empty one
     (tree / "new.py").unlink()
