@@ -25,7 +25,7 @@ from spacebot.apps.cli import main
 from spacebot.errors import ParameterError, SpacebotError, URDFError
 from spacebot.model.companion import Companion
 from spacebot.model.meshes import UntrustedMeshError, resolve_trusted_mesh, with_trusted_meshes
-from spacebot.model.registry import get_robot, robot_path
+from spacebot.model.registry import get_robot, robot_defaults, robot_path
 from spacebot.model.robot import URDF_DIR, load_robot
 from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.setup import MAX_LOG_VALUES, check_log_size, default_config, log_columns
@@ -218,9 +218,7 @@ def _captured_configs(monkeypatch: pytest.MonkeyPatch, argv: list[str]) -> list[
 
 
 def _companion_defaults(name: str) -> dict[str, Any]:
-    urdf = robot_path(name)
-    text = urdf.with_name(urdf.name.removesuffix(".urdf") + ".spacebot.json").read_text()
-    return dict(json.loads(text)["trial_defaults"])
+    return dict(robot_defaults(name))
 
 
 @pytest.mark.parametrize("command", ["trial", "compare"])

@@ -104,7 +104,6 @@ FIELDS: list[tuple[str, tuple[str, ...], str, str]] = [
     ),
     ("paper", ("passive_joints",), "passive_joints must be an object", "an object"),
     ("paper", ("passive_joints", "appendage_joint"), "passive joint 'appendage_joint' must be an object", "an object"),
-    ("paper", ("trial_defaults",), "trial_defaults must be an object", "an object"),
     (
         "paper",
         ("stiffness_matrix_nm_per_rad",),

@@ -273,15 +273,16 @@ def test_registry() -> None:
 
 
 def test_servicers_carry_their_panels_and_defaults() -> None:
-    """The committed companions name each panel, its F/T joint (the root joint) and the servicer's trial defaults."""
+    """The committed companions name each panel and its F/T joint (the root joint); each servicer's experiment (its
+    gains, the beam plant of its panels, its drives' velocity loops) is the registry's."""
+    from spacebot.model.registry import robot_defaults
+
     for name, params in (("orbit-panda", ORBIT_PANDA), ("orbit-ur5", ORBIT_UR5)):
-        robot = get_robot(name)
+        robot, experiment = get_robot(name), robot_defaults(name)
         assert [p.name for p in robot.panels] == ["panel_left", "panel_right"]
         assert robot.ft_joints == tuple(p.joints[0] for p in robot.panels) == ("panel_left_bend1", "panel_right_bend1")
-        assert robot.task_rows == params.arm.task_rows and robot.trial_defaults["controller.D_c"] == 150.0
-        assert (
-            robot.trial_defaults["plant.appendage"] == "beam" and robot.trial_defaults["servo.model"] == "velocity-loop"
-        )
+        assert robot.task_rows == params.arm.task_rows and experiment["controller.D_c"] == 150.0
+        assert experiment["plant.appendage"] == "beam" and experiment["servo.model"] == "velocity-loop"
         layouts = panel_layouts(robot)
         assert [robot.appendage_joints[i] for i in robot.ft_index] == [p.joints[0] for p in layouts]
     assert get_robot("orbit-panda").task_rows == (0, 1, 2, 3, 4, 5) and get_robot("orbit-ur5").task_rows == (0, 1, 2)

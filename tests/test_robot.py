@@ -136,25 +136,37 @@ def test_shared_arrays_are_read_only(robot: spacebot.SpaceRobot) -> None:
 
 
 def test_what_the_robot_needs_comes_from_its_companion(robot_copy: Path) -> None:
-    """Task rows, F/T joints and trial defaults are read from the companion file, not from tables in code."""
-    from spacebot.model.params import PAPER_TRIAL_DEFAULTS
+    """Task rows and F/T joints are read from the companion file, not from tables in code; a robot from a file has
+    no experiment of its own: its trials start from TrialConfig's defaults."""
+    from spacebot.sim.config import TrialConfig
     from spacebot.sim.setup import default_config, measured_joints
 
     paper = spacebot.load_robot(robot_copy)
-    assert (paper.task_rows, paper.ft_joints, paper.panels, dict(paper.trial_defaults)) == (
-        (0, 1),
-        ("appendage_joint",),
-        (),
-        dict(PAPER_TRIAL_DEFAULTS),
-    )
-    _edit_companion(robot_copy, lambda d: d.update(task_rows=[0, 1, 5], trial_defaults={"controller.D_c": 3.0}))
+    assert (paper.task_rows, paper.ft_joints, paper.panels) == ((0, 1), ("appendage_joint",), ())
+    _edit_companion(robot_copy, lambda d: d.update(task_rows=[0, 1, 5]))
     edited = spacebot.load_robot(robot_copy)
     assert edited.task_rows == (0, 1, 5) and edited.locked().task_rows == (0, 1, 5)
-    config = default_config(str(robot_copy))
-    assert config.controller.D_c == 3.0 and config.robot == str(robot_copy)
+    assert default_config(str(robot_copy)) == TrialConfig(robot=str(robot_copy))
     assert measured_joints(edited).tolist() == [0]
-    with pytest.raises(TypeError):
-        edited.trial_defaults["controller.D_c"] = 1.0  # type: ignore[index]
+
+
+def test_a_companion_file_describes_the_robot_only(robot_copy: Path) -> None:
+    """Trial settings in a companion file are refused, naming them and where they belong (a trial config file)."""
+    _edit_companion(robot_copy, lambda d: d.update(trial_defaults={"controller.D_c": 3.0}))
+    with pytest.raises(spacebot.URDFError, match=r"trial_defaults \(controller\.D_c\).*--config"):
+        spacebot.load_robot(robot_copy)
+
+
+def test_a_robots_experiment_comes_with_its_name_not_its_file(robot_copy: Path) -> None:
+    """The paper robot's committed URDF given by path runs the paper's experiment; a copy of it elsewhere (a robot of
+    the user's, which only its trial config file describes) starts from TrialConfig's defaults."""
+    from spacebot.model.registry import ROBOTS, robot_defaults
+
+    paper = robot_defaults("paper")
+    assert paper["plant.appendage"] == "beam"
+    assert robot_defaults(str(ROBOTS["paper"].urdf_path)) == paper
+    assert spacebot.experiment(str(robot_copy)).plant.appendage == spacebot.TrialConfig().plant.appendage
+    assert dict(robot_defaults(str(robot_copy))) == {}
 
 
 @pytest.mark.parametrize(

@@ -19,7 +19,6 @@ written here only. Keys:
 - ``arm_drives`` (optional): each arm joint's drive (:class:`ArmDrive`: gear ratio, the rotor's inertia at the
   joint, torque and rate limits), which the velocity-loop servo then uses in place of the config's motor;
 - ``panels``: the solar panels (:class:`PanelSpec`), absent for a single appendage;
-- ``trial_defaults``: dotted trial-config keys whose default differs for this robot (gains, path);
 - any other key (``comment``, ``panel_model``, ``bus``, ...) is kept as documentation in ``notes``.
 
 Each key takes one kind of JSON value, read strictly: a number is a JSON number (not ``true``, not ``"12.5"``), a row
@@ -218,7 +217,7 @@ _REQUIRED = ("arm_joints", "end_point_frame", "passive_joints")
 """The keys every companion file gives."""
 _OPTIONAL = (
     "description", "roots", "appendage_tip_frames", "initial_arm_angles_deg", "task_rows", "ft_joints", "panels",
-    "trial_defaults", "stiffness_matrix_nm_per_rad", "damping_matrix_nms_per_rad", "arm_drives",
+    "stiffness_matrix_nm_per_rad", "damping_matrix_nms_per_rad", "arm_drives",
 )  # fmt: skip
 """The keys a companion file may give; any other is kept as a note."""
 
@@ -272,7 +271,6 @@ class Companion:
         task_rows: the end-point rows the loop controls.
         ft_joints: appendage joints the F/T sensors read; empty means every appendage joint.
         panels: the solar panels, empty for a robot without them.
-        trial_defaults: dotted trial-config keys and values, for this robot's trials.
         stiffness_matrix, damping_matrix: K and D of eq. (5) over the passive joints where they couple the
             joints (rows of floats); empty: diagonal, from ``passive_joints``.
         arm_drives: each arm joint's drive, by joint name (all of them or none).
@@ -289,7 +287,6 @@ class Companion:
     task_rows: tuple[int, ...] = PAPER_TASK_ROWS
     ft_joints: tuple[str, ...] = ()
     panels: tuple[PanelSpec, ...] = ()
-    trial_defaults: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
     stiffness_matrix: tuple[tuple[float, ...], ...] = ()
     damping_matrix: tuple[tuple[float, ...], ...] = ()
     arm_drives: Mapping[str, ArmDrive] = field(default_factory=lambda: MappingProxyType({}))
@@ -298,7 +295,6 @@ class Companion:
     def __post_init__(self) -> None:
         object.__setattr__(self, "passive_joints", _frozen(self.passive_joints))
         object.__setattr__(self, "arm_drives", _frozen(self.arm_drives))
-        object.__setattr__(self, "trial_defaults", _frozen(self.trial_defaults))
         object.__setattr__(self, "notes", _frozen(self.notes))
         if not self.initial_arm_angles_deg:
             object.__setattr__(self, "initial_arm_angles_deg", (0.0,) * len(self.arm_joints))
@@ -368,8 +364,6 @@ class Companion:
             doc["arm_drives"] = {name: self.arm_drives[name].to_json() for name in self.arm_joints}
         if self.panels:
             doc["panels"] = {panel.name: panel.to_json() for panel in self.panels}
-        if self.trial_defaults:
-            doc["trial_defaults"] = {k: list(v) if isinstance(v, tuple) else v for k, v in self.trial_defaults.items()}
         doc.update({k: v for k, v in self.notes.items() if k not in doc})
         return json.dumps(doc, indent=2) + "\n"
 
@@ -382,6 +376,17 @@ class Companion:
                 "the file", json.loads(text, object_pairs_hook=_unique_keys), _REQUIRED, _OPTIONAL, closed=False
             )
             get = doc.get
+            if "trial_defaults" in doc:
+                keys = (
+                    ", ".join(sorted(map(str, doc["trial_defaults"])))
+                    if isinstance(doc["trial_defaults"], dict)
+                    else ""
+                )
+                raise URDFError(
+                    f"trial_defaults{f' ({keys})' if keys else ''}: a companion file describes the robot only; put "
+                    "its trial settings in a trial config file (TOML) and pass it with --config FILE, or set them "
+                    "with --set KEY=VALUE"
+                )
             return cls(
                 arm_joints=_many(_NAME, "arm_joints", doc["arm_joints"], " (joints, base to tip)"),
                 end_point_frame=_one(_NAME, "end_point_frame", doc["end_point_frame"]),
@@ -401,7 +406,6 @@ class Companion:
                 task_rows=_many(_WHOLE, "task_rows", get("task_rows", list(PAPER_TASK_ROWS)), " (row indices 0-5)"),
                 ft_joints=_many(_NAME, "ft_joints", get("ft_joints", [])),
                 panels=tuple(_panel(name, entry) for name, entry in _table("panels", get("panels", {})).items()),
-                trial_defaults=_table("trial_defaults", get("trial_defaults", {})),
                 stiffness_matrix=_matrix("stiffness_matrix_nm_per_rad", get("stiffness_matrix_nm_per_rad", [])),
                 damping_matrix=_matrix("damping_matrix_nms_per_rad", get("damping_matrix_nms_per_rad", [])),
                 arm_drives={

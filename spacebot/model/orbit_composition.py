@@ -237,7 +237,6 @@ def compose(params: OrbitParams = ORBIT_PANDA, mesh_paths: MeshPaths = "package"
         # the F/T sensor sits at each panel's root: it reads the first joint of the chain
         ft_joints=tuple(p.joints[0] for p in panels),
         panels=tuple(panels),
-        trial_defaults=params.trial_defaults,
         arm_drives=drives,
         notes=notes,
         **matrices,

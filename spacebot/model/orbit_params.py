@@ -9,16 +9,14 @@ A servicer is a spacecraft bus (:class:`BusParams`, a uniform box), a real arm f
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
-from types import MappingProxyType
-from typing import Any
 
 import numpy as np
 
 from spacebot.errors import ParameterError
 from spacebot.model.orbit_arms import PANDA, UR5, ArmSpec
 from spacebot.model.panel_params import PanelParams
+from spacebot.model.params import ORBIT_TRIAL_DEFAULTS  # noqa: F401  (where the servicers' parameters were)
 from spacebot.model.registry import SERVICER_BEAM_JOINTS
 
 
@@ -63,42 +61,6 @@ values of the deployed wing, hinge and yoke compliance included: first bending 0
 1.5 Hz (large deployed arrays sit at 0.1-1 Hz)."""
 
 
-ORBIT_TRIAL_DEFAULTS: Mapping[str, Any] = MappingProxyType(
-    {
-        # the servicer as flown: each panel in the plant is the panel beam with its edge frame as four virtual
-        # joints carrying its first four modes (0.60, 4.35, 12.9 and 26.2 Hz), damped 0.5 % each, while the
-        # controller and the estimator keep one virtual joint per panel (eq. 3's fit of the first mode)
-        "plant.appendage": "beam",
-        # each arm joint's velocity loop with its drive's rotor inertia and limits (the companion's arm_drives)
-        "servo.model": "velocity-loop",
-        # the flight sensors: joint encoders, the gyro and star tracker, strain gauges at each panel root (the
-        # F/T of eq. 19) and relative navigation for the pose (spacebot.sim.sensors)
-        "sensors.preset": "servicer",
-        # the panel's second and third modes reach the root moment too: eq. (19)'s derivative filtered by a first
-        # order low-pass at 1 Hz keeps them damped (`spacebot stability`: least ζ 0.0044 on the Panda, 0.0021 on
-        # the UR5, the third mode's); the Butterworth's extra lag at the second mode (4.4 Hz) undamps it
-        "estimator.order": 1,
-        "estimator.cutoff_hz": 1.0,
-        # D_c acts through the null space: the damping eq. (18) adds to the panels' two low modes (0.6 Hz, both
-        # panels in phase; 0.9 Hz, against the bus's roll) grows with it; 150 N m s/rad leaves (ii) 0.6 % (Panda) and
-        # 2 % (UR5) of (i)'s residual vibration, the arms' rates under 0.8 rad/s (their limits: 2.2-3.2 rad/s)
-        "controller.D_c": 150.0,
-        "controller.D_q": 1.0,
-        # 0.15 m along the panels' normal (world +z at t = 0) in 1.2 s: the hand lifts toward a client above
-        # the bus's arm face (peak 0.23 m/s). The bus recoils along -z, which drives the panels' symmetric
-        # first bending mode (0.6 Hz) head on: (i) leaves about 3 mm (Panda) and 2 mm (UR5) RMS of panel-tip
-        # vibration after the move. The hand stays well inside the arms' reach (about 0.85 m).
-        "trajectory.direction": (0.0, 0.0, 1.0),
-        "trajectory.distance_m": 0.15,
-        "trajectory.duration_s": 1.2,
-        "duration_s": 12.0,
-    }
-)
-"""Trial defaults of the orbital servicers (dotted config keys; assumed, tuned on the beam plant with
-``spacebot stability`` and ``spacebot compare``; ``scripts/robustness.py`` varies them). They go into the
-companion file's ``trial_defaults``."""
-
-
 @dataclass(frozen=True)
 class OrbitParams:
     """Everything that defines an orbital servicer (all values assumed; see the module docstring).
@@ -115,7 +77,6 @@ class OrbitParams:
         panel_modal: the panels fitted mode by mode, as the paper robot's beam plant (``fit_chain(modal=True)``:
             tapered segments, a coupled stiffness with the beam's first N modes, modal damping): the servicers'
             beam plants; else the diagonal fit of the first N frequencies (the controller's model, N = 1).
-        trial_defaults: dotted trial-config keys whose default differs for this robot.
     """
 
     name: str = "orbit_panda"
@@ -127,7 +88,6 @@ class OrbitParams:
     panel_torsion: bool = False
     panel_standoff_m: float = 0.1
     panel_modal: bool = False
-    trial_defaults: Mapping[str, Any] = field(default_factory=lambda: ORBIT_TRIAL_DEFAULTS)
 
     def __post_init__(self) -> None:
         if not self.panel_standoff_m >= 0:

@@ -153,5 +153,41 @@ PAPER_TRIAL_DEFAULTS: Mapping[str, Any] = MappingProxyType(
 )
 """The paper's experiment as the paper ran it (Sec. IV): dotted trial-config keys that differ from
 :class:`~spacebot.sim.config.TrialConfig`'s idealised defaults (plant = the controller's model, ideal servo,
-ideal sensors). They go into the companion file's ``trial_defaults``, so ``spacebot compare`` and
-:func:`spacebot.sim.config.robot_config` start from them; ``--ideal`` sets the idealised case back."""
+ideal sensors): the paper robot's experiment (:data:`spacebot.model.registry.ROBOTS`), so ``spacebot compare`` and
+:func:`spacebot.sim.experiments.paper_experiment` start from them; ``--ideal`` sets the idealised case back."""
+
+
+ORBIT_TRIAL_DEFAULTS: Mapping[str, Any] = MappingProxyType(
+    {
+        # the servicer as flown: each panel in the plant is the panel beam with its edge frame as four virtual
+        # joints carrying its first four modes (0.60, 4.35, 12.9 and 26.2 Hz), damped 0.5 % each, while the
+        # controller and the estimator keep one virtual joint per panel (eq. 3's fit of the first mode)
+        "plant.appendage": "beam",
+        # each arm joint's velocity loop with its drive's rotor inertia and limits (the companion's arm_drives)
+        "servo.model": "velocity-loop",
+        # the flight sensors: joint encoders, the gyro and star tracker, strain gauges at each panel root (the
+        # F/T of eq. 19) and relative navigation for the pose (spacebot.sim.sensors)
+        "sensors.preset": "servicer",
+        # the panel's second and third modes reach the root moment too: eq. (19)'s derivative filtered by a first
+        # order low-pass at 1 Hz keeps them damped (`spacebot stability`: least ζ 0.0044 on the Panda, 0.0021 on
+        # the UR5, the third mode's); the Butterworth's extra lag at the second mode (4.4 Hz) undamps it
+        "estimator.order": 1,
+        "estimator.cutoff_hz": 1.0,
+        # D_c acts through the null space: the damping eq. (18) adds to the panels' two low modes (0.6 Hz, both
+        # panels in phase; 0.9 Hz, against the bus's roll) grows with it; 150 N m s/rad leaves (ii) 0.6 % (Panda) and
+        # 2 % (UR5) of (i)'s residual vibration, the arms' rates under 0.8 rad/s (their limits: 2.2-3.2 rad/s)
+        "controller.D_c": 150.0,
+        "controller.D_q": 1.0,
+        # 0.15 m along the panels' normal (world +z at t = 0) in 1.2 s: the hand lifts toward a client above
+        # the bus's arm face (peak 0.23 m/s). The bus recoils along -z, which drives the panels' symmetric
+        # first bending mode (0.6 Hz) head on: (i) leaves about 3 mm (Panda) and 2 mm (UR5) RMS of panel-tip
+        # vibration after the move. The hand stays well inside the arms' reach (about 0.85 m).
+        "trajectory.direction": (0.0, 0.0, 1.0),
+        "trajectory.distance_m": 0.15,
+        "trajectory.duration_s": 1.2,
+        "duration_s": 12.0,
+    }
+)
+"""Trial defaults of the orbital servicers (dotted config keys; assumed, tuned on the beam plant with
+``spacebot stability`` and ``spacebot compare``; ``scripts/robustness.py`` varies them). The experiment of
+``orbit-panda`` and ``orbit-ur5`` (:data:`spacebot.model.registry.ROBOTS`)."""

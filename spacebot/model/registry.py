@@ -2,12 +2,14 @@
 
 Each name stands for a committed description in ``urdf/`` (a URDF and its companion file, written by
 ``scripts/make_urdf.py`` and ``scripts/make_orbit_urdf.py``): everything a robot needs beyond its
-links — joint roles, task rows, panels, F/T joints, its default trial settings — is in that companion
-(:class:`~spacebot.model.companion.Companion`), so this module is only the table of names. A path ending
-in ``.urdf`` (with its companion file beside it) is accepted wherever a name is.
+links — joint roles, task rows, panels, F/T joints — is in that companion
+(:class:`~spacebot.model.companion.Companion`). A path ending in ``.urdf`` (with its companion file beside it) is
+accepted wherever a name is.
 
-The trial defaults stay plain dotted-key overrides here (:func:`robot_defaults`); the simulation turns
-them into a trial config (:func:`spacebot.sim.setup.default_config`).
+Each named robot also has its experiment, from the parameter source (:mod:`spacebot.model.params`): plain
+dotted-key trial settings (:func:`robot_defaults`) that the simulation turns into a trial config
+(:func:`spacebot.sim.experiments.experiment`). A robot from a ``.urdf`` file has none: its trials start from
+:class:`~spacebot.sim.config.TrialConfig`'s defaults, with a trial config file (``--config``) for what differs.
 """
 
 from __future__ import annotations
@@ -16,10 +18,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 from spacebot.errors import ParameterError
 from spacebot.model.companion import Companion
+from spacebot.model.params import ORBIT_TRIAL_DEFAULTS, PAPER_TRIAL_DEFAULTS
 from spacebot.model.robot import URDF_DIR, Root, SpaceRobot, load_robot
 
 BEAM_JOINTS_MAX = 8
@@ -36,10 +40,14 @@ class RobotEntry:
     Attributes:
         name: the name ``--robot`` takes.
         urdf_path: its committed URDF (the companion file beside it).
+        experiment: its experiment: dotted trial-config keys whose value differs from :class:`TrialConfig`'s
+            defaults (:data:`~spacebot.model.params.PAPER_TRIAL_DEFAULTS`,
+            :data:`~spacebot.model.params.ORBIT_TRIAL_DEFAULTS`).
     """
 
     name: str
     urdf_path: Path
+    experiment: Mapping[str, Any]
 
     @property
     def companion(self) -> Companion:
@@ -63,8 +71,8 @@ class RobotEntry:
 
     @property
     def config_defaults(self) -> Mapping[str, Any]:
-        """Dotted trial-config keys whose default differs for this robot."""
-        return self.companion.trial_defaults
+        """Dotted trial-config keys whose default differs for this robot (its :attr:`experiment`)."""
+        return self.experiment
 
     def load(self, root: str | None = None) -> SpaceRobot:
         """A freshly loaded robot (its own Pinocchio data)."""
@@ -80,9 +88,9 @@ def _companion(urdf_path: Path) -> Companion:
 
 
 _ENTRIES = (
-    RobotEntry("paper", URDF_DIR / "paper_robot.urdf"),
-    RobotEntry("orbit-panda", URDF_DIR / "orbit_panda.urdf"),
-    RobotEntry("orbit-ur5", URDF_DIR / "orbit_ur5.urdf"),
+    RobotEntry("paper", URDF_DIR / "paper_robot.urdf", PAPER_TRIAL_DEFAULTS),
+    RobotEntry("orbit-panda", URDF_DIR / "orbit_panda.urdf", ORBIT_TRIAL_DEFAULTS),
+    RobotEntry("orbit-ur5", URDF_DIR / "orbit_ur5.urdf", ORBIT_TRIAL_DEFAULTS),
 )
 ROBOTS: dict[str, RobotEntry] = {entry.name: entry for entry in _ENTRIES}
 """The registry, by name."""
@@ -133,8 +141,15 @@ def robot_task_rows(name: str) -> tuple[int, ...]:
 
 
 def robot_defaults(name: str) -> Mapping[str, Any]:
-    """The dotted trial-config overrides of robot ``name`` (``controller.D_c`` …), from its companion."""
-    return robot_companion(name).trial_defaults
+    """The dotted trial-config overrides of robot ``name``'s experiment (``controller.D_c`` …): a named robot's
+    (``""`` is the paper's; a named robot's committed URDF given by its path is that robot), or none for another
+    ``.urdf`` file (after checking that it and its companion exist)."""
+    if name.endswith(".urdf") and name not in ROBOTS:
+        robot_companion(name)
+        path = Path(name).resolve()
+        named = [entry for entry in _ENTRIES if entry.urdf_path.resolve() == path]
+        return named[0].experiment if named else MappingProxyType({})
+    return robot_entry(name or "paper").experiment
 
 
 def beam_joints_for(robot: str) -> tuple[int, ...]:

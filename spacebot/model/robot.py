@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from pathlib import Path
-from types import MappingProxyType
 from typing import Any, Literal
 
 import numpy as np
@@ -116,7 +115,6 @@ class SpaceRobot:
         ft_joints: the appendage joints whose torque the F/T sensors read; ``ft_index`` their
             positions in φ_f.
         panels: the solar panels (:class:`~spacebot.model.companion.PanelSpec`), empty for the paper's robot.
-        trial_defaults: dotted trial-config keys whose default differs for this robot (read-only mapping).
         arm_drives: each arm joint's drive (:class:`~spacebot.model.companion.ArmDrive`), in ``arm_joints`` order;
             empty where the companion names none (the velocity-loop servo then takes the config's motor).
     """
@@ -136,7 +134,6 @@ class SpaceRobot:
         task_rows: Sequence[int] = PAPER_TASK_ROWS,
         ft_joints: Sequence[str] = (),
         panels: Sequence[PanelSpec] = (),
-        trial_defaults: Mapping[str, Any] | None = None,
         arm_drives: Sequence[ArmDrive] = (),
         urdf_path: Path | None = None,
         urdf_text: str = "",
@@ -191,7 +188,6 @@ class SpaceRobot:
             raise JointNotFound(f"F/T joints {stray} are not appendage joints of {source}")
         self.ft_joints: tuple[str, ...] = tuple(ft_joints) or appendage_joints
         self.ft_index = _read_only([appendage_joints.index(j) for j in self.ft_joints], np.int64)
-        self.trial_defaults: Mapping[str, Any] = MappingProxyType(dict(trial_defaults or {}))
         self.arm_drives: tuple[ArmDrive, ...] = tuple(arm_drives)
         if self.arm_drives and len(self.arm_drives) != self.n_arm:
             raise ParameterError(f"need one arm drive per arm joint {arm_joints}, got {len(self.arm_drives)}")
@@ -229,7 +225,6 @@ class SpaceRobot:
             task_rows=companion.task_rows,
             ft_joints=companion.ft_joints,
             panels=companion.panels,
-            trial_defaults=companion.trial_defaults,
             arm_drives=tuple(companion.arm_drives[j] for j in companion.arm_joints) if companion.arm_drives else (),
             urdf_path=urdf_path,
             urdf_text=urdf_text,
@@ -261,7 +256,6 @@ class SpaceRobot:
             task_rows=self.task_rows,
             ft_joints=self.ft_joints,
             panels=self.panels,
-            trial_defaults=self.trial_defaults,
             arm_drives=self.arm_drives,
             urdf_path=self.urdf_path,
             urdf_text=self.urdf_text,

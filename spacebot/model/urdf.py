@@ -20,7 +20,6 @@ sweep over the bracket, never through it.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -32,7 +31,7 @@ from lxml import etree
 from spacebot.errors import ParameterError, URDFError
 from spacebot.files import write_text_atomic
 from spacebot.model.companion import COMPANION_SUFFIX, Companion, PassiveJoint
-from spacebot.model.params import PAPER_ROBOT, PAPER_TRIAL_DEFAULTS, LinkParams, RobotParams
+from spacebot.model.params import PAPER_ROBOT, LinkParams, RobotParams
 from spacebot.model.robot import ROOTS, Root, SpaceRobot, load_robot
 
 ARM_JOINT_NAMES = ("arm_joint1", "arm_joint2", "arm_joint3")
@@ -348,9 +347,8 @@ def companion(params: RobotParams = PAPER_ROBOT, n_appendage_joints: int = 1) ->
 
 
 def companion_text(params: RobotParams = PAPER_ROBOT) -> str:
-    """The companion file's text of the paper's robot, with the paper's experiment as its trial defaults
-    (:data:`~spacebot.model.params.PAPER_TRIAL_DEFAULTS`)."""
-    return dataclasses.replace(companion(params), trial_defaults=PAPER_TRIAL_DEFAULTS).to_json()
+    """The companion file's text of the paper's robot."""
+    return companion(params).to_json()
 
 
 def chain_robot(n_joints: int, folder: Path, root: Root = "free-flyer") -> SpaceRobot:

@@ -511,8 +511,8 @@ def load_config(path: str | Path) -> TrialConfig:
 def with_overrides(config: TrialConfig, overrides: dict[str, Any]) -> TrialConfig:
     """A copy of ``config`` with dotted keys set, e.g. ``{"controller.D_c": 2.0}``, validated.
 
-    Setting ``robot`` to another robot moves the config onto that robot's own defaults first (the
-    companion file's ``trial_defaults``: gains, path) — see :func:`for_robot` — then sets every key,
+    Setting ``robot`` to another robot moves the config onto that robot's own experiment first (its gains,
+    path: :func:`spacebot.model.registry.robot_defaults`) — see :func:`for_robot` — then sets every key,
     so ``{"robot": "orbit-ur5"}`` gives the trial ``--robot orbit-ur5`` runs, wherever it is applied
     (``--set``, a config file, a sweep axis).
     """
@@ -532,14 +532,14 @@ controller's model (one virtual joint), the servos reach each command within the
 
 
 def robot_config(name: str) -> TrialConfig:
-    """The default trial of robot ``name``: :class:`TrialConfig`'s defaults, then the robot's ``trial_defaults``
-    (its companion file), with ``robot = name``. ``""`` is the paper's robot: ``robot_config("")`` is
+    """The default trial of robot ``name``: :class:`TrialConfig`'s defaults, then the settings of the robot's
+    experiment (:func:`spacebot.model.registry.robot_defaults`; none for a ``.urdf`` file), with ``robot = name``. ``""`` is the paper's robot: ``robot_config("")`` is
     ``robot_config("paper")``, the paper's experiment as the paper ran it
     (:data:`spacebot.model.params.PAPER_TRIAL_DEFAULTS`), whereas ``TrialConfig()`` stays the idealised case.
 
     Raises:
         ParameterError: an unknown robot name (the message lists the valid ones), a ``.urdf`` robot whose
-            companion file is missing or malformed, or a default that is not a valid value (naming the key).
+            companion file is missing or malformed, or a setting that is not a valid value (naming the key).
     """
     name = name or "paper"
     config = TrialConfig()
@@ -548,11 +548,11 @@ def robot_config(name: str) -> TrialConfig:
     except SpacebotError as exc:  # an unknown name, a .urdf file without (or with a bad) companion
         raise ParameterError(f"robot = {name!r}: {exc}") from None
     data = to_dict(config)
-    set_dotted(data, {**defaults, "robot": name}, where=f"robot = {name!r}: its trial_defaults")
+    set_dotted(data, {**defaults, "robot": name}, where=f"robot = {name!r}: its experiment")
     try:
         return from_dict(TrialConfig, data)
     except ParameterError as exc:
-        raise ParameterError(f"robot = {name!r}: its trial_defaults: {exc}") from None
+        raise ParameterError(f"robot = {name!r}: its experiment: {exc}") from None
 
 
 def for_robot(config: TrialConfig, name: str) -> TrialConfig:

@@ -43,10 +43,11 @@ DIVERGENCE_RATE = 1e3
 
 
 def default_config(name: str = "") -> TrialConfig:
-    """The default :class:`~spacebot.sim.config.TrialConfig` for robot ``name``: its companion's trial defaults applied.
+    """The default :class:`~spacebot.sim.config.TrialConfig` for robot ``name``: its experiment
+    (:func:`spacebot.sim.experiments.experiment`).
 
-    ``""``, ``"paper"`` and ``.urdf`` files without ``trial_defaults`` give the paper's defaults (with
-    ``robot`` set to ``name``); an unknown name raises, listing the valid ones. The rule lives in the
+    ``""`` and ``"paper"`` give the paper's experiment, a ``.urdf`` file :class:`~spacebot.sim.config.TrialConfig`'s
+    defaults (with ``robot`` set to ``name``); an unknown name raises, listing the valid ones. The rule lives in the
     config layer (:func:`spacebot.sim.config.robot_config`), so that setting ``robot`` anywhere
     (``with_overrides``, ``--set robot=...``, a sweep axis) gives the same trial.
     """
