@@ -10,7 +10,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from spacebot.apps.cli_bench import add_arguments, run
+from spacebot.apps.cli.bench import add_arguments, run
 from spacebot.apps.command import run_command
 from spacebot.run_folder import check_output_folder
 from spacebot.sim.config import robot_config, with_overrides

@@ -20,8 +20,7 @@ import pytest
 
 import spacebot
 from spacebot.analysis.sweep import parse_spec
-from spacebot.apps import cli
-from spacebot.apps.cli import main
+from spacebot.apps.cli import _run, main
 from spacebot.errors import ParameterError, SpacebotError, URDFError
 from spacebot.model.companion import Companion
 from spacebot.model.meshes import UntrustedMeshError, resolve_trusted_mesh, with_trusted_meshes
@@ -212,7 +211,7 @@ def _captured_configs(monkeypatch: pytest.MonkeyPatch, argv: list[str]) -> list[
         configs.append(config)
         raise SpacebotError("captured")
 
-    monkeypatch.setattr(cli, "_run_and_save", capture)
+    monkeypatch.setattr(_run, "run_and_save", capture)
     assert main(argv) == 2
     return configs
 

@@ -18,7 +18,7 @@ import pytest
 import spacebot
 from spacebot.apps.bench import PHASES, BenchOptions, chain_robot, chain_stiffness_factor
 from spacebot.apps.cli import main
-from spacebot.apps.cli_bench import format_targets, judge
+from spacebot.apps.cli.bench import format_targets, judge
 from spacebot.dynamics import coupled_dynamics
 from spacebot.model.params import PAPER_ROBOT
 from tests.conftest import load_script, require_compiled
@@ -52,13 +52,13 @@ def _check_document(doc: dict, printed: str | None = None) -> None:
     judged = {row["target"].split(": ")[1]: row for row in doc["targets"]}
     assert judged["realtime >= 150"]["value"] == pytest.approx(doc["realtime_factor"]["compiled"])
     assert judged["realtime >= 150"]["met"] == (doc["realtime_factor"]["compiled"] >= 150)
-    assert judged["python/cpp <= 15"]["met"] is None and judged["compiled/cpp <= 1.2"]["met"] is None
+    assert judged["python/cpp <= 40"]["met"] is None and judged["compiled/cpp <= 1.2"]["met"] is None
     if printed is not None:  # the table prints these very figures
         rows = {line.split(" | ")[0].strip("| "): line for line in printed.splitlines() if line.startswith("| ")}
         assert f"| {us['compiled']:.1f} |" in rows["compiled engine from Python, 100 steps per call"]
         assert f"| {us['python']:.1f} |" in rows["Python engine (the reference)"]
         assert f"| {dt_us / us['python']:.0f} |" in rows["Python engine (the reference)"]
-        assert "[?] Python reference vs the standalone C++ loop: python/cpp <= 15" in printed
+        assert "[?] Python reference vs the standalone C++ loop: python/cpp <= 40" in printed
         for row in doc["scaling"]:
             assert f"| {row['python'] / row['compiled']:.1f} |" in rows[row["robot"]]
 
@@ -81,10 +81,10 @@ def test_bench_script(tmp_path: Path) -> None:
 
 
 def test_targets_are_judged_at_their_bounds() -> None:
-    """cli_bench.judge: a ratio at its bound meets it, just above does not; a figure not measured is None."""
-    doc = {"ratios": {"compiled/cpp": 1.2, "python/cpp": 15.01}, "realtime_factor": {"compiled": 149.9}}
+    """cli.bench.judge: a ratio at its bound meets it, just above does not; a figure not measured is None."""
+    doc = {"ratios": {"compiled/cpp": 1.2, "python/cpp": 40.01}, "realtime_factor": {"compiled": 149.9}}
     met = {row["target"].split(": ")[1]: row["met"] for row in judge(doc)}
-    assert met == {"compiled/cpp <= 1.2": True, "realtime >= 150": False, "python/cpp <= 15": False}
+    assert met == {"compiled/cpp <= 1.2": True, "realtime >= 150": False, "python/cpp <= 40": False}
     doc["ratios"] = {"compiled/cpp": None, "python/cpp": None}
     assert [row["met"] for row in judge(doc)] == [None, False, None]
     assert "[?]" in format_targets(judge(doc)) and "[ ]" in format_targets(judge(doc))

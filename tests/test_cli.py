@@ -52,7 +52,7 @@ def test_compare_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixture
     for name in ("rigid.npz", "simultaneous.npz", "rest.npz", "fig9.png", "metrics.json"):
         assert (tmp_path / name).stat().st_size > 1000
     doc = json.loads((tmp_path / "metrics.json").read_text())
-    assert doc.pop("experiment") == first
+    assert doc.pop("experiment") == first and set(doc.pop("laws")) == {"rigid", "simultaneous"}
     trials = {kind: load_trial(tmp_path / f"{kind}.npz") for kind in ("rigid", "simultaneous", "rest")}
     assert [trials[k].controller for k in trials] == ["rigid", "simultaneous", "simultaneous"]
     for trial in trials.values():
@@ -219,3 +219,20 @@ def test_an_edit_of_the_python_reference_shows_with_engine_python(
     monkeypatch.setattr("spacebot.sim.run.run_python", counted)
     assert main(["trial", "--engine", "python", "--duration", "0.1", "--quiet", "--out", str(tmp_path)]) == 0
     assert calls == [1]
+
+
+@pytest.mark.parametrize("command", ["compare", "trial", "stability", "report"])
+def test_every_command_that_takes_a_robot_takes_it_by_name_or_by_file(
+    command: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """--robot and --urdf are one choice, spelled alike on every command: the file names the same robot either way,
+    and both at once are refused by name."""
+    urdf = str(spacebot.get_robot("orbit-ur5").urdf_path)
+    by_file = build_parser().parse_args([command, "--urdf", urdf])
+    by_name = build_parser().parse_args([command, "--robot", urdf])
+    if command != "report":
+        assert _config_from(by_file).robot == _config_from(by_name).robot == urdf
+    with pytest.raises(SystemExit) as exit_:
+        build_parser().parse_args([command, "--robot", "paper", "--urdf", urdf])
+    assert exit_.value.code == 2
+    assert "--urdf" in capsys.readouterr().err

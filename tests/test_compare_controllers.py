@@ -36,7 +36,8 @@ def test_compare_controllers_writes_one_log_each_one_table_one_figure(
     assert first.startswith(
         "plant: beam (N = 4 virtual joints, ζ = 0.5 %), servo velocity-loop"
     )  # the default experiment
-    assert first.endswith("; rigid's law: eq. (25) on the rigid model")  # the first controller's law, the others' below
+    assert "; law of (ii): eq. (18)" in first  # the paper's law on the plant line, the others' below it
+    assert "law of (i): eq. (25)" in out and "law of suppression: eq. (17) alone" in out
     trials = {kind: load_trial(tmp_path / f"{kind}.npz") for kind in (*kinds, "rest")}
     assert [trials[k].controller for k in kinds] == list(kinds)
     configs = [trials[k].meta.config for k in kinds]
@@ -49,8 +50,10 @@ def test_compare_controllers_writes_one_log_each_one_table_one_figure(
     doc = json.loads((tmp_path / "metrics.json").read_text())
     assert doc.pop("experiment") == first
     metrics = {kind: trial_metrics(trials[kind]) for kind in kinds}
-    assert set(doc) == {*kinds, "rest", "claims", "claim_figures", "claim_margins"}
-    for kind in kinds:  # the saved logs' metrics
+    assert set(doc) == {*kinds, "laws", "rest", "claims", "claim_figures", "claim_margins"}
+    for kind in kinds:  # the saved logs' metrics, and each trial's clearance
+        clearance = {k: doc[kind].pop(k) for k in ("min_clearance_m", "min_clearance_pair", "min_clearance_t_s")}
+        assert isinstance(clearance["min_clearance_m"], float) and len(clearance["min_clearance_pair"]) == 2
         assert doc[kind] == pytest.approx(metrics[kind].as_dict(), nan_ok=True)
     assert "target" not in out
     # one table: a column per controller, the ratios to rigid
@@ -76,7 +79,7 @@ def test_compare_controllers_without_the_pair_runs_no_rest_trial(
     written = sorted(p.name for p in tmp_path.iterdir() if not p.name.startswith("."))
     assert written == ["controllers.png", "metrics.json", "run.json", "suppression.npz"]
     doc = json.loads((tmp_path / "metrics.json").read_text())
-    assert set(doc) == {"experiment", "suppression"}
+    assert set(doc) == {"experiment", "laws", "suppression"}
     assert "claims" not in out and "target" not in out
 
 
@@ -121,9 +124,9 @@ def test_ctrl_c_in_the_second_controller_keeps_the_first_log_and_saves_a_partial
     from contextlib import contextmanager
     from typing import Any
 
-    from spacebot.apps import cli
+    from spacebot.apps.cli import _run
 
-    real_bar = cli._progress_bar
+    real_bar = _run.progress_bar
 
     @contextmanager
     def ctrl_c_in_suppression(label: str, quiet: bool, position: int = 0) -> Any:
@@ -138,7 +141,7 @@ def test_ctrl_c_in_the_second_controller_keeps_the_first_log_and_saves_a_partial
 
         yield update
 
-    monkeypatch.setattr("spacebot.apps.cli._progress_bar", ctrl_c_in_suppression)
+    monkeypatch.setattr("spacebot.apps.cli._run.progress_bar", ctrl_c_in_suppression)
     assert main(["compare", "--controllers", "rigid,suppression", *SHORT, "--out", str(tmp_path)]) == 130
     err = capsys.readouterr().err
     assert "Traceback" not in err and "the partial log" in err and str(tmp_path / "suppression.npz") in err

@@ -385,7 +385,7 @@ def test_an_interrupted_rerun_keeps_the_complete_log(
 
         yield update
 
-    monkeypatch.setattr("spacebot.apps.cli._progress_bar", ctrl_c_bar)
+    monkeypatch.setattr("spacebot.apps.cli._run.progress_bar", ctrl_c_bar)
     assert main(["trial", "--duration", "2", "--out", str(tmp_path)]) == 130
     err = capsys.readouterr().err
     assert "Traceback" not in err and str(tmp_path / "simultaneous.partial.npz") in err

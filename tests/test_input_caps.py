@@ -69,10 +69,10 @@ def test_a_very_large_sweep_warns_before_it_expands(
 ) -> None:
     spec = tmp_path / "big.toml"
     spec.write_text('[grid]\n"controller.D_c" = [1.0, 2.0, 3.0]\n"controller.D_q" = [1.0, 2.0]\n')
-    monkeypatch.setattr("spacebot.apps.cli_sweep.LARGE_SWEEP_TRIALS", 5)
+    monkeypatch.setattr("spacebot.apps.cli.sweep.LARGE_SWEEP_TRIALS", 5)
     assert main(["sweep", str(spec), "--dry-run"]) == 0
     err = capsys.readouterr().err
     assert "spacebot: warning: big expands to 6 trials" in err
-    monkeypatch.setattr("spacebot.apps.cli_sweep.LARGE_SWEEP_TRIALS", 6)
+    monkeypatch.setattr("spacebot.apps.cli.sweep.LARGE_SWEEP_TRIALS", 6)
     assert main(["sweep", str(spec), "--dry-run"]) == 0
     assert "warning" not in capsys.readouterr().err

@@ -142,7 +142,7 @@ def test_sigterm_during_a_trial_saves_its_partial_log_and_exits_143(
 
         yield update
 
-    monkeypatch.setattr("spacebot.apps.cli._progress_bar", terminated_bar)
+    monkeypatch.setattr("spacebot.apps.cli._run.progress_bar", terminated_bar)
     assert main(["trial", "--duration", "2", "--out", str(tmp_path)]) == 143
     err = capsys.readouterr().err
     assert "Traceback" not in err and err.strip().splitlines()[-1] == "spacebot: stopped by SIGTERM"

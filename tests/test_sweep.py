@@ -218,6 +218,7 @@ def test_trial_hash_is_the_sha256_of_the_config_the_robot_files_the_version_and_
     assert trial_hash(a) == trial_hash(b)
     key = {
         "config": to_dict(a),
+        "engine": None,
         "robot_files": robot_fingerprint(""),
         "spacebot": __version__,
         "sources": source_hash(),
@@ -225,6 +226,21 @@ def test_trial_hash_is_the_sha256_of_the_config_the_robot_files_the_version_and_
     text = json.dumps(key, sort_keys=True, separators=(",", ":"))
     assert trial_hash(a) == hashlib.sha256(text.encode()).hexdigest()
     assert trial_hash(with_overrides(a, {"sensors.seed": 1})) != trial_hash(a)
+    # the engine is part of the key: a sweep rerun on the other loop runs every trial again
+    assert len({trial_hash(a), trial_hash(a, "python"), trial_hash(a, "compiled")}) == 3
+
+
+def test_the_engine_option_runs_the_sweeps_trials_on_that_loop(tmp_path: Path) -> None:
+    """``spacebot sweep --engine python``: every trial on the Python reference, keyed apart from the compiled ones."""
+    from spacebot.sim.trial import load_trial
+
+    task = run_trial_task(to_dict(with_overrides(TrialConfig(), {"duration_s": 0.1})), METRICS, True, "python")
+    log = tmp_path / "trial.npz"
+    log.write_bytes(task["log_npz"])
+    assert task["status"] == "ok" and load_trial(log).meta.engine == "python"
+    spec = parse_spec(ONE)
+    assert {p.hash for p in spec.points("python")}.isdisjoint(p.hash for p in spec.points())
+    assert [p.config_data for p in spec.points("python")] == [p.config_data for p in spec.points()]
 
 
 def test_base_config_is_read_relative_to_the_spec_file(tmp_path: Path) -> None:

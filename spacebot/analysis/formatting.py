@@ -88,6 +88,11 @@ def trial_label(kind: str) -> str:
     return PAPER_LABELS.get(kind, kind)
 
 
+def short_label(kind: str) -> str:
+    """The short name of a trial of ``controller.kind`` ``kind``: ``(i)``, ``(ii)``, or the kind."""
+    return _short(trial_label(kind))
+
+
 def _short(label: str) -> str:
     """The ratio columns' name of a trial: ``(ii)`` for ``(ii) simultaneous``, the label itself otherwise."""
     return label.split(" ", 1)[0] if label.startswith("(") else label

@@ -52,8 +52,11 @@ def _worker_address() -> str:
         return f"pid {os.getpid()}"
 
 
-def run_trial_task(config_data: dict[str, Any], metrics: Sequence[str], keep_log: bool = False) -> dict[str, Any]:
-    """Run one trial and measure it: the Dask task of a sweep, a pure function of the config.
+def run_trial_task(
+    config_data: dict[str, Any], metrics: Sequence[str], keep_log: bool = False, engine: str | None = None
+) -> dict[str, Any]:
+    """Run one trial on the loop ``engine`` (None: :func:`spacebot.sim.run.run_trial`'s choice) and measure it: the
+    Dask task of a sweep, a pure function of the config and the engine.
 
     Returns ``{metric: value, ..., status, error, wall_s, worker, log_npz}``: status ``ok``; ``undefined``
     when a requested metric is NaN (``error`` names it and why); or ``failed`` with the error text (a trial
@@ -65,7 +68,7 @@ def run_trial_task(config_data: dict[str, Any], metrics: Sequence[str], keep_log
     trial = None
     try:
         config = from_dict(TrialConfig, config_data)
-        trial = run_trial(config, robot=_worker_robot(config))
+        trial = run_trial(config, engine=engine, robot=_worker_robot(config))
         measured = trial_metrics(trial)
         values: dict[str, float] = measured.as_dict()
         undefined = {m: why for m, why in undefined_metric_reasons(trial, measured).items() if m in metrics}

@@ -38,6 +38,7 @@ from spacebot.errors import OutputPathError, ParameterError
 from spacebot.files import write_atomic
 from spacebot.run_folder import folder_lock
 from spacebot.signals import stop_signals_as_interrupt
+from spacebot.sim.engine import resolve_engine
 
 SPEC_FILE = "spec.json"
 POLL_S = 0.05
@@ -115,6 +116,7 @@ def run_sweep(
     flush_s: float = 1.0,
     on_result: Callable[[dict[str, Any]], None] | None = None,
     force: bool = False,
+    engine: str | None = None,
 ) -> pd.DataFrame:
     """Run a sweep on Dask and return its results table, one row per trial of the spec.
 
@@ -133,6 +135,9 @@ def run_sweep(
         flush_s: finished rows are written to DIR at least this often [s].
         on_result: called with each finished row (e.g. a live plot in a notebook).
         force: DIR holds another spec's results: move them aside and start over (see :func:`claim_folder`).
+        engine: the loop every trial runs on: ``"compiled"`` (the C++ loop), ``"python"`` (the readable reference,
+            which an edit of spacebot's Python takes effect in), None: :func:`spacebot.sim.run.run_trial`'s choice.
+            Part of each trial's key: rows of another engine in DIR are not this run's.
 
     Columns: ``trial`` (position in the spec), ``hash`` (:func:`trial_hash`), the axes (dotted names),
     the metrics, ``status`` (ok / undefined / failed), ``error``, ``wall_s`` (the task's time), ``worker``,
@@ -141,6 +146,7 @@ def run_sweep(
 
     Raises:
         ParameterError: the spec is invalid (before anything runs).
+        SpacebotError: the engine is unknown, or compiled and not built (before anything runs).
         OutputPathError: DIR cannot be written, holds another spec's results, or another sweep is running into it
             (before anything runs).
         KeyboardInterrupt: Ctrl-C or SIGTERM; every row finished until then is on disk.
@@ -150,7 +156,9 @@ def run_sweep(
         raise ParameterError("--workers sizes the local cluster; an existing cluster (--scheduler) is used as it is")
     if workers is not None and workers < 1:
         raise ParameterError(f"workers must be >= 1, got {workers}")
-    points = spec.points()
+    if engine is not None:
+        engine = resolve_engine(engine)  # an unknown engine, or the compiled one not built: refused before any trial
+    points = spec.points(engine)
     out = Path(out) if out is not None else default_out(spec)
     check_writable(out, (RESULTS_PARTS, LOGS) if spec.keep_logs else (RESULTS_PARTS,))
     with folder_lock(out):  # one sweep at a time per folder: a second is refused, naming the first
@@ -164,7 +172,7 @@ def run_sweep(
         stats = {"ran": 0, "skipped": len(points) - len(todo), "failed": 0, "undefined": 0, "lost": 0}
         if todo:
             with dask_client(client, scheduler, workers) as connected, stop_signals_as_interrupt():
-                _run(connected, spec, todo, out, stats, progress, flush_s, on_result)
+                _run(connected, spec, todo, out, stats, progress, flush_s, on_result, engine)
         table = consolidate(out, csv)
     index = {p.hash: p.trial for p in points}
     if len(table):
@@ -231,6 +239,7 @@ def _run(
     progress: bool,
     flush_s: float,
     on_result: Callable[[dict[str, Any]], None] | None,
+    engine: str | None,
 ) -> None:
     run = uuid.uuid4().hex[:8]  # a fresh key per run: never a cancelled task of an earlier run
     writer = PartWriter(out, set(), flush_s)
@@ -242,6 +251,7 @@ def _run(
             [p.config_data for p in todo],
             metrics=spec.metrics,
             keep_log=spec.keep_logs,
+            engine=engine,
             key=[f"spacebot-trial-{p.hash[:16]}-{run}" for p in todo],
         )
         by_key = {f.key: p for f, p in zip(futures, todo, strict=True)}

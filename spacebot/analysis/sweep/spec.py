@@ -155,8 +155,10 @@ class SweepSpec:
         n *= math.prod(int(a.args[0]) for a in self.random if not a.per_sample)
         return n * self.samples
 
-    def points(self) -> list[SweepPoint]:
-        """Every trial of the sweep, in a fixed order; every axis value validated on the base config.
+    def points(self, engine: str | None = None) -> list[SweepPoint]:
+        """Every trial of the sweep, in a fixed order; every axis value validated on the base config; each keyed
+        (:func:`trial_hash`) for the loop ``engine`` it runs on (``"compiled"``, ``"python"``, None: run_trial's
+        choice).
 
         A trial is a deterministic function of its config, so identical configs (choice axes may draw the
         same values twice) are one trial. The configs are assembled as plain data: each distinct axis
@@ -202,7 +204,7 @@ class SweepSpec:
                 robot_name = str(data["robot"])
                 if robot_name not in fingerprints:
                     fingerprints[robot_name] = robot_fingerprint(robot_name)
-                digest = _trial_key(data, fingerprints[robot_name])
+                digest = _trial_key(data, fingerprints[robot_name], engine)
                 if digest in seen:
                     continue
                 seen.add(digest)
@@ -290,13 +292,14 @@ def _canonical(value: Any) -> Any:
     return list(value) if isinstance(value, tuple) else value
 
 
-def trial_hash(config: TrialConfig) -> str:
+def trial_hash(config: TrialConfig, engine: str | None = None) -> str:
     """The key of a trial's results row: sha256 (hex) of everything that decides the result — the full
     trial config (canonical JSON), the contents of the robot's URDF and companion files
-    (:func:`robot_fingerprint`), spacebot's version and the hash of its sources
-    (:func:`spacebot._provenance.source_hash`). Editing the robot, upgrading spacebot or changing its code
-    changes every key, so a rerun runs those trials again instead of reporting old rows as done."""
-    return _trial_key(to_dict(config), robot_fingerprint(config.robot))
+    (:func:`robot_fingerprint`), the loop ``engine`` it runs on (None: :func:`spacebot.sim.run.run_trial`'s
+    choice), spacebot's version and the hash of its sources (:func:`spacebot._provenance.source_hash`). Editing
+    the robot, switching the engine, upgrading spacebot or changing its code changes every key, so a rerun runs
+    those trials again instead of reporting old rows as done."""
+    return _trial_key(to_dict(config), robot_fingerprint(config.robot), engine)
 
 
 def robot_fingerprint(robot: str) -> str:
@@ -317,8 +320,16 @@ def robot_fingerprint(robot: str) -> str:
     return digest.hexdigest()
 
 
-def _trial_key(data: dict[str, Any], fingerprint: str) -> str:
-    return _data_hash({"config": data, "robot_files": fingerprint, "sources": source_hash(), "spacebot": __version__})
+def _trial_key(data: dict[str, Any], fingerprint: str, engine: str | None) -> str:
+    return _data_hash(
+        {
+            "config": data,
+            "engine": engine,
+            "robot_files": fingerprint,
+            "sources": source_hash(),
+            "spacebot": __version__,
+        }
+    )
 
 
 def _data_hash(data: dict[str, Any]) -> str:

@@ -6,8 +6,9 @@ import argparse
 import json
 from pathlib import Path
 
-from spacebot.apps.cli import _add_config_options, _config_from, _load_robot
+from spacebot.apps.cli._options import add_config_options, config_from, load_robot
 from spacebot.files import write_text_atomic
+from spacebot.run_folder import check_output_folder
 
 DELAY_MAGNITUDE = 1e-9
 """|z| below which a mode is a pure delay (the encoders' window, shifting its readings along), counted, not listed."""
@@ -15,16 +16,15 @@ DELAY_MAGNITUDE = 1e-9
 MODE_TABLE_HEADER = f"  {'frequency [Hz]':>14}  {'damping ratio':>13}  {'|z| per period':>14}  mode"
 
 
-def _cmd_stability(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
+    """Linearise the loop at its points and print every mode, the least damped marked; --json writes them."""
     from spacebot.analysis.formatting import experiment_description
     from spacebot.analysis.stability import closed_loop_stability
 
-    config = _config_from(args)
+    config = config_from(args)
     if args.json is not None:
-        from spacebot.apps.cli import check_output_folder
-
         check_output_folder(args.json.parent if str(args.json.parent) else Path("."), [args.json.name])
-    robot = _load_robot(config)
+    robot = load_robot(config)
     print(experiment_description(config, robot), flush=True)
     result = closed_loop_stability(config, robot, progress=lambda line: print(line, flush=True))
     for point in result.points:
@@ -59,7 +59,8 @@ def _cmd_stability(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_commands(sub: argparse._SubParsersAction) -> None:
+def add_command(sub: argparse._SubParsersAction) -> None:
+    """Add ``spacebot stability``."""
     p = sub.add_parser(
         "stability",
         help="linearise the closed loop and print every mode's frequency and damping ratio",
@@ -70,8 +71,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "belongs to, and mark the least damped. Positive damping everywhere: the loop is stable there. Takes the "
         "options of `spacebot compare` that make the experiment.",
     )
-    _add_config_options(p)
+    add_config_options(p)
     p.add_argument(
         "--json", type=Path, default=None, metavar="FILE", help="also write the modes and the verdict to FILE as JSON"
     )
-    p.set_defaults(func=_cmd_stability)
+    p.set_defaults(func=run)

@@ -9,6 +9,8 @@ from typing import Any
 
 from spacebot.apps._warnings import warnings_as_lines
 from spacebot.apps.arg_types import whole_number
+from spacebot.apps.cli._options import add_engine_option
+from spacebot.apps.cli._output import warn
 from spacebot.errors import SpacebotError
 
 MAX_ERRORS_SHOWN = 5
@@ -44,7 +46,6 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 def _sweep(args: argparse.Namespace) -> int:
     from spacebot.analysis.sweep import default_out, load_spec, plot_path, run_sweep, sweep_plot
-    from spacebot.apps.cli import warn
     from spacebot.examples import resolve_example
 
     spec = load_spec(resolve_example(args.spec, "sweep spec"))
@@ -69,6 +70,7 @@ def _sweep(args: argparse.Namespace) -> int:
         retry_failed=args.retry_failed,
         progress=not args.quiet,
         force=args.force,
+        engine=args.engine,
     )
     ran, skipped, failed, undefined = (table.attrs[k] for k in ("ran", "skipped", "failed", "undefined"))
     with_undefined = f", {undefined} with undefined metrics" if undefined else ""
@@ -129,7 +131,7 @@ def _sweep_plot(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_commands(sub: argparse._SubParsersAction) -> None:
+def add_command(sub: argparse._SubParsersAction) -> None:
     """Add ``sweep`` and ``sweep-plot`` to the ``spacebot`` command line."""
     p = sub.add_parser(
         "sweep",
@@ -161,6 +163,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--dry-run", action="store_true", help="validate the spec and count the trials; run nothing")
     p.add_argument("--no-plot", action="store_true", help="do not draw the spec's [plot] picture")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_engine_option(p)
     p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser(

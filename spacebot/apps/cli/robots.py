@@ -34,7 +34,8 @@ def _details(name: str) -> list[str]:
     return lines
 
 
-def _cmd_robots(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
+    """List the robots (with --details their figures), or --export one's composed URDF."""
     from spacebot.model.registry import list_robots, robot_entry
 
     if args.export:
@@ -57,7 +58,7 @@ def _cmd_robots(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_commands(sub: argparse._SubParsersAction) -> None:
+def add_command(sub: argparse._SubParsersAction) -> None:
     """Add ``spacebot robots``."""
     p = sub.add_parser(
         "robots",
@@ -73,4 +74,4 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="write this installation's mesh paths instead of package://example-robot-data/... URIs",
     )
-    p.set_defaults(func=_cmd_robots)
+    p.set_defaults(func=run)

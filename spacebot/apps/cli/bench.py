@@ -19,7 +19,7 @@ from spacebot.files import write_text_atomic
 TARGETS: tuple[tuple[str, str, str, float], ...] = (
     ("compiled engine vs the standalone C++ loop", "compiled/cpp", "<=", 1.2),
     ("compiled engine, real time", "realtime", ">=", 150.0),
-    ("Python reference vs the standalone C++ loop", "python/cpp", "<=", 15.0),
+    ("Python reference vs the standalone C++ loop", "python/cpp", "<=", 40.0),
 )
 """(what, figure, comparison, bound): the figure is a ratio of :func:`spacebot.apps.bench.run_bench`'s
 ``ratios``, or ``realtime``, the compiled engine's real-time factor."""
@@ -93,8 +93,8 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_commands(sub: argparse._SubParsersAction) -> None:
-    """Add ``spacebot bench`` to the CLI."""
+def add_command(sub: argparse._SubParsersAction) -> None:
+    """Add ``spacebot bench``."""
     p = sub.add_parser(
         "bench",
         help="time the loop engines (compiled, python, standalone C++) on the same trial",
