@@ -21,7 +21,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from spacebot.sim.config import ControllerConfig
+from spacebot.control.config import ControllerConfig
 
 AUTHORITY_GRADIENT_FLOOR = 1e-12
 """Below this |∇γ| :func:`authority_acceleration` is zero (no direction to follow)."""

@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from spacebot.control.authority import AuthorityTerm, authority_acceleration, authority_gate
+from spacebot.control.config import ControllerConfig
 from spacebot.control.laws import rigid_control, suppression_control, task_index
 from spacebot.control.null_space import simultaneous_control
 from spacebot.control.reactionless import reactionless_control
@@ -28,7 +29,6 @@ from spacebot.dynamics import (
     null_space_projector,
 )
 from spacebot.model.robot import SpaceRobot, index_slice
-from spacebot.sim.config import ControllerConfig
 
 RIGID_MODEL_KINDS = ("rigid", "shaped")
 """The kinds whose law is eq. (25) on the appendage-locked model; ``shaped`` tracks an input-shaped profile."""

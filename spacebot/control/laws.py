@@ -18,10 +18,10 @@ from typing import NamedTuple
 
 import numpy as np
 
+from spacebot.control.config import ControllerConfig
 from spacebot.control.pinv import damped_pinv, suppression_pinv
 from spacebot.dynamics import POSITION_ROWS, CoupledDynamics, null_space_projector
 from spacebot.errors import ParameterError
-from spacebot.sim.config import ControllerConfig
 
 Rows = slice | list[int]
 """Task rows of the 6-D end-point velocity, as an index."""

@@ -17,9 +17,9 @@ import numpy as np
 
 import spacebot.control.laws as laws
 from spacebot.control.authority import authority_damper, bandwidth_limited_gain
+from spacebot.control.config import ControllerConfig
 from spacebot.control.laws import PAPER_ROWS, Rows, end_point_task, suppression_control
 from spacebot.dynamics import CoupledDynamics, null_space_gamma
-from spacebot.sim.config import ControllerConfig
 
 
 def relaxation_factor(gamma: float, cfg: ControllerConfig) -> float:

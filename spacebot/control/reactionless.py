@@ -11,11 +11,11 @@ import math
 
 import numpy as np
 
+from spacebot.control.config import ControllerConfig
 from spacebot.control.laws import PAPER_ROWS, Rows, end_point_task
 from spacebot.control.null_space import simultaneous_control
 from spacebot.control.pinv import damped_pinv
 from spacebot.dynamics import CoupledDynamics
-from spacebot.sim.config import ControllerConfig
 
 
 def reactionless_control(
