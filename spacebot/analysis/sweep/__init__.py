@@ -40,7 +40,8 @@ version and a hash of its installed sources (any code change reruns the trials) 
 into the same DIR skips finished trials; one DIR holds one spec (another is refused, or set aside with
 ``force``); a file of DIR that cannot be read is skipped with a :class:`SweepWarning` and its trials rerun.
 
-The package reads as the data flow: :mod:`~spacebot.analysis.sweep.spec` (the spec and its trials) →
+The package reads as the data flow: :mod:`~spacebot.analysis.sweep.spec` (the spec and its trials; its
+entries read by :mod:`~spacebot.analysis.sweep.parse`, its axes in :mod:`~spacebot.analysis.sweep.axes`) →
 :mod:`~spacebot.analysis.sweep.runner` (Dask tasks, :mod:`~spacebot.analysis.sweep._worker` on each worker,
 :mod:`~spacebot.analysis.sweep._cluster` for the cluster) → :mod:`~spacebot.analysis.sweep.store` (the
 results table) → :mod:`~spacebot.analysis.sweep.plot` (the pictures).
