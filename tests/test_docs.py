@@ -7,11 +7,10 @@ from __future__ import annotations
 
 import pkgutil
 import re
-from pathlib import Path
 
 import spacebot
+from tests.conftest import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs"
 
 

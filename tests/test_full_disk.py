@@ -47,6 +47,7 @@ def _fill(folder: Path, leave_bytes: int) -> None:
         f.write(b"\0" * max(free - leave_bytes, 0))
 
 
+@pytest.mark.slow
 def test_a_rerun_on_a_full_disk_keeps_every_earlier_file(small_disk: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = small_disk / "compare"
     assert main(["compare", "--duration", "0.2", "--quiet", "--out", str(out)]) == 0

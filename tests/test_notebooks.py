@@ -17,7 +17,11 @@ import nbformat
 import numpy as np
 import pytest
 
-NOTEBOOKS = sorted((Path(__file__).resolve().parent.parent / "notebooks").glob("*.ipynb"))
+from tests.conftest import ROOT
+
+pytestmark = [pytest.mark.notebook, pytest.mark.slow]
+
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 KERNEL = "spacebot-test"
 
 

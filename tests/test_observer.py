@@ -100,6 +100,7 @@ def _delay_s(est: np.ndarray, run: Run, mask: np.ndarray) -> float:
     return float(-beta / alpha)
 
 
+@pytest.mark.slow
 def test_observer_beats_eq19_under_lab_sensors(
     robot: spacebot.SpaceRobot, mode: Mode, run: Run, capsys: pytest.CaptureFixture[str]
 ) -> None:

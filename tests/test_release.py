@@ -14,13 +14,13 @@ from spacebot import _provenance, _version
 from spacebot.apps.cli import main
 from spacebot.examples import EXAMPLES
 from spacebot.sim.config import TrialConfig
+from tests.conftest import ROOT
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:
     import tomli as tomllib
 
-ROOT = Path(__file__).resolve().parent.parent
 PAPER_TITLE = (
     "Simultaneous Control for End-Point Motion and Vibration Suppression of a Space Robot Based on Simple Dynamic Model"
 )
@@ -212,6 +212,7 @@ def test_a_sweep_trial_key_holds_the_source_hash(monkeypatch: pytest.MonkeyPatch
     assert len(keys) == 2
 
 
+@pytest.mark.slow
 def test_the_core_commands_need_no_extra_and_a_sweep_says_which_to_install(tmp_path: Path) -> None:
     """Without Dask, pandas, pyarrow or Jupyter (a base install): compare, trial and report run; sweep is one line."""
     import subprocess
@@ -253,6 +254,7 @@ def test_the_shipped_examples_are_found_by_name(tmp_path: Path, capsys: pytest.C
     assert "'papr' is neither a file nor a shipped example" in err and "gains_sweep, paper" in err
 
 
+@pytest.mark.slow
 def test_what_the_commands_write_is_ignored_by_git(tmp_path: Path) -> None:
     """Run from a checkout, compare and trial write only where .gitignore keeps them out of `git status`."""
     import subprocess

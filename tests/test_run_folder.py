@@ -70,6 +70,7 @@ def test_while_running_the_manifest_says_so(tmp_path: Path) -> None:
     assert _manifest(tmp_path)["status"] == "complete"
 
 
+@pytest.mark.slow
 def test_a_folder_in_use_is_refused_naming_the_other_process(tmp_path: Path) -> None:
     """Another process holds the folder: the second run is refused at once with its pid; once it ends, the lock
     is free (however it ended: here it is killed)."""
@@ -90,6 +91,7 @@ def test_a_folder_in_use_is_refused_naming_the_other_process(tmp_path: Path) -> 
         assert (tmp_path / LOCK_FILE).is_file()
 
 
+@pytest.mark.slow
 def test_two_trials_into_one_folder_one_is_refused_the_other_leaves_readable_logs(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -205,7 +205,7 @@ SyntaxError, TokenError: a damaged .npy header, which numpy parses as a Python l
 
 _LOG_VALUES = 500_000_000
 """The most values a trial's log holds: :data:`spacebot.sim.setup.MAX_LOG_VALUES`, repeated here because setup
-imports this module (tests/test_trial_values.py holds the two equal)."""
+imports this module (tests/sim/test_trial_values.py holds the two equal)."""
 _NPY_HEADER_BYTES = 1 << 16
 """Room for one member's .npy magic, version and header (numpy reads at most 10,000 bytes of header)."""
 

@@ -1,7 +1,7 @@
 """The acceptance bars of ``tests/acceptance/targets.py``: judged at their bounds on made-up metrics, then on the
 experiments they are set for (the idealised experiment, the baselines on the default experiment).
 
-The default experiment's own verdict (two sensor seeds, every claim and target) is ``tests/test_default_experiment.py``.
+The default experiment's own verdict (two sensor seeds, every claim and target) is ``tests/acceptance/test_default_experiment.py``.
 """
 
 from __future__ import annotations

@@ -88,6 +88,7 @@ def _mode_amplitude_growth(config: TrialConfig, seconds: float) -> tuple[float, 
     return predicted, float(slope), least.frequency_hz
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("cutoff_hz", "grows"),
     [(5.0, True), (2.0, False)],
@@ -133,6 +134,7 @@ def _plant_period_modes(plant: Plant) -> list[tuple[float, float]]:
     return sorted((float(v.imag / (2 * math.pi)), float(-v.real / abs(v))) for v in s)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("n_joints", "ratio"), [(4, 0.002), (4, 0.02), (8, 0.002)])
 def test_plant_integration_keeps_every_modes_damping(n_joints: int, ratio: float) -> None:
     """The plant's own integration (one step of RK4 with the chain's fast modes exact per 2 ms) against the same

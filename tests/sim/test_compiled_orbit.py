@@ -3,7 +3,7 @@ panel), on their beam plants with the arms' drives and on the controller's model
 observer.
 
 Each trial runs in both engines and the logs agree array by array to 1e-9 (``engine.log_differences``),
-as tests/test_compiled.py holds the paper's robot. Short trials: a 0.1 m move in 0.5 s, 1 s in all.
+as tests/sim/test_compiled.py holds the paper's robot. Short trials: a 0.1 m move in 0.5 s, 1 s in all.
 """
 
 from __future__ import annotations
@@ -176,6 +176,7 @@ def test_compiled_is_the_default_for_3d(robots: dict[str, spacebot.SpaceRobot]) 
     assert run_trial(_short("orbit-ur5", duration_s=0.05), robot=robots["orbit-ur5"]).meta.engine == "compiled"
 
 
+@pytest.mark.slow
 def test_compiled_observer_on_the_paper_robot() -> None:
     """Every joint measured, the lab sensors' 0.01 N m F/T offset: the logs agree, and the observer's φ_f,
     which estimates the offset as its bias state, is closer to the true angle than eq. (19)'s."""

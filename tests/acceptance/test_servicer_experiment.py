@@ -17,6 +17,8 @@ from spacebot.sim.run import run_trial
 from spacebot.sim.setup import plant_robot
 from tests.conftest import assert_engines_agree, require_compiled
 
+pytestmark = pytest.mark.slow
+
 RESIDUAL_RIGID_MIN_M = 1e-3
 """(i)'s residual panel-tip RMS: a vibration worth suppressing."""
 RESIDUAL_RATIO_MAX = 0.3

@@ -147,7 +147,7 @@ def test_damping_gives_the_first_mode_its_ratio() -> None:
 
 
 def test_frequency_table(capsys: pytest.CaptureFixture[str]) -> None:
-    """Prints fitted vs. beam frequencies for N = 1, 2, 3 (`pytest tests/test_multimode.py -k table -s`)."""
+    """Prints fitted vs. beam frequencies for N = 1, 2, 3 (`pytest tests/model/test_multimode.py -k table -s`)."""
     rows = []
     for panel, label in ((DEFAULT_PANEL, "orbit panel"), (PAPER_PANEL, "paper strip")):
         beam = panel.beam()

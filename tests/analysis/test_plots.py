@@ -90,6 +90,7 @@ def png_size(path: Path) -> tuple[int, int]:
     return width, height
 
 
+@pytest.mark.slow
 def test_fig9_has_six_panels_and_an_inset(figure: tuple[Figure, Path]) -> None:
     fig, _ = figure
     assert isinstance(fig.canvas, FigureCanvasAgg)
@@ -217,6 +218,7 @@ def test_fig9_legends_cover_no_curve(figure: tuple[Figure, Path]) -> None:
     assert covered == {title: [] for title in covered}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("figsize", [(7.0, 6.0), (16.0, 7.0)])
 def test_fig9_joint_angle_legend_covers_no_curve_at_any_size(
     trials: tuple[Trial, Trial], figsize: tuple[float, float]

@@ -18,6 +18,7 @@ def test_cases_vary_one_parameter_at_a_time() -> None:
     assert sorted(e for _, e in cases[1:]) == pytest.approx([-0.2] * 3 + [0.2] * 3)
 
 
+@pytest.mark.slow
 def test_runs_through(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     script = load_script("robustness")
     out = tmp_path / "rob"
@@ -62,6 +63,7 @@ def test_case_reads_gamma_and_goal_after_t_f() -> None:
     assert math.isnan(short.simultaneous_min_gamma) and math.isnan(short.simultaneous_goal_error_m)
 
 
+@pytest.mark.slow
 def test_position_gain_runs_each_case_per_gain(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """``--position-gain 0 2``: every case once per gain, both laws with that gain, and a clearance per row."""
     script = load_script("robustness")

@@ -289,6 +289,7 @@ def test_rows_are_written_once_and_the_latest_row_of_a_hash_wins(tmp_path: Path)
 # On a cluster
 
 
+@pytest.mark.slow
 def test_a_small_sweep_on_two_workers(two_worker_run: tuple[pd.DataFrame, Path]) -> None:
     table, out = two_worker_run
     assert len(table) == 8 and table["hash"].is_unique and (table["status"] == "ok").all()
@@ -309,6 +310,7 @@ def test_a_small_sweep_on_two_workers(two_worker_run: tuple[pd.DataFrame, Path])
     assert not list((out / "results").glob("*.parquet"))  # parts were merged
 
 
+@pytest.mark.slow
 def test_same_metrics_with_one_worker_as_with_two(two_worker_run: tuple[pd.DataFrame, Path], tmp_path: Path) -> None:
     one = run_sweep(SPEC, tmp_path, workers=1, progress=False)  # the default path: a LocalCluster of its own
     assert one["worker"].nunique() == 1
@@ -380,6 +382,7 @@ def test_sweep_plot_names_the_columns_that_exist(two_worker_run: tuple[pd.DataFr
     assert "controller.Dc" in err and "did you mean controller.D_c" in err
 
 
+@pytest.mark.slow
 def test_a_worker_killed_mid_sweep_costs_no_row(client: Any, tmp_path: Path) -> None:
     # 32 trials, enough that many are still queued when the first row arrives, whichever engine runs them.
     spec = _spec(base={"duration_s": 1.0, "sensors": {"preset": "lab"}},
@@ -414,6 +417,7 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
+@pytest.mark.slow
 def test_sweep_against_a_separately_started_cluster(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     address = f"tcp://127.0.0.1:{_free_port()}"
     spec = tmp_path / "tiny.toml"

@@ -47,6 +47,7 @@ OFFSET = np.array([4e-3, -3e-3, 0.0])
 """The goal's offset from the end point in the regulation trials [m]: 5 mm."""
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("feedback", "tolerance"), [("true", 0.01), ("estimated", 0.01)])
 def test_error_decays_at_the_gain(feedback: str, tolerance: float) -> None:
     """ė = −K_p e where the law realises the task velocity (eq. 18 with φ̇_f fed back; x̂_e = x_e with
@@ -65,6 +66,7 @@ def test_error_decays_at_the_gain(feedback: str, tolerance: float) -> None:
     assert np.allclose(direction, OFFSET[:2] / np.linalg.norm(OFFSET[:2]), atol=0.01)
 
 
+@pytest.mark.slow
 def test_rigid_law_decays_roughly_at_the_gain() -> None:
     """Eq. (25) ignores the appendage (its J_g is the locked robot's, no J_gf φ̇_f), so the end point carries
     the vibration the correction excites: e(t) follows e0 exp(−K_p t) within 4 % of e0, not exactly."""
@@ -76,6 +78,7 @@ def test_rigid_law_decays_roughly_at_the_gain() -> None:
     assert norm[-1] < 0.05
 
 
+@pytest.mark.slow
 def test_no_gain_no_correction() -> None:
     """K_p = 0: the offset goal is ignored (the paper's law only sees ẋ_e^d = 0), the end point stays put."""
     _, error = _regulation(0.0, OFFSET)
@@ -204,6 +207,7 @@ def test_gain_is_validated() -> None:
 # the compiled engine
 
 
+@pytest.mark.slow
 def test_compiled_regulation_agrees() -> None:
     """The offset-goal regulation of test_error_decays_at_the_gain, in both engines, to 1e-9."""
     require_compiled()

@@ -254,6 +254,7 @@ def test_rate_reference_is_validated() -> None:
         ControllerConfig(rate_reference="previous")  # type: ignore[arg-type]
 
 
+@pytest.mark.slow
 def test_servo_lag_script_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """scripts/servo_lag.py: a row per T, both references, the plot written; on the 10 ms lag the command
     reference leaves less residual tip vibration than the measured one (the table's own figures)."""

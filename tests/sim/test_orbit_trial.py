@@ -151,6 +151,7 @@ def test_robot_defaults_under_file_and_command_line(tmp_path) -> None:
         _config_from(parse(["trial", "--robot", "nope"]))
 
 
+@pytest.mark.slow
 def test_compare_command_on_the_servicer(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
     """`spacebot compare --robot orbit-panda` writes both logs, the 3-D figure and the metrics."""
     import json

@@ -3,16 +3,12 @@ as it is drawn."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import yourdfpy
 
 from spacebot.model.params import PAPER_ROBOT
 from spacebot.model.urdf import build_urdf
-from tests.conftest import load_script
-
-ROOT = Path(__file__).resolve().parent.parent
+from tests.conftest import ROOT, load_script
 
 
 def test_committed_files_match_generator() -> None:

@@ -35,6 +35,8 @@ from spacebot.sim.trial import load_trial
 from spacebot.viz.html import export_html
 from spacebot.viz.model import ViewModel, view_model_of_trial
 
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+
 if TYPE_CHECKING:
     from playwright.sync_api import Playwright
 

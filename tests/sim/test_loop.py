@@ -20,7 +20,7 @@ def _config(**overrides: object) -> TrialConfig:
 @pytest.fixture(scope="module")
 def paper_trials(robot: spacebot.SpaceRobot) -> dict[tuple[str, str], spacebot.sim.trial.Trial]:
     """Experiments (i) and (ii), 10 s, with the ideal and the lab sensors."""
-    # with the lab sensors the paper's null space alone drifts to where γ = 0 (tests/test_authority.py):
+    # with the lab sensors the paper's null space alone drifts to where γ = 0 (tests/control/test_authority.py):
     # the lab trials keep the null space's authority, as the paper's experiment does (robot_config("paper"))
     null_space = {"ideal": "paper", "lab": "authority"}
     trials = {
@@ -138,7 +138,7 @@ def test_divergence_names_the_step(robot: spacebot.SpaceRobot) -> None:
 
 def test_servo_lag_degrades_damping(robot: spacebot.SpaceRobot) -> None:
     """With a lag servo only part of eq. (17)'s acceleration is realised when it is built on the measured rate
-    (the paper's literal form): less damping. (Built on the command it survives: tests/test_servo.py.)"""
+    (the paper's literal form): less damping. (Built on the command it survives: tests/sim/test_servo.py.)"""
     base = {
         "controller.kind": "suppression",
         "controller.D_c": 0.02,

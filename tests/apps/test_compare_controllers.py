@@ -13,8 +13,7 @@ from spacebot.analysis.plots import controllers_figure
 from spacebot.apps.cli import main, parse_controllers
 from spacebot.sim.config import ControllerKind
 from spacebot.sim.trial import load_trial
-from tests.conftest import forbid_simulation, one_error_line
-from tests.test_cli import png_size
+from tests.conftest import forbid_simulation, one_error_line, png_size
 
 # short trials: a 1 s move, 2.5 s in all (the move's window ends at 1.5 s, the last 2 s start at 0.5 s)
 SHORT = ["--duration", "2.5", "--set", "trajectory.duration_s=1.0"]
@@ -26,6 +25,7 @@ def test_every_controller_kind_is_accepted_in_order() -> None:
     assert parse_controllers(" rigid , suppression ") == ("rigid", "suppression")
 
 
+@pytest.mark.slow
 def test_compare_controllers_writes_one_log_each_one_table_one_figure(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -71,6 +71,7 @@ def test_compare_controllers_writes_one_log_each_one_table_one_figure(
     assert "claims of Sec. IV.D" in out and "tip_rms_during_move [mm]" in out
 
 
+@pytest.mark.slow
 def test_compare_controllers_without_the_pair_runs_no_rest_trial(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -102,7 +103,7 @@ def test_bad_controllers_are_refused_before_anything_runs(
 
 
 def test_the_overlay_has_one_line_per_controller_on_each_panel(tmp_path: Path) -> None:
-    from tests.test_metrics import rigid_trial, simultaneous_trial
+    from tests.conftest import rigid_trial, simultaneous_trial
 
     trials = {"rigid": rigid_trial(), "simultaneous": simultaneous_trial(), "other": rigid_trial()}
     fig = controllers_figure(trials, tmp_path / "c.png", subtitle="synthetic")
@@ -150,6 +151,7 @@ def test_ctrl_c_in_the_second_controller_keeps_the_first_log_and_saves_a_partial
     assert not (tmp_path / "metrics.json").exists()
 
 
+@pytest.mark.slow
 def test_with_view_the_controllers_run_side_by_side_and_without_a_viewer_still_finish(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import re
-import struct
 from pathlib import Path
 
 import pytest
@@ -18,7 +17,7 @@ from spacebot.sim.config import IDEAL_OVERRIDES, TrialConfig, robot_config, with
 from spacebot.sim.run import run_trial
 from spacebot.sim.setup import plant_robot
 from spacebot.sim.trial import load_trial
-from tests.conftest import load_script
+from tests.conftest import load_script, png_size
 
 
 @pytest.mark.parametrize("command", [[], ["compare"], ["trial"], ["report"]])
@@ -35,6 +34,7 @@ def test_report(capsys: pytest.CaptureFixture[str]) -> None:
     assert "0.556 N m/rad" in out and "null-space authority" in out
 
 
+@pytest.mark.slow
 def test_compare_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """The default ``compare`` is the experiment as the paper ran it: beam plant, a geared servo's velocity loop, lab
     sensors; its first line says so, and the report is the saved logs' metrics and claims, and no target."""
@@ -99,6 +99,7 @@ def test_ideal_applies_after_the_robots_defaults_and_before_set() -> None:
     assert panda == with_overrides(robot_config("orbit-panda"), dict(IDEAL_OVERRIDES))
 
 
+@pytest.mark.slow
 def test_compare_ideal_names_the_idealised_plant(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["compare", "--ideal", "--duration", "4", "--out", str(tmp_path), "--quiet"]) == 0
     out = capsys.readouterr().out
@@ -134,14 +135,7 @@ def test_bad_input_is_one_clear_line(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert "config file not found" in capsys.readouterr().err
 
 
-def png_size(path: Path) -> tuple[int, int]:
-    """Width and height of a PNG file, read from its header."""
-    data = path.read_bytes()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG"
-    width, height = struct.unpack(">II", data[16:24])
-    return width, height
-
-
+@pytest.mark.slow
 def test_paper_experiment_script_saves_both_trials_and_fig9_and_its_claims(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -190,6 +184,7 @@ def test_authority_script_prints_gamma_and_the_workspace_margin_per_controller(
         assert float(r[4]) >= 20.0  # the experiment stays at least 2 cm inside the workspace
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("engine", ["python", "compiled"])
 def test_engine_option_runs_every_trial_of_compare_on_that_engine(engine: str, tmp_path: Path) -> None:
     """`--engine python` runs the Python reference, so an edit of it shows in `compare`; each log records its engine."""

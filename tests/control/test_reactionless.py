@@ -113,6 +113,7 @@ def test_after_the_move_the_law_is_eq18(null_space: str, robot: spacebot.SpaceRo
         assert np.linalg.norm(moving - want) > 1e-6 * np.linalg.norm(want)
 
 
+@pytest.mark.slow
 def test_coupling_and_task_at_every_step_of_the_default_experiment() -> None:
     """The controller held over a trial of the default experiment (beam plant, velocity-loop servo, lab
     sensors, the authority null space): at every step of the move the command meets the task and the coupling
@@ -268,6 +269,7 @@ def test_compiled_law_is_the_python_one(gamma_0: float, core, robot, rng: np.ran
             assert np.linalg.norm(got - want) <= TOL * np.linalg.norm(want)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["default-experiment", "idealised"])
 def test_compiled_trial_is_the_python_one(case: str, core) -> None:  # type: ignore[no-untyped-def]
     """Whole trials, both phases, agree between the engines array by array to 1e-9."""

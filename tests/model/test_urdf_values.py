@@ -213,6 +213,7 @@ def test_the_cli_names_the_bad_value_in_one_line(robot_copy: Path, capfd: pytest
     assert str(robot_copy) in line and "link 'link2'" in line and 'value="nan"' in line and "> 0" in line
 
 
+@pytest.mark.slow
 def test_the_cli_exits_2_without_a_traceback(robot_copy: Path) -> None:
     """The installed command as a user runs it: a negative inertia is one line and exit status 2."""
     _write(robot_copy, inertia("link2", 'ixx="-1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"'))

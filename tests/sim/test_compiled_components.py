@@ -4,7 +4,7 @@ The twins (``spacebot.sim._loop._core.twins``) are built from the same typed spe
 (:func:`spacebot.sim.engine.loop_spec` and its parts) and fed the same inputs as the Python functions:
 base elimination (eq. 6-11, :func:`spacebot.dynamics.coupled_dynamics`), each law (eq. 17, 18, 25 and
 their pseudo-inverses, :mod:`spacebot.control`), the eq. (19) estimator step, the observer step and
-one RK4 step of the plant. Whole trials are compared in tests/test_compiled*.py. Also here: the
+one RK4 step of the plant. Whole trials are compared in tests/sim/test_compiled*.py. Also here: the
 boundary itself (typed fields, the text form, the logged arrays) and the build stamp.
 """
 

@@ -159,7 +159,11 @@ def robots() -> dict[str, spacebot.SpaceRobot]:
     return {"free-flyer": spacebot.load_robot(), "planar": spacebot.load_robot(root="planar")}
 
 
-@pytest.mark.parametrize("case", list(CASES))
+QUICK_CASES = ("beam-rigid", "beam-simultaneous-lab")
+"""The cases the quick subset (``-m "not slow"``) keeps: both paper laws on the default plant and sensors."""
+
+
+@pytest.mark.parametrize("case", [c if c in QUICK_CASES else pytest.param(c, marks=pytest.mark.slow) for c in CASES])
 def test_compiled_equals_python(case: str, robots: dict[str, spacebot.SpaceRobot]) -> None:
     config = CASES[case]
     robot = robots[config.root]

@@ -282,6 +282,7 @@ def test_corrupted_log_bytes_give_a_trial_or_a_trial_file_error(
 # --- item 5: undefined metrics are null / n/a, with a warning; their claims are n/a -----------------
 
 
+@pytest.mark.slow
 def test_compare_shorter_than_t_f(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """The paper's t_f is 3 s: a 1 s trial has no 'after t_f' samples."""
     assert main(["compare", "--duration", "1", "--out", str(tmp_path)]) == 0
@@ -415,6 +416,7 @@ class _ClosedPipe(io.TextIOBase):
         raise BrokenPipeError(32, "Broken pipe")
 
 
+@pytest.mark.slow
 def test_a_closed_stdout_does_not_stop_the_command(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -426,6 +428,7 @@ def test_a_closed_stdout_does_not_stop_the_command(
         assert (tmp_path / name).is_file(), name
 
 
+@pytest.mark.slow
 def test_compare_into_a_closed_pipe_ends_without_traceback(tmp_path: Path) -> None:
     """``spacebot compare | head -c 0``: the reader is gone before the first line."""
     code = "import sys; from spacebot.apps.cli import main; raise SystemExit(main(sys.argv[1:]))"

@@ -31,9 +31,8 @@ from spacebot.model.orbit import (
 )
 from spacebot.model.panels import panel_layouts, panel_root_wrenches, panel_tip_deflections
 from spacebot.model.registry import get_robot, list_robots
-from tests.conftest import load_script
+from tests.conftest import ROOT, load_script
 
-ROOT = Path(__file__).resolve().parent.parent
 N_CASES = 10
 CASES = {"panda": ORBIT_PANDA, "ur5": ORBIT_UR5, "panda-torsion": with_panels(ORBIT_PANDA, 3, torsion=True)}
 
@@ -207,6 +206,7 @@ def test_fingers_are_locked_not_dropped() -> None:
     assert all(j.shortname() != "JointModelPrismatic" for j in robot.model.joints)
 
 
+@pytest.mark.slow
 def test_exported_urdf_is_valid_and_its_meshes_resolve(tmp_path: Path) -> None:
     urdf_path, companion_path = export_orbit(ORBIT_PANDA, tmp_path)
     text = urdf_path.read_text()

@@ -176,6 +176,7 @@ def _same_trials(a: Trial, b: Trial) -> None:
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("engine", ["python", "compiled"])
 def test_paper_is_the_old_law(engine: str, robot: spacebot.SpaceRobot) -> None:
     """With k_a = 0, no bandwidth bound and no damper the authority null space is eq. (18) exactly; with k_a > 0 (γ_0 = 1:
@@ -432,6 +433,7 @@ def test_damper_twin(robot: spacebot.SpaceRobot, rng: np.random.Generator) -> No
     assert acted >= 2, "the damper acted in too few cases to compare the engines"
 
 
+@pytest.mark.slow
 def test_damper_holds_gamma_under_stiffness_error() -> None:
     """The default experiment with the model's K_f 20 % low, sensor seed 3, and a faster suppression loop that
     keeps the authority term on (the bound at 1 Hz, no gate): without the damper the self-motion carries γ through

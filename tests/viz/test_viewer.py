@@ -360,6 +360,7 @@ def _frames_received(ws_url: str, proc: subprocess.Popen[str], timeout_s: float 
     return asyncio.run(browse())
 
 
+@pytest.mark.slow
 def test_cli_trial_streams_to_a_browser_opened_by_hand_after_no_browser_was_found(tmp_path: Path) -> None:
     """``trial --view --open`` where no browser can be opened (``BROWSER=false``): a browser opened by hand once the
     URL is shown gets the trial's frames, and the trial, paced at half speed, says it ran slower than real time."""
@@ -518,6 +519,7 @@ def test_cli_says_which_port_it_took(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert load_trial(tmp_path / "simultaneous.npz").complete
 
 
+@pytest.mark.slow
 def test_cli_replay_streams_to_a_connected_browser(two_trials: list[spacebot.Trial], tmp_path: Path) -> None:
     """``spacebot view LOG`` waits for a browser, then streams every frame to it."""
     import subprocess
@@ -595,6 +597,7 @@ def test_orbit_scene_loads_the_arm_meshes_and_frames_the_robot(
     assert np.allclose(viewer.view("simultaneous").trail[-1], orbit_trial.x_e[-1], atol=1e-9)
 
 
+@pytest.mark.slow
 def test_cli_view_writes_html_of_an_orbit_trial(
     orbit_trial: spacebot.Trial, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
