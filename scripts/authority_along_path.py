@@ -20,7 +20,7 @@ from spacebot.apps.command import run_command
 from spacebot.dynamics import null_space_authority
 from spacebot.model.params import PAPER_ROBOT
 from spacebot.model.robot import load_robot
-from spacebot.sim.config import TrialConfig, with_overrides
+from spacebot.sim.config import idealised_paper_law, with_overrides
 from spacebot.sim.run import run_trial
 
 PROG = "authority_along_path"
@@ -41,7 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     # both trials are built (so validated) before the first one runs
     configs = {
-        kind: with_overrides(TrialConfig(), {"controller.kind": kind, "duration_s": args.duration})
+        kind: with_overrides(idealised_paper_law(), {"controller.kind": kind, "duration_s": args.duration})
         for kind in ("rigid", "simultaneous")
     }
     robot = load_robot()

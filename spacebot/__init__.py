@@ -38,7 +38,7 @@ from spacebot.model.registry import get_robot, list_robots
 from spacebot.model.robot import SpaceRobot, load_robot
 from spacebot.observer import ModalObserver, ObserverParams
 from spacebot.sim.config import TrialConfig, load_config, with_overrides
-from spacebot.sim.experiments import experiment, idealised, paper_experiment
+from spacebot.sim.experiments import experiment, idealised, idealised_paper_law, paper_experiment
 from spacebot.sim.meta import TrialMeta
 from spacebot.sim.run import run_trial
 from spacebot.sim.trajectory import QuinticProfile
@@ -103,6 +103,7 @@ __all__ = [
     "fit_chain",
     "get_robot",
     "idealised",
+    "idealised_paper_law",
     "joint_stiffness",
     "list_robots",
     "load_config",

@@ -240,9 +240,13 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def from_dict(cls: type[T], data: dict[str, Any], prefix: str = "") -> T:
+def from_dict(cls: type[T], data: dict[str, Any], prefix: str = "", base: Any = None) -> T:
     """Build (and so validate) the config dataclass ``cls`` from nested plain data; missing keys keep their
-    defaults, unknown keys are refused with the list of valid ones."""
+    defaults, unknown keys are refused with the list of valid ones.
+
+    The defaults are ``base``'s values where it is given, else ``cls``'s; a nested section starts from its
+    parent's default section (``TrialConfig``'s ``controller``, not ``ControllerConfig()``), so a table that sets
+    one key of a section changes that key only."""
     if not isinstance(data, dict):
         raise ParameterError(f"{prefix.rstrip('.') or 'config'} must be a table, got {data!r}")
     hints = type_hints(cast(type, cls))
@@ -256,12 +260,21 @@ def from_dict(cls: type[T], data: dict[str, Any], prefix: str = "") -> T:
     for key, value in data.items():
         hint = hints[key]
         if dataclasses.is_dataclass(hint):
-            kwargs[key] = from_dict(cast(type, hint), value, prefix=f"{prefix}{key}.")
+            section = getattr(base, key) if base is not None else _field_default(cls, key)
+            kwargs[key] = from_dict(cast(type, hint), value, prefix=f"{prefix}{key}.", base=section)
         elif hint is float and isinstance(value, str) and value in ("inf", "-inf"):
             kwargs[key] = INF if value == "inf" else -INF
         else:
             kwargs[key] = value
-    return cls(**kwargs)
+    return dataclasses.replace(base, **kwargs) if base is not None else cls(**kwargs)
+
+
+def _field_default(cls: type, name: str) -> Any:
+    """The default value of field ``name`` of dataclass ``cls`` (its factory called), None if it has none."""
+    f = {f.name: f for f in dataclasses.fields(cls)}[name]
+    if f.default_factory is not dataclasses.MISSING:
+        return f.default_factory()
+    return None if f.default is dataclasses.MISSING else f.default
 
 
 def read_config_data(path: str | Path, what: str = "config file") -> dict[str, Any]:

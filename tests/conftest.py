@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import math
 import os
@@ -30,6 +31,13 @@ def robot() -> spacebot.SpaceRobot:
 @pytest.fixture(scope="session")
 def planar_robot() -> spacebot.SpaceRobot:
     return spacebot.load_robot(root="planar")
+
+
+def ideal_config(**fields: Any) -> spacebot.TrialConfig:
+    """A trial on the idealised plant with the law as the paper writes it (each config section's own defaults,
+    :func:`spacebot.idealised_paper_law`), ``fields`` replaced: the trial most tests of the physics and the laws
+    run, where the answer is known."""
+    return dataclasses.replace(spacebot.idealised_paper_law(), **fields)
 
 
 @pytest.fixture

@@ -16,6 +16,7 @@ import spacebot
 from spacebot.errors import OutputPathError
 from spacebot.files import FILE_MODE, write_atomic, write_text_atomic
 from spacebot.run_folder import LOCK_FILE
+from tests.conftest import ideal_config
 
 
 def _leftovers(folder: Path, keep: set[str]) -> list[str]:
@@ -91,7 +92,7 @@ def test_two_writers_into_one_folder_never_share_a_temporary(tmp_path: Path) -> 
 
 
 def _trial() -> spacebot.Trial:
-    return spacebot.run_trial(spacebot.TrialConfig(duration_s=0.02), engine="python")
+    return spacebot.run_trial(ideal_config(duration_s=0.02), engine="python")
 
 
 def test_a_trial_log_is_saved_atomically(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -13,8 +13,7 @@ import pytest
 from spacebot import _provenance, _version
 from spacebot.apps.cli import main
 from spacebot.examples import EXAMPLES
-from spacebot.sim.config import TrialConfig
-from tests.conftest import ROOT
+from tests.conftest import ROOT, ideal_config
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -204,7 +203,7 @@ def test_the_source_hash_is_computed_once_per_process(monkeypatch: pytest.Monkey
 def test_a_sweep_trial_key_holds_the_source_hash(monkeypatch: pytest.MonkeyPatch) -> None:
     from spacebot.analysis.sweep import spec
 
-    config = TrialConfig()
+    config = ideal_config()
     keys = set()
     for sources in ("0" * 64, "1" * 64):
         monkeypatch.setattr(spec, "source_hash", lambda sources=sources: sources)

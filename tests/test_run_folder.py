@@ -16,9 +16,8 @@ import pytest
 from spacebot.apps.cli import main
 from spacebot.errors import OutputPathError
 from spacebot.run_folder import LOCK_FILE, MANIFEST_FILE, config_hash, folder_lock, run_folder
-from spacebot.sim.config import TrialConfig
 from spacebot.sim.trial import load_trial
-from tests.conftest import one_error_line
+from tests.conftest import ideal_config, one_error_line
 
 SHORT = ["--duration", "0.2", "--quiet"]
 
@@ -41,8 +40,8 @@ def test_a_complete_run_lists_its_files_with_their_hashes(tmp_path: Path) -> Non
 
 
 def test_the_config_hash_tells_configs_apart() -> None:
-    a, b = TrialConfig(), TrialConfig(duration_s=2.0)
-    assert config_hash({"x": a}) == config_hash({"x": TrialConfig()})
+    a, b = ideal_config(), ideal_config(duration_s=2.0)
+    assert config_hash({"x": a}) == config_hash({"x": ideal_config()})
     assert config_hash({"x": a}) != config_hash({"x": b}) != config_hash({"y": b})
 
 

@@ -11,6 +11,7 @@ import pytest
 from spacebot.apps.command import run_command
 from spacebot.errors import ParameterError
 from spacebot.signals import Terminated, signals_deferred, stop_signal_of, stop_signals_as_interrupt
+from tests.conftest import ideal_config
 
 
 def test_sigterm_raises_terminated_inside_and_nothing_is_left_installed() -> None:
@@ -85,9 +86,8 @@ def test_view_stops_on_sigterm_with_one_line_and_its_server_gone(
     """SIGTERM while the replay waits for a browser: status 143, one line, the MeshCat server process ended."""
     import spacebot
     from spacebot.apps.cli import main
-    from spacebot.sim.config import TrialConfig
 
-    log = spacebot.run_trial(TrialConfig(duration_s=0.1)).save(tmp_path / "t.npz")
+    log = spacebot.run_trial(ideal_config(duration_s=0.1)).save(tmp_path / "t.npz")
     servers = []
 
     def terminated_while_waiting(address: object, timeout: object) -> None:

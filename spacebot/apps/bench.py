@@ -45,7 +45,7 @@ from spacebot.files import write_text_atomic
 from spacebot.model.robot import SpaceRobot, load_robot
 from spacebot.model.urdf import chain_robot
 from spacebot.model.urdf import chain_stiffness_factor as chain_stiffness_factor  # re-exported
-from spacebot.sim.config import TrialConfig, robot_config, with_overrides
+from spacebot.sim.config import TrialConfig, idealised_paper_law, robot_config, with_overrides
 from spacebot.sim.setup import plant_robot
 
 LOOP_SOURCES = Path(__file__).resolve().parents[1] / "sim" / "_loop"
@@ -397,7 +397,7 @@ def _final_q(config: TrialConfig, robot: SpaceRobot) -> np.ndarray:
 
 def _scaling(options: BenchOptions, paper: SpaceRobot) -> list[dict[str, Any]]:
     # each robot is its own plant here (the idealised case): the chains' cost grows with their joints
-    config = with_overrides(TrialConfig(), {"duration_s": options.scaling_duration_s})
+    config = with_overrides(idealised_paper_law(), {"duration_s": options.scaling_duration_s})
     reps = max(1, min(options.repeats, 3))
     rows = []
     with tempfile.TemporaryDirectory() as tmp:

@@ -151,10 +151,11 @@ PAPER_TRIAL_DEFAULTS: Mapping[str, Any] = MappingProxyType(
         "controller.authority_bandwidth_hz": 0.3,
     }
 )
-"""The paper's experiment as the paper ran it (Sec. IV): dotted trial-config keys that differ from
-:class:`~spacebot.sim.config.TrialConfig`'s idealised defaults (plant = the controller's model, ideal servo,
-ideal sensors): the paper robot's experiment (:data:`spacebot.model.registry.ROBOTS`), so ``spacebot compare`` and
-:func:`spacebot.sim.experiments.paper_experiment` start from them; ``--ideal`` sets the idealised case back."""
+"""The paper's experiment as the paper ran it (Sec. IV): the dotted trial-config keys in which it differs from each
+section's own defaults (the law as the paper writes it on the idealised plant: the plant = the controller's model,
+ideal servo, ideal sensors). :class:`~spacebot.sim.config.TrialConfig`'s defaults are these, so ``TrialConfig()``,
+:func:`spacebot.sim.experiments.paper_experiment` and ``spacebot compare`` run the same trial; ``--ideal`` sets the
+idealised plant, servo and sensors back."""
 
 
 ORBIT_TRIAL_DEFAULTS: Mapping[str, Any] = MappingProxyType(
@@ -178,6 +179,9 @@ ORBIT_TRIAL_DEFAULTS: Mapping[str, Any] = MappingProxyType(
         # 2 % (UR5) of (i)'s residual vibration, the arms' rates under 0.8 rad/s (their limits: 2.2-3.2 rad/s)
         "controller.D_c": 150.0,
         "controller.D_q": 1.0,
+        # eq. (18)'s null space as the paper writes it, its suppression loop's rate bounded at 1 Hz
+        "controller.null_space": "paper",
+        "controller.authority_bandwidth_hz": 1.0,
         # 0.15 m along the panels' normal (world +z at t = 0) in 1.2 s: the hand lifts toward a client above
         # the bus's arm face (peak 0.23 m/s). The bus recoils along -z, which drives the panels' symmetric
         # first bending mode (0.6 Hz) head on: (i) leaves about 3 mm (Panda) and 2 mm (UR5) RMS of panel-tip

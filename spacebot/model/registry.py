@@ -8,8 +8,9 @@ accepted wherever a name is.
 
 Each named robot also has its experiment, from the parameter source (:mod:`spacebot.model.params`): plain
 dotted-key trial settings (:func:`robot_defaults`) that the simulation turns into a trial config
-(:func:`spacebot.sim.experiments.experiment`). A robot from a ``.urdf`` file has none: its trials start from
-:class:`~spacebot.sim.config.TrialConfig`'s defaults, with a trial config file (``--config``) for what differs.
+(:func:`spacebot.sim.experiments.experiment`). A robot from another ``.urdf`` file has none: its trials start from
+each config section's own defaults (:func:`spacebot.sim.config.idealised_paper_law`: no beam plant is known for it),
+with a trial config file (``--config``) for what differs.
 """
 
 from __future__ import annotations
@@ -140,16 +141,23 @@ def robot_task_rows(name: str) -> tuple[int, ...]:
     return robot_companion(name).task_rows
 
 
+def named_robot(name: str) -> RobotEntry | None:
+    """The registry entry ``name`` stands for: a name (``""`` is the paper's), or a named robot's committed URDF
+    given by its path; None for another ``.urdf`` file. Raises for an unknown name, listing the valid ones."""
+    if name.endswith(".urdf") and name not in ROBOTS:
+        path = Path(name).resolve()
+        return next((entry for entry in _ENTRIES if entry.urdf_path.resolve() == path), None)
+    return robot_entry(name or "paper")
+
+
 def robot_defaults(name: str) -> Mapping[str, Any]:
     """The dotted trial-config overrides of robot ``name``'s experiment (``controller.D_c`` …): a named robot's
     (``""`` is the paper's; a named robot's committed URDF given by its path is that robot), or none for another
     ``.urdf`` file (after checking that it and its companion exist)."""
     if name.endswith(".urdf") and name not in ROBOTS:
         robot_companion(name)
-        path = Path(name).resolve()
-        named = [entry for entry in _ENTRIES if entry.urdf_path.resolve() == path]
-        return named[0].experiment if named else MappingProxyType({})
-    return robot_entry(name or "paper").experiment
+    entry = named_robot(name)
+    return entry.experiment if entry is not None else MappingProxyType({})
 
 
 def beam_joints_for(robot: str) -> tuple[int, ...]:

@@ -10,11 +10,11 @@ naming the dotted key (``controller.D_c``), the value and what is accepted.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar, Literal, TypeVar
 
 from spacebot.config_fields import (
     INF,
@@ -37,8 +37,8 @@ from spacebot.control.config import (
     ShaperKind,
 )
 from spacebot.errors import ParameterError, SpacebotError
-from spacebot.model.params import BEAM_DAMPING_RATIO
-from spacebot.model.registry import BEAM_JOINTS_MAX, beam_joints_for, robot_defaults
+from spacebot.model.params import BEAM_DAMPING_RATIO, PAPER_TRIAL_DEFAULTS
+from spacebot.model.registry import BEAM_JOINTS_MAX, beam_joints_for, named_robot, robot_defaults
 from spacebot.model.robot import SpaceRobot
 
 __all__ = [
@@ -60,6 +60,7 @@ __all__ = [
     "flatten",
     "for_robot",
     "from_dict",
+    "idealised_paper_law",
     "load_config",
     "parse_override",
     "read_config_data",
@@ -292,9 +293,27 @@ class PlantConfig(Validated):
     default. With the planar root only the x, y force and the z torque act."""
 
 
+S = TypeVar("S", bound=Validated)
+
+
+def _paper_section(section: type[S]) -> Callable[[], S]:
+    """The default of a trial's section: the section's own defaults with the paper experiment's settings for it
+    (:data:`~spacebot.model.params.PAPER_TRIAL_DEFAULTS`, where each value is typed once and explained)."""
+
+    def make() -> S:
+        keys = {k.split(".", 1)[1]: v for k, v in PAPER_TRIAL_DEFAULTS.items() if k.split(".", 1)[0] == section.SECTION}
+        return section(**keys)
+
+    return make
+
+
 @dataclass(frozen=True)
 class TrialConfig(Validated):
-    """One trial of the paper's experiment (Sec. IV.C)."""
+    """One trial of the paper's experiment (Sec. IV.C); its defaults are the experiment as the paper ran it (the
+    beam in the plant, a geared servo's velocity loop, the lab's sensors, the controller's model one virtual
+    joint: :data:`~spacebot.model.params.PAPER_TRIAL_DEFAULTS` over each section's own defaults), what
+    ``spacebot compare`` runs. A section built by hand (``ControllerConfig(D_c=2)``) has that section's own
+    defaults: the law as the paper writes it, on the idealised plant (:func:`idealised_paper_law`)."""
 
     robot: str = ""
     """A robot name of :mod:`spacebot.model.registry` (``paper``, ``orbit-panda``, ``orbit-ur5``) or a ``.urdf``
@@ -304,21 +323,18 @@ class TrialConfig(Validated):
     control_period_s: float = num(0.002, 1e-5, 0.1, doc="Δt of the control loop [s] (the paper: 2 ms)")
     substeps: int = num(1, 1, 100, doc="RK4 steps of the plant per control period")
     initial_appendage_rad: float = num(0.0, -0.5, 0.5, doc="initial virtual-joint angle φ_f(0) [rad] (the paper: 0)")
-    controller: ControllerConfig = field(default_factory=ControllerConfig)
-    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
-    sensors: SensorConfig = field(default_factory=SensorConfig)
-    servo: ServoConfig = field(default_factory=ServoConfig)
-    trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)
-    model_error: ModelErrorConfig = field(default_factory=ModelErrorConfig)
-    plant: PlantConfig = field(default_factory=PlantConfig)
+    controller: ControllerConfig = field(default_factory=_paper_section(ControllerConfig))
+    estimator: EstimatorConfig = field(default_factory=_paper_section(EstimatorConfig))
+    sensors: SensorConfig = field(default_factory=_paper_section(SensorConfig))
+    servo: ServoConfig = field(default_factory=_paper_section(ServoConfig))
+    trajectory: TrajectoryConfig = field(default_factory=_paper_section(TrajectoryConfig))
+    model_error: ModelErrorConfig = field(default_factory=_paper_section(ModelErrorConfig))
+    plant: PlantConfig = field(default_factory=_paper_section(PlantConfig))
 
     def _check(self) -> None:
         if self.plant.appendage == "beam":
-            # a .urdf file may be a copy of the paper robot (its companion carries the paper's trial defaults):
-            # the plant then refuses it at the start unless its appendage is one virtual joint (setup.plant_robot)
-            # a .urdf file may be a copy of the paper robot (its companion carries the paper's trial defaults):
-            # it gets the paper robot's beam plant, refused at the start unless its appendage is one virtual
-            # joint (setup.plant_robot)
+            # a .urdf file asked for the beam plant gets the paper robot's, refused at the start unless its
+            # appendage is one virtual joint (sim.robots.plant_robot)
             allowed = beam_joints_for("paper" if self.robot.endswith(".urdf") else self.robot)
             if self.plant.beam_joints not in allowed:
                 raise ParameterError(
@@ -382,22 +398,38 @@ IDEAL_OVERRIDES: Mapping[str, Any] = MappingProxyType(
 controller's model (one virtual joint), the servos reach each command within the period, the sensors are exact."""
 
 
+def idealised_paper_law(robot: str = "") -> TrialConfig:
+    """Each section's own defaults: eq. (18) as the paper writes it (its null space, eq. (19) at 5 Hz) on the
+    idealised plant (the plant is the controller's model, the servos reach each command within the period, the
+    sensors are exact), on ``robot``. A ``.urdf`` robot's trials start here (no beam plant is known for it)."""
+    return TrialConfig(
+        robot=robot,
+        controller=ControllerConfig(),
+        estimator=EstimatorConfig(),
+        sensors=SensorConfig(),
+        servo=ServoConfig(),
+        trajectory=TrajectoryConfig(),
+        model_error=ModelErrorConfig(),
+        plant=PlantConfig(),
+    )
+
+
 def robot_config(name: str) -> TrialConfig:
-    """The default trial of robot ``name``: :class:`TrialConfig`'s defaults, then the settings of the robot's
-    experiment (:func:`spacebot.model.registry.robot_defaults`; none for a ``.urdf`` file), with ``robot = name``. ``""`` is the paper's robot: ``robot_config("")`` is
-    ``robot_config("paper")``, the paper's experiment as the paper ran it
-    (:data:`spacebot.model.params.PAPER_TRIAL_DEFAULTS`), whereas ``TrialConfig()`` stays the idealised case.
+    """The default trial of robot ``name``, with ``robot = name``: for a named robot :class:`TrialConfig`'s
+    defaults (the paper's experiment) with the settings of the robot's own experiment
+    (:func:`spacebot.model.registry.robot_defaults`; none for the paper's), for another ``.urdf`` file
+    :func:`idealised_paper_law`. ``""`` is the paper's robot: ``robot_config("")`` is ``robot_config("paper")``.
 
     Raises:
         ParameterError: an unknown robot name (the message lists the valid ones), a ``.urdf`` robot whose
             companion file is missing or malformed, or a setting that is not a valid value (naming the key).
     """
     name = name or "paper"
-    config = TrialConfig()
     try:
         defaults = robot_defaults(name)
     except SpacebotError as exc:  # an unknown name, a .urdf file without (or with a bad) companion
         raise ParameterError(f"robot = {name!r}: {exc}") from None
+    config = TrialConfig() if named_robot(name) else idealised_paper_law()
     data = to_dict(config)
     set_dotted(data, {**defaults, "robot": name}, where=f"robot = {name!r}: its experiment")
     try:
@@ -418,7 +450,7 @@ def for_robot(config: TrialConfig, name: str) -> TrialConfig:
     try:
         own = flatten(to_dict(robot_config(config.robot)))
     except SpacebotError:
-        own = flatten(to_dict(TrialConfig(robot=config.robot)))
+        own = flatten(to_dict(idealised_paper_law(config.robot)))
     chosen = {k: v for k, v in flatten(to_dict(config)).items() if k != "robot" and own.get(k) != v}
     data = to_dict(robot_config(name))
     set_dotted(data, chosen, where="config")

@@ -4,13 +4,15 @@ robot's own experiment. Start from one and change what the study changes
 
     config = with_overrides(paper_experiment(), {"controller.D_c": 2.0})
 
-``spacebot compare`` starts from :func:`experiment` of its ``--robot`` (the paper robot's by default), and
-``--ideal`` from :func:`idealised`.
+``spacebot compare`` starts from :func:`experiment` of its ``--robot`` (the paper robot's by default:
+``TrialConfig()``, :func:`paper_experiment`), and ``--ideal`` from :func:`idealised`.
+:func:`~spacebot.sim.config.idealised_paper_law` is each config section's own defaults: the law as the paper writes
+it on the idealised plant.
 """
 
 from __future__ import annotations
 
-from spacebot.sim.config import IDEAL_OVERRIDES, TrialConfig, robot_config, with_overrides
+from spacebot.sim.config import IDEAL_OVERRIDES, TrialConfig, idealised_paper_law, robot_config, with_overrides
 
 
 def experiment(robot: str = "paper") -> TrialConfig:
@@ -22,7 +24,7 @@ def experiment(robot: str = "paper") -> TrialConfig:
 def paper_experiment() -> TrialConfig:
     """Experiment (ii) as the paper ran it (Sec. IV): the cantilever beam in the plant (its first four modes), a
     geared servo's velocity loop, the lab's sensors, the controller's model one virtual joint (eq. 1-3), eq. (18)
-    with the authority null space and eq. (19)'s estimator at 2 Hz."""
+    with the authority null space and eq. (19)'s estimator at 2 Hz: ``TrialConfig()`` with ``robot = "paper"``."""
     return robot_config("paper")
 
 
@@ -31,3 +33,6 @@ def idealised(robot: str = "paper") -> TrialConfig:
     appendage), the servos reach each command within the period and the sensors are exact; the law and its gains
     are the experiment's."""
     return with_overrides(robot_config(robot), dict(IDEAL_OVERRIDES))
+
+
+__all__ = ["experiment", "idealised", "idealised_paper_law", "paper_experiment"]

@@ -14,7 +14,7 @@ import pytest
 from spacebot.analysis.claims import format_claim, rest_trial_config
 from spacebot.analysis.metrics import TrialMetrics, trial_metrics
 from spacebot.model.registry import get_robot
-from spacebot.sim.config import IDEAL_OVERRIDES, TrialConfig, robot_config, with_overrides
+from spacebot.sim.config import IDEAL_OVERRIDES, robot_config, with_overrides
 from spacebot.sim.run import run_trial
 from spacebot.sim.setup import plant_robot
 from tests.acceptance.targets import (
@@ -27,6 +27,7 @@ from tests.acceptance.targets import (
     evaluate_targets,
     experiment_verdict,
 )
+from tests.conftest import ideal_config
 
 pytestmark = pytest.mark.slow
 
@@ -99,8 +100,8 @@ def test_position_gain_is_read_from_the_config_when_it_has_one() -> None:
     from spacebot.sim.config import ControllerConfig
 
     assert config_position_gain_per_s(None) == 0.0
-    assert config_position_gain_per_s(TrialConfig()) == 0.0  # the paper: no position feedback
-    assert config_position_gain_per_s(TrialConfig(controller=ControllerConfig(position_gain_per_s=2.0))) == 2.0
+    assert config_position_gain_per_s(ideal_config()) == 0.0  # the paper: no position feedback
+    assert config_position_gain_per_s(ideal_config(controller=ControllerConfig(position_gain_per_s=2.0))) == 2.0
     with_gain = SimpleNamespace(controller=SimpleNamespace(position_gain_per_s=2.0))
     assert config_position_gain_per_s(with_gain) == 2.0  # type: ignore[arg-type]
 

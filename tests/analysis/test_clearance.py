@@ -24,6 +24,7 @@ from spacebot.model.collision import (
 from spacebot.model.params import PAPER_ROBOT
 from spacebot.model.robot import SpaceRobot
 from spacebot.model.urdf import companion, urdf_text
+from tests.conftest import ideal_config
 
 ARM, BASE = PAPER_ROBOT.arm, PAPER_ROBOT.base
 HALF_WIDTH = 0.3 * ARM.links[0].width_m  # link 1's box is 0.6 w wide
@@ -150,7 +151,7 @@ def test_adjacent_arm_bodies_are_never_paired() -> None:
 
 
 def test_trial_clearance_is_the_smallest_sampled_distance(paper: SpaceRobot) -> None:
-    config = spacebot.with_overrides(spacebot.TrialConfig(), {"duration_s": 4.0})
+    config = spacebot.with_overrides(ideal_config(), {"duration_s": 4.0})
     trial = spacebot.run_trial(config, robot=paper)
     collision = collision_model(paper)
     every_step = clearance_history(trial, paper, every=1, collision=collision)
@@ -172,7 +173,7 @@ def test_clearance_refuses_a_log_of_another_robot(paper: SpaceRobot) -> None:
     with pytest.raises(ParameterError, match="nq"):
         clearance_along(collision_model(paper), panda.initial_configuration()[None, :])
     with pytest.raises(ParameterError, match="another robot"):
-        config = spacebot.with_overrides(spacebot.TrialConfig(), {"duration_s": 0.1})
+        config = spacebot.with_overrides(ideal_config(), {"duration_s": 0.1})
         clearance_history(spacebot.run_trial(config, robot=paper), panda, collision=collision_model(paper))
 
 
@@ -186,7 +187,7 @@ def test_the_paper_experiment_is_collision_free(paper: SpaceRobot, sensors: str,
 
     for kind in ("rigid", "simultaneous"):
         config = spacebot.with_overrides(
-            spacebot.TrialConfig(),
+            ideal_config(),
             {"controller.kind": kind, "sensors.preset": sensors, "plant.appendage": appendage},
         )
         robot = plant_robot(config, paper)

@@ -23,6 +23,7 @@ from spacebot.apps.cli import main
 from spacebot.dynamics import coupled_dynamics
 from spacebot.sim.config import TrialConfig, robot_config, with_overrides
 from spacebot.sim.plant import LinearFlow, Plant
+from tests.conftest import ideal_config
 
 
 def _eq15(config: TrialConfig, q: np.ndarray, robot_D_c: float) -> tuple[float, float]:
@@ -42,7 +43,7 @@ def test_ideal_one_joint_loop_has_eq15s_damping(D_c: float) -> None:
     the appendage eq. (15), Ĥ_f φ̈_f + (D_c + D_f) φ̇_f + K_f φ_f = 0. The linearised loop's appendage mode has its
     frequency and damping ratio to 1 % (the 2 ms sampling and the servo's hold are the rest)."""
     config = with_overrides(
-        TrialConfig(),
+        ideal_config(),
         {"controller.kind": "suppression", "controller.D_c": D_c, "controller.D_q": 0.0, "controller.feedback": "true"},
     )
     q = noise_free_setup(config).plant.q.copy()

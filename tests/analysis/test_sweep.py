@@ -37,9 +37,10 @@ from spacebot.analysis.sweep import (
 from spacebot.apps.cli import main
 from spacebot.errors import OutputPathError, ParameterError
 from spacebot.examples import EXAMPLES
-from spacebot.sim.config import TrialConfig, to_dict, with_overrides
+from spacebot.sim.config import to_dict, with_overrides
 from spacebot.sim.run import run_trial
 from spacebot.sim.trial import load_trial
+from tests.conftest import ideal_config
 
 distributed = pytest.importorskip("distributed")
 
@@ -213,8 +214,8 @@ def test_trial_hash_is_the_sha256_of_the_config_the_robot_files_the_version_and_
 
     from spacebot._provenance import source_hash
 
-    a = with_overrides(TrialConfig(), {"controller.D_c": 2, "estimator.cutoff_hz": 8})
-    b = with_overrides(TrialConfig(), {"estimator.cutoff_hz": 8.0, "controller.D_c": 2.0})
+    a = with_overrides(ideal_config(), {"controller.D_c": 2, "estimator.cutoff_hz": 8})
+    b = with_overrides(ideal_config(), {"estimator.cutoff_hz": 8.0, "controller.D_c": 2.0})
     assert trial_hash(a) == trial_hash(b)
     key = {
         "config": to_dict(a),
@@ -234,7 +235,7 @@ def test_the_engine_option_runs_the_sweeps_trials_on_that_loop(tmp_path: Path) -
     """``spacebot sweep --engine python``: every trial on the Python reference, keyed apart from the compiled ones."""
     from spacebot.sim.trial import load_trial
 
-    task = run_trial_task(to_dict(with_overrides(TrialConfig(), {"duration_s": 0.1})), METRICS, True, "python")
+    task = run_trial_task(to_dict(with_overrides(ideal_config(), {"duration_s": 0.1})), METRICS, True, "python")
     log = tmp_path / "trial.npz"
     log.write_bytes(task["log_npz"])
     assert task["status"] == "ok" and load_trial(log).meta.engine == "python"
@@ -261,13 +262,13 @@ def test_base_config_is_read_relative_to_the_spec_file(tmp_path: Path) -> None:
 
 
 def test_a_trial_that_raises_or_diverges_is_a_failed_row() -> None:
-    ok = run_trial_task(to_dict(with_overrides(TrialConfig(), {"duration_s": 0.3})), METRICS)
+    ok = run_trial_task(to_dict(with_overrides(ideal_config(), {"duration_s": 0.3})), METRICS)
     assert ok["status"] == "ok" and ok["error"] is None and np.isfinite(ok[METRICS[0]])
-    diverged = run_trial_task(to_dict(with_overrides(TrialConfig(), DIVERGES)), METRICS, keep_log=True)
+    diverged = run_trial_task(to_dict(with_overrides(ideal_config(), DIVERGES)), METRICS, keep_log=True)
     assert diverged["status"] == "failed" and diverged["error"].startswith("TrialDiverged: ")
     assert all(np.isnan(diverged[m]) for m in METRICS)
     assert diverged["log_npz"] and diverged["wall_s"] > 0
-    missing = run_trial_task({**to_dict(TrialConfig()), "robot": "no/such/robot.urdf"}, METRICS)
+    missing = run_trial_task({**to_dict(ideal_config()), "robot": "no/such/robot.urdf"}, METRICS)
     assert (
         missing["status"] == "failed" and "URDFError" in missing["error"] and "no/such/robot.urdf" in missing["error"]
     )
@@ -475,7 +476,7 @@ def test_base_starts_from_the_robots_defaults() -> None:
     spec = parse_spec({"base": {"robot": "orbit-panda", "duration_s": 2.0}, "grid": {"controller.D_q": [0.5, 1.0]}})
     expected = with_overrides(default_config("orbit-panda"), {"duration_s": 2.0})
     assert spec.base == expected
-    assert spec.base.controller.D_c != TrialConfig().controller.D_c  # the servicer's gain, not the paper's
+    assert spec.base.controller.D_c != ideal_config().controller.D_c  # the servicer's gain, not the paper's
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -621,7 +622,7 @@ def test_a_read_only_results_folder_is_refused_before_any_trial(
 
 def test_a_row_with_an_undefined_requested_metric_says_so() -> None:
     """A trial shorter than t_f has no 'after t_f' metrics: its row is not ok, and says which and why."""
-    config = with_overrides(TrialConfig(), {"duration_s": 0.5})
+    config = with_overrides(ideal_config(), {"duration_s": 0.5})
     assert config.trajectory.duration_s > config.duration_s
     row = run_trial_task(to_dict(config), ["residual_tip_rms_m", "goal_max_distance_after_m"])
     assert row["status"] == "undefined" and np.isnan(row["goal_max_distance_after_m"])

@@ -31,7 +31,7 @@ from spacebot.sim.setup import MAX_LOG_VALUES, check_log_size, default_config, l
 from spacebot.sim.trial import Trial
 from spacebot.viz.errors import ViewerError
 from spacebot.viz.model import view_model_of_robot
-from tests.conftest import forbid_simulation, one_error_line
+from tests.conftest import forbid_simulation, ideal_config, one_error_line
 
 SHORT = ["--duration", "0.2", "--quiet"]
 
@@ -107,7 +107,7 @@ def test_a_robot_file_that_is_not_utf8_is_named(
 
 
 def test_view_with_a_urdf_that_is_not_utf8_is_named(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    log = spacebot.run_trial(TrialConfig(duration_s=0.05)).save(tmp_path / "t.npz")
+    log = spacebot.run_trial(ideal_config(duration_s=0.05)).save(tmp_path / "t.npz")
     urdf = copy_robot(tmp_path)
     urdf.write_bytes(urdf.read_bytes() + b"\xff")
     assert main(["view", str(log), "--urdf", str(urdf), "--html", str(tmp_path / "t.html")]) == 2
@@ -123,8 +123,8 @@ def test_the_log_size_cap_is_rows_times_columns() -> None:
     assert columns == robot.model.nq + robot.model.nv + 3 + 3 + 2 * robot.n_app + robot.n_app + 3 + 2 * robot.n_arm + 6
     period = 1e-4
     rows_allowed = MAX_LOG_VALUES // columns
-    fits = TrialConfig(duration_s=(rows_allowed - 1) * period, control_period_s=period)
-    too_long = TrialConfig(duration_s=rows_allowed * period, control_period_s=period)
+    fits = ideal_config(duration_s=(rows_allowed - 1) * period, control_period_s=period)
+    too_long = ideal_config(duration_s=rows_allowed * period, control_period_s=period)
     assert fits.n_steps + 1 == rows_allowed and too_long.n_steps + 1 == rows_allowed + 1
     check_log_size(fits, robot)
     with pytest.raises(ParameterError, match=r"above the limit of 4 GB") as info:
@@ -235,7 +235,7 @@ def test_set_robot_runs_the_same_trial_as_the_robot_option(
     config = by_set[0]
     assert config.controller.D_c == defaults["controller.D_c"] == 150.0  # not the paper's 5
     assert config.trajectory.duration_s == defaults["trajectory.duration_s"]
-    assert config != TrialConfig(robot="orbit-ur5")  # the paper's gains on the servicer: what --set ran before
+    assert config != ideal_config(robot="orbit-ur5")  # the paper's gains on the servicer: what --set ran before
 
 
 def test_keys_given_with_the_robot_win_over_its_defaults(
@@ -256,8 +256,8 @@ def test_moving_a_config_to_another_robot_keeps_what_was_chosen() -> None:
     ur5 = with_overrides(default_config("orbit-ur5"), {"controller.D_q": 2.0, "sensors.seed": 3})
     paper = with_overrides(ur5, {"robot": "paper"})
     # the servicer's gain and path go, the paper's experiment comes, the choices made for this trial stay
-    assert paper.controller.D_c == TrialConfig().controller.D_c
-    assert paper.trajectory == TrialConfig().trajectory
+    assert paper.controller.D_c == ideal_config().controller.D_c
+    assert paper.trajectory == ideal_config().trajectory
     assert paper.plant == default_config("paper").plant and paper.sensors.preset == "lab"
     assert (paper.controller.D_q, paper.sensors.seed) == (2.0, 3)
     assert with_overrides(paper, {"robot": "orbit-ur5"}) == ur5  # and back
@@ -309,7 +309,7 @@ def _log_from_elsewhere(trial: Trial, urdf: str, path: Path) -> Path:
 
 @pytest.fixture(scope="module")
 def short_trial() -> Trial:
-    return spacebot.run_trial(TrialConfig(duration_s=0.05))
+    return spacebot.run_trial(ideal_config(duration_s=0.05))
 
 
 @pytest.mark.parametrize(

@@ -34,9 +34,8 @@ from spacebot.analysis.metrics import (
 )
 from spacebot.apps.cli import check_output_folder, main, partial_log_path, viewer_host_warning
 from spacebot.errors import OutputPathError, SpacebotError, TrialFileError
-from spacebot.sim.config import TrialConfig
 from spacebot.sim.trial import ARRAY_FIELDS, Trial, load_trial, meta_json, read_trial_meta
-from tests.conftest import forbid_simulation, one_error_line
+from tests.conftest import forbid_simulation, ideal_config, one_error_line
 
 SHORT = ["--duration", "0.2", "--quiet"]
 """A trial long enough to log a few samples, short enough for many CLI runs."""
@@ -52,7 +51,7 @@ RUNNING_AS_ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
 
 @pytest.fixture(scope="module")
 def trial() -> Trial:
-    return spacebot.run_trial(TrialConfig(duration_s=0.1))
+    return spacebot.run_trial(ideal_config(duration_s=0.1))
 
 
 @pytest.fixture(scope="module")

@@ -34,10 +34,10 @@ from spacebot.dynamics import (
     null_space_projector,
 )
 from spacebot.errors import ParameterError
-from spacebot.sim.config import ControllerConfig, TrialConfig, robot_config, with_overrides
+from spacebot.sim.config import ControllerConfig, robot_config, with_overrides
 from spacebot.sim.run import run_trial
 from spacebot.sim.trial import ARRAY_FIELDS, Trial
-from tests.conftest import random_state, require_compiled
+from tests.conftest import ideal_config, random_state, require_compiled
 
 
 def _states(robot: spacebot.SpaceRobot, rng: np.random.Generator, n: int) -> list[np.ndarray]:
@@ -183,7 +183,7 @@ def test_paper_is_the_old_law(engine: str, robot: spacebot.SpaceRobot) -> None:
     always on) it is not."""
     if engine == "compiled":
         require_compiled()
-    base = with_overrides(TrialConfig(), {"duration_s": 1.5, "sensors.preset": "lab"})
+    base = with_overrides(ideal_config(), {"duration_s": 1.5, "sensors.preset": "lab"})
     paper = run_trial(base, engine=engine, robot=robot)
     off = with_overrides(
         base,
@@ -467,7 +467,7 @@ def test_min_gamma_after_t_f_reads_the_log(robot: spacebot.SpaceRobot) -> None:
     """min_gamma_after_t_f is the smallest γ of the control model at the logged arm angles after t_f (the
     reference: :func:`_gamma_after_t_f` above, every 10th sample); a trial ending before t_f gives NaN."""
     config = with_overrides(
-        TrialConfig(), {"duration_s": 3.6, "sensors.preset": "lab", "controller.null_space": "authority"}
+        ideal_config(), {"duration_s": 3.6, "sensors.preset": "lab", "controller.null_space": "authority"}
     )
     trial = run_trial(config, robot=robot)
     t_f = config.trajectory.duration_s
@@ -482,8 +482,8 @@ def test_min_gamma_after_t_f_reads_the_log(robot: spacebot.SpaceRobot) -> None:
 
 def test_controller_model_carries_the_model_error(robot: spacebot.SpaceRobot) -> None:
     """The model γ is read on is the controller's: the config's model_error applied, the plant's robot untouched."""
-    assert controller_model(TrialConfig(), robot) is robot
-    wrong = controller_model(with_overrides(TrialConfig(), {"model_error.appendage_mass": -0.2}), robot)
+    assert controller_model(ideal_config(), robot) is robot
+    wrong = controller_model(with_overrides(ideal_config(), {"model_error.appendage_mass": -0.2}), robot)
     q = robot.initial_configuration()
     assert null_space_authority(wrong, q) != pytest.approx(null_space_authority(robot, q), rel=1e-6)
 
@@ -493,7 +493,7 @@ def test_sweep_worker_measures_gamma() -> None:
     from spacebot.analysis.sweep._worker import STATUS_OK, STATUS_UNDEFINED, run_trial_task
     from spacebot.sim.config import to_dict
 
-    config = with_overrides(TrialConfig(), {"duration_s": 3.3, "controller.null_space": "authority"})
+    config = with_overrides(ideal_config(), {"duration_s": 3.3, "controller.null_space": "authority"})
     row = run_trial_task(to_dict(config), ["residual_tip_rms_m", "min_gamma_after_t_f"])
     assert row["status"] == STATUS_OK and 0.0 < row["min_gamma_after_t_f"] < 1.0
     short = run_trial_task(to_dict(with_overrides(config, {"duration_s": 0.4})), ["min_gamma_after_t_f"])

@@ -18,12 +18,12 @@ from spacebot.control.end_point_feedback import position_feedback
 from spacebot.errors import ParameterError
 from spacebot.sim import engine
 from spacebot.sim.build import build_trial
-from spacebot.sim.config import TrialConfig, robot_config, with_overrides
+from spacebot.sim.config import robot_config, with_overrides
 from spacebot.sim.engine import run_compiled
 from spacebot.sim.loop import run_python
 from spacebot.sim.sensors import ChannelNoise, MocapParams, SensorParams, SensorSuite, preset
 from spacebot.sim.setup import TrialSetup
-from tests.conftest import assert_engines_agree, random_state, require_compiled
+from tests.conftest import assert_engines_agree, ideal_config, random_state, require_compiled
 
 GAIN = "controller.position_gain_per_s"
 
@@ -34,7 +34,7 @@ def _regulation(
     """The idealised plant holding still (a zero move), the goal ``offset_m`` away from the end point:
     the setup after the run and the error x_e^d − x_e over the task rows (x, y), one row per instant."""
     config = with_overrides(
-        TrialConfig(), {"duration_s": 2.0, "trajectory.distance_m": 0.0, GAIN: gain_per_s, **overrides}
+        ideal_config(), {"duration_s": 2.0, "trajectory.distance_m": 0.0, GAIN: gain_per_s, **overrides}
     )
     s = build_trial(config)
     s.x_des_next = s.x_des_next + offset_m
@@ -98,7 +98,7 @@ def test_position_feedback_rows() -> None:
 def test_end_point_is_the_plants_at_the_true_pose(robot, rng) -> None:  # type: ignore[no-untyped-def]
     """At the true base pose and φ_m (φ_f = 0) the control model's x̂_e is the plant's end point, for a
     random configuration (the model's kinematics are the robot's), on both roots."""
-    config = TrialConfig()
+    config = ideal_config()
     for root in ("free-flyer", "planar"):
         s = build_trial(with_overrides(config, {"root": root}))
         r = s.robot
@@ -179,7 +179,7 @@ def test_mocap_leaves_the_other_channels_stream() -> None:
 
 def test_zero_gain_trial_ignores_the_mocap() -> None:
     """K_p = 0: a lab trial is the same, bit for bit, whatever the motion capture (its draws and FK skipped)."""
-    base = with_overrides(TrialConfig(), {"duration_s": 0.3, "sensors.preset": "lab"})
+    base = with_overrides(ideal_config(), {"duration_s": 0.3, "sensors.preset": "lab"})
     s1 = build_trial(base)
     run_python(s1, None, None)
     s2 = build_trial(base)
@@ -193,14 +193,14 @@ def test_zero_gain_trial_ignores_the_mocap() -> None:
 def test_gain_is_validated() -> None:
     """K_p < 0 is refused naming the key; a mocap with a negative rate or a drift is refused."""
     with pytest.raises(ParameterError, match=r"controller\.position_gain_per_s"):
-        with_overrides(TrialConfig(), {GAIN: -1.0})
+        with_overrides(ideal_config(), {GAIN: -1.0})
     with pytest.raises(ParameterError, match=r"controller\.position_gain_per_s"):
-        with_overrides(TrialConfig(), {GAIN: math.nan})
+        with_overrides(ideal_config(), {GAIN: math.nan})
     with pytest.raises(ParameterError, match="rate_hz"):
         MocapParams(rate_hz=-1.0)
     with pytest.raises(ParameterError, match="drift"):
         MocapParams(position=ChannelNoise(drift_per_sqrt_s=1e-6))
-    assert with_overrides(TrialConfig(), {GAIN: 2.0}).controller.position_gain_per_s == 2.0
+    assert with_overrides(ideal_config(), {GAIN: 2.0}).controller.position_gain_per_s == 2.0
 
 
 # ---------------------------------------------------------------------------------------------

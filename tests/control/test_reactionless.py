@@ -27,10 +27,10 @@ from spacebot.dynamics import CoupledDynamics, coupled_dynamics, null_space_gamm
 from spacebot.errors import ParameterError
 from spacebot.sim import engine
 from spacebot.sim.build import build_trial
-from spacebot.sim.config import ControllerConfig, TrialConfig, robot_config, with_overrides
+from spacebot.sim.config import ControllerConfig, robot_config, with_overrides
 from spacebot.sim.loop import run_python
 from spacebot.sim.run import run_trial
-from tests.conftest import assert_engines_agree, random_state, require_compiled
+from tests.conftest import assert_engines_agree, ideal_config, random_state, require_compiled
 
 TOL = 1e-9
 """The defining identities hold to this, relative to the size of their terms."""
@@ -186,7 +186,7 @@ def test_fallback_is_bounded_near_a_conflict(robot: spacebot.SpaceRobot) -> None
 
 def test_moving_is_the_rows_inside_the_move() -> None:
     """TrialSetup.moving is t_k + Δt < t_f, and ẋ_e^d is zero on every row outside it (eq. 22)."""
-    config = TrialConfig(duration_s=4.0)
+    config = ideal_config(duration_s=4.0)
     s = build_trial(config)
     t = np.arange(s.n_rows) * config.control_period_s
     assert s.moving.dtype == bool and s.moving.shape == (s.n_rows,)
@@ -195,9 +195,9 @@ def test_moving_is_the_rows_inside_the_move() -> None:
 
 
 def test_config_accepts_reactionless_and_lists_it() -> None:
-    assert with_overrides(TrialConfig(), {"controller.kind": "reactionless"}).controller.kind == "reactionless"
+    assert with_overrides(ideal_config(), {"controller.kind": "reactionless"}).controller.kind == "reactionless"
     with pytest.raises(ParameterError, match="reactionless"):
-        with_overrides(TrialConfig(), {"controller.kind": "reactionles"})
+        with_overrides(ideal_config(), {"controller.kind": "reactionles"})
 
 
 def _tip_rms(trial: spacebot.Trial, t_end: float) -> float:
@@ -210,7 +210,7 @@ def test_the_move_leaves_the_appendage_at_rest_where_the_null_space_allows() -> 
     """Physics: the first second of the move (γ ≥ γ_0 there, the coupling exact) on the idealised plant
     excites the appendage less than 1/50 as much as the rigid law's, which puts its reaction into it."""
     trials = {
-        kind: run_trial(TrialConfig(duration_s=1.0, controller=ControllerConfig(kind=kind)), engine="python")
+        kind: run_trial(ideal_config(duration_s=1.0, controller=ControllerConfig(kind=kind)), engine="python")
         for kind in ("rigid", "reactionless")
     }
     rigid, reactionless = (_tip_rms(trials[k], 1.0) for k in ("rigid", "reactionless"))
@@ -273,7 +273,7 @@ def test_compiled_law_is_the_python_one(gamma_0: float, core, robot, rng: np.ran
 @pytest.mark.parametrize("case", ["default-experiment", "idealised"])
 def test_compiled_trial_is_the_python_one(case: str, core) -> None:  # type: ignore[no-untyped-def]
     """Whole trials, both phases, agree between the engines array by array to 1e-9."""
-    base = robot_config("paper") if case == "default-experiment" else TrialConfig()
+    base = robot_config("paper") if case == "default-experiment" else ideal_config()
     config = with_overrides(base, {"controller.kind": "reactionless", "duration_s": 4.0})
     compiled, python = run_trial(config, engine="compiled"), run_trial(config, engine="python")
     assert_engines_agree(compiled, python, case)

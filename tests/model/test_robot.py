@@ -11,6 +11,7 @@ import pytest
 
 import spacebot
 from spacebot.model.robot import DEFAULT_URDF
+from tests.conftest import ideal_config
 
 
 def test_index_sets_come_from_names(robot: spacebot.SpaceRobot) -> None:
@@ -138,7 +139,6 @@ def test_shared_arrays_are_read_only(robot: spacebot.SpaceRobot) -> None:
 def test_what_the_robot_needs_comes_from_its_companion(robot_copy: Path) -> None:
     """Task rows and F/T joints are read from the companion file, not from tables in code; a robot from a file has
     no experiment of its own: its trials start from TrialConfig's defaults."""
-    from spacebot.sim.config import TrialConfig
     from spacebot.sim.setup import default_config, measured_joints
 
     paper = spacebot.load_robot(robot_copy)
@@ -146,7 +146,7 @@ def test_what_the_robot_needs_comes_from_its_companion(robot_copy: Path) -> None
     _edit_companion(robot_copy, lambda d: d.update(task_rows=[0, 1, 5]))
     edited = spacebot.load_robot(robot_copy)
     assert edited.task_rows == (0, 1, 5) and edited.locked().task_rows == (0, 1, 5)
-    assert default_config(str(robot_copy)) == TrialConfig(robot=str(robot_copy))
+    assert default_config(str(robot_copy)) == ideal_config(robot=str(robot_copy))
     assert measured_joints(edited).tolist() == [0]
 
 
@@ -159,13 +159,14 @@ def test_a_companion_file_describes_the_robot_only(robot_copy: Path) -> None:
 
 def test_a_robots_experiment_comes_with_its_name_not_its_file(robot_copy: Path) -> None:
     """The paper robot's committed URDF given by path runs the paper's experiment; a copy of it elsewhere (a robot of
-    the user's, which only its trial config file describes) starts from TrialConfig's defaults."""
+    the user's, which only its trial config file describes) starts from each config section's own defaults."""
     from spacebot.model.registry import ROBOTS, robot_defaults
 
     paper = robot_defaults("paper")
     assert paper["plant.appendage"] == "beam"
     assert robot_defaults(str(ROBOTS["paper"].urdf_path)) == paper
-    assert spacebot.experiment(str(robot_copy)).plant.appendage == spacebot.TrialConfig().plant.appendage
+    assert spacebot.experiment(str(robot_copy)) == spacebot.idealised_paper_law(str(robot_copy))
+    assert spacebot.experiment(str(ROBOTS["paper"].urdf_path)).plant.appendage == "beam"
     assert dict(robot_defaults(str(robot_copy))) == {}
 
 

@@ -20,13 +20,13 @@ from spacebot.sim.build import build_trial
 from spacebot.sim.config import BEAM_JOINTS_DEFAULT, TrialConfig, with_overrides
 from spacebot.sim.log import chain_tip_deflection
 from spacebot.sim.run import run_trial
-from tests.conftest import load_script
+from tests.conftest import ideal_config, load_script
 
 BEAM = beam_from_params(PAPER_ROBOT.appendage)
 
 
 def _beam_config(n_joints: int = BEAM_JOINTS_DEFAULT, **overrides: object) -> TrialConfig:
-    return with_overrides(TrialConfig(), {"plant.appendage": "beam", "plant.beam_joints": n_joints, **overrides})
+    return with_overrides(ideal_config(), {"plant.appendage": "beam", "plant.beam_joints": n_joints, **overrides})
 
 
 @pytest.mark.parametrize("n_joints", list(range(1, BEAM_JOINTS_MAX + 1)))
@@ -143,7 +143,7 @@ def test_meta_records_plant_and_model() -> None:
         3,
     )
     assert tr.phi_f.shape == (len(tr), 3) and tr.tip_deflection.shape == (len(tr), 1)
-    plain = run_trial(with_overrides(TrialConfig(), {"duration_s": 0.2}), engine="python")
+    plain = run_trial(with_overrides(ideal_config(), {"duration_s": 0.2}), engine="python")
     assert plain.meta.appendage_joints == plain.meta.model_appendage_joints == ("appendage_joint",)
 
 

@@ -17,7 +17,7 @@ from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.engine import CompiledLoop, run_compiled
 from spacebot.sim.run import run_trial
 from spacebot.sim.trial import ARRAY_FIELDS, TrialInterrupted
-from tests.conftest import assert_engines_agree, require_compiled
+from tests.conftest import assert_engines_agree, ideal_config, require_compiled
 
 
 @pytest.fixture(autouse=True)
@@ -26,7 +26,7 @@ def compiled() -> None:
 
 
 def _config(**overrides: object) -> TrialConfig:
-    return with_overrides(TrialConfig(), dict(overrides))
+    return with_overrides(ideal_config(), dict(overrides))
 
 
 def _random_gains_config() -> TrialConfig:

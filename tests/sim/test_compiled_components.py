@@ -28,7 +28,7 @@ from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.log import ENGINE_FIELDS, engine_widths
 from spacebot.sim.run import run_trial
 from spacebot.sim.setup import TrialSetup, default_config
-from tests.conftest import random_state, require_compiled
+from tests.conftest import ideal_config, random_state, require_compiled
 
 RTOL = 1e-11
 """Norm-wise relative difference allowed between a C++ function and its twin on one call."""
@@ -78,10 +78,10 @@ def chains(tmp_path_factory: pytest.TempPathFactory) -> dict[int, spacebot.Space
 def _robots(chains: dict[int, spacebot.SpaceRobot]) -> dict[str, tuple[spacebot.SpaceRobot, TrialConfig]]:
     """The robots the components meet: the paper's (both roots), chains (Ĥ_fm wide and tall), the Panda (6-D task)."""
     return {
-        "paper": (spacebot.load_robot(), TrialConfig()),
-        "paper-planar": (spacebot.load_robot(root="planar"), TrialConfig(root="planar")),
-        "chain2": (chains[2], TrialConfig()),
-        "chain4": (chains[4], TrialConfig()),
+        "paper": (spacebot.load_robot(), ideal_config()),
+        "paper-planar": (spacebot.load_robot(root="planar"), ideal_config(root="planar")),
+        "chain2": (chains[2], ideal_config()),
+        "chain4": (chains[4], ideal_config()),
         "orbit-panda": (get_robot("orbit-panda"), default_config("orbit-panda")),
     }
 
@@ -288,7 +288,7 @@ def test_authority_law(name: str, robots, core, rng: np.random.Generator) -> Non
 @pytest.mark.parametrize("shape", [(1, 3), (2, 3), (3, 7), (6, 7)])
 def test_damped_pinv(shape: tuple[int, int], core, rng: np.random.Generator) -> None:  # type: ignore[no-untyped-def]
     """Laws.damped_pinv is control.damped_pinv, away from singularities and inside the damped band."""
-    laws = core.twins.Laws(engine.law_spec(TrialConfig().controller), 0.002)
+    laws = core.twins.Laws(engine.law_spec(ideal_config().controller), 0.002)
     for scale in (1.0, 1e-3):  # the second: σ_min below the threshold, the damping active
         J = rng.standard_normal(shape)
         J[-1] = J[0] + scale * rng.standard_normal(shape[1]) if shape[0] > 1 else scale * J[-1]
@@ -298,7 +298,7 @@ def test_damped_pinv(shape: tuple[int, int], core, rng: np.random.Generator) -> 
 @pytest.mark.parametrize("shape", [(1, 3), (2, 3), (4, 3)])
 def test_row_and_suppression_pinv(shape: tuple[int, int], core, rng: np.random.Generator) -> None:  # type: ignore[no-untyped-def]
     """Laws.row_pinv and .suppression_pinv are control's (wide, a row, tall Ĥ_fm)."""
-    laws = core.twins.Laws(engine.law_spec(TrialConfig().controller), 0.002)
+    laws = core.twins.Laws(engine.law_spec(ideal_config().controller), 0.002)
     h = rng.standard_normal(shape)
     _close(laws.row_pinv(h), control.row_pinv(h), f"Laws.row_pinv {shape}")
     _close(laws.suppression_pinv(h), control.suppression_pinv(h), f"Laws.suppression_pinv {shape}")
@@ -330,7 +330,7 @@ def test_estimator_update(order: int, core, rng: np.random.Generator) -> None:  
 def test_observer_update(name: str, core, rng: np.random.Generator) -> None:  # type: ignore[no-untyped-def]
     """Observer.update and .set_inertia are ModalObserver's: the state, the covariance, the discretisation."""
     robot = spacebot.load_robot() if name == "paper" else get_robot(name)
-    config = TrialConfig() if name == "paper" else default_config(name)
+    config = ideal_config() if name == "paper" else default_config(name)
     overrides = {"estimator.kind": "observer", "sensors.preset": "lab", "plant.appendage": "virtual-joint"}
     s = _setup(with_overrides(config, overrides), robot)
     obs = s.observer
@@ -437,7 +437,7 @@ def test_spec_fields_are_typed(core) -> None:  # type: ignore[no-untyped-def]
 
 def test_spec_sizes_are_checked(core) -> None:  # type: ignore[no-untyped-def]
     """A field of the wrong size is refused when the loop is built, naming the field."""
-    s = _setup(TrialConfig(duration_s=0.1), spacebot.load_robot())
+    s = _setup(ideal_config(duration_s=0.1), spacebot.load_robot())
     spec = engine.loop_spec(s)
     spec.plant.stiffness = np.zeros((3, 3))
     with pytest.raises(ValueError, match=r"plant\.stiffness is 3 x 3, expected 1 x 1"):
@@ -450,7 +450,7 @@ def test_spec_sizes_are_checked(core) -> None:  # type: ignore[no-untyped-def]
 
 def test_text_form_round_trip(core) -> None:  # type: ignore[no-untyped-def]
     """The text form the standalone benchmark reads gives back the same spec, hence the same trial, bit for bit."""
-    s = _setup(with_overrides(TrialConfig(duration_s=0.2), {"sensors.preset": "lab"}), spacebot.load_robot())
+    s = _setup(with_overrides(ideal_config(duration_s=0.2), {"sensors.preset": "lab"}), spacebot.load_robot())
     spec = engine.loop_spec(s)
     text = spec.to_text()
     back = core.TrialSpec.from_text(text)
@@ -482,7 +482,7 @@ def test_log_fields_are_the_python_ones(core) -> None:  # type: ignore[no-untype
 
 
 def test_bind_refuses_a_missing_or_extra_array(core) -> None:  # type: ignore[no-untyped-def]
-    s = _setup(TrialConfig(duration_s=0.1), spacebot.load_robot())
+    s = _setup(ideal_config(duration_s=0.1), spacebot.load_robot())
     loop = core.Loop(engine.loop_spec(s))
     arrays = dict(s.log.arrays)
     with pytest.raises(TypeError, match="missing the log array momentum"):
@@ -522,5 +522,5 @@ def test_a_stale_build_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
     with pytest.raises(engine.StaleBuildError, match=r"rebuild it with `pip install -e \.` from the repository root"):
         engine.load_core()
     with pytest.raises(engine.StaleBuildError):
-        run_trial(TrialConfig(duration_s=0.02))  # the default engine too: no silent fallback
-    assert run_trial(TrialConfig(duration_s=0.02), engine="python").meta.engine == "python"
+        run_trial(ideal_config(duration_s=0.02))  # the default engine too: no silent fallback
+    assert run_trial(ideal_config(duration_s=0.02), engine="python").meta.engine == "python"

@@ -19,7 +19,7 @@ from spacebot.sim.build import build_trial
 from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.run import run_trial
 from spacebot.sim.setup import default_config, plant_robot
-from tests.conftest import assert_engines_agree, require_compiled
+from tests.conftest import assert_engines_agree, ideal_config, require_compiled
 
 ROBOTS = ("orbit-panda", "orbit-ur5")
 
@@ -181,7 +181,7 @@ def test_compiled_observer_on_the_paper_robot() -> None:
     """Every joint measured, the lab sensors' 0.01 N m F/T offset: the logs agree, and the observer's φ_f,
     which estimates the offset as its bias state, is closer to the true angle than eq. (19)'s."""
     robot = spacebot.load_robot()
-    config = with_overrides(TrialConfig(duration_s=2.0), {"estimator.kind": "observer", "sensors.preset": "lab"})
+    config = with_overrides(ideal_config(duration_s=2.0), {"estimator.kind": "observer", "sensors.preset": "lab"})
     python = run_trial(config, engine="python", robot=robot)
     compiled = run_trial(config, robot=robot)
     assert compiled.meta.engine == "compiled"

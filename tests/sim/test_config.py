@@ -41,6 +41,7 @@ from spacebot.sim.config import (
 from spacebot.sim.run import run_trial
 from spacebot.sim.sensors import SENSOR_PRESET_NAMES
 from spacebot.sim.trajectory import QuinticProfile
+from tests.conftest import ideal_config
 
 SECTIONS: dict[str, type] = {
     "controller": ControllerConfig,
@@ -54,7 +55,7 @@ CONFIGS: list[type] = [*SECTIONS.values(), TrialConfig]
 
 
 def test_defaults_are_the_paper() -> None:
-    c = TrialConfig()
+    c = ideal_config()
     assert (c.controller.D_c, c.controller.D_q, c.control_period_s) == (5.0, 1.0, 0.002)
     assert (c.trajectory.distance_m, c.trajectory.duration_s, c.trajectory.direction) == (0.2, 3.0, (1.0, 0.0, 0.0))
     assert (c.controller.kind, c.estimator.kind, c.root) == ("simultaneous", "eq19", "free-flyer")
@@ -63,7 +64,7 @@ def test_defaults_are_the_paper() -> None:
 
 def test_the_paper_robots_defaults_are_the_experiment_as_the_paper_ran_it() -> None:
     """``robot_config("")`` is ``robot_config("paper")``: the beam plant, the velocity-loop servo, the lab sensors
-    (the companion's trial defaults, written from PAPER_TRIAL_DEFAULTS); ``TrialConfig()`` stays the idealised
+    (the companion's trial defaults, written from PAPER_TRIAL_DEFAULTS); ``ideal_config()`` stays the idealised
     case, and IDEAL_OVERRIDES brings the experiment back to it."""
     from spacebot.model.params import PAPER_TRIAL_DEFAULTS
     from spacebot.sim.config import IDEAL_OVERRIDES, robot_config
@@ -71,8 +72,8 @@ def test_the_paper_robots_defaults_are_the_experiment_as_the_paper_ran_it() -> N
     paper = robot_config("paper")
     assert robot_config("") == paper
     assert (paper.plant.appendage, paper.servo.model, paper.sensors.preset) == ("beam", "velocity-loop", "lab")
-    assert paper == with_overrides(TrialConfig(), {**PAPER_TRIAL_DEFAULTS, "robot": "paper"})
-    ideal = TrialConfig()
+    assert paper == with_overrides(ideal_config(), {**PAPER_TRIAL_DEFAULTS, "robot": "paper"})
+    ideal = ideal_config()
     assert (ideal.plant.appendage, ideal.servo.model, ideal.sensors.preset) == ("virtual-joint", "ideal", "ideal")
     # --ideal idealises the plant, the servo and the sensors; the experiment's controller and estimator stay
     assert paper.controller.null_space == "authority"
@@ -88,7 +89,7 @@ def test_the_paper_robots_defaults_are_the_experiment_as_the_paper_ran_it() -> N
 
 
 def test_round_trip_and_shipped_toml() -> None:
-    c = TrialConfig()
+    c = ideal_config()
     assert from_dict(TrialConfig, to_dict(c)) == c
     shipped = load_config(EXAMPLES / "paper.toml")
     assert shipped.sensors.preset == "lab" and shipped.controller.kind == "simultaneous"
@@ -109,7 +110,7 @@ def test_kinds_are_literal_types() -> None:
 
 # Values once accepted that no trial can have, and one refusal per rule: (built how, the message it must give).
 DIRECT = [
-    (lambda: TrialConfig(duration_s=-1), r"^duration_s = -1\.0 is out of range; allowed: \(0, 3600\]$"),
+    (lambda: ideal_config(duration_s=-1), r"^duration_s = -1\.0 is out of range; allowed: \(0, 3600\]$"),
     (
         lambda: ControllerConfig(kind="rigd"),  # type: ignore[arg-type]
         r"^controller\.kind = 'rigd' is not allowed \(did you mean 'rigid'\?\); "
@@ -161,23 +162,23 @@ DIRECT = [
         lambda: ModelErrorConfig(stiffness=-1.0),
         r"^model_error\.stiffness = -1\.0 is out of range; allowed: \[-0\.9, 10\]$",
     ),
-    (lambda: TrialConfig(root="floating"), r"^root = 'floating' is not allowed; choose one of free-flyer, planar$"),  # type: ignore[arg-type]
-    (lambda: TrialConfig(robot=None), r"^robot must be a string, got None$"),  # type: ignore[arg-type]
-    (lambda: TrialConfig(substeps=0), r"^substeps = 0 is out of range; allowed: \[1, 100\]$"),
-    (lambda: TrialConfig(substeps=2.0), r"^substeps must be an integer, got 2\.0$"),  # type: ignore[arg-type]
+    (lambda: ideal_config(root="floating"), r"^root = 'floating' is not allowed; choose one of free-flyer, planar$"),  # type: ignore[arg-type]
+    (lambda: ideal_config(robot=None), r"^robot must be a string, got None$"),  # type: ignore[arg-type]
+    (lambda: ideal_config(substeps=0), r"^substeps = 0 is out of range; allowed: \[1, 100\]$"),
+    (lambda: ideal_config(substeps=2.0), r"^substeps must be an integer, got 2\.0$"),  # type: ignore[arg-type]
     (
-        lambda: TrialConfig(control_period_s=1e-6),
+        lambda: ideal_config(control_period_s=1e-6),
         r"^control_period_s = 1e-06 is out of range; allowed: \[1e-05, 0\.1\]$",
     ),
-    (lambda: TrialConfig(controller={}), r"^controller must be a ControllerConfig, got dict: \{\}$"),  # type: ignore[arg-type]
-    (lambda: TrialConfig(servo=SensorConfig()), r"^servo must be a ServoConfig, got SensorConfig"),  # type: ignore[arg-type]
-    (lambda: TrialConfig(duration_s=1e-4), r"^duration_s = 0\.0001 is shorter than one control period"),
+    (lambda: ideal_config(controller={}), r"^controller must be a ControllerConfig, got dict: \{\}$"),  # type: ignore[arg-type]
+    (lambda: ideal_config(servo=SensorConfig()), r"^servo must be a ServoConfig, got SensorConfig"),  # type: ignore[arg-type]
+    (lambda: ideal_config(duration_s=1e-4), r"^duration_s = 0\.0001 is shorter than one control period"),
     (
-        lambda: TrialConfig(estimator=EstimatorConfig(cutoff_hz=250.0)),
+        lambda: ideal_config(estimator=EstimatorConfig(cutoff_hz=250.0)),
         r"^estimator\.cutoff_hz = 250\.0 is out of range; allowed: \(0, 250\) Hz, below the Nyquist frequency",
     ),
     (
-        lambda: TrialConfig(control_period_s=0.05, estimator=EstimatorConfig(cutoff_hz=10.0)),
+        lambda: ideal_config(control_period_s=0.05, estimator=EstimatorConfig(cutoff_hz=10.0)),
         r"^estimator\.cutoff_hz = 10\.0 .* \(0, 10\) Hz",
     ),
 ]
@@ -194,15 +195,15 @@ def test_a_bad_value_is_refused_however_the_config_is_built(build: Any, message:
 def test_inf_means_no_limit_only_where_it_says_so() -> None:
     servo = ServoConfig(rate_limit_radps=math.inf, torque_limit_nm=math.inf)
     controller = ControllerConfig(max_command_radps=math.inf)
-    config = TrialConfig(servo=servo, controller=controller)
+    config = ideal_config(servo=servo, controller=controller)
     data = to_dict(config)
     assert data["servo"]["rate_limit_radps"] == "inf" and data["controller"]["max_command_radps"] == "inf"
     assert from_dict(TrialConfig, data) == config  # the JSON-safe "inf" reads back
     # TOML's own inf, as the CLI's --set reads it
-    limited = with_overrides(TrialConfig(), dict([parse_override("servo.torque_limit_nm=inf")]))
+    limited = with_overrides(ideal_config(), dict([parse_override("servo.torque_limit_nm=inf")]))
     assert limited.servo.torque_limit_nm == math.inf
     with pytest.raises(ParameterError, match=r"^controller\.D_c = inf is out of range"):
-        with_overrides(TrialConfig(), dict([parse_override("controller.D_c=inf")]))
+        with_overrides(ideal_config(), dict([parse_override("controller.D_c=inf")]))
     with pytest.raises(ParameterError, match=r"^controller\.D_c must be a number, got 'inf'$"):
         ControllerConfig(D_c="inf")  # type: ignore[arg-type]  # the string is plain data's spelling, not a number
     with pytest.raises(ParameterError, match=r"^controller\.D_c = inf is out of range"):
@@ -234,7 +235,7 @@ def test_direction_is_scaled_to_unit_length_and_the_profile_moves_along_it(direc
 
 
 def test_configs_are_frozen() -> None:
-    c = TrialConfig()
+    c = ideal_config()
     with pytest.raises(dataclasses.FrozenInstanceError):
         c.duration_s = 5.0  # type: ignore[misc]
     with pytest.raises(dataclasses.FrozenInstanceError):
@@ -281,7 +282,7 @@ def test_bad_toml(tmp_path: Path) -> None:
 
 def test_overrides() -> None:
     c = with_overrides(
-        TrialConfig(), dict([parse_override("controller.D_c=2.5"), parse_override("sensors.preset=lab")])
+        ideal_config(), dict([parse_override("controller.D_c=2.5"), parse_override("sensors.preset=lab")])
     )
     assert c.controller.D_c == 2.5 and c.sensors.preset == "lab"
     assert parse_override('controller.kind="rigid"') == ("controller.kind", "rigid")
@@ -289,13 +290,13 @@ def test_overrides() -> None:
         (0.0, math.sqrt(0.5), math.sqrt(0.5)), rel=1e-15
     )
     with pytest.raises(ParameterError, match=r"unknown key controller\.gain"):
-        with_overrides(TrialConfig(), {"controller.gain": 1})
+        with_overrides(ideal_config(), {"controller.gain": 1})
     with pytest.raises(ParameterError, match=r"unknown key controller\.D_C \(did you mean controller\.D_c\?\)"):
-        with_overrides(TrialConfig(), {"controller.D_C": 1})
+        with_overrides(ideal_config(), {"controller.D_C": 1})
     with pytest.raises(ParameterError, match=r"^controller\.kind = 'rigd' .*did you mean 'rigid'"):
-        with_overrides(TrialConfig(), dict([parse_override("controller.kind=rigd")]))
+        with_overrides(ideal_config(), dict([parse_override("controller.kind=rigd")]))
     with pytest.raises(ParameterError, match=r"^substeps must be an integer, got 2\.0$"):
-        with_overrides(TrialConfig(), dict([parse_override("substeps=2.0")]))
+        with_overrides(ideal_config(), dict([parse_override("substeps=2.0")]))
     with pytest.raises(ParameterError, match="KEY=VALUE"):
         parse_override("controller.D_c")
 
@@ -458,12 +459,12 @@ def test_any_override_gives_a_valid_config_or_a_parameter_error(
     overrides: dict[str, Any], text: tuple[str, str]
 ) -> None:
     """The CLI's path: ``--set KEY=VALUE`` with any text, and dotted overrides with any value."""
-    _accepted_or_named(lambda: with_overrides(TrialConfig(), overrides), set(overrides), "")
+    _accepted_or_named(lambda: with_overrides(ideal_config(), overrides), set(overrides), "")
     try:
         key, value = parse_override("=".join(text))
     except ParameterError:
         return
-    _accepted_or_named(lambda: with_overrides(TrialConfig(), {key: value}), {key}, "")
+    _accepted_or_named(lambda: with_overrides(ideal_config(), {key: value}), {key}, "")
 
 
 def _valid_value(f: dataclasses.Field[Any], hint: Any) -> st.SearchStrategy[Any]:

@@ -7,6 +7,7 @@ import dataclasses
 import pytest
 
 import spacebot
+from spacebot.sim.config import ControllerConfig
 from spacebot.sim.experiments import experiment, idealised, paper_experiment
 
 
@@ -38,3 +39,33 @@ def test_servicer_experiment_is_its_own() -> None:
 
 def test_the_experiments_are_public() -> None:
     assert spacebot.paper_experiment() == paper_experiment() and spacebot.idealised() == idealised()
+
+
+def test_trial_config_and_compare_start_from_the_same_default() -> None:
+    """TrialConfig() is the paper's experiment, the trial ``spacebot compare`` runs as (ii)."""
+    from spacebot.apps.cli import build_parser, config_from
+
+    assert dataclasses.replace(spacebot.TrialConfig(), robot="paper") == paper_experiment()
+    assert (
+        config_from(build_parser().parse_args(["compare"]), **{"controller.kind": "simultaneous"}) == paper_experiment()
+    )
+
+
+def test_a_section_given_in_part_keeps_the_trials_defaults_for_the_rest() -> None:
+    """A TOML table (or plain data) that sets one key of a section changes that key only: the rest is the trial's
+    default section, not the section class's."""
+    from spacebot.sim.config import from_dict
+
+    config = from_dict(spacebot.TrialConfig, {"controller": {"D_c": 2.0}, "plant": {"beam_joints": 2}})
+    default = spacebot.TrialConfig()
+    assert config.controller == dataclasses.replace(default.controller, D_c=2.0)
+    assert config.plant == dataclasses.replace(default.plant, beam_joints=2)
+
+
+def test_the_paper_law_as_written_is_each_sections_own_default() -> None:
+    """idealised_paper_law(): every section as its class builds it: eq. (18)'s own null space, eq. (19) at 5 Hz,
+    the plant the controller's model, an ideal servo, exact sensors."""
+    config = spacebot.idealised_paper_law()
+    assert config.controller == ControllerConfig() and config.controller.null_space == "paper"
+    assert (config.plant.appendage, config.servo.model, config.sensors.preset) == ("virtual-joint", "ideal", "ideal")
+    assert config.estimator.cutoff_hz == 5.0

@@ -11,10 +11,11 @@ from spacebot.dynamics import coupled_dynamics
 from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.run import run_trial
 from spacebot.sim.trial import ARRAY_FIELDS, TrialDiverged, TrialInterrupted, load_trial
+from tests.conftest import ideal_config
 
 
 def _config(**overrides: object) -> TrialConfig:
-    return with_overrides(TrialConfig(), dict(overrides))
+    return with_overrides(ideal_config(), dict(overrides))
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +65,7 @@ def test_estimator_tracks_the_true_rate(paper_trials) -> None:
 
 def test_trial_log_contents(paper_trials, robot: spacebot.SpaceRobot, tmp_path) -> None:
     tr = paper_trials[("simultaneous", "ideal")]
-    n = TrialConfig().n_steps + 1
+    n = ideal_config().n_steps + 1
     assert len(tr) == n and tr.q.shape == (n, robot.model.nq) and tr.x_e.shape == (n, 3)
     assert tr.meta.complete and tr.meta.urdf == robot.urdf_text
     assert tr.meta.appendage_joints == ("appendage_joint",)
@@ -174,7 +175,7 @@ def test_a_failed_plant_solve_is_a_divergence(monkeypatch: pytest.MonkeyPatch) -
     from spacebot.sim.build import build_trial
     from spacebot.sim.loop import run_python
 
-    s = build_trial(TrialConfig(duration_s=0.1))
+    s = build_trial(ideal_config(duration_s=0.1))
     steps = {"n": 0}
     original = s.plant.step
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -20,16 +21,17 @@ from spacebot.sim.build import build_trial
 from spacebot.sim.config import ControllerConfig, ServoConfig, TrialConfig
 from spacebot.sim.meta import MetaError, TrialMeta
 from spacebot.sim.trial import ARRAY_FIELDS, Trial, load_trial, meta_json, read_trial_meta
+from tests.conftest import ideal_config
 
 
 @pytest.fixture(scope="module")
 def trial() -> Trial:
-    return spacebot.run_trial(TrialConfig(duration_s=0.02))
+    return spacebot.run_trial(ideal_config(duration_s=0.02))
 
 
 def _full_meta() -> TrialMeta:
     """A meta with every field away from its default (and an infinite config limit)."""
-    config = TrialConfig(
+    config = ideal_config(
         robot="orbit-panda",
         controller=ControllerConfig(kind="rigid", D_c=2.5),
         servo=ServoConfig(model="lag", rate_limit_radps=math.inf, torque_limit_nm=40.0),
@@ -78,7 +80,7 @@ def test_saved_trial_reads_back_with_an_equal_meta(tmp_path: Path, trial: Trial)
     path = dataclasses.replace(trial, meta=_full_meta()).save(tmp_path / "t.npz")
     assert read_trial_meta(path) == _full_meta()  # (its joints are not the trial's: load_trial refuses the log)
     again = load_trial(trial.save(tmp_path / "u.npz"))
-    assert again.meta == trial.meta and again.meta.config == TrialConfig(duration_s=0.02)
+    assert again.meta == trial.meta and again.meta.config == ideal_config(duration_s=0.02)
 
 
 def test_the_log_of_a_run_records_its_robot(trial: Trial) -> None:
@@ -105,7 +107,8 @@ def test_an_older_log_loads_with_the_documented_defaults(tmp_path: Path, trial: 
     }
     loaded = load_trial(_write_log(tmp_path / "old.npz", trial, old))
     meta = loaded.meta
-    assert meta.config == TrialConfig(duration_s=0.02, controller=ControllerConfig(kind="rigid"))
+    # what the log leaves out is this version's TrialConfig default (a section's missing keys: its default section's)
+    assert meta.config == TrialConfig(duration_s=0.02, controller=replace(TrialConfig().controller, kind="rigid"))
     assert meta.appendage_joints == ("appendage_joint",) and meta.appendage_stiffness == (0.556,)
     assert (meta.engine, meta.mode_frequency_hz, meta.error) == (None, None, None)
     assert (meta.task_rows, meta.panels, meta.measured_appendage_joints, meta.appendage_damping) == ((), (), (), ())
@@ -167,7 +170,7 @@ def test_a_trial_refuses_a_meta_that_is_not_a_trial_meta(trial: Trial) -> None:
 
 
 def test_divergence_marks_a_new_meta_and_keeps_the_old() -> None:
-    setup = build_trial(TrialConfig(duration_s=0.02))
+    setup = build_trial(ideal_config(duration_s=0.02))
     before = setup.meta
     error = setup.diverged(3)
     assert before.complete and before.error is None  # the meta handed out before is unchanged

@@ -16,6 +16,7 @@ from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.engine import compiled_available, compiled_unsupported
 from spacebot.sim.run import run_trial
 from spacebot.sim.setup import default_config, plant_robot
+from tests.conftest import ideal_config
 
 
 @pytest.fixture(scope="module")
@@ -115,12 +116,12 @@ def test_mode_frequency_is_the_lowest_chain_mode(panda: spacebot.SpaceRobot, rob
 def test_engine_selection(panda: spacebot.SpaceRobot) -> None:
     """A 3-D trial and an observer trial run compiled where the extension is built; python on request."""
     config = _short("orbit-panda", duration_s=0.02)
-    observer = with_overrides(TrialConfig(duration_s=0.02), {"estimator.kind": "observer"})
+    observer = with_overrides(ideal_config(duration_s=0.02), {"estimator.kind": "observer"})
     assert run_trial(config, robot=panda).meta.engine == _expected_engine(config, panda)
     assert run_trial(observer).meta.engine == _expected_engine(observer, get_robot("paper"))
     assert run_trial(config, robot=panda, engine="python").meta.engine == "python"
     if compiled_available():
-        assert run_trial(TrialConfig(duration_s=0.02)).meta.engine == "compiled"
+        assert run_trial(ideal_config(duration_s=0.02)).meta.engine == "compiled"
 
 
 @pytest.mark.parametrize("sensors", ["ideal", "servicer"])
@@ -144,7 +145,7 @@ def test_robot_defaults_under_file_and_command_line(tmp_path) -> None:
     parse = build_parser().parse_args
     config = _config_from(parse(["trial", "--config", str(toml), "--set", "trajectory.duration_s=2.5"]))
     assert config.robot == "orbit-ur5" and config.controller.D_c == 60.0 and config.trajectory.duration_s == 2.5
-    assert config.duration_s == default_config("orbit-ur5").duration_s != TrialConfig().duration_s
+    assert config.duration_s == default_config("orbit-ur5").duration_s != ideal_config().duration_s
     assert _config_from(parse(["trial", "--robot", "orbit-panda"])).controller.D_c == 150.0
     assert _config_from(parse(["trial"])) == default_config("paper")  # the paper's experiment, untouched
     with pytest.raises(SpacebotError, match="unknown robot"):
@@ -172,7 +173,7 @@ def test_compare_command_on_the_servicer(tmp_path, capsys: pytest.CaptureFixture
 
 def test_a_servicer_under_the_paper_name_is_refused(panda: spacebot.SpaceRobot) -> None:
     with pytest.raises(SpacebotError, match=r"set config\.robot"):
-        build_trial(TrialConfig(duration_s=0.02), panda)
+        build_trial(ideal_config(duration_s=0.02), panda)
 
 
 def test_panel_root_wrench_log_holds_the_sensor_moment(panda: spacebot.SpaceRobot) -> None:
@@ -195,7 +196,7 @@ def test_observer_in_the_loop_beats_eq19_under_lab_sensors(robot: spacebot.Space
     eq. (19)'s, without its delay, and (ii) with it still halves the residual vibration of (i)."""
     # eq. (17) on the measured rate: built on the command, (ii) damps the mode to 0.05 mm in the last 3 s and
     # the delay of φ̇_f (a cross-correlation) is measured on little more than the sensors' noise
-    lab = with_overrides(TrialConfig(), {"sensors.preset": "lab", "controller.rate_reference": "measured"})
+    lab = with_overrides(ideal_config(), {"sensors.preset": "lab", "controller.rate_reference": "measured"})
     rigid = trial_metrics(run_trial(with_overrides(lab, {"controller.kind": "rigid"}), robot=robot))
     eq19 = trial_metrics(run_trial(lab, robot=robot))
     observer = trial_metrics(run_trial(with_overrides(lab, {"estimator.kind": "observer"}), robot=robot))

@@ -14,10 +14,10 @@ from spacebot.model.multimode import fit_chain
 from spacebot.model.orbit import ORBIT_PANDA, ORBIT_UR5, PANDA, UR5, ArmSpec, OrbitParams, load_arm
 from spacebot.model.registry import SERVICER_BEAM_JOINTS, beam_robot, get_robot
 from spacebot.sim.build import build_trial
-from spacebot.sim.config import TrialConfig, robot_config, with_overrides
+from spacebot.sim.config import robot_config, with_overrides
 from spacebot.sim.run import run_trial
 from spacebot.sim.setup import appendage_blocks, plant_robot
-from tests.conftest import assert_engines_agree, require_compiled
+from tests.conftest import assert_engines_agree, ideal_config, require_compiled
 
 SERVICERS = {"orbit-panda": ORBIT_PANDA, "orbit-ur5": ORBIT_UR5}
 
@@ -137,20 +137,20 @@ def test_servicer_beam_plants_are_refused_where_they_do_not_exist() -> None:
 def test_task_rows_are_validated() -> None:
     for rows, match in (([2, 1], "increasing order"), ([0, 0], "distinct"), ([6], "0-5"), ([0.0], "integers")):
         with pytest.raises(ParameterError, match=match):
-            with_overrides(TrialConfig(), {"controller.task_rows": rows})
+            with_overrides(ideal_config(), {"controller.task_rows": rows})
     paper = spacebot.load_robot()
     with pytest.raises(ParameterError, match="asks for 4 end-point rows of an arm of 3 joints"):
-        build_trial(with_overrides(TrialConfig(), {"controller.task_rows": [0, 1, 2, 5]}), paper)
+        build_trial(with_overrides(ideal_config(), {"controller.task_rows": [0, 1, 2, 5]}), paper)
     # the planar arm cannot lift its end point off the table: z is out of its reach
     with pytest.raises(
         ParameterError, match=r"cannot move the end point along all of x, z .* the rows it reaches: \[0, 1, 5\]"
     ):
-        build_trial(with_overrides(TrialConfig(), {"controller.task_rows": [0, 2]}), paper)
+        build_trial(with_overrides(ideal_config(), {"controller.task_rows": [0, 2]}), paper)
 
 
 def test_the_robots_own_rows_give_the_same_trial() -> None:
     """``task_rows`` equal to the robot's own (or empty) is the robot's trial, to the bit."""
-    base = with_overrides(TrialConfig(duration_s=0.5), {"trajectory.duration_s": 0.3})
+    base = with_overrides(ideal_config(duration_s=0.5), {"trajectory.duration_s": 0.3})
     own = run_trial(base)
     same = run_trial(with_overrides(base, {"controller.task_rows": [0, 1]}))
     for name in ("q", "v", "qdot_m_cmd", "phi_f_est"):
@@ -163,7 +163,7 @@ def test_every_law_controls_the_chosen_rows_in_both_engines(kind: str) -> None:
     agree, and where the law has an end-point task the x path is followed while y is not held."""
     require_compiled()
     config = with_overrides(
-        TrialConfig(duration_s=1.0),
+        ideal_config(duration_s=1.0),
         {
             "controller.kind": kind,
             "controller.task_rows": [0],

@@ -15,7 +15,7 @@ from spacebot.dynamics import coupled_dynamics
 from spacebot.model.registry import beam_robot
 from spacebot.sim.config import ControllerConfig, PlantConfig, ServoConfig, TrialConfig, with_overrides
 from spacebot.sim.plant import Plant, logged_servo_integral, nominal_arm_inertia, velocity_loop_gains
-from tests.conftest import load_script
+from tests.conftest import ideal_config, load_script
 
 DT = 0.002
 LOOP = ServoConfig(model="velocity-loop")
@@ -220,7 +220,7 @@ def _suppression_config(**overrides: object) -> TrialConfig:
         "controller.D_c": 0.05,  # a few periods of the mode to damp (the paper's D_c = 5 is for eq. 18's null space)
         "controller.feedback": "true",
     }
-    return with_overrides(TrialConfig(), {**base, **overrides})
+    return with_overrides(ideal_config(), {**base, **overrides})
 
 
 def test_rate_references_agree_on_the_ideal_servo() -> None:

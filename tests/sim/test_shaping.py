@@ -14,11 +14,11 @@ from spacebot.dynamics import coupled_dynamics, mode_frequency_hz
 from spacebot.errors import ParameterError
 from spacebot.model.registry import beam_robot
 from spacebot.sim.build import build_trial
-from spacebot.sim.config import TrialConfig, robot_config, with_overrides
+from spacebot.sim.config import robot_config, with_overrides
 from spacebot.sim.run import run_trial
 from spacebot.sim.shaping import ShapedProfile, Shaper, mode_damping_ratio, shaper_for, zv, zvd
 from spacebot.sim.trajectory import QuinticProfile
-from tests.conftest import assert_engines_agree, require_compiled
+from tests.conftest import assert_engines_agree, ideal_config, require_compiled
 
 MODES = [(0.6, 0.0), (0.8, 0.05), (1.3, 0.2)]
 """(f [Hz], ζ) design points."""
@@ -158,7 +158,7 @@ def test_shaping_cancels_the_mode_of_a_small_move(robot: spacebot.SpaceRobot) ->
     unshaped one does not. (On the 20 cm move the coupling's dependence on the arm's configuration
     is no longer small and the shapers cancel only part of it.)"""
     config = with_overrides(
-        TrialConfig(), {"duration_s": 5.0, "trajectory.distance_m": 0.02, "trajectory.duration_s": 2.0}
+        ideal_config(), {"duration_s": 5.0, "trajectory.distance_m": 0.02, "trajectory.duration_s": 2.0}
     )
 
     def ringing(kind: str, shaper: str = "zvd") -> float:
@@ -183,13 +183,13 @@ def test_shaped_compiled_equals_python(robot: spacebot.SpaceRobot) -> None:
 
 
 def test_config_validation() -> None:
-    config = with_overrides(TrialConfig(), {"controller.kind": "shaped", "controller.shaper": "zv"})
+    config = with_overrides(ideal_config(), {"controller.kind": "shaped", "controller.shaper": "zv"})
     assert (config.controller.kind, config.controller.shaper) == ("shaped", "zv")
-    assert TrialConfig().controller.shaper == "zvd"
+    assert ideal_config().controller.shaper == "zvd"
     with pytest.raises(ParameterError, match=r"controller\.shaper.*did you mean 'zvd'"):
-        with_overrides(TrialConfig(), {"controller.shaper": "ZVD"})
+        with_overrides(ideal_config(), {"controller.shaper": "ZVD"})
     with pytest.raises(ParameterError, match=r"controller\.kind.*did you mean 'shaped'"):
-        with_overrides(TrialConfig(), {"controller.kind": "shapd"})
+        with_overrides(ideal_config(), {"controller.kind": "shapd"})
     for f, zeta in ((0.0, 0.1), (-1.0, 0.1), (math.nan, 0.1), (1.0, 1.0), (1.0, -0.1)):
         with pytest.raises(ParameterError):
             zvd(f, zeta)

@@ -34,6 +34,7 @@ from spacebot.sim.trial import (
     load_trial,
     read_trial_meta,
 )
+from tests.conftest import ideal_config
 
 SHORT = with_overrides(default_config(), {"duration_s": 0.1})
 """51 samples of the paper's experiment as it ran (the beam plant of 4 joints, lab sensors)."""
@@ -69,13 +70,13 @@ def interrupted() -> Trial:
 @pytest.fixture(scope="module")
 def diverged() -> Trial:
     with pytest.raises(TrialDiverged) as info:
-        spacebot.run_trial(with_overrides(TrialConfig(), DIVERGING))
+        spacebot.run_trial(with_overrides(ideal_config(), DIVERGING))
     return info.value.trial
 
 
 @pytest.fixture(scope="module")
 def panda() -> Trial:
-    return spacebot.run_trial(with_overrides(TrialConfig(), {"robot": "orbit-panda", "duration_s": 0.1}))
+    return spacebot.run_trial(with_overrides(ideal_config(), {"robot": "orbit-panda", "duration_s": 0.1}))
 
 
 @pytest.fixture(scope="module")
@@ -316,7 +317,7 @@ def test_the_caps_hold_every_log_a_trial_may_write(panda: Trial) -> None:
     assert trial_module._LOG_VALUES == MAX_LOG_VALUES
     assert 8 * MAX_LOG_VALUES < MAX_ARRAY_BYTES < 8 * MAX_LOG_VALUES + (1 << 20)
     assert MAX_LOG_BYTES >= 2 * 8 * MAX_LOG_VALUES + 2 * MAX_TEXT_BYTES
-    rows = TrialConfig(duration_s=3600.0).n_steps + 1
+    rows = ideal_config(duration_s=3600.0).n_steps + 1
     widest = max(getattr(panda, name).shape[-1] if getattr(panda, name).ndim > 1 else 1 for name in ARRAY_FIELDS)
     assert rows * widest * 8 < MAX_ARRAY_BYTES
     assert len(panda.meta.urdf) * 4 < MAX_TEXT_BYTES / 10

@@ -34,6 +34,7 @@ import spacebot
 from spacebot.sim.trial import load_trial
 from spacebot.viz.html import export_html
 from spacebot.viz.model import ViewModel, view_model_of_trial
+from tests.conftest import ideal_config
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -214,7 +215,7 @@ def assert_moved(img1: np.ndarray, img2: np.ndarray, regions: list[np.ndarray]) 
 def test_exported_html_plays_offline(browser: Browser, robot: spacebot.SpaceRobot, tmp_path: Path) -> None:
     trials = [
         spacebot.run_trial(
-            spacebot.with_overrides(spacebot.TrialConfig(), {"duration_s": 4.0, "controller.kind": kind}), robot=robot
+            spacebot.with_overrides(ideal_config(), {"duration_s": 4.0, "controller.kind": kind}), robot=robot
         )
         for kind in ("rigid", "simultaneous")
     ]
@@ -333,7 +334,7 @@ def box_corners(vm: ViewModel, q: np.ndarray, prefix: str) -> np.ndarray:
 def test_orbit_servicer_html_shows_the_bus_panels_and_a_moving_arm(browser: Browser, tmp_path: Path) -> None:
     """The Panda servicer in the oblique 3-D view: the bus's gold and the panels' blue where the
     model puts them, the frame not blank, and the arm's meshes moving between two instants."""
-    config = spacebot.with_overrides(spacebot.TrialConfig(), {"robot": "orbit-panda", "duration_s": 3.0})
+    config = spacebot.with_overrides(ideal_config(), {"robot": "orbit-panda", "duration_s": 3.0})
     robot = spacebot.get_robot("orbit-panda")
     trial = spacebot.run_trial(config, robot=robot)
     path = export_html([trial], tmp_path / "orbit.html")

@@ -40,6 +40,7 @@ from spacebot.viz.model import (
 from spacebot.viz.pacing import RealTimePacer, rate_limiter
 from spacebot.viz.replay import frame_indices, replay, replay_viewer
 from spacebot.viz.server import MeshcatServer, visualizer, wait_for_browser
+from tests.conftest import ideal_config
 
 
 class FakeClock:
@@ -58,7 +59,7 @@ class FakeClock:
 
 
 def short(duration: float, **overrides: object) -> spacebot.TrialConfig:
-    return spacebot.with_overrides(spacebot.TrialConfig(), {"duration_s": duration, **overrides})
+    return spacebot.with_overrides(ideal_config(), {"duration_s": duration, **overrides})
 
 
 @pytest.fixture(scope="module")
