@@ -1,5 +1,7 @@
 # The compiled loop: the Python extension spacebot.sim._loop._core and the standalone benchmark
-# executable, both from loop.hpp (and spec.hpp, the typed boundary), each one translation unit.
+# executable, both from loop.hpp and the headers of its parts (model, plant, sensors, estimator,
+# observer, laws, controller; spec.hpp the typed boundary, spec_text.hpp its text form), each one
+# translation unit.
 #
 # Pinocchio is used header-only (its algorithms are instantiated here, with hidden visibility),
 # so nothing binds to the pin wheel's libpinocchio_default.so and no ABI has to match it. The

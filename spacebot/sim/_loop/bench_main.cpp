@@ -2,7 +2,7 @@
 //
 //   spacebot_loop_bench SPEC_FILE REPEATS [--profile]
 //
-// SPEC_FILE is a TrialSpec in its text form (spec.hpp's write_text, written by spacebot.apps.bench
+// SPEC_FILE is a TrialSpec in its text form (spec_text.hpp's write_text, written by spacebot.apps.bench
 // through the extension's TrialSpec.to_text): the very spec the compiled engine runs. The whole trial
 // is run REPEATS times; printed as one JSON object: the wall time of each run per control step, the
 // phase breakdown of the last run (with --profile), the final state and the hash of the sources.
@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "loop.hpp"
+#include "spec_text.hpp"
 
 #ifndef SPACEBOT_SOURCE_HASH
   #error "SPACEBOT_SOURCE_HASH (the hash of the sources) is set by CMakeLists.txt"

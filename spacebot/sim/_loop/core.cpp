@@ -1,4 +1,4 @@
-// spacebot.sim._loop._core: the compiled loop (loop.hpp) as a Python extension, bound with nanobind.
+// spacebot.sim._loop._core: the compiled loop (loop.hpp and its parts) as a Python extension, bound with nanobind.
 //
 // The spec structs of spec.hpp are bound field by field from their one field list (def_rw), each with
 // a keyword constructor that refuses a missing, unknown or mistyped field by name. spacebot.sim.engine
@@ -17,6 +17,7 @@
 #include <nanobind/stl/vector.h>
 
 #include "loop.hpp"
+#include "spec_text.hpp"
 
 #ifndef SPACEBOT_SOURCE_HASH
   #error "SPACEBOT_SOURCE_HASH (the hash of the sources, spacebot.sim.engine.source_hash) is set by CMakeLists.txt"
