@@ -44,7 +44,7 @@ import re
 from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -58,6 +58,21 @@ from spacebot.sim.meta import EngineName
 from spacebot.sim.sensors import CHANNELS, ChannelNoise, noise_columns
 from spacebot.sim.setup import DIVERGENCE_RATE, TrialSetup
 from spacebot.sim.trial import ARRAY_FIELDS, Trial
+
+if TYPE_CHECKING:  # the extension's classes, typed by its stub (spacebot/sim/_loop/_core.pyi)
+    from spacebot.sim._loop._core import (
+        ChannelSpec,
+        ControlSpec,
+        EstimatorSpec,
+        LawSpec,
+        Loop,
+        ModelSpec,
+        ObserverSpec,
+        PlantSpec,
+        SensorSpec,
+        TrialSpec,
+    )
+    from spacebot.sim.config import ControllerConfig
 
 ENGINES: tuple[EngineName, ...] = ("compiled", "python")
 """The loop engines: the compiled C++ loop and the readable Python reference."""
@@ -185,7 +200,7 @@ def _ints(values: Any) -> list[int]:
     return [int(i) for i in np.asarray(values).ravel()]
 
 
-def model_spec(robot: SpaceRobot) -> Any:
+def model_spec(robot: SpaceRobot) -> ModelSpec:
     """The robot's Pinocchio model as a ``ModelSpec``: joint types, parents, placements, axes, inertias, end-point frame.
 
     Placements are 12 numbers (rotation row by row, translation); inertias 13 (mass, lever,
@@ -223,7 +238,7 @@ def model_spec(robot: SpaceRobot) -> Any:
     )
 
 
-def _channel(core: ModuleType, noise: ChannelNoise, drawn: np.ndarray, increments: np.ndarray) -> Any:
+def _channel(core: ModuleType, noise: ChannelNoise, drawn: np.ndarray, increments: np.ndarray) -> ChannelSpec:
     return core.ChannelSpec(
         offset=float(noise.offset),
         quantum=float(noise.quantum),
@@ -234,7 +249,7 @@ def _channel(core: ModuleType, noise: ChannelNoise, drawn: np.ndarray, increment
     )
 
 
-def loop_spec(s: TrialSetup) -> Any:
+def loop_spec(s: TrialSetup) -> TrialSpec:
     """Everything the compiled loop needs for trial ``s``, as a ``TrialSpec`` (see the module docstring)."""
     return load_core().TrialSpec(
         n_rows=int(s.n_rows),
@@ -251,7 +266,7 @@ def loop_spec(s: TrialSetup) -> Any:
     )
 
 
-def plant_spec(s: TrialSetup) -> Any:
+def plant_spec(s: TrialSetup) -> PlantSpec:
     """The plant of trial ``s`` (its robot, initial state and servo) as a ``PlantSpec``.
 
     The model is the plant's own (with the velocity-loop servo, the copy whose arm joints carry the
@@ -291,7 +306,7 @@ def plant_spec(s: TrialSetup) -> Any:
     )
 
 
-def control_spec(s: TrialSetup) -> Any:
+def control_spec(s: TrialSetup) -> ControlSpec:
     """The controller of trial ``s`` (its own model, task rows and law) as a ``ControlSpec``."""
     model_robot, cfg = s.controller.model_robot, s.config.controller
     return load_core().ControlSpec(
@@ -312,7 +327,7 @@ def control_spec(s: TrialSetup) -> Any:
     )
 
 
-def estimator_spec(estimator: AppendageEstimator, measured: Any) -> Any:
+def estimator_spec(estimator: AppendageEstimator, measured: Any) -> EstimatorSpec:
     """An :class:`~spacebot.estimator.AppendageEstimator` over the F/T-read joints ``measured`` as an ``EstimatorSpec``."""
     return load_core().EstimatorSpec(
         measured=_ints(measured),
@@ -324,7 +339,7 @@ def estimator_spec(estimator: AppendageEstimator, measured: Any) -> Any:
     )
 
 
-def sensor_spec(s: TrialSetup) -> Any:
+def sensor_spec(s: TrialSetup) -> SensorSpec:
     """The sensors of trial ``s``, each channel with its columns of the noise table (white noise and the
     walk's increments), the encoder rate's difference window and the motion capture's held frames, as a
     ``SensorSpec``."""
@@ -345,7 +360,7 @@ def sensor_spec(s: TrialSetup) -> Any:
     )
 
 
-def law_spec(cfg: Any) -> Any:
+def law_spec(cfg: ControllerConfig) -> LawSpec:
     """The law of a :class:`spacebot.sim.config.ControllerConfig`, with the constants of :mod:`spacebot.control`."""
     return load_core().LawSpec(
         kind="rigid" if cfg.kind == "shaped" else str(cfg.kind),  # shaped: eq. (25), the shaping in the ẋ_e^d table
@@ -373,7 +388,7 @@ def law_spec(cfg: Any) -> Any:
     )
 
 
-def observer_spec(s: TrialSetup) -> Any:
+def observer_spec(s: TrialSetup) -> ObserverSpec:
     """The observer's matrices at the start of the trial (its discretisation, prior, initial Ĥ_fm), if it runs."""
     core = load_core()
     obs = s.observer
@@ -410,7 +425,7 @@ class CompiledLoop:
     """
 
     def __init__(self, s: TrialSetup) -> None:
-        self._loop = load_core().Loop(loop_spec(s))
+        self._loop: Loop = load_core().Loop(loop_spec(s))
         self._loop.bind(**{name: s.log.arrays[name] for name in ENGINE_FIELDS})
 
     def run(self, k_stop: int) -> int:
