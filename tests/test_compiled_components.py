@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import shutil
 from pathlib import Path
+from typing import get_args
 
 import numpy as np
 import pinocchio as pin
@@ -20,10 +21,21 @@ import pytest
 import spacebot
 from spacebot import control
 from spacebot.dynamics import coupled_dynamics, null_space_authority, null_space_gamma_gradient
+from spacebot.errors import SpacebotError
 from spacebot.estimator import AppendageEstimator
 from spacebot.model.registry import get_robot
 from spacebot.sim import engine
-from spacebot.sim.config import TrialConfig, with_overrides
+from spacebot.sim.config import (
+    ControllerKind,
+    EstimatorKind,
+    Feedback,
+    NullSpace,
+    RateReference,
+    RootJoint,
+    ServoModel,
+    TrialConfig,
+    with_overrides,
+)
 from spacebot.sim.log import ENGINE_FIELDS, engine_widths
 from spacebot.sim.run import run_trial
 from spacebot.sim.setup import TrialSetup, default_config, prepare_trial
@@ -413,25 +425,53 @@ def test_plant_step(case: str, name: str, robots, core, rng: np.random.Generator
 def test_spec_fields_are_typed(core) -> None:  # type: ignore[no-untyped-def]
     """A missing, unknown or mistyped field is a TypeError that names it; a misspelt attribute is refused."""
     good = {
-        "lag": True,
+        "kind": core.ServoKind.lag,
         "time_constant_s": 0.01,
         "rate_limit_radps": np.full(3, np.inf),
         "torque_limit_nm": np.full(3, np.inf),
-        "velocity_loop": False,
         "k_p": np.zeros(0),
         "k_i": np.zeros(0),
     }
     servo = core.ServoSpec(**good)
-    assert servo.lag is True and servo.time_constant_s == 0.01
+    assert servo.kind == core.ServoKind.lag and servo.time_constant_s == 0.01
     with pytest.raises(TypeError, match="ServoSpec is missing torque_limit_nm"):
         core.ServoSpec(**{k: v for k, v in good.items() if k != "torque_limit_nm"})
     with pytest.raises(TypeError, match="ServoSpec has no field time_constant"):
         core.ServoSpec(**good, time_constant=0.01)
     with pytest.raises(TypeError, match=r"ServoSpec\.time_constant_s: cannot take a str"):
         core.ServoSpec(**(good | {"time_constant_s": "fast"}))
+    with pytest.raises(TypeError, match=r"ServoSpec\.kind: cannot take a str"):  # a kind is an enum, not a string
+        core.ServoSpec(**(good | {"kind": "lag"}))
     with pytest.raises(AttributeError):
         servo.time_constant = 0.02
     assert list(core.ServoSpec.FIELDS) == list(good)
+
+
+@pytest.mark.parametrize(
+    ("enum", "literal"),
+    [
+        ("LawKind", ControllerKind),
+        ("NullSpace", NullSpace),
+        ("ServoKind", ServoModel),
+        ("EstimatorKind", EstimatorKind),
+        ("Feedback", Feedback),
+        ("RateReference", RateReference),
+        ("RootJoint", RootJoint),
+    ],
+)
+def test_every_config_kind_has_its_enum(core, enum: str, literal: object) -> None:  # type: ignore[no-untyped-def]
+    """Each string of the config's Literal converts to a value of the compiled loop's enum, and each value is one
+    (the controller's shaped kind runs the rigid law on its shaped table)."""
+    kinds = getattr(core, enum)
+    names = {str(value) for value in get_args(literal)} - {"shaped"}
+    assert {engine.enum_of(kinds, name) for name in names} == set(kinds)
+    assert all(engine.enum_of(kinds, name).name == name.replace("-", "_") for name in names)
+    with pytest.raises(SpacebotError, match=f"the compiled loop has no {enum} 'none'; it knows "):
+        engine.enum_of(kinds, "none")
+
+
+def test_the_joint_types_are_the_compiled_joints(core) -> None:  # type: ignore[no-untyped-def]
+    assert set(core.JointType.__members__) == engine.COMPILED_JOINTS
 
 
 def test_spec_sizes_are_checked(core) -> None:  # type: ignore[no-untyped-def]
@@ -441,10 +481,8 @@ def test_spec_sizes_are_checked(core) -> None:  # type: ignore[no-untyped-def]
     spec.plant.stiffness = np.zeros((3, 3))
     with pytest.raises(ValueError, match=r"plant\.stiffness is 3 x 3, expected 1 x 1"):
         core.Loop(spec)
-    spec = engine.loop_spec(s)
-    spec.control.law.kind = "pid"
-    with pytest.raises(ValueError, match=r"control\.law\.kind: .pid. is none of"):
-        core.Loop(spec)
+    with pytest.raises(TypeError):
+        spec.control.law.kind = "pid"
 
 
 def test_text_form_round_trip(core) -> None:  # type: ignore[no-untyped-def]
@@ -455,6 +493,8 @@ def test_text_form_round_trip(core) -> None:  # type: ignore[no-untyped-def]
     back = core.TrialSpec.from_text(text)
     assert back.to_text() == text
     assert "divergence_rate 1000\n" in text and "control.law.row_pinv_eps 9.9999999999999998e-13\n" in text
+    assert "control.law.kind simultaneous\n" in text and "plant.servo.kind ideal\n" in text
+    assert "plant.model.joint_type 5 JointModelFreeFlyer JointModelRZ JointModelRZ JointModelRZ JointModelRZ\n" in text
     logs = []
     for candidate in (spec, back):
         loop = core.Loop(candidate)
@@ -469,6 +509,8 @@ def test_text_form_round_trip(core) -> None:  # type: ignore[no-untyped-def]
         core.TrialSpec.from_text("\n".join(line for line in lines if not line.startswith("plant.q0 ")))
     with pytest.raises(ValueError, match=r"unknown spec field plant\.q1"):
         core.TrialSpec.from_text(text + "plant.q1 1 0\n")
+    with pytest.raises(ValueError, match=r"spec field control\.law\.kind: 'pid' is none of rigid, suppression, "):
+        core.TrialSpec.from_text(text.replace("control.law.kind simultaneous\n", "control.law.kind pid\n"))
 
 
 def test_log_fields_are_the_python_ones(core) -> None:  # type: ignore[no-untyped-def]

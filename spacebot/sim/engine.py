@@ -18,7 +18,10 @@ and the motion capture's held frames, drawn up front from the seed
 (:meth:`spacebot.sim.sensors.SensorSuite.noise_table`, :meth:`~spacebot.sim.sensors.SensorSuite.mocap_table`),
 so that both engines consume the very same noise. :func:`loop_spec` copies all of it into the typed structs of
 ``spacebot/sim/_loop/spec.hpp`` (``TrialSpec`` and its parts, bound with nanobind: a missing, unknown
-or mistyped field is a ``TypeError`` naming it), from public attributes only; the constants the two
+or mistyped field is a ``TypeError`` naming it), from public attributes only. The kinds (the law, the null space,
+the servo, the estimator, the feedback, the rate reference, the root and the joint types) cross as the extension's
+enums (``LawKind``, ``NullSpace``, ``ServoKind``, ...): the config keeps its strings and :func:`enum_of` converts
+them, so a kind the compiled loop does not know is refused by name here, not deep inside the loop. The constants the two
 engines share (:data:`spacebot.sim.setup.DIVERGENCE_RATE`, :data:`spacebot.control.ROW_PINV_EPS`,
 :data:`spacebot.control.CHAIN_DAMPING_FRACTION`, :data:`spacebot.control.AUTHORITY_GRADIENT_FLOOR`,
 :data:`spacebot.dynamics.GAMMA_GRADIENT_STEP`) travel in it. The C++ loop rebuilds the Pinocchio
@@ -37,6 +40,7 @@ state (a live viewer only needs its display rate).
 
 from __future__ import annotations
 
+import enum
 import hashlib
 import importlib
 import math
@@ -44,7 +48,7 @@ import re
 from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING, Any, TypeVar, cast
 
 import numpy as np
 
@@ -91,7 +95,8 @@ COMPILED_JOINTS: frozenset[str] = frozenset(
         "JointModelRevoluteUnaligned",
     }
 )
-"""The Pinocchio joint types the compiled loop builds (``build_model`` in ``spacebot/sim/_loop/loop.hpp``)."""
+"""The Pinocchio joint types the compiled loop builds (``build_model`` in ``spacebot/sim/_loop/model.hpp``), the
+names of its enum ``JointType``."""
 
 LOOP_SOURCES = Path(__file__).resolve().parent / "_loop"
 """The C++ sources of the compiled loop and its CMake project."""
@@ -192,6 +197,19 @@ def compiled_unsupported(s: TrialSetup) -> str | None:
     return None
 
 
+E = TypeVar("E", bound=enum.Enum)
+
+
+def enum_of(kinds: type[E], value: str) -> E:
+    """The value of the compiled loop's enum ``kinds`` that a config string names (``"velocity-loop"``:
+    ``velocity_loop``); the config keeps its strings, the boundary takes enums (``spacebot/sim/_loop/spec.hpp``)."""
+    try:
+        return kinds[value.replace("-", "_")]
+    except KeyError:
+        known = ", ".join(kinds.__members__)
+        raise SpacebotError(f"the compiled loop has no {kinds.__name__} {value!r}; it knows {known}") from None
+
+
 def _floats(values: Any) -> np.ndarray:
     return np.ascontiguousarray(np.asarray(values, dtype=np.float64))
 
@@ -217,7 +235,7 @@ def model_spec(robot: SpaceRobot) -> ModelSpec:
                 f"the compiled engine cannot model joint {model.names[i]!r} of type {name}; it builds "
                 f"{', '.join(sorted(COMPILED_JOINTS))} (use engine='python')"
             )
-        types.append(name)
+        types.append(enum_of(core.JointType, name))
         parents.append(int(model.parents[i]))
         M = model.jointPlacements[i]
         placements.append([*M.rotation.ravel(), *M.translation])
@@ -251,12 +269,14 @@ def _channel(core: ModuleType, noise: ChannelNoise, drawn: np.ndarray, increment
 
 def loop_spec(s: TrialSetup) -> TrialSpec:
     """Everything the compiled loop needs for trial ``s``, as a ``TrialSpec`` (see the module docstring)."""
-    return load_core().TrialSpec(
+    core = load_core()
+    return core.TrialSpec(
         n_rows=int(s.n_rows),
         control_period_s=float(s.config.control_period_s),
         divergence_rate=float(DIVERGENCE_RATE),
         plant=plant_spec(s),
         control=control_spec(s),
+        estimator_kind=enum_of(core.EstimatorKind, s.config.estimator.kind),
         estimator=estimator_spec(s.estimator, s.measured),
         observer=observer_spec(s),
         sensors=sensor_spec(s),
@@ -293,11 +313,10 @@ def plant_spec(s: TrialSetup) -> PlantSpec:
         flow_half_step=_floats(plant.flow.half_step),
         flow_gain=_floats(plant.flow.gain),
         servo=core.ServoSpec(
-            lag=servo.model == "lag",
+            kind=enum_of(core.ServoKind, servo.model),
             time_constant_s=float(servo.time_constant_s),
             rate_limit_radps=_floats(plant.rate_limit_radps),
             torque_limit_nm=_floats(plant.torque_limit_nm),
-            velocity_loop=plant.velocity_loop,
             k_p=_floats(gains[0]),
             k_i=_floats(gains[1]),
         ),
@@ -309,19 +328,20 @@ def plant_spec(s: TrialSetup) -> PlantSpec:
 def control_spec(s: TrialSetup) -> ControlSpec:
     """The controller of trial ``s`` (its own model, task rows and law) as a ``ControlSpec``."""
     model_robot, cfg = s.controller.model_robot, s.config.controller
-    return load_core().ControlSpec(
+    core = load_core()
+    return core.ControlSpec(
         model=model_spec(model_robot),
         q0=_floats(model_robot.initial_configuration()),
         arm_q=_ints(model_robot.arm_q),
         arm_v=_ints(model_robot.arm_v),
         app_v=_ints(model_robot.app_v),
-        planar=model_robot.root == "planar",
+        root=enum_of(core.RootJoint, model_robot.root),
         n_base=int(model_robot.n_base),
         task_rows=_ints(s.controller.task_rows),
-        feedback_true=cfg.feedback == "true",
+        feedback=enum_of(core.Feedback, cfg.feedback),
         feedback_joints=_ints(s.feedback_joints),
         true_feedback=_floats(s.true_feedback),
-        rate_from_command=cfg.rate_reference == "command",
+        rate_reference=enum_of(core.RateReference, cfg.rate_reference),
         law=law_spec(cfg),
         position_gain_per_s=float(cfg.position_gain_per_s),
     )
@@ -362,8 +382,10 @@ def sensor_spec(s: TrialSetup) -> SensorSpec:
 
 def law_spec(cfg: ControllerConfig) -> LawSpec:
     """The law of a :class:`spacebot.sim.config.ControllerConfig`, with the constants of :mod:`spacebot.control`."""
-    return load_core().LawSpec(
-        kind="rigid" if cfg.kind == "shaped" else str(cfg.kind),  # shaped: eq. (25), the shaping in the ẋ_e^d table
+    core = load_core()
+    law = "rigid" if cfg.kind == "shaped" else cfg.kind  # shaped: eq. (25), the shaping in the ẋ_e^d table
+    return core.LawSpec(
+        kind=enum_of(core.LawKind, law),
         D_c=float(cfg.D_c),
         D_q=float(cfg.D_q),
         singular_value_threshold=float(cfg.singular_value_threshold),
@@ -371,7 +393,7 @@ def law_spec(cfg: ControllerConfig) -> LawSpec:
         relaxation=bool(cfg.relaxation),
         relaxation_gamma=float(cfg.relaxation_gamma),
         max_command_radps=float(cfg.max_command_radps),
-        authority=cfg.null_space == "authority",
+        null_space=enum_of(core.NullSpace, cfg.null_space),
         authority_gain_radps2=float(cfg.authority_gain_radps2),
         authority_gamma=float(cfg.authority_gamma),
         authority_gradient_floor=float(AUTHORITY_GRADIENT_FLOOR),
@@ -395,7 +417,7 @@ def observer_spec(s: TrialSetup) -> ObserverSpec:
     if obs is None:
         empty = np.zeros((0, 0))
         return core.ObserverSpec(
-            on=False, F=empty, G=empty, Q=empty, H=empty, R=empty, P0=empty, coupling=empty,
+            F=empty, G=empty, Q=empty, H=empty, R=empty, P0=empty, coupling=empty,
             stiffness_nm_per_rad=np.zeros(0), damping_nms_per_rad=np.zeros(0), qc=np.zeros(0),
         )  # fmt: skip
     p = obs.params
@@ -403,7 +425,6 @@ def observer_spec(s: TrialSetup) -> ObserverSpec:
     if obs.coupling is None or tuple(obs.measured) != tuple(int(i) for i in s.measured):
         raise SpacebotError("the compiled loop needs the observer of prepare_trial (from the robot, on the F/T joints)")
     return core.ObserverSpec(
-        on=True,
         F=_floats(obs.F),
         G=_floats(obs.G),
         Q=_floats(obs.Q),

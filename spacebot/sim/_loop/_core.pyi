@@ -3,6 +3,7 @@ The compiled 500 Hz loop of spacebot (see spacebot.sim.engine); Pinocchio header
 """
 
 from collections.abc import Sequence
+import enum
 import types
 from typing import Annotated
 
@@ -23,6 +24,80 @@ LOG_FIELDS: list = ...
 def log_widths(nq: int, nv: int, n_arm: int, n_app: int, n_ft: int) -> list[tuple[str, int]]:
     """(name, width) of each logged array, in order."""
 
+class JointType(enum.Enum):
+    """The Pinocchio joints the compiled loop builds, by their shortname."""
+
+    JointModelFreeFlyer = 0
+
+    JointModelPlanar = 1
+
+    JointModelRX = 2
+
+    JointModelRY = 3
+
+    JointModelRZ = 4
+
+    JointModelRevoluteUnaligned = 5
+
+class RootJoint(enum.Enum):
+    """spacebot.sim.config.RootJoint: the model's root joint."""
+
+    free_flyer = 0
+
+    planar = 1
+
+class ServoKind(enum.Enum):
+    """spacebot.sim.config.ServoModel: the servo of the arm joints."""
+
+    ideal = 0
+
+    lag = 1
+
+    velocity_loop = 2
+
+class LawKind(enum.Enum):
+    """
+    spacebot.sim.config.ControllerKind's laws: eq. (25), (17), (18), ref. [6] (shaped: the rigid law).
+    """
+
+    rigid = 0
+
+    suppression = 1
+
+    simultaneous = 2
+
+    reactionless = 3
+
+class NullSpace(enum.Enum):
+    """spacebot.sim.config.NullSpace: eq. (18)'s null-space term."""
+
+    paper = 0
+
+    authority = 1
+
+class Feedback(enum.Enum):
+    """spacebot.sim.config.Feedback: the phidot_f the law is fed."""
+
+    estimated = 0
+
+    true = 1
+
+class RateReference(enum.Enum):
+    """spacebot.sim.config.RateReference: the rate eq. (16)-(17) build on."""
+
+    command = 0
+
+    measured = 1
+
+class EstimatorKind(enum.Enum):
+    """
+    spacebot.sim.config.EstimatorKind: eq. (19) or the model-based observer.
+    """
+
+    eq19 = 0
+
+    observer = 1
+
 class ModelSpec:
     """A robot's Pinocchio model, joint by joint."""
 
@@ -34,13 +109,11 @@ class ModelSpec:
     FIELDS: list = ...
 
     @property
-    def joint_type(self) -> list[str]:
-        """
-        Pinocchio's shortname of each joint after the universe (JointModelRX, ...)
-        """
+    def joint_type(self) -> list[JointType]:
+        """the type of each joint after the universe"""
 
     @joint_type.setter
-    def joint_type(self, arg: Sequence[str], /) -> None: ...
+    def joint_type(self, arg: Sequence[JointType], /) -> None: ...
 
     @property
     def joint_parent(self) -> list[int]:
@@ -108,11 +181,13 @@ class ServoSpec:
     FIELDS: list = ...
 
     @property
-    def lag(self) -> bool:
-        """the first-order lag servo (else the ideal one)"""
+    def kind(self) -> ServoKind:
+        """
+        ideal, the first-order lag, or the PI velocity loop (torque-driven arm joints)
+        """
 
-    @lag.setter
-    def lag(self, arg: bool, /) -> None: ...
+    @kind.setter
+    def kind(self, arg: ServoKind, /) -> None: ...
 
     @property
     def time_constant_s(self) -> float:
@@ -134,13 +209,6 @@ class ServoSpec:
 
     @torque_limit_nm.setter
     def torque_limit_nm(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], /) -> None: ...
-
-    @property
-    def velocity_loop(self) -> bool:
-        """the PI velocity-loop servo: torque-driven arm joints"""
-
-    @velocity_loop.setter
-    def velocity_loop(self, arg: bool, /) -> None: ...
 
     @property
     def k_p(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
@@ -298,13 +366,13 @@ class LawSpec:
     FIELDS: list = ...
 
     @property
-    def kind(self) -> str:
+    def kind(self) -> LawKind:
         """
         rigid (eq. 25), suppression (eq. 17), simultaneous (eq. 18) or reactionless (ref. [6])
         """
 
     @kind.setter
-    def kind(self, arg: str, /) -> None: ...
+    def kind(self, arg: LawKind, /) -> None: ...
 
     @property
     def D_c(self) -> float:
@@ -356,13 +424,11 @@ class LawSpec:
     def max_command_radps(self, arg: float, /) -> None: ...
 
     @property
-    def authority(self) -> bool:
-        """
-        null_space = authority: the authority term of eq. (18)'s null space (else the paper's)
-        """
+    def null_space(self) -> NullSpace:
+        """eq. (18)'s null space: the paper's, or with the authority term"""
 
-    @authority.setter
-    def authority(self, arg: bool, /) -> None: ...
+    @null_space.setter
+    def null_space(self, arg: NullSpace, /) -> None: ...
 
     @property
     def authority_gain_radps2(self) -> float:
@@ -515,11 +581,11 @@ class ControlSpec:
     def app_v(self, arg: Sequence[int], /) -> None: ...
 
     @property
-    def planar(self) -> bool:
-        """the model's root is planar (else a free-flyer)"""
+    def root(self) -> RootJoint:
+        """the model's root joint"""
 
-    @planar.setter
-    def planar(self, arg: bool, /) -> None: ...
+    @root.setter
+    def root(self, arg: RootJoint, /) -> None: ...
 
     @property
     def n_base(self) -> int:
@@ -536,11 +602,11 @@ class ControlSpec:
     def task_rows(self, arg: Sequence[int], /) -> None: ...
 
     @property
-    def feedback_true(self) -> bool:
-        """feed back the plant's true phidot_f (else the estimate)"""
+    def feedback(self) -> Feedback:
+        """feed back the estimate of phidot_f, or the plant's true phidot_f"""
 
-    @feedback_true.setter
-    def feedback_true(self, arg: bool, /) -> None: ...
+    @feedback.setter
+    def feedback(self, arg: Feedback, /) -> None: ...
 
     @property
     def feedback_joints(self) -> list[int]:
@@ -561,11 +627,11 @@ class ControlSpec:
     def true_feedback(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')], /) -> None: ...
 
     @property
-    def rate_from_command(self) -> bool:
-        """eq. (16)-(17) build on the previous command (rate_reference)"""
+    def rate_reference(self) -> RateReference:
+        """eq. (16)-(17) build on the previous command or the measured rate"""
 
-    @rate_from_command.setter
-    def rate_from_command(self, arg: bool, /) -> None: ...
+    @rate_reference.setter
+    def rate_reference(self, arg: RateReference, /) -> None: ...
 
     @property
     def law(self) -> LawSpec:
@@ -779,13 +845,6 @@ class ObserverSpec:
     FIELDS: list = ...
 
     @property
-    def on(self) -> bool:
-        """the observer replaces the eq. (19) estimator"""
-
-    @on.setter
-    def on(self, arg: bool, /) -> None: ...
-
-    @property
     def F(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]:
         """the discrete state transition, N x N (N = 2 n_app + n_ft)"""
 
@@ -903,6 +962,13 @@ class TrialSpec:
     def control(self, arg: ControlSpec, /) -> None: ...
 
     @property
+    def estimator_kind(self) -> EstimatorKind:
+        """what estimates phi_f, phidot_f: eq. (19) (estimator) or the observer"""
+
+    @estimator_kind.setter
+    def estimator_kind(self, arg: EstimatorKind, /) -> None: ...
+
+    @property
     def estimator(self) -> EstimatorSpec:
         """the eq. (19) estimator"""
 
@@ -911,7 +977,7 @@ class TrialSpec:
 
     @property
     def observer(self) -> ObserverSpec:
-        """the model-based observer"""
+        """the model-based observer (empty matrices when it does not run)"""
 
     @observer.setter
     def observer(self, arg: ObserverSpec, /) -> None: ...

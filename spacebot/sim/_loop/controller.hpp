@@ -156,13 +156,13 @@ namespace spacebot
       }
       const Vec & ref = (rate_from_command && has_last_cmd) ? last_cmd : phidot_m;
       double gate = 0.0;
-      if (laws.kind != Laws::RIGID && laws.authority_on()) // Controller.vibration_rms, then control.authority_gate
+      if (laws.kind != LawKind::rigid && laws.authority_on()) // Controller.vibration_rms, then control.authority_gate
       {
         vibration_ms += laws.authority_gate_alpha() * (phidot_f.head(n_app).squaredNorm() - vibration_ms);
         gate = laws.authority_gate(std::sqrt(std::max(vibration_ms, 0.0)));
       }
       // the authority term of eq. (18): the simultaneous law's, and the reactionless law's after the move
-      const bool eq18 = laws.kind == Laws::SIMULTANEOUS || (laws.kind == Laws::REACTIONLESS && !moving);
+      const bool eq18 = laws.kind == LawKind::simultaneous || (laws.kind == LawKind::reactionless && !moving);
       if (eq18 && laws.authority_on())
       {
         // Controller.held_authority: evaluated at the first step and every authority_update_steps after it
@@ -329,10 +329,10 @@ namespace spacebot
       arm_v = indices("control.arm_v", spec.arm_v, nv);
       app_v = indices("control.app_v", spec.app_v, nv);
       expect_size("control.arm_q", Index(arm_q.size()), Index(arm_v.size()));
-      planar = spec.planar;
-      rate_from_command = spec.rate_from_command;
+      planar = spec.root == RootJoint::planar;
+      rate_from_command = spec.rate_reference == RateReference::command;
       if (planar ? model.nq < 4 : model.nq < 7)
-        throw SpecError("control.planar: the model's root does not match");
+        throw SpecError("control.root: the model's root does not match");
       n_base = Index(spec.n_base);
       rows = indices("control.task_rows", spec.task_rows, 6);
       r = arm_v;
@@ -342,8 +342,9 @@ namespace spacebot
       const Index nr = Index(r.size()), nt = Index(rows.size());
       if (n_base < 1 || n_base + nr != nv)
         throw SpecError("control.n_base: the base, arm and appendage do not make up nv = " + std::to_string(nv));
-      if (n_app == 0 && laws.kind != Laws::RIGID)
-        throw SpecError("control.law.kind: " + spec.law.kind + " needs a model with appendage joints");
+      if (n_app == 0 && laws.kind != LawKind::rigid)
+        throw SpecError(
+          std::string("control.law.kind: ") + enum_name(spec.law.kind) + " needs a model with appendage joints");
       q_ = q0;
       v_ = Vec::Zero(nv);
       zero = Vec::Zero(nv);

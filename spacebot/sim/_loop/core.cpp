@@ -83,6 +83,16 @@ namespace
     cls.attr("FIELDS") = nb::cast(fields);
   }
 
+  /// The Python enum of a kind of spec.hpp, its values by their names (EnumInfo).
+  template<class E>
+  void bind_enum(nb::module_ & m)
+  {
+    using Info = spacebot::EnumInfo<E>;
+    nb::enum_<E> cls(m, Info::type, Info::doc);
+    for (int i = 0; i < Info::count; ++i)
+      cls.value(Info::names[i], E(i));
+  }
+
 #define SPACEBOT_DEF_RW(type, name, doc) cls.def_rw(#name, &Self::name, doc);
 #define SPACEBOT_BIND_SPEC(module, Name, FIELDS, doc)                                                               \
   {                                                                                                                  \
@@ -365,6 +375,14 @@ NB_MODULE(_core, m)
       }
     });
 
+  bind_enum<JointType>(m);
+  bind_enum<RootJoint>(m);
+  bind_enum<ServoKind>(m);
+  bind_enum<LawKind>(m);
+  bind_enum<NullSpace>(m);
+  bind_enum<Feedback>(m);
+  bind_enum<RateReference>(m);
+  bind_enum<EstimatorKind>(m);
   SPACEBOT_BIND_SPEC(m, ModelSpec, SPACEBOT_MODEL_SPEC, "A robot's Pinocchio model, joint by joint.")
   SPACEBOT_BIND_SPEC(m, ServoSpec, SPACEBOT_SERVO_SPEC, "spacebot.sim.config.ServoConfig.")
   SPACEBOT_BIND_SPEC(m, PlantSpec, SPACEBOT_PLANT_SPEC, "spacebot.sim.plant.Plant's robot and servo.")

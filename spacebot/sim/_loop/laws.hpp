@@ -18,33 +18,17 @@ namespace spacebot
   class Laws
   {
   public:
-    enum Kind : int
-    {
-      RIGID,
-      SUPPRESSION,
-      SIMULTANEOUS,
-      REACTIONLESS
-    };
-
-    Kind kind = SIMULTANEOUS;
+    LawKind kind = LawKind::simultaneous;
 
     Laws() = default;
 
     Laws(const LawSpec & spec, double control_period_s)
-    : gains(spec)
+    : kind(spec.kind)
+    , gains(spec)
     , dt(control_period_s)
     {
-      if (spec.kind == "rigid")
-        kind = RIGID;
-      else if (spec.kind == "suppression")
-        kind = SUPPRESSION;
-      else if (spec.kind == "simultaneous")
-        kind = SIMULTANEOUS;
-      else if (spec.kind == "reactionless")
-        kind = REACTIONLESS;
-      else
-        throw SpecError(
-          "control.law.kind: '" + spec.kind + "' is none of rigid, suppression, simultaneous, reactionless");
+      if (std::string(enum_name(kind)) == "?")
+        throw SpecError("control.law.kind: no law " + std::to_string(int(kind)));
     }
 
     /// control.damped_pinv: Jᵀ(JJᵀ + λ²I)⁻¹ with Chiaverini's variable damping (closed form for ≤ 2 rows;
@@ -193,7 +177,7 @@ namespace spacebot
     /// The spec's null_space is authority (control.Controller.authority feeds simultaneous()).
     bool authority_on() const
     {
-      return gains.authority;
+      return gains.null_space == NullSpace::authority;
     }
 
     double gamma_gradient_step() const
@@ -259,7 +243,7 @@ namespace spacebot
       const ConstVecRef & phiddot_extra, const ConstMatRef & H_hat_f, const ConstVecRef & grad_gamma)
     {
       task_rates(J_gm, J_gf, phidot_f, xdot_des); // eq. (12) with the desired velocity
-      const bool limited = gains.authority && std::isfinite(gains.authority_bandwidth_hz) && H_hat_f.size() > 0;
+      const bool limited = authority_on() && std::isfinite(gains.authority_bandwidth_hz) && H_hat_f.size() > 0;
       const bool relaxed = gains.relaxation && gains.relaxation_gamma > 0.0;
       const bool damped = grad_gamma.size() > 0 && gains.authority_damper_max_radps > 0.0;
       double gamma = 0.0;
@@ -313,11 +297,11 @@ namespace spacebot
       const ConstVecRef & phiddot_extra, const ConstMatRef & H_hat_f, const ConstVecRef & grad_gamma,
       bool moving = true)
     {
-      if (kind == RIGID)
+      if (kind == LawKind::rigid)
         rigid(J_gm, xdot_des);
-      else if (kind == SUPPRESSION)
+      else if (kind == LawKind::suppression)
         suppression(H_hat_fm, c_hat_f, phidot_m, phidot_f);
-      else if (kind == REACTIONLESS)
+      else if (kind == LawKind::reactionless)
         reactionless(J_gm, J_gf, H_hat_fm, c_hat_f, phidot_m, phidot_f, xdot_des, moving, phiddot_extra, H_hat_f);
       else
         simultaneous(J_gm, J_gf, H_hat_fm, c_hat_f, phidot_m, phidot_f, xdot_des, phiddot_extra, H_hat_f, grad_gamma);

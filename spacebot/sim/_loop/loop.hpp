@@ -160,7 +160,7 @@ namespace spacebot
       expect_size("estimator.stiffness_nm_per_rad", spec.estimator.stiffness_nm_per_rad.size(), n_ft);
       if (controller.arm_joints() != n_arm)
         throw SpecError("control.arm_v: the controller's model has another number of arm joints than the plant");
-      feedback_true = spec.control.feedback_true;
+      feedback_true = spec.control.feedback == Feedback::truth;
       feedback_joints = indices("control.feedback_joints", spec.control.feedback_joints, n_app);
       true_feedback = spec.control.true_feedback;
       expect_shape("control.true_feedback", true_feedback, Index(feedback_joints.size()), n_app);
@@ -192,7 +192,7 @@ namespace spacebot
       phidot_est = Vec::Zero(n_app);
       feedback.resize(Index(feedback_joints.size()));
       xdot_row.resize(xdot_des.cols());
-      use_observer = spec.observer.on;
+      use_observer = spec.estimator_kind == EstimatorKind::observer;
       if (use_observer)
         observer = Observer(spec.observer, n_app, n_ft, n_arm, dt);
       prev_cmd = Vec::Zero(n_arm);

@@ -101,22 +101,30 @@ namespace spacebot
     Model model;
     for (Index i = 0; i < nj; ++i)
     {
-      const std::string & type = spec.joint_type[size_t(i)];
       JointModel joint;
-      if (type == "JointModelFreeFlyer")
+      switch (spec.joint_type[size_t(i)])
+      {
+      case JointType::free_flyer:
         joint = pinocchio::JointModelFreeFlyer();
-      else if (type == "JointModelPlanar")
+        break;
+      case JointType::planar:
         joint = pinocchio::JointModelPlanar();
-      else if (type == "JointModelRX")
+        break;
+      case JointType::rx:
         joint = pinocchio::JointModelRX();
-      else if (type == "JointModelRY")
+        break;
+      case JointType::ry:
         joint = pinocchio::JointModelRY();
-      else if (type == "JointModelRZ")
+        break;
+      case JointType::rz:
         joint = pinocchio::JointModelRZ();
-      else if (type == "JointModelRevoluteUnaligned")
+        break;
+      case JointType::revolute_unaligned:
         joint = pinocchio::JointModelRevoluteUnaligned(Eigen::Vector3d(spec.joint_axis.row(i).transpose()));
-      else
-        throw SpecError(field + ".joint_type: the compiled loop has no joint " + type);
+        break;
+      default:
+        throw SpecError(field + ".joint_type: no joint type " + std::to_string(int(spec.joint_type[size_t(i)])));
+      }
       const long parent = spec.joint_parent[size_t(i)];
       if (parent < 0 || parent > i)
         throw SpecError(field + ".joint_parent: joint " + std::to_string(i + 1) + " has parent " + std::to_string(parent));

@@ -72,7 +72,7 @@ namespace spacebot
       if (spec.substeps < 1)
         throw SpecError("plant.substeps must be >= 1");
       substeps = int(spec.substeps);
-      lag = spec.servo.lag;
+      lag = spec.servo.kind == ServoKind::lag;
       time_constant = spec.servo.time_constant_s;
       const Index nm = Index(arm_v.size());
       expect_size("plant.servo.rate_limit_radps", spec.servo.rate_limit_radps.size(), nm);
@@ -80,7 +80,7 @@ namespace spacebot
       rate_limit = spec.servo.rate_limit_radps;
       torque_limit = spec.servo.torque_limit_nm;
       torque_limited = torque_limit.array().isFinite().any();
-      velocity_loop = spec.servo.velocity_loop;
+      velocity_loop = spec.servo.kind == ServoKind::velocity_loop;
       if (velocity_loop)
       {
         expect_size("plant.servo.k_p", spec.servo.k_p.size(), nm);

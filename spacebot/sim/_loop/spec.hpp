@@ -6,7 +6,8 @@
 //     that refuses a missing, unknown or mistyped field by name),
 //   - the text form the standalone benchmark reads (write_text / read_text, spec_text.hpp), one leaf field a line.
 // spacebot.sim.engine.loop_spec fills them from the trial's Python objects; nothing is looked up by a
-// string key inside the loop.
+// string key inside the loop. The kinds (which law, which servo, ...) are enums, each from one value list
+// too: core.cpp binds each as a Python enum (nb::enum_), spec_text.hpp writes and reads its value names.
 #pragma once
 
 #include <stdexcept>
@@ -30,6 +31,89 @@ namespace spacebot
     using std::runtime_error::runtime_error;
   };
 
+  // ---------------------------------------------------------------------------------------------
+  // The kinds: spacebot.sim.config's Literal types as the loop runs them, X(enumerator, "name"), each
+  // name the config's string with '-' as '_' (spacebot.sim.engine converts the config's strings), and
+  // the joint types by Pinocchio's shortnames
+
+  /// The Python name, the doc and the value names, in order, of an enum declared by SPACEBOT_ENUM.
+  template<class E>
+  struct EnumInfo;
+
+#define SPACEBOT_ENUM_VALUE(value, name) value,
+#define SPACEBOT_ENUM_NAME(value, name) name,
+  /// enum class Name : int with the values of VALUES(X), and its EnumInfo.
+#define SPACEBOT_ENUM(Name, VALUES, doc_)                                                                            \
+  enum class Name : int                                                                                              \
+  {                                                                                                                  \
+    VALUES(SPACEBOT_ENUM_VALUE)                                                                                      \
+  };                                                                                                                 \
+  template<>                                                                                                         \
+  struct EnumInfo<Name>                                                                                              \
+  {                                                                                                                  \
+    static constexpr const char * type = #Name;                                                                      \
+    static constexpr const char * doc = doc_;                                                                        \
+    static constexpr const char * names[] = {VALUES(SPACEBOT_ENUM_NAME)};                                            \
+    static constexpr int count = int(sizeof(names) / sizeof(names[0]));                                              \
+  };
+
+#define SPACEBOT_JOINT_TYPES(X)                                                                                      \
+  X(free_flyer, "JointModelFreeFlyer")                                                                               \
+  X(planar, "JointModelPlanar")                                                                                      \
+  X(rx, "JointModelRX")                                                                                              \
+  X(ry, "JointModelRY")                                                                                              \
+  X(rz, "JointModelRZ")                                                                                              \
+  X(revolute_unaligned, "JointModelRevoluteUnaligned")
+  SPACEBOT_ENUM(JointType, SPACEBOT_JOINT_TYPES, "The Pinocchio joints the compiled loop builds, by their shortname.")
+  using JointTypes = std::vector<JointType>;
+
+#define SPACEBOT_ROOT_JOINTS(X) X(free_flyer, "free_flyer") X(planar, "planar")
+  SPACEBOT_ENUM(RootJoint, SPACEBOT_ROOT_JOINTS, "spacebot.sim.config.RootJoint: the model's root joint.")
+
+#define SPACEBOT_SERVO_KINDS(X) X(ideal, "ideal") X(lag, "lag") X(velocity_loop, "velocity_loop")
+  SPACEBOT_ENUM(ServoKind, SPACEBOT_SERVO_KINDS, "spacebot.sim.config.ServoModel: the servo of the arm joints.")
+
+#define SPACEBOT_LAW_KINDS(X)                                                                                        \
+  X(rigid, "rigid") X(suppression, "suppression") X(simultaneous, "simultaneous") X(reactionless, "reactionless")
+  SPACEBOT_ENUM(LawKind, SPACEBOT_LAW_KINDS,
+                "spacebot.sim.config.ControllerKind's laws: eq. (25), (17), (18), ref. [6] (shaped: the rigid law).")
+
+#define SPACEBOT_NULL_SPACES(X) X(paper, "paper") X(authority, "authority")
+  SPACEBOT_ENUM(NullSpace, SPACEBOT_NULL_SPACES, "spacebot.sim.config.NullSpace: eq. (18)'s null-space term.")
+
+#define SPACEBOT_FEEDBACKS(X) X(estimated, "estimated") X(truth, "true")
+  SPACEBOT_ENUM(Feedback, SPACEBOT_FEEDBACKS, "spacebot.sim.config.Feedback: the phidot_f the law is fed.")
+
+#define SPACEBOT_RATE_REFERENCES(X) X(command, "command") X(measured, "measured")
+  SPACEBOT_ENUM(RateReference, SPACEBOT_RATE_REFERENCES,
+                "spacebot.sim.config.RateReference: the rate eq. (16)-(17) build on.")
+
+#define SPACEBOT_ESTIMATOR_KINDS(X) X(eq19, "eq19") X(observer, "observer")
+  SPACEBOT_ENUM(EstimatorKind, SPACEBOT_ESTIMATOR_KINDS,
+                "spacebot.sim.config.EstimatorKind: eq. (19) or the model-based observer.")
+
+  /// The name of an enum's value ("?" outside its values).
+  template<class E>
+  const char * enum_name(E value)
+  {
+    const int i = int(value);
+    return i >= 0 && i < EnumInfo<E>::count ? EnumInfo<E>::names[i] : "?";
+  }
+
+  /// The value of an enum named `name`; a SpecError naming the field and the values otherwise.
+  template<class E>
+  E enum_value(const std::string & field, const std::string & name)
+  {
+    std::string all;
+    for (int i = 0; i < EnumInfo<E>::count; ++i)
+    {
+      if (name == EnumInfo<E>::names[i])
+        return E(i);
+      all += std::string(i ? ", " : "") + EnumInfo<E>::names[i];
+    }
+    throw SpecError("spec field " + field + ": '" + name + "' is none of " + all);
+  }
+
 #define SPACEBOT_FIELD_DECLARE(type, name, doc) type name{};
 #define SPACEBOT_FIELD_VISIT(type, name, doc) f(#name, s.name);
   /// A struct of the fields FIELDS(X), with visit(s, f) calling f(name, field) for each in order.
@@ -51,7 +135,7 @@ namespace spacebot
   /// A robot's Pinocchio model, joint by joint (spacebot.sim.engine.model_spec): the C++ loop rebuilds
   /// it with the same joint order, placements and inertias, so q, v and every algorithm's output match.
 #define SPACEBOT_MODEL_SPEC(X)                                                                                       \
-  X(Names, joint_type, "Pinocchio's shortname of each joint after the universe (JointModelRX, ...)")                 \
+  X(JointTypes, joint_type, "the type of each joint after the universe")                                             \
   X(Ints, joint_parent, "the parent joint of each joint")                                                            \
   X(Mat, joint_placement, "njoints x 12: the placement in the parent, rotation row by row then translation")         \
   X(Mat, joint_axis, "njoints x 3: the axis of a JointModelRevoluteUnaligned (else zero)")                           \
@@ -63,11 +147,10 @@ namespace spacebot
 
   /// spacebot.sim.config.ServoConfig.
 #define SPACEBOT_SERVO_SPEC(X)                                                                                       \
-  X(bool, lag, "the first-order lag servo (else the ideal one)")                                                     \
+  X(ServoKind, kind, "ideal, the first-order lag, or the PI velocity loop (torque-driven arm joints)")               \
   X(double, time_constant_s, "the lag servo's time constant [s]")                                                    \
   X(Vec, rate_limit_radps, "bound on the commanded rate of each arm joint [rad/s] (inf: none)")                      \
   X(Vec, torque_limit_nm, "bound on the torque of each arm joint [N m] (inf: none)")                                 \
-  X(bool, velocity_loop, "the PI velocity-loop servo: torque-driven arm joints")                                     \
   X(Vec, k_p, "the velocity loop's proportional gain per arm joint [N m s/rad]")                                     \
   X(Vec, k_i, "the velocity loop's integral gain per arm joint [N m/rad]")
   SPACEBOT_SPEC_STRUCT(ServoSpec, SPACEBOT_SERVO_SPEC)
@@ -95,7 +178,7 @@ namespace spacebot
 
   /// spacebot.sim.config.ControllerConfig's law and gains, and the constants of spacebot.control.
 #define SPACEBOT_LAW_SPEC(X)                                                                                         \
-  X(std::string, kind, "rigid (eq. 25), suppression (eq. 17), simultaneous (eq. 18) or reactionless (ref. [6])")    \
+  X(LawKind, kind, "rigid (eq. 25), suppression (eq. 17), simultaneous (eq. 18) or reactionless (ref. [6])")         \
   X(double, D_c, "vibration-suppression gain D_c of eq. (14) [N m s/rad]")                                           \
   X(double, D_q, "manipulator joint damping D_q of eq. (16) [1/s]")                                                  \
   X(double, singular_value_threshold, "sigma_min below which the damped pseudo-inverse damps [m/rad]")               \
@@ -103,7 +186,7 @@ namespace spacebot
   X(bool, relaxation, "lower-priority relaxation of eq. (18)'s null-space term")                                     \
   X(double, relaxation_gamma, "the null-space authority gamma below which relaxation scales the term")               \
   X(double, max_command_radps, "bound on every commanded joint rate [rad/s]")                                        \
-  X(bool, authority, "null_space = authority: the authority term of eq. (18)'s null space (else the paper's)")      \
+  X(NullSpace, null_space, "eq. (18)'s null space: the paper's, or with the authority term")                         \
   X(double, authority_gain_radps2, "k_a: the authority term's acceleration at gamma = 0 [rad/s^2]")                 \
   X(double, authority_gamma, "gamma_0: the authority gamma above which the authority term is off")                  \
   X(double, authority_gradient_floor, "spacebot.control.AUTHORITY_GRADIENT_FLOOR: |grad gamma| below it, no term")  \
@@ -126,13 +209,13 @@ namespace spacebot
   X(Ints, arm_q, "the arm joints' indices in the model's q")                                                         \
   X(Ints, arm_v, "the arm joints' indices in the model's v")                                                         \
   X(Ints, app_v, "the appendage joints' indices in the model's v (none for the rigid model)")                        \
-  X(bool, planar, "the model's root is planar (else a free-flyer)")                                                  \
+  X(RootJoint, root, "the model's root joint")                                                                       \
   X(long, n_base, "the base's velocity dimension")                                                                   \
   X(Ints, task_rows, "the rows of the 6-D end-point velocity the task controls")                                     \
-  X(bool, feedback_true, "feed back the plant's true phidot_f (else the estimate)")                                  \
+  X(Feedback, feedback, "feed back the estimate of phidot_f, or the plant's true phidot_f")                          \
   X(Ints, feedback_joints, "per model appendage joint: the plant's phi_f index whose estimate it is fed")           \
   X(Mat, true_feedback, "the model's phidot_f from the plant's true phidot_f, n_model_app x n_app")               \
-  X(bool, rate_from_command, "eq. (16)-(17) build on the previous command (rate_reference)")                         \
+  X(RateReference, rate_reference, "eq. (16)-(17) build on the previous command or the measured rate")               \
   X(LawSpec, law, "the law and its gains")                                                                           \
   X(double, position_gain_per_s, "K_p: the law is given xdot_des + K_p (x_des - x_hat) on the linear rows [1/s]")
   SPACEBOT_SPEC_STRUCT(ControlSpec, SPACEBOT_CONTROL_SPEC)
@@ -172,7 +255,6 @@ namespace spacebot
 
   /// spacebot.observer.ModalObserver at the start of the trial: state [phi_f; phidot_f; b], b the F/T offsets.
 #define SPACEBOT_OBSERVER_SPEC(X)                                                                                    \
-  X(bool, on, "the observer replaces the eq. (19) estimator")                                                        \
   X(Mat, F, "the discrete state transition, N x N (N = 2 n_app + n_ft)")                                             \
   X(Mat, G, "the discrete input matrix, N x n_app")                                                                  \
   X(Mat, Q, "the discrete process noise, N x N")                                                                     \
@@ -192,8 +274,9 @@ namespace spacebot
   X(double, divergence_rate, "spacebot.sim.setup.DIVERGENCE_RATE: a velocity component above it diverged")           \
   X(PlantSpec, plant, "the simulated robot")                                                                         \
   X(ControlSpec, control, "the controller")                                                                          \
+  X(EstimatorKind, estimator_kind, "what estimates phi_f, phidot_f: eq. (19) (estimator) or the observer")           \
   X(EstimatorSpec, estimator, "the eq. (19) estimator")                                                              \
-  X(ObserverSpec, observer, "the model-based observer")                                                              \
+  X(ObserverSpec, observer, "the model-based observer (empty matrices when it does not run)")                        \
   X(SensorSpec, sensors, "the sensors and their noise")                                                              \
   X(Mat, xdot_des_next, "n_rows x task rows: the desired end-point velocity at t_k + dt [m/s, rad/s]")             \
   X(Mat, x_des_next, "n_rows x 3: the desired end-point position at t_k + dt, world axes [m]")                       \

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <string>
 #include <type_traits>
+#include <vector>
 
 #include "spec.hpp"
 
@@ -87,6 +88,18 @@ namespace spacebot
       out << ' ' << x.size();
       for (const auto & name : x)
         write(out, name);
+    }
+    template<class E, std::enable_if_t<std::is_enum_v<E>, int> = 0>
+    void write(std::ostream & out, E x)
+    {
+      out << ' ' << enum_name(x);
+    }
+    template<class E, std::enable_if_t<std::is_enum_v<E>, int> = 0>
+    void write(std::ostream & out, const std::vector<E> & x)
+    {
+      out << ' ' << x.size();
+      for (E e : x)
+        write(out, e);
     }
     inline void write(std::ostream & out, const Mat & x)
     {
@@ -169,6 +182,18 @@ namespace spacebot
       x.resize(size_t(t.count()));
       for (auto & name : x)
         name = t.next();
+    }
+    template<class E, std::enable_if_t<std::is_enum_v<E>, int> = 0>
+    void read(Tokens & t, E & x)
+    {
+      x = enum_value<E>(t.field, t.next());
+    }
+    template<class E, std::enable_if_t<std::is_enum_v<E>, int> = 0>
+    void read(Tokens & t, std::vector<E> & x)
+    {
+      x.resize(size_t(t.count()));
+      for (E & e : x)
+        read(t, e);
     }
     inline void read(Tokens & t, Mat & x)
     {
