@@ -121,7 +121,8 @@ def test_the_log_size_cap_is_rows_times_columns() -> None:
     """A trial whose log holds MAX_LOG_VALUES values is run; one row more is refused, with its size in GB."""
     robot = get_robot("paper")
     columns = log_columns(robot)
-    assert columns == robot.model.nq + robot.model.nv + 3 + 3 + 2 * robot.n_app + robot.n_app + 3 + 2 * robot.n_arm + 6
+    arrays = robot.model.nq + robot.model.nv + 3 + 3 + 2 * robot.n_app + robot.n_app + 3 + 2 * robot.n_arm + 6
+    assert columns == arrays + robot.n_app  # and the tip deflection, l_f sin φ_f per joint
     period = 1e-4
     rows_allowed = MAX_LOG_VALUES // columns
     fits = TrialConfig(duration_s=(rows_allowed - 1) * period, control_period_s=period)

@@ -517,7 +517,7 @@ def test_log_fields_are_the_python_ones(core) -> None:  # type: ignore[no-untype
     """The C++ loop's logged arrays (spec.hpp) are sim.log.ENGINE_FIELDS, with the same widths."""
     panda = get_robot("orbit-panda")
     widths = engine_widths(panda, 2)
-    cpp = core.log_widths(panda.model.nq, panda.model.nv, panda.n_arm, panda.n_app, 2)
+    cpp = core.log_widths(panda.model.nq, panda.model.nv, panda.n_arm, panda.n_app, 2, widths["tip_deflection"])
     assert [(name, width) for name, width in cpp] == list(widths.items())
     assert list(core.LOG_FIELDS) == list(ENGINE_FIELDS)
 

@@ -74,8 +74,16 @@ def panel_root_wrenches(robot: SpaceRobot, data: pin.Data, layouts: tuple[PanelL
     return out
 
 
+def update_panel_frames(robot: SpaceRobot, data: pin.Data, layouts: tuple[PanelLayout, ...]) -> None:
+    """Place each panel's root and tip frames in ``data`` (``pin.updateFramePlacement``), after forward kinematics."""
+    for panel in layouts:
+        pin.updateFramePlacement(robot.model, data, panel.root_frame_id)
+        pin.updateFramePlacement(robot.model, data, panel.tip_frame_id)
+
+
 def panel_tip_deflections(robot: SpaceRobot, data: pin.Data, layouts: tuple[PanelLayout, ...]) -> np.ndarray:
-    """Each panel tip's displacement along the panel normal, in its root frame [m]; after frame kinematics."""
+    """Each panel tip's displacement along the panel normal, in its root frame [m]; after frame kinematics
+    (:func:`update_panel_frames`)."""
     out = np.empty(len(layouts))
     for i, panel in enumerate(layouts):
         relative = data.oMf[panel.root_frame_id].inverse() * data.oMf[panel.tip_frame_id]
@@ -83,4 +91,4 @@ def panel_tip_deflections(robot: SpaceRobot, data: pin.Data, layouts: tuple[Pane
     return out
 
 
-__all__ = ["PanelLayout", "panel_layouts", "panel_root_wrenches", "panel_tip_deflections"]
+__all__ = ["PanelLayout", "panel_layouts", "panel_root_wrenches", "panel_tip_deflections", "update_panel_frames"]

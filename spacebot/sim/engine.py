@@ -74,6 +74,7 @@ if TYPE_CHECKING:  # the extension's classes, typed by its stub (spacebot/sim/_l
         ObserverSpec,
         PlantSpec,
         SensorSpec,
+        TipSpec,
         TrialSpec,
     )
     from spacebot.sim.config import ControllerConfig
@@ -280,6 +281,7 @@ def loop_spec(s: TrialSetup) -> TrialSpec:
         estimator=estimator_spec(s.estimator, s.measured),
         observer=observer_spec(s),
         sensors=sensor_spec(s),
+        tip=tip_spec(s),
         xdot_des_next=_floats(s.xdot_des_next).reshape(s.n_rows, len(s.controller.task_rows)),
         x_des_next=_floats(s.x_des_next).reshape(s.n_rows, 3),
         moving=_ints(s.moving),
@@ -377,6 +379,28 @@ def sensor_spec(s: TrialSetup) -> SensorSpec:
         mocap_position=_channel(core, mocap.position, s.mocap.noise[:, :3], empty),
         mocap_attitude=_channel(core, mocap.attitude, s.mocap.noise[:, 3:], empty),
         mocap_source=_ints(s.mocap.source),
+    )
+
+
+def tip_spec(s: TrialSetup) -> TipSpec:
+    """The tip deflection the compiled loop logs, as a ``TipSpec``: the trial log's
+    :class:`~spacebot.sim.log.TipGeometry` with the frames it reads (the chain's tip frame; each panel's root
+    and tip frames) copied joint and placement."""
+    core = load_core()
+    tip, model = s.log.tip, s.robot.model
+    frames = (
+        [tip.chain_tip_frame]
+        if tip.kind == "chain"
+        else [f for p in tip.panels for f in (p.root_frame_id, p.tip_frame_id)]
+    )
+    placements = [model.frames[f].placement for f in frames]
+    return core.TipSpec(
+        kind=enum_of(core.TipKind, tip.kind),
+        lengths_m=_floats(tip.lengths_m),
+        chain_root=int(tip.chain_root),
+        frame_parent=[int(model.frames[f].parentJoint) for f in frames],
+        frame_placement=_floats([[*M.rotation.ravel(), *M.translation] for M in placements]).reshape(len(frames), 12),
+        normal_index=[int(p.normal_index) for p in tip.panels],
     )
 
 

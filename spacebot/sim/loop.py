@@ -20,7 +20,8 @@ The same loop runs the 3-D servicers of :mod:`spacebot.model.registry` (``config
   the other joints of a chain (only what is measured is used); ``"observer"`` runs
   :class:`spacebot.observer.ModalObserver` on every joint from the same readings;
 - ``tip_deflection`` is each panel tip's displacement along the panel normal, N × n_panels
-  (:func:`spacebot.model.orbit.panel_tip_deflections`); the paper's stays l_f sin φ_f.
+  (:func:`spacebot.model.panels.panel_tip_deflections`); the paper's stays l_f sin φ_f. Both engines log it
+  at each control instant from that instant's kinematics (:class:`spacebot.sim.log.TipGeometry`).
 
 The compiled engine runs all of these (any task rows, the per-panel F/T readings, eq. 19 or the
 observer: :mod:`spacebot.sim.engine`); ``engine=None`` picks it wherever the extension is built, and the
@@ -73,6 +74,7 @@ def control_instant(s: TrialSetup, k: int, memory: LoopMemory, data: pin.Data) -
     # the truth at t_k: the end point, the base's attitude and rate, the moment on each F/T sensor
     momentum = pin.computeCentroidalMomentum(model, data, q, v).vector  # with the kinematics of (q, v)
     x_e = pin.updateFramePlacement(model, data, fid).translation
+    tip = s.log.tip.row(robot, data, q)  # l_f sin φ_f, or the chain's or the panels' tips (TipGeometry)
     xdot_e = pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED).linear
     attitude = pin.rpy.matrixToRpy(data.oMi[1].rotation)
     omega_world = pin.getVelocity(model, data, 1, pin.LOCAL_WORLD_ALIGNED).angular  # the gyroscope's rate
@@ -115,6 +117,7 @@ def control_instant(s: TrialSetup, k: int, memory: LoopMemory, data: pin.Data) -
     log["q"][k], log["v"][k], log["x_e"][k], log["xdot_e"][k] = q, v, x_e, xdot_e
     log["phi_f_est"][k], log["phidot_f_est"][k], log["tau_ft"][k] = phi_f_est, phidot_f_est, read.tau_ft
     log["base_attitude"][k], log["qdot_m_cmd"][k], log["momentum"][k] = attitude, cmd, momentum
+    log["tip_deflection"][k] = tip
     return cmd
 
 

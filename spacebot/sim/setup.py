@@ -58,9 +58,9 @@ before anything is allocated. Rows: ``config.n_steps + 1``; columns: the widths 
 (:func:`spacebot.sim.log.engine_widths`). The log is held twice at the end (buffers and the trial), and the
 sensor noise table beside it."""
 LOG_COLUMNS_BOUND = 1000
-"""More log columns than the robots here have (the paper's 45, the servicers' 70-74): a sweep loads a robot
-to check a trial against the cap only when the trial has more rows than ``MAX_LOG_VALUES / LOG_COLUMNS_BOUND``
-(a robot with more columns is still checked when its trial starts)."""
+"""More log columns than the robots here have (the paper's 46, the servicers' 64-92 with their beam plants): a
+sweep loads a robot to check a trial against the cap only when the trial has more rows than
+``MAX_LOG_VALUES / LOG_COLUMNS_BOUND`` (a robot with more columns is still checked when its trial starts)."""
 
 
 def log_columns(robot: SpaceRobot) -> int:

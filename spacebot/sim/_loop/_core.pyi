@@ -21,7 +21,7 @@ PHASES: list = ...
 
 LOG_FIELDS: list = ...
 
-def log_widths(nq: int, nv: int, n_arm: int, n_app: int, n_ft: int) -> list[tuple[str, int]]:
+def log_widths(nq: int, nv: int, n_arm: int, n_app: int, n_ft: int, n_tip: int) -> list[tuple[str, int]]:
     """(name, width) of each logged array, in order."""
 
 class JointType(enum.Enum):
@@ -97,6 +97,15 @@ class EstimatorKind(enum.Enum):
     eq19 = 0
 
     observer = 1
+
+class TipKind(enum.Enum):
+    """spacebot.sim.log.TipKind: what the logged tip deflection is."""
+
+    joint_sine = 0
+
+    chain = 1
+
+    panels = 2
 
 class ModelSpec:
     """A robot's Pinocchio model, joint by joint."""
@@ -914,6 +923,66 @@ class ObserverSpec:
     @qc.setter
     def qc(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], /) -> None: ...
 
+class TipSpec:
+    """spacebot.sim.log.TipGeometry: the tip deflection logged."""
+
+    def __init__(self, **kwargs) -> None:
+        """
+        Every field by keyword (see FIELDS); a missing, unknown or mistyped one is a TypeError.
+        """
+
+    FIELDS: list = ...
+
+    @property
+    def kind(self) -> TipKind:
+        """
+        l_f sin phi_f per appendage joint, a chain's tip normal to its strip, or each panel's tip
+        """
+
+    @kind.setter
+    def kind(self, arg: TipKind, /) -> None: ...
+
+    @property
+    def lengths_m(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')]:
+        """
+        joint_sine: l_f of each appendage joint [m] (spacebot.sim.log.tip_lengths)
+        """
+
+    @lengths_m.setter
+    def lengths_m(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(None,), order='C')], /) -> None: ...
+
+    @property
+    def chain_root(self) -> int:
+        """chain: the chain's root joint"""
+
+    @chain_root.setter
+    def chain_root(self, arg: int, /) -> None: ...
+
+    @property
+    def frame_parent(self) -> list[int]:
+        """
+        the joint of each frame read: the chain's tip; each panel's root frame then its tip's
+        """
+
+    @frame_parent.setter
+    def frame_parent(self, arg: Sequence[int], /) -> None: ...
+
+    @property
+    def frame_placement(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]:
+        """
+        n_frames x 12: those frames in their joints, rotation row by row then translation
+        """
+
+    @frame_placement.setter
+    def frame_placement(self, arg: Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')], /) -> None: ...
+
+    @property
+    def normal_index(self) -> list[int]:
+        """panels: the axis of each panel's root frame along the panel's normal"""
+
+    @normal_index.setter
+    def normal_index(self, arg: Sequence[int], /) -> None: ...
+
 class TrialSpec:
     """The whole trial, as spacebot.sim.engine.loop_spec builds it."""
 
@@ -988,6 +1057,13 @@ class TrialSpec:
 
     @sensors.setter
     def sensors(self, arg: SensorSpec, /) -> None: ...
+
+    @property
+    def tip(self) -> TipSpec:
+        """the tip deflection logged"""
+
+    @tip.setter
+    def tip(self, arg: TipSpec, /) -> None: ...
 
     @property
     def xdot_des_next(self) -> Annotated[NDArray[numpy.float64], dict(shape=(None, None), order='F')]:

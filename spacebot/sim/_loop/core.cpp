@@ -355,12 +355,12 @@ NB_MODULE(_core, m)
   m.attr("LOG_FIELDS") = nb::cast(names);
   m.def(
     "log_widths",
-    [](Index nq, Index nv, Index n_arm, Index n_app, Index n_ft)
+    [](Index nq, Index nv, Index n_arm, Index n_app, Index n_ft, Index n_tip)
     {
-      std::vector<std::pair<std::string, Index>> out = log_fields(LogDims{nq, nv, n_arm, n_app, n_ft});
+      std::vector<std::pair<std::string, Index>> out = log_fields(LogDims{nq, nv, n_arm, n_app, n_ft, n_tip});
       return out;
     },
-    "nq"_a, "nv"_a, "n_arm"_a, "n_app"_a, "n_ft"_a, "(name, width) of each logged array, in order.");
+    "nq"_a, "nv"_a, "n_arm"_a, "n_app"_a, "n_ft"_a, "n_tip"_a, "(name, width) of each logged array, in order.");
 
   nb::register_exception_translator(
     [](const std::exception_ptr & p, void *)
@@ -383,6 +383,7 @@ NB_MODULE(_core, m)
   bind_enum<Feedback>(m);
   bind_enum<RateReference>(m);
   bind_enum<EstimatorKind>(m);
+  bind_enum<TipKind>(m);
   SPACEBOT_BIND_SPEC(m, ModelSpec, SPACEBOT_MODEL_SPEC, "A robot's Pinocchio model, joint by joint.")
   SPACEBOT_BIND_SPEC(m, ServoSpec, SPACEBOT_SERVO_SPEC, "spacebot.sim.config.ServoConfig.")
   SPACEBOT_BIND_SPEC(m, PlantSpec, SPACEBOT_PLANT_SPEC, "spacebot.sim.plant.Plant's robot and servo.")
@@ -392,6 +393,7 @@ NB_MODULE(_core, m)
   SPACEBOT_BIND_SPEC(m, ChannelSpec, SPACEBOT_CHANNEL_SPEC, "One sensor channel and its drawn noise.")
   SPACEBOT_BIND_SPEC(m, SensorSpec, SPACEBOT_SENSOR_SPEC, "spacebot.sim.sensors.SensorSuite's channels.")
   SPACEBOT_BIND_SPEC(m, ObserverSpec, SPACEBOT_OBSERVER_SPEC, "spacebot.observer.ModalObserver at the start.")
+  SPACEBOT_BIND_SPEC(m, TipSpec, SPACEBOT_TIP_SPEC, "spacebot.sim.log.TipGeometry: the tip deflection logged.")
   {
     using Self = TrialSpec;
     nb::class_<Self> cls(m, "TrialSpec", "The whole trial, as spacebot.sim.engine.loop_spec builds it.");

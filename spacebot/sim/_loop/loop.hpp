@@ -67,9 +67,10 @@ namespace spacebot
     double phase_ns[N_PHASES] = {0, 0, 0, 0};
     LogBuffers log;
 
+    Index n_tip = 0;       // the tip deflection's columns
     LogDims dims() const
     {
-      return {nq, nv, n_arm, n_app, n_ft};
+      return {nq, nv, n_arm, n_app, n_ft, n_tip};
     }
 
     /// Back to the initial state (plant, estimator, step counter); the log is overwritten on the next run.
@@ -117,9 +118,14 @@ namespace spacebot
     Estimator estimator;
     Observer observer;
     Sensors sensors;
-    Model model; // the plant's model again, for the logged kinematics
+    Model model; // the plant's model again, for the logged kinematics, with the frames the tip deflection reads
     Data data;
     pinocchio::FrameIndex fid;
+    TipKind tip_kind = TipKind::joint_sine;
+    Vec tip_lengths;                             // l_f per appendage joint (joint_sine)
+    Index chain_root = 0;                        // the chain's root joint (chain)
+    std::vector<pinocchio::FrameIndex> tip_frames; // the chain's tip; each panel's root frame then its tip's
+    Indices normal_index;                        // per panel: its root frame's axis along the normal
     Indices arm_q, arm_v, app_q, app_v, measured, feedback_joints;
     Mat K, D, true_feedback;
     Mat xdot_des, x_des, base_pose; // base_pose: the true base position and rpy at each t_k (the motion capture's)
@@ -136,8 +142,8 @@ namespace spacebot
     : plant(spec.plant, plant_model.first, spec.control_period_s)
     , controller(spec.control, spec.control_period_s)
     , estimator(spec.estimator)
-    , model(plant_model.first)
-    , data(plant_model.first)
+    , model(with_frames(plant_model.first, spec.tip))
+    , data(model)
     , fid(plant_model.second)
     {
       nq = model.nq;
@@ -198,7 +204,80 @@ namespace spacebot
       prev_cmd = Vec::Zero(n_arm);
       prev_rate = Vec::Zero(n_arm);
       arm_accel = Vec::Zero(n_arm);
+      set_tip(spec.tip);
       reset();
+    }
+
+    /// The plant's model with the frames the tip deflection reads (add_frames, named tip_frame0, ...).
+    static Model with_frames(Model m, const TipSpec & tip)
+    {
+      add_frames(m, tip.frame_parent, tip.frame_placement, "tip");
+      return m;
+    }
+
+    /// TipGeometry of the spec: its kind, its lengths or frames, and the columns it logs.
+    void set_tip(const TipSpec & tip)
+    {
+      tip_kind = tip.kind;
+      const Index n_frames = Index(tip.frame_parent.size());
+      for (Index i = 0; i < n_frames; ++i)
+        tip_frames.push_back(model.getFrameId("tip_frame" + std::to_string(i)));
+      switch (tip_kind)
+      {
+      case TipKind::joint_sine:
+        expect_size("tip.lengths_m", tip.lengths_m.size(), n_app);
+        tip_lengths = tip.lengths_m;
+        n_tip = n_app;
+        break;
+      case TipKind::chain:
+        expect_size("tip.frame_parent", n_frames, 1);
+        if (tip.chain_root < 1 || tip.chain_root >= long(model.njoints))
+          throw SpecError("tip.chain_root: no joint " + std::to_string(tip.chain_root));
+        chain_root = Index(tip.chain_root);
+        n_tip = 1;
+        break;
+      case TipKind::panels:
+        n_tip = Index(tip.normal_index.size());
+        expect_size("tip.frame_parent", n_frames, 2 * n_tip);
+        normal_index = indices("tip.normal_index", tip.normal_index, 3);
+        break;
+      default:
+        throw SpecError("tip.kind: no kind " + std::to_string(int(tip_kind)));
+      }
+    }
+
+    /// TipGeometry.row: the tip deflection at the plant's q, from the kinematics of step() (data's joint
+    /// placements), into row: l_f sin φ_f; the chain tip's displacement along the undeformed strip's normal
+    /// (log.chain_tip_deflection); each panel tip's displacement along its normal (panels.panel_tip_deflections).
+    void tip_deflection(double * row)
+    {
+      switch (tip_kind)
+      {
+      case TipKind::joint_sine:
+        for (Index i = 0; i < n_app; ++i)
+          row[i] = tip_lengths[i] * std::sin(phi_f[i]);
+        break;
+      case TipKind::chain:
+      {
+        pinocchio::updateFramePlacement(model, data, tip_frames[0]);
+        const size_t root = size_t(chain_root);
+        const pinocchio::SE3 undeformed = data.oMi[model.parents[root]] * model.jointPlacements[root];
+        const Eigen::Vector3d d = data.oMf[tip_frames[0]].translation() - undeformed.translation();
+        const auto & R = undeformed.rotation();
+        row[0] = R(0, 1) * d[0] + R(1, 1) * d[1] + R(2, 1) * d[2]; // numpy's dot of three: left to right
+        break;
+      }
+      case TipKind::panels:
+        for (Index p = 0; p < n_tip; ++p)
+        {
+          const auto root = tip_frames[size_t(2 * p)], tip = tip_frames[size_t(2 * p + 1)];
+          pinocchio::updateFramePlacement(model, data, root);
+          pinocchio::updateFramePlacement(model, data, tip);
+          const pinocchio::SE3 relative = data.oMf[root].inverse() * data.oMf[tip];
+          row[p] = relative.translation()[normal_index[size_t(p)]];
+        }
+        break;
+      }
     }
 
     using Clock = std::chrono::steady_clock;
@@ -290,6 +369,7 @@ namespace spacebot
       Eigen::Map<Vec>(log.tau_ft + k * n_ft, n_ft) = tau_read;
       Eigen::Map<Eigen::Vector3d>(log.base_attitude + k * 3) = attitude;
       Eigen::Map<Eigen::Matrix<double, 6, 1>>(log.momentum + k * 6) = hg.toVector();
+      tip_deflection(log.tip_deflection + k * n_tip);
       lap(t0, PHASE_SENSE);
 
       controller.dynamics(attitude_read, phi_m_read, phidot_m_read, feedback);

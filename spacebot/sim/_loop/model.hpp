@@ -147,6 +147,26 @@ namespace spacebot
     return {model, fid};
   }
 
+  /// Operational frames added to the model, one per row of (parents, placements: 12 numbers, rotation row by row
+  /// then translation), named field_frame0, field_frame1, ...; their ids. The joints' inertias are left as they
+  /// are (addFrame would add the frames' zero inertia, which rounds the lever).
+  inline std::vector<pinocchio::FrameIndex>
+  add_frames(Model & model, const Ints & parents, const Mat & placements, const std::string & field)
+  {
+    expect_shape(field + ".frame_placement", placements, Index(parents.size()), 12);
+    std::vector<pinocchio::FrameIndex> ids;
+    for (size_t i = 0; i < parents.size(); ++i)
+    {
+      if (parents[i] < 0 || parents[i] >= long(model.njoints))
+        throw SpecError(field + ".frame_parent: no joint " + std::to_string(parents[i]));
+      ids.push_back(model.addFrame(Model::Frame(
+        field + "_frame" + std::to_string(i), pinocchio::JointIndex(parents[i]), 0,
+        placement_row(placements, Index(i)), pinocchio::OP_FRAME),
+        false));
+    }
+    return ids;
+  }
+
   inline double clip(double x, double lo, double hi)
   {
     // np.clip: NaN passes through

@@ -267,6 +267,19 @@ namespace spacebot
   X(Vec, qc, "the diagonal of the continuous noise intensity Qc, n_app + n_ft")
   SPACEBOT_SPEC_STRUCT(ObserverSpec, SPACEBOT_OBSERVER_SPEC)
 
+#define SPACEBOT_TIP_KINDS(X) X(joint_sine, "joint_sine") X(chain, "chain") X(panels, "panels")
+  SPACEBOT_ENUM(TipKind, SPACEBOT_TIP_KINDS, "spacebot.sim.log.TipKind: what the logged tip deflection is.")
+
+  /// spacebot.sim.log.TipGeometry: what the loop logs as the tip deflection, read from the plant's kinematics.
+#define SPACEBOT_TIP_SPEC(X)                                                                                         \
+  X(TipKind, kind, "l_f sin phi_f per appendage joint, a chain's tip normal to its strip, or each panel's tip")      \
+  X(Vec, lengths_m, "joint_sine: l_f of each appendage joint [m] (spacebot.sim.log.tip_lengths)")                    \
+  X(long, chain_root, "chain: the chain's root joint")                                                               \
+  X(Ints, frame_parent, "the joint of each frame read: the chain's tip; each panel's root frame then its tip's")     \
+  X(Mat, frame_placement, "n_frames x 12: those frames in their joints, rotation row by row then translation")       \
+  X(Ints, normal_index, "panels: the axis of each panel's root frame along the panel's normal")
+  SPACEBOT_SPEC_STRUCT(TipSpec, SPACEBOT_TIP_SPEC)
+
   /// The whole trial: what spacebot.sim.engine.loop_spec builds and the Loop runs.
 #define SPACEBOT_TRIAL_SPEC(X)                                                                                       \
   X(long, n_rows, "control instants logged, n_steps + 1")                                                            \
@@ -278,18 +291,19 @@ namespace spacebot
   X(EstimatorSpec, estimator, "the eq. (19) estimator")                                                              \
   X(ObserverSpec, observer, "the model-based observer (empty matrices when it does not run)")                        \
   X(SensorSpec, sensors, "the sensors and their noise")                                                              \
+  X(TipSpec, tip, "the tip deflection logged")                                                                       \
   X(Mat, xdot_des_next, "n_rows x task rows: the desired end-point velocity at t_k + dt [m/s, rad/s]")             \
   X(Mat, x_des_next, "n_rows x 3: the desired end-point position at t_k + dt, world axes [m]")                       \
   X(Ints, moving, "n_rows: 1 where t_k + dt is inside the move (t_k + dt < t_f), else 0 (setup.TrialSetup.moving)")
   SPACEBOT_SPEC_STRUCT(TrialSpec, SPACEBOT_TRIAL_SPEC)
 
   // ---------------------------------------------------------------------------------------------
-  // The logged arrays (spacebot.sim.log.ENGINE_FIELDS): name and width, in n_q, n_v, n_arm, n_app, n_ft
+  // The logged arrays (spacebot.sim.log.ENGINE_FIELDS): name and width, in n_q, n_v, n_arm, n_app, n_ft, n_tip
 
   /// Log dimensions of a trial.
   struct LogDims
   {
-    Index nq = 0, nv = 0, n_arm = 0, n_app = 0, n_ft = 0;
+    Index nq = 0, nv = 0, n_arm = 0, n_app = 0, n_ft = 0, n_tip = 0;
   };
 
 #define SPACEBOT_LOG_FIELDS(X)                                                                                       \
@@ -303,7 +317,8 @@ namespace spacebot
   X(base_attitude, 3)                                                                                                \
   X(qdot_m_cmd, d.n_arm)                                                                                             \
   X(tau_m, d.n_arm)                                                                                                  \
-  X(momentum, 6)
+  X(momentum, 6)                                                                                                     \
+  X(tip_deflection, d.n_tip)
 
   /// Row-major views of the log arrays (one row per control instant), owned by the caller.
   struct LogBuffers
