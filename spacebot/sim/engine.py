@@ -216,7 +216,7 @@ def _floats(values: Any) -> np.ndarray:
 
 
 def _ints(values: Any) -> list[int]:
-    return [int(i) for i in np.asarray(values).ravel()]
+    return np.asarray(values).ravel().astype(np.int64).tolist()  # one call, not one int() per row
 
 
 def model_spec(robot: SpaceRobot) -> ModelSpec:

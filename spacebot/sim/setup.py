@@ -20,6 +20,7 @@ from spacebot.model.appendage import modal_damping
 from spacebot.model.registry import beam_robot, get_robot
 from spacebot.model.robot import SpaceRobot
 from spacebot.observer import ModalObserver, ObserverParams
+from spacebot.sim._blas import one_blas_thread
 from spacebot.sim.config import RootJoint, TrialConfig, robot_config
 from spacebot.sim.log import TrialLog, engine_widths
 from spacebot.sim.meta import EngineName, TrialMeta
@@ -286,11 +287,14 @@ def task_robot(config: TrialConfig, model: SpaceRobot) -> SpaceRobot:
     return model.with_task_rows(rows)
 
 
+@one_blas_thread()
 def prepare_trial(config: TrialConfig, robot: SpaceRobot | None = None, engine: EngineName = "python") -> TrialSetup:
     """Build the loop's parts and input tables for ``config`` (``robot`` saves re-parsing the URDF).
 
     ``robot`` (or the config's) is the controller's model; the plant simulates it too, or with
-    ``plant.appendage = "beam"`` the beam chain that the model's single virtual joint stands for.
+    ``plant.appendage = "beam"`` the beam chain that the model's single virtual joint stands for. The small
+    matrices of the setup are computed on one BLAS thread (:func:`~spacebot.sim._blas.one_blas_thread`), so that
+    no BLAS worker is left spinning beside the loop that follows.
     """
     model = task_robot(config, robot or robot_for(config))
     robot = plant_robot(config, model)
