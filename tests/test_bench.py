@@ -29,18 +29,20 @@ def _check_document(doc: dict, printed: str | None = None) -> None:
     us, runs = doc["us_per_step"], doc["us_per_step_all"]
     assert us["cpp"] is None and doc["cpp_error"] is None and "cpp" not in runs  # --no-cpp
     assert doc["repeats"] == 1 and doc["cores"] == os.cpu_count()
-    for engine in ("compiled", "compiled_1", "python"):
+    for engine in ("compiled", "compiled_1", "compiled_run_trial", "python"):
         assert math.isfinite(us[engine]) and us[engine] > 0, engine
         assert len(runs[engine]) == doc["repeats"] and us[engine] == pytest.approx(statistics.median(runs[engine]))
     dt_us = doc["trial"]["control_period_s"] * 1e6
     assert doc["trial"]["n_steps"] == round(doc["trial"]["duration_s"] / doc["trial"]["control_period_s"])
-    for engine in ("compiled", "python"):  # real time × = the control period over the µs per step
+    for engine in ("compiled", "python", "compiled_run_trial"):  # real time × = the control period over the µs per step
         assert doc["realtime_factor"][engine] == pytest.approx(dt_us / us[engine])
-    assert doc["realtime_factor"]["cpp"] is None and doc["realtime_factor"]["compiled_run_trial"] > 0
+    assert doc["realtime_factor"]["cpp"] is None
     ratios = doc["ratios"]
-    assert ratios["compiled/cpp"] is None and ratios["python/cpp"] is None
-    per_round = [p / c for p, c in zip(runs["python"], runs["compiled"], strict=True)]
-    assert ratios["python/compiled"] == pytest.approx(statistics.median(per_round))
+    assert ratios["compiled/cpp"] is None and ratios["python/cpp"] is None and ratios["compiled_run_trial/cpp"] is None
+    for ratio, engine in (("python/compiled", "python"), ("compiled_run_trial/compiled", "compiled_run_trial")):
+        per_round = [p / c for p, c in zip(runs[engine], runs["compiled"], strict=True)]
+        assert ratios[ratio] == pytest.approx(statistics.median(per_round)), ratio
+    assert list(doc["run_trial_ms"]) == ["setup", "loop", "trial"] and min(doc["run_trial_ms"].values()) > 0
     assert set(doc["phases_us_per_step"]) == {"compiled", "python"}
     for engine, phases in doc["phases_us_per_step"].items():
         assert list(phases) == list(PHASES), engine
@@ -59,6 +61,9 @@ def _check_document(doc: dict, printed: str | None = None) -> None:
         assert f"| {us['python']:.1f} |" in rows["Python engine (the reference)"]
         assert f"| {dt_us / us['python']:.0f} |" in rows["Python engine (the reference)"]
         assert "[?] Python reference vs the standalone C++ loop: python/cpp <= 15" in printed
+        assert f"| {us['compiled_run_trial']:.1f} |" in rows["run_trial(engine='compiled') end to end"]
+        speed = 100 / ratios["compiled_run_trial/compiled"]
+        assert f"end to end runs at {speed:.0f} % of the loop's speed" in printed
         for row in doc["scaling"]:
             assert f"| {row['python'] / row['compiled']:.1f} |" in rows[row["robot"]]
 

@@ -5,17 +5,21 @@ simultaneous-control experiment as ``spacebot compare`` runs it by default, :fun
 of the paper robot: the beam plant, the velocity-loop servo, the lab sensors; 10 s at 500 Hz by default):
 
 - ``compiled``: the C++ loop called from Python, 100 steps per call (``compiled_1``: 1 step per call);
+- ``compiled_run_trial``: :func:`spacebot.sim.run.run_trial` on the compiled engine end to end, setup
+  (models, noise table, log buffers) and the :class:`~spacebot.sim.trial.Trial` it returns included;
 - ``python``: the readable reference loop of :mod:`spacebot.sim.loop`;
 - ``cpp``: a standalone C++ executable of the same loop (``spacebot/sim/_loop/bench_main.cpp`` around
   the same ``loop.hpp``), built here with CMake into a build folder against the same headers, fed
   the same trial (models, gains, noise table) through a spec file.
 
 Each figure is the median over repeats of a whole trial's wall time divided by its control steps
-(setup excluded: the models, the noise table and the log buffers are made before the clock starts).
+(setup excluded, except for ``compiled_run_trial``: the models, the noise table and the log buffers are
+made before the clock starts).
 The repeats are rounds in which every engine runs once, the standalone loop just before and just
 after the others; the ratios to the C++ loop are the medians of each round's ratio, so that a
 shared machine's drifting speed (which moves all engines alike within a second or two) cancels.
-It also reports the real-time factor, the phase breakdown (sense, dynamics, control law, plant)
+It also reports the real-time factor (of the loop and of ``run_trial`` end to end, and their ratio), where
+the end-to-end time goes (:func:`run_trial_parts`), the phase breakdown (sense, dynamics, control law, plant)
 of the C++ loop and of the Python loop, and the cost for robots whose appendage is a chain of
 1, 2 and 4 virtual joints (:func:`spacebot.model.urdf.chain_robot`).
 """
@@ -102,6 +106,35 @@ def time_compiled(config: TrialConfig, robot: SpaceRobot, repeats: int, steps_pe
         if loop.diverged_at >= 0:
             raise SpacebotError(f"the benchmark trial diverged at step {loop.diverged_at}")
     return out
+
+
+def time_run_trial(config: TrialConfig, robot: SpaceRobot, repeats: int) -> list[float]:
+    """µs per control step of ``run_trial(engine="compiled")`` end to end: the setup, the loop and the returned trial."""
+    from spacebot.sim.run import run_trial
+
+    out = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        run_trial(config, engine="compiled", robot=robot)
+        out.append((time.perf_counter() - start) * 1e6 / config.n_steps)
+    return out
+
+
+def run_trial_parts(config: TrialConfig, robot: SpaceRobot) -> dict[str, float]:
+    """Where one ``run_trial(engine="compiled")`` spends its time [ms], the steps it takes timed one by one: ``setup``
+    (:func:`~spacebot.sim.setup.prepare_trial`), ``loop`` (:func:`~spacebot.sim.engine.run_compiled`: the spec, the
+    C++ loop) and ``trial`` (the :class:`~spacebot.sim.trial.Trial` made from the log)."""
+    from spacebot.sim.engine import run_compiled
+    from spacebot.sim.setup import prepare_trial
+
+    times = [time.perf_counter()]
+    s = prepare_trial(config, robot, "compiled")
+    times.append(time.perf_counter())
+    run_compiled(s, None, None)
+    times.append(time.perf_counter())
+    s.trial()
+    times.append(time.perf_counter())
+    return {name: (b - a) * 1e3 for name, a, b in zip(("setup", "loop", "trial"), times, times[1:], strict=False)}
 
 
 def compiled_phases(config: TrialConfig, robot: SpaceRobot) -> dict[str, float]:
@@ -292,6 +325,7 @@ def run_bench(options: BenchOptions = BenchOptions(), log: Callable[[str], None]
             log(f"standalone C++ loop unavailable: {exc}")
     compiled_100: list[float] = []
     compiled_1: list[float] = []
+    run_trial_runs: list[float] = []
     python: list[float] = []
     cpp_runs: list[float] = []
     cpp: dict[str, Any] | None = None
@@ -307,6 +341,7 @@ def run_bench(options: BenchOptions = BenchOptions(), log: Callable[[str], None]
             before = _median(run_standalone(exe, spec, inner)["us_per_step"]) if exe and spec else math.nan
             compiled_100.append(_median(time_compiled(config, robot, inner, 100)))
             compiled_1.append(_median(time_compiled(config, robot, inner, 1)))
+            run_trial_runs.append(_median(time_run_trial(config, robot, inner)))
             python += time_python(config, robot, 1)
             if exe and spec:
                 after = _median(run_standalone(exe, spec, inner)["us_per_step"])
@@ -320,19 +355,18 @@ def run_bench(options: BenchOptions = BenchOptions(), log: Callable[[str], None]
                 "source_hash": profiled["source_hash"],
             }
     us_compiled, us_compiled_1, us_python = _median(compiled_100), _median(compiled_1), _median(python)
+    us_run_trial = _median(run_trial_runs)
     us_cpp = _median(cpp["us_per_step"]) if cpp else None
     us: dict[str, float | None] = {
         "compiled": us_compiled,
         "compiled_1": us_compiled_1,
+        "compiled_run_trial": us_run_trial,
         "python": us_python,
         "cpp": us_cpp,
     }
     dt_us = config.control_period_s * 1e6
-    start = time.perf_counter()
-    from spacebot.sim.run import run_trial
-
-    run_trial(config, engine="compiled", robot=robot)
-    end_to_end = time.perf_counter() - start
+    parts = [run_trial_parts(config, robot) for _ in range(max(1, min(reps, 5)))]
+    end_to_end_ms = {name: _median([p[name] for p in parts]) for name in parts[0]}
     phases = {"compiled": compiled_phases(config, robot), "python": python_phases(config, robot)}
     if cpp:
         phases["cpp"] = cpp["phases"]
@@ -341,8 +375,10 @@ def run_bench(options: BenchOptions = BenchOptions(), log: Callable[[str], None]
     ratios: dict[str, float | None] = {  # the median over rounds of each round's ratio (see above)
         "compiled/cpp": _round_ratio(compiled_100, cpp_runs),
         "compiled_1/cpp": _round_ratio(compiled_1, cpp_runs),
+        "compiled_run_trial/cpp": _round_ratio(run_trial_runs, cpp_runs),
         "python/cpp": _round_ratio(python, cpp_runs),
         "python/compiled": _round_ratio(python, compiled_100),
+        "compiled_run_trial/compiled": _round_ratio(run_trial_runs, compiled_100),
     }
     return {
         "trial": {
@@ -356,15 +392,21 @@ def run_bench(options: BenchOptions = BenchOptions(), log: Callable[[str], None]
         },
         "repeats": reps,
         "us_per_step": us,
-        "us_per_step_all": {"compiled": compiled_100, "compiled_1": compiled_1, "python": python}
+        "us_per_step_all": {
+            "compiled": compiled_100,
+            "compiled_1": compiled_1,
+            "compiled_run_trial": run_trial_runs,
+            "python": python,
+        }
         | ({"cpp": cpp["us_per_step"]} if cpp else {}),
         "ratios": ratios,
         "realtime_factor": {
             "compiled": dt_us / us_compiled,
             "python": dt_us / us_python,
             "cpp": dt_us / us_cpp if us_cpp else None,
-            "compiled_run_trial": config.duration_s / end_to_end,
+            "compiled_run_trial": dt_us / us_run_trial,
         },
+        "run_trial_ms": end_to_end_ms,
         "phases_us_per_step": phases,
         "scaling": scaling,
         "cpp_error": cpp_error,
@@ -440,6 +482,7 @@ def format_report(doc: dict[str, Any]) -> str:
         ("standalone C++ executable (same loop.hpp)", cpp, 1.0 if cpp else None),
         ("compiled engine from Python, 100 steps per call", us["compiled"], ratio["compiled/cpp"]),
         ("compiled engine from Python, 1 step per call", us["compiled_1"], ratio["compiled_1/cpp"]),
+        ("run_trial(engine='compiled') end to end", us["compiled_run_trial"], ratio["compiled_run_trial/cpp"]),
         ("Python engine (the reference)", us["python"], ratio["python/cpp"]),
     ]
     for label, value, times_cpp in rows:
@@ -449,8 +492,16 @@ def format_report(doc: dict[str, Any]) -> str:
         lines.append(f"| {label} | {value:.1f} | {x(times_cpp)} | {dt_us / value:.0f} |")
     lines += ["", "(× the C++ loop: the median over rounds of each round's ratio; a round times the standalone "
               "loop just before and after the others)"]  # fmt: skip
-    rt = doc["realtime_factor"]["compiled_run_trial"]
-    lines += ["", f"run_trial(engine='compiled') end to end (setup included): {rt:.0f}x real time", ""]
+    rt, loop_rt = doc["realtime_factor"]["compiled_run_trial"], doc["realtime_factor"]["compiled"]
+    per_step = ratio["compiled_run_trial/compiled"]
+    parts = ", ".join(f"{name} {ms:.1f} ms" for name, ms in doc["run_trial_ms"].items())
+    lines += [
+        "",
+        f"run_trial(engine='compiled') end to end: {rt:.0f}x real time, the loop alone {loop_rt:.0f}x: end to end "
+        f"runs at {100 / per_step:.0f} % of the loop's speed (the median over rounds of each round's ratio)",
+        f"one run_trial: {parts}",
+        "",
+    ]
     lines += ["phases, µs per control step:", "", "| engine | " + " | ".join(PHASES) + " |", "|---" * 5 + "|"]
     for engine, phases in doc["phases_us_per_step"].items():
         lines.append(f"| {engine} | " + " | ".join(f"{phases[p]:.1f}" for p in PHASES) + " |")
