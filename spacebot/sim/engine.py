@@ -40,6 +40,7 @@ state (a live viewer only needs its display rate).
 
 from __future__ import annotations
 
+import contextlib
 import enum
 import hashlib
 import importlib
@@ -48,7 +49,7 @@ import re
 from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
-from typing import TYPE_CHECKING, Any, TypeVar, cast
+from typing import Any, TypeVar, cast
 
 import numpy as np
 
@@ -57,13 +58,17 @@ from spacebot.dynamics import GAMMA_GRADIENT_STEP
 from spacebot.errors import SpacebotError
 from spacebot.estimator import AppendageEstimator
 from spacebot.model.robot import SpaceRobot
+from spacebot.sim.config import ControllerConfig
 from spacebot.sim.log import ENGINE_FIELDS
 from spacebot.sim.meta import EngineName
 from spacebot.sim.sensors import CHANNELS, ChannelNoise, noise_columns
 from spacebot.sim.setup import DIVERGENCE_RATE, TrialSetup
 from spacebot.sim.trial import ARRAY_FIELDS, Trial
 
-if TYPE_CHECKING:  # the extension's classes, typed by its stub (spacebot/sim/_loop/_core.pyi)
+# The extension's classes, typed by its stub (spacebot/sim/_loop/_core.pyi), for the spec builders' annotations.
+# A real import, as every import here is; without a build the annotations (strings) need nothing at run time,
+# and load_core() says how to build it.
+with contextlib.suppress(ImportError):
     from spacebot.sim._loop._core import (
         ChannelSpec,
         ControlSpec,
@@ -77,7 +82,6 @@ if TYPE_CHECKING:  # the extension's classes, typed by its stub (spacebot/sim/_l
         TipSpec,
         TrialSpec,
     )
-    from spacebot.sim.config import ControllerConfig
 
 ENGINES: tuple[EngineName, ...] = ("compiled", "python")
 """The loop engines: the compiled C++ loop and the readable Python reference."""
