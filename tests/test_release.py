@@ -14,13 +14,13 @@ from spacebot import _provenance, _version
 from spacebot.apps.cli import main
 from spacebot.examples import EXAMPLES
 from spacebot.sim.config import TrialConfig
+from tests.conftest import ROOT
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:
     import tomli as tomllib
 
-ROOT = Path(__file__).resolve().parent.parent
 PAPER_TITLE = (
     "Simultaneous Control for End-Point Motion and Vibration Suppression of a Space Robot Based on Simple Dynamic Model"
 )
@@ -46,8 +46,11 @@ def test_the_metadata_names_the_licence_the_authors_and_the_project_urls() -> No
     project = _pyproject()["project"]
     assert project["license"] == "BSD-2-Clause" and project["license-files"] == ["LICENSE"]
     assert project["authors"] == [{"name": "the spacebot developers"}]
-    assert {"Homepage", "Source", "Issues", "Documentation"} <= set(project["urls"])
-    assert all(url.startswith("https://") for url in project["urls"].values())
+    urls = project["urls"]
+    assert {"Homepage", "Source", "Documentation", "Changelog"} <= set(urls) and len(urls) == 5  # and the tracker
+    assert all(
+        url.startswith(("https://github.com/spacebot-dev/", "https://spacebot-dev.github.io/")) for url in urls.values()
+    )
     classifiers = set(project["classifiers"])
     assert {
         "Development Status :: 3 - Alpha",
@@ -153,13 +156,13 @@ def test_the_source_hash_changes_with_any_source_file(tmp_path: Path) -> None:
         finally:
             edit.write_bytes(old)
 
-    assert changed(tree / "control.py", b"\n") != before
+    assert changed(tree / "control" / "laws.py", b"\n") != before
     assert changed(tree / "sim" / "_loop" / "loop.hpp", b" ") != before
     assert changed(tree / "sim" / "_loop" / "CMakeLists.txt", b"#") != before
     assert _provenance.source_tree_hash(tree) == before
-    (tree / "control.py").rename(tree / "control2.py")
+    (tree / "control" / "laws.py").rename(tree / "control" / "laws2.py")
     assert _provenance.source_tree_hash(tree) != before  # a renamed module
-    (tree / "control2.py").rename(tree / "control.py")
+    (tree / "control" / "laws2.py").rename(tree / "control" / "laws.py")
     (tree / "new.py").write_text("")
     assert _provenance.source_tree_hash(tree) != before  # even an empty one
     (tree / "new.py").unlink()
@@ -209,6 +212,7 @@ def test_a_sweep_trial_key_holds_the_source_hash(monkeypatch: pytest.MonkeyPatch
     assert len(keys) == 2
 
 
+@pytest.mark.slow
 def test_the_core_commands_need_no_extra_and_a_sweep_says_which_to_install(tmp_path: Path) -> None:
     """Without Dask, pandas, pyarrow or Jupyter (a base install): compare, trial and report run; sweep is one line."""
     import subprocess
@@ -250,6 +254,7 @@ def test_the_shipped_examples_are_found_by_name(tmp_path: Path, capsys: pytest.C
     assert "'papr' is neither a file nor a shipped example" in err and "gains_sweep, paper" in err
 
 
+@pytest.mark.slow
 def test_what_the_commands_write_is_ignored_by_git(tmp_path: Path) -> None:
     """Run from a checkout, compare and trial write only where .gitignore keeps them out of `git status`."""
     import subprocess

@@ -19,26 +19,27 @@ written here only. Keys:
 - ``arm_drives`` (optional): each arm joint's drive (:class:`ArmDrive`: gear ratio, the rotor's inertia at the
   joint, torque and rate limits), which the velocity-loop servo then uses in place of the config's motor;
 - ``panels``: the solar panels (:class:`PanelSpec`), absent for a single appendage;
-- ``trial_defaults``: dotted trial-config keys whose default differs for this robot (gains, path);
 - any other key (``comment``, ``panel_model``, ``bus``, ...) is kept as documentation in ``notes``.
 
 Each key takes one kind of JSON value, read strictly: a number is a JSON number (not ``true``, not ``"12.5"``), a row
 index a whole number (not ``1.0``), a list a list with every entry checked, a table an object with its keys named; a
-wrong one is refused naming the key, what it takes and the value as written.
+wrong one is refused naming the key, what it takes and the value as written (the readers of
+:mod:`spacebot.model._json_values`).
 """
 
 from __future__ import annotations
 
 import json
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Generic, TypeVar
+from typing import Any
 
 from spacebot.errors import URDFError
 from spacebot.files import write_text_atomic
+from spacebot.model._json_values import _NAME, _NUMBER, _TEXT, _WHOLE, _many, _matrix, _one, _table, _unique_keys
 
 COMPANION_SUFFIX = ".spacebot.json"
 """The companion of ``<name>.urdf`` is ``<name>.spacebot.json`` in the same folder."""
@@ -174,109 +175,6 @@ def _check_each_joint_once(companion: Companion) -> None:
             owner[name] = panel.name
 
 
-# --- the companion file's typed readers: one per kind of value, each naming the key, what it takes and what it got
-
-
-_T = TypeVar("_T")
-
-
-@dataclass(frozen=True)
-class _Kind(Generic[_T]):
-    """A kind of JSON value a key takes: how it is said (one, many), which values are one, and their Python form."""
-
-    one: str
-    many: str
-    accepts: Callable[[Any], bool]
-    convert: Callable[[Any], _T]
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
-_NUMBER = _Kind[float]("a finite number", "finite numbers", _is_number, float)
-_WHOLE = _Kind[int]("a whole number", "whole numbers", lambda v: isinstance(v, int) and not isinstance(v, bool), int)
-_NAME = _Kind[str]("a name in quotes", "names in quotes", lambda v: isinstance(v, str), str)
-_TEXT = _Kind[str]("text in quotes", "texts in quotes", lambda v: isinstance(v, str), str)
-
-
-def _shown(value: Any) -> str:
-    """``value`` as the file writes it (``true``, ``null``, ``"12.5"``, ``[1, 2]``), shortened."""
-    text = json.dumps(value, ensure_ascii=False)
-    text = text if len(text) <= 60 else text[:57] + "..."
-    kind = "a list " if isinstance(value, list) else "an object " if isinstance(value, dict) else ""
-    return kind + text
-
-
-def _wrong(
-    what: str, expected: str, value: Any, position: int | None = None, kind: _Kind[Any] | None = None
-) -> URDFError:
-    """The error for ``value`` given where ``expected`` (of ``kind``) is due (``position``: its index in a list,
-    said from 1), with a hint where the fix is plain: a number in quotes, a whole number with a decimal point."""
-    where = "" if position is None else f" at position {position + 1}"
-    hint = ""
-    if kind in (_NUMBER, _WHOLE) and isinstance(value, str) and _is_number(_as_number(value)):
-        hint = "; write numbers without quotes"
-    elif kind is _WHOLE and isinstance(value, float) and value.is_integer():
-        hint = "; write whole numbers without a decimal point"
-    return URDFError(f"{what} must be {expected}, got {_shown(value)}{where}{hint}")
-
-
-def _as_number(text: str) -> float | None:
-    try:
-        return float(text)
-    except ValueError:
-        return None
-
-
-def _one(kind: _Kind[_T], what: str, value: Any, note: str = "") -> _T:
-    """``value`` as one value of ``kind`` (``note``: what it means, said after the kind)."""
-    if not kind.accepts(value):
-        raise _wrong(what, kind.one + note, value, kind=kind)
-    return kind.convert(value)
-
-
-def _many(kind: _Kind[_T], what: str, value: Any, note: str = "") -> tuple[_T, ...]:
-    """``value`` as a list of values of ``kind``, each checked; the error says the first wrong one and where."""
-    expected = f"a list of {kind.many}{note}"
-    if not isinstance(value, list):
-        raise _wrong(what, expected, value)
-    for i, item in enumerate(value):
-        if not kind.accepts(item):
-            raise _wrong(what, expected, item, i, kind)
-    return tuple(kind.convert(item) for item in value)
-
-
-def _matrix(what: str, value: Any) -> tuple[tuple[float, ...], ...]:
-    """``value`` as a matrix: a list of rows, each a list of finite numbers."""
-    expected = "a list of rows, each a list of finite numbers"
-    if not isinstance(value, list):
-        raise _wrong(what, expected, value)
-    for i, row in enumerate(value):
-        if not isinstance(row, list):
-            raise _wrong(what, expected, row, i)
-    return tuple(_many(_NUMBER, f"row {i + 1} of {what}", row) for i, row in enumerate(value))
-
-
-def _table(
-    what: str, value: Any, required: Sequence[str] = (), optional: Sequence[str] = (), *, closed: bool = True
-) -> dict[str, Any]:
-    """``value`` as a JSON object; with keys named (``required``, ``optional``), each required key must be there,
-    and no other key may be (unless ``closed`` is false: the file's top level keeps other keys as notes)."""
-    if not isinstance(value, dict):
-        raise _wrong(what, "an object ({...} of keys and values)", value)
-    missing = [key for key in required if key not in value]
-    if missing:
-        raise URDFError(f"{what} has no {missing[0]} (it needs {', '.join(required)})")
-    if closed and (required or optional):
-        unknown = [key for key in value if key not in (*required, *optional)]
-        if unknown:
-            raise URDFError(
-                f"{what} has an unknown key {unknown[0]!r}; its keys are {', '.join((*required, *optional))}"
-            )
-    return dict(value)
-
-
 def _passive_joint(name: str, value: Any) -> PassiveJoint:
     what = f"passive joint {name!r}"
     entry = _table(what, value, ("stiffness_nm_per_rad", "damping_nms_per_rad"))
@@ -319,7 +217,7 @@ _REQUIRED = ("arm_joints", "end_point_frame", "passive_joints")
 """The keys every companion file gives."""
 _OPTIONAL = (
     "description", "roots", "appendage_tip_frames", "initial_arm_angles_deg", "task_rows", "ft_joints", "panels",
-    "trial_defaults", "stiffness_matrix_nm_per_rad", "damping_matrix_nms_per_rad", "arm_drives",
+    "stiffness_matrix_nm_per_rad", "damping_matrix_nms_per_rad", "arm_drives",
 )  # fmt: skip
 """The keys a companion file may give; any other is kept as a note."""
 
@@ -340,16 +238,6 @@ def _check_coupling_matrix(what: str, rows: tuple[tuple[float, ...], ...], diago
                 )
         if not math.isclose(row[i], diagonal[i], rel_tol=1e-12, abs_tol=1e-300):
             raise URDFError(f"{what}[{i}][{i}] = {row[i]} but passive_joints gives {diagonal[i]}; they must agree")
-
-
-def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    """A JSON object's pairs as a dict, refusing a key given twice (``json`` would keep the last silently)."""
-    out: dict[str, Any] = {}
-    for key, value in pairs:
-        if key in out:
-            raise URDFError(f"{key!r} is given twice in one table; give each key (each joint) once")
-        out[key] = value
-    return out
 
 
 def read_text_file(path: Path, what: str) -> str:
@@ -383,7 +271,6 @@ class Companion:
         task_rows: the end-point rows the loop controls.
         ft_joints: appendage joints the F/T sensors read; empty means every appendage joint.
         panels: the solar panels, empty for a robot without them.
-        trial_defaults: dotted trial-config keys and values, for this robot's trials.
         stiffness_matrix, damping_matrix: K and D of eq. (5) over the passive joints where they couple the
             joints (rows of floats); empty: diagonal, from ``passive_joints``.
         arm_drives: each arm joint's drive, by joint name (all of them or none).
@@ -400,7 +287,6 @@ class Companion:
     task_rows: tuple[int, ...] = PAPER_TASK_ROWS
     ft_joints: tuple[str, ...] = ()
     panels: tuple[PanelSpec, ...] = ()
-    trial_defaults: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
     stiffness_matrix: tuple[tuple[float, ...], ...] = ()
     damping_matrix: tuple[tuple[float, ...], ...] = ()
     arm_drives: Mapping[str, ArmDrive] = field(default_factory=lambda: MappingProxyType({}))
@@ -409,7 +295,6 @@ class Companion:
     def __post_init__(self) -> None:
         object.__setattr__(self, "passive_joints", _frozen(self.passive_joints))
         object.__setattr__(self, "arm_drives", _frozen(self.arm_drives))
-        object.__setattr__(self, "trial_defaults", _frozen(self.trial_defaults))
         object.__setattr__(self, "notes", _frozen(self.notes))
         if not self.initial_arm_angles_deg:
             object.__setattr__(self, "initial_arm_angles_deg", (0.0,) * len(self.arm_joints))
@@ -479,8 +364,6 @@ class Companion:
             doc["arm_drives"] = {name: self.arm_drives[name].to_json() for name in self.arm_joints}
         if self.panels:
             doc["panels"] = {panel.name: panel.to_json() for panel in self.panels}
-        if self.trial_defaults:
-            doc["trial_defaults"] = {k: list(v) if isinstance(v, tuple) else v for k, v in self.trial_defaults.items()}
         doc.update({k: v for k, v in self.notes.items() if k not in doc})
         return json.dumps(doc, indent=2) + "\n"
 
@@ -493,6 +376,17 @@ class Companion:
                 "the file", json.loads(text, object_pairs_hook=_unique_keys), _REQUIRED, _OPTIONAL, closed=False
             )
             get = doc.get
+            if "trial_defaults" in doc:
+                keys = (
+                    ", ".join(sorted(map(str, doc["trial_defaults"])))
+                    if isinstance(doc["trial_defaults"], dict)
+                    else ""
+                )
+                raise URDFError(
+                    f"trial_defaults{f' ({keys})' if keys else ''}: a companion file describes the robot only; put "
+                    "its trial settings in a trial config file (TOML) and pass it with --config FILE, or set them "
+                    "with --set KEY=VALUE"
+                )
             return cls(
                 arm_joints=_many(_NAME, "arm_joints", doc["arm_joints"], " (joints, base to tip)"),
                 end_point_frame=_one(_NAME, "end_point_frame", doc["end_point_frame"]),
@@ -512,7 +406,6 @@ class Companion:
                 task_rows=_many(_WHOLE, "task_rows", get("task_rows", list(PAPER_TASK_ROWS)), " (row indices 0-5)"),
                 ft_joints=_many(_NAME, "ft_joints", get("ft_joints", [])),
                 panels=tuple(_panel(name, entry) for name, entry in _table("panels", get("panels", {})).items()),
-                trial_defaults=_table("trial_defaults", get("trial_defaults", {})),
                 stiffness_matrix=_matrix("stiffness_matrix_nm_per_rad", get("stiffness_matrix_nm_per_rad", [])),
                 damping_matrix=_matrix("damping_matrix_nms_per_rad", get("damping_matrix_nms_per_rad", [])),
                 arm_drives={

@@ -12,7 +12,7 @@ rows of the 6-D end-point velocity, F/T sensors on any subset of the appendage j
 those, the others fed back as zero), and :class:`spacebot.observer.ModalObserver` (started from the
 matrices Python built, Ĥ_f re-discretised every step).
 
-**The boundary.** Python sets the trial up (:func:`spacebot.sim.setup.prepare_trial`): the models, the
+**The boundary.** Python sets the trial up (:func:`spacebot.sim.build.build_trial`): the models, the
 gains, the filter coefficients, the desired end-point velocities and positions, the sensor noise table
 and the motion capture's held frames, drawn up front from the seed
 (:meth:`spacebot.sim.sensors.SensorSuite.noise_table`, :meth:`~spacebot.sim.sensors.SensorSuite.mocap_table`),
@@ -451,7 +451,7 @@ def observer_spec(s: TrialSetup) -> ObserverSpec:
     p = obs.params
     qc = np.concatenate([np.full(obs.n, p.disturbance_nm_per_sqrt_hz**2), np.full(obs.m, p.bias_walk_nm_per_sqrt_s**2)])
     if obs.coupling is None or tuple(obs.measured) != tuple(int(i) for i in s.measured):
-        raise SpacebotError("the compiled loop needs the observer of prepare_trial (from the robot, on the F/T joints)")
+        raise SpacebotError("the compiled loop needs the observer of build_trial (from the robot, on the F/T joints)")
     return core.ObserverSpec(
         F=_floats(obs.F),
         G=_floats(obs.G),
