@@ -22,6 +22,7 @@ from spacebot.errors import SpacebotError
 from spacebot.estimator import AppendageEstimator
 from spacebot.model.robot import SpaceRobot
 from spacebot.observer import ModalObserver, ObserverParams
+from spacebot.sim._blas import one_blas_thread
 from spacebot.sim.config import EstimatorConfig, TrialConfig
 from spacebot.sim.log import TrialLog
 from spacebot.sim.meta import EngineName
@@ -33,6 +34,7 @@ from spacebot.sim.shaping import ShapedProfile, tuned_shaper
 from spacebot.sim.trajectory import Profile, QuinticProfile
 
 
+@one_blas_thread()
 def build_trial(
     config: TrialConfig,
     robot: SpaceRobot | None = None,
@@ -40,6 +42,9 @@ def build_trial(
     robots: TrialRobots | None = None,
 ) -> TrialSetup:
     """The trial of ``config`` with every part and input table built, ready for either engine.
+
+    The small matrices of the setup are computed on one BLAS thread (:func:`~spacebot.sim._blas.one_blas_thread`),
+    so that no BLAS worker is left spinning beside the loop that follows.
 
     Args:
         config: the trial.

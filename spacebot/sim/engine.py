@@ -12,13 +12,16 @@ rows of the 6-D end-point velocity, F/T sensors on any subset of the appendage j
 those, the others fed back as zero), and :class:`spacebot.observer.ModalObserver` (started from the
 matrices Python built, Ĥ_f re-discretised every step).
 
-**The boundary.** Python sets the trial up (:func:`spacebot.sim.setup.prepare_trial`): the models, the
+**The boundary.** Python sets the trial up (:func:`spacebot.sim.build.build_trial`): the models, the
 gains, the filter coefficients, the desired end-point velocities and positions, the sensor noise table
 and the motion capture's held frames, drawn up front from the seed
 (:meth:`spacebot.sim.sensors.SensorSuite.noise_table`, :meth:`~spacebot.sim.sensors.SensorSuite.mocap_table`),
 so that both engines consume the very same noise. :func:`loop_spec` copies all of it into the typed structs of
 ``spacebot/sim/_loop/spec.hpp`` (``TrialSpec`` and its parts, bound with nanobind: a missing, unknown
-or mistyped field is a ``TypeError`` naming it), from public attributes only; the constants the two
+or mistyped field is a ``TypeError`` naming it), from public attributes only. The kinds (the law, the null space,
+the servo, the estimator, the feedback, the rate reference, the root and the joint types) cross as the extension's
+enums (``LawKind``, ``NullSpace``, ``ServoKind``, ...): the config keeps its strings and :func:`enum_of` converts
+them, so a kind the compiled loop does not know is refused by name here, not deep inside the loop. The constants the two
 engines share (:data:`spacebot.sim.setup.DIVERGENCE_RATE`, :data:`spacebot.control.ROW_PINV_EPS`,
 :data:`spacebot.control.CHAIN_DAMPING_FRACTION`, :data:`spacebot.control.AUTHORITY_GRADIENT_FLOOR`,
 :data:`spacebot.dynamics.GAMMA_GRADIENT_STEP`) travel in it. The C++ loop rebuilds the Pinocchio
@@ -37,6 +40,8 @@ state (a live viewer only needs its display rate).
 
 from __future__ import annotations
 
+import contextlib
+import enum
 import hashlib
 import importlib
 import math
@@ -44,7 +49,7 @@ import re
 from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
-from typing import Any, cast
+from typing import Any, TypeVar, cast
 
 import numpy as np
 
@@ -53,11 +58,30 @@ from spacebot.dynamics import GAMMA_GRADIENT_STEP
 from spacebot.errors import SpacebotError
 from spacebot.estimator import AppendageEstimator
 from spacebot.model.robot import SpaceRobot
+from spacebot.sim.config import ControllerConfig
 from spacebot.sim.log import ENGINE_FIELDS
 from spacebot.sim.meta import EngineName
 from spacebot.sim.sensors import CHANNELS, ChannelNoise, noise_columns
 from spacebot.sim.setup import DIVERGENCE_RATE, TrialSetup
 from spacebot.sim.trial import ARRAY_FIELDS, Trial
+
+# The extension's classes, typed by its stub (spacebot/sim/_loop/_core.pyi), for the spec builders' annotations.
+# A real import, as every import here is; without a build the annotations (strings) need nothing at run time,
+# and load_core() says how to build it.
+with contextlib.suppress(ImportError):
+    from spacebot.sim._loop._core import (
+        ChannelSpec,
+        ControlSpec,
+        EstimatorSpec,
+        LawSpec,
+        Loop,
+        ModelSpec,
+        ObserverSpec,
+        PlantSpec,
+        SensorSpec,
+        TipSpec,
+        TrialSpec,
+    )
 
 ENGINES: tuple[EngineName, ...] = ("compiled", "python")
 """The loop engines: the compiled C++ loop and the readable Python reference."""
@@ -76,7 +100,8 @@ COMPILED_JOINTS: frozenset[str] = frozenset(
         "JointModelRevoluteUnaligned",
     }
 )
-"""The Pinocchio joint types the compiled loop builds (``build_model`` in ``spacebot/sim/_loop/loop.hpp``)."""
+"""The Pinocchio joint types the compiled loop builds (``build_model`` in ``spacebot/sim/_loop/model.hpp``), the
+names of its enum ``JointType``."""
 
 LOOP_SOURCES = Path(__file__).resolve().parent / "_loop"
 """The C++ sources of the compiled loop and its CMake project."""
@@ -177,15 +202,28 @@ def compiled_unsupported(s: TrialSetup) -> str | None:
     return None
 
 
+E = TypeVar("E", bound=enum.Enum)
+
+
+def enum_of(kinds: type[E], value: str) -> E:
+    """The value of the compiled loop's enum ``kinds`` that a config string names (``"velocity-loop"``:
+    ``velocity_loop``); the config keeps its strings, the boundary takes enums (``spacebot/sim/_loop/spec.hpp``)."""
+    try:
+        return kinds[value.replace("-", "_")]
+    except KeyError:
+        known = ", ".join(kinds.__members__)
+        raise SpacebotError(f"the compiled loop has no {kinds.__name__} {value!r}; it knows {known}") from None
+
+
 def _floats(values: Any) -> np.ndarray:
     return np.ascontiguousarray(np.asarray(values, dtype=np.float64))
 
 
 def _ints(values: Any) -> list[int]:
-    return [int(i) for i in np.asarray(values).ravel()]
+    return np.asarray(values).ravel().astype(np.int64).tolist()  # one call, not one int() per row
 
 
-def model_spec(robot: SpaceRobot) -> Any:
+def model_spec(robot: SpaceRobot) -> ModelSpec:
     """The robot's Pinocchio model as a ``ModelSpec``: joint types, parents, placements, axes, inertias, end-point frame.
 
     Placements are 12 numbers (rotation row by row, translation); inertias 13 (mass, lever,
@@ -202,7 +240,7 @@ def model_spec(robot: SpaceRobot) -> Any:
                 f"the compiled engine cannot model joint {model.names[i]!r} of type {name}; it builds "
                 f"{', '.join(sorted(COMPILED_JOINTS))} (use engine='python')"
             )
-        types.append(name)
+        types.append(enum_of(core.JointType, name))
         parents.append(int(model.parents[i]))
         M = model.jointPlacements[i]
         placements.append([*M.rotation.ravel(), *M.translation])
@@ -223,7 +261,7 @@ def model_spec(robot: SpaceRobot) -> Any:
     )
 
 
-def _channel(core: ModuleType, noise: ChannelNoise, drawn: np.ndarray, increments: np.ndarray) -> Any:
+def _channel(core: ModuleType, noise: ChannelNoise, drawn: np.ndarray, increments: np.ndarray) -> ChannelSpec:
     return core.ChannelSpec(
         offset=float(noise.offset),
         quantum=float(noise.quantum),
@@ -234,24 +272,27 @@ def _channel(core: ModuleType, noise: ChannelNoise, drawn: np.ndarray, increment
     )
 
 
-def loop_spec(s: TrialSetup) -> Any:
+def loop_spec(s: TrialSetup) -> TrialSpec:
     """Everything the compiled loop needs for trial ``s``, as a ``TrialSpec`` (see the module docstring)."""
-    return load_core().TrialSpec(
+    core = load_core()
+    return core.TrialSpec(
         n_rows=int(s.n_rows),
         control_period_s=float(s.config.control_period_s),
         divergence_rate=float(DIVERGENCE_RATE),
         plant=plant_spec(s),
         control=control_spec(s),
+        estimator_kind=enum_of(core.EstimatorKind, s.config.estimator.kind),
         estimator=estimator_spec(s.estimator, s.measured),
         observer=observer_spec(s),
         sensors=sensor_spec(s),
+        tip=tip_spec(s),
         xdot_des_next=_floats(s.xdot_des_next).reshape(s.n_rows, len(s.controller.task_rows)),
         x_des_next=_floats(s.x_des_next).reshape(s.n_rows, 3),
         moving=_ints(s.moving),
     )
 
 
-def plant_spec(s: TrialSetup) -> Any:
+def plant_spec(s: TrialSetup) -> PlantSpec:
     """The plant of trial ``s`` (its robot, initial state and servo) as a ``PlantSpec``.
 
     The model is the plant's own (with the velocity-loop servo, the copy whose arm joints carry the
@@ -278,11 +319,10 @@ def plant_spec(s: TrialSetup) -> Any:
         flow_half_step=_floats(plant.flow.half_step),
         flow_gain=_floats(plant.flow.gain),
         servo=core.ServoSpec(
-            lag=servo.model == "lag",
+            kind=enum_of(core.ServoKind, servo.model),
             time_constant_s=float(servo.time_constant_s),
             rate_limit_radps=_floats(plant.rate_limit_radps),
             torque_limit_nm=_floats(plant.torque_limit_nm),
-            velocity_loop=plant.velocity_loop,
             k_p=_floats(gains[0]),
             k_i=_floats(gains[1]),
         ),
@@ -291,28 +331,29 @@ def plant_spec(s: TrialSetup) -> Any:
     )
 
 
-def control_spec(s: TrialSetup) -> Any:
+def control_spec(s: TrialSetup) -> ControlSpec:
     """The controller of trial ``s`` (its own model, task rows and law) as a ``ControlSpec``."""
     model_robot, cfg = s.controller.model_robot, s.config.controller
-    return load_core().ControlSpec(
+    core = load_core()
+    return core.ControlSpec(
         model=model_spec(model_robot),
         q0=_floats(model_robot.initial_configuration()),
         arm_q=_ints(model_robot.arm_q),
         arm_v=_ints(model_robot.arm_v),
         app_v=_ints(model_robot.app_v),
-        planar=model_robot.root == "planar",
+        root=enum_of(core.RootJoint, model_robot.root),
         n_base=int(model_robot.n_base),
         task_rows=_ints(s.controller.task_rows),
-        feedback_true=cfg.feedback == "true",
+        feedback=enum_of(core.Feedback, cfg.feedback),
         feedback_joints=_ints(s.feedback_joints),
         true_feedback=_floats(s.true_feedback),
-        rate_from_command=cfg.rate_reference == "command",
+        rate_reference=enum_of(core.RateReference, cfg.rate_reference),
         law=law_spec(cfg),
         position_gain_per_s=float(cfg.position_gain_per_s),
     )
 
 
-def estimator_spec(estimator: AppendageEstimator, measured: Any) -> Any:
+def estimator_spec(estimator: AppendageEstimator, measured: Any) -> EstimatorSpec:
     """An :class:`~spacebot.estimator.AppendageEstimator` over the F/T-read joints ``measured`` as an ``EstimatorSpec``."""
     return load_core().EstimatorSpec(
         measured=_ints(measured),
@@ -324,7 +365,7 @@ def estimator_spec(estimator: AppendageEstimator, measured: Any) -> Any:
     )
 
 
-def sensor_spec(s: TrialSetup) -> Any:
+def sensor_spec(s: TrialSetup) -> SensorSpec:
     """The sensors of trial ``s``, each channel with its columns of the noise table (white noise and the
     walk's increments), the encoder rate's difference window and the motion capture's held frames, as a
     ``SensorSpec``."""
@@ -345,10 +386,34 @@ def sensor_spec(s: TrialSetup) -> Any:
     )
 
 
-def law_spec(cfg: Any) -> Any:
+def tip_spec(s: TrialSetup) -> TipSpec:
+    """The tip deflection the compiled loop logs, as a ``TipSpec``: the trial log's
+    :class:`~spacebot.sim.log.TipGeometry` with the frames it reads (the chain's tip frame; each panel's root
+    and tip frames) copied joint and placement."""
+    core = load_core()
+    tip, model = s.log.tip, s.robot.model
+    frames = (
+        [tip.chain_tip_frame]
+        if tip.kind == "chain"
+        else [f for p in tip.panels for f in (p.root_frame_id, p.tip_frame_id)]
+    )
+    placements = [model.frames[f].placement for f in frames]
+    return core.TipSpec(
+        kind=enum_of(core.TipKind, tip.kind),
+        lengths_m=_floats(tip.lengths_m),
+        chain_root=int(tip.chain_root),
+        frame_parent=[int(model.frames[f].parentJoint) for f in frames],
+        frame_placement=_floats([[*M.rotation.ravel(), *M.translation] for M in placements]).reshape(len(frames), 12),
+        normal_index=[int(p.normal_index) for p in tip.panels],
+    )
+
+
+def law_spec(cfg: ControllerConfig) -> LawSpec:
     """The law of a :class:`spacebot.sim.config.ControllerConfig`, with the constants of :mod:`spacebot.control`."""
-    return load_core().LawSpec(
-        kind="rigid" if cfg.kind == "shaped" else str(cfg.kind),  # shaped: eq. (25), the shaping in the ẋ_e^d table
+    core = load_core()
+    law = "rigid" if cfg.kind == "shaped" else cfg.kind  # shaped: eq. (25), the shaping in the ẋ_e^d table
+    return core.LawSpec(
+        kind=enum_of(core.LawKind, law),
         D_c=float(cfg.D_c),
         D_q=float(cfg.D_q),
         singular_value_threshold=float(cfg.singular_value_threshold),
@@ -356,7 +421,7 @@ def law_spec(cfg: Any) -> Any:
         relaxation=bool(cfg.relaxation),
         relaxation_gamma=float(cfg.relaxation_gamma),
         max_command_radps=float(cfg.max_command_radps),
-        authority=cfg.null_space == "authority",
+        null_space=enum_of(core.NullSpace, cfg.null_space),
         authority_gain_radps2=float(cfg.authority_gain_radps2),
         authority_gamma=float(cfg.authority_gamma),
         authority_gradient_floor=float(AUTHORITY_GRADIENT_FLOOR),
@@ -373,22 +438,21 @@ def law_spec(cfg: Any) -> Any:
     )
 
 
-def observer_spec(s: TrialSetup) -> Any:
+def observer_spec(s: TrialSetup) -> ObserverSpec:
     """The observer's matrices at the start of the trial (its discretisation, prior, initial Ĥ_fm), if it runs."""
     core = load_core()
     obs = s.observer
     if obs is None:
         empty = np.zeros((0, 0))
         return core.ObserverSpec(
-            on=False, F=empty, G=empty, Q=empty, H=empty, R=empty, P0=empty, coupling=empty,
+            F=empty, G=empty, Q=empty, H=empty, R=empty, P0=empty, coupling=empty,
             stiffness_nm_per_rad=np.zeros(0), damping_nms_per_rad=np.zeros(0), qc=np.zeros(0),
         )  # fmt: skip
     p = obs.params
     qc = np.concatenate([np.full(obs.n, p.disturbance_nm_per_sqrt_hz**2), np.full(obs.m, p.bias_walk_nm_per_sqrt_s**2)])
     if obs.coupling is None or tuple(obs.measured) != tuple(int(i) for i in s.measured):
-        raise SpacebotError("the compiled loop needs the observer of prepare_trial (from the robot, on the F/T joints)")
+        raise SpacebotError("the compiled loop needs the observer of build_trial (from the robot, on the F/T joints)")
     return core.ObserverSpec(
-        on=True,
         F=_floats(obs.F),
         G=_floats(obs.G),
         Q=_floats(obs.Q),
@@ -410,7 +474,7 @@ class CompiledLoop:
     """
 
     def __init__(self, s: TrialSetup) -> None:
-        self._loop = load_core().Loop(loop_spec(s))
+        self._loop: Loop = load_core().Loop(loop_spec(s))
         self._loop.bind(**{name: s.log.arrays[name] for name in ENGINE_FIELDS})
 
     def run(self, k_stop: int) -> int:

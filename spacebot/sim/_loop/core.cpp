@@ -1,4 +1,4 @@
-// spacebot.sim._loop._core: the compiled loop (loop.hpp) as a Python extension, bound with nanobind.
+// spacebot.sim._loop._core: the compiled loop (loop.hpp and its parts) as a Python extension, bound with nanobind.
 //
 // The spec structs of spec.hpp are bound field by field from their one field list (def_rw), each with
 // a keyword constructor that refuses a missing, unknown or mistyped field by name. spacebot.sim.engine
@@ -17,6 +17,7 @@
 #include <nanobind/stl/vector.h>
 
 #include "loop.hpp"
+#include "spec_text.hpp"
 
 #ifndef SPACEBOT_SOURCE_HASH
   #error "SPACEBOT_SOURCE_HASH (the hash of the sources, spacebot.sim.engine.source_hash) is set by CMakeLists.txt"
@@ -80,6 +81,16 @@ namespace
     T value;
     T::visit(value, [&](const char * field, auto &) { fields.emplace_back(field); });
     cls.attr("FIELDS") = nb::cast(fields);
+  }
+
+  /// The Python enum of a kind of spec.hpp, its values by their names (EnumInfo).
+  template<class E>
+  void bind_enum(nb::module_ & m)
+  {
+    using Info = spacebot::EnumInfo<E>;
+    nb::enum_<E> cls(m, Info::type, Info::doc);
+    for (int i = 0; i < Info::count; ++i)
+      cls.value(Info::names[i], E(i));
   }
 
 #define SPACEBOT_DEF_RW(type, name, doc) cls.def_rw(#name, &Self::name, doc);
@@ -344,12 +355,12 @@ NB_MODULE(_core, m)
   m.attr("LOG_FIELDS") = nb::cast(names);
   m.def(
     "log_widths",
-    [](Index nq, Index nv, Index n_arm, Index n_app, Index n_ft)
+    [](Index nq, Index nv, Index n_arm, Index n_app, Index n_ft, Index n_tip)
     {
-      std::vector<std::pair<std::string, Index>> out = log_fields(LogDims{nq, nv, n_arm, n_app, n_ft});
+      std::vector<std::pair<std::string, Index>> out = log_fields(LogDims{nq, nv, n_arm, n_app, n_ft, n_tip});
       return out;
     },
-    "nq"_a, "nv"_a, "n_arm"_a, "n_app"_a, "n_ft"_a, "(name, width) of each logged array, in order.");
+    "nq"_a, "nv"_a, "n_arm"_a, "n_app"_a, "n_ft"_a, "n_tip"_a, "(name, width) of each logged array, in order.");
 
   nb::register_exception_translator(
     [](const std::exception_ptr & p, void *)
@@ -364,6 +375,15 @@ NB_MODULE(_core, m)
       }
     });
 
+  bind_enum<JointType>(m);
+  bind_enum<RootJoint>(m);
+  bind_enum<ServoKind>(m);
+  bind_enum<LawKind>(m);
+  bind_enum<NullSpace>(m);
+  bind_enum<Feedback>(m);
+  bind_enum<RateReference>(m);
+  bind_enum<EstimatorKind>(m);
+  bind_enum<TipKind>(m);
   SPACEBOT_BIND_SPEC(m, ModelSpec, SPACEBOT_MODEL_SPEC, "A robot's Pinocchio model, joint by joint.")
   SPACEBOT_BIND_SPEC(m, ServoSpec, SPACEBOT_SERVO_SPEC, "spacebot.sim.config.ServoConfig.")
   SPACEBOT_BIND_SPEC(m, PlantSpec, SPACEBOT_PLANT_SPEC, "spacebot.sim.plant.Plant's robot and servo.")
@@ -373,6 +393,7 @@ NB_MODULE(_core, m)
   SPACEBOT_BIND_SPEC(m, ChannelSpec, SPACEBOT_CHANNEL_SPEC, "One sensor channel and its drawn noise.")
   SPACEBOT_BIND_SPEC(m, SensorSpec, SPACEBOT_SENSOR_SPEC, "spacebot.sim.sensors.SensorSuite's channels.")
   SPACEBOT_BIND_SPEC(m, ObserverSpec, SPACEBOT_OBSERVER_SPEC, "spacebot.observer.ModalObserver at the start.")
+  SPACEBOT_BIND_SPEC(m, TipSpec, SPACEBOT_TIP_SPEC, "spacebot.sim.log.TipGeometry: the tip deflection logged.")
   {
     using Self = TrialSpec;
     nb::class_<Self> cls(m, "TrialSpec", "The whole trial, as spacebot.sim.engine.loop_spec builds it.");
