@@ -4,7 +4,7 @@ A sweep keys each trial by its config, its robot's files, spacebot's version and
 (:func:`spacebot.analysis.sweep.trial_hash`), so that after any change to the code (a Python module, the
 compiled loop's C++ or its CMake file) a rerun runs the trials again instead of reporting the old rows.
 The version alone would not do: between two builds it stays the same while the sources change.
-:func:`spacebot.sim.engine.source_hash` is the narrower stamp of the compiled loop's sources that the
+:func:`spacebot.sim.extension.source_hash` is the narrower stamp of the compiled loop's sources that the
 extension carries.
 """
 

@@ -44,7 +44,7 @@ ENGINE_FIELDS: Mapping[str, str | int] = MappingProxyType(
 """The arrays both engines write, one row per control instant, and each one's width: a number, or the
 dimension it equals (nq, nv of the plant; n_arm, n_app joints; n_ft F/T readings; n_tip the columns of the
 tip deflection, :attr:`TipGeometry.width`). The compiled loop's
-twin is ``SPACEBOT_LOG_FIELDS`` in ``spacebot/sim/_loop/spec.hpp``; tests/test_compiled_components.py
+twin is ``SPACEBOT_LOG_FIELDS`` in ``spacebot/sim/_loop/spec.hpp``; tests/sim/test_compiled_components.py
 holds the two equal."""
 
 

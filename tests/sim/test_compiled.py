@@ -11,7 +11,7 @@ import pytest
 
 import spacebot
 from spacebot.errors import SpacebotError
-from spacebot.sim import engine
+from spacebot.sim import engine, extension
 from spacebot.sim.build import build_trial
 from spacebot.sim.config import TrialConfig, with_overrides
 from spacebot.sim.engine import CompiledLoop, run_compiled
@@ -247,8 +247,8 @@ def test_unbuilt_extension(monkeypatch: pytest.MonkeyPatch, robots: dict[str, sp
     def missing(name: str) -> None:
         raise ImportError(f"No module named {name!r}")
 
-    monkeypatch.setattr(engine, "_core", None)
-    monkeypatch.setattr(engine.importlib, "import_module", missing)
+    monkeypatch.setattr(extension, "_core", None)
+    monkeypatch.setattr(extension.importlib, "import_module", missing)
     assert not engine.compiled_available()
     assert run_trial(_config(duration_s=0.1), robot=robots["free-flyer"]).meta.engine == "python"
     with pytest.raises(SpacebotError, match=r"not built .*pip install -e \."):

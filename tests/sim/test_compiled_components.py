@@ -24,7 +24,7 @@ from spacebot.dynamics import coupled_dynamics, null_space_authority, null_space
 from spacebot.errors import SpacebotError
 from spacebot.estimator import AppendageEstimator
 from spacebot.model.registry import get_robot
-from spacebot.sim import engine
+from spacebot.sim import engine, extension
 from spacebot.sim.build import build_trial
 from spacebot.sim.config import (
     ControllerKind,
@@ -559,8 +559,8 @@ def test_source_hash_follows_the_sources(tmp_path: Path) -> None:
 
 def test_a_stale_build_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
     """Sources changed since the build: load_core refuses it with the command that fixes it, and so does a trial."""
-    monkeypatch.setattr(engine, "_core", None)
-    monkeypatch.setattr(engine, "source_hash", lambda folder=engine.LOOP_SOURCES: "0" * 64)
+    monkeypatch.setattr(extension, "_core", None)
+    monkeypatch.setattr(extension, "source_hash", lambda folder=extension.LOOP_SOURCES: "0" * 64)
     with pytest.raises(engine.StaleBuildError, match=r"rebuild it with `pip install -e \.` from the repository root"):
         engine.load_core()
     with pytest.raises(engine.StaleBuildError):

@@ -21,7 +21,7 @@ option(SPACEBOT_BUILD_BENCH "Build the standalone benchmark executable spacebot_
 option(SPACEBOT_NATIVE "Compile for this machine's CPU (-march=native); the default is portable" OFF)
 
 # The build stamp: a hash of the sources this build uses (every .hpp and .cpp here and this file),
-# compiled into both targets. spacebot.sim.engine.source_hash computes the same from the package's
+# compiled into both targets. spacebot.sim.extension.source_hash computes the same from the package's
 # files and refuses an extension built from other sources (a stale build) with the command that fixes it.
 file(GLOB SPACEBOT_LOOP_SOURCES LIST_DIRECTORIES false CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.hpp"
      "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt")

@@ -3,7 +3,7 @@
 // The spec structs of spec.hpp are bound field by field from their one field list (def_rw), each with
 // a keyword constructor that refuses a missing, unknown or mistyped field by name. spacebot.sim.engine
 // builds a TrialSpec, binds the log arrays and calls Loop.run() in chunks. The submodule `twins` holds
-// each C++ class that has a Python twin, for tests/test_compiled_components.py.
+// each C++ class that has a Python twin, for tests/sim/test_compiled_components.py.
 #include <optional>
 #include <tuple>
 
@@ -20,7 +20,7 @@
 #include "spec_text.hpp"
 
 #ifndef SPACEBOT_SOURCE_HASH
-  #error "SPACEBOT_SOURCE_HASH (the hash of the sources, spacebot.sim.engine.source_hash) is set by CMakeLists.txt"
+  #error "SPACEBOT_SOURCE_HASH (the hash of the sources, spacebot.sim.extension.source_hash) is set by CMakeLists.txt"
 #endif
 
 namespace nb = nanobind;
@@ -156,7 +156,7 @@ namespace
   void bind_twins(nb::module_ & m)
   {
     using namespace spacebot;
-    m.doc() = "The C++ classes that have a Python twin, each usable alone (tests/test_compiled_components.py).";
+    m.doc() = "The C++ classes that have a Python twin, each usable alone (tests/sim/test_compiled_components.py).";
 
     nb::class_<Plant>(m, "Plant", "spacebot.sim.plant.Plant")
       .def(nb::init<const PlantSpec &, double>(), "spec"_a, "control_period_s"_a)

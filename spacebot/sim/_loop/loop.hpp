@@ -7,8 +7,8 @@
 // hidden visibility.
 //
 // Every class and function mirrors a Python function of the reference engine, named in its comment;
-// the Python code is the readable reference. tests/test_compiled*.py hold whole trials of the two
-// to 1e-9 and tests/test_compiled_components.py each function with its twin.
+// the Python code is the readable reference. tests/sim/test_compiled*.py hold whole trials of the two
+// to 1e-9 and tests/sim/test_compiled_components.py each function with its twin.
 //
 // Inputs come as a TrialSpec (spec.hpp): typed structs built by spacebot.sim.engine.loop_spec() (the
 // models' joints, inertias and frames, the gains and the constants of spacebot.control, the filter
