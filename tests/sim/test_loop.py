@@ -95,7 +95,7 @@ def test_eq15_damping_ratio(robot: spacebot.SpaceRobot) -> None:
         initial_appendage_rad=0.05,
         duration_s=8.0,
     )
-    tr = run_trial(config, robot=robot)
+    tr = run_trial(config, robot=robot, engine="python")  # physics on the reference; the compiled one is held to it
     H_f = coupled_dynamics(robot, tr.q[0], np.zeros(robot.model.nv)).H_hat_f[0, 0]
     predicted = (D_c + robot.damping[0]) / (2 * np.sqrt(robot.stiffness[0] * H_f))
     measured = damping_ratio_log_decrement(tr.t, tr.phi_f[:, 0])
@@ -149,7 +149,9 @@ def test_servo_lag_degrades_damping(robot: spacebot.SpaceRobot) -> None:
     zetas = {}
     for servo in ("ideal", "lag"):
         tr = run_trial(
-            _config(**base, **{"servo.model": servo}, initial_appendage_rad=0.05, duration_s=6.0), robot=robot
+            _config(**base, **{"servo.model": servo}, initial_appendage_rad=0.05, duration_s=6.0),
+            robot=robot,
+            engine="python",
         )
         zetas[servo] = damping_ratio_log_decrement(tr.t, tr.phi_f[:, 0])
     assert zetas["lag"] < 0.8 * zetas["ideal"]
@@ -157,9 +159,11 @@ def test_servo_lag_degrades_damping(robot: spacebot.SpaceRobot) -> None:
 
 def test_model_error_changes_only_the_controller(robot: spacebot.SpaceRobot) -> None:
     """A ±20 % model error leaves the plant's physics alone (momentum, the same initial state)."""
-    exact = run_trial(_config(duration_s=2.0), robot=robot)
+    exact = run_trial(_config(duration_s=2.0), robot=robot, engine="python")
     off = run_trial(
-        _config(duration_s=2.0, **{"model_error.stiffness": 0.2, "model_error.base_inertia": -0.2}), robot=robot
+        _config(duration_s=2.0, **{"model_error.stiffness": 0.2, "model_error.base_inertia": -0.2}),
+        robot=robot,
+        engine="python",
     )
     np.testing.assert_allclose(off.phi_f_est[:, 0], off.tau_ft[:, 0] / (1.2 * 0.556))  # eq. (19) with 1.2 K_f
     assert not np.allclose(off.qdot_m_cmd, exact.qdot_m_cmd)
