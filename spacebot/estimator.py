@@ -14,10 +14,13 @@ the F/T sensor biases φ_f but not φ̇_f, which is why the paper feeds back φ�
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import ClassVar, Literal
 
 import numpy as np
 from scipy import signal
 
+from spacebot.config_fields import Validated, num
 from spacebot.errors import ParameterError, StateError
 
 ORDERS = (1, 2)
@@ -151,3 +154,35 @@ def low_pass_step(b: np.ndarray, a: np.ndarray, z: np.ndarray, x: np.ndarray) ->
     y = b[0] * x + z[0]
     z[:-1] = b[1:] * x - a[1:] * y + z[1:]
     return y
+
+
+EstimatorKind = Literal["eq19", "observer"]
+"""The appendage state estimator of a trial: eq. (19) or the model-based observer."""
+
+
+@dataclass(frozen=True)
+class EstimatorConfig(Validated):
+    """The appendage state estimator: eq. (19) or the model-based observer (:mod:`spacebot.observer`)."""
+
+    SECTION: ClassVar[str] = "estimator"
+
+    kind: EstimatorKind = "eq19"
+    """``eq19``: φ_f = τ_ft / K_f and a filtered derivative, for the joints the F/T sensors read (every
+    joint of the paper's appendage; the root joint of each panel chain, the others fed back as zero);
+    ``observer``: a Kalman filter on all appendage joints from the same readings, with the F/T offset
+    as a bias state."""
+    cutoff_hz: float = num(
+        5.0,
+        0.0,
+        lo_open=True,
+        doc="low-pass cutoff of the φ̇_f differentiator [Hz], below the Nyquist frequency 1 / (2 control_period_s)",
+    )
+    observer_disturbance_nm_per_sqrt_hz: float = num(
+        2e-3,
+        0.0,
+        doc="the observer's √q_w, white generalized torque covering model error [N m/√Hz] "
+        "(ObserverParams.disturbance_nm_per_sqrt_hz): larger trusts the F/T more and the model less",
+    )
+    """2e-3 in the closed loop of the paper's robot: below 1e-3 a 20 % lighter appendage model makes
+    the loop oscillate, above 5e-3 the lab F/T noise passes (φ̇_f error above eq. 19's)."""
+    order: int = num(2, 1, 2, doc="order of the low-pass filter (1 or 2)")

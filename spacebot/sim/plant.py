@@ -30,7 +30,7 @@ import pinocchio as pin
 import scipy.linalg
 
 from spacebot.model.robot import SpaceRobot, index_slice
-from spacebot.sim.config import PlantConfig, ServoConfig
+from spacebot.sim.plant_config import PlantConfig, ServoConfig
 
 
 class StepResult(NamedTuple):

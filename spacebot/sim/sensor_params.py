@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar, Literal
 
+from spacebot.config_fields import Validated, num
 from spacebot.errors import ParameterError
 
 
@@ -260,3 +262,19 @@ def preset(name: str) -> SensorParams:
         raise ParameterError(
             f"unknown sensor preset {name!r}; choose one of {', '.join(sorted(SENSOR_PRESETS))}"
         ) from None
+
+
+SensorPreset = Literal["ideal", "lab", "servicer"]
+"""The names of :data:`spacebot.sim.sensors.SENSOR_PRESETS` (a test holds the two equal)."""
+SEED_MAX = 2**63 - 1
+"""The largest sensor seed: a 64-bit signed integer, what TOML and the sweep store hold."""
+
+
+@dataclass(frozen=True)
+class SensorConfig(Validated):
+    """Which sensor preset (see :mod:`spacebot.sim.sensors`) and the seed of its noise."""
+
+    SECTION: ClassVar[str] = "sensors"
+
+    preset: SensorPreset = "ideal"
+    seed: int = num(0, 0, SEED_MAX, doc="seed of the sensor noise generator (a 64-bit signed integer ≥ 0)")

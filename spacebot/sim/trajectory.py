@@ -6,11 +6,13 @@ quintic of :mod:`spacebot.sim.shaping` another.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import Protocol
+from typing import ClassVar, Protocol
 
 import numpy as np
 
+from spacebot.config_fields import Validated, num
 from spacebot.errors import ParameterError
 
 
@@ -98,3 +100,27 @@ class QuinticProfile:
     def velocity(self, t: np.ndarray | float) -> np.ndarray:
         """Desired end-point velocity (eq. 22): shape (3,) or (N, 3)."""
         return np.multiply.outer(self.speed(t), np.asarray(self.direction))
+
+
+@dataclass(frozen=True)
+class TrajectoryConfig(Validated):
+    """The desired end-point motion of eq. (22)-(24)."""
+
+    SECTION: ClassVar[str] = "trajectory"
+
+    distance_m: float = num(0.2, -1.0, 1.0, doc="x_f [m]")
+    duration_s: float = num(3.0, 0.0, lo_open=True, doc="t_f [s]")
+    direction: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    """The unit vector u of the motion in world coordinates (the paper: +x): 3 finite numbers, not all
+    zero, scaled to unit length when the config is built (a vector within 1e-12 of unit length is kept)."""
+
+    def _check(self) -> None:
+        u = self.direction
+        scale = max(abs(c) for c in u)
+        if scale == 0.0:
+            raise ParameterError(f"trajectory.direction = {list(u)!r} is the zero vector; give the direction of motion")
+        norm = math.hypot(*u)
+        if abs(norm - 1.0) > 1e-12:
+            w = [c / scale for c in u]  # scaled first: no overflow or underflow in the norm
+            n = math.hypot(*w)
+            object.__setattr__(self, "direction", tuple(c / n for c in w))

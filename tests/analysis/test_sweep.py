@@ -318,6 +318,7 @@ def test_same_metrics_with_one_worker_as_with_two(two_worker_run: tuple[pd.DataF
     pd.testing.assert_frame_equal(_metrics(one), _metrics(two_worker_run[0]))
 
 
+@pytest.mark.slow
 def test_resume_after_an_interrupted_run(client: Any, tmp_path: Path) -> None:
     finished: list[dict[str, Any]] = []
 

@@ -176,6 +176,7 @@ def _momentum_drift_and_scale(n_joints: int, substeps: int) -> tuple[np.ndarray,
     return np.abs(tr.momentum - tr.momentum[0]).max(axis=0), scale
 
 
+@pytest.mark.slow
 def test_beam_plant_conserves_momentum() -> None:
     """Zero gravity, no external wrench: the centroidal momentum of the free-floating beam plant stays at its
     initial value. Two joints (modes at 0.68 and 12 Hz, both RK4's): to 1e-10 of the momentum its bodies carry.

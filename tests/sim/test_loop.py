@@ -137,6 +137,7 @@ def test_divergence_names_the_step(robot: spacebot.SpaceRobot) -> None:
     assert np.all(np.isfinite(partial.q[:-1]))
 
 
+@pytest.mark.slow
 def test_servo_lag_degrades_damping(robot: spacebot.SpaceRobot) -> None:
     """With a lag servo only part of eq. (17)'s acceleration is realised when it is built on the measured rate
     (the paper's literal form): less damping. (Built on the command it survives: tests/sim/test_servo.py.)"""
