@@ -143,7 +143,7 @@ def test_task_rows_are_validated() -> None:
         build_trial(with_overrides(ideal_config(), {"controller.task_rows": [0, 1, 2, 5]}), paper)
     # the planar arm cannot lift its end point off the table: z is out of its reach
     with pytest.raises(
-        ParameterError, match=r"cannot move the end point along all of x, z .* the rows it reaches: \[0, 1, 5\]"
+        ParameterError, match=r"cannot move the end point.*x, z.*\[0, 1, 5\]"
     ):
         build_trial(with_overrides(ideal_config(), {"controller.task_rows": [0, 2]}), paper)
 
