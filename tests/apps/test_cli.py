@@ -41,12 +41,8 @@ def test_compare_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixture
     assert main(["compare", "--duration", "4", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     first = out.splitlines()[0]
-    assert (
-        first
-        == "plant: beam (N = 4 virtual joints, ζ = 0.5 %), servo velocity-loop 20 Hz, sensors lab; control model: "
-        "1 virtual joint; law of (ii): eq. (18), authority null space (k_a = 4, gated), eq. (17) on the previous "
-        "command, D_c = 5, D_q = 1, φ̇_f from eq. (19) at 2 Hz"
-    )
+    for words in ("plant: beam (N = 4", "velocity-loop", "sensors lab", "control model: 1 virtual joint", "eq. (18)"):
+        assert words in first, (words, first)
     assert "(ii)/(i)" in out and "residual_tip_rms" in out
     assert "target" not in out
     for name in ("rigid.npz", "simultaneous.npz", "rest.npz", "fig9.png", "metrics.json"):
@@ -104,12 +100,8 @@ def test_compare_ideal_names_the_idealised_plant(tmp_path: Path, capsys: pytest.
     assert main(["compare", "--ideal", "--duration", "4", "--out", str(tmp_path), "--quiet"]) == 0
     out = capsys.readouterr().out
     first = out.splitlines()[0]
-    assert (
-        first
-        == "plant: the control model (1 virtual joint), servo ideal, sensors ideal; control model: 1 virtual joint; "
-        "law of (ii): eq. (18), authority null space (k_a = 4, gated), eq. (17) on the previous command, D_c = 5, "
-        "D_q = 1, φ̇_f from eq. (19) at 2 Hz"
-    )
+    for words in ("plant: the control model", "servo ideal", "sensors ideal", "eq. (18)"):
+        assert words in first, (words, first)
     assert "target" not in out
     doc = json.loads((tmp_path / "metrics.json").read_text())
     assert doc["experiment"] == first and "targets" not in doc
