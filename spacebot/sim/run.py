@@ -15,6 +15,7 @@ from spacebot.sim.config import TrialConfig
 from spacebot.sim.engine import compiled_unsupported, default_engine, resolve_engine, run_compiled
 from spacebot.sim.loop import run_python
 from spacebot.sim.meta import EngineName
+from spacebot.sim.robots import TrialRobots
 from spacebot.sim.setup import Progress
 from spacebot.sim.trial import Trial, TrialInterrupted
 
@@ -24,6 +25,7 @@ def run_trial(
     *,
     engine: str | None = None,
     robot: SpaceRobot | None = None,
+    robots: TrialRobots | None = None,
     progress: Progress | None = None,
     observer: Callable[[float, np.ndarray], None] | None = None,
 ) -> Trial:
@@ -36,6 +38,8 @@ def run_trial(
             trial (:func:`spacebot.sim.engine.compiled_unsupported`), else python.
         robot: the robot ``config.robot`` names, already loaded (saves re-parsing in sweeps);
             ``config.robot`` still selects the task rows and the defaults.
+        robots: the trial's robots already built from ``config`` (:func:`spacebot.sim.robots.trial_robots`: the
+            plant's, the controller's model, the model with its error), e.g. by a caller that draws the plant too.
         progress: called as ``progress(done, total)`` every 250 steps or so.
         observer: called as ``observer(t, q)`` with the plant's state (e.g. a live viewer): after
             every step with the python engine, after every chunk of
@@ -61,7 +65,7 @@ def run_trial(
             "or with_overrides(TrialConfig(), {...})"
         )
     requested = None if engine is None else resolve_engine(engine)
-    setup = build_trial(config, robot, requested or "python")
+    setup = build_trial(config, robot, requested or "python", robots=robots)
     unsupported = compiled_unsupported(setup)
     chosen: EngineName
     if requested is None:

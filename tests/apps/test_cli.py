@@ -223,3 +223,21 @@ def test_every_command_that_takes_a_robot_takes_it_by_name_or_by_file(
         build_parser().parse_args([command, "--robot", "paper", "--urdf", urdf])
     assert exit_.value.code == 2
     assert "--urdf" in capsys.readouterr().err
+
+
+def test_compare_builds_each_trials_plant_once(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The builder makes each trial's plant once; the run, the clearance and the viewer read that one."""
+    import spacebot.sim.robots as robots
+    import spacebot.sim.setup as setup
+
+    built: list[str] = []
+    plant_robot = robots.plant_robot
+
+    def counted(config: TrialConfig, model: spacebot.SpaceRobot) -> spacebot.SpaceRobot:
+        built.append(config.controller.kind)
+        return plant_robot(config, model)
+
+    for module in (robots, setup):  # wherever a caller would take it from
+        monkeypatch.setattr(module, "plant_robot", counted)
+    assert main(["compare", "--duration", "0.3", "--quiet", "--out", str(tmp_path)]) == 0
+    assert sorted(built) == ["rigid", "simultaneous", "simultaneous"]  # (i), (ii) and the rest trial

@@ -97,6 +97,7 @@ def run_and_save(
     quiet: bool,
     *,
     robot: Any = None,
+    robots: Any = None,
     observer: Callable[[float, Any], None] | None = None,
     position: int = 0,
     engine: str | None = None,
@@ -109,7 +110,7 @@ def run_and_save(
     start = time.perf_counter()
     with progress_bar(label, quiet, position) as progress:
         try:
-            trial = run_trial(config, engine=engine, robot=robot, progress=progress, observer=observer)
+            trial = run_trial(config, engine=engine, robot=robot, robots=robots, progress=progress, observer=observer)
         except TrialInterrupted as exc:
             if exc.trial.complete:  # stopped after its last step: the finished log is saved as it would have been
                 exc.trial.save(path)
@@ -135,7 +136,8 @@ def viewer_warnings() -> Any:
 
 @contextmanager
 def live_viewer(args: argparse.Namespace, jobs: list[tuple[str, Any, Any]]) -> Iterator[Any]:
-    """A live viewer of the plants of ``jobs`` ((name, config, controller's model robot)), or None without --view.
+    """A live viewer of the plants of ``jobs`` ((name, config, the trial's robots, :class:`~spacebot.sim.robots.TrialRobots`)),
+    or None without --view.
 
     A viewer that cannot start gives one warning and None: the trials run without it. With --open, a browser
     that cannot be opened (or does not connect within BROWSER_WAIT_S) gives one line with the URL to open by
@@ -144,14 +146,13 @@ def live_viewer(args: argparse.Namespace, jobs: list[tuple[str, Any, Any]]) -> I
     if not getattr(args, "view", False):
         yield None
         return
-    from spacebot.sim.setup import plant_robot
     from spacebot.viz import live
     from spacebot.viz.live import open_live_viewer
     from spacebot.viz.model import desired_path, view_model_of_robot
 
     viewer = open_live_viewer(  # the robot drawn is the plant (the beam's chain): the trials report its q
-        [(name, view_model_of_robot(plant_robot(config, robot))) for name, config, robot in jobs],
-        paths={name: desired_path(config, robot) for name, config, robot in jobs},
+        [(name, view_model_of_robot(robots.plant)) for name, config, robots in jobs],
+        paths={name: desired_path(config, robots.model) for name, config, robots in jobs},
         speed=args.speed,
         host=args.host,
         port=args.port,
@@ -247,24 +248,28 @@ def run_all(
     args: argparse.Namespace, jobs: list[tuple[str, Any, Path, str]], robot: Any
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """Run the trials ``jobs`` ((name, config, log path, label)): one after the other with the controller's
-    model ``robot``, or, with --view, side by side in the viewer and in step. Returns ({name: trial},
-    {name: the controller's model robot})."""
+    model ``robot``, or, with --view, side by side in the viewer and in step (each on a robot of its own). Returns
+    ({name: trial}, {name: its robots}): each trial's robots (:func:`spacebot.sim.robots.trial_robots`) are built
+    once, and the viewer, the trial and the clearance read them."""
+    from spacebot.sim.robots import trial_robots
+
     if not args.view:
+        built = {name: trial_robots(config, robot) for name, config, *_ in jobs}
         trials = {
-            name: run_and_save(config, path, label, args.quiet, robot=robot, engine=args.engine)
+            name: run_and_save(config, path, label, args.quiet, robots=built[name], engine=args.engine)
             for name, config, path, label in jobs
         }
-        return trials, {name: robot for name, *_ in jobs}
+        return trials, built
     warn_about_host(args)
-    robots = {name: load_robot(config) for name, config, *_ in jobs}
-    with viewer_warnings(), live_viewer(args, [(name, config, robots[name]) for name, config, *_ in jobs]) as viewer:
+    built = {name: trial_robots(config, load_robot(config)) for name, config, *_ in jobs}
+    with viewer_warnings(), live_viewer(args, [(name, config, built[name]) for name, config, *_ in jobs]) as viewer:
         work = [
-            dict(config=config, path=path, label=label, quiet=args.quiet, robot=robots[name],
+            dict(config=config, path=path, label=label, quiet=args.quiet, robots=built[name],
                  observer=viewer.observer(name) if viewer is not None else None, position=i, engine=args.engine)
             for i, (name, config, path, label) in enumerate(jobs)
         ]  # fmt: skip
         trials = dict(zip([name for name, *_ in jobs], run_concurrently(work), strict=True))
-    return trials, robots
+    return trials, built
 
 
 def shaper_line(config: Any, robot: Any) -> str | None:

@@ -74,7 +74,6 @@ def compare(args: argparse.Namespace, kinds: tuple[str, ...], *, overlay: bool) 
         trial_label,
     )
     from spacebot.analysis.metrics import trial_metrics
-    from spacebot.sim.setup import plant_robot
 
     out = args.out or DEFAULT_OUT / "compare"
     configs = {kind: config_from(args, **{"controller.kind": kind}) for kind in kinds}
@@ -113,7 +112,7 @@ def compare(args: argparse.Namespace, kinds: tuple[str, ...], *, overlay: bool) 
             # of the rest trial only the arm's rate is read (its appendage is still: an estimator delay is undefined)
             warn_undefined(REST_LABEL, rest, metrics["rest"], only=("arm_rate_rms_after_radps",))
             claims = claim_results(metrics["rigid"], metrics["simultaneous"], metrics["rest"])
-        clearances = {kind: trial_clearance(trials[kind], plant_robot(configs[kind], robots[kind])) for kind in kinds}
+        clearances = {kind: trial_clearance(trials[kind], robots[kind].plant) for kind in kinds}
         _write_figures(out, trials, experiment, paper=paper, overlay=overlay)
         doc: dict[str, Any] = {"experiment": experiment, "laws": laws}
         for name, m in metrics.items():

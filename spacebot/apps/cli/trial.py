@@ -21,6 +21,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the trial, save DIR/<controller>.npz and print its metrics (as ``compare`` prints them)."""
     from spacebot.analysis.formatting import experiment_description, metrics_table
     from spacebot.analysis.metrics import trial_metrics
+    from spacebot.sim.robots import trial_robots
 
     config = config_from(args)
     out = args.out or DEFAULT_OUT / "trial"
@@ -34,10 +35,11 @@ def run(args: argparse.Namespace) -> int:
             shaper = shaper_line(config, robot)
             if shaper:
                 print(shaper, flush=True)
-        with viewer_warnings(), live_viewer(args, [(kind, config, robot)]) as viewer:
+        robots = trial_robots(config, robot)  # built once: the viewer draws the plant the trial runs
+        with viewer_warnings(), live_viewer(args, [(kind, config, robots)]) as viewer:
             observer = viewer.observer(kind) if viewer is not None else None
             trial = _run.run_and_save(
-                config, out / f"{kind}.npz", kind, args.quiet, robot=robot, observer=observer, engine=args.engine
+                config, out / f"{kind}.npz", kind, args.quiet, robots=robots, observer=observer, engine=args.engine
             )
         if args.quiet:
             return 0  # the metrics are neither printed nor written: nothing to measure or warn about
