@@ -214,9 +214,7 @@ def test_a_misspelt_key_inside_a_table_is_refused_listing_the_keys() -> None:
 
 
 def test_a_file_that_is_not_an_object_or_not_json_is_named() -> None:
-    with pytest.raises(
-        URDFError, match=r"object.*got a list \[1, 2\]"
-    ):
+    with pytest.raises(URDFError, match=r"object.*got a list \[1, 2\]"):
         Companion.from_json("[1, 2]", SOURCE)
     with pytest.raises(URDFError, match=f"companion file {SOURCE} is not valid JSON: Expecting"):
         Companion.from_json("{", SOURCE)

@@ -142,9 +142,7 @@ def test_task_rows_are_validated() -> None:
     with pytest.raises(ParameterError, match="asks for 4 end-point rows of an arm of 3 joints"):
         build_trial(with_overrides(ideal_config(), {"controller.task_rows": [0, 1, 2, 5]}), paper)
     # the planar arm cannot lift its end point off the table: z is out of its reach
-    with pytest.raises(
-        ParameterError, match=r"cannot move the end point.*x, z.*\[0, 1, 5\]"
-    ):
+    with pytest.raises(ParameterError, match=r"cannot move the end point.*x, z.*\[0, 1, 5\]"):
         build_trial(with_overrides(ideal_config(), {"controller.task_rows": [0, 2]}), paper)
 
 
