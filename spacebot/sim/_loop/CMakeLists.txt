@@ -44,6 +44,15 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_VISIBILITY_PRESET hidden)
 set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
 
+# A rebuild in the same build folder reuses its objects even though pip builds every time in a fresh isolated
+# environment, with new paths to nanobind's and Pinocchio's files: the build reads them through fixed paths in the
+# build folder (a symbolic link to each prefix, a copy of nanobind that is rewritten only where a file changed),
+# and the dependency files leave out the system headers (Pinocchio, Eigen, Boost: -isystem), whose new copies
+# would otherwise look newer than every object.
+set(SPACEBOT_DEPS_DIR "${CMAKE_BINARY_DIR}/_deps")
+file(MAKE_DIRECTORY "${SPACEBOT_DEPS_DIR}")
+set(CMAKE_DEPFILE_FLAGS_CXX "-MMD -MT <DEP_TARGET> -MF <DEP_FILE>")
+
 if(SPACEBOT_BUILD_MODULE)
   find_package(Python 3.10 REQUIRED COMPONENTS Interpreter Development.Module)
 else()
@@ -62,7 +71,16 @@ if(NOT _cmeel_status EQUAL 0 OR SPACEBOT_CMEEL_PREFIX STREQUAL "")
   message(FATAL_ERROR "`${Python_EXECUTABLE} -m cmeel cmake` failed: install the build requirements "
                       "(pip install cmeel-eigen libpinocchio) or build with `pip install .`")
 endif()
-string(REPLACE ":" ";" SPACEBOT_CMEEL_PREFIX "${SPACEBOT_CMEEL_PREFIX}")
+string(REPLACE ":" ";" _cmeel_prefixes "${SPACEBOT_CMEEL_PREFIX}")
+set(SPACEBOT_CMEEL_PREFIX "")
+set(_index 0)
+foreach(_prefix IN LISTS _cmeel_prefixes)
+  set(_link "${SPACEBOT_DEPS_DIR}/cmeel${_index}")
+  file(REMOVE "${_link}")
+  file(CREATE_LINK "${_prefix}" "${_link}" SYMBOLIC)
+  list(APPEND SPACEBOT_CMEEL_PREFIX "${_link}")
+  math(EXPR _index "${_index} + 1")
+endforeach()
 list(PREPEND CMAKE_PREFIX_PATH ${SPACEBOT_CMEEL_PREFIX})
 message(STATUS "spacebot: cmeel prefix ${SPACEBOT_CMEEL_PREFIX}")
 
@@ -104,8 +122,11 @@ add_library(spacebot_pinocchio_headers INTERFACE)
 target_include_directories(
   spacebot_pinocchio_headers SYSTEM INTERFACE "${SPACEBOT_PINOCCHIO_PREFIX}/include" "${SPACEBOT_BOOST_INCLUDE_DIR}"
                                               $<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>)
-target_compile_definitions(spacebot_pinocchio_headers INTERFACE ${SPACEBOT_PINOCCHIO_DEFINITIONS}
-                                                             SPACEBOT_SOURCE_HASH="${SPACEBOT_SOURCE_HASH}")
+# the headers' versions are on the command line: the dependency files leave the system headers out (above), so a
+# new Pinocchio or Eigen rebuilds the objects through the changed command instead
+target_compile_definitions(
+  spacebot_pinocchio_headers INTERFACE ${SPACEBOT_PINOCCHIO_DEFINITIONS} SPACEBOT_SOURCE_HASH="${SPACEBOT_SOURCE_HASH}"
+  SPACEBOT_HEADER_VERSIONS="pinocchio-${SPACEBOT_PINOCCHIO_VERSION},eigen-${Eigen3_VERSION}")
 if(SPACEBOT_NATIVE)
   target_compile_options(spacebot_pinocchio_headers INTERFACE -march=native)
 endif()
@@ -113,8 +134,16 @@ endif()
 if(SPACEBOT_BUILD_MODULE)
   execute_process(
     COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
-    OUTPUT_VARIABLE nanobind_ROOT
+    OUTPUT_VARIABLE _nanobind_cmake_dir
     OUTPUT_STRIP_TRAILING_WHITESPACE)
+  # nanobind's sources and headers copied into the build folder, each file rewritten only when it differs
+  get_filename_component(_nanobind_dir "${_nanobind_cmake_dir}" DIRECTORY)
+  file(GLOB_RECURSE _nanobind_files RELATIVE "${_nanobind_dir}" "${_nanobind_dir}/cmake/*" "${_nanobind_dir}/include/*"
+       "${_nanobind_dir}/src/*" "${_nanobind_dir}/ext/*")
+  foreach(_file IN LISTS _nanobind_files)
+    configure_file("${_nanobind_dir}/${_file}" "${SPACEBOT_DEPS_DIR}/nanobind/${_file}" COPYONLY)
+  endforeach()
+  set(nanobind_ROOT "${SPACEBOT_DEPS_DIR}/nanobind/cmake")
   find_package(nanobind CONFIG REQUIRED)
   # NOMINSIZE: nanobind would compile the module with -Os, which makes this loop about 4x slower
   nanobind_add_module(_core NB_STATIC NOMINSIZE core.cpp)
