@@ -63,7 +63,7 @@ def test_short_trial_runs_for_each_controller(panda: spacebot.SpaceRobot, kind: 
 
 def test_momentum_conserved_in_a_3d_trial(panda: spacebot.SpaceRobot) -> None:
     """Zero gravity, no external force: the momentum stays at its initial zero, ≤ 1e-6 of the arm's scale."""
-    tr = run_trial(_short("orbit-panda"), robot=panda)
+    tr = run_trial(_short("orbit-panda"), robot=panda, engine="python")  # physics on the reference
     arm_mass = sum(panda.model.inertias[j].mass for j in panda.arm_joint_ids)
     scale = arm_mass * float(np.linalg.norm(tr.xdot_e, axis=1).max())
     drift = np.abs(tr.momentum - tr.momentum[0]).max()
