@@ -3,10 +3,9 @@
 A trial's setup works on matrices of a few rows (the appendage's e^{L h} of :class:`spacebot.sim.plant.LinearFlow`,
 the observer's), yet some of OpenBLAS's routines hand even those to its worker threads (``scipy.linalg.expm``
 and ``scipy.linalg.solve`` go through ``getrs``, which threads at any size), and a worker that has been
-handed work keeps spinning for a tenth of a second or so after it. The compiled loop that starts right after the
-setup shares the machine with that spinning thread: on two cores its first few thousand steps ran at half speed,
-a trial end to end at 45 % of the loop's speed. On one thread those small routines give the same numbers
-(every compare log is unchanged) and leave no worker spinning.
+handed work keeps spinning for a while after it, beside the compiled loop that starts right after the setup
+(``spacebot bench`` reports a trial's end-to-end speed against its loop's). On one thread those small routines
+give the same numbers (every compare log is unchanged) and leave no worker spinning.
 """
 
 from __future__ import annotations
