@@ -135,6 +135,7 @@ def test_a_figure_and_html_writer_go_through_the_same_door(tmp_path: Path) -> No
     assert _leftovers(tmp_path, {"fig9.png", "elsewhere.png"}) == []
 
 
+@pytest.mark.slow
 def test_compare_on_a_full_disk_says_so_and_keeps_the_earlier_figure(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -344,6 +344,7 @@ def test_resume_after_an_interrupted_run(client: Any, tmp_path: Path) -> None:
     assert (again.attrs["ran"], again.attrs["skipped"]) == (0, 8)
 
 
+@pytest.mark.slow
 def test_failed_rows_are_kept_and_retried_on_request(client: Any, tmp_path: Path) -> None:
     spec = _spec(grid={"controller": {"D_c": [1.0, DIVERGES["controller.D_c"]]}},
                  base={"duration_s": 0.3, "controller": {"max_command_radps": 1e9, "null_space": "paper"},

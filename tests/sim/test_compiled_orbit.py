@@ -110,7 +110,11 @@ CASES["orbit-panda-model-plant-motor-drift-lab"] = (
 CASES["orbit-ur5-velocity-loop-measured"] = ("orbit-ur5", {"controller.rate_reference": "measured"})
 
 
-@pytest.mark.parametrize("case", list(CASES))
+QUICK_CASES = ("orbit-panda-simultaneous-servicer", "orbit-ur5-rigid-servicer")
+"""The cases the quick subset (``-m "not slow"``) keeps: both laws, one on each servicer, with its flight sensors."""
+
+
+@pytest.mark.parametrize("case", [c if c in QUICK_CASES else pytest.param(c, marks=pytest.mark.slow) for c in CASES])
 def test_compiled_equals_python_3d(case: str, robots: dict[str, spacebot.SpaceRobot]) -> None:
     name, overrides = CASES[case]
     config, robot = _short(name, **overrides), robots[name]

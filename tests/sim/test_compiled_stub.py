@@ -7,6 +7,8 @@ import difflib
 import fnmatch
 import sys
 
+import pytest
+
 from tests.conftest import ROOT, require_compiled
 
 if sys.version_info >= (3, 11):
@@ -15,6 +17,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 
+@pytest.mark.slow
 def test_the_stub_is_the_one_the_build_gives() -> None:
     require_compiled()
     from spacebot.sim._loop import _stubs

@@ -318,6 +318,7 @@ def test_cli_open_without_a_browser_says_so_at_once_and_serves_the_whole_trial(
     assert load_trial(tmp_path / "simultaneous.npz").complete
 
 
+@pytest.mark.slow
 def test_cli_open_with_a_browser_that_never_connects_keeps_the_viewer(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
