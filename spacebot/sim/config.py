@@ -1,5 +1,8 @@
-"""Trial configuration: the sections of a trial (:class:`TrialConfig` and its parts), frozen dataclasses valid by
-construction (:mod:`spacebot.config_fields`), loadable from TOML, and the robots' own defaults.
+"""Trial configuration: :class:`TrialConfig` composed of its sections, each defined beside the module that reads it
+(:mod:`spacebot.control.config`, :mod:`spacebot.sim.plant_config`, :mod:`spacebot.estimator`,
+:mod:`spacebot.sim.sensor_params`, :mod:`spacebot.sim.trajectory`; the model error here, for :mod:`spacebot.sim.robots`),
+frozen dataclasses valid by construction (:mod:`spacebot.config_fields`), loadable from TOML, and the robots' own
+experiments.
 
 Every config validates itself when it is built, however it is built: directly (``ControllerConfig(D_c=-5)``),
 from a TOML file (:func:`load_config`), from plain data (:func:`from_dict`) or with dotted overrides
