@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, is_dataclass
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any, ClassVar, Literal, TypeVar
@@ -29,6 +29,7 @@ from spacebot.config_fields import (
     set_dotted,
     to_dict,
     tomllib,
+    type_hints,
 )
 from spacebot.control.config import (
     ControllerConfig,
@@ -219,16 +220,9 @@ def idealised_paper_law(robot: str = "") -> TrialConfig:
     """Each section's own defaults: eq. (18) as the paper writes it (its null space, eq. (19) at 5 Hz) on the
     idealised plant (the plant is the controller's model, the servos reach each command within the period, the
     sensors are exact), on ``robot``. A ``.urdf`` robot's trials start here (no beam plant is known for it)."""
-    return TrialConfig(
-        robot=robot,
-        controller=ControllerConfig(),
-        estimator=EstimatorConfig(),
-        sensors=SensorConfig(),
-        servo=ServoConfig(),
-        trajectory=TrajectoryConfig(),
-        model_error=ModelErrorConfig(),
-        plant=PlantConfig(),
-    )
+    hints = type_hints(TrialConfig)
+    sections = {f.name: hints[f.name]() for f in fields(TrialConfig) if is_dataclass(hints[f.name])}
+    return TrialConfig(robot=robot, **sections)
 
 
 def robot_config(name: str) -> TrialConfig:
